@@ -1,0 +1,28 @@
+//! # smallgain-poly
+//!
+//! The algebra layer of smallgain, modelled on MultivariatePolynomials.jl: it knows nothing of
+//! sum-of-squares or barrier certificates.
+//!
+//! - [`Var`], [`Monomial`], [`Polynomial`] (with [`Poly`] = real coefficients and [`PolyAff`] =
+//!   coefficients affine in decision variables, the type SOS constraints are written in);
+//! - [`expectation`] over independent noise variables from exact moments ([`Distribution`]);
+//! - [`BoxScaling`]: affine maps of every indeterminate from a box to `[-1, 1]` and back;
+//! - [`Expr`] and [`parse_expr`]/[`parse_poly`]: text such as
+//!   `(1 - 2*eps - iota)*T + mu*u*(TH - T) + 0.1*s` to a polynomial, or to an expression tree
+//!   with `sin`/`cos`/`exp` that evaluates at points and over intervals.
+
+mod affine;
+mod coefficient;
+mod moments;
+mod monomial;
+mod polynomial;
+mod scaling;
+mod var;
+
+pub use affine::{AffExpr, DecisionVar};
+pub use coefficient::Coefficient;
+pub use moments::{expectation, Distribution, MomentError};
+pub use monomial::Monomial;
+pub use polynomial::{Poly, PolyAff, Polynomial};
+pub use scaling::BoxScaling;
+pub use var::Var;
