@@ -37,7 +37,10 @@ impl AffExpr {
     }
 
     /// Builds an expression from a constant and arbitrary terms (merged, zeros dropped).
-    pub fn from_terms(constant: f64, terms: impl IntoIterator<Item = (DecisionVar, f64)>) -> AffExpr {
+    pub fn from_terms(
+        constant: f64,
+        terms: impl IntoIterator<Item = (DecisionVar, f64)>,
+    ) -> AffExpr {
         let mut e = AffExpr::constant(constant);
         for (z, k) in terms {
             e.add_term(z, k);

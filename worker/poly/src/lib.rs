@@ -13,16 +13,21 @@
 
 mod affine;
 mod coefficient;
+mod enclosure;
+mod expr;
 mod moments;
 mod monomial;
+mod parser;
 mod polynomial;
 mod scaling;
 mod var;
 
 pub use affine::{AffExpr, DecisionVar};
 pub use coefficient::Coefficient;
+pub use expr::{AddOp, EvalError, Expr, Func, MulOp, Span, ToPolyError, MAX_DEGREE};
 pub use moments::{expectation, Distribution, MomentError};
 pub use monomial::Monomial;
+pub use parser::{parse_expr, parse_poly, ParseError, PolyTextError, MAX_NESTING};
 pub use polynomial::{Poly, PolyAff, Polynomial};
 pub use scaling::BoxScaling;
 pub use var::Var;

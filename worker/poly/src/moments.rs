@@ -30,7 +30,9 @@ pub enum Distribution {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MomentError {
     /// The polynomial needs a moment beyond the ones the user listed.
-    #[error("noise variable `{var}` needs its raw moment of order {order}, but only {given} were given")]
+    #[error(
+        "noise variable `{var}` needs its raw moment of order {order}, but only {given} were given"
+    )]
     MissingMoment {
         /// Noise variable.
         var: String,
@@ -167,7 +169,10 @@ mod tests {
         let d = Distribution::StandardNormal;
         let got: Vec<f64> = (0..7).map(|k| d.moment(k, s).unwrap()).collect();
         assert_eq!(got, vec![1.0, 0.0, 1.0, 0.0, 3.0, 0.0, 15.0]);
-        let n = Distribution::Normal { mean: 2.0, std: 3.0 };
+        let n = Distribution::Normal {
+            mean: 2.0,
+            std: 3.0,
+        };
         assert!((n.moment(2, s).unwrap() - 13.0).abs() < 1e-12);
         assert!((n.moment(3, s).unwrap() - (8.0 + 3.0 * 2.0 * 9.0)).abs() < 1e-12);
     }

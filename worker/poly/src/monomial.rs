@@ -46,11 +46,7 @@ impl Monomial {
 
     /// Exponent of `v` (0 when absent).
     pub fn exponent(&self, v: Var) -> u32 {
-        self.0
-            .iter()
-            .find(|p| p.0 == v)
-            .map(|p| p.1)
-            .unwrap_or(0)
+        self.0.iter().find(|p| p.0 == v).map(|p| p.1).unwrap_or(0)
     }
 
     /// Whether this is the constant monomial.

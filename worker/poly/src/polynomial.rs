@@ -79,6 +79,11 @@ impl<C: Coefficient> Polynomial<C> {
         self.terms.is_empty()
     }
 
+    /// Whether there are no terms (the same as [`Polynomial::is_zero`]).
+    pub fn is_empty(&self) -> bool {
+        self.terms.is_empty()
+    }
+
     /// Coefficient of `m` (zero when absent).
     pub fn coeff(&self, m: &Monomial) -> C {
         self.terms.get(m).cloned().unwrap_or_else(C::zero)
@@ -153,10 +158,7 @@ impl<C: Coefficient> Polynomial<C> {
             let mut prod = Poly::constant(1.0);
             for &(v, e) in m.pairs() {
                 let factor = match subs.get(&v) {
-                    Some(s) => powers
-                        .entry((v, e))
-                        .or_insert_with(|| s.pow(e))
-                        .clone(),
+                    Some(s) => powers.entry((v, e)).or_insert_with(|| s.pow(e)).clone(),
                     None => Poly::term(Monomial::from_pairs([(v, e)]), 1.0),
                 };
                 prod = &prod * &factor;
@@ -362,7 +364,10 @@ mod tests {
         let p = Poly::term(Monomial::from_pairs([(x(), 2), (y(), 1)]), 1.0);
         let subs = HashMap::from([(x(), Poly::var(y())), (y(), Poly::var(x()))]);
         let q = p.compose(&subs);
-        assert_eq!(q, Poly::term(Monomial::from_pairs([(y(), 2), (x(), 1)]), 1.0));
+        assert_eq!(
+            q,
+            Poly::term(Monomial::from_pairs([(y(), 2), (x(), 1)]), 1.0)
+        );
     }
 
     #[test]

@@ -75,12 +75,15 @@ mod tests {
     fn round_trip() {
         let t = Var::new("sc_T");
         let s = BoxScaling::new().with(t, 1.0, 50.0).unwrap();
-        let p = &(&Poly::var(t).pow(2).scale(0.7659) - &Poly::var(t).scale(30.24)) + &Poly::constant(298.5);
+        let p = &(&Poly::var(t).pow(2).scale(0.7659) - &Poly::var(t).scale(30.24))
+            + &Poly::constant(298.5);
         let u = s.to_unit(&p);
         // p(x) == u((x-c)/h)
         for x in [1.0, 17.0, 23.0, 50.0] {
             let pv = p.eval(&HashMap::from([(t, x)])).unwrap();
-            let uv = u.eval(&HashMap::from([(t, s.to_unit_value(t, x))])).unwrap();
+            let uv = u
+                .eval(&HashMap::from([(t, s.to_unit_value(t, x))]))
+                .unwrap();
             assert!((pv - uv).abs() < 1e-9 * pv.abs().max(1.0));
         }
         let back = s.to_user(&u);

@@ -22,8 +22,8 @@
 //! assert!(sol.is_verified());
 //! ```
 
-pub mod certificate;
 mod bridge;
+pub mod certificate;
 pub mod postcheck;
 mod program;
 mod set;

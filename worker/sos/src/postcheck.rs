@@ -2,11 +2,11 @@
 //! compute its smallest eigenvalue at f64 (nalgebra), and the residual of every coefficient
 //! identity `p ≡ bᵀQb`; plus the violation of every scalar constraint.
 
-use crate::program::{Sense, SosProgram, VarKind};
 use crate::bridge::gram_polynomial;
+use crate::program::{Sense, SosProgram, VarKind};
 use nalgebra::DMatrix;
-use smallgain_poly::Poly;
 use serde::{Deserialize, Serialize};
+use smallgain_poly::Poly;
 
 /// The post-check of one SOS constraint.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

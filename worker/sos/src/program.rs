@@ -239,15 +239,17 @@ impl SosProgram {
         self.objective = objective;
     }
 
-    /// Compiles to conic form (zero, non-negative and PSD-triangle cones).
+    /// Compiles to conic form (zero, non-negative and PSD-triangle cones), with the
+    /// coefficient equalities eliminated where possible.
     pub fn to_conic(&self) -> ConicProblem {
-        bridge::compile(self)
+        bridge::compile(self).0
     }
 
     /// Compiles, solves with Clarabel and post-checks the answer independently of the solver.
     pub fn solve(&self, options: &SolverOptions) -> Result<Solution, SosError> {
-        let conic = self.to_conic();
-        let raw = solver::clarabel::solve(&conic, options)?;
+        let (conic, map) = bridge::compile(self);
+        let mut raw = solver::clarabel::solve(&conic, options)?;
+        raw.x = map.recover(&raw.x);
         Ok(Solution::from_raw(self, raw))
     }
 }

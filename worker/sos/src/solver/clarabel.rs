@@ -20,6 +20,7 @@ pub fn solve(cp: &ConicProblem, opts: &SolverOptions) -> Result<RawSolution, Sos
             Cone::Zero(r) => SupportedConeT::ZeroConeT(r),
             Cone::NonNeg(r) => SupportedConeT::NonnegativeConeT(r),
             Cone::PsdTriangle(k) => SupportedConeT::PSDTriangleConeT(k),
+            Cone::SecondOrder(r) => SupportedConeT::SecondOrderConeT(r),
         })
         .collect();
     let settings = DefaultSettingsBuilder::<f64>::default()

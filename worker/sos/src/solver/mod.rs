@@ -14,13 +14,15 @@ pub enum Cone {
     NonNeg(usize),
     /// `s = svec(S)`, `S ⪰ 0` of this side length (`k(k+1)/2` rows).
     PsdTriangle(usize),
+    /// `s₀ ≥ ‖s₁..‖₂` (that many rows).
+    SecondOrder(usize),
 }
 
 impl Cone {
     /// Number of rows the cone takes.
     pub fn rows(&self) -> usize {
         match *self {
-            Cone::Zero(r) | Cone::NonNeg(r) => r,
+            Cone::Zero(r) | Cone::NonNeg(r) | Cone::SecondOrder(r) => r,
             Cone::PsdTriangle(k) => k * (k + 1) / 2,
         }
     }

@@ -4,7 +4,9 @@
 //! degree-2 B, constant multipliers for sos1–sos3, degree-2 multipliers (degree-1 Gram bases)
 //! for sos4. Every indeterminate is scaled from [1, 50] to [−1, 1].
 
-use smallgain_poly::{expectation, AffExpr, BoxScaling, Distribution, Monomial, Poly, PolyAff, Var};
+use smallgain_poly::{
+    expectation, AffExpr, BoxScaling, Distribution, Monomial, Poly, PolyAff, Var,
+};
 use smallgain_sos::{BasicSet, Multipliers, SetUnion, SosProgram};
 use std::collections::HashMap;
 
@@ -35,7 +37,8 @@ pub fn build() -> Room {
     // Dynamics in user units, then in unit coordinates: t⁺ = (f(c + h t, …) − c)/h.
     let tp = Poly::var(t);
     let nu = &tp.scale(-0.012) + &Poly::constant(0.8);
-    let f = &(&(&tp.scale(1.0 - 2.0 * eps - iota) + &(&nu * &(&Poly::constant(th) - &tp)).scale(mu))
+    let f = &(&(&tp.scale(1.0 - 2.0 * eps - iota)
+        + &(&nu * &(&Poly::constant(th) - &tp)).scale(mu))
         + &(&Poly::var(w1) + &Poly::var(w2)).scale(eps))
         + &(&Poly::constant(iota * te) + &Poly::var(s).scale(0.1));
     let (c, h) = scaling.get(t).expect("scaled");
