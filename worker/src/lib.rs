@@ -1,1 +1,5 @@
-//! placeholder
+//! # smallgain-worker
+//!
+//! Per-subsystem barrier-certificate math over the SOS engine, and the worker process.
+
+pub mod model;

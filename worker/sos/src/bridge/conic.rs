@@ -98,7 +98,7 @@ pub(crate) fn compile(prog: &SosProgram) -> (ConicProblem, ColumnMap) {
     }
     cp.q0 = obj.constant;
     // Each row is s = expr (in columns): b = expr.constant, A = −expr.coefficients.
-    let mut push = |cp: &mut ConicProblem, expr: &AffExpr| {
+    let push = |cp: &mut ConicProblem, expr: &AffExpr| {
         let row = cp.push_row(expr.constant);
         for (z, k) in expr.terms() {
             cp.push_entry(row, z.0, -k);

@@ -32,12 +32,23 @@ pub fn solve(cp: &ConicProblem, opts: &SolverOptions) -> Result<RawSolution, Sos
         .tol_gap_abs(opts.tolerance)
         .tol_gap_rel(opts.tolerance)
         .tol_feas(opts.tolerance)
+        // Chordal decomposition panics inside Clarabel 0.11 on some programs whose
+        // coefficient equalities were eliminated (Motzkin); our Gram blocks are small anyway.
+        .chordal_decomposition_enable(false)
         .build()
         .map_err(|e| SosError::Solver(format!("invalid solver settings: {e}")))?;
-    let mut solver = DefaultSolver::new(&p, &cp.q, &a, &cp.b, &cones, settings)
-        .map_err(|e| SosError::Solver(format!("Clarabel rejected the problem: {e}")))?;
-    solver.solve();
-    let s = &solver.solution;
+    // Clarabel is a library we do not control: a panic inside it becomes an error, not a crash.
+    let run = std::panic::catch_unwind(move || {
+        let mut solver = DefaultSolver::new(&p, &cp.q, &a, &cp.b, &cones, settings)
+            .map_err(|e| SosError::Solver(format!("Clarabel rejected the problem: {e}")))?;
+        solver.solve();
+        Ok::<_, SosError>(solver.solution)
+    });
+    let solution = match run {
+        Ok(r) => r?,
+        Err(_) => return Err(SosError::Solver("Clarabel panicked".to_string())),
+    };
+    let s = &solution;
     let status = match s.status {
         CS::Solved => SolverStatus::Solved,
         CS::AlmostSolved => SolverStatus::AlmostSolved,

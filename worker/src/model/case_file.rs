@@ -1,0 +1,1 @@
+//! Case-file parsing (TOML).

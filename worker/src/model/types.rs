@@ -1,0 +1,231 @@
+//! Validated model types. Every name refers to a declared symbol; every interval is finite with
+//! `lo ≤ hi`; every expression parses. [`case_file`](super::case_file) guarantees this.
+
+use serde::{Deserialize, Serialize};
+use smallgain_poly::{Distribution, Expr};
+use std::collections::BTreeMap;
+
+/// A closed interval `[lo, hi]`, finite, `lo ≤ hi`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Interval {
+    /// Lower end.
+    pub lo: f64,
+    /// Upper end.
+    pub hi: f64,
+}
+
+/// An axis-aligned box: one interval per named variable (in declaration order).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BoxSet {
+    /// `(variable, interval)` pairs.
+    pub bounds: Vec<(String, Interval)>,
+}
+
+impl BoxSet {
+    /// The interval of `var`, if bounded here.
+    pub fn get(&self, var: &str) -> Option<Interval> {
+        self.bounds.iter().find(|b| b.0 == var).map(|b| b.1)
+    }
+}
+
+/// A set of states (or inputs): a finite union of boxes, optionally intersected with
+/// polynomial inequalities `g(x) ≥ 0`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SetSpec {
+    /// The boxes (a union; one box for a plain box).
+    pub boxes: Vec<BoxSet>,
+    /// Extra inequalities `g(x) ≥ 0` (text, parsed), intersected with every box.
+    #[serde(skip)]
+    pub ineqs: Vec<Expr>,
+    /// The inequalities' source text (for reports and serialisation).
+    pub ineq_text: Vec<String>,
+}
+
+/// How a region over the whole network is built from per-subsystem boxes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Quantifier {
+    /// Every subsystem is in its set (the paper's product sets `X^l = [a, b]^N`).
+    All,
+    /// At least one subsystem is in its set (what "some room leaves [17, 23]" means).
+    Any,
+}
+
+/// A region (atomic proposition) over subsystem states.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Region {
+    /// Proposition name (e.g. `p0`).
+    pub name: String,
+    /// `all` or `any`.
+    pub quantifier: Quantifier,
+    /// The per-subsystem set.
+    pub set: SetSpec,
+}
+
+/// A single reachability task: start in `initial`, never reach any of `unsafe_regions` within
+/// `horizon` steps.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Safety {
+    /// Initial region name.
+    pub initial: String,
+    /// Unsafe region names (their union is avoided).
+    pub unsafe_regions: Vec<String>,
+    /// Horizon `T_d` in steps.
+    pub horizon: u32,
+}
+
+/// How one parameter varies across subsystems.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Draw {
+    /// Nominal value times a factor drawn uniformly from `[a, b]`.
+    ScaleUniform(f64, f64),
+    /// A value drawn uniformly from `[a, b]`.
+    Uniform(f64, f64),
+    /// Explicit values, subsystem `i` takes `list[i % len]`.
+    List(Vec<f64>),
+}
+
+/// Heterogeneous parameters across subsystems.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Heterogeneity {
+    /// Seed of the draws (results are reproducible).
+    pub seed: u64,
+    /// Per-parameter draw.
+    pub draws: BTreeMap<String, Draw>,
+}
+
+/// How the controller is obtained.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ControllerMethod {
+    /// The controller given in the case file, unchanged.
+    Fixed,
+    /// Search over the polynomial controller's coefficients with the fixed-controller SDP
+    /// inside (default).
+    Search,
+    /// The paper's relaxation (ν an indeterminate on U, `−Σ(ν − λ(x))` in sos4): for comparison.
+    Relaxation,
+}
+
+/// Synthesis options for one subsystem.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SynthesisOptions {
+    /// Degree of the barrier `B` (even).
+    pub barrier_degree: u32,
+    /// Degree of the polynomial controller.
+    pub controller_degree: u32,
+    /// How the controller is obtained.
+    pub method: ControllerMethod,
+    /// A controller `u_k(x)` per external input (required for `fixed`, the start of `search`).
+    #[serde(skip)]
+    pub controller: Option<Vec<Expr>>,
+    /// The controller's source text.
+    pub controller_text: Option<Vec<String>>,
+    /// Gain budget γ: the max-form gain ρ/α of the certificate must stay ≤ γ (below 1 so
+    /// the small-gain cycle can close).
+    pub gain_budget: f64,
+    /// Margin ε on every SOS condition.
+    pub margin: f64,
+    /// Degree of the SOS multipliers of sos4 (`None`: automatic).
+    pub multiplier_degree: Option<u32>,
+}
+
+impl Default for SynthesisOptions {
+    fn default() -> Self {
+        SynthesisOptions {
+            barrier_degree: 2,
+            controller_degree: 1,
+            method: ControllerMethod::Search,
+            controller: None,
+            controller_text: None,
+            gain_budget: 0.99,
+            margin: 1e-6,
+            multiplier_degree: None,
+        }
+    }
+}
+
+/// A subsystem template: what every subsystem of the network looks like (parameters may vary
+/// per subsystem through [`Heterogeneity`]).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SubsystemTemplate {
+    /// State names `x`.
+    pub states: Vec<String>,
+    /// External (controlled) input names `u`.
+    pub inputs: Vec<String>,
+    /// Internal input names `w` (bound to neighbours' outputs).
+    pub internal_inputs: Vec<String>,
+    /// Noise variables and their distributions (independent, i.i.d. over time).
+    pub noise: Vec<(String, Distribution)>,
+    /// Named parameters and their nominal values.
+    pub parameters: BTreeMap<String, f64>,
+    /// Uncertain parameters: any value in the interval, at any time (bounded in the
+    /// S-procedure like an input).
+    pub uncertain: Vec<(String, Interval)>,
+    /// `x_k⁺ = f_k(x, u, w, noise)` per state, in `states` order.
+    #[serde(skip)]
+    pub dynamics: Vec<Expr>,
+    /// Source text of the dynamics.
+    pub dynamics_text: Vec<String>,
+    /// Internal output map `h(x)` (what a neighbour receives), one expression per component.
+    #[serde(skip)]
+    pub outputs: Vec<Expr>,
+    /// Source text of the outputs.
+    pub outputs_text: Vec<String>,
+    /// State set `X`.
+    pub state_set: SetSpec,
+    /// External input set `U` (a box).
+    pub input_set: BoxSet,
+    /// Internal input set `W` (a box); `None`: derived from the outputs over `X`.
+    pub internal_input_set: Option<BoxSet>,
+}
+
+/// How subsystems are connected: subsystem `i`'s internal inputs are bound, in order, to the
+/// outputs of its in-neighbours.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Topology {
+    /// `i` receives from `i−1` and `i+1` (mod N).
+    Ring,
+    /// Everyone receives from everyone else.
+    Complete,
+    /// `rows × cols` grid, 4-neighbour.
+    Grid2d {
+        /// Rows.
+        rows: usize,
+        /// Columns.
+        cols: usize,
+    },
+    /// Node 0 is the hub; leaves receive from the hub, the hub from every leaf.
+    Star,
+    /// Explicit directed edges `(from, to)`: `to` receives `from`'s output.
+    Edges(Vec<(usize, usize)>),
+}
+
+/// The network.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Network {
+    /// Number of subsystems.
+    pub count: usize,
+    /// Topology.
+    pub topology: Topology,
+}
+
+/// A whole case file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Case {
+    /// Case name.
+    pub name: String,
+    /// The subsystem template.
+    pub subsystem: SubsystemTemplate,
+    /// The network (`count = 1`, ring, for a single subsystem).
+    pub network: Network,
+    /// Per-subsystem parameter variation.
+    pub heterogeneity: Heterogeneity,
+    /// Regions, in file order (labels are assigned by first match).
+    pub regions: Vec<Region>,
+    /// The safety task.
+    pub safety: Safety,
+    /// Synthesis options.
+    pub synthesis: SynthesisOptions,
+}
