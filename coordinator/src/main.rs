@@ -1,1 +1,18 @@
-fn main() {}
+//! `smallgain`: compositional control barrier certificates for networks of stochastic systems.
+
+mod cli;
+mod csbc_cmd;
+
+use clap::Parser;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let cli = cli::Cli::parse();
+    match cli::run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(cli::EXIT_INTERNAL)
+        }
+    }
+}

@@ -2,4 +2,5 @@
 //!
 //! Per-subsystem barrier-certificate math over the SOS engine, and the worker process.
 
+pub mod barrier;
 pub mod model;

@@ -5,6 +5,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use smallgain_poly::{AffExpr, Poly, PolyAff, Var};
 use smallgain_sos::{SolverOptions, SosProgram};
 
+#[allow(dead_code)] // the bench reads only the program
 #[path = "../tests/common/room.rs"]
 mod room;
 

@@ -1,0 +1,68 @@
+//! Command-line interface. Exit codes (documented in README):
+//! 0 success / certificate verified, 2 bad input, 3 no certificate (trivial bound 1),
+//! 4 a certificate was found but failed verification, 1 internal error.
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Success, or a verified certificate.
+pub const EXIT_OK: u8 = 0;
+/// Internal error.
+pub const EXIT_INTERNAL: u8 = 1;
+/// Bad input (case file, arguments).
+pub const EXIT_INPUT: u8 = 2;
+/// No certificate: the bound is the trivial 1.
+pub const EXIT_NO_CERTIFICATE: u8 = 3;
+/// The solver's certificate failed independent verification.
+pub const EXIT_UNVERIFIED: u8 = 4;
+
+/// smallgain — prove that a large network of noisy control systems satisfies a temporal
+/// specification, and hand back the controller that does it.
+#[derive(Parser, Debug)]
+#[command(name = "smallgain", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Validate a case file and print what it describes (nothing is solved).
+    Check {
+        /// The case file (TOML, see docs/case-format.md).
+        case: PathBuf,
+    },
+    /// Synthesise and verify a control sub-barrier certificate for one subsystem (or all).
+    Csbc {
+        /// The case file.
+        case: PathBuf,
+        /// Subsystem index (0-based).
+        #[arg(long, default_value_t = 0)]
+        subsystem: usize,
+        /// Every subsystem of the network, one after another.
+        #[arg(long, conflicts_with = "subsystem")]
+        all: bool,
+        /// Override the controller method: search | fixed | relaxation.
+        #[arg(long)]
+        method: Option<String>,
+        /// Print JSON (schema: docs/csbc-schema.md) instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Check { case } => crate::csbc_cmd::check(&case),
+        Command::Csbc {
+            case,
+            subsystem,
+            all,
+            method,
+            json,
+        } => crate::csbc_cmd::csbc(&case, subsystem, all, method.as_deref(), json),
+    }
+}

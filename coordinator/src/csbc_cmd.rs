@@ -1,0 +1,268 @@
+//! `smallgain check` and `smallgain csbc`.
+
+use crate::cli::{EXIT_INPUT, EXIT_NO_CERTIFICATE, EXIT_OK, EXIT_UNVERIFIED};
+use smallgain_poly::{Poly, Var};
+use smallgain_worker::barrier::{
+    synthesize, CsbcProblem, SynthesisOutcome, SynthesisReport, SynthesisSettings,
+};
+use smallgain_worker::model::{case_file, Case, ControllerMethod};
+use std::path::Path;
+use std::process::ExitCode;
+
+fn load(path: &Path) -> Result<Case, ExitCode> {
+    case_file::load(path).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(EXIT_INPUT)
+    })
+}
+
+/// `smallgain check`.
+pub fn check(path: &Path) -> anyhow::Result<ExitCode> {
+    let case = match load(path) {
+        Ok(c) => c,
+        Err(code) => return Ok(code),
+    };
+    println!("{}: ok", path.display());
+    println!("  name:        {}", case.name);
+    println!(
+        "  subsystems:  {} ({:?})",
+        case.network.count, case.network.topology
+    );
+    let t = &case.subsystem;
+    println!(
+        "  subsystem:   states {:?}, inputs {:?}, internal inputs {:?}, noise {:?}",
+        t.states,
+        t.inputs,
+        t.internal_inputs,
+        t.noise.iter().map(|n| &n.0).collect::<Vec<_>>()
+    );
+    for r in &case.regions {
+        println!(
+            "  region {:<6} {:?} {} box(es)",
+            r.name,
+            r.quantifier,
+            r.set.boxes.len()
+        );
+    }
+    println!(
+        "  safety:      from {} avoid {:?} for {} steps",
+        case.safety.initial, case.safety.unsafe_regions, case.safety.horizon
+    );
+    // Building every subsystem's problem checks polynomiality and the sets.
+    for i in 0..case.network.count.min(1000) {
+        if let Err(e) = CsbcProblem::from_case(&case, i) {
+            eprintln!("error: subsystem {i}: {e}");
+            return Ok(ExitCode::from(EXIT_INPUT));
+        }
+    }
+    Ok(ExitCode::from(EXIT_OK))
+}
+
+/// Settings from the case file's synthesis section, with an optional method override.
+pub fn settings_for(case: &Case, method: Option<&str>) -> Result<SynthesisSettings, String> {
+    let s = &case.synthesis;
+    let method = match method {
+        None => s.method,
+        Some("search") => ControllerMethod::Search,
+        Some("fixed") => ControllerMethod::Fixed,
+        Some("relaxation") => ControllerMethod::Relaxation,
+        Some(other) => {
+            return Err(format!(
+                "--method: expected one of search, fixed, relaxation; found `{other}`"
+            ))
+        }
+    };
+    Ok(SynthesisSettings {
+        method,
+        barrier_degree: s.barrier_degree,
+        controller_degree: s.controller_degree,
+        gain_budget: s.gain_budget,
+        margin: s.margin,
+        multiplier_degree: s.multiplier_degree,
+        ..Default::default()
+    })
+}
+
+/// The case's controller as polynomials in the states (for `fixed` and as the search start).
+pub fn case_controller(case: &Case, i: usize) -> Result<Option<Vec<Poly>>, String> {
+    let Some(exprs) = &case.synthesis.controller else {
+        return Ok(None);
+    };
+    let params = case.parameters_for(i);
+    exprs
+        .iter()
+        .map(|e| {
+            e.to_poly(
+                &|n| Some(Var::new(n)).filter(|_| !params.contains_key(n)),
+                &|n| params.get(n).copied(),
+            )
+            .map_err(|err| format!("controller: {err}"))
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map(Some)
+}
+
+fn print_report(r: &SynthesisReport) {
+    println!("subsystem {}:", r.subsystem);
+    let cert = match &r.outcome {
+        SynthesisOutcome::Verified { certificate } => {
+            println!("  status:      VERIFIED certificate");
+            certificate
+        }
+        SynthesisOutcome::Unverified {
+            certificate,
+            reason,
+        } => {
+            println!("  status:      UNVERIFIED — the solver's certificate failed: {reason}");
+            println!("               it is not used for any bound (bound = 1)");
+            certificate
+        }
+        SynthesisOutcome::NoCertificate { reason } => {
+            println!("  status:      NO CERTIFICATE — {reason}");
+            println!("  bound:       1 (trivial)");
+            println!(
+                "  time:        {:.1} ms, {} SDP solves",
+                r.synthesis_seconds * 1e3,
+                r.solves
+            );
+            return;
+        }
+    };
+    println!("  B(x)        = {}", cert.barrier_text);
+    for u in &cert.controller_text {
+        println!("  u(x)        = {u}");
+    }
+    let s = cert.sum_form;
+    let m = cert.max_form;
+    println!(
+        "  eta = {:.6e}  beta = {}  alpha = {:.6e}",
+        cert.eta, cert.beta, cert.alpha
+    );
+    println!(
+        "  sum form:   E[B(x+)] <= {:.6}·B + {:.6e}·|w|^2 + {:.6e}",
+        s.kappa_bar, s.rho_bar, s.c_bar
+    );
+    println!(
+        "  max form:   kappa = {:.6}, rho = {:.6e}, c = {:.6e}  ({:?}, pi = {:.4}, delta = {:.4e}{})",
+        m.kappa,
+        m.rho,
+        m.c,
+        m.conversion,
+        m.pi,
+        m.delta_bar,
+        m.pi_bar.map(|p| format!(", pi_bar = {p:.3}")).unwrap_or_default()
+    );
+    println!("  gain rho/alpha = {:.6}", cert.gain);
+    println!(
+        "  bound (Thm 3.3, {:?}): P(reach unsafe) <= {:.6}",
+        cert.bound.case, cert.bound.value
+    );
+    println!(
+        "  solver:     {} (min Gram eig {:.2e}, projected residual {:.2e})",
+        cert.solver.status, cert.solver.min_gram_eigenvalue, cert.solver.max_projected_residual
+    );
+    println!("  verification ({:.2} s):", cert.verification.seconds);
+    for c in &cert.verification.conditions {
+        println!(
+            "    {:<14} {}  sampled min {:+.3e}  proved lower bound {}",
+            c.name,
+            if c.proved { "proved " } else { "FAILED " },
+            c.sampled_min,
+            c.proved_lower_bound
+                .map(|v| format!("{v:+.3e}"))
+                .unwrap_or_else(|| "-".into())
+        );
+    }
+    println!(
+        "  time:       synthesis {:.1} ms ({} SDP solves), verification {:.1} ms",
+        r.synthesis_seconds * 1e3,
+        r.solves,
+        r.verification_seconds * 1e3
+    );
+}
+
+/// `smallgain csbc`.
+pub fn csbc(
+    path: &Path,
+    subsystem: usize,
+    all: bool,
+    method: Option<&str>,
+    json: bool,
+) -> anyhow::Result<ExitCode> {
+    let case = match load(path) {
+        Ok(c) => c,
+        Err(code) => return Ok(code),
+    };
+    let settings = match settings_for(&case, method) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(ExitCode::from(EXIT_INPUT));
+        }
+    };
+    let indices: Vec<usize> = if all {
+        (0..case.network.count).collect()
+    } else {
+        if subsystem >= case.network.count {
+            eprintln!(
+                "error: --subsystem {subsystem}: the network has {} subsystems (0..{})",
+                case.network.count,
+                case.network.count - 1
+            );
+            return Ok(ExitCode::from(EXIT_INPUT));
+        }
+        vec![subsystem]
+    };
+    let mut reports = Vec::new();
+    for i in indices {
+        let problem = match CsbcProblem::from_case(&case, i) {
+            Ok(p) => p,
+            Err(e) => {
+                eprintln!("error: {}: subsystem {i}: {e}", path.display());
+                return Ok(ExitCode::from(EXIT_INPUT));
+            }
+        };
+        let start = match case_controller(&case, i) {
+            Ok(k) => k,
+            Err(e) => {
+                eprintln!("error: {}: {e}", path.display());
+                return Ok(ExitCode::from(EXIT_INPUT));
+            }
+        };
+        let r = synthesize(&problem, &settings, start);
+        if !json {
+            print_report(&r);
+        }
+        reports.push(r);
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&reports)?);
+    } else if reports.len() > 1 {
+        let v = reports
+            .iter()
+            .filter(|r| matches!(r.outcome, SynthesisOutcome::Verified { .. }))
+            .count();
+        let worst = reports
+            .iter()
+            .map(|r| r.outcome.bound())
+            .fold(0.0, f64::max);
+        println!(
+            "{v}/{} verified certificates; worst subsystem bound {worst:.6}",
+            reports.len()
+        );
+    }
+    let code = if reports
+        .iter()
+        .any(|r| matches!(r.outcome, SynthesisOutcome::Unverified { .. }))
+    {
+        EXIT_UNVERIFIED
+    } else if reports
+        .iter()
+        .any(|r| matches!(r.outcome, SynthesisOutcome::NoCertificate { .. }))
+    {
+        EXIT_NO_CERTIFICATE
+    } else {
+        EXIT_OK
+    };
+    Ok(ExitCode::from(code))
+}

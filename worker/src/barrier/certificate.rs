@@ -1,0 +1,82 @@
+//! What synthesis hands back for one subsystem: the certificate in user units, the controller,
+//! all constants (sum form as proved, max form as composed), the bound, and how it was checked.
+
+use super::kushner::KushnerBound;
+use super::sum_to_max::{MaxForm, SumForm};
+use serde::{Deserialize, Serialize};
+use smallgain_poly::Poly;
+
+/// Result of checking one condition independently of the solver.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConditionCheck {
+    /// Condition name (`sos1`, `sos4[0]`, `input u ≥ lo`, …).
+    pub name: String,
+    /// Smallest sampled value of `lhs − rhs` (dense grid + local refinement).
+    pub sampled_min: f64,
+    /// Rigorous lower bound of `lhs − rhs` from interval branch and bound, when proved.
+    pub proved_lower_bound: Option<f64>,
+    /// Whether the condition is proved (`lhs − rhs ≥ 0` everywhere on its set).
+    pub proved: bool,
+    /// A point that violates it, if one was found.
+    pub witness: Option<Vec<(String, f64)>>,
+    /// Boxes explored by branch and bound.
+    pub boxes: usize,
+}
+
+/// The verification of a whole certificate.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Verification {
+    /// One entry per condition.
+    pub conditions: Vec<ConditionCheck>,
+    /// Whether every condition is proved.
+    pub verified: bool,
+    /// Seconds spent.
+    pub seconds: f64,
+}
+
+/// Summary of the SDP post-check (the solver-side evidence; not the proof).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SolverEvidence {
+    /// Solver status of the final solve.
+    pub status: String,
+    /// Smallest relative Gram eigenvalue over all SOS constraints.
+    pub min_gram_eigenvalue: f64,
+    /// Largest relative coefficient residual after PSD projection.
+    pub max_projected_residual: f64,
+}
+
+/// A control sub-barrier certificate (Definition 3.2) with its controller.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Certificate {
+    /// Subsystem index.
+    pub subsystem: usize,
+    /// `B(x)` in user units, full precision.
+    #[serde(skip)]
+    pub barrier: Poly,
+    /// `B(x)` as text (full precision; parses back exactly).
+    pub barrier_text: String,
+    /// `u_j(x)` in user units.
+    #[serde(skip)]
+    pub controller: Vec<Poly>,
+    /// The controller as text, one entry per input.
+    pub controller_text: Vec<String>,
+    /// `η` (sos2).
+    pub eta: f64,
+    /// `β` (sos3; fixed to 1 by scaling).
+    pub beta: f64,
+    /// `α` of `α(s) = α·s` (sos1).
+    pub alpha: f64,
+    /// The additive decrease condition proved by sos4.
+    pub sum_form: SumForm,
+    /// The max form of Definition 3.2 used for composition.
+    pub max_form: MaxForm,
+    /// Max-form gain to a neighbour, `ρ/α` (what the small-gain cycle condition sees).
+    pub gain: f64,
+    /// Theorem 3.3 bound for this subsystem with its internal inputs anywhere in `W`
+    /// (from the sum form: `κ̂ = κ̄`, `c = c̄ + ρ̄ sup_W ‖w‖²/p`).
+    pub bound: KushnerBound,
+    /// Solver-side evidence.
+    pub solver: SolverEvidence,
+    /// Independent verification.
+    pub verification: Verification,
+}

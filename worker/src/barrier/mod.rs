@@ -1,0 +1,16 @@
+//! Barrier-certificate math for one subsystem (the paper's Sections 3 and 6.1): the problem,
+//! Lemma 6.1's SOS program, the sum-to-max conversion, Theorem 3.3, synthesis and
+//! independent verification. Knows nothing of processes.
+
+pub mod certificate;
+pub mod kushner;
+pub mod lemma61;
+pub mod problem;
+pub mod sum_to_max;
+pub mod synthesis;
+pub mod verify;
+
+pub use certificate::{Certificate, ConditionCheck, Verification};
+pub use kushner::{kushner_bound, KushnerBound, KushnerCase};
+pub use problem::{CsbcProblem, Piece, ProblemError};
+pub use synthesis::{synthesize, SynthesisOutcome, SynthesisReport, SynthesisSettings};

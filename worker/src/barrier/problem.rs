@@ -1,0 +1,382 @@
+//! One subsystem's concrete CSBC problem (Definition 3.2 for one `(X0, Xu)` pair): polynomial
+//! dynamics with the parameters of subsystem `i` substituted, and the sets the conditions are
+//! imposed on — all in user units.
+
+use crate::model::{BoxSet, Case, Quantifier, SetSpec};
+use serde::{Deserialize, Serialize};
+use smallgain_poly::{Distribution, Expr, Poly, Var};
+use std::collections::BTreeMap;
+
+/// An axis-aligned box over some variables; a side may be unbounded (`±∞`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Piece {
+    /// `(variable name, lo, hi)`.
+    pub bounds: Vec<(String, f64, f64)>,
+}
+
+impl Piece {
+    /// The bounds with interned variables.
+    pub fn vars(&self) -> Vec<(Var, f64, f64)> {
+        self.bounds
+            .iter()
+            .map(|(n, lo, hi)| (Var::new(n), *lo, *hi))
+            .collect()
+    }
+
+    /// Whether every side is finite.
+    pub fn is_bounded(&self) -> bool {
+        self.bounds
+            .iter()
+            .all(|b| b.1.is_finite() && b.2.is_finite())
+    }
+
+    fn from_box(b: &BoxSet) -> Piece {
+        Piece {
+            bounds: b
+                .bounds
+                .iter()
+                .map(|(n, i)| (n.clone(), i.lo, i.hi))
+                .collect(),
+        }
+    }
+
+    /// Intersection with another piece over the same variables (`None` if empty).
+    fn intersect(&self, other: &Piece) -> Option<Piece> {
+        let mut out = self.clone();
+        for b in out.bounds.iter_mut() {
+            if let Some(o) = other.bounds.iter().find(|o| o.0 == b.0) {
+                b.1 = b.1.max(o.1);
+                b.2 = b.2.min(o.2);
+                if b.1 > b.2 {
+                    return None;
+                }
+            }
+        }
+        Some(out)
+    }
+}
+
+/// Errors turning a case into a problem.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ProblemError {
+    /// A dynamics or output expression is not a polynomial.
+    #[error("{what} is not polynomial ({reason}); use an uncertain parameter to bound it, or method = \"cegis\"")]
+    NotPolynomial {
+        /// Which expression.
+        what: String,
+        /// Why.
+        reason: String,
+    },
+    /// A region named by the safety task does not exist.
+    #[error("region `{0}` is not defined")]
+    UnknownRegion(String),
+    /// Something about the sets makes the problem ill-posed.
+    #[error("{0}")]
+    Sets(String),
+}
+
+/// The concrete problem for subsystem `index`.
+#[derive(Clone, Debug)]
+pub struct CsbcProblem {
+    /// Subsystem index in the network.
+    pub index: usize,
+    /// States `x`.
+    pub states: Vec<Var>,
+    /// External inputs `u`.
+    pub inputs: Vec<Var>,
+    /// Internal inputs `w`.
+    pub internal: Vec<Var>,
+    /// Uncertain parameters `d`.
+    pub uncertain: Vec<Var>,
+    /// Noise variables and distributions.
+    pub noise: Vec<(Var, Distribution)>,
+    /// `x_k⁺ = f_k(x, u, w, d, noise)`, user units.
+    pub dynamics: Vec<Poly>,
+    /// `h(x)`.
+    pub outputs: Vec<Poly>,
+    /// Bounding box of `X` (scaling box of the states).
+    pub x_box: Piece,
+    /// `U`.
+    pub u_box: Piece,
+    /// `W` (given, or derived from `h` over the decrease domain).
+    pub w_box: Piece,
+    /// Ranges of the uncertain parameters.
+    pub d_box: Piece,
+    /// Extra inequalities of `X` (`g(x) ≥ 0`).
+    pub state_ineqs: Vec<Poly>,
+    /// `X0` pieces (∩ X).
+    pub initial: Vec<Piece>,
+    /// Pieces where `B ≥ β` is required.
+    pub unsafe_pieces: Vec<Piece>,
+    /// Pieces where sos1 and sos4 are required (`X`, or the safe set `X \ Xu` for `any`).
+    pub decrease_domain: Vec<Piece>,
+    /// Quantifier of the unsafe region.
+    pub unsafe_quantifier: Quantifier,
+    /// Horizon `T_d`.
+    pub horizon: u32,
+    /// Parameter values used.
+    pub parameters: BTreeMap<String, f64>,
+}
+
+fn to_poly(e: &Expr, what: &str, params: &BTreeMap<String, f64>) -> Result<Poly, ProblemError> {
+    e.to_poly(
+        &|n| Some(Var::new(n)).filter(|_| !params.contains_key(n)),
+        &|n| params.get(n).copied(),
+    )
+    .map_err(|err| ProblemError::NotPolynomial {
+        what: what.to_string(),
+        reason: err.to_string(),
+    })
+}
+
+fn set_pieces(s: &SetSpec) -> Vec<Piece> {
+    s.boxes.iter().map(Piece::from_box).collect()
+}
+
+/// `a \ b` for boxes over the same variables: at most `2n` boxes (closed; shared faces kept).
+fn subtract(a: &Piece, b: &Piece) -> Vec<Piece> {
+    let Some(inter) = a.intersect(b) else {
+        return vec![a.clone()];
+    };
+    let mut out = Vec::new();
+    let mut rest = a.clone();
+    for k in 0..a.bounds.len() {
+        let (lo, hi) = (rest.bounds[k].1, rest.bounds[k].2);
+        let (ilo, ihi) = (inter.bounds[k].1, inter.bounds[k].2);
+        if ilo > lo {
+            let mut p = rest.clone();
+            p.bounds[k].2 = ilo;
+            out.push(p);
+        }
+        if ihi < hi {
+            let mut p = rest.clone();
+            p.bounds[k].1 = ihi;
+            out.push(p);
+        }
+        rest.bounds[k].1 = ilo;
+        rest.bounds[k].2 = ihi;
+    }
+    out
+}
+
+impl CsbcProblem {
+    /// Builds the problem of subsystem `index` for the case's safety task.
+    pub fn from_case(case: &Case, index: usize) -> Result<CsbcProblem, ProblemError> {
+        let t = &case.subsystem;
+        let params = case.parameters_for(index);
+        let dynamics = t
+            .dynamics
+            .iter()
+            .zip(&t.states)
+            .map(|(e, s)| to_poly(e, &format!("dynamics of `{s}`"), &params))
+            .collect::<Result<Vec<_>, _>>()?;
+        let outputs = t
+            .outputs
+            .iter()
+            .enumerate()
+            .map(|(k, e)| to_poly(e, &format!("output {k}"), &params))
+            .collect::<Result<Vec<_>, _>>()?;
+        let state_ineqs = t
+            .state_set
+            .ineqs
+            .iter()
+            .map(|e| to_poly(e, "state inequality", &params))
+            .collect::<Result<Vec<_>, _>>()?;
+        let region = |name: &str| {
+            case.regions
+                .iter()
+                .find(|r| r.name == name)
+                .ok_or_else(|| ProblemError::UnknownRegion(name.to_string()))
+        };
+        let x_pieces = set_pieces(&t.state_set);
+        let x_box = bounding_box(&x_pieces, &t.states)
+            .ok_or_else(|| ProblemError::Sets("the state set is empty".into()))?;
+        let init_region = region(&case.safety.initial)?;
+        let initial: Vec<Piece> = set_pieces(&init_region.set)
+            .iter()
+            .flat_map(|p| x_pieces.iter().filter_map(move |x| p.intersect(x)))
+            .collect();
+        if initial.is_empty() {
+            return Err(ProblemError::Sets(format!(
+                "initial region `{}` does not meet the state set",
+                init_region.name
+            )));
+        }
+        let mut unsafe_pieces = Vec::new();
+        let mut quantifier = Quantifier::All;
+        for name in &case.safety.unsafe_regions {
+            let r = region(name)?;
+            if r.quantifier == Quantifier::Any {
+                quantifier = Quantifier::Any;
+            }
+            for p in set_pieces(&r.set) {
+                for x in &x_pieces {
+                    if let Some(q) = p.intersect(x) {
+                        unsafe_pieces.push(q);
+                    }
+                }
+            }
+        }
+        // With an `any` unsafe region the network is stopped as soon as one subsystem is
+        // unsafe, so sos1/sos4 are needed only on the safe set X \ Xu (and neighbours'
+        // outputs range over h of it). With `all` (product) sets they are needed on all of X.
+        let decrease_domain = match quantifier {
+            Quantifier::All => x_pieces.clone(),
+            Quantifier::Any => {
+                let mut safe = x_pieces.clone();
+                for u in &unsafe_pieces {
+                    safe = safe.iter().flat_map(|s| subtract(s, u)).collect();
+                }
+                safe.retain(|p| p.bounds.iter().all(|b| b.1 <= b.2));
+                if safe.is_empty() {
+                    return Err(ProblemError::Sets(
+                        "the unsafe regions cover the whole state set".into(),
+                    ));
+                }
+                safe
+            }
+        };
+        let mut problem = CsbcProblem {
+            index,
+            states: t.states.iter().map(|s| Var::new(s)).collect(),
+            inputs: t.inputs.iter().map(|s| Var::new(s)).collect(),
+            internal: t.internal_inputs.iter().map(|s| Var::new(s)).collect(),
+            uncertain: t.uncertain.iter().map(|(s, _)| Var::new(s)).collect(),
+            noise: t
+                .noise
+                .iter()
+                .map(|(s, d)| (Var::new(s), d.clone()))
+                .collect(),
+            dynamics,
+            outputs,
+            x_box,
+            u_box: Piece::from_box(&t.input_set),
+            w_box: Piece { bounds: vec![] },
+            d_box: Piece {
+                bounds: t
+                    .uncertain
+                    .iter()
+                    .map(|(n, i)| (n.clone(), i.lo, i.hi))
+                    .collect(),
+            },
+            state_ineqs,
+            initial,
+            unsafe_pieces,
+            decrease_domain,
+            unsafe_quantifier: quantifier,
+            horizon: case.safety.horizon,
+            parameters: params,
+        };
+        problem.w_box = match &t.internal_input_set {
+            Some(b) => Piece::from_box(b),
+            None => problem.derived_internal_box()?,
+        };
+        Ok(problem)
+    }
+
+    /// `W` as the bounding box of `h` over the decrease domain (neighbours are copies of this
+    /// subsystem): internal input `k` ranges over output `k mod q`.
+    fn derived_internal_box(&self) -> Result<Piece, ProblemError> {
+        if self.internal.is_empty() {
+            return Ok(Piece { bounds: vec![] });
+        }
+        if self.outputs.is_empty() {
+            return Err(ProblemError::Sets(
+                "internal inputs need outputs (or an explicit internal_input set)".into(),
+            ));
+        }
+        let mut ranges = Vec::new();
+        for h in &self.outputs {
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for p in &self.decrease_domain {
+                let r = poly_range(h, p);
+                lo = lo.min(r.0);
+                hi = hi.max(r.1);
+            }
+            ranges.push((lo, hi));
+        }
+        Ok(Piece {
+            bounds: self
+                .internal
+                .iter()
+                .enumerate()
+                .map(|(k, w)| {
+                    let (lo, hi) = ranges[k % ranges.len()];
+                    (w.name(), lo, hi)
+                })
+                .collect(),
+        })
+    }
+}
+
+/// Bounding box of pieces over `vars`.
+fn bounding_box(pieces: &[Piece], vars: &[String]) -> Option<Piece> {
+    if pieces.is_empty() {
+        return None;
+    }
+    Some(Piece {
+        bounds: vars
+            .iter()
+            .map(|v| {
+                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+                for p in pieces {
+                    if let Some(b) = p.bounds.iter().find(|b| &b.0 == v) {
+                        lo = lo.min(b.1);
+                        hi = hi.max(b.2);
+                    }
+                }
+                (v.clone(), lo, hi)
+            })
+            .collect(),
+    })
+}
+
+/// A rigorous enclosure of the range of a polynomial over a bounded box (interval arithmetic,
+/// outward rounded); `(−∞, ∞)` when the box is unbounded or misses a variable of `p`.
+pub fn poly_range(p: &Poly, b: &Piece) -> (f64, f64) {
+    use smallgain_verify::{enclose, BoxDomain, CompiledPoly};
+    let whole = (f64::NEG_INFINITY, f64::INFINITY);
+    let Ok(dom) = BoxDomain::new(b.vars()) else {
+        return whole;
+    };
+    let Ok(c) = CompiledPoly::for_domain(p, &dom) else {
+        return whole;
+    };
+    let iv = enclose(&c, &dom);
+    (iv.inf(), iv.sup())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn piece(b: &[(&str, f64, f64)]) -> Piece {
+        Piece {
+            bounds: b.iter().map(|(n, l, h)| (n.to_string(), *l, *h)).collect(),
+        }
+    }
+
+    #[test]
+    fn room_safe_set() {
+        let x = piece(&[("T", 1.0, 50.0)]);
+        let s1 = subtract(&x, &piece(&[("T", 1.0, 17.0)]));
+        let s2: Vec<Piece> = s1
+            .iter()
+            .flat_map(|p| subtract(p, &piece(&[("T", 23.0, 50.0)])))
+            .collect();
+        assert_eq!(s2, vec![piece(&[("T", 17.0, 23.0)])]);
+    }
+
+    #[test]
+    fn subtract_2d_covers_rest() {
+        let a = piece(&[("x", 0.0, 4.0), ("y", 0.0, 4.0)]);
+        let b = piece(&[("x", 1.0, 2.0), ("y", 1.0, 2.0)]);
+        let r = subtract(&a, &b);
+        assert_eq!(r.len(), 4);
+        let area: f64 = r
+            .iter()
+            .map(|p| p.bounds.iter().map(|b| b.2 - b.1).product::<f64>())
+            .sum();
+        assert!((area - 15.0).abs() < 1e-12);
+    }
+}
