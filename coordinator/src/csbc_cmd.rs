@@ -3,7 +3,7 @@
 use crate::cli::{EXIT_INPUT, EXIT_NO_CERTIFICATE, EXIT_OK, EXIT_UNVERIFIED};
 use smallgain_poly::{Poly, Var};
 use smallgain_worker::barrier::{
-    synthesize, CsbcProblem, SynthesisOutcome, SynthesisReport, SynthesisSettings,
+    synthesize, CsbcProblem, ProblemError, SynthesisOutcome, SynthesisReport, SynthesisSettings,
 };
 use smallgain_worker::model::{case_file, Case, ControllerMethod};
 use std::path::Path;
@@ -51,6 +51,10 @@ pub fn check(path: &Path) -> anyhow::Result<ExitCode> {
     // Building every subsystem's problem checks polynomiality and the sets.
     for i in 0..case.network.count.min(1000) {
         if let Err(e) = CsbcProblem::from_case(&case, i) {
+            if let ProblemError::Infeasible(why) = &e {
+                println!("  note:        subsystem {i}: {why}");
+                break;
+            }
             eprintln!("error: subsystem {i}: {e}");
             return Ok(ExitCode::from(EXIT_INPUT));
         }
@@ -217,6 +221,20 @@ pub fn csbc(
     for i in indices {
         let problem = match CsbcProblem::from_case(&case, i) {
             Ok(p) => p,
+            Err(ProblemError::Infeasible(reason)) => {
+                let r = SynthesisReport {
+                    subsystem: i,
+                    outcome: SynthesisOutcome::NoCertificate { reason },
+                    solves: 0,
+                    synthesis_seconds: 0.0,
+                    verification_seconds: 0.0,
+                };
+                if !json {
+                    print_report(&r);
+                }
+                reports.push(r);
+                continue;
+            }
             Err(e) => {
                 eprintln!("error: {}: subsystem {i}: {e}", path.display());
                 return Ok(ExitCode::from(EXIT_INPUT));

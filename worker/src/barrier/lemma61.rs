@@ -207,6 +207,13 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
         prog.add_nonneg_on(&name, &sos4, &set, mult, margin);
     }
 
+    // Without internal inputs (outputs) ρ̄ (α) means nothing: pin it to 0.
+    if p.internal.is_empty() {
+        prog.add_eq("no internal inputs: rho = 0", rho_bar.clone());
+    }
+    if p.outputs.is_empty() {
+        prog.add_eq("no outputs: alpha = 0", alpha.clone());
+    }
     // Gain budget: ρ̄ ≤ γ·α.
     let mut gap = alpha.scaled(prm.gamma_sum);
     gap.add_scaled(&rho_bar, -1.0);

@@ -73,6 +73,9 @@ pub enum ProblemError {
     /// Something about the sets makes the problem ill-posed.
     #[error("{0}")]
     Sets(String),
+    /// No certificate can exist (an answer, not an input error: the bound is 1).
+    #[error("{0}")]
+    Infeasible(String),
 }
 
 /// The concrete problem for subsystem `index`.
@@ -206,6 +209,24 @@ impl CsbcProblem {
         let mut quantifier = Quantifier::All;
         for name in &case.safety.unsafe_regions {
             let r = region(name)?;
+            // B ≤ η < β on X0 and B ≥ β on Xu cannot both hold where they meet.
+            for a in &initial {
+                for b in set_pieces(&r.set) {
+                    if let Some(common) = a.intersect(&b) {
+                        let at: Vec<String> = common
+                            .bounds
+                            .iter()
+                            .map(|(n, lo, hi)| format!("{n} ∈ [{lo}, {hi}]"))
+                            .collect();
+                        return Err(ProblemError::Infeasible(format!(
+                            "the initial region `{}` and the unsafe region `{}` overlap at {}: no barrier can be ≤ η < β and ≥ β there",
+                            init_region.name,
+                            r.name,
+                            at.join(", ")
+                        )));
+                    }
+                }
+            }
             if r.quantifier == Quantifier::Any {
                 quantifier = Quantifier::Any;
             }

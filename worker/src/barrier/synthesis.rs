@@ -127,6 +127,9 @@ struct Candidate {
 struct Search<'a> {
     p: &'a CsbcProblem,
     st: &'a SynthesisSettings,
+    /// Margin on the SOS conditions (raised when a certificate misses verification by less
+    /// than the solver's accuracy).
+    margin: f64,
     solves: usize,
     last_failure: String,
 }
@@ -180,7 +183,7 @@ impl Search<'_> {
             rho_weight: self.p.horizon as f64 * w_term_max(self.p),
             barrier_degree: self.st.barrier_degree,
             multiplier_degree: self.st.multiplier_degree,
-            margin: self.st.margin,
+            margin: self.margin,
         }
     }
 
@@ -499,6 +502,7 @@ pub fn synthesize(
     let mut search = Search {
         p,
         st,
+        margin: st.margin,
         solves: 0,
         last_failure: String::new(),
     };
@@ -523,9 +527,7 @@ pub fn synthesize(
             controller_search(&mut search, starts)
         }
     };
-    let synthesis_seconds = t0.elapsed().as_secs_f64();
-    let solves = search.solves;
-    let Some(best) = best else {
+    let Some(mut best) = best else {
         let reason = if search.last_failure.is_empty() {
             "no feasible certificate found".to_string()
         } else {
@@ -534,12 +536,76 @@ pub fn synthesize(
         return SynthesisReport {
             subsystem: p.index,
             outcome: SynthesisOutcome::NoCertificate { reason },
-            solves,
-            synthesis_seconds,
+            solves: search.solves,
+            synthesis_seconds: t0.elapsed().as_secs_f64(),
             verification_seconds: 0.0,
         };
     };
-    let t1 = Instant::now();
+    let mut verification_seconds = 0.0;
+    // A certificate that misses verification by about the solver's accuracy is re-solved
+    // with a 10× margin (same controller and κ̄), at most twice.
+    for attempt in 0..3 {
+        if best.eta >= 1.0 - 1e-9 {
+            return SynthesisReport {
+                subsystem: p.index,
+                outcome: SynthesisOutcome::NoCertificate {
+                    reason: format!(
+                        "the best barrier has η = {:.6} ≥ β = 1 on the initial set: it does not separate the initial and unsafe sets",
+                        best.eta
+                    ),
+                },
+                solves: search.solves,
+                synthesis_seconds: t0.elapsed().as_secs_f64() - verification_seconds,
+                verification_seconds,
+            };
+        }
+        let t1 = Instant::now();
+        let (cert, failure) = certify(p, st, &best);
+        verification_seconds += t1.elapsed().as_secs_f64();
+        let Some(reason) = failure else {
+            return SynthesisReport {
+                subsystem: p.index,
+                outcome: SynthesisOutcome::Verified {
+                    certificate: Box::new(cert),
+                },
+                solves: search.solves,
+                synthesis_seconds: t0.elapsed().as_secs_f64() - verification_seconds,
+                verification_seconds,
+            };
+        };
+        let retry = attempt < 2 && st.verify && {
+            search.margin *= 10.0;
+            let form = ControllerForm::Fixed(best.controller.clone());
+            match search.evaluate(&form, best.kappa_bar) {
+                Some(c) => {
+                    best = c;
+                    true
+                }
+                None => false,
+            }
+        };
+        if !retry {
+            return SynthesisReport {
+                subsystem: p.index,
+                outcome: SynthesisOutcome::Unverified {
+                    certificate: Box::new(cert),
+                    reason,
+                },
+                solves: search.solves,
+                synthesis_seconds: t0.elapsed().as_secs_f64() - verification_seconds,
+                verification_seconds,
+            };
+        }
+    }
+    unreachable!("the loop returns on its last attempt")
+}
+
+/// The certificate of a candidate, its independent verification, and the first failure.
+fn certify(
+    p: &CsbcProblem,
+    st: &SynthesisSettings,
+    best: &Candidate,
+) -> (Certificate, Option<String>) {
     let gain = gain_of(best.max.rho, best.alpha);
     let mut cert = Certificate {
         subsystem: p.index,
@@ -557,47 +623,29 @@ pub fn synthesize(
         solver: best.evidence.clone(),
         verification: Verification::default(),
     };
-    let input_proof = prove_inputs_by_sos(p, &best.controller, &st.solver);
-    let outcome = if !st.verify {
-        SynthesisOutcome::Unverified {
-            certificate: Box::new(cert),
-            reason: "verification was switched off".into(),
-        }
-    } else {
-        cert.verification = verify::verify(p, &cert);
-        let failed = cert
-            .verification
-            .conditions
-            .iter()
-            .find(|c| !c.proved)
-            .map(|c| {
-                format!(
-                    "{} not proved (sampled minimum {:.3e}{})",
-                    c.name,
-                    c.sampled_min,
-                    c.witness
-                        .as_ref()
-                        .map(|w| format!(", violated at {w:?}"))
-                        .unwrap_or_default()
-                )
-            });
-        match (failed, input_proof) {
-            (None, Ok(())) => SynthesisOutcome::Verified {
-                certificate: Box::new(cert),
-            },
-            (Some(reason), _) | (None, Err(reason)) => SynthesisOutcome::Unverified {
-                certificate: Box::new(cert),
-                reason,
-            },
-        }
-    };
-    SynthesisReport {
-        subsystem: p.index,
-        outcome,
-        solves,
-        synthesis_seconds,
-        verification_seconds: t1.elapsed().as_secs_f64(),
+    if !st.verify {
+        return (cert, Some("verification was switched off".into()));
     }
+    let input_proof = prove_inputs_by_sos(p, &best.controller, &st.solver);
+    cert.verification = verify::verify(p, &cert);
+    let failed = cert
+        .verification
+        .conditions
+        .iter()
+        .find(|c| !c.proved)
+        .map(|c| {
+            format!(
+                "{} not proved (sampled minimum {:.3e}{})",
+                c.name,
+                c.sampled_min,
+                c.witness
+                    .as_ref()
+                    .map(|w| format!(", violated at {w:?}"))
+                    .unwrap_or_default()
+            )
+        });
+    let failure = failed.or(input_proof.err());
+    (cert, failure)
 }
 
 /// Hooke–Jeeves pattern search over the controller's coefficients (user units) from the best
