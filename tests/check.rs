@@ -1,0 +1,52 @@
+//! `smallgain check`: every example validates; bad input gets a located error and exit 2.
+
+mod common;
+
+use common::*;
+
+#[test]
+fn every_example_validates() {
+    for f in ["room.toml", "room-heterogeneous.toml", "kuramoto.toml", "infeasible.toml"] {
+        let o = smallgain(&["check", &format!("examples/{f}")]);
+        assert_eq!(o.status.code(), Some(0), "{f}: {}", stderr(&o));
+        assert!(stdout(&o).contains("ok"));
+    }
+}
+
+fn broken(replace: &str, with: &str) -> (i32, String) {
+    let dir = tempfile::tempdir().expect("tmp");
+    let text = std::fs::read_to_string(root().join("examples/room.toml")).expect("example");
+    assert!(text.contains(replace), "fixture text `{replace}` not in room.toml");
+    let path = write_case(&dir, "bad.toml", &text.replacen(replace, with, 1));
+    let o = smallgain(&["check", &path]);
+    (o.status.code().unwrap_or(-1), stderr(&o))
+}
+
+#[test]
+fn unknown_key_names_file_line_and_key() {
+    let (code, err) = broken("horizon = 10", "horizon = 10\nhorizn = 3");
+    assert_eq!(code, 2);
+    assert!(err.contains("bad.toml:"), "{err}");
+    assert!(err.contains("horizn"), "{err}");
+}
+
+#[test]
+fn inverted_interval_is_rejected() {
+    let (code, err) = broken("state = { T = [1, 50] }", "state = { T = [50, 1] }");
+    assert_eq!(code, 2);
+    assert!(err.contains("state"), "{err}");
+}
+
+#[test]
+fn undeclared_symbol_in_dynamics_is_named() {
+    let (code, err) = broken("+ iota*TE +", "+ iota*TX +");
+    assert_eq!(code, 2);
+    assert!(err.contains("TX"), "{err}");
+}
+
+#[test]
+fn missing_file_is_an_input_error() {
+    let o = smallgain(&["check", "examples/does-not-exist.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("does-not-exist.toml"));
+}

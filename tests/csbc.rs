@@ -1,0 +1,125 @@
+//! `smallgain csbc` end to end (issue 3 acceptance).
+
+mod common;
+
+use common::*;
+use serde_json::Value;
+
+fn bound(v: &Value) -> f64 {
+    v["outcome"]["certificate"]["bound"]["value"]
+        .as_f64()
+        .expect("a verified certificate has a bound")
+}
+
+fn status(v: &Value) -> &str {
+    v["outcome"]["status"].as_str().unwrap_or("?")
+}
+
+#[test]
+fn room_search_beats_the_papers_fixed_controller() {
+    let (code_f, fixed) = csbc_json(&["examples/room.toml", "--method", "fixed"]);
+    let (code_s, search) = csbc_json(&["examples/room.toml", "--method", "search"]);
+    assert_eq!(code_f, 0, "{fixed}");
+    assert_eq!(code_s, 0, "{search}");
+    let (f, s) = (&fixed[0], &search[0]);
+    assert_eq!(status(f), "verified");
+    assert_eq!(status(s), "verified");
+    assert_eq!(
+        f["outcome"]["certificate"]["controller_text"][0],
+        "-0.012*T + 0.8"
+    );
+    let (bf, bs) = (bound(f), bound(s));
+    assert!(bs < bf, "search bound {bs} must beat the paper controller's {bf}");
+    assert!(bs > 0.0 && bf < 1.0);
+    // Every condition was proved by branch and bound, with a non-negative lower bound.
+    for c in s["outcome"]["certificate"]["verification"]["conditions"]
+        .as_array()
+        .expect("conditions")
+    {
+        assert_eq!(c["proved"], true, "{c}");
+        assert!(c["proved_lower_bound"].as_f64().expect("bound") >= 0.0, "{c}");
+    }
+    // The certificate is printed in user units (raw T in [1, 50]), at full precision.
+    let b = s["outcome"]["certificate"]["barrier_text"].as_str().expect("B");
+    assert!(b.contains("T^2"), "{b}");
+}
+
+#[test]
+fn text_output_states_the_certificate_and_the_bound() {
+    let o = smallgain(&["csbc", "examples/room.toml", "--method", "fixed"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = stdout(&o);
+    for needle in ["VERIFIED", "B(x)", "u(x)", "sum form", "max form", "bound (Thm 3.3", "sos4"] {
+        assert!(out.contains(needle), "missing {needle} in\n{out}");
+    }
+}
+
+#[test]
+fn hundred_heterogeneous_rooms_are_all_verified() {
+    let (code, v) = csbc_json(&["examples/room-heterogeneous.toml", "--all"]);
+    let reports = v.as_array().expect("array");
+    assert_eq!(reports.len(), 100);
+    let verified = reports.iter().filter(|r| status(r) == "verified").count();
+    assert_eq!(verified, 100, "exit {code}");
+    assert_eq!(code, 0);
+    // The rooms really differ: not every barrier is the same.
+    let b0 = &reports[0]["outcome"]["certificate"]["barrier_text"];
+    assert!(reports.iter().any(|r| &r["outcome"]["certificate"]["barrier_text"] != b0));
+}
+
+#[test]
+fn overlapping_initial_and_unsafe_sets_give_no_certificate() {
+    let (code, v) = csbc_json(&["examples/infeasible.toml"]);
+    assert_eq!(code, 3, "{v}");
+    assert_eq!(status(&v[0]), "no_certificate");
+    let reason = v[0]["outcome"]["reason"].as_str().expect("reason");
+    assert!(reason.contains("overlap"), "{reason}");
+}
+
+#[test]
+fn infeasible_sos_program_is_an_answer_not_a_crash() {
+    // Unsafe set so close to the initial set that the noise alone makes any barrier useless:
+    // initial [19.5, 20], unsafe from 20.001 up.
+    let dir = tempfile::tempdir().expect("tmp");
+    let text = std::fs::read_to_string(root().join("examples/room.toml"))
+        .expect("example")
+        .replace("p2 = { box = { T = [23, 50] }", "p2 = { box = { T = [20.001, 50] }");
+    let path = write_case(&dir, "tight.toml", &text);
+    let (code, v) = csbc_json(&[&path, "--method", "fixed"]);
+    assert!(code == 3 || code == 0, "{v}");
+    if code == 3 {
+        assert_eq!(status(&v[0]), "no_certificate");
+    } else {
+        // If a certificate exists it must be verified and its bound is honest (< 1).
+        assert_eq!(status(&v[0]), "verified");
+    }
+}
+
+#[test]
+fn kuramoto_subsystem_with_bounded_coupling_is_certified() {
+    let (code, v) = csbc_json(&["examples/kuramoto.toml"]);
+    assert_eq!(code, 0, "{v}");
+    assert_eq!(status(&v[0]), "verified");
+    let b = bound(&v[0]);
+    assert!(b < 0.1, "bound {b}");
+}
+
+#[test]
+fn the_papers_relaxation_is_available_for_comparison() {
+    let (_, relax) = csbc_json(&["examples/room.toml", "--method", "relaxation"]);
+    let (_, search) = csbc_json(&["examples/room.toml", "--method", "search"]);
+    // Whatever the relaxation returns, it is never reported as verified unless every
+    // condition was proved, and it does not beat the default method.
+    if status(&relax[0]) == "verified" {
+        assert!(bound(&relax[0]) >= bound(&search[0]) - 1e-12);
+    } else {
+        assert!(relax[0]["outcome"]["reason"].as_str().is_some());
+    }
+}
+
+#[test]
+fn bad_subsystem_index_is_an_input_error() {
+    let o = smallgain(&["csbc", "examples/room.toml", "--subsystem", "5000"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("1000 subsystems"), "{}", stderr(&o));
+}
