@@ -6,7 +6,12 @@ use common::*;
 
 #[test]
 fn every_example_validates() {
-    for f in ["room.toml", "room-heterogeneous.toml", "kuramoto.toml", "infeasible.toml"] {
+    for f in [
+        "room.toml",
+        "room-heterogeneous.toml",
+        "kuramoto.toml",
+        "infeasible.toml",
+    ] {
         let o = smallgain(&["check", &format!("examples/{f}")]);
         assert_eq!(o.status.code(), Some(0), "{f}: {}", stderr(&o));
         assert!(stdout(&o).contains("ok"));
@@ -16,7 +21,10 @@ fn every_example_validates() {
 fn broken(replace: &str, with: &str) -> (i32, String) {
     let dir = tempfile::tempdir().expect("tmp");
     let text = std::fs::read_to_string(root().join("examples/room.toml")).expect("example");
-    assert!(text.contains(replace), "fixture text `{replace}` not in room.toml");
+    assert!(
+        text.contains(replace),
+        "fixture text `{replace}` not in room.toml"
+    );
     let path = write_case(&dir, "bad.toml", &text.replacen(replace, with, 1));
     let o = smallgain(&["check", &path]);
     (o.status.code().unwrap_or(-1), stderr(&o))

@@ -29,7 +29,10 @@ fn room_search_beats_the_papers_fixed_controller() {
         "-0.012*T + 0.8"
     );
     let (bf, bs) = (bound(f), bound(s));
-    assert!(bs < bf, "search bound {bs} must beat the paper controller's {bf}");
+    assert!(
+        bs < bf,
+        "search bound {bs} must beat the paper controller's {bf}"
+    );
     assert!(bs > 0.0 && bf < 1.0);
     // Every condition was proved by branch and bound, with a non-negative lower bound.
     for c in s["outcome"]["certificate"]["verification"]["conditions"]
@@ -37,10 +40,15 @@ fn room_search_beats_the_papers_fixed_controller() {
         .expect("conditions")
     {
         assert_eq!(c["proved"], true, "{c}");
-        assert!(c["proved_lower_bound"].as_f64().expect("bound") >= 0.0, "{c}");
+        assert!(
+            c["proved_lower_bound"].as_f64().expect("bound") >= 0.0,
+            "{c}"
+        );
     }
     // The certificate is printed in user units (raw T in [1, 50]), at full precision.
-    let b = s["outcome"]["certificate"]["barrier_text"].as_str().expect("B");
+    let b = s["outcome"]["certificate"]["barrier_text"]
+        .as_str()
+        .expect("B");
     assert!(b.contains("T^2"), "{b}");
 }
 
@@ -49,7 +57,15 @@ fn text_output_states_the_certificate_and_the_bound() {
     let o = smallgain(&["csbc", "examples/room.toml", "--method", "fixed"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let out = stdout(&o);
-    for needle in ["VERIFIED", "B(x)", "u(x)", "sum form", "max form", "bound (Thm 3.3", "sos4"] {
+    for needle in [
+        "VERIFIED",
+        "B(x)",
+        "u(x)",
+        "sum form",
+        "max form",
+        "bound (Thm 3.3",
+        "sos4",
+    ] {
         assert!(out.contains(needle), "missing {needle} in\n{out}");
     }
 }
@@ -64,7 +80,9 @@ fn hundred_heterogeneous_rooms_are_all_verified() {
     assert_eq!(code, 0);
     // The rooms really differ: not every barrier is the same.
     let b0 = &reports[0]["outcome"]["certificate"]["barrier_text"];
-    assert!(reports.iter().any(|r| &r["outcome"]["certificate"]["barrier_text"] != b0));
+    assert!(reports
+        .iter()
+        .any(|r| &r["outcome"]["certificate"]["barrier_text"] != b0));
 }
 
 #[test]
@@ -83,7 +101,10 @@ fn infeasible_sos_program_is_an_answer_not_a_crash() {
     let dir = tempfile::tempdir().expect("tmp");
     let text = std::fs::read_to_string(root().join("examples/room.toml"))
         .expect("example")
-        .replace("p2 = { box = { T = [23, 50] }", "p2 = { box = { T = [20.001, 50] }");
+        .replace(
+            "p2 = { box = { T = [23, 50] }",
+            "p2 = { box = { T = [20.001, 50] }",
+        );
     let path = write_case(&dir, "tight.toml", &text);
     let (code, v) = csbc_json(&[&path, "--method", "fixed"]);
     assert!(code == 3 || code == 0, "{v}");

@@ -31,13 +31,13 @@ pub struct Cli {
 pub enum Command {
     /// Validate a case file and print what it describes (nothing is solved).
     Check {
-        /// The case file (TOML, see docs/case-format.md).
-        case: PathBuf,
+        /// The case file (TOML, see docs/case-format.md); default: the embedded room example.
+        case: Option<PathBuf>,
     },
     /// Synthesise and verify a control sub-barrier certificate for one subsystem (or all).
     Csbc {
-        /// The case file.
-        case: PathBuf,
+        /// The case file; default: the embedded room example (examples/room.toml).
+        case: Option<PathBuf>,
         /// Subsystem index (0-based).
         #[arg(long, default_value_t = 0)]
         subsystem: usize,
@@ -56,13 +56,13 @@ pub enum Command {
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Check { case } => crate::csbc_cmd::check(&case),
+        Command::Check { case } => crate::csbc_cmd::check(case.as_deref()),
         Command::Csbc {
             case,
             subsystem,
             all,
             method,
             json,
-        } => crate::csbc_cmd::csbc(&case, subsystem, all, method.as_deref(), json),
+        } => crate::csbc_cmd::csbc(case.as_deref(), subsystem, all, method.as_deref(), json),
     }
 }

@@ -9,20 +9,35 @@ use smallgain_worker::model::{case_file, Case, ControllerMethod};
 use std::path::Path;
 use std::process::ExitCode;
 
-fn load(path: &Path) -> Result<Case, ExitCode> {
-    case_file::load(path).map_err(|e| {
+/// The embedded default case: the paper's room network.
+pub const EMBEDDED_ROOM: &str = include_str!("../../examples/room.toml");
+/// Its display name.
+pub const EMBEDDED_NAME: &str = "<embedded examples/room.toml>";
+
+/// Loads the case at `path`, or the embedded room example.
+pub fn load(path: Option<&Path>) -> Result<Case, ExitCode> {
+    let r = match path {
+        Some(p) => case_file::load(p),
+        None => case_file::parse(EMBEDDED_ROOM, EMBEDDED_NAME),
+    };
+    r.map_err(|e| {
         eprintln!("error: {e}");
         ExitCode::from(EXIT_INPUT)
     })
 }
 
+fn shown(path: Option<&Path>) -> String {
+    path.map(|p| p.display().to_string())
+        .unwrap_or_else(|| EMBEDDED_NAME.to_string())
+}
+
 /// `smallgain check`.
-pub fn check(path: &Path) -> anyhow::Result<ExitCode> {
+pub fn check(path: Option<&Path>) -> anyhow::Result<ExitCode> {
     let case = match load(path) {
         Ok(c) => c,
         Err(code) => return Ok(code),
     };
-    println!("{}: ok", path.display());
+    println!("{}: ok", shown(path));
     println!("  name:        {}", case.name);
     println!(
         "  subsystems:  {} ({:?})",
@@ -187,7 +202,7 @@ fn print_report(r: &SynthesisReport) {
 
 /// `smallgain csbc`.
 pub fn csbc(
-    path: &Path,
+    path: Option<&Path>,
     subsystem: usize,
     all: bool,
     method: Option<&str>,
@@ -236,14 +251,14 @@ pub fn csbc(
                 continue;
             }
             Err(e) => {
-                eprintln!("error: {}: subsystem {i}: {e}", path.display());
+                eprintln!("error: {}: subsystem {i}: {e}", shown(path));
                 return Ok(ExitCode::from(EXIT_INPUT));
             }
         };
         let start = match case_controller(&case, i) {
             Ok(k) => k,
             Err(e) => {
-                eprintln!("error: {}: {e}", path.display());
+                eprintln!("error: {}: {e}", shown(path));
                 return Ok(ExitCode::from(EXIT_INPUT));
             }
         };

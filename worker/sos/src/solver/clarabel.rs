@@ -7,8 +7,41 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus as CS, SupportedConeT,
 };
 
+extern "C" {
+    // OpenBLAS (linked through openblas-src) would otherwise start a thread pool that spins
+    // against Clarabel on our two cores.
+    fn openblas_set_num_threads(n: std::os::raw::c_int);
+}
+
+fn set_blas_threads(n: u32) {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // SAFETY: a plain setter of OpenBLAS's global thread count, called once.
+        unsafe { openblas_set_num_threads(n.max(1) as std::os::raw::c_int) }
+    });
+}
+
+/// The KKT solver: `"auto"` picks faer's supernodal LDL for Gram blocks of side ≥ 12 (measured
+/// 2–6× faster there) and QDLDL below (less overhead on small problems).
+fn direct_method(cp: &ConicProblem, requested: &str) -> String {
+    if requested != "auto" {
+        return requested.to_string();
+    }
+    let largest = cp
+        .cones
+        .iter()
+        .map(|c| match c {
+            Cone::PsdTriangle(k) => *k,
+            _ => 0,
+        })
+        .max()
+        .unwrap_or(0);
+    if largest >= 12 { "faer" } else { "qdldl" }.to_string()
+}
+
 /// Solves a conic problem with Clarabel.
 pub fn solve(cp: &ConicProblem, opts: &SolverOptions) -> Result<RawSolution, SosError> {
+    set_blas_threads(opts.threads);
     let n = cp.n;
     let m = cp.m();
     let p = CscMatrix::<f64>::zeros((n, n));
@@ -28,7 +61,7 @@ pub fn solve(cp: &ConicProblem, opts: &SolverOptions) -> Result<RawSolution, Sos
         .max_iter(opts.max_iter)
         .time_limit(opts.time_limit.unwrap_or(f64::INFINITY))
         .max_threads(opts.threads)
-        .direct_solve_method(opts.direct_solve_method.clone())
+        .direct_solve_method(direct_method(cp, &opts.direct_solve_method))
         .tol_gap_abs(opts.tolerance)
         .tol_gap_rel(opts.tolerance)
         .tol_feas(opts.tolerance)

@@ -96,7 +96,7 @@ pub struct SolverOptions {
     pub verbose: bool,
     /// Threads the solver may use (1 in core-pinned workers).
     pub threads: u32,
-    /// Linear solver for the KKT system: `"qdldl"`, `"faer"` or `"auto"`.
+    /// Linear solver for the KKT system: `"qdldl"`, `"faer"` or `"auto"` (by Gram size).
     pub direct_solve_method: String,
     /// Absolute/relative gap and feasibility tolerance.
     pub tolerance: f64,
@@ -109,7 +109,7 @@ impl Default for SolverOptions {
             time_limit: None,
             verbose: false,
             threads: 1,
-            direct_solve_method: "qdldl".to_string(),
+            direct_solve_method: "auto".to_string(),
             tolerance: 1e-8,
         }
     }
