@@ -54,7 +54,7 @@ fn benches(c: &mut Criterion) {
     });
     let kur = problem("kuramoto-deg8.toml");
     let th = Poly::var(Var::new("theta"));
-    let k_kur = &th.scale(-2.0) + &Poly::constant(3.14);
+    let k_kur = &th.scale(-2.0) + &Poly::constant(3.1);
     g.bench_function("kuramoto_deg8_sdp", |b| {
         b.iter(|| one_sdp(&kur, &k_kur, 8, &opts))
     });
