@@ -265,6 +265,20 @@ pub fn csbc(
         let r = synthesize(&problem, &settings, start);
         if !json {
             print_report(&r);
+        } else if all {
+            // Progress for long --all runs goes to stderr, so stdout stays pure JSON.
+            let what = match &r.outcome {
+                SynthesisOutcome::Verified { .. } => "verified",
+                SynthesisOutcome::Unverified { .. } => "UNVERIFIED",
+                SynthesisOutcome::NoCertificate { .. } => "no certificate",
+            };
+            eprintln!(
+                "[{}/{}] subsystem {i}: {what}, bound {:.6}, {:.0} ms",
+                reports.len() + 1,
+                case.network.count,
+                r.outcome.bound(),
+                (r.synthesis_seconds + r.verification_seconds) * 1e3
+            );
         }
         reports.push(r);
     }
