@@ -103,8 +103,11 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
     let (b, _) = prog.new_sos(&basis);
     let eta = prog.new_nonneg();
     let c_bar = prog.new_nonneg();
-    let alpha = prog.new_nonneg();
-    let rho_bar = prog.new_nonneg();
+    // α and ρ̄ multiply ‖h‖² and ‖w‖² in user units (≈ 10³ for temperatures): their decision
+    // variables are scaled by those magnitudes so a solver error of 1e-9 in them does not
+    // become 1e-6 in the conditions.
+    let alpha_var = prog.new_nonneg();
+    let rho_var = prog.new_nonneg();
     let margin = prm.margin;
     let extra: Vec<Poly> = p.state_ineqs.iter().map(|g| s.to_unit(g)).collect();
     let with_extra = |set: BasicSet| set.and(&BasicSet::new(extra.clone()));
@@ -114,6 +117,7 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
         .outputs
         .iter()
         .fold(Poly::zero(), |acc, h| &acc + &s.to_unit(&h.pow(2)));
+    let alpha = alpha_var.scaled(1.0 / magnitude(&hh));
     let sos1 = &b - &aff(&alpha).mul_poly(&hh);
     for (k, piece) in p.decrease_domain.iter().enumerate() {
         let name = indexed("sos1", k, p.decrease_domain.len());
@@ -182,6 +186,7 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
             &acc + &s.to_unit(&Poly::var(w).pow(2))
         })
         .scale(1.0 / pdim);
+    let rho_bar = rho_var.scaled(1.0 / magnitude(&ww));
     let mut sos4 =
         &(&(&b.scale(prm.kappa_bar) + &aff(&rho_bar).mul_poly(&ww)) + &aff(&c_bar)) - &ebf;
     let mut dom = BasicSet::new(Vec::new());
@@ -232,6 +237,11 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
         lambda,
         scaling: s,
     }
+}
+
+/// `Σ |coefficients|`: a bound of `|p|` on the unit box (at least 1).
+fn magnitude(p: &Poly) -> f64 {
+    p.terms().map(|(_, c)| c.abs()).sum::<f64>().max(1.0)
 }
 
 fn indexed(name: &str, k: usize, n: usize) -> String {

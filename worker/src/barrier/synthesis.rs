@@ -6,7 +6,7 @@ use super::certificate::{Certificate, SolverEvidence, Verification};
 use super::kushner::{kushner_bound, KushnerBound};
 use super::lemma61::{self, piece_set, ControllerForm, Lemma61Params};
 use super::problem::{poly_range, CsbcProblem};
-use super::sum_to_max::{best_conversion, MaxForm, SumForm};
+use super::sum_to_max::{best_conversion, sum_to_max, Conversion, MaxForm, SumForm};
 use super::verify;
 use crate::model::ControllerMethod;
 use serde::{Deserialize, Serialize};
@@ -220,7 +220,18 @@ impl Search<'_> {
         };
         let budget = self.st.gain_budget;
         let p = self.p;
-        let max = best_conversion(sum, &|m| composition_score(p, eta, alpha, m, budget))?;
+        // The max form only matters for composition: choose it within the gain budget if
+        // possible, else the best ignoring the budget (the composition will then report the
+        // cycle condition failing), else the nominal π = ½, δ̄ = 1.
+        let max = best_conversion(sum, &|m| composition_score(p, eta, alpha, m, budget))
+            .or_else(|| {
+                best_conversion(sum, &|m| composition_score(p, eta, alpha, m, f64::INFINITY))
+            })
+            .or_else(|| sum_to_max(sum, Conversion::Direct, 0.5, 0.0, 1.0));
+        let Some(max) = max else {
+            self.last_failure = format!("no max form for κ̄ = {kappa_bar}");
+            return None;
+        };
         let bound = subsystem_bound(p, eta, &sum);
         let score = bound.value;
 
@@ -585,6 +596,14 @@ pub fn synthesize(
             }
         };
         if !retry {
+            let reason = if attempt < 2 && st.verify {
+                format!(
+                    "{reason}; re-solving with margin {:.0e} failed: {}",
+                    search.margin, search.last_failure
+                )
+            } else {
+                reason
+            };
             return SynthesisReport {
                 subsystem: p.index,
                 outcome: SynthesisOutcome::Unverified {
