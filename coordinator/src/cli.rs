@@ -29,6 +29,18 @@ pub struct Cli {
 /// Subcommands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Certify the whole network: classes of identical subsystems, per-class synthesis and
+    /// verification, the network bound; writes DIR/report.json (in-process for now).
+    Run {
+        /// The case file; default: the embedded room network (examples/room.toml).
+        case: Option<PathBuf>,
+        /// Output directory for report.json.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Override the controller method: search | fixed | relaxation.
+        #[arg(long)]
+        method: Option<String>,
+    },
     /// Validate a case file and print what it describes (nothing is solved).
     Check {
         /// The case file (TOML, see docs/case-format.md); default: the embedded room example.
@@ -56,6 +68,9 @@ pub enum Command {
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
+        Command::Run { case, out, method } => {
+            crate::run_cmd::run(case.as_deref(), &out, method.as_deref())
+        }
         Command::Check { case } => crate::csbc_cmd::check(case.as_deref()),
         Command::Csbc {
             case,

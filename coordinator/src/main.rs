@@ -2,6 +2,7 @@
 
 mod cli;
 mod csbc_cmd;
+mod run_cmd;
 
 use clap::Parser;
 use std::process::ExitCode;

@@ -1,0 +1,180 @@
+//! `smallgain run`: classes → per-class synthesis and verification → network bound → report.
+
+use crate::cli::{EXIT_INPUT, EXIT_NO_CERTIFICATE, EXIT_OK, EXIT_UNVERIFIED};
+use crate::csbc_cmd::{case_controller, load, settings_for};
+use serde::Serialize;
+use smallgain_worker::barrier::{
+    synthesize, CsbcProblem, ProblemError, SynthesisOutcome, SynthesisReport,
+};
+use smallgain_worker::compose::{classes, network_bound, Class, NetworkBound};
+use smallgain_worker::model::Network;
+use std::path::Path;
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// One class in the report.
+#[derive(Serialize)]
+struct ClassEntry<'a> {
+    key: &'a str,
+    representative: usize,
+    members: usize,
+    report: &'a SynthesisReport,
+}
+
+/// `DIR/report.json` (schema: docs/report-schema.md).
+#[derive(Serialize)]
+struct Report<'a> {
+    schema: &'static str,
+    case: &'a str,
+    network: &'a Network,
+    horizon: u32,
+    lower_bound: f64,
+    bound: &'a NetworkBound,
+    classes: Vec<ClassEntry<'a>>,
+    seconds: f64,
+}
+
+/// `smallgain run`.
+pub fn run(path: Option<&Path>, out: &Path, method: Option<&str>) -> anyhow::Result<ExitCode> {
+    let t0 = Instant::now();
+    let case = match load(path) {
+        Ok(c) => c,
+        Err(code) => return Ok(code),
+    };
+    let settings = match settings_for(&case, method) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(ExitCode::from(EXIT_INPUT));
+        }
+    };
+    let classes: Vec<Class> = match classes(&case) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: network: {e}");
+            return Ok(ExitCode::from(EXIT_INPUT));
+        }
+    };
+    eprintln!(
+        "{}: {} subsystems in {} class(es) of identical subsystems",
+        case.name,
+        case.network.count,
+        classes.len()
+    );
+    let mut reports = Vec::with_capacity(classes.len());
+    for (k, class) in classes.iter().enumerate() {
+        let i = class.representative;
+        let report = match CsbcProblem::from_case(&case, i) {
+            Ok(problem) => {
+                let start = match case_controller(&case, i) {
+                    Ok(s) => s,
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        return Ok(ExitCode::from(EXIT_INPUT));
+                    }
+                };
+                synthesize(&problem, &settings, start)
+            }
+            Err(ProblemError::Infeasible(reason)) => SynthesisReport {
+                subsystem: i,
+                outcome: SynthesisOutcome::NoCertificate { reason },
+                solves: 0,
+                synthesis_seconds: 0.0,
+                verification_seconds: 0.0,
+            },
+            Err(e) => {
+                eprintln!("error: subsystem {i}: {e}");
+                return Ok(ExitCode::from(EXIT_INPUT));
+            }
+        };
+        let what = match &report.outcome {
+            SynthesisOutcome::Verified { .. } => "verified".to_string(),
+            SynthesisOutcome::Unverified { reason, .. } => format!("UNVERIFIED ({reason})"),
+            SynthesisOutcome::NoCertificate { reason } => format!("no certificate ({reason})"),
+        };
+        eprintln!(
+            "[{}/{}] class {} ({} member(s), e.g. subsystem {i}): {what}, subsystem bound {:.3e}, {:.0} ms",
+            k + 1,
+            classes.len(),
+            class.key,
+            class.members.len(),
+            report.outcome.bound(),
+            (report.synthesis_seconds + report.verification_seconds) * 1e3
+        );
+        reports.push(report);
+    }
+    let bound = network_bound(&case, &classes, &reports);
+    let shown = path
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|| crate::csbc_cmd::EMBEDDED_NAME.to_string());
+    let report = Report {
+        schema: "smallgain-report/0",
+        case: &shown,
+        network: &case.network,
+        horizon: case.safety.horizon,
+        lower_bound: bound.lower_bound,
+        bound: &bound,
+        classes: classes
+            .iter()
+            .zip(&reports)
+            .map(|(c, r)| ClassEntry {
+                key: &c.key,
+                representative: c.representative,
+                members: c.members.len(),
+                report: r,
+            })
+            .collect(),
+        seconds: t0.elapsed().as_secs_f64(),
+    };
+    std::fs::create_dir_all(out)
+        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
+    let file = out.join("report.json");
+    std::fs::write(&file, serde_json::to_string_pretty(&report)?)
+        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", file.display()))?;
+
+    println!("{}", case.name);
+    println!(
+        "  network:      {} subsystems ({:?}), {} class(es)",
+        case.network.count,
+        case.network.topology,
+        classes.len()
+    );
+    println!(
+        "  safety:       from {} avoid {:?} for {} steps",
+        case.safety.initial, case.safety.unsafe_regions, case.safety.horizon
+    );
+    println!(
+        "  PROVED:       P(satisfy) >= {:.6}   ({})",
+        bound.lower_bound, bound.method
+    );
+    match &bound.paper_theorem_4_2 {
+        Ok(p) => println!(
+            "  paper Thm 4.2 (NOT proved): P(satisfy) >= {:.6} with eta {:.3e}, beta {:.3}, c {:.3e}, kappa {:.6}; max cycle gain {}",
+            1.0 - p.bound.value,
+            p.eta,
+            p.beta,
+            p.c,
+            p.kappa,
+            p.max_cycle_mean
+                .map(|m| format!("{m:.6}"))
+                .unwrap_or_else(|| "none (no cycles)".into())
+        ),
+        Err(why) => println!("  paper Thm 4.2: not formed: {why}"),
+    }
+    println!("  report:       {}", file.display());
+    println!("  time:         {:.2} s", report.seconds);
+    let code = if reports
+        .iter()
+        .any(|r| matches!(r.outcome, SynthesisOutcome::Unverified { .. }))
+    {
+        EXIT_UNVERIFIED
+    } else if reports
+        .iter()
+        .any(|r| matches!(r.outcome, SynthesisOutcome::NoCertificate { .. }))
+    {
+        EXIT_NO_CERTIFICATE
+    } else {
+        EXIT_OK
+    };
+    Ok(ExitCode::from(code))
+}

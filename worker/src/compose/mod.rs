@@ -1,0 +1,16 @@
+//! From per-subsystem certificates to a statement about the whole network.
+//!
+//! - [`classes`]: identical subsystems (same parameters, same number of in-neighbours) form a
+//!   class solved once, keyed by a content hash.
+//! - [`network_bound`]: the probability bound for the network. The *proved* bound is a union
+//!   bound over subsystems (`any` unsafe sets) or the best single subsystem (`all`), each
+//!   subsystem certified with its neighbours confined to their safe (state) sets. The paper's
+//!   Theorem 4.2 composition is computed too and reported as **not proved**: its proof bounds
+//!   `E[max_i B_i(x_i⁺)]` by `max_i E[B_i(x_i⁺)]`, which is false for independent noise
+//!   (`max` is convex), see README.
+
+pub mod classes;
+pub mod network_bound;
+
+pub use classes::{classes, Class};
+pub use network_bound::{network_bound, NetworkBound, PaperComposition};
