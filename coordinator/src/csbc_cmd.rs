@@ -298,18 +298,19 @@ pub fn csbc(
             reports.len()
         );
     }
-    let code = if reports
-        .iter()
-        .any(|r| matches!(r.outcome, SynthesisOutcome::Unverified { .. }))
-    {
+    Ok(exit_code(&reports))
+}
+
+/// The documented exit code for a set of synthesis reports: 4 if any certificate failed
+/// verification, else 3 if any subsystem has no certificate, else 0.
+pub fn exit_code(reports: &[SynthesisReport]) -> ExitCode {
+    let any = |f: fn(&SynthesisOutcome) -> bool| reports.iter().any(|r| f(&r.outcome));
+    let code = if any(|o| matches!(o, SynthesisOutcome::Unverified { .. })) {
         EXIT_UNVERIFIED
-    } else if reports
-        .iter()
-        .any(|r| matches!(r.outcome, SynthesisOutcome::NoCertificate { .. }))
-    {
+    } else if any(|o| matches!(o, SynthesisOutcome::NoCertificate { .. })) {
         EXIT_NO_CERTIFICATE
     } else {
         EXIT_OK
     };
-    Ok(ExitCode::from(code))
+    ExitCode::from(code)
 }

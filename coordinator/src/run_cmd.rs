@@ -1,6 +1,6 @@
 //! `smallgain run`: classes → per-class synthesis and verification → network bound → report.
 
-use crate::cli::{EXIT_INPUT, EXIT_NO_CERTIFICATE, EXIT_OK, EXIT_UNVERIFIED};
+use crate::cli::EXIT_INPUT;
 use crate::csbc_cmd::{case_controller, load, settings_for};
 use serde::Serialize;
 use smallgain_worker::barrier::{
@@ -163,18 +163,5 @@ pub fn run(path: Option<&Path>, out: &Path, method: Option<&str>) -> anyhow::Res
     }
     println!("  report:       {}", file.display());
     println!("  time:         {:.2} s", report.seconds);
-    let code = if reports
-        .iter()
-        .any(|r| matches!(r.outcome, SynthesisOutcome::Unverified { .. }))
-    {
-        EXIT_UNVERIFIED
-    } else if reports
-        .iter()
-        .any(|r| matches!(r.outcome, SynthesisOutcome::NoCertificate { .. }))
-    {
-        EXIT_NO_CERTIFICATE
-    } else {
-        EXIT_OK
-    };
-    Ok(ExitCode::from(code))
+    Ok(crate::csbc_cmd::exit_code(&reports))
 }

@@ -244,7 +244,9 @@ fn magnitude(p: &Poly) -> f64 {
     p.terms().map(|(_, c)| c.abs()).sum::<f64>().max(1.0)
 }
 
-fn indexed(name: &str, k: usize, n: usize) -> String {
+/// `name` for a single piece, `name[k]` when a condition has several pieces (the same names in
+/// the program and in verification).
+pub fn indexed(name: &str, k: usize, n: usize) -> String {
     if n == 1 {
         name.to_string()
     } else {

@@ -4,6 +4,7 @@
 //! `E[B(f(x, u(x), w))]` is computed exactly from the noise moments.
 
 use super::certificate::{Certificate, ConditionCheck, Verification};
+use super::lemma61::indexed;
 use super::problem::{CsbcProblem, Piece};
 use smallgain_poly::{expectation, Poly, Var};
 use smallgain_verify::{prove_at_least, sample_min, BnbOptions, BoxDomain, Verdict};
@@ -22,14 +23,6 @@ pub struct Condition {
 
 fn product(pieces: &[&Piece]) -> Vec<(Var, f64, f64)> {
     pieces.iter().flat_map(|p| p.vars()).collect()
-}
-
-fn indexed(name: &str, k: usize, n: usize) -> String {
-    if n == 1 {
-        name.to_string()
-    } else {
-        format!("{name}[{k}]")
-    }
 }
 
 /// The conditions a certificate must satisfy (sos1–sos4 and the input set).
