@@ -89,3 +89,55 @@ fn kuramoto_network_has_a_nontrivial_proved_bound() {
     // 100 oscillators, each certified with d ∈ [−99, 99]: the union bound stays useful.
     assert!(lower > 0.9, "lower bound {lower}");
 }
+
+#[test]
+fn verify_rechecks_a_report_and_catches_tampering() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = dir.path().to_string_lossy().into_owned();
+    let o = smallgain(&[
+        "run",
+        "examples/kuramoto.toml",
+        "--out",
+        &out,
+        "--method",
+        "fixed",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let file = dir.path().join("report.json");
+    let f = file.to_string_lossy().into_owned();
+    let ok = smallgain(&["verify", &f]);
+    assert_eq!(ok.status.code(), Some(0), "{}", stdout(&ok));
+    assert!(stdout(&ok).contains("all checks hold"));
+
+    // A certificate whose η was edited no longer satisfies sos2.
+    let mut r = report(&dir);
+    let eta = r["classes"][0]["report"]["outcome"]["certificate"]["eta"]
+        .as_f64()
+        .expect("eta");
+    r["classes"][0]["report"]["outcome"]["certificate"]["eta"] = (eta / 10.0).into();
+    let t1 = dir.path().join("tampered-eta.json");
+    std::fs::write(&t1, r.to_string()).expect("write");
+    let bad = smallgain(&["verify", &t1.to_string_lossy()]);
+    assert_eq!(bad.status.code(), Some(4), "{}", stdout(&bad));
+    assert!(
+        stdout(&bad).contains("FAILED class 0: sos2"),
+        "{}",
+        stdout(&bad)
+    );
+
+    // A lower bound better than the certificates support is caught.
+    let mut r = report(&dir);
+    r["lower_bound"] = 0.9999.into();
+    let t2 = dir.path().join("tampered-bound.json");
+    std::fs::write(&t2, r.to_string()).expect("write");
+    let bad = smallgain(&["verify", &t2.to_string_lossy()]);
+    assert_eq!(bad.status.code(), Some(4), "{}", stdout(&bad));
+
+    // Not a report: an input error.
+    let t3 = dir.path().join("garbage.json");
+    std::fs::write(&t3, "{\"schema\": 7}").expect("write");
+    assert_eq!(
+        smallgain(&["verify", &t3.to_string_lossy()]).status.code(),
+        Some(2)
+    );
+}

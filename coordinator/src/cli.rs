@@ -41,6 +41,12 @@ pub enum Command {
         #[arg(long)]
         method: Option<String>,
     },
+    /// Re-check a report written by `run`: classes, every certificate (re-parsed and re-proved),
+    /// every bound, the network arithmetic. Trusts no stored verdict; exit 0 only if all holds.
+    Verify {
+        /// The report (DIR/report.json).
+        report: PathBuf,
+    },
     /// Validate a case file and print what it describes (nothing is solved).
     Check {
         /// The case file (TOML, see docs/case-format.md); default: the embedded room example.
@@ -68,6 +74,7 @@ pub enum Command {
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
+        Command::Verify { report } => crate::verify_cmd::verify_report(&report),
         Command::Run { case, out, method } => {
             crate::run_cmd::run(case.as_deref(), &out, method.as_deref())
         }

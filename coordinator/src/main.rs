@@ -3,6 +3,7 @@
 mod cli;
 mod csbc_cmd;
 mod run_cmd;
+mod verify_cmd;
 
 use clap::Parser;
 use std::process::ExitCode;
