@@ -36,7 +36,9 @@ fn benches(c: &mut Criterion) {
         ),
     ] {
         let graph = GainGraph::from_network(&net, &gains(net.count)).expect("graph");
-        g.bench_function(name, |b| b.iter(|| small_gain(&graph).expect("condition holds")));
+        g.bench_function(name, |b| {
+            b.iter(|| small_gain(&graph).expect("condition holds"))
+        });
     }
     g.finish();
 }

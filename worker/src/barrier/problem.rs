@@ -40,6 +40,21 @@ impl Piece {
         }
     }
 
+    /// The bounds in the order of `names` (one per name): code zips boxes with variable lists.
+    fn ordered_by(&self, names: &[String]) -> Result<Piece, ProblemError> {
+        let bounds = names
+            .iter()
+            .map(|n| {
+                self.bounds
+                    .iter()
+                    .find(|b| &b.0 == n)
+                    .cloned()
+                    .ok_or_else(|| ProblemError::Sets(format!("the set of `{n}` is not given")))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Piece { bounds })
+    }
+
     /// Intersection with another piece over the same variables (`None` if empty).
     fn intersect(&self, other: &Piece) -> Option<Piece> {
         let mut out = self.clone();
@@ -271,7 +286,7 @@ impl CsbcProblem {
             dynamics,
             outputs,
             x_box,
-            u_box: Piece::from_box(&t.input_set),
+            u_box: Piece::from_box(&t.input_set).ordered_by(&t.inputs)?,
             w_box: Piece { bounds: vec![] },
             d_box: Piece {
                 bounds: t
@@ -289,7 +304,7 @@ impl CsbcProblem {
             parameters: params,
         };
         problem.w_box = match &t.internal_input_set {
-            Some(b) => Piece::from_box(b),
+            Some(b) => Piece::from_box(b).ordered_by(&t.internal_inputs)?,
             None => problem.derived_internal_box()?,
         };
         Ok(problem)
@@ -386,6 +401,30 @@ mod tests {
             .flat_map(|p| subtract(p, &piece(&[("T", 23.0, 50.0)])))
             .collect();
         assert_eq!(s2, vec![piece(&[("T", 17.0, 23.0)])]);
+    }
+
+    #[test]
+    fn input_boxes_follow_the_declared_input_order() {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../examples/room.toml"
+        ))
+        .expect("example")
+        .replace("inputs = [\"u\"]", "inputs = [\"u\", \"v\"]")
+        .replace(
+            "input = { u = [0, 1] }",
+            "input = { v = [5, 6], u = [0, 1] }",
+        )
+        .replace("mu*u*(TH - T)", "mu*u*(TH - T) + 0*v")
+        .replace(
+            "controller = { u = \"-0.012*T + 0.8\" }",
+            "controller = { u = \"-0.012*T + 0.8\", v = \"5.5\" }",
+        );
+        let case = crate::model::case_file::parse(&text, "two-inputs.toml").expect("parses");
+        let p = CsbcProblem::from_case(&case, 0).expect("problem");
+        let names: Vec<&str> = p.u_box.bounds.iter().map(|b| b.0.as_str()).collect();
+        assert_eq!(names, vec!["u", "v"]);
+        assert_eq!(p.u_box.bounds[1].1, 5.0);
     }
 
     #[test]
