@@ -141,3 +141,23 @@ fn verify_rechecks_a_report_and_catches_tampering() {
         Some(2)
     );
 }
+
+#[test]
+fn an_any_initial_region_is_refused_clearly() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let text = std::fs::read_to_string(root().join("examples/room.toml"))
+        .expect("example")
+        .replace(
+            "p0 = { box = { T = [19.5, 20] }, quantifier = \"all\" }",
+            "p0 = { box = { T = [19.5, 20] }, quantifier = \"any\" }",
+        );
+    assert!(
+        text.contains("quantifier = \"any\" }\n# \"Every"),
+        "fixture changed"
+    );
+    let path = write_case(&dir, "any-initial.toml", &text);
+    let out = dir.path().join("out").to_string_lossy().into_owned();
+    let o = smallgain(&["run", &path, "--out", &out]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("quantifier `any`"), "{}", stderr(&o));
+}

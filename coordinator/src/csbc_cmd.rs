@@ -77,6 +77,20 @@ pub fn check(path: Option<&Path>) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::from(EXIT_OK))
 }
 
+/// The case and its synthesis settings (with an optional `--method` override), or the exit
+/// code of the input error already reported.
+pub fn load_with_settings(
+    path: Option<&Path>,
+    method: Option<&str>,
+) -> Result<(Case, SynthesisSettings), ExitCode> {
+    let case = load(path)?;
+    let settings = settings_for(&case, method).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(EXIT_INPUT)
+    })?;
+    Ok((case, settings))
+}
+
 /// Settings from the case file's synthesis section, with an optional method override.
 pub fn settings_for(case: &Case, method: Option<&str>) -> Result<SynthesisSettings, String> {
     let s = &case.synthesis;
@@ -208,16 +222,9 @@ pub fn csbc(
     method: Option<&str>,
     json: bool,
 ) -> anyhow::Result<ExitCode> {
-    let case = match load(path) {
-        Ok(c) => c,
+    let (case, settings) = match load_with_settings(path, method) {
+        Ok(cs) => cs,
         Err(code) => return Ok(code),
-    };
-    let settings = match settings_for(&case, method) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Ok(ExitCode::from(EXIT_INPUT));
-        }
     };
     let indices: Vec<usize> = if all {
         (0..case.network.count).collect()

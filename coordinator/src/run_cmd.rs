@@ -1,13 +1,13 @@
 //! `smallgain run`: classes → per-class synthesis and verification → network bound → report.
 
 use crate::cli::EXIT_INPUT;
-use crate::csbc_cmd::{case_controller, load, settings_for};
+use crate::csbc_cmd::{case_controller, load_with_settings};
 use serde::Serialize;
 use smallgain_worker::barrier::{
     synthesize, CsbcProblem, ProblemError, SynthesisOutcome, SynthesisReport,
 };
 use smallgain_worker::compose::{classes, network_bound, Class, NetworkBound};
-use smallgain_worker::model::Network;
+use smallgain_worker::model::{Network, Quantifier};
 use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -37,17 +37,23 @@ struct Report<'a> {
 /// `smallgain run`.
 pub fn run(path: Option<&Path>, out: &Path, method: Option<&str>) -> anyhow::Result<ExitCode> {
     let t0 = Instant::now();
-    let case = match load(path) {
-        Ok(c) => c,
+    let (case, settings) = match load_with_settings(path, method) {
+        Ok(cs) => cs,
         Err(code) => return Ok(code),
     };
-    let settings = match settings_for(&case, method) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Ok(ExitCode::from(EXIT_INPUT));
-        }
-    };
+    // The per-subsystem bounds assume every subsystem starts in its initial set (a product
+    // set). "Some subsystem starts there" would need η_j = sup B_j over X_j for the others.
+    let initial_any = case
+        .regions
+        .iter()
+        .any(|r| r.name == case.safety.initial && r.quantifier == Quantifier::Any);
+    if initial_any && case.network.count > 1 {
+        eprintln!(
+            "error: initial region `{}` has quantifier `any`; `run` supports product (`all`) initial sets only for now",
+            case.safety.initial
+        );
+        return Ok(ExitCode::from(EXIT_INPUT));
+    }
     let classes: Vec<Class> = match classes(&case) {
         Ok(c) => c,
         Err(e) => {
