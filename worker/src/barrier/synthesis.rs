@@ -327,17 +327,20 @@ impl Search<'_> {
 
 /// Where a fixed controller leaves `U` on the decrease domain (interval enclosure), if it does.
 fn input_violation(p: &CsbcProblem, k: &[Poly]) -> Option<String> {
-    for ((u, ku), (_, lo, hi)) in p.inputs.iter().zip(k).zip(&p.u_box.bounds) {
-        for piece in &p.decrease_domain {
-            let (a, b) = poly_range(ku, piece);
-            if a < *lo - 1e-12 || b > *hi + 1e-12 {
-                return Some(format!(
-                    "controller {u} = {ku} ranges over [{a:.6}, {b:.6}] on the safe set, outside U = [{lo}, {hi}]"
-                ));
-            }
-        }
-    }
-    None
+    (0..k.len().min(p.inputs.len())).find_map(|j| input_violation_one(p, j, &k[j], 1e-12))
+}
+
+/// Where input `j`'s controller `k` leaves `[lo − tol, hi + tol]` on the decrease domain.
+fn input_violation_one(p: &CsbcProblem, j: usize, k: &Poly, tol: f64) -> Option<String> {
+    let (u, (_, lo, hi)) = (p.inputs[j], &p.u_box.bounds[j]);
+    p.decrease_domain.iter().find_map(|piece| {
+        let (a, b) = poly_range(k, piece);
+        (a < *lo - tol || b > *hi + tol).then(|| {
+            format!(
+                "controller {u} = {k} ranges over [{a:.6}, {b:.6}] on the safe set, outside U = [{lo}, {hi}]"
+            )
+        })
+    })
 }
 
 /// A starting controller: for dynamics affine in `u`, the least-squares fit (degree
@@ -439,7 +442,7 @@ pub fn heuristic_controller(p: &CsbcProblem, degree: u32) -> Vec<Poly> {
                 let mut shrink = 1.0;
                 let mid = Poly::constant(u_mid[j]);
                 let mut cand = k.clone();
-                while input_violation_one(p, j, &cand) && shrink > 1e-3 {
+                while input_violation_one(p, j, &cand, 0.0).is_some() && shrink > 1e-3 {
                     shrink *= 0.8;
                     cand = &mid + &(&k - &mid).scale(shrink);
                 }
@@ -449,14 +452,6 @@ pub fn heuristic_controller(p: &CsbcProblem, degree: u32) -> Vec<Poly> {
         }
     }
     out
-}
-
-fn input_violation_one(p: &CsbcProblem, j: usize, k: &Poly) -> bool {
-    let (_, lo, hi) = &p.u_box.bounds[j];
-    p.decrease_domain.iter().any(|piece| {
-        let (a, b) = poly_range(k, piece);
-        a < *lo || b > *hi
-    })
 }
 
 /// SOS proof that the controller keeps `u ∈ U` on the decrease domain (part of the
