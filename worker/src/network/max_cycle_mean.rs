@@ -674,21 +674,9 @@ fn karp(g: &Local) -> Solved {
 
 #[cfg(test)]
 mod tests {
-    use super::super::brute;
+    use super::super::brute::{self, close, graph};
     use super::*;
     use proptest::prelude::*;
-
-    fn close(a: f64, b: f64, rel: f64) -> bool {
-        (a - b).abs() <= rel * a.abs().max(b.abs())
-    }
-
-    fn graph(n: usize, self_gain: Vec<f64>, edges: Vec<(usize, usize, f64)>) -> GainGraph {
-        GainGraph {
-            n,
-            self_gain,
-            edges,
-        }
-    }
 
     #[test]
     fn ring_of_identical_subsystems() {

@@ -196,6 +196,20 @@ pub(crate) mod brute {
         out
     }
 
+    /// `a ≈ b` to relative tolerance `rel`.
+    pub fn close(a: f64, b: f64, rel: f64) -> bool {
+        (a - b).abs() <= rel * a.abs().max(b.abs())
+    }
+
+    /// A gain graph from its parts.
+    pub fn graph(n: usize, self_gain: Vec<f64>, edges: Vec<(usize, usize, f64)>) -> GainGraph {
+        GainGraph {
+            n,
+            self_gain,
+            edges,
+        }
+    }
+
     /// The maximum geometric cycle mean, `None` without cycles.
     pub fn max_mean(g: &GainGraph) -> Option<f64> {
         cycles(g).into_iter().map(|c| c.1).reduce(f64::max)
@@ -222,13 +236,10 @@ pub(crate) mod brute {
 
 #[cfg(test)]
 mod tests {
+    use super::brute::close;
     use super::*;
     use crate::model::{Network, Topology};
     use proptest::prelude::*;
-
-    fn close(a: f64, b: f64, rel: f64) -> bool {
-        (a - b).abs() <= rel * a.abs().max(b.abs())
-    }
 
     /// Random gain graphs with `n ≤ 6`: each ordered pair present with some probability, weights
     /// log-uniform in `[0.05, 5]`, some zero; self gains likewise.

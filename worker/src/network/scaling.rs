@@ -155,19 +155,8 @@ fn scale(g: &GainGraph, an: &Analysis, target: Option<f64>) -> Result<Scaling, N
 
 #[cfg(test)]
 mod tests {
+    use super::super::brute::{close, graph};
     use super::*;
-
-    fn close(a: f64, b: f64, rel: f64) -> bool {
-        (a - b).abs() <= rel * a.abs().max(b.abs())
-    }
-
-    fn graph(n: usize, self_gain: Vec<f64>, edges: Vec<(usize, usize, f64)>) -> GainGraph {
-        GainGraph {
-            n,
-            self_gain,
-            edges,
-        }
-    }
 
     fn achieved(g: &GainGraph, r: &[f64]) -> f64 {
         let s = g.self_gain.iter().copied().fold(0.0, f64::max);
