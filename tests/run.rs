@@ -4,6 +4,17 @@ mod common;
 
 use common::*;
 
+/// Runs `smallgain run ARGS --out TMP`; returns the output directory and the process output.
+fn run(args: &[&str]) -> (tempfile::TempDir, std::process::Output) {
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = dir.path().to_string_lossy().into_owned();
+    let mut a = vec!["run"];
+    a.extend_from_slice(args);
+    a.extend_from_slice(&["--out", &out]);
+    let o = smallgain(&a);
+    (dir, o)
+}
+
 fn report(dir: &tempfile::TempDir) -> serde_json::Value {
     let text =
         std::fs::read_to_string(dir.path().join("report.json")).expect("report.json written");
@@ -12,9 +23,7 @@ fn report(dir: &tempfile::TempDir) -> serde_json::Value {
 
 #[test]
 fn embedded_room_network_runs_and_reports() {
-    let dir = tempfile::tempdir().expect("tmp");
-    let out = dir.path().to_string_lossy().into_owned();
-    let o = smallgain(&["run", "--out", &out]);
+    let (dir, o) = run(&[]);
     assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
     assert!(stdout(&o).contains("PROVED"), "{}", stdout(&o));
     let r = report(&dir);
@@ -45,16 +54,7 @@ fn embedded_room_network_runs_and_reports() {
 
 #[test]
 fn heterogeneous_rooms_form_one_class_each() {
-    let dir = tempfile::tempdir().expect("tmp");
-    let out = dir.path().to_string_lossy().into_owned();
-    let o = smallgain(&[
-        "run",
-        "examples/room-heterogeneous.toml",
-        "--out",
-        &out,
-        "--method",
-        "fixed",
-    ]);
+    let (dir, o) = run(&["examples/room-heterogeneous.toml", "--method", "fixed"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let r = report(&dir);
     let classes = r["classes"].as_array().expect("classes");
@@ -73,16 +73,7 @@ fn heterogeneous_rooms_form_one_class_each() {
 
 #[test]
 fn kuramoto_network_has_a_nontrivial_proved_bound() {
-    let dir = tempfile::tempdir().expect("tmp");
-    let out = dir.path().to_string_lossy().into_owned();
-    let o = smallgain(&[
-        "run",
-        "examples/kuramoto.toml",
-        "--out",
-        &out,
-        "--method",
-        "fixed",
-    ]);
+    let (dir, o) = run(&["examples/kuramoto.toml", "--method", "fixed"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let r = report(&dir);
     let lower = r["lower_bound"].as_f64().expect("lower");
@@ -92,16 +83,7 @@ fn kuramoto_network_has_a_nontrivial_proved_bound() {
 
 #[test]
 fn verify_rechecks_a_report_and_catches_tampering() {
-    let dir = tempfile::tempdir().expect("tmp");
-    let out = dir.path().to_string_lossy().into_owned();
-    let o = smallgain(&[
-        "run",
-        "examples/kuramoto.toml",
-        "--out",
-        &out,
-        "--method",
-        "fixed",
-    ]);
+    let (dir, o) = run(&["examples/kuramoto.toml", "--method", "fixed"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let file = dir.path().join("report.json");
     let f = file.to_string_lossy().into_owned();
