@@ -1,9 +1,8 @@
 //! `smallgain check` and `smallgain csbc`.
 
 use crate::cli::{EXIT_INPUT, EXIT_NO_CERTIFICATE, EXIT_OK, EXIT_UNVERIFIED};
-use smallgain_poly::{Poly, Var};
 use smallgain_worker::barrier::{
-    synthesize, CsbcProblem, ProblemError, SynthesisOutcome, SynthesisReport, SynthesisSettings,
+    CsbcProblem, ProblemError, SubsystemJob, SynthesisOutcome, SynthesisReport, SynthesisSettings,
 };
 use smallgain_worker::model::{case_file, Case, ControllerMethod};
 use std::path::Path;
@@ -116,25 +115,6 @@ pub fn settings_for(case: &Case, method: Option<&str>) -> Result<SynthesisSettin
     })
 }
 
-/// The case's controller as polynomials in the states (for `fixed` and as the search start).
-pub fn case_controller(case: &Case, i: usize) -> Result<Option<Vec<Poly>>, String> {
-    let Some(exprs) = &case.synthesis.controller else {
-        return Ok(None);
-    };
-    let params = case.parameters_for(i);
-    exprs
-        .iter()
-        .map(|e| {
-            e.to_poly(
-                &|n| Some(Var::new(n)).filter(|_| !params.contains_key(n)),
-                &|n| params.get(n).copied(),
-            )
-            .map_err(|err| format!("controller: {err}"))
-        })
-        .collect::<Result<Vec<_>, _>>()
-        .map(Some)
-}
-
 fn print_report(r: &SynthesisReport) {
     println!("subsystem {}:", r.subsystem);
     let cert = match &r.outcome {
@@ -241,35 +221,13 @@ pub fn csbc(
     };
     let mut reports = Vec::new();
     for i in indices {
-        let problem = match CsbcProblem::from_case(&case, i) {
-            Ok(p) => p,
-            Err(ProblemError::Infeasible(reason)) => {
-                let r = SynthesisReport {
-                    subsystem: i,
-                    outcome: SynthesisOutcome::NoCertificate { reason },
-                    solves: 0,
-                    synthesis_seconds: 0.0,
-                    verification_seconds: 0.0,
-                };
-                if !json {
-                    print_report(&r);
-                }
-                reports.push(r);
-                continue;
-            }
-            Err(e) => {
-                eprintln!("error: {}: subsystem {i}: {e}", shown(path));
-                return Ok(ExitCode::from(EXIT_INPUT));
-            }
-        };
-        let start = match case_controller(&case, i) {
-            Ok(k) => k,
+        let r = match SubsystemJob::from_case(&case, i, &settings).solve() {
+            Ok(r) => r,
             Err(e) => {
                 eprintln!("error: {}: {e}", shown(path));
                 return Ok(ExitCode::from(EXIT_INPUT));
             }
         };
-        let r = synthesize(&problem, &settings, start);
         if !json {
             print_report(&r);
         } else if all {

@@ -2,6 +2,7 @@
 
 mod cli;
 mod csbc_cmd;
+mod executor;
 mod run_cmd;
 mod verify_cmd;
 

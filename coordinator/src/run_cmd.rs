@@ -1,11 +1,10 @@
 //! `smallgain run`: classes → per-class synthesis and verification → network bound → report.
 
 use crate::cli::EXIT_INPUT;
-use crate::csbc_cmd::{case_controller, load_with_settings};
+use crate::csbc_cmd::load_with_settings;
+use crate::executor::{Executor, InProcess, JobResult};
 use serde::Serialize;
-use smallgain_worker::barrier::{
-    synthesize, CsbcProblem, ProblemError, SynthesisOutcome, SynthesisReport,
-};
+use smallgain_worker::barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
 use smallgain_worker::compose::{classes, network_bound, Class, NetworkBound};
 use smallgain_worker::model::{Network, Quantifier};
 use std::path::Path;
@@ -67,47 +66,46 @@ pub fn run(path: Option<&Path>, out: &Path, method: Option<&str>) -> anyhow::Res
         case.network.count,
         classes.len()
     );
-    let mut reports = Vec::with_capacity(classes.len());
-    for (k, class) in classes.iter().enumerate() {
-        let i = class.representative;
-        let report = match CsbcProblem::from_case(&case, i) {
-            Ok(problem) => {
-                let start = match case_controller(&case, i) {
-                    Ok(s) => s,
-                    Err(e) => {
-                        eprintln!("error: {e}");
-                        return Ok(ExitCode::from(EXIT_INPUT));
+    let jobs: Vec<SubsystemJob> = classes
+        .iter()
+        .map(|c| SubsystemJob::from_case(&case, c.representative, &settings))
+        .collect();
+    let mut executor = InProcess;
+    let mut progress = |done: usize, total: usize, job: &SubsystemJob, r: &JobResult| {
+        let class = &classes[done - 1];
+        match r {
+            Ok(report) => {
+                let what = match &report.outcome {
+                    SynthesisOutcome::Verified { .. } => "verified".to_string(),
+                    SynthesisOutcome::Unverified { reason, .. } => {
+                        format!("UNVERIFIED ({reason})")
+                    }
+                    SynthesisOutcome::NoCertificate { reason } => {
+                        format!("no certificate ({reason})")
                     }
                 };
-                synthesize(&problem, &settings, start)
+                eprintln!(
+                    "[{done}/{total}] class {} ({} member(s), e.g. subsystem {}): {what}, subsystem bound {:.3e}, {:.0} ms",
+                    class.key,
+                    class.members.len(),
+                    job.subsystem,
+                    report.outcome.bound(),
+                    (report.synthesis_seconds + report.verification_seconds) * 1e3
+                );
             }
-            Err(ProblemError::Infeasible(reason)) => SynthesisReport {
-                subsystem: i,
-                outcome: SynthesisOutcome::NoCertificate { reason },
-                solves: 0,
-                synthesis_seconds: 0.0,
-                verification_seconds: 0.0,
-            },
+            Err(e) => eprintln!("[{done}/{total}] class {}: error: {e}", class.key),
+        }
+    };
+    let results = executor.solve_all(&jobs, &mut progress);
+    let mut reports = Vec::with_capacity(results.len());
+    for r in results {
+        match r {
+            Ok(report) => reports.push(report),
             Err(e) => {
-                eprintln!("error: subsystem {i}: {e}");
+                eprintln!("error: {e}");
                 return Ok(ExitCode::from(EXIT_INPUT));
             }
-        };
-        let what = match &report.outcome {
-            SynthesisOutcome::Verified { .. } => "verified".to_string(),
-            SynthesisOutcome::Unverified { reason, .. } => format!("UNVERIFIED ({reason})"),
-            SynthesisOutcome::NoCertificate { reason } => format!("no certificate ({reason})"),
-        };
-        eprintln!(
-            "[{}/{}] class {} ({} member(s), e.g. subsystem {i}): {what}, subsystem bound {:.3e}, {:.0} ms",
-            k + 1,
-            classes.len(),
-            class.key,
-            class.members.len(),
-            report.outcome.bound(),
-            (report.synthesis_seconds + report.verification_seconds) * 1e3
-        );
-        reports.push(report);
+        }
     }
     let bound = network_bound(&case, &classes, &reports);
     let shown = path

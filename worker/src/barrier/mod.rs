@@ -3,6 +3,7 @@
 //! independent verification. Knows nothing of processes.
 
 pub mod certificate;
+pub mod job;
 pub mod kushner;
 pub mod lemma61;
 pub mod problem;
@@ -11,6 +12,7 @@ pub mod synthesis;
 pub mod verify;
 
 pub use certificate::{Certificate, ConditionCheck, Verification};
+pub use job::{JobError, SubsystemJob};
 pub use kushner::{kushner_bound, KushnerBound, KushnerCase};
 pub use problem::{CsbcProblem, Piece, ProblemError};
 pub use synthesis::{synthesize, SynthesisOutcome, SynthesisReport, SynthesisSettings};

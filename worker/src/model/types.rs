@@ -229,3 +229,29 @@ pub struct Case {
     /// Synthesis options.
     pub synthesis: SynthesisOptions,
 }
+
+impl Case {
+    /// Re-parses the expression trees from their source text. Serialisation keeps only the
+    /// text (the trees carry source spans), so a case that crossed a process boundary calls this
+    /// before use. Idempotent.
+    pub fn restore_expressions(&mut self) -> Result<(), String> {
+        fn parse_all(texts: &[String], what: &str) -> Result<Vec<Expr>, String> {
+            texts
+                .iter()
+                .map(|t| smallgain_poly::parse_expr(t).map_err(|e| format!("{what} `{t}`: {e}")))
+                .collect()
+        }
+        let t = &mut self.subsystem;
+        t.dynamics = parse_all(&t.dynamics_text, "dynamics")?;
+        t.outputs = parse_all(&t.outputs_text, "output")?;
+        t.state_set.ineqs = parse_all(&t.state_set.ineq_text, "state-set inequality")?;
+        for r in &mut self.regions {
+            r.set.ineqs = parse_all(&r.set.ineq_text, "region inequality")?;
+        }
+        self.synthesis.controller = match &self.synthesis.controller_text {
+            Some(texts) => Some(parse_all(texts, "controller")?),
+            None => None,
+        };
+        Ok(())
+    }
+}
