@@ -2,7 +2,7 @@
 
 use crate::cli::{EXIT_INPUT, EXIT_NO_CERTIFICATE, EXIT_OK, EXIT_UNVERIFIED};
 use smallgain_worker::barrier::{
-    CsbcProblem, ProblemError, SubsystemJob, SynthesisOutcome, SynthesisReport, SynthesisSettings,
+    ProblemError, SubsystemJob, SynthesisOutcome, SynthesisReport, SynthesisSettings,
 };
 use smallgain_worker::model::{case_file, Case, ControllerMethod};
 use std::path::Path;
@@ -64,7 +64,7 @@ pub fn check(path: Option<&Path>) -> anyhow::Result<ExitCode> {
     );
     // Building every subsystem's problem checks polynomiality and the sets.
     for i in 0..case.network.count.min(1000) {
-        if let Err(e) = CsbcProblem::from_case(&case, i) {
+        if let Err(e) = SubsystemJob::from_case(&case, i, &SynthesisSettings::default()).problem() {
             if let ProblemError::Infeasible(why) = &e {
                 println!("  note:        subsystem {i}: {why}");
                 break;

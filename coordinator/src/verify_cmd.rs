@@ -6,7 +6,7 @@ use crate::cli::{EXIT_INPUT, EXIT_OK, EXIT_UNVERIFIED};
 use crate::csbc_cmd::{load, EMBEDDED_NAME};
 use smallgain_poly::{parse_poly, Poly, Var};
 use smallgain_worker::barrier::synthesis::subsystem_bound;
-use smallgain_worker::barrier::{verify, CsbcProblem, SynthesisOutcome, SynthesisReport};
+use smallgain_worker::barrier::{verify, SubsystemJob, SynthesisOutcome, SynthesisReport};
 use smallgain_worker::compose::{classes, network_bound};
 use std::path::Path;
 use std::process::ExitCode;
@@ -77,7 +77,8 @@ pub fn verify_report(file: &Path) -> anyhow::Result<ExitCode> {
             Ok(r) => r,
             Err(e) => return input_error(format!("classes[{k}].report: {e}")),
         };
-        let problem = match CsbcProblem::from_case(&case, c.representative) {
+        let job = SubsystemJob::from_case(&case, c.representative, &Default::default());
+        let problem = match job.problem() {
             Ok(p) => p,
             Err(e) => {
                 // No problem, no certificate: the stored outcome must not claim one.

@@ -8,7 +8,7 @@
 
 use super::problem::{CsbcProblem, ProblemError};
 use super::synthesis::{synthesize, SynthesisOutcome, SynthesisReport, SynthesisSettings};
-use crate::model::{Case, Heterogeneity, Network, Topology};
+use crate::model::{Case, Heterogeneity, Network, Topology, Unconnected};
 use serde::{Deserialize, Serialize};
 use smallgain_poly::{Poly, Var};
 
@@ -63,10 +63,22 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 }
 
 impl SubsystemJob {
-    /// The job of subsystem `i` of `case`.
+    /// The job of subsystem `i` of `case`. Internal inputs that no neighbour of `i` feeds (a
+    /// grid's boundary) become parameters with the template's `unconnected` value, or stay
+    /// free in `W` for `unconnected = "free"`.
     pub fn from_case(case: &Case, i: usize, settings: &SynthesisSettings) -> SubsystemJob {
         let mut one = case.clone();
         one.subsystem.parameters = case.parameters_for(i);
+        let t = &mut one.subsystem;
+        let per = t.outputs_text.len().max(1);
+        let fed = crate::network::in_degree(&case.network, i).saturating_mul(per);
+        if let Some(Unconnected::Value(v)) = t.unconnected {
+            if fed < t.internal_inputs.len() {
+                for w in t.internal_inputs.split_off(fed) {
+                    t.parameters.insert(w, v);
+                }
+            }
+        }
         one.heterogeneity = Heterogeneity::default();
         one.network = Network {
             count: 1,
@@ -174,5 +186,25 @@ mod tests {
         back.restore().expect("re-parses");
         assert_eq!(back, a);
         assert_eq!(back.content_key(), a.content_key());
+    }
+
+    #[test]
+    fn unfed_internal_inputs_become_the_unconnected_value() {
+        let text = include_str!("../../../examples/room-grid.toml");
+        let case = case_file::parse(text, "room-grid.toml").expect("parses");
+        let st = SynthesisSettings::default();
+        // Node 0 is a corner (down, right), node 1 an edge room, node 31 inside.
+        let corner = SubsystemJob::from_case(&case, 0, &st);
+        assert_eq!(corner.case.subsystem.internal_inputs, ["w1", "w2"]);
+        assert_eq!(corner.case.subsystem.parameters.get("w3"), Some(&20.0));
+        assert_eq!(corner.case.subsystem.parameters.get("w4"), Some(&20.0));
+        let p = corner.problem().expect("problem");
+        assert_eq!(p.internal.len(), 2);
+        assert_eq!(p.w_box.bounds.len(), 2);
+        let edge = SubsystemJob::from_case(&case, 1, &st);
+        assert_eq!(edge.case.subsystem.internal_inputs, ["w1", "w2", "w3"]);
+        let inner = SubsystemJob::from_case(&case, 31, &st);
+        assert_eq!(inner.case.subsystem.internal_inputs.len(), 4);
+        assert!(!inner.case.subsystem.parameters.contains_key("w4"));
     }
 }

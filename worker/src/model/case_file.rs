@@ -8,7 +8,7 @@
 
 use super::types::{
     BoxSet, Case, ControllerMethod, Draw, Heterogeneity, Interval, Network, Quantifier, Region,
-    Safety, SetSpec, SubsystemTemplate, SynthesisOptions, Topology,
+    Safety, SetSpec, SubsystemTemplate, SynthesisOptions, Topology, Unconnected,
 };
 use smallgain_poly::{parse_expr, Distribution, Expr, MulOp, MAX_DEGREE};
 use std::collections::BTreeMap;
@@ -1090,6 +1090,7 @@ fn subsystem(src: &Src, t: &Tbl, network: &Network) -> R<(SubsystemTemplate, Sym
             "noise",
             "dynamics",
             "sets",
+            "unconnected",
         ],
     )?;
     let mut syms = Symbols::default();
@@ -1100,6 +1101,10 @@ fn subsystem(src: &Src, t: &Tbl, network: &Network) -> R<(SubsystemTemplate, Sym
     }
     let inputs = declare_names(src, t, "inputs", Role::Input, &mut syms)?;
     let internal_inputs = declare_names(src, t, "internal_inputs", Role::InternalInput, &mut syms)?;
+    let unconnected = match t.get("unconnected") {
+        None => None,
+        Some(v) => Some(unconnected_value(src, &v)?),
+    };
 
     let mut parameters = BTreeMap::new();
     if let Some(v) = t.get("parameters") {
@@ -1190,6 +1195,16 @@ fn subsystem(src: &Src, t: &Tbl, network: &Network) -> R<(SubsystemTemplate, Sym
                      neighbour contributes all its outputs"
                 ),
             ));
+        } else {
+            in_degrees_fit(
+                src,
+                t,
+                &key,
+                at,
+                network,
+                n_in / n_out,
+                unconnected.is_some(),
+            )?;
         }
     }
 
@@ -1297,9 +1312,66 @@ fn subsystem(src: &Src, t: &Tbl, network: &Network) -> R<(SubsystemTemplate, Sym
             state_set,
             input_set,
             internal_input_set,
+            unconnected,
         },
         syms,
     ))
+}
+
+/// `unconnected = <number>` or `unconnected = "free"`.
+fn unconnected_value(src: &Src, v: &Val) -> R<Unconnected> {
+    if let Node::Value(Value::String(s)) = v.node {
+        return match s.value().as_str() {
+            "free" => Ok(Unconnected::Free),
+            _ => Err(v.bad(
+                src,
+                "a number (the value of an internal input no neighbour feeds) or \"free\" (any value in W)",
+            )),
+        };
+    }
+    v.num(src).map(Unconnected::Value)
+}
+
+/// For topologies whose in-degree varies (grid, star, edges): every subsystem has at most
+/// `groups` in-neighbours, and fewer only if the template says what unfed inputs take.
+fn in_degrees_fit(
+    src: &Src,
+    t: &Tbl,
+    key: &str,
+    at: usize,
+    network: &Network,
+    groups: usize,
+    has_unconnected: bool,
+) -> R<()> {
+    let degree = |i| crate::network::in_degree(network, i);
+    if let Some(i) = (0..network.count).find(|&i| degree(i) > groups) {
+        return Err(src.err(
+            at,
+            key,
+            format!(
+                "subsystem {i} has {} in-neighbours but the template has internal inputs for \
+                 {groups}; expected one group of internal inputs (one per output) per \
+                 in-neighbour",
+                degree(i)
+            ),
+        ));
+    }
+    if !has_unconnected {
+        if let Some(i) = (0..network.count).find(|&i| degree(i) < groups) {
+            return Err(src.err(
+                t.at,
+                &join(&t.key, "unconnected"),
+                format!(
+                    "subsystem {i} has {} in-neighbour(s) but the template has internal inputs \
+                     for {groups}; say what the unfed internal inputs are: `unconnected = <number>` \
+                     (a fixed value, e.g. the temperature beyond a boundary wall) or \
+                     `unconnected = \"free\"` (any value in W)",
+                    degree(i)
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn distribution(src: &Src, v: &Val) -> R<Distribution> {
@@ -2619,6 +2691,48 @@ barrier_degree = 2
             "network.topology.hypercube",
             &["exactly one of `grid2d`, `edges`"],
         );
+        // A star's leaves have one in-neighbour, the hub two: unfed inputs need `unconnected`.
+        check(
+            &edit("topology = \"ring\"", "topology = \"star\""),
+            line_of(BASE, "[subsystem]"),
+            "subsystem.unconnected",
+            &[
+                "subsystem 1 has 1 in-neighbour(s)",
+                "`unconnected = <number>`",
+            ],
+        );
+        let star = ok(
+            &edit("topology = \"ring\"", "topology = \"star\"").replacen(
+                "internal_inputs = [\"w1\", \"w2\"]",
+                "internal_inputs = [\"w1\", \"w2\"]\nunconnected = 4.5",
+                1,
+            ),
+        );
+        assert_eq!(star.subsystem.unconnected, Some(Unconnected::Value(4.5)));
+        let free = ok(&edit(
+            "internal_inputs = [\"w1\", \"w2\"]",
+            "internal_inputs = [\"w1\", \"w2\"]\nunconnected = \"free\"",
+        ));
+        assert_eq!(free.subsystem.unconnected, Some(Unconnected::Free));
+        check(
+            &edit(
+                "internal_inputs = [\"w1\", \"w2\"]",
+                "internal_inputs = [\"w1\", \"w2\"]\nunconnected = \"zero\"",
+            ),
+            line_of(BASE, "internal_inputs") + 1,
+            "subsystem.unconnected",
+            &["\"free\""],
+        );
+        // A star of 4: the hub has 3 in-neighbours, more than 2 groups.
+        check(
+            &edit(
+                "count = 3\ntopology = \"ring\"",
+                "count = 4\ntopology = \"star\"",
+            ),
+            line_of(BASE, "internal_inputs"),
+            "subsystem.internal_inputs",
+            &["subsystem 0 has 3 in-neighbours"],
+        );
         // A complete network of 3 gives each subsystem 2 neighbours: 2 internal inputs fit.
         let c = ok(&edit("topology = \"ring\"", "topology = \"complete\""));
         assert_eq!(c.network.topology, Topology::Complete);
@@ -2639,9 +2753,12 @@ barrier_degree = 2
         );
         let e = ok(&edit(
             "topology = \"ring\"",
-            "topology = { edges = [[0, 1], [1, 0]] }",
+            "topology = { edges = [[0, 1], [2, 1], [1, 0], [2, 0], [0, 2], [1, 2]] }",
         ));
-        assert_eq!(e.network.topology, Topology::Edges(vec![(0, 1), (1, 0)]));
+        assert_eq!(
+            e.network.topology,
+            Topology::Edges(vec![(0, 1), (2, 1), (1, 0), (2, 0), (0, 2), (1, 2)])
+        );
         // Defaults.
         let d = ok(&edit("[network]\ncount = 3\ntopology = \"ring\"\n", ""));
         assert_eq!(

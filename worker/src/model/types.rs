@@ -178,6 +178,21 @@ pub struct SubsystemTemplate {
     pub input_set: BoxSet,
     /// Internal input set `W` (a box); `None`: derived from the outputs over `X`.
     pub internal_input_set: Option<BoxSet>,
+    /// What the internal inputs of a subsystem with fewer in-neighbours than the template has
+    /// input groups take (a grid's boundary, a star's leaves). `None`: every subsystem must
+    /// have exactly as many in-neighbours as groups.
+    #[serde(default)]
+    pub unconnected: Option<Unconnected>,
+}
+
+/// The value of an internal input that no neighbour feeds.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Unconnected {
+    /// A fixed value (e.g. the outdoor temperature beyond a boundary wall).
+    Value(f64),
+    /// Any value in the internal input set `W`, at any time (conservative).
+    Free,
 }
 
 /// How subsystems are connected: subsystem `i`'s internal inputs are bound, in order, to the

@@ -21,7 +21,7 @@ pub mod topology;
 pub use gain_graph::{GainGraph, SubsystemGains};
 pub use max_cycle_mean::{max_cycle_mean, MaxCycleMean};
 pub use scaling::{scaling, scaling_with_target, small_gain, Scaling, SmallGain};
-pub use topology::{edges, in_neighbours};
+pub use topology::{edges, in_degree, in_neighbours};
 
 /// Everything that can go wrong at the network level.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

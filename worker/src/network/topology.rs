@@ -85,6 +85,26 @@ pub fn in_neighbours(net: &Network) -> Result<Vec<Vec<usize>>, NetworkError> {
     })
 }
 
+/// The number of in-neighbours of subsystem `i` (the length of `in_neighbours(net)[i]`),
+/// without building the whole list: `O(1)` for the regular topologies, `O(E)` for edges.
+pub fn in_degree(net: &Network, i: usize) -> usize {
+    let n = net.count;
+    match &net.topology {
+        Topology::Ring => usize::from(n >= 2) * 2,
+        Topology::Complete => n.saturating_sub(1),
+        Topology::Grid2d { rows, cols } => {
+            let (r, c) = (i / cols.max(&1), i % cols.max(&1));
+            usize::from(r > 0)
+                + usize::from(r + 1 < *rows)
+                + usize::from(c > 0)
+                + usize::from(c + 1 < *cols)
+        }
+        Topology::Star if i == 0 => n.saturating_sub(1),
+        Topology::Star => 1,
+        Topology::Edges(list) => list.iter().filter(|e| e.1 == i).count(),
+    }
+}
+
 /// The distinct directed edges `(from, to)` of the network (`to` receives `from`'s output),
 /// ordered by receiver `to` ascending, then by the position of `from` in `to`'s
 /// [`in_neighbours`] list. Unlike [`in_neighbours`], a pair bound to several internal inputs
@@ -114,6 +134,26 @@ mod tests {
 
     fn net(count: usize, topology: Topology) -> Network {
         Network { count, topology }
+    }
+
+    #[test]
+    fn in_degree_matches_in_neighbours() {
+        for (count, t) in [
+            (1, Topology::Ring),
+            (2, Topology::Ring),
+            (7, Topology::Ring),
+            (6, Topology::Complete),
+            (12, Topology::Grid2d { rows: 3, cols: 4 }),
+            (5, Topology::Grid2d { rows: 5, cols: 1 }),
+            (5, Topology::Star),
+            (4, Topology::Edges(vec![(0, 1), (2, 1), (3, 0)])),
+        ] {
+            let nw = net(count, t);
+            let nb = in_neighbours(&nw).unwrap();
+            for (i, l) in nb.iter().enumerate() {
+                assert_eq!(in_degree(&nw, i), l.len(), "{nw:?} node {i}");
+            }
+        }
     }
 
     #[test]
