@@ -143,3 +143,67 @@ fn an_any_initial_region_is_refused_clearly() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("quantifier `any`"), "{}", stderr(&o));
 }
+
+#[test]
+fn a_failing_cycle_condition_is_reported_with_its_cycle_and_bound_one() {
+    // The 30 x 30 grid: the edge rooms' certificates have ρ/α ≫ 1, so Assumption 1 fails.
+    let (dir, o) = run(&["examples/room-grid.toml"]);
+    // Documented: the exit code follows the proved bound, which does not rely on small gain.
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("paper Thm 4.2: not formed, bound 1: small-gain cycle condition"),
+        "{}",
+        stdout(&o)
+    );
+    let r = report(&dir);
+    assert_eq!(
+        r["classes"].as_array().map(Vec::len),
+        Some(3),
+        "in-degrees 2, 3, 4"
+    );
+    let fail = &r["bound"]["paper_theorem_4_2"]["Err"];
+    assert!(
+        fail["max_cycle_mean"].as_f64().expect("mean") >= 1.0,
+        "{fail}"
+    );
+    let cycle = fail["critical_cycle"].as_array().expect("cycle");
+    assert!(cycle.len() >= 2, "{fail}");
+    assert_eq!(fail["bound"], 1.0);
+    // The coordinator tried to tighten the gains of the classes on the cycle.
+    let rounds = r["gain_rounds"].as_array().expect("gain_rounds");
+    assert!(!rounds.is_empty());
+    assert_eq!(rounds[0]["critical_cycle"], fail["critical_cycle"]);
+    assert!(r["elements"][0]["composed"].is_null());
+    let f = dir
+        .path()
+        .join("report.json")
+        .to_string_lossy()
+        .into_owned();
+    let v = smallgain(&["verify", &f]);
+    assert_eq!(v.status.code(), Some(0), "{}", stdout(&v));
+}
+
+#[test]
+fn verify_checks_the_stored_scalings_against_the_gain_graph() {
+    let (dir, o) = run(&["--gain-rounds", "0"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let mut r = report(&dir);
+    let paper = &r["bound"]["paper_theorem_4_2"]["Ok"];
+    assert_eq!(paper["varrho"].as_array().map(Vec::len), Some(1000));
+    assert_eq!(paper["condition_4_3"], true);
+    let e = &r["elements"][0];
+    assert_eq!(e["horizon"], 10);
+    assert_eq!(e["upper_bound"], r["bound"]["upper_bound"]);
+    assert_eq!(e["composed"]["kappa"], paper["kappa"]);
+    // Scale one room's ϱ far down: the arcs into it break eq. (4.2).
+    r["bound"]["paper_theorem_4_2"]["Ok"]["varrho"][0] = 1e-3.into();
+    let t = dir.path().join("tampered-varrho.json");
+    std::fs::write(&t, r.to_string()).expect("write");
+    let bad = smallgain(&["verify", &t.to_string_lossy()]);
+    assert_eq!(bad.status.code(), Some(4), "{}", stdout(&bad));
+    assert!(
+        stdout(&bad).contains("FAILED cycle condition: stored scalings"),
+        "{}",
+        stdout(&bad)
+    );
+}

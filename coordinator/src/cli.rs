@@ -40,6 +40,10 @@ pub enum Command {
         /// Override the controller method: search | fixed | relaxation.
         #[arg(long)]
         method: Option<String>,
+        /// Rounds of the small-gain loop: when the cycle condition fails, re-solve the classes
+        /// on the critical cycle with a tighter gain budget (0: never).
+        #[arg(long, default_value_t = crate::gain_loop::DEFAULT_ROUNDS)]
+        gain_rounds: usize,
     },
     /// Re-check a report written by `run`: classes, every certificate (re-parsed and re-proved),
     /// every bound, the network arithmetic. Trusts no stored verdict; exit 0 only if all holds.
@@ -75,9 +79,12 @@ pub enum Command {
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Verify { report } => crate::verify_cmd::verify_report(&report),
-        Command::Run { case, out, method } => {
-            crate::run_cmd::run(case.as_deref(), &out, method.as_deref())
-        }
+        Command::Run {
+            case,
+            out,
+            method,
+            gain_rounds,
+        } => crate::run_cmd::run(case.as_deref(), &out, method.as_deref(), gain_rounds),
         Command::Check { case } => crate::csbc_cmd::check(case.as_deref()),
         Command::Csbc {
             case,

@@ -3,6 +3,7 @@
 mod cli;
 mod csbc_cmd;
 mod executor;
+mod gain_loop;
 mod run_cmd;
 mod verify_cmd;
 

@@ -3,9 +3,10 @@
 use crate::cli::EXIT_INPUT;
 use crate::csbc_cmd::load_with_settings;
 use crate::executor::{Executor, InProcess, JobResult};
+use crate::gain_loop::{tighten_gains, GainRound};
 use serde::Serialize;
 use smallgain_worker::barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
-use smallgain_worker::compose::{classes, network_bound, Class, NetworkBound};
+use smallgain_worker::compose::{classes, Class, NetworkBound};
 use smallgain_worker::model::{Network, Quantifier};
 use std::path::Path;
 use std::process::ExitCode;
@@ -20,6 +21,31 @@ struct ClassEntry<'a> {
     report: &'a SynthesisReport,
 }
 
+/// The paper's composed constants of one element (Theorem 4.2; reported, not proved).
+#[derive(Serialize)]
+struct Composed {
+    eta: f64,
+    beta: f64,
+    c: f64,
+    kappa: f64,
+    condition_4_3: bool,
+    upper_bound: f64,
+    proved: bool,
+}
+
+/// One reachability element of the specification (the safety task is a single element).
+#[derive(Serialize)]
+struct Element<'a> {
+    initial: &'a str,
+    unsafe_regions: &'a [String],
+    horizon: u32,
+    /// Proved upper bound on reaching the unsafe set from the initial set.
+    upper_bound: f64,
+    method: &'a str,
+    /// The paper's composition, when it could be formed.
+    composed: Option<Composed>,
+}
+
 /// `DIR/report.json` (schema: docs/report-schema.md).
 #[derive(Serialize)]
 struct Report<'a> {
@@ -29,12 +55,19 @@ struct Report<'a> {
     horizon: u32,
     lower_bound: f64,
     bound: &'a NetworkBound,
+    gain_rounds: &'a [GainRound],
+    elements: Vec<Element<'a>>,
     classes: Vec<ClassEntry<'a>>,
     seconds: f64,
 }
 
 /// `smallgain run`.
-pub fn run(path: Option<&Path>, out: &Path, method: Option<&str>) -> anyhow::Result<ExitCode> {
+pub fn run(
+    path: Option<&Path>,
+    out: &Path,
+    method: Option<&str>,
+    gain_rounds: usize,
+) -> anyhow::Result<ExitCode> {
     let t0 = Instant::now();
     let (case, settings) = match load_with_settings(path, method) {
         Ok(cs) => cs,
@@ -96,6 +129,7 @@ pub fn run(path: Option<&Path>, out: &Path, method: Option<&str>) -> anyhow::Res
             Err(e) => eprintln!("[{done}/{total}] class {}: error: {e}", class.key),
         }
     };
+    let mut jobs = jobs;
     let results = executor.solve_all(&jobs, &mut progress);
     let mut reports = Vec::with_capacity(results.len());
     for r in results {
@@ -107,7 +141,14 @@ pub fn run(path: Option<&Path>, out: &Path, method: Option<&str>) -> anyhow::Res
             }
         }
     }
-    let bound = network_bound(&case, &classes, &reports);
+    let (bound, gain_rounds) = tighten_gains(
+        &case,
+        &classes,
+        &mut jobs,
+        &mut reports,
+        &mut executor,
+        gain_rounds,
+    );
     let shown = path
         .map(|p| p.display().to_string())
         .unwrap_or_else(|| crate::csbc_cmd::EMBEDDED_NAME.to_string());
@@ -118,6 +159,23 @@ pub fn run(path: Option<&Path>, out: &Path, method: Option<&str>) -> anyhow::Res
         horizon: case.safety.horizon,
         lower_bound: bound.lower_bound,
         bound: &bound,
+        gain_rounds: &gain_rounds,
+        elements: vec![Element {
+            initial: &case.safety.initial,
+            unsafe_regions: &case.safety.unsafe_regions,
+            horizon: case.safety.horizon,
+            upper_bound: bound.upper_bound,
+            method: &bound.method,
+            composed: bound.paper_theorem_4_2.as_ref().ok().map(|p| Composed {
+                eta: p.eta,
+                beta: p.beta,
+                c: p.c,
+                kappa: p.kappa,
+                condition_4_3: p.condition_4_3,
+                upper_bound: p.bound.value,
+                proved: false,
+            }),
+        }],
         classes: classes
             .iter()
             .zip(&reports)
@@ -163,7 +221,10 @@ pub fn run(path: Option<&Path>, out: &Path, method: Option<&str>) -> anyhow::Res
                 .map(|m| format!("{m:.6}"))
                 .unwrap_or_else(|| "none (no cycles)".into())
         ),
-        Err(why) => println!("  paper Thm 4.2: not formed: {why}"),
+        Err(why) => println!(
+            "  paper Thm 4.2: not formed, bound 1: {}",
+            why.reason
+        ),
     }
     println!("  report:       {}", file.display());
     println!("  time:         {:.2} s", report.seconds);

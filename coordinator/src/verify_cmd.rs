@@ -7,7 +7,7 @@ use crate::csbc_cmd::{load, EMBEDDED_NAME};
 use smallgain_poly::{parse_poly, Poly, Var};
 use smallgain_worker::barrier::synthesis::subsystem_bound;
 use smallgain_worker::barrier::{verify, SubsystemJob, SynthesisOutcome, SynthesisReport};
-use smallgain_worker::compose::{classes, network_bound};
+use smallgain_worker::compose::{classes, gain_graph, network_bound};
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -154,11 +154,112 @@ pub fn verify_report(file: &Path) -> anyhow::Result<ExitCode> {
             ),
         );
     }
+    if reports.len() == cls.len() {
+        check_composition(
+            &case,
+            &cls,
+            &reports,
+            &v["bound"]["paper_theorem_4_2"],
+            &mut check,
+        );
+    }
     if failures.is_empty() {
         println!("all checks hold");
         Ok(ExitCode::from(EXIT_OK))
     } else {
         println!("{} check(s) FAILED", failures.len());
         Ok(ExitCode::from(EXIT_UNVERIFIED))
+    }
+}
+
+/// Whether `a` and `b` agree to 1e-9 relative (or both are not finite).
+fn agrees(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300) || (!a.is_finite() && !b.is_finite())
+}
+
+/// Re-checks the paper's Theorem 4.2 composition as reported (it is not the proved bound, but
+/// its arithmetic must still be right): the cycle condition through the stored scalings
+/// (eq. 4.2, checked directly on the gain graph of the re-verified certificates), the composed
+/// constants, condition (4.3) and the Theorem 3.3 value.
+fn check_composition(
+    case: &smallgain_worker::model::Case,
+    cls: &[smallgain_worker::compose::Class],
+    reports: &[SynthesisReport],
+    stored: &serde_json::Value,
+    check: &mut dyn FnMut(bool, String),
+) {
+    let nb = network_bound(case, cls, reports);
+    match (&nb.paper_theorem_4_2, stored.get("Ok"), stored.get("Err")) {
+        (Ok(p), Some(s), _) => {
+            let f = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
+            for (name, mine) in [
+                ("eta", p.eta),
+                ("beta", p.beta),
+                ("c", p.c),
+                ("kappa", p.kappa),
+            ] {
+                check(
+                    agrees(f(name), mine),
+                    format!(
+                        "Thm 4.2 composed {name} = {:.6e} (recomputed {mine:.6e})",
+                        f(name)
+                    ),
+                );
+            }
+            check(
+                s["condition_4_3"].as_bool() == Some(p.beta > p.eta),
+                format!("Thm 4.2 condition (4.3) beta > eta: {}", p.beta > p.eta),
+            );
+            check(
+                agrees(
+                    s["bound"]["value"].as_f64().unwrap_or(f64::NAN),
+                    p.bound.value,
+                ),
+                format!(
+                    "Thm 4.2 bound {:.6e} (Theorem 3.3 recomputed)",
+                    p.bound.value
+                ),
+            );
+            if let Some(r) = s["varrho"].as_array() {
+                let r: Vec<f64> = r.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect();
+                match gain_graph(case, cls, reports) {
+                    Ok((g, _)) => {
+                        let m = g.scaled_max(&r);
+                        check(
+                            m < 1.0 && agrees(m, p.kappa),
+                            format!(
+                                "cycle condition: stored scalings give max_ij r_j k_ij / r_i = {m:.9} < 1"
+                            ),
+                        );
+                    }
+                    Err(e) => check(false, format!("gain graph: {}", e.reason)),
+                }
+            } else {
+                println!("         (scalings not listed for this network size; recomputed)");
+            }
+        }
+        (Err(e), None, Some(s)) => {
+            let stored_mean = s["max_cycle_mean"].as_f64();
+            check(
+                match (stored_mean, e.max_cycle_mean) {
+                    (Some(a), Some(b)) => agrees(a, b),
+                    (None, None) => true,
+                    _ => false,
+                },
+                format!("Thm 4.2 not formed, bound 1: {}", e.reason),
+            );
+        }
+        (mine, _, _) => check(
+            false,
+            format!(
+                "Thm 4.2: the report says {}, recomputed {}",
+                if stored.get("Ok").is_some() {
+                    "formed"
+                } else {
+                    "not formed"
+                },
+                if mine.is_ok() { "formed" } else { "not formed" }
+            ),
+        ),
     }
 }

@@ -13,4 +13,6 @@ pub mod classes;
 pub mod network_bound;
 
 pub use classes::{classes, Class};
-pub use network_bound::{network_bound, NetworkBound, PaperComposition};
+pub use network_bound::{
+    gain_graph, network_bound, CompositionFailure, NetworkBound, PaperComposition, VARRHO_LISTED,
+};

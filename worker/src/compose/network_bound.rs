@@ -21,10 +21,50 @@ pub struct PaperComposition {
     pub beta: f64,
     /// Composed `c = max_i ϱ_i⁻¹(c_i)`.
     pub c: f64,
+    /// Condition (4.3): `β > η`.
+    pub condition_4_3: bool,
     /// Theorem 3.3 with these constants.
     pub bound: KushnerBound,
+    /// Corollary 3.4 (infinite horizon), when the composed `c = 0`.
+    pub infinite_horizon: Option<KushnerBound>,
+    /// Smallest and largest scaling `r_i` of `ϱ_i(s) = r_i s` (normalised: largest 1).
+    pub varrho_range: (f64, f64),
+    /// Every `r_i` (omitted above [`VARRHO_LISTED`] subsystems; `smallgain verify`
+    /// recomputes it).
+    pub varrho: Option<Vec<f64>>,
     /// Why this is not a proof.
     pub caveat: String,
+}
+
+/// Networks up to this size list every scaling `r_i` in the report.
+pub const VARRHO_LISTED: usize = 100_000;
+
+/// Why the paper's composition could not be formed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CompositionFailure {
+    /// Human-readable reason.
+    pub reason: String,
+    /// When the cycle condition fails: the maximum cycle geometric mean (≥ 1).
+    pub max_cycle_mean: Option<f64>,
+    /// When the cycle condition fails: a critical cycle (first ≤ 20 nodes).
+    pub critical_cycle: Vec<usize>,
+    /// The composition's bound: the trivial 1.
+    pub bound: f64,
+    /// The whole critical cycle (not serialised; the coordinator tightens its classes' gains).
+    #[serde(skip)]
+    pub full_cycle: Vec<usize>,
+}
+
+impl CompositionFailure {
+    fn other(reason: String) -> CompositionFailure {
+        CompositionFailure {
+            reason,
+            max_cycle_mean: None,
+            critical_cycle: Vec::new(),
+            bound: 1.0,
+            full_cycle: Vec::new(),
+        }
+    }
 }
 
 /// The bound for the network.
@@ -37,7 +77,7 @@ pub struct NetworkBound {
     /// How the proved bound was combined.
     pub method: String,
     /// The paper's composition, or why it could not be formed.
-    pub paper_theorem_4_2: Result<PaperComposition, String>,
+    pub paper_theorem_4_2: Result<PaperComposition, CompositionFailure>,
 }
 
 /// Combines the classes' synthesis reports into the network bound.
@@ -80,12 +120,16 @@ pub fn network_bound(case: &Case, classes: &[Class], reports: &[SynthesisReport]
     }
 }
 
-fn paper_composition(
+/// The network's gain graph (Assumption 1) from the classes' verified certificates, and each
+/// subsystem's class index.
+///
+/// # Errors
+/// A subsystem without a verified certificate, or a malformed network.
+pub fn gain_graph(
     case: &Case,
     classes: &[Class],
     reports: &[SynthesisReport],
-    any: bool,
-) -> Result<PaperComposition, String> {
+) -> Result<(GainGraph, Vec<Option<usize>>), CompositionFailure> {
     let n = case.network.count;
     let mut per: Vec<Option<usize>> = vec![None; n];
     for (k, c) in classes.iter().enumerate() {
@@ -100,23 +144,43 @@ fn paper_composition(
                 SynthesisOutcome::Verified { certificate } => Some(certificate),
                 _ => None,
             })
-            .ok_or_else(|| format!("subsystem {i} has no verified certificate"))?;
+            .ok_or_else(|| {
+                CompositionFailure::other(format!("subsystem {i} has no verified certificate"))
+            })?;
         gains.push(SubsystemGains {
             kappa: cert.max_form.kappa,
             rho: cert.max_form.rho,
             alpha: cert.alpha,
         });
     }
-    let graph = GainGraph::from_network(&case.network, &gains).map_err(|e| e.to_string())?;
+    let graph = GainGraph::from_network(&case.network, &gains)
+        .map_err(|e| CompositionFailure::other(e.to_string()))?;
+    Ok((graph, per))
+}
+
+fn paper_composition(
+    case: &Case,
+    classes: &[Class],
+    reports: &[SynthesisReport],
+    any: bool,
+) -> Result<PaperComposition, CompositionFailure> {
+    let (graph, per) = gain_graph(case, classes, reports)?;
     let sg = small_gain(&graph).map_err(|e| match e {
         NetworkError::CycleConditionFails {
             geometric_mean,
             critical_cycle,
-        } => format!(
-            "small-gain condition fails: cycle {:?} has geometric-mean gain {geometric_mean}",
-            &critical_cycle[..critical_cycle.len().min(20)]
-        ),
-        other => other.to_string(),
+        } => CompositionFailure {
+            reason: format!(
+                "small-gain cycle condition (Assumption 1) fails: cycle {:?}{} has geometric-mean gain {geometric_mean} >= 1",
+                &critical_cycle[..critical_cycle.len().min(20)],
+                if critical_cycle.len() > 20 { " (first 20 nodes)" } else { "" }
+            ),
+            max_cycle_mean: Some(geometric_mean),
+            critical_cycle: critical_cycle.iter().take(20).copied().collect(),
+            bound: 1.0,
+            full_cycle: critical_cycle,
+        },
+        other => CompositionFailure::other(other.to_string()),
     })?;
     let r = &sg.scaling.r;
     let cert_of = |i: usize| match per[i].map(|k| &reports[k].outcome) {
@@ -133,7 +197,12 @@ fn paper_composition(
     }
     let beta = if any { beta_min } else { beta_max };
     let kappa = sg.scaling.scaled_max;
+    // Theorem 3.3 (eq. 3.7) for the composed constants, and Corollary 3.4 when c = 0.
     let bound = kushner_bound(eta, beta, c, kappa, Some(case.safety.horizon));
+    let infinite_horizon = (c == 0.0).then(|| kushner_bound(eta, beta, c, kappa, None));
+    let varrho_range = r.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| {
+        (lo.min(x), hi.max(x))
+    });
     Ok(PaperComposition {
         max_cycle_mean: sg.max_cycle_mean.as_ref().map(|m| m.value),
         critical_cycle: sg
@@ -145,7 +214,11 @@ fn paper_composition(
         eta,
         beta,
         c,
+        condition_4_3: beta > eta,
         bound,
+        infinite_horizon,
+        varrho_range,
+        varrho: (r.len() <= VARRHO_LISTED).then(|| r.clone()),
         caveat: "not proved: Theorem 4.2's proof uses E[max_i B_i] <= max_i E[B_i], false for \
                  independent noise (max is convex, not concave)"
             .to_string(),

@@ -172,6 +172,23 @@ impl GainGraph {
         Ok(())
     }
 
+    /// `max_ij ϱ_i⁻¹∘κ_ij∘ϱ_j = max_ij κ_ij r_j / r_i` for scalings `ϱ_i(s) = r_i s` (eq. 4.2):
+    /// checks a stored scaling directly, independently of how it was found. `+∞` (fails) if
+    /// `r` has the wrong length or an entry that is not positive and finite.
+    pub fn scaled_max(&self, r: &[f64]) -> f64 {
+        if r.len() != self.n || r.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+            return f64::INFINITY;
+        }
+        let own = self.self_gain.iter().copied().fold(0.0f64, f64::max);
+        self.edges.iter().fold(own, |m, &(i, j, k)| {
+            if i < self.n && j < self.n && k > 0.0 {
+                m.max(k * r[j] / r[i])
+            } else {
+                m
+            }
+        })
+    }
+
     /// The gain `κ_ij` (`i = j`: the self gain, combined with any `(i, i)` edge), the largest
     /// over repeated edges; `0` if absent or out of range.
     pub fn gain(&self, i: usize, j: usize) -> f64 {
@@ -191,6 +208,21 @@ impl GainGraph {
 mod tests {
     use super::*;
     use crate::model::Topology;
+
+    #[test]
+    fn scaled_max_checks_a_scaling() {
+        let g = GainGraph {
+            n: 2,
+            self_gain: vec![0.5, 0.5],
+            edges: vec![(0, 1, 2.0), (1, 0, 0.25)],
+        };
+        // Cycle gain sqrt(2 * 0.25) ≈ 0.707; r = (1, 0.3535…) balances the two arcs.
+        let r = [1.0, 0.5f64.sqrt() / 2.0];
+        assert!((g.scaled_max(&r) - 0.5f64.sqrt()).abs() < 1e-12);
+        assert!(g.scaled_max(&[1.0, 1.0]) >= 2.0);
+        assert_eq!(g.scaled_max(&[1.0]), f64::INFINITY);
+        assert_eq!(g.scaled_max(&[1.0, 0.0]), f64::INFINITY);
+    }
 
     #[test]
     fn ring_gains() {

@@ -1,0 +1,107 @@
+//! The coordinator's "collect gains, solve centrally" loop (issue 4): when the small-gain
+//! cycle condition (Assumption 1) fails, tighten the gain budget `γ` of the classes on the
+//! critical cycle and re-solve them, a bounded number of rounds.
+
+use crate::executor::{Executor, JobResult};
+use serde::Serialize;
+use smallgain_worker::barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
+use smallgain_worker::compose::{network_bound, Class, NetworkBound};
+use smallgain_worker::model::Case;
+use std::collections::BTreeSet;
+
+/// Default number of tightening rounds.
+pub const DEFAULT_ROUNDS: usize = 3;
+
+/// Aim for this cycle gain when tightening (a little below 1, for slack).
+const TARGET_CYCLE_GAIN: f64 = 0.95;
+
+/// One round of the loop, for the report.
+#[derive(Clone, Debug, Serialize)]
+pub struct GainRound {
+    /// 1-based round.
+    pub round: usize,
+    /// The failing maximum cycle geometric mean that triggered the round.
+    pub max_cycle_mean: f64,
+    /// The critical cycle (first ≤ 20 nodes).
+    pub critical_cycle: Vec<usize>,
+    /// Classes re-solved (indices into the report's classes) and their new budgets.
+    pub resolved: Vec<(usize, f64)>,
+    /// Of those, how many came back verified and replaced the previous certificate.
+    pub replaced: usize,
+}
+
+/// Runs the loop; updates `reports` (and the class budgets in `jobs`) in place and returns the
+/// final bound with the rounds taken. A re-solved class replaces its certificate only when the
+/// new one is verified and its gain is smaller.
+pub fn tighten_gains(
+    case: &Case,
+    classes: &[Class],
+    jobs: &mut [SubsystemJob],
+    reports: &mut [SynthesisReport],
+    executor: &mut dyn Executor,
+    rounds: usize,
+) -> (NetworkBound, Vec<GainRound>) {
+    let mut class_of = vec![0usize; case.network.count];
+    for (k, c) in classes.iter().enumerate() {
+        for &i in &c.members {
+            class_of[i] = k;
+        }
+    }
+    let gain = |r: &SynthesisReport| match &r.outcome {
+        SynthesisOutcome::Verified { certificate } => Some(certificate.gain),
+        _ => None,
+    };
+    let mut taken = Vec::new();
+    let mut bound = network_bound(case, classes, reports);
+    for round in 1..=rounds {
+        let Err(fail) = &bound.paper_theorem_4_2 else {
+            break;
+        };
+        let Some(mean) = fail.max_cycle_mean else {
+            break;
+        };
+        let on: BTreeSet<usize> = fail.full_cycle.iter().map(|&i| class_of[i]).collect();
+        let factor = TARGET_CYCLE_GAIN / mean;
+        let mut idx = Vec::new();
+        let mut batch = Vec::new();
+        for &k in &on {
+            let current = gain(&reports[k]).unwrap_or(jobs[k].settings.gain_budget);
+            let budget = (jobs[k].settings.gain_budget.min(current) * factor).max(1e-9);
+            let mut job = jobs[k].clone();
+            job.settings.gain_budget = budget;
+            idx.push((k, budget));
+            batch.push(job);
+        }
+        eprintln!(
+            "small-gain round {round}: cycle gain {mean:.4} >= 1; re-solving {} class(es) on the critical cycle with a tighter gain budget",
+            batch.len()
+        );
+        let results: Vec<JobResult> = executor.solve_all(&batch, &mut |_, _, _, _| {});
+        let mut replaced = 0;
+        for ((k, budget), r) in idx.iter().zip(results) {
+            let Ok(new) = r else { continue };
+            let better = match (gain(&new), gain(&reports[*k])) {
+                (Some(g), Some(old)) => g < old,
+                (Some(_), None) => true,
+                _ => false,
+            };
+            if better {
+                reports[*k] = new;
+                jobs[*k].settings.gain_budget = *budget;
+                replaced += 1;
+            }
+        }
+        taken.push(GainRound {
+            round,
+            max_cycle_mean: mean,
+            critical_cycle: fail.critical_cycle.clone(),
+            resolved: idx,
+            replaced,
+        });
+        if replaced == 0 {
+            break;
+        }
+        bound = network_bound(case, classes, reports);
+    }
+    (bound, taken)
+}
