@@ -9,6 +9,8 @@ fn every_example_validates() {
     for f in [
         "room.toml",
         "room-heterogeneous.toml",
+        "room-grid.toml",
+        "room-monolithic.toml",
         "kuramoto.toml",
         "infeasible.toml",
     ] {
@@ -57,4 +59,37 @@ fn missing_file_is_an_input_error() {
     let o = smallgain(&["check", "examples/does-not-exist.toml"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("does-not-exist.toml"));
+}
+
+/// A monolithic case over a dense coupling matrix written next to it.
+fn monolithic(matrix: &str) -> (i32, String, String) {
+    let dir = tempfile::tempdir().expect("tmp");
+    let text = std::fs::read_to_string(root().join("examples/room-monolithic.toml"))
+        .expect("example")
+        .replace("count = 1000", "count = 3")
+        .replace("entries = \"room-A.txt\"", "matrix = \"A.csv\"");
+    std::fs::write(dir.path().join("A.csv"), matrix).expect("matrix");
+    let path = write_case(&dir, "mono.toml", &text);
+    let o = smallgain(&["check", &path]);
+    (o.status.code().unwrap_or(-1), stdout(&o), stderr(&o))
+}
+
+#[test]
+fn a_monolithic_matrix_is_partitioned_and_its_errors_are_located() {
+    let (code, out, err) = monolithic("0.9 0.05 0\n0.05 0.9 0.05\n0 0.05 0.9\n");
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("4 explicit edges"), "{out}");
+    assert!(out.contains("internal inputs [\"w_1\", \"w_2\"]"), "{out}");
+    let (code, _, err) = monolithic("0.9 0.05 0\n0.05 0.9\n0 0.05 0.9\n");
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("A.csv:2:1: row 2 has 2 entries; expected 3"),
+        "{err}"
+    );
+    let (code, _, err) = monolithic("0.9 0.05 0\n0.05 0.9 nan\n0 0.05 0.9\n");
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("A.csv:2:10: `nan` is not a finite number"),
+        "{err}"
+    );
 }

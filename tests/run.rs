@@ -207,3 +207,27 @@ fn verify_checks_the_stored_scalings_against_the_gain_graph() {
         stdout(&bad)
     );
 }
+
+#[test]
+fn a_monolithic_network_partitions_into_the_same_rooms() {
+    let (mono, o) = run(&["examples/room-monolithic.toml", "--method", "fixed"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let (ring, o) = run(&["examples/room.toml", "--method", "fixed"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let (a, b) = (report(&mono), report(&ring));
+    assert_eq!(
+        a["classes"].as_array().map(Vec::len),
+        Some(1),
+        "equal weights: one class"
+    );
+    let cert = |r: &serde_json::Value| r["classes"][0]["report"]["outcome"]["certificate"].clone();
+    assert_eq!(cert(&a)["barrier_text"], cert(&b)["barrier_text"]);
+    assert_eq!(cert(&a)["bound"], cert(&b)["bound"]);
+    assert_eq!(a["lower_bound"], b["lower_bound"]);
+    let f = mono
+        .path()
+        .join("report.json")
+        .to_string_lossy()
+        .into_owned();
+    assert_eq!(smallgain(&["verify", &f]).status.code(), Some(0));
+}

@@ -39,7 +39,7 @@ pub fn check(path: Option<&Path>) -> anyhow::Result<ExitCode> {
     println!("{}: ok", shown(path));
     println!("  name:        {}", case.name);
     println!(
-        "  subsystems:  {} ({:?})",
+        "  subsystems:  {} ({})",
         case.network.count, case.network.topology
     );
     let t = &case.subsystem;

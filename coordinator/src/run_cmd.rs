@@ -196,7 +196,7 @@ pub fn run(
 
     println!("{}", case.name);
     println!(
-        "  network:      {} subsystems ({:?}), {} class(es)",
+        "  network:      {} subsystems ({}), {} class(es)",
         case.network.count,
         case.network.topology,
         classes.len()

@@ -6,6 +6,7 @@
 //! key or value — inside an expression string when the error is in the expression. It never
 //! panics and never substitutes a default for something that is wrong.
 
+use super::monolithic::{self, Coupling};
 use super::types::{
     BoxSet, Case, ControllerMethod, Draw, Heterogeneity, Interval, Network, Quantifier, Region,
     Safety, SetSpec, SubsystemTemplate, SynthesisOptions, Topology, Unconnected,
@@ -936,11 +937,14 @@ fn build_case(src: &Src, root: &Tbl) -> R<Case> {
         return Err(name_v.msg(src, "empty case name; expected a non-empty string"));
     }
 
-    let network = match root.get("network") {
-        None => Network {
-            count: 1,
-            topology: Topology::Ring,
-        },
+    let (network, coupling) = match root.get("network") {
+        None => (
+            Network {
+                count: 1,
+                topology: Topology::Ring,
+            },
+            None,
+        ),
         Some(v) => network(src, &v.table(src, "the `[network]` table")?)?,
     };
 
@@ -978,7 +982,7 @@ fn build_case(src: &Src, root: &Tbl) -> R<Case> {
             &syms,
         )?,
     };
-    Ok(Case {
+    let mut case = Case {
         name,
         subsystem,
         network,
@@ -986,20 +990,128 @@ fn build_case(src: &Src, root: &Tbl) -> R<Case> {
         regions,
         safety,
         synthesis,
-    })
+    };
+    if let Some(c) = coupling {
+        let at = |k: &str| sub_t.get(k).map_or(sub_t.at, |v| v.at);
+        for k in ["internal_inputs", "outputs"] {
+            if sub_t.get(k).is_some() {
+                return Err(src.err(
+                    at(k),
+                    &join(&sub_t.key, k),
+                    format!(
+                        "a monolithic network (`network.coupling`) generates the {k}; remove `{k}`"
+                    ),
+                ));
+            }
+        }
+        monolithic::partition(&mut case, &c)
+            .map_err(|m| src.err(root.at, "network.coupling.state", m))?;
+    }
+    Ok(case)
 }
 
-fn network(src: &Src, t: &Tbl) -> R<Network> {
-    t.deny_unknown(src, &["count", "topology"])?;
+fn network(src: &Src, t: &Tbl) -> R<(Network, Option<Coupling>)> {
+    t.deny_unknown(src, &["count", "topology", "coupling"])?;
     let count = match t.get("count") {
         None => 1,
         Some(v) => v.int_in(src, 1, i64::MAX, "a positive integer number of subsystems")? as usize,
     };
+    if let Some(cv) = t.get("coupling") {
+        if let Some(tv) = t.get("topology") {
+            return Err(tv.msg(
+                src,
+                "a monolithic network (`coupling`) derives its topology from the matrix; remove `topology`",
+            ));
+        }
+        let c = coupling(src, &cv, count)?;
+        let network = Network {
+            count,
+            topology: Topology::Edges(c.edges.iter().map(|e| (e.0, e.1)).collect()),
+        };
+        return Ok((network, Some(c)));
+    }
     let topology = match t.get("topology") {
         None => Topology::Ring,
         Some(v) => topology(src, &v, count)?,
     };
-    Ok(Network { count, topology })
+    Ok((Network { count, topology }, None))
+}
+
+/// `coupling = { matrix = "A.txt" | entries = "A.txt" | entries = [[i, j, a], ...], state = "x" }`.
+fn coupling(src: &Src, v: &Val, count: usize) -> R<Coupling> {
+    let t = v.table(
+        src,
+        "a coupling table such as { matrix = \"A.txt\", state = \"T\" }",
+    )?;
+    t.deny_unknown(src, &["matrix", "entries", "state"])?;
+    let state_v = t.req(src, "state", "the coupled state, e.g. state = \"T\"")?;
+    let state = state_v
+        .str(src, "the name of the coupled state")?
+        .to_string();
+    let (m, e) = (t.get("matrix"), t.get("entries"));
+    let (diagonal, edges) = match (m, e) {
+        (Some(m), None) => read_coupling_file(src, &m, count, monolithic::parse_matrix)?,
+        (None, Some(e)) if matches!(e.node, Node::Value(Value::String(_))) => {
+            read_coupling_file(src, &e, count, monolithic::parse_entries)?
+        }
+        (None, Some(e)) => {
+            let mut text = String::new();
+            for item in e.array(src, "an array of `[row, column, value]` entries or a file name")? {
+                let triple = item.array(src, "an entry `[row, column, value]`")?;
+                if triple.len() != 3 {
+                    return Err(item.bad(src, "an entry `[row, column, value]`"));
+                }
+                let max = i64::try_from(count).unwrap_or(i64::MAX) - 1;
+                let idx = format!("a node index from 0 to {max} (`network.count` is {count})");
+                let i = triple[0].int_in(src, 0, max, &idx)?;
+                let j = triple[1].int_in(src, 0, max, &idx)?;
+                let a = triple[2].num(src)?;
+                text.push_str(&format!("{i} {j} {a:e}\n"));
+            }
+            monolithic::parse_entries(&text, count).map_err(|err| e.msg(src, err.message))?
+        }
+        (Some(_), Some(second)) => {
+            return Err(second.msg(src, "give either `matrix` or `entries`, not both"))
+        }
+        (None, None) => {
+            return Err(v.msg(
+                src,
+                "expected `matrix = \"file\"` (dense) or `entries = \"file\"` / `entries = [[row, column, value], ...]`",
+            ))
+        }
+    };
+    Ok(Coupling {
+        n: count,
+        diagonal,
+        edges,
+        state,
+    })
+}
+
+type CouplingParser =
+    fn(&str, usize) -> Result<(Vec<f64>, Vec<(usize, usize, f64)>), monolithic::CouplingFileError>;
+
+/// Reads a coupling file named at `v` (relative to the case file's folder).
+fn read_coupling_file(
+    src: &Src,
+    v: &Val,
+    count: usize,
+    parse: CouplingParser,
+) -> R<(Vec<f64>, Vec<(usize, usize, f64)>)> {
+    let name = v.str(src, "a file name")?;
+    let path = Path::new(src.file)
+        .parent()
+        .unwrap_or(Path::new(""))
+        .join(name);
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| v.msg(src, format!("cannot read {}: {e}", path.display())))?;
+    parse(&text, count).map_err(|e| CaseError::Invalid {
+        file: path.display().to_string(),
+        line: e.line,
+        column: e.column,
+        key: String::new(),
+        message: e.message,
+    })
 }
 
 fn topology(src: &Src, v: &Val, count: usize) -> R<Topology> {

@@ -270,3 +270,16 @@ impl Case {
         Ok(())
     }
 }
+
+impl std::fmt::Display for Topology {
+    /// A short description (an explicit edge list is summarised by its size).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Topology::Ring => write!(f, "ring"),
+            Topology::Complete => write!(f, "complete"),
+            Topology::Star => write!(f, "star"),
+            Topology::Grid2d { rows, cols } => write!(f, "{rows} x {cols} grid"),
+            Topology::Edges(e) => write!(f, "{} explicit edges", e.len()),
+        }
+    }
+}
