@@ -1088,8 +1088,7 @@ fn coupling(src: &Src, v: &Val, count: usize) -> R<Coupling> {
     })
 }
 
-type CouplingParser =
-    fn(&str, usize) -> Result<(Vec<f64>, Vec<(usize, usize, f64)>), monolithic::CouplingFileError>;
+type CouplingParser = fn(&str, usize) -> Result<monolithic::Entries, monolithic::CouplingFileError>;
 
 /// Reads a coupling file named at `v` (relative to the case file's folder).
 fn read_coupling_file(
@@ -1097,7 +1096,7 @@ fn read_coupling_file(
     v: &Val,
     count: usize,
     parse: CouplingParser,
-) -> R<(Vec<f64>, Vec<(usize, usize, f64)>)> {
+) -> R<monolithic::Entries> {
     let name = v.str(src, "a file name")?;
     let path = Path::new(src.file)
         .parent()

@@ -28,6 +28,9 @@ pub struct Coupling {
     pub state: String,
 }
 
+/// A parsed coupling: the diagonal `A_ii` and the off-diagonal non-zeros `(j, i, A_ij)`.
+pub type Entries = (Vec<f64>, Vec<(usize, usize, f64)>);
+
 /// A problem in a coupling file: 1-based line and column, and what is wrong.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CouplingFileError {
@@ -73,10 +76,7 @@ fn number(text: &str, line: usize, col: usize) -> Result<f64, CouplingFileError>
 
 /// Parses a dense `n × n` matrix: one row per line, entries separated by spaces, commas or
 /// semicolons; `#` starts a comment; blank lines are skipped.
-pub fn parse_matrix(
-    text: &str,
-    n: usize,
-) -> Result<(Vec<f64>, Vec<(usize, usize, f64)>), CouplingFileError> {
+pub fn parse_matrix(text: &str, n: usize) -> Result<Entries, CouplingFileError> {
     let mut diagonal = Vec::with_capacity(n);
     let mut edges = Vec::new();
     let mut row = 0usize;
@@ -125,10 +125,7 @@ pub fn parse_matrix(
 
 /// Parses sparse entries `i j A_ij` (row, column, value; 0-based; one per line; `#` comments):
 /// `A_ii` sets the diagonal (default 0), `A_ij` with `j ≠ i` is the edge `j → i`.
-pub fn parse_entries(
-    text: &str,
-    n: usize,
-) -> Result<(Vec<f64>, Vec<(usize, usize, f64)>), CouplingFileError> {
+pub fn parse_entries(text: &str, n: usize) -> Result<Entries, CouplingFileError> {
     let mut diagonal = vec![0.0; n];
     let mut edges = Vec::new();
     let mut seen = std::collections::HashSet::new();
