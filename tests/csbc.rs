@@ -104,7 +104,11 @@ fn infeasible_sos_program_is_an_answer_not_a_crash() {
         .replace(
             "p2 = { box = { T = [23, 50] }",
             "p2 = { box = { T = [20.001, 50] }",
-        );
+        )
+        // The paper's degree (at degree 4 the solver returns a near-certificate that fails
+        // verification: exit 4, also an honest answer).
+        .replace("barrier_degree = 4", "barrier_degree = 2");
+    assert!(text.contains("barrier_degree = 2"), "fixture changed");
     let path = write_case(&dir, "tight.toml", &text);
     let (code, v) = csbc_json(&[&path, "--method", "fixed"]);
     assert!(code == 3 || code == 0, "{v}");

@@ -2,6 +2,7 @@
 //! `B` for one subsystem, with `β = 1` fixed by scaling. Every indeterminate is mapped from its
 //! box to `[−1, 1]` before the program is built (interior-point solvers fail in raw units).
 
+use super::aggregate::aggregate;
 use super::problem::{CsbcProblem, Piece};
 use smallgain_poly::{expectation, AffExpr, BoxScaling, Coefficient, Monomial, Poly, PolyAff, Var};
 use smallgain_sos::{BasicSet, Multipliers, SosProgram};
@@ -173,11 +174,6 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
             (x, (&s.to_unit(f) - &Poly::constant(c)).scale(1.0 / h))
         })
         .collect();
-    let bf = b.compose(&unit_next);
-    let ebf = match expectation(&bf, &p.noise) {
-        Ok(e) => e,
-        Err(_) => bf.clone(), // moments were validated when the case was read
-    };
     let pdim = p.internal.len().max(1) as f64;
     let ww = p
         .internal
@@ -187,6 +183,24 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
         })
         .scale(1.0 / pdim);
     let rho_bar = rho_var.scaled(1.0 / magnitude(&ww));
+    // Internal inputs entering only as one linear combination: impose sos4 over the aggregate.
+    let w_scale: Option<Vec<(f64, f64)>> = p.internal.iter().map(|&w| s.get(w)).collect();
+    let agg = match (&w_scale, p.w_box.is_bounded()) {
+        (Some(sc), true) => aggregate(&unit_next, &p.internal, sc),
+        _ => None,
+    };
+    let (bf, ww, w_dom) = match &agg {
+        Some(a) => {
+            let v = Poly::var(a.v);
+            let unit_interval = BasicSet::new(vec![&Poly::constant(1.0) - &v.pow(2)]);
+            (b.compose(&a.next), a.ww.clone(), unit_interval)
+        }
+        None => (b.compose(&unit_next), ww, piece_set(&p.w_box, &s)),
+    };
+    let ebf = match expectation(&bf, &p.noise) {
+        Ok(e) => e,
+        Err(_) => bf.clone(), // moments were validated when the case was read
+    };
     let mut sos4 =
         &(&(&b.scale(prm.kappa_bar) + &aff(&rho_bar).mul_poly(&ww)) + &aff(&c_bar)) - &ebf;
     let mut dom = BasicSet::new(Vec::new());
@@ -199,9 +213,7 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
         }
         dom = dom.and(&piece_set(&p.u_box, &s));
     }
-    dom = dom
-        .and(&piece_set(&p.w_box, &s))
-        .and(&piece_set(&p.d_box, &s));
+    dom = dom.and(&w_dom).and(&piece_set(&p.d_box, &s));
     let mult = prm
         .multiplier_degree
         .map(Multipliers::Degree)

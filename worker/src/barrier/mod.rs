@@ -2,6 +2,7 @@
 //! Lemma 6.1's SOS program, the sum-to-max conversion, Theorem 3.3, synthesis and
 //! independent verification. Knows nothing of processes.
 
+pub mod aggregate;
 pub mod certificate;
 pub mod job;
 pub mod kushner;
