@@ -30,7 +30,7 @@ pub struct Cli {
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Certify the whole network: classes of identical subsystems, per-class synthesis and
-    /// verification, the network bound; writes DIR/report.json (in-process for now).
+    /// verification on worker processes, the network bound; writes DIR/report.json.
     Run {
         /// The case file; default: the embedded room network (examples/room.toml).
         case: Option<PathBuf>,
@@ -40,6 +40,29 @@ pub enum Command {
         /// Override the controller method: search | fixed | relaxation.
         #[arg(long)]
         method: Option<String>,
+        #[command(flatten)]
+        runtime: RuntimeArgs,
+    },
+    /// Benchmarks.
+    Bench {
+        #[command(subcommand)]
+        what: BenchCommand,
+    },
+    /// A worker process (spawned by `run`; not for direct use).
+    #[command(hide = true)]
+    Worker {
+        #[arg(long)]
+        run_id: String,
+        #[arg(long)]
+        index: usize,
+        #[arg(long, default_value_t = 0)]
+        generation: u32,
+        #[arg(long)]
+        core: Option<usize>,
+        #[arg(long)]
+        parent: u32,
+        #[arg(long)]
+        ipc_prefix: String,
     },
     /// Re-check a report written by `run`: classes, every certificate (re-parsed and re-proved),
     /// every bound, the network arithmetic. Trusts no stored verdict; exit 0 only if all holds.
@@ -71,13 +94,79 @@ pub enum Command {
     },
 }
 
+/// How `run` executes its jobs.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RuntimeArgs {
+    /// Worker processes (default: available cores), worker k pinned to core k.
+    #[arg(long)]
+    pub workers: Option<usize>,
+    /// Solve on this thread instead of worker processes (debugging).
+    #[arg(long, conflicts_with = "workers")]
+    pub in_process: bool,
+    /// Result cache directory: results keyed by content hash survive runs.
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
+    /// Wall-clock limit of one job on a worker, seconds (a worker past it is replaced).
+    #[arg(long, default_value_t = 600.0)]
+    pub job_timeout: f64,
+    /// Tries per job before it is reported failed.
+    #[arg(long, default_value_t = 3)]
+    pub max_attempts: u32,
+}
+
+/// Benchmarks.
+#[derive(Subcommand, Debug)]
+pub enum BenchCommand {
+    /// Throughput of 1..N worker processes on the same job set: the scaling table.
+    Workers {
+        /// The case file; default: the embedded room network.
+        case: Option<PathBuf>,
+        /// Override the controller method: search | fixed | relaxation.
+        #[arg(long)]
+        method: Option<String>,
+        /// Largest worker count (default: available cores).
+        #[arg(long)]
+        max_workers: Option<usize>,
+        /// Also time the in-process executor (the overhead baseline).
+        #[arg(long)]
+        in_process: bool,
+    },
+}
+
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Verify { report } => crate::verify_cmd::verify_report(&report),
-        Command::Run { case, out, method } => {
-            crate::run_cmd::run(case.as_deref(), &out, method.as_deref())
-        }
+        Command::Run {
+            case,
+            out,
+            method,
+            runtime,
+        } => crate::run_cmd::run(case.as_deref(), &out, method.as_deref(), &runtime),
+        Command::Bench {
+            what:
+                BenchCommand::Workers {
+                    case,
+                    method,
+                    max_workers,
+                    in_process,
+                },
+        } => crate::bench_cmd::workers(case.as_deref(), method.as_deref(), max_workers, in_process),
+        Command::Worker {
+            run_id,
+            index,
+            generation,
+            core,
+            parent,
+            ipc_prefix,
+        } => crate::runtime::worker_main::main(crate::runtime::worker_main::WorkerArgs {
+            run_id,
+            index,
+            generation,
+            core,
+            parent,
+            ipc_prefix,
+        }),
         Command::Check { case } => crate::csbc_cmd::check(case.as_deref()),
         Command::Csbc {
             case,

@@ -1,9 +1,12 @@
 //! `smallgain`: compositional control barrier certificates for networks of stochastic systems.
 
+mod bench_cmd;
+mod cache;
 mod cli;
 mod csbc_cmd;
 mod executor;
 mod run_cmd;
+mod runtime;
 mod verify_cmd;
 
 use clap::Parser;

@@ -1,12 +1,16 @@
 //! `smallgain run`: classes → per-class synthesis and verification → network bound → report.
 
-use crate::cli::EXIT_INPUT;
+use crate::cache::Cache;
+use crate::cli::{RuntimeArgs, EXIT_INPUT, EXIT_INTERNAL};
 use crate::csbc_cmd::load_with_settings;
-use crate::executor::{Executor, InProcess, JobResult};
+use crate::executor::{Executor, InProcess, JobFailure, JobResult};
+use crate::runtime::stats::WorkerStats;
+use crate::runtime::{PoolOptions, WorkerPool};
 use serde::Serialize;
 use smallgain_worker::barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
 use smallgain_worker::compose::{classes, network_bound, Class, NetworkBound};
 use smallgain_worker::model::{Network, Quantifier};
+use std::io::IsTerminal;
 use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -18,6 +22,20 @@ struct ClassEntry<'a> {
     representative: usize,
     members: usize,
     report: &'a SynthesisReport,
+    /// Why the class has no solved report (job failed after its retries, or interrupted).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    failure: Option<String>,
+}
+
+/// How the jobs were executed (not part of the result: differs between executors).
+#[derive(Serialize)]
+struct Execution {
+    executor: &'static str,
+    jobs: usize,
+    solved: usize,
+    from_cache: usize,
+    failed: usize,
+    interrupted: usize,
 }
 
 /// `DIR/report.json` (schema: docs/report-schema.md).
@@ -30,11 +48,21 @@ struct Report<'a> {
     lower_bound: f64,
     bound: &'a NetworkBound,
     classes: Vec<ClassEntry<'a>>,
+    /// `complete`, `incomplete` (some jobs failed) or `partial` (interrupted).
+    status: &'static str,
+    execution: Execution,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    workers: Option<Vec<WorkerStats>>,
     seconds: f64,
 }
 
 /// `smallgain run`.
-pub fn run(path: Option<&Path>, out: &Path, method: Option<&str>) -> anyhow::Result<ExitCode> {
+pub fn run(
+    path: Option<&Path>,
+    out: &Path,
+    method: Option<&str>,
+    rt: &RuntimeArgs,
+) -> anyhow::Result<ExitCode> {
     let t0 = Instant::now();
     let (case, settings) = match load_with_settings(path, method) {
         Ok(cs) => cs,
@@ -70,9 +98,47 @@ pub fn run(path: Option<&Path>, out: &Path, method: Option<&str>) -> anyhow::Res
         .iter()
         .map(|c| SubsystemJob::from_case(&case, c.representative, &settings))
         .collect();
-    let mut executor = InProcess;
-    let mut progress = |done: usize, total: usize, job: &SubsystemJob, r: &JobResult| {
-        let class = &classes[done - 1];
+    let cache = match rt.cache.as_deref().map(Cache::open).transpose() {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(ExitCode::from(EXIT_INPUT));
+        }
+    };
+    let mut results: Vec<Option<JobResult>> = jobs
+        .iter()
+        .map(|j| cache.as_ref().and_then(|c| c.get(j)).map(Ok))
+        .collect();
+    let from_cache = results.iter().filter(|r| r.is_some()).count();
+    let todo: Vec<usize> = (0..jobs.len()).filter(|&k| results[k].is_none()).collect();
+    let todo_jobs: Vec<SubsystemJob> = todo.iter().map(|&k| jobs[k].clone()).collect();
+    let mut executor: Box<dyn Executor> = if rt.in_process {
+        Box::new(InProcess)
+    } else {
+        let mut opts = PoolOptions::default();
+        if let Some(w) = rt.workers {
+            if w == 0 {
+                eprintln!("error: --workers: expected at least 1");
+                return Ok(ExitCode::from(EXIT_INPUT));
+            }
+            opts.workers = w;
+        }
+        if !(rt.job_timeout.is_finite() && rt.job_timeout > 0.0) {
+            eprintln!("error: --job-timeout: expected a positive number of seconds");
+            return Ok(ExitCode::from(EXIT_INPUT));
+        }
+        opts.job_time_limit = std::time::Duration::from_secs_f64(rt.job_timeout);
+        opts.max_attempts = rt.max_attempts.max(1);
+        Box::new(WorkerPool::new(opts)?)
+    };
+    // On a terminal the pool draws a progress bar; otherwise one line per finished class.
+    let lines = rt.in_process || !std::io::stderr().is_terminal();
+    let mut progress = |done: usize, total: usize, local: usize, r: &JobResult| {
+        if !lines {
+            return;
+        }
+        let class = &classes[todo[local]];
+        let job = &jobs[todo[local]];
         match r {
             Ok(report) => {
                 let what = match &report.outcome {
@@ -93,17 +159,62 @@ pub fn run(path: Option<&Path>, out: &Path, method: Option<&str>) -> anyhow::Res
                     (report.synthesis_seconds + report.verification_seconds) * 1e3
                 );
             }
-            Err(e) => eprintln!("[{done}/{total}] class {}: error: {e}", class.key),
+            Err(e) => eprintln!(
+                "[{done}/{total}] class {} (subsystem {}): {e}",
+                class.key, job.subsystem
+            ),
         }
     };
-    let results = executor.solve_all(&jobs, &mut progress);
+    let solved = executor.solve_all(&todo_jobs, &mut progress);
+    let workers = executor.worker_stats();
+    for (&k, r) in todo.iter().zip(solved) {
+        if let (Ok(report), Some(c)) = (&r, &cache) {
+            if let Err(e) = c.put(&jobs[k], report) {
+                eprintln!("warning: cache: {e}");
+            }
+        }
+        results[k] = Some(r);
+    }
+    eprintln!(
+        "{} job(s): {} solved, {} from cache",
+        jobs.len(),
+        todo.len(),
+        from_cache
+    );
     let mut reports = Vec::with_capacity(results.len());
-    for r in results {
-        match r {
-            Ok(report) => reports.push(report),
-            Err(e) => {
+    let mut failures: Vec<Option<String>> = Vec::with_capacity(results.len());
+    let (mut failed, mut interrupted) = (0, 0);
+    for (k, r) in results.into_iter().enumerate() {
+        match r.unwrap_or(Err(JobFailure::Interrupted)) {
+            Ok(report) => {
+                reports.push(report);
+                failures.push(None);
+            }
+            Err(JobFailure::Input(e)) => {
                 eprintln!("error: {e}");
                 return Ok(ExitCode::from(EXIT_INPUT));
+            }
+            Err(f) => {
+                if matches!(f, JobFailure::Interrupted) {
+                    interrupted += 1;
+                } else {
+                    failed += 1;
+                    eprintln!(
+                        "error: class {} (subsystem {}): {f}",
+                        classes[k].key, jobs[k].subsystem
+                    );
+                }
+                // No certificate for this class: its subsystems count with the trivial bound.
+                reports.push(SynthesisReport {
+                    subsystem: jobs[k].subsystem,
+                    outcome: SynthesisOutcome::NoCertificate {
+                        reason: format!("not solved: {f}"),
+                    },
+                    solves: 0,
+                    synthesis_seconds: 0.0,
+                    verification_seconds: 0.0,
+                });
+                failures.push(Some(f.to_string()));
             }
         }
     }
@@ -121,13 +232,35 @@ pub fn run(path: Option<&Path>, out: &Path, method: Option<&str>) -> anyhow::Res
         classes: classes
             .iter()
             .zip(&reports)
-            .map(|(c, r)| ClassEntry {
+            .zip(failures)
+            .map(|((c, r), failure)| ClassEntry {
                 key: &c.key,
                 representative: c.representative,
                 members: c.members.len(),
                 report: r,
+                failure,
             })
             .collect(),
+        status: if interrupted > 0 {
+            "partial"
+        } else if failed > 0 {
+            "incomplete"
+        } else {
+            "complete"
+        },
+        execution: Execution {
+            executor: if rt.in_process {
+                "in-process"
+            } else {
+                "workers"
+            },
+            jobs: jobs.len(),
+            solved: todo.len(),
+            from_cache,
+            failed,
+            interrupted,
+        },
+        workers,
         seconds: t0.elapsed().as_secs_f64(),
     };
     std::fs::create_dir_all(out)
@@ -167,5 +300,13 @@ pub fn run(path: Option<&Path>, out: &Path, method: Option<&str>) -> anyhow::Res
     }
     println!("  report:       {}", file.display());
     println!("  time:         {:.2} s", report.seconds);
+    if interrupted > 0 {
+        println!("  PARTIAL:      interrupted; {interrupted} class(es) not solved (counted with bound 1)");
+        return Ok(ExitCode::from(130));
+    }
+    if failed > 0 {
+        println!("  INCOMPLETE:   {failed} class(es) failed (counted with bound 1)");
+        return Ok(ExitCode::from(EXIT_INTERNAL));
+    }
     Ok(crate::csbc_cmd::exit_code(&reports))
 }

@@ -80,3 +80,49 @@ pub struct Certificate {
     /// Independent verification.
     pub verification: Verification,
 }
+
+/// Why a certificate's printed polynomials do not parse back.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("certificate of subsystem {subsystem}: {what} `{text}` does not parse: {reason}")]
+pub struct RestoreError {
+    /// Subsystem index.
+    pub subsystem: usize,
+    /// `barrier` or `controller`.
+    pub what: &'static str,
+    /// The text.
+    pub text: String,
+    /// Parser message.
+    pub reason: String,
+}
+
+impl Certificate {
+    /// Rebuilds `barrier` and `controller` from their text after deserialisation (serde keeps
+    /// only the text), over the subsystem's state names, so a certificate that crossed a process
+    /// boundary is the same certificate as in-process (the text is full precision).
+    pub fn restore(&mut self, states: &[String]) -> Result<(), RestoreError> {
+        let vars: Vec<smallgain_poly::Var> =
+            states.iter().map(|s| smallgain_poly::Var::new(s)).collect();
+        let parse = |text: &str, what: &'static str| {
+            smallgain_poly::parse_poly(
+                text,
+                &|n| vars.iter().copied().find(|v| v.name() == n),
+                &|_| None,
+            )
+            .map_err(|e| RestoreError {
+                subsystem: self.subsystem,
+                what,
+                text: text.to_string(),
+                reason: e.to_string(),
+            })
+        };
+        let barrier = parse(&self.barrier_text, "barrier")?;
+        let controller = self
+            .controller_text
+            .iter()
+            .map(|t| parse(t, "controller"))
+            .collect::<Result<Vec<_>, _>>()?;
+        self.barrier = barrier;
+        self.controller = controller;
+        Ok(())
+    }
+}

@@ -87,6 +87,17 @@ impl SubsystemJob {
         format!("{:016x}", fnv1a(canon.as_bytes()))
     }
 
+    /// A relative size of the job (for largest-first scheduling): the number of monomials of
+    /// the barrier's degree in the states and internal inputs, the dimension that drives the
+    /// SOS programs' Gram blocks. Only the order matters.
+    pub fn size_hint(&self) -> u64 {
+        let n =
+            (self.case.subsystem.states.len() + self.case.subsystem.internal_inputs.len()) as u64;
+        let d = self.settings.barrier_degree as u64;
+        // C(n + d, d), exact in u64 for every size a case file can hold.
+        (1..=d).fold(1u64, |acc, k| acc.saturating_mul(n + k) / k)
+    }
+
     /// Re-parses the case's expression trees; a job that was deserialised must call this
     /// (serialisation keeps only the source text). Idempotent.
     pub fn restore(&mut self) -> Result<(), JobError> {

@@ -1,0 +1,102 @@
+//! `smallgain bench workers`: the same job set through the in-process executor (optional) and
+//! through 1..N worker processes; prints the scaling table (wall time, jobs/s, speed-up, mean
+//! IPC latency per job, IPC as a share of solve time, wall-clock overhead versus in-process).
+
+use crate::csbc_cmd::load_with_settings;
+use crate::executor::{Executor, InProcess, JobResult};
+use crate::runtime::{default_workers, PoolOptions, WorkerPool};
+use smallgain_worker::barrier::SubsystemJob;
+use smallgain_worker::compose::classes;
+use std::path::Path;
+use std::process::ExitCode;
+use std::time::Instant;
+
+fn solved(results: &[JobResult]) -> usize {
+    results.iter().filter(|r| r.is_ok()).count()
+}
+
+/// `smallgain bench workers`.
+pub fn workers(
+    path: Option<&Path>,
+    method: Option<&str>,
+    max_workers: Option<usize>,
+    in_process: bool,
+) -> anyhow::Result<ExitCode> {
+    let (case, settings) = match load_with_settings(path, method) {
+        Ok(cs) => cs,
+        Err(code) => return Ok(code),
+    };
+    let classes = classes(&case).map_err(|e| anyhow::anyhow!("network: {e}"))?;
+    let jobs: Vec<SubsystemJob> = classes
+        .iter()
+        .map(|c| SubsystemJob::from_case(&case, c.representative, &settings))
+        .collect();
+    let n = jobs.len();
+    let max = max_workers.unwrap_or_else(default_workers).max(1);
+    println!(
+        "{}: {} subsystems, {n} job(s) (classes), method {:?}",
+        case.name, case.network.count, settings.method
+    );
+    println!(
+        "{:>10} {:>9} {:>9} {:>8} {:>12} {:>13} {:>12} {:>10}",
+        "executor",
+        "wall s",
+        "jobs/s",
+        "speedup",
+        "solve s",
+        "IPC/job us",
+        "IPC/solve %",
+        "vs in-proc"
+    );
+    let mut quiet = |_: usize, _: usize, _: usize, _: &JobResult| {};
+    let mut base: Option<f64> = None;
+    if in_process {
+        let t = Instant::now();
+        let r = InProcess.solve_all(&jobs, &mut quiet);
+        let wall = t.elapsed().as_secs_f64();
+        anyhow::ensure!(solved(&r) == n, "in-process: not every job solved");
+        base = Some(wall);
+        println!(
+            "{:>10} {:>9.2} {:>9.2} {:>8} {:>12.2} {:>13} {:>12} {:>10}",
+            "in-proc",
+            wall,
+            n as f64 / wall,
+            "-",
+            wall,
+            "-",
+            "-",
+            "-"
+        );
+    }
+    let mut one: Option<f64> = None;
+    for k in 1..=max {
+        let mut pool = WorkerPool::new(PoolOptions {
+            workers: k,
+            ..PoolOptions::default()
+        })?;
+        let t = Instant::now();
+        let r = pool.solve_all(&jobs, &mut quiet);
+        let wall = t.elapsed().as_secs_f64();
+        anyhow::ensure!(solved(&r) == n, "{k} worker(s): not every job solved");
+        let stats = pool.worker_stats().unwrap_or_default();
+        let busy: f64 = stats.iter().map(|s| s.busy_seconds).sum();
+        let ipc: f64 = stats.iter().map(|s| s.ipc_seconds_total).sum();
+        let done: usize = stats.iter().map(|s| s.jobs_done).sum();
+        let first = *one.get_or_insert(wall);
+        println!(
+            "{:>10} {:>9.2} {:>9.2} {:>8.2} {:>12.2} {:>13.1} {:>12.3} {:>10}",
+            format!("{k} worker"),
+            wall,
+            n as f64 / wall,
+            first / wall,
+            busy,
+            ipc / done.max(1) as f64 * 1e6,
+            ipc / busy.max(1e-12) * 100.0,
+            base.map_or("-".to_string(), |b| format!(
+                "{:+.2}%",
+                (wall * k as f64 / b - 1.0) * 100.0 / k as f64
+            ))
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
