@@ -176,7 +176,7 @@ pub fn run(
         results[k] = Some(r);
     }
     eprintln!(
-        "{} job(s): {} solved, {} from cache",
+        "{} job(s): {} sent to the executor, {} from cache",
         jobs.len(),
         todo.len(),
         from_cache

@@ -638,24 +638,31 @@ impl WorkerPool {
         let _ = w.child.kill();
         let _ = w.child.wait();
         let started = w.ready;
-        let jobs: Vec<usize> = w
+        // The worker solves its requests in order: only the head was running, so only the head
+        // (and a job whose answer was garbage) is charged an attempt; the rest never started.
+        let mut charged: Vec<(usize, bool)> = w
             .in_flight
             .drain(..)
-            .map(|f| f.job)
-            .chain(extra_failed)
+            .enumerate()
+            .map(|(i, f)| (f.job, i == 0))
             .collect();
+        charged.extend(extra_failed.into_iter().map(|j| (j, true)));
         w.hello = None;
         let mut requeued = Vec::new();
-        for j in jobs {
+        for (j, charge) in charged {
             if books.results[j].is_some() {
                 continue;
             }
-            if books.attempts[j] >= self.opts.max_attempts {
+            if !charge {
+                books.attempts[j] -= 1;
+                schedule.requeue(j, k);
+                requeued.push(j);
+            } else if books.attempts[j] >= self.opts.max_attempts {
                 let failure = JobFailure::Failed {
                     attempts: books.attempts[j],
                     reason: format!("worker {k} {reason}"),
                 };
-                display.log(&format!("job {j} (subsystem …): {failure}"));
+                display.log(&format!("job {j}: {failure}"));
                 if books.resolve(j, Err(failure)) {
                     let n = books.results.len();
                     progress(

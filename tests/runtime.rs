@@ -1,0 +1,516 @@
+//! The worker runtime end to end: real `smallgain run` processes, real worker processes, real
+//! iceoryx2 shared memory. Each test uses its own iceoryx2 file prefix
+//! (`SMALLGAIN_IPC_PREFIX`), so it can check that none of its files is left in /dev/shm.
+
+mod common;
+
+use common::*;
+use serde_json::Value;
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+/// A unique iceoryx2 file prefix for one test.
+fn prefix(test: &str) -> String {
+    format!("sgt{}{}_", std::process::id(), test)
+}
+
+fn command(prefix: &str, args: &[&str], env: &[(&str, &str)]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_smallgain"));
+    c.args(args)
+        .current_dir(root())
+        .env("OPENBLAS_NUM_THREADS", "1")
+        .env("SMALLGAIN_IPC_PREFIX", prefix);
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c
+}
+
+/// `smallgain run CASE --out DIR ARGS` with the test's prefix; waits for it.
+fn run(prefix: &str, case: &str, out: &Path, args: &[&str], env: &[(&str, &str)]) -> Output {
+    let o = out.to_string_lossy().into_owned();
+    let mut a = vec!["run", case, "--method", "fixed", "--out", &o];
+    a.extend_from_slice(args);
+    command(prefix, &a, env).output().expect("smallgain runs")
+}
+
+fn report(out: &Path) -> Value {
+    let text = std::fs::read_to_string(out.join("report.json")).expect("report.json written");
+    serde_json::from_str(&text).expect("report.json is JSON")
+}
+
+/// The report without what legitimately differs between executors and runs: timings, the
+/// execution summary and the per-worker section.
+fn strip(v: &Value) -> Value {
+    match v {
+        Value::Object(m) => Value::Object(
+            m.iter()
+                .filter(|(k, _)| {
+                    !matches!(
+                        k.as_str(),
+                        "seconds"
+                            | "synthesis_seconds"
+                            | "verification_seconds"
+                            | "execution"
+                            | "workers"
+                    )
+                })
+                .map(|(k, v)| (k.clone(), strip(v)))
+                .collect(),
+        ),
+        Value::Array(a) => Value::Array(a.iter().map(strip).collect()),
+        other => other.clone(),
+    }
+}
+
+/// Files of this prefix left in /dev/shm or under /tmp/iceoryx2. iceoryx2 keeps one 16-byte
+/// global segment per prefix on purpose (a node counter shared by all runs of that prefix);
+/// it is not a run's file and is removed here after the check.
+fn leftovers(prefix: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut walk = vec![std::path::PathBuf::from("/dev/shm"), "/tmp/iceoryx2".into()];
+    while let Some(d) = walk.pop() {
+        let Ok(rd) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in rd.flatten() {
+            let p = e.path();
+            let name = e.file_name().to_string_lossy().into_owned();
+            if p.is_dir() {
+                walk.push(p);
+            } else if name.starts_with(prefix) {
+                if name.ends_with(".global_mgmt") {
+                    let _ = std::fs::remove_file(&p);
+                } else {
+                    out.push(p.display().to_string());
+                }
+            }
+        }
+    }
+    out
+}
+
+/// A copy of the heterogeneous room example with `count` rooms.
+fn rooms(dir: &tempfile::TempDir, count: usize) -> String {
+    let text =
+        std::fs::read_to_string(root().join("examples/room-heterogeneous.toml")).expect("example");
+    assert!(text.contains("count = 100\n"), "fixture changed");
+    write_case(
+        dir,
+        &format!("rooms-{count}.toml"),
+        &text.replace("count = 100\n", &format!("count = {count}\n")),
+    )
+}
+
+fn classes(r: &Value) -> &Vec<Value> {
+    r["classes"].as_array().expect("classes")
+}
+
+fn workers(r: &Value) -> &Vec<Value> {
+    r["workers"].as_array().expect("workers section")
+}
+
+fn sum(r: &Value, field: &str) -> u64 {
+    workers(r)
+        .iter()
+        .map(|w| w[field].as_u64().expect("count"))
+        .sum()
+}
+
+fn assert_all_verified(r: &Value) {
+    assert_eq!(r["status"], "complete");
+    for c in classes(r) {
+        assert_eq!(c["report"]["outcome"]["status"], "verified", "{}", c["key"]);
+        assert!(c.get("failure").is_none());
+    }
+}
+
+/// A running `smallgain run` whose stderr lines arrive on a channel.
+struct Live {
+    child: Child,
+    lines: mpsc::Receiver<String>,
+    log: Vec<String>,
+}
+
+impl Live {
+    fn start(prefix: &str, case: &str, out: &Path, args: &[&str]) -> Live {
+        let o = out.to_string_lossy().into_owned();
+        let mut a = vec!["run", case, "--method", "fixed", "--out", &o];
+        a.extend_from_slice(args);
+        let mut child = command(prefix, &a, &[])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("smallgain starts");
+        let err = child.stderr.take().expect("stderr");
+        let (tx, lines) = mpsc::channel();
+        std::thread::spawn(move || {
+            for l in BufReader::new(err).lines().map_while(Result::ok) {
+                if tx.send(l).is_err() {
+                    break;
+                }
+            }
+        });
+        Live {
+            child,
+            lines,
+            log: Vec::new(),
+        }
+    }
+
+    /// Waits for a line satisfying `f` (60 s at most) and returns it.
+    fn wait_for(&mut self, f: impl Fn(&str) -> bool) -> String {
+        let deadline = Instant::now() + Duration::from_secs(120);
+        while Instant::now() < deadline {
+            if let Ok(l) = self.lines.recv_timeout(Duration::from_millis(200)) {
+                self.log.push(l.clone());
+                if f(&l) {
+                    return l;
+                }
+            }
+        }
+        panic!("line not seen; log:\n{}", self.log.join("\n"));
+    }
+
+    /// Waits until `n` more jobs finished.
+    fn wait_jobs(&mut self, n: usize) {
+        for _ in 0..n {
+            self.wait_for(|l| l.starts_with('['));
+        }
+    }
+
+    fn finish(mut self) -> (i32, String) {
+        let status = self.child.wait().expect("waits");
+        while let Ok(l) = self.lines.recv_timeout(Duration::from_secs(5)) {
+            self.log.push(l);
+        }
+        (status.code().unwrap_or(-1), self.log.join("\n"))
+    }
+}
+
+/// The pid in a line `worker K ready: pid P (…)`.
+fn ready_pid(line: &str) -> i32 {
+    line.split("pid ")
+        .nth(1)
+        .and_then(|s| s.split_whitespace().next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no pid in {line}"))
+}
+
+fn sigkill(pid: i32) {
+    let ok = Command::new("kill")
+        .args(["-9", &pid.to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(ok.success(), "kill -9 {pid}");
+}
+
+fn assert_no_process(pid: u64) {
+    assert!(
+        !Path::new(&format!("/proc/{pid}")).exists()
+            || std::fs::read_to_string(format!("/proc/{pid}/stat"))
+                .map(|s| s.contains(") Z "))
+                .unwrap_or(true),
+        "worker {pid} still alive"
+    );
+}
+
+#[test]
+fn thousand_heterogeneous_rooms_through_two_workers_match_the_in_process_run() {
+    let p = prefix("thousand");
+    let dir = tempfile::tempdir().expect("tmp");
+    let case = rooms(&dir, 1000);
+    let (a, b) = (dir.path().join("workers"), dir.path().join("in-process"));
+    let o = run(&p, &case, &a, &["--workers", "2"], &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = run(&p, &case, &b, &["--in-process"], &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let (ra, rb) = (report(&a), report(&b));
+    assert_eq!(classes(&ra).len(), 1000);
+    assert_all_verified(&ra);
+    assert_eq!(sum(&ra, "jobs_done"), 1000, "every result arrives once");
+    assert_eq!(workers(&ra).len(), 2);
+    assert_eq!(ra["execution"]["executor"], "workers");
+    assert!(strip(&ra) == strip(&rb), "reports differ beyond timings");
+    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+}
+
+#[test]
+fn a_worker_killed_mid_run_loses_and_duplicates_no_job() {
+    let p = prefix("kill");
+    let dir = tempfile::tempdir().expect("tmp");
+    let case = rooms(&dir, 60);
+    let out = dir.path().join("out");
+    let mut live = Live::start(&p, &case, &out, &["--workers", "2"]);
+    let pid = ready_pid(&live.wait_for(|l| l.starts_with("worker 0 ready")));
+    live.wait_jobs(5);
+    sigkill(pid);
+    live.wait_for(|l| l.starts_with("worker 0 replaced"));
+    let (code, log) = live.finish();
+    assert_eq!(code, 0, "{log}");
+    assert!(log.contains("SIGKILL"), "{log}");
+    let r = report(&out);
+    assert_all_verified(&r);
+    assert_eq!(classes(&r).len(), 60);
+    assert_eq!(sum(&r, "jobs_done"), 60, "no job lost, none counted twice");
+    assert_eq!(sum(&r, "restarts"), 1);
+    assert_eq!(workers(&r)[0]["pids"].as_array().expect("pids").len(), 2);
+    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+}
+
+#[test]
+fn a_worker_killed_again_and_again_still_completes_the_run() {
+    let p = prefix("rekill");
+    let dir = tempfile::tempdir().expect("tmp");
+    let case = rooms(&dir, 60);
+    let out = dir.path().join("out");
+    let mut live = Live::start(&p, &case, &out, &["--workers", "2"]);
+    let mut pid = ready_pid(&live.wait_for(|l| l.starts_with("worker 0 ready")));
+    for round in 0..3 {
+        live.wait_jobs(4);
+        sigkill(pid);
+        let ready = live.wait_for(|l| l.starts_with("worker 0 ready"));
+        assert!(
+            ready.contains(&format!("generation {}", round + 1)),
+            "{ready}"
+        );
+        pid = ready_pid(&ready);
+    }
+    let (code, log) = live.finish();
+    assert_eq!(code, 0, "{log}");
+    let r = report(&out);
+    assert_all_verified(&r);
+    assert_eq!(sum(&r, "jobs_done"), 60, "no job lost, none counted twice");
+    assert_eq!(workers(&r)[0]["restarts"], 3);
+    for w in workers(&r) {
+        for pid in w["pids"].as_array().expect("pids") {
+            assert_no_process(pid.as_u64().expect("pid"));
+        }
+    }
+    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+}
+
+#[test]
+fn two_runs_at_the_same_time_on_different_cases_are_both_correct() {
+    let p = prefix("concurrent");
+    let dir = tempfile::tempdir().expect("tmp");
+    let rooms = rooms(&dir, 24);
+    let kuramoto = root()
+        .join("examples/kuramoto.toml")
+        .to_string_lossy()
+        .into_owned();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let oa = a.to_string_lossy().into_owned();
+    let ob = b.to_string_lossy().into_owned();
+    let args = |case: &str, out: &str| {
+        vec![
+            "run".to_string(),
+            case.to_string(),
+            "--method".into(),
+            "fixed".into(),
+            "--workers".into(),
+            "2".into(),
+            "--out".into(),
+            out.to_string(),
+        ]
+    };
+    // Start both, then wait for both.
+    let mut first = command(&p, &[], &[])
+        .args(args(&rooms, &oa))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("first run starts");
+    let mut second = command(&p, &[], &[])
+        .args(args(&kuramoto, &ob))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("second run starts");
+    assert_eq!(first.wait().expect("waits").code(), Some(0));
+    assert_eq!(second.wait().expect("waits").code(), Some(0));
+    for (case, out) in [(&rooms, &a), (&kuramoto, &b)] {
+        let reference = dir.path().join("reference");
+        let o = run(&p, case, &reference, &["--in-process"], &[]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        assert!(
+            strip(&report(out)) == strip(&report(&reference)),
+            "{case}: concurrent run differs from the in-process run"
+        );
+    }
+    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+}
+
+#[test]
+fn a_job_that_always_crashes_its_worker_fails_after_k_tries_and_the_rest_completes() {
+    let p = prefix("crash");
+    let dir = tempfile::tempdir().expect("tmp");
+    let case = rooms(&dir, 12);
+    let out = dir.path().join("out");
+    let o = run(
+        &p,
+        &case,
+        &out,
+        &["--workers", "2", "--max-attempts", "3"],
+        &[("SMALLGAIN_FAULT_CRASH_SUBSYSTEM", "5")],
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stdout(&o).contains("INCOMPLETE"), "{}", stdout(&o));
+    let r = report(&out);
+    assert_eq!(r["status"], "incomplete");
+    for c in classes(&r) {
+        if c["representative"] == 5 {
+            let why = c["failure"].as_str().expect("failure reason");
+            assert!(why.contains("failed after 3 attempt(s)"), "{why}");
+            assert!(why.contains("SIGABRT"), "{why}");
+            assert_eq!(c["report"]["outcome"]["status"], "no_certificate");
+        } else {
+            assert_eq!(c["report"]["outcome"]["status"], "verified", "{}", c["key"]);
+        }
+    }
+    assert_eq!(sum(&r, "jobs_done"), 11);
+    let crashes = stderr(&o)
+        .matches(") exited (signal: 6 (SIGABRT)); re-queued")
+        .count();
+    assert_eq!(crashes, 3, "{}", stderr(&o));
+    // Every crash but possibly the last (when nothing is left to do) gets a replacement.
+    let restarts = sum(&r, "restarts");
+    assert!((2..=3).contains(&restarts), "{restarts} restarts");
+    assert_eq!(
+        r["bound"]["upper_bound"], 1.0,
+        "a failed class counts as bound 1"
+    );
+    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+}
+
+#[test]
+fn a_hanging_worker_and_a_garbage_answer_are_detected() {
+    let p = prefix("hang");
+    let dir = tempfile::tempdir().expect("tmp");
+    let case = rooms(&dir, 8);
+    let out = dir.path().join("out");
+    let o = run(
+        &p,
+        &case,
+        &out,
+        &[
+            "--workers",
+            "2",
+            "--max-attempts",
+            "2",
+            "--job-timeout",
+            "3",
+        ],
+        &[
+            ("SMALLGAIN_FAULT_HANG_SUBSYSTEM", "2"),
+            ("SMALLGAIN_FAULT_GARBAGE_SUBSYSTEM", "6"),
+        ],
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let r = report(&out);
+    for c in classes(&r) {
+        let why = c["failure"].as_str().unwrap_or("");
+        match c["representative"].as_u64() {
+            Some(2) => assert!(why.contains("exceeded the time limit"), "{why}"),
+            Some(6) => assert!(why.contains("garbage"), "{why}"),
+            _ => assert_eq!(c["report"]["outcome"]["status"], "verified"),
+        }
+    }
+    assert_eq!(sum(&r, "jobs_done"), 6);
+    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+}
+
+#[test]
+fn ctrl_c_stops_workers_cleans_shared_memory_and_keeps_partial_results() {
+    let p = prefix("sigint");
+    let dir = tempfile::tempdir().expect("tmp");
+    let case = rooms(&dir, 200);
+    let out = dir.path().join("out");
+    let mut live = Live::start(&p, &case, &out, &["--workers", "2"]);
+    live.wait_for(|l| l.starts_with("worker 1 ready"));
+    live.wait_jobs(6);
+    let ok = Command::new("kill")
+        .args(["-INT", &live.child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(ok.success());
+    let (code, log) = live.finish();
+    assert_eq!(code, 130, "{log}");
+    let r = report(&out);
+    assert_eq!(r["status"], "partial");
+    let done = classes(&r)
+        .iter()
+        .filter(|c| c["report"]["outcome"]["status"] == "verified")
+        .count();
+    let open = classes(&r)
+        .iter()
+        .filter(|c| {
+            c["failure"]
+                .as_str()
+                .is_some_and(|f| f.contains("interrupted"))
+        })
+        .count();
+    assert!(done >= 6, "finished results are kept ({done})");
+    assert!(open > 0 && done + open == 200, "{done} + {open}");
+    for w in workers(&r) {
+        for pid in w["pids"].as_array().expect("pids") {
+            assert_no_process(pid.as_u64().expect("pid"));
+        }
+    }
+    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+}
+
+#[test]
+fn a_rerun_with_a_cache_solves_nothing_and_reports_the_same() {
+    let p = prefix("cache");
+    let dir = tempfile::tempdir().expect("tmp");
+    let case = rooms(&dir, 10);
+    let cache = dir.path().join("cache").to_string_lossy().into_owned();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let o = run(&p, &case, &a, &["--workers", "2", "--cache", &cache], &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).contains("10 sent to the executor, 0 from cache"));
+    let o = run(&p, &case, &b, &["--workers", "2", "--cache", &cache], &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("0 sent to the executor, 10 from cache"),
+        "{}",
+        stderr(&o)
+    );
+    let rb = report(&b);
+    assert_eq!(rb["execution"]["solved"], 0);
+    assert!(strip(&report(&a)) == strip(&rb));
+    // The cached report still verifies.
+    let f = b.join("report.json").to_string_lossy().into_owned();
+    let v = command(&p, &["verify", &f], &[])
+        .output()
+        .expect("verify runs");
+    assert_eq!(v.status.code(), Some(0), "{}", stdout(&v));
+    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+}
+
+#[test]
+fn the_worker_subcommand_refuses_a_bad_run_id() {
+    let o = command(
+        "sgtbad_",
+        &[
+            "worker",
+            "--run-id",
+            "a/b",
+            "--index",
+            "0",
+            "--parent",
+            &std::process::id().to_string(),
+            "--ipc-prefix",
+            "sgtbad_",
+        ],
+        &[],
+    )
+    .output()
+    .expect("runs");
+    assert_ne!(o.status.code(), Some(0));
+    assert!(stderr(&o).contains("run id"), "{}", stderr(&o));
+}
