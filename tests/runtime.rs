@@ -161,7 +161,7 @@ impl Live {
         }
     }
 
-    /// Waits for a line satisfying `f` (60 s at most) and returns it.
+    /// Waits for a line satisfying `f` (120 s at most) and returns it.
     fn wait_for(&mut self, f: impl Fn(&str) -> bool) -> String {
         let deadline = Instant::now() + Duration::from_secs(120);
         while Instant::now() < deadline {
@@ -200,12 +200,14 @@ fn ready_pid(line: &str) -> i32 {
         .unwrap_or_else(|| panic!("no pid in {line}"))
 }
 
+fn signal(pid: i32, sig: libc::c_int) {
+    // SAFETY: kill(2) on a pid this test read from its own child's output.
+    let rc = unsafe { libc::kill(pid, sig) };
+    assert_eq!(rc, 0, "kill({pid}, {sig})");
+}
+
 fn sigkill(pid: i32) {
-    let ok = Command::new("kill")
-        .args(["-9", &pid.to_string()])
-        .status()
-        .expect("kill runs");
-    assert!(ok.success(), "kill -9 {pid}");
+    signal(pid, libc::SIGKILL);
 }
 
 fn assert_no_process(pid: u64) {
@@ -432,11 +434,7 @@ fn ctrl_c_stops_workers_cleans_shared_memory_and_keeps_partial_results() {
     let mut live = Live::start(&p, &case, &out, &["--workers", "2"]);
     live.wait_for(|l| l.starts_with("worker 1 ready"));
     live.wait_jobs(6);
-    let ok = Command::new("kill")
-        .args(["-INT", &live.child.id().to_string()])
-        .status()
-        .expect("kill runs");
-    assert!(ok.success());
+    signal(live.child.id() as i32, libc::SIGINT);
     let (code, log) = live.finish();
     assert_eq!(code, 130, "{log}");
     let r = report(&out);

@@ -5,7 +5,7 @@ use serde::Serialize;
 /// One worker slot (a slot keeps its index over replacements).
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct WorkerStats {
-    /// Worker index (pinned to core `index mod cores`).
+    /// Worker index (pinned to the `index mod n`-th of the n cores the coordinator may use).
     pub index: usize,
     /// Process ids, one per generation (the first is the original, later ones replacements).
     pub pids: Vec<u32>,

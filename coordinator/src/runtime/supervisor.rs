@@ -68,14 +68,20 @@ pub fn default_workers() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
-fn online_cores() -> usize {
-    // SAFETY: sysconf has no preconditions.
-    let n = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) };
-    if n > 0 {
-        n as usize
-    } else {
-        1
+/// The cores this process may run on (its affinity mask: all online cores, or what `taskset`
+/// or systemd's `CPUAffinity=` allowed). Read in the coordinator, which never pins itself, so
+/// the workers it spawns get the whole allowed set, worker k on the k-th allowed core.
+fn allowed_cores() -> Vec<usize> {
+    let mut ids: Vec<usize> = core_affinity::get_core_ids()
+        .unwrap_or_default()
+        .into_iter()
+        .map(|c| c.id)
+        .collect();
+    ids.sort_unstable();
+    if ids.is_empty() {
+        ids.push(0);
     }
+    ids
 }
 
 /// A fresh run id: pid and clock, so concurrent runs never share service names.
@@ -92,6 +98,7 @@ pub struct WorkerPool {
     exe: PathBuf,
     run_id: String,
     prefix: String,
+    cores: Vec<usize>,
     stats: Vec<WorkerStats>,
     /// Results that arrived for a job already resolved (ignored).
     pub duplicates_ignored: usize,
@@ -109,6 +116,7 @@ impl WorkerPool {
             exe,
             run_id: new_run_id(),
             prefix: ipc::file_prefix(),
+            cores: allowed_cores(),
             stats: Vec::new(),
             duplicates_ignored: 0,
             interrupted: false,
@@ -198,7 +206,7 @@ impl WorkerPool {
             .notifier_builder()
             .create()
             .map_err(|e| format!("worker {k}: cannot create the notifier: {e:?}"))?;
-        let core = k % online_cores();
+        let core = self.cores[k % self.cores.len()];
         let child = Command::new(&self.exe)
             .arg("worker")
             .args(["--run-id", &self.run_id])
