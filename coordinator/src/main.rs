@@ -1,10 +1,13 @@
 //! `smallgain`: compositional control barrier certificates for networks of stochastic systems.
 
+mod bench_cmd;
+mod cache;
 mod cli;
 mod csbc_cmd;
 mod executor;
 mod gain_loop;
 mod run_cmd;
+mod runtime;
 mod verify_cmd;
 
 use clap::Parser;
