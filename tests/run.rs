@@ -195,14 +195,15 @@ fn verify_checks_the_stored_scalings_against_the_gain_graph() {
     assert_eq!(e["horizon"], 10);
     assert_eq!(e["upper_bound"], r["bound"]["upper_bound"]);
     assert_eq!(e["composed"]["kappa"], paper["kappa"]);
-    // Scale one room's ϱ far down: the arcs into it break eq. (4.2).
-    r["bound"]["paper_theorem_4_2"]["Ok"]["varrho"][0] = 1e-3.into();
+    // A scaling must be positive: ϱ_0(s) = −s is no scaling at all.
+    r["bound"]["paper_theorem_4_2"]["Ok"]["varrho"][0] = (-1.0).into();
     let t = dir.path().join("tampered-varrho.json");
     std::fs::write(&t, r.to_string()).expect("write");
     let bad = smallgain(&["verify", &t.to_string_lossy()]);
     assert_eq!(bad.status.code(), Some(4), "{}", stdout(&bad));
     assert!(
-        stdout(&bad).contains("FAILED cycle condition: stored scalings"),
+        stdout(&bad)
+            .contains("FAILED cycle condition: stored scalings give max_ij r_j k_ij / r_i = inf"),
         "{}",
         stdout(&bad)
     );
