@@ -1,0 +1,552 @@
+//! A DFA in the HOA format as Spot writes it (`HOA: v1`, `Start:`, `AP:`, state-based
+//! acceptance `{0}` marking the final states, explicit edge labels `[0&!1]` over the AP
+//! indices).
+//!
+//! Edge labels are Boolean formulas over the atomic propositions; over our mutually exclusive
+//! alphabet (Remark 4.3) the letter of region `p` is the valuation "only `p` true" and
+//! [`crate::ELSE`] is "all false". A label is evaluated at each letter, so conjunctions,
+//! disjunctions and negations resolve to sets of letters exactly as the paper's Remark says.
+
+use crate::dfa::{Dfa, DfaError};
+use crate::error::ParseError;
+use std::collections::BTreeMap;
+
+#[derive(Clone, Debug, PartialEq)]
+enum Tok {
+    Header(String),
+    Str(String),
+    Int(usize),
+    Ident(String),
+    Sym(char),
+    Body,
+    End,
+}
+
+fn lex(text: &str) -> Result<Vec<(Tok, usize)>, ParseError> {
+    let b = text.as_bytes();
+    let mut i = 0;
+    let mut out = Vec::new();
+    while i < b.len() {
+        let c = b[i];
+        if c.is_ascii_whitespace() {
+            i += 1;
+        } else if text[i..].starts_with("/*") {
+            match text[i + 2..].find("*/") {
+                Some(k) => i += k + 4,
+                None => return Err(ParseError::at(text, i, "unterminated comment `/*`")),
+            }
+        } else if c == b'"' {
+            let s = i;
+            i += 1;
+            let mut v = String::new();
+            loop {
+                match b.get(i) {
+                    None => return Err(ParseError::at(text, s, "unterminated string")),
+                    Some(b'"') => break,
+                    Some(b'\\') => {
+                        if let Some(ch) = text[i + 1..].chars().next() {
+                            v.push(ch);
+                            i += 1 + ch.len_utf8();
+                        } else {
+                            i += 1;
+                        }
+                    }
+                    Some(_) => {
+                        let ch = text[i..].chars().next().unwrap_or('?');
+                        v.push(ch);
+                        i += ch.len_utf8();
+                    }
+                }
+            }
+            i += 1;
+            out.push((Tok::Str(v), s));
+        } else if text[i..].starts_with("--BODY--") {
+            out.push((Tok::Body, i));
+            i += 8;
+        } else if text[i..].starts_with("--END--") {
+            out.push((Tok::End, i));
+            i += 7;
+        } else if c.is_ascii_digit() {
+            let s = i;
+            while i < b.len() && b[i].is_ascii_digit() {
+                i += 1;
+            }
+            let n = text[s..i]
+                .parse()
+                .map_err(|_| ParseError::at(text, s, "integer too large"))?;
+            out.push((Tok::Int(n), s));
+        } else if c.is_ascii_alphabetic() || c == b'_' || c == b'@' {
+            let s = i;
+            while i < b.len() && (b[i].is_ascii_alphanumeric() || b"_-@.".contains(&b[i])) {
+                i += 1;
+            }
+            if b.get(i) == Some(&b':') {
+                i += 1;
+                out.push((Tok::Header(text[s..i - 1].to_string()), s));
+            } else {
+                out.push((Tok::Ident(text[s..i].to_string()), s));
+            }
+        } else if b"[]{}()!&|".contains(&c) {
+            out.push((Tok::Sym(c as char), i));
+            i += 1;
+        } else {
+            let ch = text[i..].chars().next().unwrap_or('?');
+            return Err(ParseError::at(
+                text,
+                i,
+                format!("unexpected character `{ch}`"),
+            ));
+        }
+    }
+    Ok(out)
+}
+
+#[derive(Clone, Debug)]
+enum Label {
+    True,
+    False,
+    Ap(usize),
+    Not(Box<Label>),
+    And(Box<Label>, Box<Label>),
+    Or(Box<Label>, Box<Label>),
+}
+
+impl Label {
+    fn eval(&self, val: &[bool]) -> bool {
+        match self {
+            Label::True => true,
+            Label::False => false,
+            Label::Ap(i) => val[*i],
+            Label::Not(a) => !a.eval(val),
+            Label::And(a, b) => a.eval(val) && b.eval(val),
+            Label::Or(a, b) => a.eval(val) || b.eval(val),
+        }
+    }
+}
+
+struct P<'a> {
+    text: &'a str,
+    toks: Vec<(Tok, usize)>,
+    pos: usize,
+    n_ap: usize,
+}
+
+impl P<'_> {
+    fn peek(&self) -> Option<&(Tok, usize)> {
+        self.toks.get(self.pos)
+    }
+
+    fn at(&self) -> usize {
+        self.peek().map_or(self.text.len(), |t| t.1)
+    }
+
+    fn err(&self, msg: impl Into<String>) -> ParseError {
+        ParseError::at(self.text, self.at(), msg)
+    }
+
+    fn next(&mut self) -> Option<(Tok, usize)> {
+        let t = self.toks.get(self.pos).cloned();
+        self.pos += 1;
+        t
+    }
+
+    fn int(&mut self, what: &str) -> Result<usize, ParseError> {
+        match self.peek() {
+            Some((Tok::Int(n), _)) => {
+                let n = *n;
+                self.pos += 1;
+                Ok(n)
+            }
+            _ => Err(self.err(format!("expected {what} (a non-negative integer)"))),
+        }
+    }
+
+    fn sym(&mut self, c: char) -> Result<(), ParseError> {
+        match self.peek() {
+            Some((Tok::Sym(x), _)) if *x == c => {
+                self.pos += 1;
+                Ok(())
+            }
+            _ => Err(self.err(format!("expected `{c}`"))),
+        }
+    }
+
+    fn is_sym(&self, c: char) -> bool {
+        matches!(self.peek(), Some((Tok::Sym(x), _)) if *x == c)
+    }
+
+    fn label_or(&mut self) -> Result<Label, ParseError> {
+        let mut a = self.label_and()?;
+        while self.is_sym('|') {
+            self.pos += 1;
+            a = Label::Or(Box::new(a), Box::new(self.label_and()?));
+        }
+        Ok(a)
+    }
+
+    fn label_and(&mut self) -> Result<Label, ParseError> {
+        let mut a = self.label_not()?;
+        while self.is_sym('&') {
+            self.pos += 1;
+            a = Label::And(Box::new(a), Box::new(self.label_not()?));
+        }
+        Ok(a)
+    }
+
+    fn label_not(&mut self) -> Result<Label, ParseError> {
+        let at = self.at();
+        match self.next() {
+            Some((Tok::Sym('!'), _)) => Ok(Label::Not(Box::new(self.label_not()?))),
+            Some((Tok::Sym('('), _)) => {
+                let l = self.label_or()?;
+                self.sym(')')?;
+                Ok(l)
+            }
+            Some((Tok::Ident(s), _)) if s == "t" => Ok(Label::True),
+            Some((Tok::Ident(s), _)) if s == "f" => Ok(Label::False),
+            Some((Tok::Int(i), _)) if i < self.n_ap => Ok(Label::Ap(i)),
+            Some((Tok::Int(i), _)) => Err(ParseError::at(
+                self.text,
+                at,
+                format!(
+                    "atomic proposition {i} out of range (`AP:` declares {})",
+                    self.n_ap
+                ),
+            )),
+            Some((Tok::Ident(s), _)) if s.starts_with('@') => Err(ParseError::at(
+                self.text,
+                at,
+                format!("alias `{s}` is not supported; expected labels over AP indices"),
+            )),
+            _ => Err(ParseError::at(
+                self.text,
+                at,
+                "expected a label: `t`, `f`, an AP index, `!`, or `(`",
+            )),
+        }
+    }
+}
+
+/// Why a HOA automaton could not be read.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum HoaError {
+    /// Malformed text.
+    #[error("{0}")]
+    Parse(#[from] ParseError),
+    /// Not a DFA.
+    #[error("{0}")]
+    Dfa(#[from] DfaError),
+}
+
+/// Parses a HOA automaton into a DFA over `alphabet` (region names then `else`); every AP must
+/// name a region.
+pub fn parse(text: &str, alphabet: &[String]) -> Result<Dfa, HoaError> {
+    let toks = lex(text)?;
+    let mut p = P {
+        text,
+        toks,
+        pos: 0,
+        n_ap: 0,
+    };
+    match p.next() {
+        Some((Tok::Header(h), _)) if h == "HOA" => {}
+        _ => return Err(ParseError::at(text, 0, "expected `HOA: v1` first").into()),
+    }
+    match p.next() {
+        Some((Tok::Ident(v), _)) if v.starts_with('v') => {}
+        _ => return Err(p.err("expected the version `v1` after `HOA:`").into()),
+    }
+    let mut start: Option<usize> = None;
+    let mut n_states: Option<usize> = None;
+    let mut aps: Vec<(String, usize)> = Vec::new();
+    let mut all_accepting = false;
+    // Header.
+    loop {
+        let at = p.at();
+        match p.next() {
+            Some((Tok::Body, _)) => break,
+            Some((Tok::Header(h), _)) => match h.as_str() {
+                "States" => n_states = Some(p.int("the number of states")?),
+                "Start" => {
+                    let s = p.int("the start state")?;
+                    if start.is_some() || p.is_sym('&') {
+                        return Err(ParseError::at(
+                            text,
+                            at,
+                            "several start states: a DFA has exactly one",
+                        )
+                        .into());
+                    }
+                    start = Some(s);
+                }
+                "AP" => {
+                    let n = p.int("the number of atomic propositions")?;
+                    for _ in 0..n {
+                        match p.next() {
+                            Some((Tok::Str(s), o)) => aps.push((s, o)),
+                            _ => {
+                                return Err(ParseError::at(
+                                    text,
+                                    p.toks.get(p.pos - 1).map_or(text.len(), |t| t.1),
+                                    format!("expected {n} quoted AP names after `AP: {n}`"),
+                                )
+                                .into())
+                            }
+                        }
+                    }
+                }
+                "Acceptance" => {
+                    let n = p.int("the number of acceptance sets")?;
+                    let cond_at = p.at();
+                    let mut cond = String::new();
+                    while let Some((t, _)) = p.peek() {
+                        match t {
+                            Tok::Header(_) | Tok::Body => break,
+                            Tok::Ident(s) => cond.push_str(s),
+                            Tok::Int(i) => cond.push_str(&i.to_string()),
+                            Tok::Sym(c) => cond.push(*c),
+                            _ => {}
+                        }
+                        p.pos += 1;
+                    }
+                    match (n, cond.as_str()) {
+                        (1, "Inf(0)") => {}
+                        (0, "t") => all_accepting = true,
+                        _ => {
+                            return Err(ParseError::at(
+                                text,
+                                cond_at,
+                                format!(
+                                    "acceptance `{n} {cond}` is not a finite-word acceptance; \
+                                     expected `1 Inf(0)` with state marks `{{0}}` on the final \
+                                     states (as Spot writes DFAs) or `0 t`"
+                                ),
+                            )
+                            .into())
+                        }
+                    }
+                }
+                _ => {
+                    // Other headers (name, acc-name, properties, tool, …): skip their values.
+                    while let Some((t, _)) = p.peek() {
+                        if matches!(t, Tok::Header(_) | Tok::Body) {
+                            break;
+                        }
+                        p.pos += 1;
+                    }
+                }
+            },
+            _ => {
+                return Err(ParseError::at(
+                    text,
+                    at,
+                    "expected a header item `name:` or `--BODY--`",
+                )
+                .into())
+            }
+        }
+    }
+    let start = start.ok_or_else(|| ParseError::at(text, 0, "missing `Start:`"))?;
+    p.n_ap = aps.len();
+    // AP index → letter.
+    let mut ap_letter = Vec::new();
+    for (name, at) in &aps {
+        match alphabet.iter().position(|a| a == name) {
+            Some(l) if alphabet[l] != crate::dfa::ELSE => ap_letter.push(l),
+            _ => {
+                return Err(ParseError::at(
+                    text,
+                    *at,
+                    format!(
+                        "AP \"{name}\" is no region; the regions are {}",
+                        alphabet
+                            .iter()
+                            .filter(|a| *a != crate::dfa::ELSE)
+                            .map(|a| format!("`{a}`"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+                .into())
+            }
+        }
+    }
+    let valuation =
+        |letter: usize| -> Vec<bool> { ap_letter.iter().map(|&l| l == letter).collect() };
+    // Body.
+    let mut names: BTreeMap<usize, String> = BTreeMap::new();
+    let mut accepting: BTreeMap<usize, bool> = BTreeMap::new();
+    let mut edges: Vec<(usize, Label, usize, usize)> = Vec::new(); // (from, label, to, offset)
+    let mut current: Option<usize> = None;
+    loop {
+        let at = p.at();
+        match p.peek().cloned() {
+            None => return Err(p.err("missing `--END--`").into()),
+            Some((Tok::End, _)) => break,
+            Some((Tok::Header(h), _)) if h == "State" => {
+                p.pos += 1;
+                if p.is_sym('[') {
+                    return Err(p
+                        .err("state labels are not supported; label the edges")
+                        .into());
+                }
+                let s = p.int("a state number")?;
+                if let Some((Tok::Str(n), _)) = p.peek().cloned() {
+                    p.pos += 1;
+                    names.insert(s, n);
+                }
+                let mut acc = all_accepting;
+                if p.is_sym('{') {
+                    p.pos += 1;
+                    while let Some((Tok::Int(k), _)) = p.peek().cloned() {
+                        p.pos += 1;
+                        acc |= k == 0;
+                    }
+                    p.sym('}')?;
+                }
+                if accepting.insert(s, acc).is_some() {
+                    return Err(
+                        ParseError::at(text, at, format!("state {s} is declared twice")).into(),
+                    );
+                }
+                current = Some(s);
+            }
+            Some((Tok::Sym('['), _)) => {
+                let from = current.ok_or_else(|| p.err("an edge before any `State:`"))?;
+                p.pos += 1;
+                let label = p.label_or()?;
+                p.sym(']')?;
+                let to_at = p.at();
+                let to = p.int("the edge's destination state")?;
+                if p.is_sym('&') {
+                    return Err(ParseError::at(
+                        text,
+                        to_at,
+                        "universal branching (`&` between destinations): not a DFA",
+                    )
+                    .into());
+                }
+                if p.is_sym('{') {
+                    return Err(p.err("transition-based acceptance marks are not supported; mark the final states").into());
+                }
+                edges.push((from, label, to, at));
+            }
+            Some((Tok::Int(_), _)) => {
+                return Err(p
+                    .err("implicit (unlabelled) edges are not supported; write `[label] state`")
+                    .into())
+            }
+            _ => {
+                return Err(p
+                    .err("expected `State:`, an edge `[label] state`, or `--END--`")
+                    .into())
+            }
+        }
+    }
+    let max_state = edges
+        .iter()
+        .flat_map(|e| [e.0, e.2])
+        .chain(accepting.keys().copied())
+        .chain([start])
+        .max()
+        .unwrap_or(0);
+    let n = n_states.unwrap_or(max_state + 1).max(max_state + 1);
+    if let Some(declared) = n_states {
+        if max_state >= declared {
+            return Err(ParseError::at(
+                text,
+                0,
+                format!("state {max_state} used but `States: {declared}`"),
+            )
+            .into());
+        }
+    }
+    let mut transitions = Vec::new();
+    let mut seen: BTreeMap<(usize, usize), (usize, usize)> = BTreeMap::new();
+    for (from, label, to, at) in &edges {
+        for letter in 0..alphabet.len() {
+            if label.eval(&valuation(letter)) {
+                if let Some(&(old, _)) = seen.get(&(*from, letter)) {
+                    if old != *to {
+                        return Err(ParseError::at(
+                            text,
+                            *at,
+                            format!(
+                                "non-deterministic transition: state {from} on `{}` goes to both {old} and {to}",
+                                alphabet[letter]
+                            ),
+                        )
+                        .into());
+                    }
+                }
+                seen.insert((*from, letter), (*to, *at));
+                transitions.push((*from, letter, *to));
+            }
+        }
+    }
+    let state_names = (0..n)
+        .map(|s| names.get(&s).cloned().unwrap_or_else(|| format!("q{s}")))
+        .collect();
+    let acc = (0..n)
+        .map(|s| accepting.get(&s).copied().unwrap_or(false))
+        .collect();
+    let dfa = Dfa::from_transitions(state_names, alphabet.to_vec(), start, acc, &transitions)?;
+    dfa.check_nonempty()?;
+    Ok(dfa)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn al() -> Vec<String> {
+        ["p0", "p1", "p2", "else"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    }
+
+    const ROOM: &str = r#"HOA: v1
+name: "p0 & G!(p1 | p2)"
+States: 3
+Start: 0
+AP: 3 "p0" "p1" "p2"
+acc-name: Buchi
+Acceptance: 1 Inf(0)
+properties: trans-labels explicit-labels state-acc deterministic
+--BODY--
+State: 0
+[0&!1&!2] 1
+[!0 | 1 | 2] 2
+State: 1 {0}
+[!1&!2] 1
+[1 | 2] 2
+State: 2
+[t] 2
+--END--
+"#;
+
+    #[test]
+    fn reads_spot_style_dfa() {
+        let d = parse(ROOM, &al()).expect("parses");
+        assert_eq!(d.len(), 3);
+        assert!(d.accepts(&[0, 0, 3]));
+        assert!(!d.accepts(&[0, 1]));
+        assert!(!d.accepts(&[3]));
+    }
+
+    #[test]
+    fn errors() {
+        let e = parse(&ROOM.replace("\"p2\"", "\"p9\""), &al()).unwrap_err();
+        assert!(e.to_string().starts_with("5:"), "{e}");
+        assert!(e.to_string().contains("no region"), "{e}");
+        let e = parse(&ROOM.replace("[!1&!2] 1", "[!1&!2] 1\n[0] 2"), &al()).unwrap_err();
+        assert!(e.to_string().contains("non-deterministic"), "{e}");
+        let e = parse(&ROOM.replace("[t] 2", "[t 2"), &al()).unwrap_err();
+        assert!(e.to_string().contains("expected `]`"), "{e}");
+        let e = parse(&ROOM.replace("State: 1 {0}", "State: 1"), &al()).unwrap_err();
+        assert!(e.to_string().contains("no accepting state"), "{e}");
+        let e = parse(&ROOM.replace("--END--", ""), &al()).unwrap_err();
+        assert!(e.to_string().contains("--END--"), "{e}");
+    }
+}
