@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Installs what building smallgain needs on a fresh Debian machine (idempotent, quiet when done).
 # Clarabel's SDP cones need LAPACK: we link Debian's OpenBLAS (see ../shared/notes/rust-stack.md).
+# mona is used only by the LTLf cross-check test (coordinator/spec/tests/mona_crosscheck.rs).
 set -euo pipefail
 need=()
-for pkg in libopenblas-dev libgfortran-12-dev pkg-config; do
+for pkg in libopenblas-dev libgfortran-12-dev pkg-config mona; do
   dpkg -s "$pkg" >/dev/null 2>&1 || need+=("$pkg")
 done
 if [ "${#need[@]}" -gt 0 ]; then

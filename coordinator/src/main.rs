@@ -4,6 +4,7 @@ mod cli;
 mod csbc_cmd;
 mod executor;
 mod run_cmd;
+mod spec_cmd;
 mod verify_cmd;
 
 use clap::Parser;

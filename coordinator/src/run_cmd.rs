@@ -40,6 +40,12 @@ pub fn run(path: Option<&Path>, out: &Path, method: Option<&str>) -> anyhow::Res
         Ok(cs) => cs,
         Err(code) => return Ok(code),
     };
+    if case.spec.is_some() {
+        let shown = path
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|| crate::csbc_cmd::EMBEDDED_NAME.to_string());
+        return crate::spec_cmd::run_spec(&case, &settings, &shown, out);
+    }
     // The per-subsystem bounds assume every subsystem starts in its initial set (a product
     // set). "Some subsystem starts there" would need η_j = sup B_j over X_j for the others.
     let initial_any = case

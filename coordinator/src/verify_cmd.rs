@@ -25,6 +25,56 @@ fn poly_of(text: &str, states: &[Var], what: &str) -> Result<Poly, String> {
     .map_err(|e| format!("{what}: `{text}`: {e}"))
 }
 
+/// Re-checks one stored class report against its problem: re-parses the certificate from its
+/// printed text, re-proves every condition, recomputes the Theorem 3.3 bound (the stored one
+/// must not be smaller). The report is updated with the recomputed values. `Err`: unreadable.
+pub fn recheck_report(
+    problem: &CsbcProblem,
+    report: &mut SynthesisReport,
+    what: &str,
+    check: &mut dyn FnMut(bool, String),
+) -> Result<(), String> {
+    if let SynthesisOutcome::Verified { certificate } = &mut report.outcome {
+        let parsed = poly_of(&certificate.barrier_text, &problem.states, "barrier").and_then(|b| {
+            certificate
+                .controller_text
+                .iter()
+                .map(|t| poly_of(t, &problem.states, "controller"))
+                .collect::<Result<Vec<_>, _>>()
+                .map(|k| (b, k))
+        });
+        let (b, k) = parsed?;
+        certificate.barrier = b;
+        certificate.controller = k;
+        let ver = verify::verify(problem, certificate);
+        for c in &ver.conditions {
+            check(
+                c.proved,
+                format!(
+                    "{what}: {} (proved lower bound {})",
+                    c.name,
+                    c.proved_lower_bound
+                        .map(|x| format!("{x:+.3e}"))
+                        .unwrap_or_else(|| "-".into())
+                ),
+            );
+        }
+        let b = subsystem_bound(problem, certificate.eta, &certificate.sum_form);
+        check(
+            certificate.bound.value >= b.value - 1e-12,
+            format!(
+                "{what}: bound {:.6e} (recomputed {:.6e}, Theorem 3.3 {:?})",
+                certificate.bound.value, b.value, b.case
+            ),
+        );
+        certificate.bound = b;
+        certificate.verification = ver;
+    } else {
+        println!("         {what}: no verified certificate: bound 1");
+    }
+    Ok(())
+}
+
 /// `smallgain verify`.
 pub fn verify_report(file: &Path) -> anyhow::Result<ExitCode> {
     let text = match std::fs::read_to_string(file) {
@@ -47,6 +97,9 @@ pub fn verify_report(file: &Path) -> anyhow::Result<ExitCode> {
         Ok(c) => c,
         Err(code) => return Ok(code),
     };
+    if case.spec.is_some() {
+        return crate::spec_cmd::verify_spec(file, &v, &case);
+    }
     let mut failures: Vec<String> = Vec::new();
     let mut check = |ok: bool, what: String| {
         println!("  {} {what}", if ok { "ok    " } else { "FAILED" });
@@ -89,48 +142,8 @@ pub fn verify_report(file: &Path) -> anyhow::Result<ExitCode> {
                 continue;
             }
         };
-        if let SynthesisOutcome::Verified { certificate } = &mut report.outcome {
-            let parsed =
-                poly_of(&certificate.barrier_text, &problem.states, "barrier").and_then(|b| {
-                    certificate
-                        .controller_text
-                        .iter()
-                        .map(|t| poly_of(t, &problem.states, "controller"))
-                        .collect::<Result<Vec<_>, _>>()
-                        .map(|k| (b, k))
-                });
-            match parsed {
-                Ok((b, k)) => {
-                    certificate.barrier = b;
-                    certificate.controller = k;
-                }
-                Err(e) => return input_error(format!("classes[{k}]: {e}")),
-            }
-            let ver = verify::verify(&problem, certificate);
-            for c in &ver.conditions {
-                check(
-                    c.proved,
-                    format!(
-                        "class {k}: {} (proved lower bound {})",
-                        c.name,
-                        c.proved_lower_bound
-                            .map(|x| format!("{x:+.3e}"))
-                            .unwrap_or_else(|| "-".into())
-                    ),
-                );
-            }
-            let b = subsystem_bound(&problem, certificate.eta, &certificate.sum_form);
-            check(
-                certificate.bound.value >= b.value - 1e-12,
-                format!(
-                    "class {k}: bound {:.6e} (recomputed {:.6e}, Theorem 3.3 {:?})",
-                    certificate.bound.value, b.value, b.case
-                ),
-            );
-            certificate.bound = b;
-            certificate.verification = ver;
-        } else {
-            println!("         class {k}: no verified certificate: bound 1");
+        if let Err(e) = recheck_report(&problem, &mut report, &format!("class {k}"), &mut check) {
+            return input_error(format!("classes[{k}]: {e}"));
         }
         reports.push(report);
     }

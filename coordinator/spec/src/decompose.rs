@@ -53,3 +53,75 @@ pub fn reachability_elements(dfa_c: &Dfa, runs: &[Run], m: usize) -> Vec<Element
     all.dedup();
     all
 }
+
+/// `P_M(A^c)` restricted to the runs of `R^p_M` for `p ∈ labels`, without enumerating runs:
+/// an element `(a, b, c)` sits at transitions `l, l+1` of a run of `n` states iff `(a, b)` can
+/// be transition `l` of a run starting with one of `labels` and `c` reaches `F̄` in exactly
+/// `n − 3 − l` more transitions. `O(M² · Σ_b indeg(b)·outdeg(b))`.
+pub fn reachable_elements(dfa_c: &Dfa, m: usize, labels: &[crate::dfa::Letter]) -> Vec<Element> {
+    let n_states = dfa_c.len();
+    let succ: Vec<Vec<usize>> = (0..n_states).map(|q| dfa_c.successors(q)).collect();
+    let q0 = dfa_c.initial;
+    // fwd[l][a][b]: (a, b) can be transition l.
+    let mut first = vec![vec![false; n_states]; n_states];
+    for &p in labels {
+        if crate::runs::initial_self_loop(dfa_c, p) {
+            for &b in &succ[q0] {
+                first[q0][b] = true;
+            }
+        } else {
+            first[q0][dfa_c.step(q0, p)] = true;
+        }
+    }
+    let mut fwd = vec![first];
+    for l in 1..m.max(1) {
+        let prev = &fwd[l - 1];
+        let mut next = vec![vec![false; n_states]; n_states];
+        for a in 0..n_states {
+            for b in 0..n_states {
+                if prev[a][b] {
+                    for &c in &succ[b] {
+                        next[b][c] = true;
+                    }
+                }
+            }
+        }
+        fwd.push(next);
+    }
+    // bwd[j][c]: c reaches F̄ in exactly j transitions.
+    let mut bwd = vec![dfa_c.accepting.clone()];
+    for j in 1..m.max(1) {
+        let prev = &bwd[j - 1];
+        bwd.push(
+            (0..n_states)
+                .map(|c| succ[c].iter().any(|&d| prev[d]))
+                .collect(),
+        );
+    }
+    let mut out = Vec::new();
+    for n in 3..=m + 1 {
+        for l in 0..=n - 3 {
+            let j = n - 3 - l;
+            for a in 0..n_states {
+                for b in 0..n_states {
+                    if !fwd[l][a][b] {
+                        continue;
+                    }
+                    for &c in &succ[b] {
+                        if bwd[j][c] {
+                            out.push(Element {
+                                q: a,
+                                q1: b,
+                                q2: c,
+                                horizon: horizon(dfa_c, n, b, m),
+                            });
+                        }
+                    }
+                }
+            }
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
+}

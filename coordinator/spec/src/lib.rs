@@ -5,13 +5,16 @@
 //!   Remark in Section 4: `Σ = AP`), with an implicit `else` letter; minimisation.
 //! - [`hoa`], [`mona`], [`ltlf`]: the three text inputs (HOA as Spot writes it, `mona -w`
 //!   output, LTLf formulas translated by progression and minimised).
-//! - [`complement`]: `A^c`.
+//! - [`complement()`] builds `A^c`.
 //! - [`runs`]: `R_M` and `R^p_M` (accepting state runs without self-loops).
 //! - [`decompose`]: reachability elements `P^p(q)` with horizons `T_h` (eq. 5.1), Remark 5.3.
 //! - [`partition`]: partition sets `γ(q, q', Δ(q'))` and the switching automaton `A^c_s`.
 //! - [`bound`]: Theorem 5.6 (sum-product, by enumeration and by dynamic programming),
 //!   Corollary 5.8, Remark 5.7.
 //! - [`hybrid`]: the switching controller as an executable object.
+
+// Automata algorithms index states and letters by number throughout.
+#![allow(clippy::needless_range_loop)]
 
 pub mod bound;
 pub mod complement;
@@ -29,7 +32,7 @@ pub use bound::{
     satisfaction_lower_bound, sum_product_dp, sum_product_enumerated, trivial_if_none,
 };
 pub use complement::complement;
-pub use decompose::{elements_of_run, reachability_elements, Element};
+pub use decompose::{elements_of_run, reachability_elements, reachable_elements, Element};
 pub use dfa::{Dfa, DfaError, Letter, ELSE};
 pub use error::ParseError;
 pub use hybrid::{Decision, HybridController};

@@ -3,8 +3,8 @@
 
 use proptest::prelude::*;
 use smallgain_spec::{
-    accepting_runs, complement, runs_from_label, sum_product_dp, sum_product_enumerated, Dfa,
-    Element,
+    accepting_runs, complement, reachability_elements, reachable_elements, runs_from_label,
+    sum_product_dp, sum_product_enumerated, Dfa, Element,
 };
 
 fn random_dfa(n: usize, k: usize, seed: &[usize], acc: &[bool]) -> Dfa {
@@ -48,6 +48,8 @@ proptest! {
             let en = sum_product_enumerated(&c, &rp, m, &kappa);
             let dp = sum_product_dp(&c, m, p, &kappa);
             prop_assert!((en - dp).abs() <= 1e-9 * en.abs().max(1.0), "p {}: {} vs {}", p, en, dp);
+            // The elements found without enumeration are those of the enumerated runs.
+            prop_assert_eq!(reachable_elements(&c, m, &[p]), reachability_elements(&c, &rp, m));
         }
     }
 

@@ -8,9 +8,12 @@
 //!   Theorem 4.2 composition is computed too and reported as **not proved**: its proof bounds
 //!   `E[max_i B_i(x_i⁺)]` by `max_i E[B_i(x_i⁺)]`, which is false for independent noise
 //!   (`max` is convex), see README.
+//! - [`spec_bound`]: a `[spec]` decomposed into partition sets (one CSBC task each), every
+//!   element's network-level bound at its horizon, Theorem 5.6 / Corollary 5.8 per initial label.
 
 pub mod classes;
 pub mod network_bound;
+pub mod spec_bound;
 
 pub use classes::{classes, Class};
 pub use network_bound::{network_bound, NetworkBound, PaperComposition};

@@ -74,6 +74,21 @@ pub struct Safety {
     pub horizon: u32,
 }
 
+/// A temporal specification over the regions (the `[spec]` section): the DFA `A` of the
+/// property over the alphabet "region names in file order, then `else`" (Remark 4.3), its
+/// horizon `M` and the initial labels whose bounds are reported.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SpecTask {
+    /// Where the DFA came from (`ltlf = "…"`, `hoa = "file"`, `mona = "file"`, `inline`).
+    pub source: String,
+    /// The property's DFA `A` (not its complement).
+    pub dfa: smallgain_spec::Dfa,
+    /// The horizon `M` (the paper's `T_d`): the word `L(x(0)), …, L(x(M−1))` is judged.
+    pub horizon: u32,
+    /// Initial labels `p` whose bound `P{L(x_M) ⊨ A | x(0) ∈ L⁻¹(p)}` is reported.
+    pub initial: Vec<String>,
+}
+
 /// How one parameter varies across subsystems.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Draw {
@@ -224,8 +239,11 @@ pub struct Case {
     pub heterogeneity: Heterogeneity,
     /// Regions, in file order (labels are assigned by first match).
     pub regions: Vec<Region>,
-    /// The safety task.
+    /// The safety task (with a `[spec]` and no `[safety]`: the spec's first partition set).
     pub safety: Safety,
+    /// The specification, if the case has a `[spec]` section.
+    #[serde(default)]
+    pub spec: Option<SpecTask>,
     /// Synthesis options.
     pub synthesis: SynthesisOptions,
 }
