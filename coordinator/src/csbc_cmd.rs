@@ -58,10 +58,46 @@ pub fn check(path: Option<&Path>) -> anyhow::Result<ExitCode> {
             r.set.boxes.len()
         );
     }
-    println!(
-        "  safety:      from {} avoid {:?} for {} steps",
-        case.safety.initial, case.safety.unsafe_regions, case.safety.horizon
-    );
+    let cov = smallgain_worker::model::labels::label_coverage(&case);
+    for (a, b, at) in &cov.overlaps {
+        println!(
+            "  labels:      `{a}` and `{b}` overlap at {} (first match: labelled `{a}`)",
+            smallgain_worker::model::labels::describe(at)
+        );
+    }
+    for (a, b) in &cov.any_pairs {
+        println!(
+            "  labels:      `{a}` and `{b}` are both `any`: a network state with one subsystem in each is labelled `{a}`"
+        );
+    }
+    if !cov.uncovered.is_empty() {
+        println!(
+            "  labels:      `else` (no region): {} box(es) of the state set, e.g. {}",
+            cov.uncovered.len(),
+            smallgain_worker::model::labels::describe(&cov.uncovered[0])
+        );
+    }
+    if cov.inequalities_ignored {
+        println!("  labels:      (inequalities of regions or the state set are not taken into account above)");
+    }
+    match &case.spec {
+        Some(sp) => {
+            let plan = smallgain_worker::compose::spec_bound::plan(sp);
+            println!(
+                "  spec:        {}: DFA of {} states, M = {}, from {:?}: {} reachability element(s) in {} partition set(s)",
+                sp.source,
+                sp.dfa.len(),
+                sp.horizon,
+                sp.initial,
+                plan.elements.len(),
+                plan.partitions.len()
+            );
+        }
+        None => println!(
+            "  safety:      from {} avoid {:?} for {} steps",
+            case.safety.initial, case.safety.unsafe_regions, case.safety.horizon
+        ),
+    }
     // Building every subsystem's problem checks polynomiality and the sets.
     for i in 0..case.network.count.min(1000) {
         if let Err(e) = CsbcProblem::from_case(&case, i) {

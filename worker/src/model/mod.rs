@@ -3,6 +3,7 @@
 //! Parsing lives in [`case_file`]; everything here is plain validated data.
 
 pub mod case_file;
+pub mod labels;
 mod types;
 
 pub use types::*;

@@ -1,0 +1,187 @@
+//! Specifications end to end through the real binary: the room spec (inline DFA) and the
+//! Kuramoto spec (LTLf) through `smallgain run` and `smallgain verify`, tampering, and located
+//! errors for bad DFA / HOA / MONA / LTLf input.
+
+mod common;
+
+use common::*;
+
+fn run(case: &str) -> (tempfile::TempDir, std::process::Output, serde_json::Value) {
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = dir.path().to_string_lossy().into_owned();
+    let o = smallgain(&["run", case, "--out", &out]);
+    let text = std::fs::read_to_string(dir.path().join("report.json"))
+        .unwrap_or_else(|e| panic!("report.json ({e}): {}\n{}", stdout(&o), stderr(&o)));
+    let v = serde_json::from_str(&text).expect("JSON");
+    (dir, o, v)
+}
+
+fn verify(dir: &tempfile::TempDir) -> std::process::Output {
+    let f = dir.path().join("report.json");
+    smallgain(&["verify", &f.to_string_lossy()])
+}
+
+#[test]
+fn room_spec_runs_and_verifies_and_tampering_is_caught() {
+    let (dir, o, r) = run("examples/room-spec.toml");
+    assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+    let spec = &r["spec"];
+    // The paper's decomposition: R^{p0}_M = {(q0, q1, q2)}, one element (q0, q1, q2, 9).
+    let runs = spec["runs"].as_array().expect("runs");
+    assert_eq!(runs.len(), 1);
+    assert_eq!(runs[0]["states"], serde_json::json!(["q0", "q1", "q2"]));
+    assert_eq!(runs[0]["word"][0], serde_json::json!(["p0"]));
+    let els = spec["elements"].as_array().expect("elements");
+    assert_eq!(els.len(), 1);
+    assert_eq!(els[0]["horizon"], 9);
+    assert_eq!(
+        spec["partition_sets"][0]["targets"],
+        serde_json::json!(["p1", "p2"])
+    );
+    assert_eq!(spec["partition_sets"][0]["classes"][0]["members"], 1000);
+    assert!(spec["switching_automaton"]["modes"]
+        .as_array()
+        .is_some_and(|m| m.len() == 1));
+    let l = &spec["initial_labels"][0];
+    assert_eq!(l["upper_bound_dp"], l["upper_bound_enumerated"]);
+    let v = verify(&dir);
+    assert_eq!(v.status.code(), Some(0), "{}\n{}", stdout(&v), stderr(&v));
+    // A claimed lower bound above the recomputed one is caught.
+    let f = dir.path().join("report.json");
+    let mut t: serde_json::Value = r.clone();
+    t["lower_bound"] = serde_json::json!(0.5);
+    t["spec"]["initial_labels"][0]["lower_bound"] = serde_json::json!(0.5);
+    std::fs::write(&f, serde_json::to_string(&t).expect("json")).expect("write");
+    let v = verify(&dir);
+    assert_eq!(v.status.code(), Some(4), "{}", stdout(&v));
+    assert!(stdout(&v).contains("FAILED"), "{}", stdout(&v));
+    // So is a changed horizon.
+    let mut t = r.clone();
+    t["spec"]["elements"][0]["horizon"] = serde_json::json!(3);
+    std::fs::write(&f, serde_json::to_string(&t).expect("json")).expect("write");
+    let v = verify(&dir);
+    assert_eq!(v.status.code(), Some(4), "{}", stdout(&v));
+}
+
+#[test]
+fn kuramoto_spec_end_to_end() {
+    let (dir, o, r) = run("examples/kuramoto-spec.toml");
+    assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+    let spec = &r["spec"];
+    assert_eq!(spec["horizon"], 7);
+    assert_eq!(r["network"]["count"], 100);
+    // R^{p1}_M and R^{p4}_M: one run of three states each; elements (q0, ·, sink, 6).
+    let els = spec["elements"].as_array().expect("elements");
+    assert_eq!(els.len(), 2);
+    assert!(els.iter().all(|e| e["horizon"] == 6), "{els:?}");
+    let parts = spec["partition_sets"].as_array().expect("partition sets");
+    let targets: Vec<&serde_json::Value> = parts.iter().map(|p| &p["targets"]).collect();
+    assert!(
+        targets.contains(&&serde_json::json!(["p0", "p2"])),
+        "{targets:?}"
+    );
+    assert!(
+        targets.contains(&&serde_json::json!(["p3", "p5"])),
+        "{targets:?}"
+    );
+    let bound = |label: &str| {
+        spec["initial_labels"]
+            .as_array()
+            .expect("labels")
+            .iter()
+            .find(|l| l["label"] == label)
+            .and_then(|l| l["lower_bound"].as_f64())
+            .expect("bound")
+    };
+    // The paper reports >= 0.94 from X^1 and >= 0.90 from X^4.
+    assert!(bound("p1") >= 0.94, "{}", bound("p1"));
+    assert!(bound("p4") >= 0.90, "{}", bound("p4"));
+    let v = verify(&dir);
+    assert_eq!(v.status.code(), Some(0), "{}\n{}", stdout(&v), stderr(&v));
+}
+
+fn check_with_spec(spec: &str, files: &[(&str, &str)]) -> (i32, String, String) {
+    let dir = tempfile::tempdir().expect("tmp");
+    let text = std::fs::read_to_string(root().join("examples/room.toml")).expect("example");
+    let i = text.find("[safety]").expect("safety");
+    let j = text.find("[synthesis]").expect("synthesis");
+    let case = format!("{}{spec}\n\n{}", &text[..i], &text[j..]);
+    for (name, body) in files {
+        std::fs::write(dir.path().join(name), body).expect("write");
+    }
+    let path = write_case(&dir, "bad.toml", &case);
+    let o = smallgain(&["check", &path]);
+    (o.status.code().unwrap_or(-1), stdout(&o), stderr(&o))
+}
+
+#[test]
+fn spec_inputs_validate_and_report_labels() {
+    let (code, out, err) = check_with_spec(
+        "[spec]\nltlf = \"p0 & G !(p1 | p2)\"\nhorizon = 10\ninitial = [\"p0\"]",
+        &[],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("1 reachability element(s)"), "{out}");
+    assert!(out.contains("`else` (no region)"), "{out}");
+    let hoa = "HOA: v1\nStates: 3\nStart: 0\nAP: 3 \"p0\" \"p1\" \"p2\"\nAcceptance: 1 Inf(0)\n--BODY--\nState: 0\n[0] 1\n[!0] 2\nState: 1 {0}\n[!1&!2] 1\n[1|2] 2\nState: 2\n[t] 2\n--END--\n";
+    let (code, out, err) = check_with_spec(
+        "[spec]\nhoa = \"room.hoa\"\nhorizon = 10\ninitial = [\"p0\"]",
+        &[("room.hoa", hoa)],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("1 reachability element(s)"), "{out}");
+}
+
+#[test]
+fn bad_spec_input_gets_located_errors() {
+    let cases: [(&str, &[(&str, &str)], &[&str]); 8] = [
+        (
+            "[spec]\nltlf = \"p0 & G !(p1 | \"\nhorizon = 10\ninitial = [\"p0\"]",
+            &[],
+            &["bad.toml:", "spec.ltlf", "LTLf: expected an operand"],
+        ),
+        (
+            "[spec]\nltlf = \"p0 & G !(p1 | p7)\"\nhorizon = 10\ninitial = [\"p0\"]",
+            &[],
+            &["bad.toml:", "`p7` is no region"],
+        ),
+        (
+            "[spec]\nltlf = \"p0 & false\"\nhorizon = 10\ninitial = [\"p0\"]",
+            &[],
+            &["no accepting state is reachable"],
+        ),
+        (
+            "[spec]\nhorizon = 10\ninitial = [\"p0\"]\ndfa = { states = [\"a\", \"b\"], initial = \"a\", accepting = [\"b\"], transitions = [[\"a\", \"p0\", \"b\"], [\"a\", \"p0\", \"a\"]] }",
+            &[],
+            &["bad.toml:", "non-deterministic transition"],
+        ),
+        (
+            "[spec]\nhorizon = 10\ninitial = [\"p0\"]\ndfa = { states = [\"a\", \"b\"], initial = \"a\", accepting = [\"b\"], transitions = [[\"a\", \"p9\", \"b\"]] }",
+            &[],
+            &["bad.toml:", "label \"p9\" is no region"],
+        ),
+        (
+            "[spec]\nhorizon = 10\ninitial = [\"p0\"]\ndfa = { states = [\"a\", \"b\"], initial = \"a\", accepting = [\"b\"], transitions = [[\"a\", \"p0\", \"a\"]] }",
+            &[],
+            &["no accepting state is reachable"],
+        ),
+        (
+            "[spec]\nhoa = \"x.hoa\"\nhorizon = 10\ninitial = [\"p0\"]",
+            &[("x.hoa", "HOA: v1\nStart: 0\nAP: 1 \"p0\"\nAcceptance: 1 Inf(0)\n--BODY--\nState: 0 {0}\n[0 1\n--END--\n")],
+            &["x.hoa:7:", "expected `]`"],
+        ),
+        (
+            "[spec]\nmona = \"x.mona\"\nhorizon = 10\ninitial = [\"p0\"]",
+            &[("x.mona", "DFA for formula with free variables: P0 Q\nInitial state: 0\n")],
+            &["x.mona:1:", "free variable `Q` is no region"],
+        ),
+    ];
+    for (spec, files, needles) in cases {
+        let (code, out, err) = check_with_spec(spec, files);
+        assert_eq!(code, 2, "{spec}\n{out}\n{err}");
+        for n in needles {
+            assert!(err.contains(n), "{spec}: `{n}` not in: {err}");
+        }
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
