@@ -132,9 +132,12 @@ fn spec_inputs_validate_and_report_labels() {
     assert!(out.contains("1 reachability element(s)"), "{out}");
 }
 
+/// (spec section, side files, needles the error must contain).
+type BadSpec<'a> = (&'a str, &'a [(&'a str, &'a str)], &'a [&'a str]);
+
 #[test]
 fn bad_spec_input_gets_located_errors() {
-    let cases: [(&str, &[(&str, &str)], &[&str]); 8] = [
+    let cases: [BadSpec; 8] = [
         (
             "[spec]\nltlf = \"p0 & G !(p1 | \"\nhorizon = 10\ninitial = [\"p0\"]",
             &[],
