@@ -130,6 +130,55 @@ fn spec_inputs_validate_and_report_labels() {
     );
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("1 reachability element(s)"), "{out}");
+    // Real `mona -w` output (examples/spec/room.mona.txt, from an m2l-str program).
+    let mona =
+        std::fs::read_to_string(root().join("examples/spec/room.mona.txt")).expect("fixture");
+    let (code, out, err) = check_with_spec(
+        "[spec]\nmona = \"room.mona.txt\"\nhorizon = 10\ninitial = [\"p0\"]",
+        &[("room.mona.txt", &mona)],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("DFA of 3 states"), "{out}");
+    assert!(out.contains("1 reachability element(s)"), "{out}");
+}
+
+#[test]
+fn the_four_inputs_give_the_same_room_decomposition() {
+    // Inline DFA (room-spec.toml), LTLf, HOA and MONA files: the same runs, elements, bounds.
+    let text = std::fs::read_to_string(root().join("examples/room-spec.toml")).expect("example");
+    let i = text.find("dfa = {").expect("inline dfa");
+    let j = text[i..].find("] }").expect("end") + i + 3;
+    let dir = tempfile::tempdir().expect("tmp");
+    for f in ["room.hoa", "room.mona.txt"] {
+        std::fs::copy(root().join("examples/spec").join(f), dir.path().join(f)).expect("copy");
+    }
+    let mut elements = Vec::new();
+    for src in [
+        &text[i..j],
+        "ltlf = \"p0 & G !(p1 | p2)\"",
+        "hoa = \"room.hoa\"",
+        "mona = \"room.mona.txt\"",
+    ] {
+        let case = write_case(
+            &dir,
+            "case.toml",
+            &format!("{}{src}{}", &text[..i], &text[j..]),
+        );
+        let out = dir.path().join("out");
+        let o = smallgain(&["run", &case, "--out", &out.to_string_lossy()]);
+        assert_eq!(o.status.code(), Some(0), "{src}: {}", stderr(&o));
+        let r: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("report.json")).expect("report"),
+        )
+        .expect("json");
+        let e = &r["spec"]["elements"];
+        elements.push((
+            e.as_array().map(|a| a.len()),
+            e[0]["horizon"].clone(),
+            r["spec"]["initial_labels"][0]["upper_bound_dp"].clone(),
+        ));
+    }
+    assert!(elements.windows(2).all(|w| w[0] == w[1]), "{elements:?}");
 }
 
 /// (spec section, side files, needles the error must contain).

@@ -17,7 +17,8 @@
 //! transition's bit string has one character (`0`, `1`, `X`) per free variable. The letter of
 //! region `p` is "only `p`'s variable is 1", [`crate::ELSE`] is "all 0" (Remark 4.3). Free
 //! variables are matched to region names exactly or up to ASCII case (`P0` ~ `p0`).
-//! Don't-care states count as rejecting. Text before the `DFA for formula` line (MONA's
+//! Don't-care states count as rejecting. The result is minimised (which drops the
+//! pre-initial state; the state names `m<i>` keep MONA's numbers). Text before the `DFA for formula` line (MONA's
 //! progress report) and after the transitions (its analysis) is ignored.
 
 use crate::dfa::{Dfa, DfaError, ELSE};
@@ -213,7 +214,8 @@ pub fn parse(text: &str, alphabet: &[String]) -> Result<Dfa, MonaError> {
     let acc = (0..n).map(|s| accepting.contains(&s)).collect();
     let dfa = Dfa::from_transitions(names, alphabet.to_vec(), start, acc, &out)?;
     dfa.check_nonempty()?;
-    Ok(dfa)
+    // Drop the pre-initial and unreachable states; MONA's DFAs are minimal otherwise.
+    Ok(dfa.minimize())
 }
 
 #[cfg(test)]

@@ -148,3 +148,29 @@ fn partition_sets_and_switching_automaton() {
     // Q_s = q0s, four modes, q5.
     assert_eq!(s.states.len(), 6);
 }
+
+#[test]
+fn hybrid_controller_switches_along_the_run() {
+    use smallgain_spec::HybridController;
+    let c = example();
+    let s = SwitchingAutomaton::new(&c);
+    // One named controller per partition set γ(q, q'), a fallback elsewhere.
+    let hc: HybridController<String> = HybridController::new(
+        s,
+        |q, q1| Some(format!("nu_g(q{q},q{q1})")),
+        Some("fallback".to_string()),
+    );
+    // x(0) in p2, stays (p3 is a self-loop of q3), then p0 (to q4), then p3 (to q5).
+    let mut qs = hc.initial();
+    let mut used = Vec::new();
+    for label in [2, 3, 0, 3] {
+        let (u, next) = hc.control(&label, qs, |&l| l, |ctrl, _x| ctrl.clone());
+        used.push(u.expect("a controller acts"));
+        qs = next;
+    }
+    assert_eq!(
+        used,
+        vec!["nu_g(q0,q3)", "nu_g(q0,q3)", "nu_g(q3,q4)", "fallback"]
+    );
+    assert!(hc.decide(qs, 0).violated, "q5 is final");
+}
