@@ -2084,6 +2084,8 @@ mod tests {
     const ROOM_HET: &str = include_str!("../../../examples/room-heterogeneous.toml");
     const KURAMOTO: &str = include_str!("../../../examples/kuramoto.toml");
     const INFEASIBLE: &str = include_str!("../../../examples/infeasible.toml");
+    const KURAMOTO_SPEC: &str = include_str!("../../../examples/kuramoto-spec.toml");
+    const ROOM_SPEC: &str = include_str!("../../../examples/room-spec.toml");
 
     /// A small valid case; tests splice mistakes into it.
     const BASE: &str = r#"name = "base"
@@ -2220,6 +2222,34 @@ barrier_degree = 2
         assert!((v - want).abs() < 1e-12);
         // No heterogeneity: every room has the nominal parameters.
         assert_eq!(c.parameters_for(999), c.subsystem.parameters);
+    }
+
+    #[test]
+    fn spec_examples_parse_and_derive_a_safety_task() {
+        let k = ok(KURAMOTO_SPEC);
+        let sp = k.spec.as_ref().expect("spec");
+        assert_eq!(sp.horizon, 7);
+        assert_eq!(sp.initial, ["p1", "p4"]);
+        assert_eq!(sp.dfa.alphabet.last().map(String::as_str), Some("else"));
+        // No [safety]: csbc certifies the first partition set, γ(q0, ·) from p1.
+        assert_eq!(k.safety.initial, "p1");
+        assert_eq!(k.safety.unsafe_regions, ["p0", "p2"]);
+        assert_eq!(k.safety.horizon, 6);
+        let r = ok(ROOM_SPEC);
+        let sp = r.spec.as_ref().expect("spec");
+        assert_eq!(sp.source, "inline");
+        assert!(sp.dfa.accepts(&[0, 3, 0]));
+        assert!(!sp.dfa.accepts(&[0, 1]));
+        assert_eq!(r.safety.horizon, 9);
+        // [safety] without [spec] is still required.
+        let e = err(&ROOM.replace("[safety]", "[safetx]"));
+        assert!(e.to_string().contains("safety"), "{e}");
+        // An LTLf error points into the formula.
+        let bad = KURAMOTO_SPEC.replace("G !(p3 | p5)", "G !(p3 | p5");
+        let e = err(&bad);
+        let line = line_of(&bad, "ltlf =");
+        assert_eq!(e.line(), Some(line), "{e}");
+        assert_eq!(e.key(), Some("spec.ltlf"), "{e}");
     }
 
     #[test]
@@ -3097,7 +3127,15 @@ barrier_degree = 2
 
     #[test]
     fn line_mutations_of_examples_never_panic() {
-        for text in [ROOM, ROOM_HET, KURAMOTO, INFEASIBLE, BASE] {
+        for text in [
+            ROOM,
+            ROOM_HET,
+            KURAMOTO,
+            INFEASIBLE,
+            BASE,
+            KURAMOTO_SPEC,
+            ROOM_SPEC,
+        ] {
             for m in mutations(text) {
                 if let Err(CaseError::Invalid { line, column, .. }) = parse(&m, "m.toml") {
                     assert!(line >= 1 && column >= 1);
