@@ -47,43 +47,74 @@ pub struct TooManyRuns {
 }
 
 /// `R_M` of the complement DFA `dfa_c` (its accepting states are `F̄`), in depth-first order;
-/// at most `limit` runs.
+/// at most `limit` runs. Branches that cannot reach `F̄` within the remaining length are cut,
+/// so the work is `O(M · |R_M|)`.
 pub fn accepting_runs(dfa_c: &Dfa, m: usize, limit: usize) -> Result<Vec<Run>, TooManyRuns> {
-    let mut out = Vec::new();
-    let mut path = vec![dfa_c.initial];
     let succ: Vec<Vec<usize>> = (0..dfa_c.len()).map(|q| dfa_c.successors(q)).collect();
-    fn dfs(
-        dfa_c: &Dfa,
-        succ: &[Vec<usize>],
+    // Fewest transitions from each state to F̄ (usize::MAX: never).
+    let mut dist = vec![usize::MAX; dfa_c.len()];
+    let mut frontier: Vec<usize> = (0..dfa_c.len()).filter(|&q| dfa_c.accepting[q]).collect();
+    for &q in &frontier {
+        dist[q] = 0;
+    }
+    let mut d = 0;
+    while !frontier.is_empty() {
+        d += 1;
+        let mut next = Vec::new();
+        for q in 0..dfa_c.len() {
+            if dist[q] == usize::MAX && succ[q].iter().any(|r| frontier.contains(r)) {
+                dist[q] = d;
+                next.push(q);
+            }
+        }
+        frontier = next;
+    }
+    struct Search<'a> {
+        dfa_c: &'a Dfa,
+        succ: Vec<Vec<usize>>,
+        dist: Vec<usize>,
         m: usize,
         limit: usize,
-        path: &mut Vec<usize>,
-        out: &mut Vec<Run>,
-    ) -> Result<(), TooManyRuns> {
-        let q = *path.last().unwrap_or(&dfa_c.initial);
-        if dfa_c.accepting[q] {
-            if out.len() >= limit {
+        out: Vec<Run>,
+    }
+    fn dfs(s: &mut Search, path: &mut Vec<usize>) -> Result<(), TooManyRuns> {
+        let q = *path.last().unwrap_or(&s.dfa_c.initial);
+        if s.dfa_c.accepting[q] {
+            if s.out.len() >= s.limit {
                 return Err(TooManyRuns {
-                    limit,
-                    max_len: m + 1,
+                    limit: s.limit,
+                    max_len: s.m + 1,
                 });
             }
-            out.push(Run {
+            s.out.push(Run {
                 states: path.clone(),
             });
         }
-        if path.len() > m {
+        if path.len() > s.m {
             return Ok(());
         }
-        for &r in &succ[q] {
+        for k in 0..s.succ[q].len() {
+            let r = s.succ[q][k];
+            // path.len() transitions after this step; r needs dist[r] more.
+            if s.dist[r] == usize::MAX || path.len() + s.dist[r] > s.m {
+                continue;
+            }
             path.push(r);
-            dfs(dfa_c, succ, m, limit, path, out)?;
+            dfs(s, path)?;
             path.pop();
         }
         Ok(())
     }
-    dfs(dfa_c, &succ, m, limit, &mut path, &mut out)?;
-    Ok(out)
+    let mut s = Search {
+        dfa_c,
+        succ,
+        dist,
+        m,
+        limit,
+        out: Vec::new(),
+    };
+    dfs(&mut s, &mut vec![dfa_c.initial])?;
+    Ok(s.out)
 }
 
 /// Whether the first letter `p` keeps `A^c` in its initial state (`δ(q0, p) = q0`). The paper
@@ -104,4 +135,41 @@ pub fn runs_from_label(dfa_c: &Dfa, runs: &[Run], p: Letter) -> Vec<Run> {
         .filter(|r| r.len() >= 2 && dfa_c.step(r.states[0], p) == r.states[1])
         .cloned()
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn walks_that_cannot_reach_the_final_states_are_cut() {
+        // Three states cycling among themselves on three letters (3^60 walks of length 61),
+        // and a final state reachable only from q0 on the fourth letter.
+        let mut t = Vec::new();
+        for q in 0..3 {
+            for a in 0..3 {
+                t.push((q, a, (q + a + 1) % 3));
+            }
+            t.push((q, 3, if q == 0 { 3 } else { q }));
+        }
+        t.extend((0..4).map(|a| (3, a, 3)));
+        let d = Dfa::from_transitions(
+            (0..4).map(|i| format!("q{i}")).collect(),
+            (0..4).map(|i| format!("p{i}")).collect(),
+            0,
+            vec![false, false, false, true],
+            &t,
+        )
+        .expect("complete");
+        let runs = accepting_runs(&d, 8, 1_000_000).expect("few");
+        // Walks q0 … q0 of k ≤ 7 transitions among the 3 states, then → q3.
+        assert!(runs
+            .iter()
+            .all(|r| r.states[r.len() - 2] == 0 && r.states[r.len() - 1] == 3));
+        let big = accepting_runs(&d, 60, 1000);
+        assert!(
+            matches!(big, Err(TooManyRuns { limit: 1000, .. })),
+            "{big:?}"
+        );
+    }
 }

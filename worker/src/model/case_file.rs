@@ -1009,6 +1009,14 @@ fn build_case(src: &Src, root: &Tbl) -> R<Case> {
 fn spec_section(src: &Src, t: &Tbl, regions: &[Region]) -> R<SpecTask> {
     use smallgain_spec::{ltlf, Dfa, ELSE};
     t.deny_unknown(src, &["ltlf", "hoa", "mona", "dfa", "horizon", "initial"])?;
+    if regions.iter().any(|r| r.name == ELSE) {
+        return Err(src.err(
+            t.at,
+            &t.key,
+            "a region is named `else`, which is the implicit label of states in no region; \
+             rename the region to use a `[spec]`",
+        ));
+    }
     let mut alphabet: Vec<String> = regions.iter().map(|r| r.name.clone()).collect();
     alphabet.push(ELSE.to_string());
     let names: Vec<&str> = regions.iter().map(|r| r.name.as_str()).collect();
