@@ -197,15 +197,12 @@ fn switching_json(p: &SpecPlan) -> SwitchingJson {
 }
 
 fn section(
-    case: &Case,
+    spec: &smallgain_worker::model::SpecTask,
     p: &SpecPlan,
     bounds: &[ElementBound],
     labels: Vec<LabelBound>,
     parts: Vec<PartitionJson>,
 ) -> SpecSection {
-    let Some(spec) = &case.spec else {
-        unreachable!("section is built for spec cases only")
-    };
     let c = &p.complement;
     let st = |q: usize| c.states[q].clone();
     let index_of = |e: &smallgain_spec::Element| p.elements.iter().position(|x| x == e);
@@ -286,11 +283,11 @@ pub fn run_spec(
     out: &Path,
 ) -> anyhow::Result<ExitCode> {
     let t0 = Instant::now();
-    let p = plan(
-        case.spec
-            .as_ref()
-            .ok_or_else(|| anyhow::anyhow!("no [spec]"))?,
-    );
+    let spec = case
+        .spec
+        .as_ref()
+        .ok_or_else(|| anyhow::anyhow!("no [spec]"))?;
+    let p = plan(spec);
     let cls = match classes(case) {
         Ok(c) => c,
         Err(e) => {
@@ -372,7 +369,7 @@ pub fn run_spec(
     let parts = (0..p.partitions.len())
         .map(|k| partition_json(&p, k, not_posed[k].clone(), &cls, per[k].as_ref()))
         .collect();
-    let sec = section(case, &p, &bounds, labels, parts);
+    let sec = section(spec, &p, &bounds, labels, parts);
     let lower = sec.lower_bound;
     let report = Report {
         schema: "smallgain-report/0",

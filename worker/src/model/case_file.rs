@@ -979,8 +979,12 @@ fn build_case(src: &Src, root: &Tbl) -> R<Case> {
         (Some(v), _) => safety(src, &v.table(src, "the `[safety]` table")?, &regions)?,
         (None, Some(sp)) => safety_of_spec(sp),
         (None, None) => {
-            root.req(src, "safety", "the `[safety]` table (or a `[spec]` table)")?;
-            unreachable!("req errs on a missing key")
+            return Err(src.err(
+                root.at,
+                "safety",
+                "missing required key at the top level; expected the `[safety]` table (or a \
+                 `[spec]` table)",
+            ))
         }
     };
 
