@@ -8,6 +8,7 @@ mod executor;
 mod gain_loop;
 mod run_cmd;
 mod runtime;
+mod spec_cmd;
 mod verify_cmd;
 
 use clap::Parser;
