@@ -6,3 +6,4 @@ pub mod barrier;
 pub mod compose;
 pub mod model;
 pub mod network;
+pub mod simulate;

@@ -1,0 +1,124 @@
+//! Expressions compiled for fast point evaluation: every symbol becomes a slot index into a
+//! value array, so evaluation is a walk over a small tree without name lookups.
+
+use smallgain_poly::{AddOp, Expr, Func, MulOp};
+
+/// A compiled expression: evaluate with [`Compiled::eval`] over a slot array.
+#[derive(Clone, Debug)]
+pub struct Compiled {
+    root: Node,
+}
+
+#[derive(Clone, Debug)]
+enum Node {
+    Num(f64),
+    Slot(usize),
+    Neg(Box<Node>),
+    Sum(Vec<(bool, Node)>),
+    Product(Vec<(bool, Node)>),
+    Pow(Box<Node>, u32),
+    Call(Func, Box<Node>),
+}
+
+/// A symbol the slot layout does not know.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("unknown symbol `{0}`")]
+pub struct UnknownSymbol(pub String);
+
+impl Compiled {
+    /// Compiles `e`; `slot(name)` gives each symbol's index in the value array.
+    pub fn new(e: &Expr, slot: &dyn Fn(&str) -> Option<usize>) -> Result<Compiled, UnknownSymbol> {
+        Ok(Compiled {
+            root: node(e, slot)?,
+        })
+    }
+
+    /// The value with symbol values `v` (IEEE arithmetic: a division by zero gives an
+    /// infinity or NaN, which the simulator's monitors treat as leaving the state set).
+    #[inline]
+    pub fn eval(&self, v: &[f64]) -> f64 {
+        eval(&self.root, v)
+    }
+}
+
+fn node(e: &Expr, slot: &dyn Fn(&str) -> Option<usize>) -> Result<Node, UnknownSymbol> {
+    Ok(match e {
+        Expr::Num(x) => Node::Num(*x),
+        Expr::Sym { name, .. } => {
+            Node::Slot(slot(name).ok_or_else(|| UnknownSymbol(name.clone()))?)
+        }
+        Expr::Neg(a) => match node(a, slot)? {
+            Node::Num(x) => Node::Num(-x),
+            n => Node::Neg(Box::new(n)),
+        },
+        Expr::Sum { first, rest } => {
+            let mut terms = vec![(true, node(first, slot)?)];
+            for (op, t) in rest {
+                terms.push((*op == AddOp::Add, node(t, slot)?));
+            }
+            Node::Sum(terms)
+        }
+        Expr::Product { first, rest } => {
+            let mut f = vec![(true, node(first, slot)?)];
+            for (op, t, _) in rest {
+                f.push((*op == MulOp::Mul, node(t, slot)?));
+            }
+            Node::Product(f)
+        }
+        Expr::Pow { base, exp, .. } => Node::Pow(Box::new(node(base, slot)?), *exp),
+        Expr::Call { func, arg, .. } => Node::Call(*func, Box::new(node(arg, slot)?)),
+    })
+}
+
+fn eval(n: &Node, v: &[f64]) -> f64 {
+    match n {
+        Node::Num(x) => *x,
+        Node::Slot(i) => v[*i],
+        Node::Neg(a) => -eval(a, v),
+        Node::Sum(t) => t.iter().fold(0.0, |acc, (add, x)| {
+            let y = eval(x, v);
+            if *add {
+                acc + y
+            } else {
+                acc - y
+            }
+        }),
+        Node::Product(f) => {
+            let mut acc = eval(&f[0].1, v);
+            for (mul, x) in &f[1..] {
+                let y = eval(x, v);
+                if *mul {
+                    acc *= y
+                } else {
+                    acc /= y
+                }
+            }
+            acc
+        }
+        Node::Pow(b, e) => eval(b, v).powi(*e as i32),
+        Node::Call(f, a) => f.apply(eval(a, v)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use smallgain_poly::parse_expr;
+
+    #[test]
+    fn matches_the_tree_evaluator() {
+        let text = "(1 - 2*eps - iota)*T + mu*u*(TH - T) / 2 + eps*(w1 + w2)^2 - sin(T) + -3";
+        let e = parse_expr(text).unwrap();
+        let names = ["T", "u", "w1", "w2", "eps", "iota", "mu", "TH"];
+        let vals = [20.5, 0.3, 19.0, 21.0, 0.005, 0.06, 0.145, 45.0];
+        let c = Compiled::new(&e, &|n| names.iter().position(|x| *x == n)).unwrap();
+        let want = e
+            .eval(&|n| names.iter().position(|x| *x == n).map(|i| vals[i]))
+            .unwrap();
+        assert!((c.eval(&vals) - want).abs() <= 1e-12 * want.abs().max(1.0));
+        assert_eq!(
+            Compiled::new(&e, &|n| (n == "T").then_some(0)).unwrap_err(),
+            UnknownSymbol("eps".into())
+        );
+    }
+}

@@ -1,0 +1,73 @@
+//! What the simulator asks of a controller. Today: one polynomial feedback per class of
+//! identical subsystems (the synthesised `u_i(x_i)`). The switching controller of a DFA
+//! specification (`u = ν(x_i, q_s)` with the switching state `q_s` advanced on the network's
+//! labels) implements the same trait: the simulator passes the switching state it gets from
+//! [`Controller::next_mode`].
+
+use super::compiled::Compiled;
+use super::SimulateError;
+
+/// A (possibly switching) feedback controller for every subsystem of the network.
+pub trait Controller: Sync {
+    /// The switching state at time 0, given the initial network state (subsystem-major).
+    fn initial_mode(&self, _x: &[f64]) -> u32 {
+        0
+    }
+    /// Subsystem `i`'s inputs at its state `x_i` in switching state `mode`, written to `u`.
+    fn input(&self, i: usize, x_i: &[f64], mode: u32, u: &mut [f64]);
+    /// The switching state after observing the network state `x` in state `mode`.
+    fn next_mode(&self, mode: u32, _x: &[f64]) -> u32 {
+        mode
+    }
+}
+
+/// One polynomial feedback `u(x)` per class; every subsystem uses its class's.
+#[derive(Clone, Debug)]
+pub struct ClassFeedback {
+    class_of: Vec<usize>,
+    laws: Vec<Vec<Compiled>>,
+}
+
+impl ClassFeedback {
+    /// `laws[k]` (one expression per input, over the state names `states`) for class `k`;
+    /// `class_of[i]` is subsystem `i`'s class.
+    ///
+    /// # Errors
+    /// A class index without a law, or a law naming something other than a state.
+    pub fn new(
+        states: &[String],
+        class_of: Vec<usize>,
+        laws: &[Vec<smallgain_poly::Expr>],
+    ) -> Result<ClassFeedback, SimulateError> {
+        if let Some((i, k)) = class_of.iter().enumerate().find(|(_, k)| **k >= laws.len()) {
+            return Err(SimulateError::Model(format!(
+                "subsystem {i} is in class {k}, but only {} controller(s) were given",
+                laws.len()
+            )));
+        }
+        let slot = |n: &str| states.iter().position(|s| s == n);
+        let laws = laws
+            .iter()
+            .enumerate()
+            .map(|(k, l)| {
+                l.iter()
+                    .map(|e| {
+                        Compiled::new(e, &slot).map_err(|err| {
+                            SimulateError::Model(format!("controller of class {k}: {err}"))
+                        })
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(ClassFeedback { class_of, laws })
+    }
+}
+
+impl Controller for ClassFeedback {
+    #[inline]
+    fn input(&self, i: usize, x_i: &[f64], _mode: u32, u: &mut [f64]) {
+        for (uk, law) in u.iter_mut().zip(&self.laws[self.class_of[i]]) {
+            *uk = law.eval(x_i);
+        }
+    }
+}

@@ -1,0 +1,38 @@
+//! Closed-loop simulation of the whole network under the synthesised controllers, with the
+//! model's noise: the evidence beside the certificate.
+//!
+//! - [`ClosedLoop`]: the network compiled once (every subsystem's dynamics, parameters,
+//!   in-neighbours' outputs as internal inputs, noise).
+//! - [`Controller`]: what drives it ([`ClassFeedback`]: one polynomial law per class; a
+//!   switching controller for DFA specifications plugs in through the same trait).
+//! - [`Monitor`]: what decides a run ([`SafetyMonitor`]: the single reachability element;
+//!   a DFA monitor plugs in through the same trait).
+//! - [`monte_carlo`]: many runs in parallel, deterministic given the seed.
+//! - [`clopper_pearson`]: the exact binomial confidence interval for the empirical probability.
+
+pub mod clopper_pearson;
+pub mod closed_loop;
+pub mod compiled;
+pub mod controller;
+pub mod initial;
+pub mod monitor;
+pub mod monte_carlo;
+pub mod noise;
+
+pub use clopper_pearson::clopper_pearson;
+pub use closed_loop::{ClosedLoop, Scratch};
+pub use controller::{ClassFeedback, Controller};
+pub use initial::InitialSampler;
+pub use monitor::{Monitor, SafetyMonitor, Verdict, Violation};
+pub use monte_carlo::{monte_carlo, Outcome, Settings};
+
+/// Why a simulation cannot be set up or run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimulateError {
+    /// The model cannot be simulated as given (with what is wrong).
+    #[error("{0}")]
+    Model(String),
+}
+
+#[cfg(test)]
+mod tests;
