@@ -40,6 +40,32 @@ pub enum Command {
         /// Override the controller method: search | fixed | relaxation.
         #[arg(long)]
         method: Option<String>,
+        /// Also write plots next to the report (trajectories of 10 closed-loop runs, bound
+        /// versus horizon, per-worker throughput).
+        #[arg(long)]
+        plots: bool,
+        /// Also write DIR/tables.tex (the paper's Tables 1-2 layout, full precision).
+        #[arg(long)]
+        latex: bool,
+    },
+    /// Simulate the whole network under the report's controllers with the model's noise;
+    /// compare the empirical probability (95% Clopper-Pearson) with the certified bound.
+    /// Writes DIR/simulation.json, plots and DIR/report.md next to the report.
+    Simulate {
+        /// The report (DIR/report.json).
+        report: PathBuf,
+        /// Number of runs.
+        #[arg(long, default_value_t = 10_000)]
+        runs: u64,
+        /// Seed (results depend on it only, not on the thread count).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Threads (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Also write DIR/tables.tex (the paper's Tables 1-2 layout, full precision).
+        #[arg(long)]
+        latex: bool,
     },
     /// Re-check a report written by `run`: classes, every certificate (re-parsed and re-proved),
     /// every bound, the network arithmetic. Trusts no stored verdict; exit 0 only if all holds.
@@ -75,9 +101,20 @@ pub enum Command {
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Verify { report } => crate::verify_cmd::verify_report(&report),
-        Command::Run { case, out, method } => {
-            crate::run_cmd::run(case.as_deref(), &out, method.as_deref())
-        }
+        Command::Run {
+            case,
+            out,
+            method,
+            plots,
+            latex,
+        } => crate::run_cmd::run(case.as_deref(), &out, method.as_deref(), plots, latex),
+        Command::Simulate {
+            report,
+            runs,
+            seed,
+            threads,
+            latex,
+        } => crate::simulate_cmd::simulate(&report, runs, seed, threads, latex),
         Command::Check { case } => crate::csbc_cmd::check(case.as_deref()),
         Command::Csbc {
             case,

@@ -2,8 +2,13 @@
 
 mod cli;
 mod csbc_cmd;
+mod evidence;
 mod executor;
+mod latex;
+mod plots;
+mod report_md;
 mod run_cmd;
+mod simulate_cmd;
 mod verify_cmd;
 
 use clap::Parser;

@@ -31,10 +31,20 @@ struct Report<'a> {
     bound: &'a NetworkBound,
     classes: Vec<ClassEntry<'a>>,
     seconds: f64,
+    /// The case file's text, so the report is self-contained (`simulate`, `verify`).
+    case_source: &'a str,
+    /// `class_of[i]`: the class (index into `classes`) of subsystem `i`.
+    class_of: Vec<usize>,
 }
 
 /// `smallgain run`.
-pub fn run(path: Option<&Path>, out: &Path, method: Option<&str>) -> anyhow::Result<ExitCode> {
+pub fn run(
+    path: Option<&Path>,
+    out: &Path,
+    method: Option<&str>,
+    plots: bool,
+    latex: bool,
+) -> anyhow::Result<ExitCode> {
     let t0 = Instant::now();
     let (case, settings) = match load_with_settings(path, method) {
         Ok(cs) => cs,
@@ -111,6 +121,11 @@ pub fn run(path: Option<&Path>, out: &Path, method: Option<&str>) -> anyhow::Res
     let shown = path
         .map(|p| p.display().to_string())
         .unwrap_or_else(|| crate::csbc_cmd::EMBEDDED_NAME.to_string());
+    let source = match path {
+        Some(p) => std::fs::read_to_string(p)
+            .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", p.display()))?,
+        None => crate::csbc_cmd::EMBEDDED_ROOM.to_string(),
+    };
     let report = Report {
         schema: "smallgain-report/0",
         case: &shown,
@@ -129,6 +144,8 @@ pub fn run(path: Option<&Path>, out: &Path, method: Option<&str>) -> anyhow::Res
             })
             .collect(),
         seconds: t0.elapsed().as_secs_f64(),
+        case_source: &source,
+        class_of: crate::evidence::class_of(&classes, case.network.count),
     };
     std::fs::create_dir_all(out)
         .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
@@ -166,6 +183,28 @@ pub fn run(path: Option<&Path>, out: &Path, method: Option<&str>) -> anyhow::Res
         Err(why) => println!("  paper Thm 4.2: not formed: {why}"),
     }
     println!("  report:       {}", file.display());
+    for w in crate::run_cmd::evidence(&file, plots, latex)? {
+        println!("                {w}");
+    }
     println!("  time:         {:.2} s", report.seconds);
     Ok(crate::csbc_cmd::exit_code(&reports))
+}
+
+/// Writes report.md (always), the plots (with `plots`: a 10-run closed-loop simulation for
+/// the trajectory figure) and tables.tex (with `latex`) next to `file`.
+fn evidence(file: &Path, plots: bool, latex: bool) -> anyhow::Result<Vec<String>> {
+    let l = crate::evidence::load_report(file).map_err(anyhow::Error::msg)?;
+    let dir = file.parent().unwrap_or(Path::new("."));
+    let outcome = if plots {
+        match crate::evidence::simulate(&l, 10, 0, None) {
+            Ok((o, _)) => Some(o),
+            Err(e) => {
+                eprintln!("note: no plots: the network cannot be simulated: {e}");
+                None
+            }
+        }
+    } else {
+        None
+    };
+    crate::simulate_cmd::write_evidence(dir, &l, outcome.as_ref(), None, latex)
 }

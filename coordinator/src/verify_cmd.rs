@@ -43,9 +43,19 @@ pub fn verify_report(file: &Path) -> anyhow::Result<ExitCode> {
         ));
     }
     let case_name = v["case"].as_str().unwrap_or("");
-    let case = match load((case_name != EMBEDDED_NAME).then(|| Path::new(case_name))) {
-        Ok(c) => c,
-        Err(code) => return Ok(code),
+    // A self-contained report carries its case's text; older ones name the file.
+    let case = match v["case_source"].as_str() {
+        Some(src) => match smallgain_worker::model::case_file::parse(
+            src,
+            &format!("{} (case_source)", file.display()),
+        ) {
+            Ok(c) => c,
+            Err(e) => return input_error(e.to_string()),
+        },
+        None => match load((case_name != EMBEDDED_NAME).then(|| Path::new(case_name))) {
+            Ok(c) => c,
+            Err(code) => return Ok(code),
+        },
     };
     let mut failures: Vec<String> = Vec::new();
     let mut check = |ok: bool, what: String| {

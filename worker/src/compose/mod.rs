@@ -10,7 +10,9 @@
 //!   (`max` is convex), see README.
 
 pub mod classes;
+pub mod horizon_curve;
 pub mod network_bound;
 
 pub use classes::{classes, Class};
+pub use horizon_curve::lower_bound_by_horizon;
 pub use network_bound::{network_bound, NetworkBound, PaperComposition};

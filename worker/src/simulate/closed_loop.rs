@@ -3,7 +3,7 @@
 //! outputs (`w_i = (h(x_j))_{j ∈ in_neighbours(i)}`, eq. (2.3) of the paper), and the model's
 //! noise. [`ClosedLoop::step`] advances the network by one step under a [`Controller`].
 
-use super::compiled::Compiled;
+use super::compiled::{Compiled, FlatPoly};
 use super::controller::Controller;
 use super::noise::NoiseSampler;
 use super::SimulateError;
@@ -26,11 +26,19 @@ pub struct ClosedLoop {
     pub parameter_names: Vec<String>,
     /// Per subsystem, its parameter values (`parameter_names` order).
     pub parameters: Vec<Vec<f64>>,
-    dynamics: Vec<Compiled>,
+    dynamics: Vec<Rhs>,
     outputs: Vec<Compiled>,
     neighbours: Vec<Vec<usize>>,
     noise: Vec<NoiseSampler>,
     uncertain: Vec<Interval>,
+}
+
+/// One state's right-hand side: flat per-subsystem polynomial when the dynamics are
+/// polynomial (always, for a case that can be certified), else the compiled tree.
+#[derive(Clone, Debug)]
+enum Rhs {
+    Flat(FlatPoly),
+    Tree(Compiled),
 }
 
 /// Reusable buffers of one simulating thread.
@@ -77,11 +85,18 @@ impl ClosedLoop {
             Compiled::new(e, &slot)
                 .map_err(|err| SimulateError::Model(format!("{what} `{text}`: {err}")))
         };
+        let all_params: Vec<_> = (0..n).map(|i| case.parameters_for(i)).collect();
+        let dynamic_names = &names[..names.len() - parameter_names.len()];
         let dynamics = t
             .dynamics
             .iter()
             .zip(&t.dynamics_text)
-            .map(|(e, s)| compile(e, "dynamics", s))
+            .map(
+                |(e, s)| match FlatPoly::new(e, dynamic_names, &all_params) {
+                    Some(f) => Ok(Rhs::Flat(f)),
+                    None => compile(e, "dynamics", s).map(Rhs::Tree),
+                },
+            )
             .collect::<Result<Vec<_>, _>>()?;
         let outputs = t
             .outputs
@@ -94,11 +109,9 @@ impl ClosedLoop {
             .iter()
             .map(|(name, d)| NoiseSampler::new(name, d))
             .collect::<Result<Vec<_>, _>>()?;
-        let parameters = (0..n)
-            .map(|i| {
-                let p = case.parameters_for(i);
-                parameter_names.iter().map(|k| p[k]).collect()
-            })
+        let parameters = all_params
+            .iter()
+            .map(|p| parameter_names.iter().map(|k| p[k]).collect())
             .collect();
         Ok(ClosedLoop {
             count: n,
@@ -202,7 +215,10 @@ impl ClosedLoop {
                 };
             }
             for (k, f) in self.dynamics.iter().enumerate() {
-                next[i * d + k] = f.eval(s);
+                next[i * d + k] = match f {
+                    Rhs::Flat(p) => p.eval(i, s),
+                    Rhs::Tree(c) => c.eval(s),
+                };
             }
         }
     }

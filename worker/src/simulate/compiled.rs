@@ -122,3 +122,80 @@ mod tests {
         );
     }
 }
+
+/// A polynomial right-hand side with per-subsystem coefficients: the parameters of each
+/// subsystem are substituted once, so a step is `Σ_k coeff[i][k] · Π v[slot]^e` over a flat
+/// term list shared by all subsystems (several times faster than walking the tree).
+#[derive(Clone, Debug)]
+pub struct FlatPoly {
+    /// Per monomial: its `(slot, exponent)` factors.
+    monomials: Vec<Vec<(usize, u32)>>,
+    /// `coeffs[i·m + k]`: subsystem `i`'s coefficient of monomial `k`.
+    coeffs: Vec<f64>,
+}
+
+impl FlatPoly {
+    /// `e` with subsystem `i`'s parameters `params[i]` substituted; `names` are the slot
+    /// names of the variables. `None` if `e` is not a polynomial in them.
+    pub fn new(
+        e: &Expr,
+        names: &[&str],
+        params: &[std::collections::BTreeMap<String, f64>],
+    ) -> Option<FlatPoly> {
+        use smallgain_poly::Var;
+        use std::collections::HashMap;
+        let vars: HashMap<String, Var> =
+            names.iter().map(|n| (n.to_string(), Var::new(n))).collect();
+        let slot_of: HashMap<u32, usize> = names
+            .iter()
+            .enumerate()
+            .map(|(k, n)| (vars[*n].id(), k))
+            .collect();
+        let mut index: HashMap<Vec<(usize, u32)>, usize> = HashMap::new();
+        let mut monomials: Vec<Vec<(usize, u32)>> = Vec::new();
+        let mut per: Vec<Vec<(usize, f64)>> = Vec::with_capacity(params.len());
+        for p in params {
+            let poly = e
+                .to_poly(&|n| vars.get(n).copied(), &|n| p.get(n).copied())
+                .ok()?;
+            let mut row = Vec::new();
+            for (m, c) in poly.terms() {
+                let key: Vec<(usize, u32)> = m
+                    .pairs()
+                    .iter()
+                    .map(|(v, e)| slot_of.get(&v.id()).map(|s| (*s, *e)))
+                    .collect::<Option<_>>()?;
+                let k = *index.entry(key.clone()).or_insert_with(|| {
+                    monomials.push(key);
+                    monomials.len() - 1
+                });
+                row.push((k, *c));
+            }
+            per.push(row);
+        }
+        let m = monomials.len();
+        let mut coeffs = vec![0.0; m * params.len()];
+        for (i, row) in per.iter().enumerate() {
+            for &(k, c) in row {
+                coeffs[i * m + k] = c;
+            }
+        }
+        Some(FlatPoly { monomials, coeffs })
+    }
+
+    /// Subsystem `i`'s value at `v`.
+    #[inline]
+    pub fn eval(&self, i: usize, v: &[f64]) -> f64 {
+        let m = self.monomials.len();
+        let c = &self.coeffs[i * m..(i + 1) * m];
+        let mut acc = 0.0;
+        for (ck, mono) in c.iter().zip(&self.monomials) {
+            let mut t = *ck;
+            for &(s, e) in mono {
+                t *= if e == 1 { v[s] } else { v[s].powi(e as i32) };
+            }
+            acc += t;
+        }
+        acc
+    }
+}

@@ -1,0 +1,117 @@
+//! `smallgain simulate DIR/report.json --runs N --seed S`, and the evidence `run --plots`
+//! writes: plots, `report.md`, `tables.tex`.
+
+use crate::cli::{EXIT_INPUT, EXIT_OK, EXIT_UNVERIFIED};
+use crate::evidence::{self, Loaded, SimulationSummary};
+use std::path::Path;
+use std::process::ExitCode;
+
+/// Writes `report.md` (and `tables.tex` with `latex`) next to the report; with `outcome`,
+/// also the plots.
+pub fn write_evidence(
+    dir: &Path,
+    l: &Loaded,
+    outcome: Option<&smallgain_worker::simulate::Outcome>,
+    summary: Option<&SimulationSummary>,
+    latex: bool,
+) -> anyhow::Result<Vec<String>> {
+    let mut written = Vec::new();
+    let mut notes = Vec::new();
+    if let Some(out) = outcome {
+        let (files, n) = evidence::write_plots(dir, l, out, summary).map_err(anyhow::Error::msg)?;
+        written.extend(files.iter().map(|f| f.display().to_string()));
+        notes = n;
+    }
+    let md = dir.join("report.md");
+    std::fs::write(&md, crate::report_md::render(l, summary, dir, &notes))
+        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", md.display()))?;
+    written.push(md.display().to_string());
+    if latex {
+        let tex = dir.join("tables.tex");
+        std::fs::write(&tex, crate::latex::tables(l))
+            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", tex.display()))?;
+        written.push(tex.display().to_string());
+    }
+    for n in &notes {
+        eprintln!("note: {n}");
+    }
+    Ok(written)
+}
+
+/// `smallgain simulate`.
+pub fn simulate(
+    report: &Path,
+    runs: u64,
+    seed: u64,
+    threads: Option<usize>,
+    latex: bool,
+) -> anyhow::Result<ExitCode> {
+    if runs == 0 {
+        eprintln!("error: --runs: expected a positive number of runs, found 0");
+        return Ok(ExitCode::from(EXIT_INPUT));
+    }
+    if threads == Some(0) {
+        eprintln!("error: --threads: expected at least 1");
+        return Ok(ExitCode::from(EXIT_INPUT));
+    }
+    let l = match evidence::load_report(report) {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(ExitCode::from(EXIT_INPUT));
+        }
+    };
+    let dir = report.parent().unwrap_or(Path::new("."));
+    eprintln!(
+        "simulating {} runs of {} subsystems for {} steps …",
+        runs, l.case.network.count, l.case.safety.horizon
+    );
+    let (out, notes) = match evidence::simulate(&l, runs, seed, threads) {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("error: {}: {e}", report.display());
+            return Ok(ExitCode::from(EXIT_INPUT));
+        }
+    };
+    let summary = evidence::summarise(&l, &out, seed, notes);
+    let sim_file = dir.join("simulation.json");
+    std::fs::write(&sim_file, serde_json::to_string_pretty(&summary)?)
+        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", sim_file.display()))?;
+    let written = write_evidence(dir, &l, Some(&out), Some(&summary), latex)?;
+
+    println!("{}", l.case.name);
+    println!(
+        "  simulated:    {} runs × {} subsystems × {} steps in {:.2} s ({} threads, seed {seed})",
+        summary.runs, summary.subsystems, summary.horizon, summary.seconds, summary.threads
+    );
+    println!(
+        "  empirical:    P(satisfy) = {}/{} = {:.6}, 95% Clopper-Pearson [{:.6}, {:.6}]",
+        summary.satisfied, summary.runs, summary.empirical, summary.ci95.0, summary.ci95.1
+    );
+    println!(
+        "  certified:    P(satisfy) >= {:.6}",
+        summary.certified_lower_bound
+    );
+    for n in &summary.method {
+        if n.starts_with("class ") {
+            println!("  note:         {n}");
+        }
+    }
+    println!("  wrote:        {}", sim_file.display());
+    for w in &written {
+        println!("                {w}");
+    }
+    if summary.soundness_alarm {
+        let msg = format!(
+            "SOUNDNESS ALARM: the empirical 95% interval [{:.6}, {:.6}] lies entirely BELOW the \
+             certified lower bound {:.6}. A certificate or the composition is wrong; do not \
+             trust this report.",
+            summary.ci95.0, summary.ci95.1, summary.certified_lower_bound
+        );
+        println!("  !!! {msg}");
+        eprintln!("error: {msg}");
+        return Ok(ExitCode::from(EXIT_UNVERIFIED));
+    }
+    println!("  consistent:   the certified bound is not contradicted by the simulation");
+    Ok(ExitCode::from(EXIT_OK))
+}
