@@ -184,9 +184,14 @@ impl ClosedLoop {
         if q > 0 {
             for i in 0..self.count {
                 let s = &mut scratch.slots[i * l..(i + 1) * l];
-                s[..d].copy_from_slice(&x[i * d..(i + 1) * d]);
+                for k in 0..d {
+                    s[k] = x[i * d + k];
+                }
                 for (k, h) in self.outputs.iter().enumerate() {
-                    scratch.outputs[i * q + k] = h.eval(s);
+                    scratch.outputs[i * q + k] = match h.as_slot() {
+                        Some(j) if j < d => x[i * d + j],
+                        _ => h.eval(s),
+                    };
                 }
             }
         }
@@ -194,12 +199,21 @@ impl ClosedLoop {
             let xi = &x[i * d..(i + 1) * d];
             controller.input(i, xi, mode, &mut scratch.u);
             let s = &mut scratch.slots[i * l..(i + 1) * l];
-            s[..d].copy_from_slice(xi);
-            s[d..d + nu].copy_from_slice(&scratch.u);
+            // Element loops: these slices have a handful of entries (memmove calls cost more).
+            for k in 0..d {
+                s[k] = xi[k];
+            }
+            for k in 0..nu {
+                s[d + k] = scratch.u[k];
+            }
             let mut at = d + nu;
-            for &j in &self.neighbours[i] {
-                s[at..at + q].copy_from_slice(&scratch.outputs[j * q..(j + 1) * q]);
-                at += q;
+            if q > 0 {
+                for &j in &self.neighbours[i] {
+                    for k in 0..q {
+                        s[at + k] = scratch.outputs[j * q + k];
+                    }
+                    at += q;
+                }
             }
             debug_assert_eq!(at, d + nu + nw);
             for k in 0..nn {

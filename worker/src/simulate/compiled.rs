@@ -39,6 +39,14 @@ impl Compiled {
     pub fn eval(&self, v: &[f64]) -> f64 {
         eval(&self.root, v)
     }
+
+    /// The slot, when the expression is a bare symbol (e.g. an output `y = x`).
+    pub fn as_slot(&self) -> Option<usize> {
+        match self.root {
+            Node::Slot(k) => Some(k),
+            _ => None,
+        }
+    }
 }
 
 fn node(e: &Expr, slot: &dyn Fn(&str) -> Option<usize>) -> Result<Node, UnknownSymbol> {

@@ -4,7 +4,7 @@
 //! labels) implements the same trait: the simulator passes the switching state it gets from
 //! [`Controller::next_mode`].
 
-use super::compiled::Compiled;
+use super::compiled::{Compiled, FlatPoly};
 use super::SimulateError;
 
 /// A (possibly switching) feedback controller for every subsystem of the network.
@@ -25,7 +25,14 @@ pub trait Controller: Sync {
 #[derive(Clone, Debug)]
 pub struct ClassFeedback {
     class_of: Vec<usize>,
-    laws: Vec<Vec<Compiled>>,
+    laws: Vec<Vec<Law>>,
+}
+
+/// One input's law: a flat polynomial (row = class) or, if not polynomial, the tree.
+#[derive(Clone, Debug)]
+enum Law {
+    Flat(FlatPoly),
+    Tree(Compiled),
 }
 
 impl ClassFeedback {
@@ -52,11 +59,16 @@ impl ClassFeedback {
             .map(|(k, l)| {
                 l.iter()
                     .map(|e| {
-                        Compiled::new(e, &slot).map_err(|err| {
+                        let tree = Compiled::new(e, &slot).map_err(|err| {
                             SimulateError::Model(format!("controller of class {k}: {err}"))
+                        })?;
+                        let names: Vec<&str> = states.iter().map(String::as_str).collect();
+                        Ok(match FlatPoly::new(e, &names, &[Default::default()]) {
+                            Some(f) => Law::Flat(f),
+                            None => Law::Tree(tree),
                         })
                     })
-                    .collect::<Result<Vec<_>, _>>()
+                    .collect::<Result<Vec<_>, SimulateError>>()
             })
             .collect::<Result<Vec<_>, _>>()?;
         Ok(ClassFeedback { class_of, laws })
@@ -67,7 +79,10 @@ impl Controller for ClassFeedback {
     #[inline]
     fn input(&self, i: usize, x_i: &[f64], _mode: u32, u: &mut [f64]) {
         for (uk, law) in u.iter_mut().zip(&self.laws[self.class_of[i]]) {
-            *uk = law.eval(x_i);
+            *uk = match law {
+                Law::Flat(f) => f.eval(0, x_i),
+                Law::Tree(t) => t.eval(x_i),
+            };
         }
     }
 }

@@ -1,0 +1,210 @@
+//! `smallgain simulate` and `run --plots --latex` end to end: the empirical probability of the
+//! closed loop against the certified bound, the plots, report.md, tables.tex.
+
+mod common;
+
+use common::*;
+use std::path::Path;
+
+const ROOM: &str = include_str!("../examples/room.toml");
+
+/// `smallgain run CASE --out DIR EXTRA…`.
+fn run_into(dir: &Path, case: Option<&str>, extra: &[&str]) -> std::process::Output {
+    let out = dir.to_string_lossy().into_owned();
+    let mut a = vec!["run"];
+    if let Some(c) = case {
+        a.push(c);
+    }
+    a.extend_from_slice(&["--out", &out]);
+    a.extend_from_slice(extra);
+    smallgain(&a)
+}
+
+fn simulate(dir: &Path, runs: &str, seed: &str) -> std::process::Output {
+    let report = dir.join("report.json").to_string_lossy().into_owned();
+    smallgain(&["simulate", &report, "--runs", runs, "--seed", seed])
+}
+
+fn json(p: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    serde_json::from_str(&text).expect("JSON")
+}
+
+/// Decodes a PNG completely; returns (width, height, distinct colours seen).
+fn decode_png(p: &Path) -> (u32, u32, usize) {
+    let f = std::fs::File::open(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    let mut reader = png::Decoder::new(f).read_info().expect("a PNG header");
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).expect("PNG image data decodes");
+    let px = info.color_type.samples();
+    let mut colours = std::collections::HashSet::new();
+    for c in buf[..info.buffer_size()].chunks(px) {
+        colours.insert(c.to_vec());
+        if colours.len() > 50 {
+            break;
+        }
+    }
+    (info.width, info.height, colours.len())
+}
+
+/// The empirical probability must not contradict the certified bound: with `runs` runs the
+/// 95 % interval's upper end is at least the bound, and (these examples are far from their
+/// bounds) the point estimate is at least the bound too.
+fn assert_consistent(sim: &serde_json::Value) {
+    let certified = sim["certified_lower_bound"].as_f64().expect("certified");
+    let empirical = sim["empirical"].as_f64().expect("empirical");
+    let hi = sim["ci95"][1].as_f64().expect("ci");
+    let lo = sim["ci95"][0].as_f64().expect("ci");
+    assert!(lo <= empirical && empirical <= hi, "{sim}");
+    assert!(
+        empirical >= certified,
+        "empirical {empirical} < certified {certified}"
+    );
+    assert!(hi >= certified);
+    assert_eq!(sim["soundness_alarm"], false);
+}
+
+/// Ten rooms (so the union bound is not trivial): certified ≥ 0.7, empirical at least that.
+#[test]
+fn room_empirical_probability_is_at_least_the_certified_bound() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let case = write_case(
+        &tmp,
+        "room10.toml",
+        &ROOM.replace("count = 1000", "count = 10"),
+    );
+    let dir = tmp.path().join("out");
+    let o = run_into(&dir, Some(&case), &["--plots", "--latex"]);
+    assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+    let report = json(&dir.join("report.json"));
+    let certified = report["lower_bound"].as_f64().expect("lower bound");
+    assert!(certified > 0.7, "ten rooms: union bound {certified}");
+    assert_eq!(report["class_of"].as_array().map(Vec::len), Some(10));
+    assert!(report["case_source"]
+        .as_str()
+        .expect("case_source")
+        .contains("count = 10"));
+    // run --plots --latex wrote the evidence next to the report.
+    for f in [
+        "trajectories.svg",
+        "trajectories.png",
+        "bound.svg",
+        "bound.png",
+        "report.md",
+        "tables.tex",
+    ] {
+        assert!(dir.join(f).exists(), "{f} missing");
+    }
+    let md = std::fs::read_to_string(dir.join("report.md")).expect("report.md");
+    assert!(md.contains("![trajectories](trajectories.png)"), "{md}");
+    assert!(
+        md.contains("no `workers` section"),
+        "throughput skipped with a note: {md}"
+    );
+    let tex = std::fs::read_to_string(dir.join("tables.tex")).expect("tables.tex");
+    assert!(
+        tex.contains("\\begin{tabular}") && tex.contains("full precision"),
+        "{tex}"
+    );
+    // The report stays verifiable (verify reads the embedded case source).
+    let v = smallgain(&["verify", &dir.join("report.json").to_string_lossy()]);
+    assert_eq!(v.status.code(), Some(0), "{}\n{}", stdout(&v), stderr(&v));
+
+    let o = simulate(&dir, "2000", "5");
+    assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+    assert!(stdout(&o).contains("Clopper-Pearson"), "{}", stdout(&o));
+    let sim = json(&dir.join("simulation.json"));
+    assert_eq!(sim["runs"], 2000);
+    assert_eq!(sim["subsystems"], 10);
+    assert_consistent(&sim);
+    // Bound versus horizon: recomputed for T = 1..10, decreasing, ending at the report's bound.
+    let by = sim["by_horizon"].as_array().expect("by_horizon");
+    assert_eq!(by.len(), 10);
+    let last = by[9]["certified"].as_f64().expect("certified");
+    assert!((last - certified).abs() < 1e-12, "{last} vs {certified}");
+    for w in by.windows(2) {
+        assert!(w[1]["certified"].as_f64() <= w[0]["certified"].as_f64());
+    }
+    // Same seed, same result.
+    let first = sim["first_violation"].clone();
+    let o = simulate(&dir, "2000", "5");
+    assert_eq!(o.status.code(), Some(0));
+    assert_eq!(json(&dir.join("simulation.json"))["first_violation"], first);
+    // The PNGs are valid images with content.
+    for f in ["trajectories.png", "bound.png"] {
+        let (w, h, colours) = decode_png(&dir.join(f));
+        assert_eq!((w, h), (900, 560), "{f}");
+        assert!(colours > 5, "{f}: only {colours} colours");
+    }
+    let md = std::fs::read_to_string(dir.join("report.md")).expect("report.md");
+    assert!(
+        md.contains("## Simulation") && md.contains("Clopper"),
+        "{md}"
+    );
+}
+
+/// The 100-oscillator Kuramoto network (paper controller, `fixed`): certified ≥ 0.9.
+#[test]
+fn kuramoto_empirical_probability_is_at_least_the_certified_bound() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let dir = tmp.path().join("out");
+    let o = run_into(&dir, Some("examples/kuramoto.toml"), &["--method", "fixed"]);
+    assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+    let o = simulate(&dir, "2000", "1");
+    assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+    let sim = json(&dir.join("simulation.json"));
+    assert!(
+        sim["certified_lower_bound"].as_f64().expect("bound") > 0.9,
+        "{sim}"
+    );
+    assert_eq!(sim["subsystems"], 100);
+    assert_consistent(&sim);
+    assert!(
+        sim["method"].to_string().contains("uncertain parameters"),
+        "{sim}"
+    );
+}
+
+/// A report whose certified bound the closed loop contradicts raises the alarm (exit 4):
+/// the case source is tampered to twenty times the noise, the bound left as it was.
+#[test]
+fn a_contradicted_bound_raises_the_soundness_alarm() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let case = write_case(
+        &tmp,
+        "room10.toml",
+        &ROOM.replace("count = 1000", "count = 10"),
+    );
+    let dir = tmp.path().join("out");
+    let o = run_into(&dir, Some(&case), &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let file = dir.join("report.json");
+    let mut r = json(&file);
+    let src = r["case_source"]
+        .as_str()
+        .expect("source")
+        .replace("0.1*s", "2*s");
+    r["case_source"] = serde_json::Value::String(src);
+    std::fs::write(&file, serde_json::to_string(&r).expect("json")).expect("write");
+    let o = simulate(&dir, "500", "2");
+    assert_eq!(o.status.code(), Some(4), "{}\n{}", stdout(&o), stderr(&o));
+    assert!(stdout(&o).contains("SOUNDNESS ALARM"), "{}", stdout(&o));
+    assert_eq!(json(&dir.join("simulation.json"))["soundness_alarm"], true);
+    let md = std::fs::read_to_string(dir.join("report.md")).expect("report.md");
+    assert!(md.contains("SOUNDNESS ALARM"));
+}
+
+#[test]
+fn bad_input_is_a_clear_error() {
+    let o = smallgain(&["simulate", "no/such/report.json"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no/such/report.json"), "{}", stderr(&o));
+    let tmp = tempfile::tempdir().expect("tmp");
+    let p = write_case(&tmp, "report.json", "{\"schema\": \"other\"}");
+    let o = smallgain(&["simulate", &p]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("field `schema`"), "{}", stderr(&o));
+    let o = smallgain(&["simulate", &p, "--runs", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--runs"), "{}", stderr(&o));
+}
