@@ -200,11 +200,11 @@ impl ClosedLoop {
             controller.input(i, xi, mode, &mut scratch.u);
             let s = &mut scratch.slots[i * l..(i + 1) * l];
             // Element loops: these slices have a handful of entries (memmove calls cost more).
-            for k in 0..d {
-                s[k] = xi[k];
+            for (a, b) in s[..d].iter_mut().zip(xi) {
+                *a = *b;
             }
-            for k in 0..nu {
-                s[d + k] = scratch.u[k];
+            for (a, b) in s[d..d + nu].iter_mut().zip(&scratch.u) {
+                *a = *b;
             }
             let mut at = d + nu;
             if q > 0 {
