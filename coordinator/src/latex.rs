@@ -113,7 +113,7 @@ pub fn tables(l: &Loaded) -> String {
          % Table 1 layout of the paper; one row per class of identical subsystems.",
         l.value["case"].as_str().unwrap_or("?")
     );
-    t.push_str("\\begin{table*}[t]\n\\footnotesize\n\\caption{CSBC, controller, and parameters obtained for the reachability element $\\vartheta$, per class of identical subsystems.}\n\\begin{tabular}{@{}cp{14em}p{8em}cccccccc@{}}\n\\toprule\n");
+    t.push_str("\\begin{table*}[t]\n\\footnotesize\n\\caption{CSBC, controller, and parameters obtained for the reachability element $\\vartheta$, per class of identical subsystems.}\n\\begin{tabular}{@{}ccp{14em}p{8em}ccccccc@{}}\n\\toprule\n");
     t.push_str("$\\vartheta$ & class (members) & $\\mathcal B_i$ & $\\nu_{i\\vartheta}$ & $\\eta_i$ & $\\beta_i$ & $c_i$ & $\\alpha_i(s)$ & $\\kappa_i(s)$ & $\\rho_i(s)$ & status \\\\\n\\midrule\n");
     for (k, (c, r)) in l.classes.iter().zip(&l.reports).enumerate() {
         match &r.outcome {

@@ -124,6 +124,34 @@ mod tests {
             .eval(&|n| names.iter().position(|x| *x == n).map(|i| vals[i]))
             .unwrap();
         assert!((c.eval(&vals) - want).abs() <= 1e-12 * want.abs().max(1.0));
+        // The flat form with the parameters substituted per subsystem agrees too.
+        let dynamic = ["T", "u", "w1", "w2"];
+        let params: Vec<std::collections::BTreeMap<String, f64>> = [0.005, 0.007]
+            .iter()
+            .map(|eps| {
+                [("eps", *eps), ("iota", 0.06), ("mu", 0.145), ("TH", 45.0)]
+                    .iter()
+                    .map(|(k, v)| (k.to_string(), *v))
+                    .collect()
+            })
+            .collect();
+        let poly_text = "(1 - 2*eps - iota)*T + mu*u*(TH - T) / 2 + eps*(w1 + w2)^2 - 3";
+        let pe = parse_expr(poly_text).unwrap();
+        let flat = FlatPoly::new(&pe, &dynamic, &params).unwrap();
+        let tree = Compiled::new(&pe, &|n| names.iter().position(|x| *x == n)).unwrap();
+        for (i, eps) in [0.005, 0.007].iter().enumerate() {
+            let mut v = vals;
+            v[4] = *eps;
+            let want = tree.eval(&v);
+            assert!(
+                (flat.eval(i, &v[..4]) - want).abs() <= 1e-12 * want.abs(),
+                "{i}"
+            );
+        }
+        assert!(
+            FlatPoly::new(&e, &dynamic, &params).is_none(),
+            "sin is not polynomial"
+        );
         assert_eq!(
             Compiled::new(&e, &|n| (n == "T").then_some(0)).unwrap_err(),
             UnknownSymbol("eps".into())
