@@ -225,11 +225,20 @@ pub struct SimulationSummary {
 
 /// How the simulation draws what the model leaves open.
 pub fn method_notes(l: &Loaded) -> Vec<String> {
+    let coupling = if l.case.subsystem.internal_inputs.is_empty() {
+        "no internal inputs: the model couples the subsystems only through what it abstracts \
+         (e.g. uncertain parameters), so the runs simulate exactly that model"
+            .to_string()
+    } else {
+        format!(
+            "internal inputs bound to the in-neighbours' outputs ({:?} topology)",
+            l.case.network.topology
+        )
+    };
     let mut m = vec![
         format!(
-            "the full network: {} subsystems, internal inputs bound to the in-neighbours' \
-             outputs ({:?} topology), per-subsystem parameters",
-            l.case.network.count, l.case.network.topology
+            "the full network: {} subsystems, {coupling}, per-subsystem parameters",
+            l.case.network.count
         ),
         format!(
             "initial states: every subsystem independently uniform in region `{}` (within the \

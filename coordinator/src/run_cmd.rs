@@ -183,8 +183,14 @@ pub fn run(
         Err(why) => println!("  paper Thm 4.2: not formed: {why}"),
     }
     println!("  report:       {}", file.display());
-    for w in crate::run_cmd::evidence(&file, plots, latex)? {
-        println!("                {w}");
+    // The proved result is in report.json already; a failure to draw is reported, not fatal.
+    match evidence(&file, plots, latex) {
+        Ok(written) => {
+            for w in written {
+                println!("                {w}");
+            }
+        }
+        Err(e) => eprintln!("warning: report.md/plots not written: {e:#}"),
     }
     println!("  time:         {:.2} s", report.seconds);
     Ok(crate::csbc_cmd::exit_code(&reports))
