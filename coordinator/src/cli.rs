@@ -46,6 +46,13 @@ pub enum Command {
         gain_rounds: usize,
         #[command(flatten)]
         runtime: RuntimeArgs,
+        /// Also write plots next to the report (trajectories of 10 closed-loop runs, bound
+        /// versus horizon, per-worker throughput).
+        #[arg(long)]
+        plots: bool,
+        /// Also write DIR/tables.tex (the paper's Tables 1-2 layout, full precision).
+        #[arg(long)]
+        latex: bool,
     },
     /// Benchmarks.
     Bench {
@@ -67,6 +74,25 @@ pub enum Command {
         parent: u32,
         #[arg(long)]
         ipc_prefix: String,
+    },
+    /// Simulate the whole network under the report's controllers with the model's noise;
+    /// compare the empirical probability (95% Clopper-Pearson) with the certified bound.
+    /// Writes DIR/simulation.json, plots and DIR/report.md next to the report.
+    Simulate {
+        /// The report (DIR/report.json).
+        report: PathBuf,
+        /// Number of runs.
+        #[arg(long, default_value_t = 10_000)]
+        runs: u64,
+        /// Seed (results depend on it only, not on the thread count).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Threads (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Also write DIR/tables.tex (the paper's Tables 1-2 layout, full precision).
+        #[arg(long)]
+        latex: bool,
     },
     /// Re-check a report written by `run`: classes, every certificate (re-parsed and re-proved),
     /// every bound, the network arithmetic. Trusts no stored verdict; exit 0 only if all holds.
@@ -147,12 +173,16 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             method,
             gain_rounds,
             runtime,
+            plots,
+            latex,
         } => crate::run_cmd::run(
             case.as_deref(),
             &out,
             method.as_deref(),
             gain_rounds,
             &runtime,
+            plots,
+            latex,
         ),
         Command::Bench {
             what:
@@ -178,6 +208,13 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             parent,
             ipc_prefix,
         }),
+        Command::Simulate {
+            report,
+            runs,
+            seed,
+            threads,
+            latex,
+        } => crate::simulate_cmd::simulate(&report, runs, seed, threads, latex),
         Command::Check { case } => crate::csbc_cmd::check(case.as_deref()),
         Command::Csbc {
             case,

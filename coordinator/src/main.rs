@@ -4,10 +4,15 @@ mod bench_cmd;
 mod cache;
 mod cli;
 mod csbc_cmd;
+mod evidence;
 mod executor;
 mod gain_loop;
+mod latex;
+mod plots;
+mod report_md;
 mod run_cmd;
 mod runtime;
+mod simulate_cmd;
 mod spec_cmd;
 mod verify_cmd;
 

@@ -82,6 +82,10 @@ struct Report<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     workers: Option<Vec<WorkerStats>>,
     seconds: f64,
+    /// The case file's text, so the report is self-contained (`simulate`, `verify`).
+    case_source: &'a str,
+    /// `class_of[i]`: the class (index into `classes`) of subsystem `i`.
+    class_of: Vec<usize>,
 }
 
 /// `smallgain run`.
@@ -91,6 +95,8 @@ pub fn run(
     method: Option<&str>,
     gain_rounds: usize,
     rt: &RuntimeArgs,
+    plots: bool,
+    latex: bool,
 ) -> anyhow::Result<ExitCode> {
     let t0 = Instant::now();
     let (case, settings) = match load_with_settings(path, method) {
@@ -264,6 +270,11 @@ pub fn run(
     let shown = path
         .map(|p| p.display().to_string())
         .unwrap_or_else(|| crate::csbc_cmd::EMBEDDED_NAME.to_string());
+    let source = match path {
+        Some(p) => std::fs::read_to_string(p)
+            .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", p.display()))?,
+        None => crate::csbc_cmd::EMBEDDED_ROOM.to_string(),
+    };
     let report = Report {
         schema: "smallgain-report/0",
         case: &shown,
@@ -321,6 +332,8 @@ pub fn run(
         },
         workers,
         seconds: t0.elapsed().as_secs_f64(),
+        case_source: &source,
+        class_of: crate::evidence::class_of(&classes, case.network.count),
     };
     std::fs::create_dir_all(out)
         .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
@@ -358,6 +371,15 @@ pub fn run(
         Err(why) => println!("  paper Thm 4.2: not formed, bound 1: {}", why.reason),
     }
     println!("  report:       {}", file.display());
+    // The proved result is in report.json already; a failure to draw is reported, not fatal.
+    match evidence(&file, plots, latex) {
+        Ok(written) => {
+            for w in written {
+                println!("                {w}");
+            }
+        }
+        Err(e) => eprintln!("warning: report.md/plots not written: {e:#}"),
+    }
     println!("  time:         {:.2} s", report.seconds);
     if interrupted > 0 {
         println!("  PARTIAL:      interrupted; {interrupted} class(es) not solved (counted with bound 1)");
@@ -368,4 +390,23 @@ pub fn run(
         return Ok(ExitCode::from(EXIT_INTERNAL));
     }
     Ok(crate::csbc_cmd::exit_code(&reports))
+}
+
+/// Writes report.md (always), the plots (with `plots`: a 10-run closed-loop simulation for
+/// the trajectory figure) and tables.tex (with `latex`) next to `file`.
+fn evidence(file: &Path, plots: bool, latex: bool) -> anyhow::Result<Vec<String>> {
+    let l = crate::evidence::load_report(file).map_err(anyhow::Error::msg)?;
+    let dir = file.parent().unwrap_or(Path::new("."));
+    let outcome = if plots {
+        match crate::evidence::simulate(&l, 10, 0, None) {
+            Ok((o, _)) => Some(o),
+            Err(e) => {
+                eprintln!("note: no plots: the network cannot be simulated: {e}");
+                None
+            }
+        }
+    } else {
+        None
+    };
+    crate::simulate_cmd::write_evidence(dir, &l, outcome.as_ref(), None, latex)
 }

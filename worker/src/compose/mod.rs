@@ -12,10 +12,12 @@
 //!   element's network-level bound at its horizon, Theorem 5.6 / Corollary 5.8 per initial label.
 
 pub mod classes;
+pub mod horizon_curve;
 pub mod network_bound;
 pub mod spec_bound;
 
 pub use classes::{classes, Class};
+pub use horizon_curve::lower_bound_by_horizon;
 pub use network_bound::{
     gain_graph, network_bound, CompositionFailure, NetworkBound, PaperComposition, VARRHO_LISTED,
 };
