@@ -1,15 +1,26 @@
 //! `smallgain bench workers`: the same job set through the in-process executor (optional) and
 //! through 1..N worker processes; prints the scaling table (wall time, jobs/s, speed-up, mean
-//! IPC latency per job, IPC as a share of solve time, wall-clock overhead versus in-process).
+//! IPC latency per job (mean and median), IPC as a share of solve time, wall time versus
+//! in-process), then the IPC round trip of a real job's request and result sizes without the
+//! solve (median of 200 pings).
 
 use crate::csbc_cmd::load_with_settings;
 use crate::executor::{Executor, InProcess, JobResult};
+use crate::runtime::payload::{encode_job, encode_report};
 use crate::runtime::{default_workers, PoolOptions, WorkerPool};
 use smallgain_worker::barrier::SubsystemJob;
 use smallgain_worker::compose::classes;
 use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
 
 fn solved(results: &[JobResult]) -> usize {
     results.iter().filter(|r| r.is_ok()).count()
@@ -38,13 +49,14 @@ pub fn workers(
         case.name, case.network.count, settings.method
     );
     println!(
-        "{:>10} {:>9} {:>9} {:>8} {:>12} {:>13} {:>12} {:>10}",
+        "{:>10} {:>9} {:>9} {:>8} {:>10} {:>13} {:>13} {:>12} {:>11}",
         "executor",
         "wall s",
         "jobs/s",
         "speedup",
         "solve s",
-        "IPC/job us",
+        "IPC mean us",
+        "IPC median us",
         "IPC/solve %",
         "vs in-proc"
     );
@@ -57,12 +69,13 @@ pub fn workers(
         anyhow::ensure!(solved(&r) == n, "in-process: not every job solved");
         base = Some(wall);
         println!(
-            "{:>10} {:>9.2} {:>9.2} {:>8} {:>12.2} {:>13} {:>12} {:>10}",
+            "{:>10} {:>9.2} {:>9.2} {:>8} {:>10.2} {:>13} {:>13} {:>12} {:>11}",
             "in-proc",
             wall,
             n as f64 / wall,
             "-",
             wall,
+            "-",
             "-",
             "-",
             "-"
@@ -82,20 +95,45 @@ pub fn workers(
         let busy: f64 = stats.iter().map(|s| s.busy_seconds).sum();
         let ipc: f64 = stats.iter().map(|s| s.ipc_seconds_total).sum();
         let done: usize = stats.iter().map(|s| s.jobs_done).sum();
+        let samples: Vec<f64> = stats.iter().flat_map(|s| s.ipc_samples.clone()).collect();
         let first = *one.get_or_insert(wall);
         println!(
-            "{:>10} {:>9.2} {:>9.2} {:>8.2} {:>12.2} {:>13.1} {:>12.3} {:>10}",
+            "{:>10} {:>9.2} {:>9.2} {:>8.2} {:>10.2} {:>13.1} {:>13.1} {:>12.3} {:>11}",
             format!("{k} worker"),
             wall,
             n as f64 / wall,
             first / wall,
             busy,
             ipc / done.max(1) as f64 * 1e6,
+            median(samples) * 1e6,
             ipc / busy.max(1e-12) * 100.0,
             base.map_or("-".to_string(), |b| format!(
                 "{:+.2}%",
-                (wall * k as f64 / b - 1.0) * 100.0 / k as f64
+                (wall / b - 1.0) * 100.0
             ))
+        );
+    }
+    // The round trip of a real job's sizes, without the solve.
+    if let Some(job) = jobs.first() {
+        let request = encode_job(job).map_err(|e| anyhow::anyhow!(e))?;
+        let report = job.solve().map_err(|e| anyhow::anyhow!("{e}"))?;
+        let reply = encode_report(&report)
+            .map_err(|e| anyhow::anyhow!(e))?
+            .len();
+        let mut pool = WorkerPool::new(PoolOptions {
+            workers: 1,
+            ..PoolOptions::default()
+        })?;
+        let rt = pool
+            .ping_round_trips(&request, reply, 200)
+            .map_err(|e| anyhow::anyhow!("IPC round trip: {e}"))?;
+        println!(
+            "IPC round trip, request {} B + result {} B, no solve: median {:.1} us (min {:.1}, 200 pings); job solve {:.1} ms",
+            request.len(),
+            reply,
+            median(rt.clone()) * 1e6,
+            rt.iter().copied().fold(f64::INFINITY, f64::min) * 1e6,
+            (report.synthesis_seconds + report.verification_seconds) * 1e3
         );
     }
     Ok(ExitCode::SUCCESS)

@@ -43,10 +43,15 @@ pub enum Request {
     },
     /// Solve one job.
     Job(JobRequest),
-    /// Liveness probe: the worker answers [`Response::Heartbeat`].
+    /// Liveness probe (and IPC round-trip benchmark): the worker answers
+    /// [`Response::Heartbeat`] with `reply_bytes` bytes of padding.
     Ping {
         /// Echoed back.
         correlation_id: u64,
+        /// Ballast, ignored (to time a request of a real job's size).
+        payload: Vec<u8>,
+        /// Size of the padding in the answer (at most the response bound).
+        reply_bytes: u32,
     },
     /// Finish: the worker answers nothing and exits.
     Shutdown,
@@ -84,6 +89,8 @@ pub enum Response {
         correlation_id: u64,
         /// Jobs this worker process finished so far.
         jobs_done: u64,
+        /// `reply_bytes` zero bytes.
+        padding: Vec<u8>,
     },
 }
 

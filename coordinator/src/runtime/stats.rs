@@ -28,6 +28,9 @@ pub struct WorkerStats {
     /// Sum of IPC latencies (for the mean; not written).
     #[serde(skip)]
     pub ipc_seconds_total: f64,
+    /// Each job's IPC latency (for medians in benchmarks; not written).
+    #[serde(skip)]
+    pub ipc_samples: Vec<f64>,
 }
 
 impl WorkerStats {
@@ -36,6 +39,7 @@ impl WorkerStats {
         self.jobs_done += 1;
         self.busy_seconds += busy;
         self.ipc_seconds_total += ipc;
+        self.ipc_samples.push(ipc);
         self.completions.push(at);
         self.jobs_per_second = if self.busy_seconds > 0.0 {
             self.jobs_done as f64 / self.busy_seconds

@@ -754,6 +754,86 @@ impl WorkerPool {
     }
 }
 
+impl WorkerPool {
+    /// IPC round trips without solving: one worker, `count` pings one after another, each with
+    /// a request of `payload.len()` bytes of ballast and an answer of `reply_bytes` bytes (the
+    /// sizes of a real job and its result). Returns the round-trip seconds of each.
+    pub fn ping_round_trips(
+        &mut self,
+        payload: &[u8],
+        reply_bytes: usize,
+        count: usize,
+    ) -> Result<Vec<f64>, String> {
+        let config = ipc::config(&self.prefix)?;
+        let node = NodeBuilder::new()
+            .name(&ipc::node_name(&format!(
+                "smallgain-{}-coordinator",
+                self.run_id
+            ))?)
+            .config(&config)
+            .create::<Svc>()
+            .map_err(|e| format!("cannot create the iceoryx2 node: {e:?}"))?;
+        let done_factory = node
+            .service_builder(&ipc::service_name(&names::done_service(&self.run_id))?)
+            .event()
+            .create()
+            .map_err(|e| format!("cannot create the done service: {e:?}"))?;
+        let done = done_factory
+            .listener_builder()
+            .create()
+            .map_err(|e| format!("cannot create the done listener: {e:?}"))?;
+        self.stats = vec![WorkerStats::default()];
+        let mut w = self.spawn(&node, 0, 0)?;
+        let start = Instant::now();
+        while !w.ready {
+            let _ = done.timed_wait(|_| {}, TICK);
+            let (_, failure) = self.poll(0, &mut w, &[]);
+            if let Some(f) = failure {
+                let _ = w.child.kill();
+                let _ = w.child.wait();
+                return Err(format!("worker {f}"));
+            }
+            if start.elapsed() > self.opts.startup_limit {
+                return Err("worker did not start".into());
+            }
+        }
+        let mut out = Vec::with_capacity(count);
+        for c in 0..count as u64 {
+            let req = Request::Ping {
+                correlation_id: c,
+                payload: payload.to_vec(),
+                reply_bytes: reply_bytes as u32,
+            };
+            let t = Instant::now();
+            let pending = ipc::send_request(&w.client, &req)?;
+            let _ = w.wake.notify();
+            loop {
+                let got = pending
+                    .receive()
+                    .map_err(|e| format!("receive: {e:?}"))?
+                    .map(|r| decode::<Response>(r.payload(), MAX_RESPONSE_BYTES));
+                match got {
+                    Some(Ok(Response::Heartbeat { correlation_id, .. })) if correlation_id == c => {
+                        break
+                    }
+                    Some(Ok(other)) => {
+                        return Err(format!("unexpected answer to a ping: {}", summary(&other)))
+                    }
+                    Some(Err(e)) => return Err(format!("answer to a ping: {e}")),
+                    None => {
+                        let _ = done.timed_wait(|_| {}, TICK);
+                    }
+                }
+            }
+            out.push(t.elapsed().as_secs_f64());
+        }
+        self.shutdown(std::slice::from_mut(&mut w));
+        drop(w);
+        let _ = node.try_cleanup_dead_nodes();
+        Ok(out)
+    }
+}
+
 impl Executor for WorkerPool {
     fn solve_all(&mut self, jobs: &[SubsystemJob], progress: &mut Progress) -> Vec<JobResult> {
         self.interrupted = false;

@@ -9,7 +9,7 @@ use super::payload::{decode_job, encode_report};
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 use smallgain_protocol::codec::decode;
-use smallgain_protocol::limits::MAX_REQUEST_BYTES;
+use smallgain_protocol::limits::{MAX_REQUEST_BYTES, MAX_RESPONSE_BYTES};
 use smallgain_protocol::names;
 use smallgain_protocol::{
     JobRequest, JobResponse, JobStatus, Request, Response, Timings, WorkerHello,
@@ -179,9 +179,14 @@ pub fn main(args: WorkerArgs) -> anyhow::Result<ExitCode> {
                         core,
                     })
                 }
-                Request::Ping { correlation_id } => Response::Heartbeat {
+                Request::Ping {
+                    correlation_id,
+                    reply_bytes,
+                    ..
+                } => Response::Heartbeat {
                     correlation_id,
                     jobs_done,
+                    padding: vec![0; (reply_bytes as usize).min(MAX_RESPONSE_BYTES / 2)],
                 },
                 Request::Job(job) => {
                     let mut timings = Timings {
