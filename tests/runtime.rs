@@ -512,3 +512,39 @@ fn the_worker_subcommand_refuses_a_bad_run_id() {
     assert_ne!(o.status.code(), Some(0));
     assert!(stderr(&o).contains("run id"), "{}", stderr(&o));
 }
+
+#[test]
+fn workers_exit_when_the_coordinator_dies_and_the_next_run_cleans_up() {
+    let p = prefix("orphan");
+    let dir = tempfile::tempdir().expect("tmp");
+    let case = rooms(&dir, 200);
+    let out = dir.path().join("out");
+    let mut live = Live::start(&p, &case, &out, &["--workers", "2"]);
+    let w0 = ready_pid(&live.wait_for(|l| l.starts_with("worker 0 ready")));
+    let w1 = ready_pid(&live.wait_for(|l| l.starts_with("worker 1 ready")));
+    live.wait_jobs(2);
+    sigkill(live.child.id() as i32);
+    let (code, _) = live.finish();
+    assert_eq!(code, -1, "killed by a signal");
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let gone = |pid: i32| !Path::new(&format!("/proc/{pid}")).exists();
+    while !(gone(w0) && gone(w1)) && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(gone(w0) && gone(w1), "orphaned workers {w0} {w1}");
+    assert!(
+        !leftovers(&p).is_empty(),
+        "a killed coordinator leaves its files"
+    );
+    // The next run (any case, same prefix) removes the crashed run's leftovers.
+    let small = rooms(&dir, 4);
+    let o = run(
+        &p,
+        &small,
+        &dir.path().join("next"),
+        &["--workers", "1"],
+        &[],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+}
