@@ -376,7 +376,8 @@ impl WorkerPool {
                 if workers[k].retired {
                     continue;
                 }
-                let (completed, mut failure) = self.poll(k, &mut workers[k], &dead_nodes);
+                let (completed, mut failure) =
+                    self.poll(k, &mut workers[k], &dead_nodes, &mut display);
                 let mut extra_failed = Vec::new();
                 for (f, r, recv_ns) in completed {
                     match self.accept(k, &f, r, recv_ns, jobs, &mut books, t_start) {
@@ -467,7 +468,7 @@ impl WorkerPool {
         }
         self.shutdown(&mut workers);
         drop(workers);
-        let _ = node.try_cleanup_dead_nodes();
+        let _ = node.blocking_cleanup_dead_nodes(Duration::from_secs(1));
         display.update(books.resolved, n, &self.stats);
         Ok(books
             .results
@@ -484,6 +485,7 @@ impl WorkerPool {
         k: usize,
         w: &mut Worker,
         dead_nodes: &[String],
+        display: &mut Display,
     ) -> (Vec<(InFlight, JobResponse, u64)>, Option<String>) {
         let mut completed = Vec::new();
         // Hello.
@@ -499,12 +501,12 @@ impl WorkerPool {
                     w.ready = true;
                     w.start_failures = 0;
                     self.stats[k].core = h.core;
-                    eprintln!(
+                    display.log(&format!(
                         "worker {k} ready: pid {} (core {}, generation {})",
                         h.pid,
                         h.core.map_or("unpinned".to_string(), |c| c.to_string()),
                         w.generation
-                    );
+                    ));
                 }
                 Some(Ok(other)) => {
                     return (
@@ -723,10 +725,36 @@ impl WorkerPool {
     /// Stops every worker: a Shutdown request to idle ones, SIGTERM to busy ones, SIGKILL to
     /// whatever is still alive after a grace period; reaps them all.
     fn shutdown(&self, workers: &mut [Worker]) {
+        // A worker still starting is not killed half-way through creating its iceoryx2 node
+        // (that would leave files no dead-node cleanup recognises): wait until its server is
+        // up (or it exited), then it gets Shutdown like an idle one.
+        let settle = Instant::now() + Duration::from_secs(2);
+        while Instant::now() < settle
+            && workers.iter_mut().any(|w| {
+                !w.ready
+                    && !w.retired
+                    && w.factory.dynamic_config().number_of_servers() == 0
+                    && matches!(w.child.try_wait(), Ok(None))
+            })
+        {
+            std::thread::sleep(Duration::from_millis(10));
+        }
         for w in workers.iter_mut() {
+            if w.retired {
+                // Killed and reaped when it was given up: its pid may belong to another
+                // process by now.
+                continue;
+            }
+            if !w.ready
+                && w.in_flight.is_empty()
+                && w.factory.dynamic_config().number_of_servers() > 0
+                && ipc::send_request(&w.client, &Request::Shutdown).is_ok()
+            {
+                let _ = w.wake.notify();
+                continue;
+            }
             if w.ready
                 && w.in_flight.is_empty()
-                && !w.retired
                 && ipc::send_request(&w.client, &Request::Shutdown).is_ok()
             {
                 let _ = w.wake.notify();
@@ -783,11 +811,12 @@ impl WorkerPool {
             .create()
             .map_err(|e| format!("cannot create the done listener: {e:?}"))?;
         self.stats = vec![WorkerStats::default()];
+        let mut display = Display::new();
         let mut w = self.spawn(&node, 0, 0)?;
         let start = Instant::now();
         while !w.ready {
             let _ = done.timed_wait(|_| {}, TICK);
-            let (_, failure) = self.poll(0, &mut w, &[]);
+            let (_, failure) = self.poll(0, &mut w, &[], &mut display);
             if let Some(f) = failure {
                 let _ = w.child.kill();
                 let _ = w.child.wait();
