@@ -376,7 +376,8 @@ impl WorkerPool {
                 if workers[k].retired {
                     continue;
                 }
-                let (completed, mut failure) = self.poll(k, &mut workers[k], &dead_nodes);
+                let (completed, mut failure) =
+                    self.poll(k, &mut workers[k], &dead_nodes, &mut display);
                 let mut extra_failed = Vec::new();
                 for (f, r, recv_ns) in completed {
                     match self.accept(k, &f, r, recv_ns, jobs, &mut books, t_start) {
@@ -467,7 +468,7 @@ impl WorkerPool {
         }
         self.shutdown(&mut workers);
         drop(workers);
-        let _ = node.try_cleanup_dead_nodes();
+        let _ = node.blocking_cleanup_dead_nodes(Duration::from_secs(1));
         display.update(books.resolved, n, &self.stats);
         Ok(books
             .results
@@ -484,6 +485,7 @@ impl WorkerPool {
         k: usize,
         w: &mut Worker,
         dead_nodes: &[String],
+        display: &mut Display,
     ) -> (Vec<(InFlight, JobResponse, u64)>, Option<String>) {
         let mut completed = Vec::new();
         // Hello.
@@ -499,12 +501,12 @@ impl WorkerPool {
                     w.ready = true;
                     w.start_failures = 0;
                     self.stats[k].core = h.core;
-                    eprintln!(
+                    display.log(&format!(
                         "worker {k} ready: pid {} (core {}, generation {})",
                         h.pid,
                         h.core.map_or("unpinned".to_string(), |c| c.to_string()),
                         w.generation
-                    );
+                    ));
                 }
                 Some(Ok(other)) => {
                     return (
@@ -723,10 +725,36 @@ impl WorkerPool {
     /// Stops every worker: a Shutdown request to idle ones, SIGTERM to busy ones, SIGKILL to
     /// whatever is still alive after a grace period; reaps them all.
     fn shutdown(&self, workers: &mut [Worker]) {
+        // A worker still starting is not killed half-way through creating its iceoryx2 node
+        // (that would leave files no dead-node cleanup recognises): wait until its server is
+        // up (or it exited), then it gets Shutdown like an idle one.
+        let settle = Instant::now() + Duration::from_secs(2);
+        while Instant::now() < settle
+            && workers.iter_mut().any(|w| {
+                !w.ready
+                    && !w.retired
+                    && w.factory.dynamic_config().number_of_servers() == 0
+                    && matches!(w.child.try_wait(), Ok(None))
+            })
+        {
+            std::thread::sleep(Duration::from_millis(10));
+        }
         for w in workers.iter_mut() {
+            if w.retired {
+                // Killed and reaped when it was given up: its pid may belong to another
+                // process by now.
+                continue;
+            }
+            if !w.ready
+                && w.in_flight.is_empty()
+                && w.factory.dynamic_config().number_of_servers() > 0
+                && ipc::send_request(&w.client, &Request::Shutdown).is_ok()
+            {
+                let _ = w.wake.notify();
+                continue;
+            }
             if w.ready
                 && w.in_flight.is_empty()
-                && !w.retired
                 && ipc::send_request(&w.client, &Request::Shutdown).is_ok()
             {
                 let _ = w.wake.notify();
@@ -751,6 +779,87 @@ impl WorkerPool {
                 }
             }
         }
+    }
+}
+
+impl WorkerPool {
+    /// IPC round trips without solving: one worker, `count` pings one after another, each with
+    /// a request of `payload.len()` bytes of ballast and an answer of `reply_bytes` bytes (the
+    /// sizes of a real job and its result). Returns the round-trip seconds of each.
+    pub fn ping_round_trips(
+        &mut self,
+        payload: &[u8],
+        reply_bytes: usize,
+        count: usize,
+    ) -> Result<Vec<f64>, String> {
+        let config = ipc::config(&self.prefix)?;
+        let node = NodeBuilder::new()
+            .name(&ipc::node_name(&format!(
+                "smallgain-{}-coordinator",
+                self.run_id
+            ))?)
+            .config(&config)
+            .create::<Svc>()
+            .map_err(|e| format!("cannot create the iceoryx2 node: {e:?}"))?;
+        let done_factory = node
+            .service_builder(&ipc::service_name(&names::done_service(&self.run_id))?)
+            .event()
+            .create()
+            .map_err(|e| format!("cannot create the done service: {e:?}"))?;
+        let done = done_factory
+            .listener_builder()
+            .create()
+            .map_err(|e| format!("cannot create the done listener: {e:?}"))?;
+        self.stats = vec![WorkerStats::default()];
+        let mut display = Display::new();
+        let mut w = self.spawn(&node, 0, 0)?;
+        let start = Instant::now();
+        while !w.ready {
+            let _ = done.timed_wait(|_| {}, TICK);
+            let (_, failure) = self.poll(0, &mut w, &[], &mut display);
+            if let Some(f) = failure {
+                let _ = w.child.kill();
+                let _ = w.child.wait();
+                return Err(format!("worker {f}"));
+            }
+            if start.elapsed() > self.opts.startup_limit {
+                return Err("worker did not start".into());
+            }
+        }
+        let mut out = Vec::with_capacity(count);
+        for c in 0..count as u64 {
+            let req = Request::Ping {
+                correlation_id: c,
+                payload: payload.to_vec(),
+                reply_bytes: reply_bytes as u32,
+            };
+            let t = Instant::now();
+            let pending = ipc::send_request(&w.client, &req)?;
+            let _ = w.wake.notify();
+            loop {
+                let got = pending
+                    .receive()
+                    .map_err(|e| format!("receive: {e:?}"))?
+                    .map(|r| decode::<Response>(r.payload(), MAX_RESPONSE_BYTES));
+                match got {
+                    Some(Ok(Response::Heartbeat { correlation_id, .. })) if correlation_id == c => {
+                        break
+                    }
+                    Some(Ok(other)) => {
+                        return Err(format!("unexpected answer to a ping: {}", summary(&other)))
+                    }
+                    Some(Err(e)) => return Err(format!("answer to a ping: {e}")),
+                    None => {
+                        let _ = done.timed_wait(|_| {}, TICK);
+                    }
+                }
+            }
+            out.push(t.elapsed().as_secs_f64());
+        }
+        self.shutdown(std::slice::from_mut(&mut w));
+        drop(w);
+        let _ = node.try_cleanup_dead_nodes();
+        Ok(out)
     }
 }
 
