@@ -37,7 +37,7 @@ pub enum Command {
         /// Output directory for report.json.
         #[arg(long, default_value = "out")]
         out: PathBuf,
-        /// Override the controller method: search | fixed | relaxation.
+        /// Override the controller method: search (alias sos) | fixed | relaxation | cegis.
         #[arg(long)]
         method: Option<String>,
     },
@@ -62,7 +62,7 @@ pub enum Command {
         /// Every subsystem of the network, one after another.
         #[arg(long, conflicts_with = "subsystem")]
         all: bool,
-        /// Override the controller method: search | fixed | relaxation.
+        /// Override the controller method: search (alias sos) | fixed | relaxation | cegis.
         #[arg(long)]
         method: Option<String>,
         /// Print JSON (schema: docs/csbc-schema.md) instead of text.

@@ -62,9 +62,16 @@ pub fn check(path: Option<&Path>) -> anyhow::Result<ExitCode> {
         "  safety:      from {} avoid {:?} for {} steps",
         case.safety.initial, case.safety.unsafe_regions, case.safety.horizon
     );
-    // Building every subsystem's problem checks polynomiality and the sets.
+    // Building every subsystem's problem checks polynomiality (unless the method is CEGIS,
+    // which takes sin/cos/exp dynamics) and the sets.
+    let cegis = case.synthesis.method == ControllerMethod::Cegis;
     for i in 0..case.network.count.min(1000) {
-        if let Err(e) = CsbcProblem::from_case(&case, i) {
+        let built = if cegis {
+            CsbcProblem::from_case_expr(&case, i)
+        } else {
+            CsbcProblem::from_case(&case, i)
+        };
+        if let Err(e) = built {
             if let ProblemError::Infeasible(why) = &e {
                 println!("  note:        subsystem {i}: {why}");
                 break;
@@ -95,12 +102,13 @@ pub fn settings_for(case: &Case, method: Option<&str>) -> Result<SynthesisSettin
     let s = &case.synthesis;
     let method = match method {
         None => s.method,
-        Some("search") => ControllerMethod::Search,
+        Some("search" | "sos") => ControllerMethod::Search,
         Some("fixed") => ControllerMethod::Fixed,
         Some("relaxation") => ControllerMethod::Relaxation,
+        Some("cegis") => ControllerMethod::Cegis,
         Some(other) => {
             return Err(format!(
-                "--method: expected one of search, fixed, relaxation; found `{other}`"
+                "--method: expected one of search (alias sos), fixed, relaxation, cegis; found `{other}`"
             ))
         }
     };

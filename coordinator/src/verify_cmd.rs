@@ -5,8 +5,11 @@
 use crate::cli::{EXIT_INPUT, EXIT_OK, EXIT_UNVERIFIED};
 use crate::csbc_cmd::{load, EMBEDDED_NAME};
 use smallgain_poly::{parse_poly, Poly, Var};
+use smallgain_worker::barrier::cegis::{self, CegisSettings};
 use smallgain_worker::barrier::synthesis::subsystem_bound;
-use smallgain_worker::barrier::{verify, CsbcProblem, SynthesisOutcome, SynthesisReport};
+use smallgain_worker::barrier::{
+    verify, CertificateMethod, CsbcProblem, SynthesisOutcome, SynthesisReport, Verification,
+};
 use smallgain_worker::compose::{classes, network_bound};
 use std::path::Path;
 use std::process::ExitCode;
@@ -77,7 +80,9 @@ pub fn verify_report(file: &Path) -> anyhow::Result<ExitCode> {
             Ok(r) => r,
             Err(e) => return input_error(format!("classes[{k}].report: {e}")),
         };
-        let problem = match CsbcProblem::from_case(&case, c.representative) {
+        // Expression dynamics are accepted here: a CEGIS certificate is re-checked against
+        // them; an SOS certificate needs the polynomial dynamics (checked below).
+        let problem = match CsbcProblem::from_case_expr(&case, c.representative) {
             Ok(p) => p,
             Err(e) => {
                 // No problem, no certificate: the stored outcome must not claim one.
@@ -106,7 +111,23 @@ pub fn verify_report(file: &Path) -> anyhow::Result<ExitCode> {
                 }
                 Err(e) => return input_error(format!("classes[{k}]: {e}")),
             }
-            let ver = verify::verify(&problem, certificate);
+            let ver = match certificate.method {
+                CertificateMethod::Cegis => {
+                    cegis::verify_certificate(&problem, certificate, &CegisSettings::default())
+                }
+                CertificateMethod::Sos if problem.is_polynomial() => {
+                    verify::verify(&problem, certificate)
+                }
+                CertificateMethod::Sos => {
+                    check(
+                        false,
+                        format!(
+                            "class {k}: an SOS certificate for dynamics that are not polynomial"
+                        ),
+                    );
+                    Verification::default()
+                }
+            };
             for c in &ver.conditions {
                 check(
                     c.proved,

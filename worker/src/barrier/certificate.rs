@@ -45,6 +45,34 @@ pub struct SolverEvidence {
     pub max_projected_residual: f64,
 }
 
+/// How a certificate was found (and so how `smallgain verify` re-checks it).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CertificateMethod {
+    /// The Lemma 6.1 SOS program; verified on the polynomial dynamics.
+    #[default]
+    Sos,
+    /// Counter-example guided synthesis; verified on the expression dynamics (`sin`, …).
+    Cegis,
+}
+
+/// What CEGIS did to find a certificate (paper, Section 6.2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CegisEvidence {
+    /// Learner/verifier rounds.
+    pub iterations: usize,
+    /// Sample points in the final learner LP.
+    pub samples: usize,
+    /// δ of the verifier: boxes are not split below `δ × (domain side)` on any axis.
+    pub delta: f64,
+    /// Margin the learner imposes at every sample.
+    pub learner_margin: f64,
+    /// Relative rounding allowance on the coefficients of `E[B(y + n)]` (see `cegis::noise`).
+    pub rounding_allowance: f64,
+    /// Boxes the final verification evaluated, over all conditions.
+    pub boxes: usize,
+}
+
 /// A control sub-barrier certificate (Definition 3.2) with its controller.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Certificate {
@@ -79,4 +107,10 @@ pub struct Certificate {
     pub solver: SolverEvidence,
     /// Independent verification.
     pub verification: Verification,
+    /// How it was found (absent in older reports: `sos`).
+    #[serde(default)]
+    pub method: CertificateMethod,
+    /// CEGIS details, for `method = cegis`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cegis: Option<CegisEvidence>,
 }

@@ -8,7 +8,7 @@
 
 use super::problem::{CsbcProblem, ProblemError};
 use super::synthesis::{synthesize, SynthesisOutcome, SynthesisReport, SynthesisSettings};
-use crate::model::{Case, Heterogeneity, Network, Topology};
+use crate::model::{Case, ControllerMethod, Heterogeneity, Network, Topology};
 use serde::{Deserialize, Serialize};
 use smallgain_poly::{Poly, Var};
 
@@ -41,6 +41,15 @@ pub enum JobError {
         subsystem: usize,
         /// Why.
         source: ProblemError,
+    },
+    /// The case is outside what `method = cegis` handles (multiplicative noise, unbounded
+    /// sets, …).
+    #[error("subsystem {subsystem}: method cegis: {reason}")]
+    Cegis {
+        /// Subsystem index.
+        subsystem: usize,
+        /// Why.
+        reason: String,
     },
     /// The case's controller is not a polynomial in the states.
     #[error("subsystem {subsystem}: controller: {reason}")]
@@ -120,9 +129,13 @@ impl SubsystemJob {
             .map(Some)
     }
 
-    /// The concrete problem.
+    /// The concrete problem (with `method = cegis` the dynamics may be non-polynomial).
     pub fn problem(&self) -> Result<CsbcProblem, ProblemError> {
-        let mut p = CsbcProblem::from_case(&self.case, 0)?;
+        let mut p = if self.settings.method == ControllerMethod::Cegis {
+            CsbcProblem::from_case_expr(&self.case, 0)?
+        } else {
+            CsbcProblem::from_case(&self.case, 0)?
+        };
         p.index = self.subsystem;
         Ok(p)
     }
@@ -149,6 +162,14 @@ impl SubsystemJob {
             }
         };
         let start = self.start_controller()?;
+        if self.settings.method == ControllerMethod::Cegis {
+            return super::cegis::synthesize(&problem, &self.settings, start).map_err(|reason| {
+                JobError::Cegis {
+                    subsystem: self.subsystem,
+                    reason,
+                }
+            });
+        }
         Ok(synthesize(&problem, &self.settings, start))
     }
 }

@@ -1,7 +1,9 @@
 //! Barrier-certificate math for one subsystem (the paper's Sections 3 and 6.1): the problem,
 //! Lemma 6.1's SOS program, the sum-to-max conversion, Theorem 3.3, synthesis and
-//! independent verification. Knows nothing of processes.
+//! independent verification, and CEGIS for dynamics that are not polynomial (Section 6.2).
+//! Knows nothing of processes.
 
+pub mod cegis;
 pub mod certificate;
 pub mod job;
 pub mod kushner;
@@ -11,7 +13,7 @@ pub mod sum_to_max;
 pub mod synthesis;
 pub mod verify;
 
-pub use certificate::{Certificate, ConditionCheck, Verification};
+pub use certificate::{Certificate, CertificateMethod, ConditionCheck, Verification};
 pub use job::{JobError, SubsystemJob};
 pub use kushner::{kushner_bound, KushnerBound, KushnerCase};
 pub use problem::{CsbcProblem, Piece, ProblemError};

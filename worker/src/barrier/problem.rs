@@ -108,8 +108,12 @@ pub struct CsbcProblem {
     pub uncertain: Vec<Var>,
     /// Noise variables and distributions.
     pub noise: Vec<(Var, Distribution)>,
-    /// `x_k⁺ = f_k(x, u, w, d, noise)`, user units.
+    /// `x_k⁺ = f_k(x, u, w, d, noise)`, user units. Empty when the dynamics are not
+    /// polynomial (a problem built by [`CsbcProblem::from_case_expr`]; only CEGIS uses those).
     pub dynamics: Vec<Poly>,
+    /// The same dynamics as expression trees with the parameters substituted (`sin`, `cos`,
+    /// `exp` allowed): what CEGIS learns and verifies against.
+    pub dynamics_expr: Vec<Expr>,
     /// `h(x)`.
     pub outputs: Vec<Poly>,
     /// Bounding box of `X` (scaling box of the states).
@@ -178,16 +182,43 @@ fn subtract(a: &Piece, b: &Piece) -> Vec<Piece> {
 }
 
 impl CsbcProblem {
-    /// Builds the problem of subsystem `index` for the case's safety task.
+    /// Builds the problem of subsystem `index` for the case's safety task (polynomial
+    /// dynamics required).
     pub fn from_case(case: &Case, index: usize) -> Result<CsbcProblem, ProblemError> {
+        Self::build(case, index, true)
+    }
+
+    /// Like [`CsbcProblem::from_case`], but dynamics that are not polynomial are accepted:
+    /// [`CsbcProblem::dynamics`] is then empty and only [`CsbcProblem::dynamics_expr`] is set.
+    /// Outputs and state inequalities must still be polynomial.
+    pub fn from_case_expr(case: &Case, index: usize) -> Result<CsbcProblem, ProblemError> {
+        Self::build(case, index, false)
+    }
+
+    /// Whether the polynomial dynamics are available.
+    pub fn is_polynomial(&self) -> bool {
+        self.dynamics.len() == self.states.len()
+    }
+
+    fn build(case: &Case, index: usize, polynomial: bool) -> Result<CsbcProblem, ProblemError> {
         let t = &case.subsystem;
         let params = case.parameters_for(index);
+        let dynamics_expr: Vec<Expr> = t
+            .dynamics
+            .iter()
+            .map(|e| e.substitute_params(&|n| params.get(n).copied()))
+            .collect();
         let dynamics = t
             .dynamics
             .iter()
             .zip(&t.states)
             .map(|(e, s)| to_poly(e, &format!("dynamics of `{s}`"), &params))
-            .collect::<Result<Vec<_>, _>>()?;
+            .collect::<Result<Vec<_>, _>>();
+        let dynamics = match dynamics {
+            Ok(d) => d,
+            Err(ProblemError::NotPolynomial { .. }) if !polynomial => Vec::new(),
+            Err(e) => return Err(e),
+        };
         let outputs = t
             .outputs
             .iter()
@@ -284,6 +315,7 @@ impl CsbcProblem {
                 .map(|(s, d)| (Var::new(s), d.clone()))
                 .collect(),
             dynamics,
+            dynamics_expr,
             outputs,
             x_box,
             u_box: Piece::from_box(&t.input_set).ordered_by(&t.inputs)?,

@@ -18,6 +18,9 @@ use std::time::Instant;
 /// Settings of one synthesis.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SynthesisSettings {
+    /// Limits and tolerances of `method = cegis`.
+    #[serde(default)]
+    pub cegis: super::cegis::CegisSettings,
     /// How the controller is obtained.
     pub method: ControllerMethod,
     /// Degree of `B`.
@@ -50,6 +53,7 @@ impl Default for SynthesisSettings {
             max_solves: 40,
             verify: true,
             solver: SolverOptions::default(),
+            cegis: super::cegis::CegisSettings::default(),
         }
     }
 }
@@ -136,7 +140,13 @@ struct Search<'a> {
 
 /// Network-composition proxy for choosing the max form: Theorem 3.3 with `κ̂ = max(κ, ρ/α)`
 /// (a network of copies with ϱ = identity); `+∞` when the gain budget is violated.
-fn composition_score(p: &CsbcProblem, eta: f64, alpha: f64, m: &MaxForm, budget: f64) -> f64 {
+pub(crate) fn composition_score(
+    p: &CsbcProblem,
+    eta: f64,
+    alpha: f64,
+    m: &MaxForm,
+    budget: f64,
+) -> f64 {
     let gain = gain_of(m.rho, alpha);
     if gain > budget {
         return f64::INFINITY;
@@ -144,8 +154,23 @@ fn composition_score(p: &CsbcProblem, eta: f64, alpha: f64, m: &MaxForm, budget:
     kushner_bound(eta, 1.0, m.c, m.kappa.max(gain), Some(p.horizon)).value
 }
 
+/// The max form used for composition: chosen within the gain budget if possible, else the
+/// best ignoring the budget (the composition will then report the cycle condition failing),
+/// else the nominal π = ½, δ̄ = 1.
+pub(crate) fn max_form_for(
+    p: &CsbcProblem,
+    budget: f64,
+    eta: f64,
+    alpha: f64,
+    sum: SumForm,
+) -> Option<MaxForm> {
+    best_conversion(sum, &|m| composition_score(p, eta, alpha, m, budget))
+        .or_else(|| best_conversion(sum, &|m| composition_score(p, eta, alpha, m, f64::INFINITY)))
+        .or_else(|| sum_to_max(sum, Conversion::Direct, 0.5, 0.0, 1.0))
+}
+
 /// `sup_W wᵀw/p`: the largest value the internal-input term of sos4 takes.
-fn w_term_max(p: &CsbcProblem) -> f64 {
+pub(crate) fn w_term_max(p: &CsbcProblem) -> f64 {
     let n = p.w_box.bounds.len().max(1) as f64;
     p.w_box
         .bounds
@@ -162,7 +187,7 @@ pub fn subsystem_bound(p: &CsbcProblem, eta: f64, s: &SumForm) -> KushnerBound {
     kushner_bound(eta, 1.0, c_eff, s.kappa_bar, Some(p.horizon))
 }
 
-fn gain_of(rho: f64, alpha: f64) -> f64 {
+pub(crate) fn gain_of(rho: f64, alpha: f64) -> f64 {
     if rho <= 0.0 {
         0.0
     } else if alpha <= 0.0 {
@@ -218,17 +243,8 @@ impl Search<'_> {
             rho_bar: sol.value(&lp.rho_bar).max(0.0),
             c_bar: sol.value(&lp.c_bar).max(0.0),
         };
-        let budget = self.st.gain_budget;
         let p = self.p;
-        // The max form only matters for composition: choose it within the gain budget if
-        // possible, else the best ignoring the budget (the composition will then report the
-        // cycle condition failing), else the nominal π = ½, δ̄ = 1.
-        let max = best_conversion(sum, &|m| composition_score(p, eta, alpha, m, budget))
-            .or_else(|| {
-                best_conversion(sum, &|m| composition_score(p, eta, alpha, m, f64::INFINITY))
-            })
-            .or_else(|| sum_to_max(sum, Conversion::Direct, 0.5, 0.0, 1.0));
-        let Some(max) = max else {
+        let Some(max) = max_form_for(p, self.st.gain_budget, eta, alpha, sum) else {
             self.last_failure = format!("no max form for κ̄ = {kappa_bar}");
             return None;
         };
@@ -505,6 +521,19 @@ pub fn synthesize(
     start: Option<Vec<Poly>>,
 ) -> SynthesisReport {
     let t0 = Instant::now();
+    if !p.is_polynomial() {
+        return SynthesisReport {
+            subsystem: p.index,
+            outcome: SynthesisOutcome::NoCertificate {
+                reason: "the dynamics are not polynomial: the SOS methods need polynomial \
+                         dynamics (use method = \"cegis\")"
+                    .into(),
+            },
+            solves: 0,
+            synthesis_seconds: 0.0,
+            verification_seconds: 0.0,
+        };
+    }
     let mut search = Search {
         p,
         st,
@@ -527,6 +556,11 @@ pub fn synthesize(
                 None
             }
         },
+        ControllerMethod::Cegis => {
+            search.last_failure =
+                "method `cegis` is synthesised by barrier::cegis, not the SOS search".into();
+            None
+        }
         ControllerMethod::Search => {
             let mut starts = vec![heuristic_controller(p, st.controller_degree)];
             starts.extend(start);
@@ -636,6 +670,8 @@ fn certify(
         bound: best.bound,
         solver: best.evidence.clone(),
         verification: Verification::default(),
+        method: super::certificate::CertificateMethod::Sos,
+        cegis: None,
     };
     if !st.verify {
         return (cert, Some("verification was switched off".into()));

@@ -1663,17 +1663,19 @@ fn synthesis(src: &Src, t: &Tbl, sub: &SubsystemTemplate, syms: &Symbols) -> R<S
             v.int_in(src, 0, max, &format!("a controller degree from 0 to {max}"))? as u32;
     }
     if let Some(v) = t.get("method") {
-        o.method = match v.str(src, "`search`, `fixed` or `relaxation`")? {
-            "search" => ControllerMethod::Search,
+        // `sos` names the default SOS method (`search`); `cegis` is issue 8's method.
+        o.method = match v.str(src, "`search`, `sos`, `fixed`, `relaxation` or `cegis`")? {
+            "search" | "sos" => ControllerMethod::Search,
             "fixed" => ControllerMethod::Fixed,
             "relaxation" => ControllerMethod::Relaxation,
+            "cegis" => ControllerMethod::Cegis,
             other => {
                 return Err(v.msg(
                     src,
                     format!(
-                        "unknown method {}{}; expected `search`, `fixed` or `relaxation`",
+                        "unknown method {}{}; expected `search` (alias `sos`), `fixed`, `relaxation` or `cegis`",
                         truncated(other),
-                        suggestion(other, &["search", "fixed", "relaxation"])
+                        suggestion(other, &["search", "sos", "fixed", "relaxation", "cegis"])
                     ),
                 ))
             }
@@ -1777,17 +1779,24 @@ fn synthesis(src: &Src, t: &Tbl, sub: &SubsystemTemplate, syms: &Symbols) -> R<S
             o.controller = Some(exprs);
             o.controller_text = Some(texts);
         }
-        None if o.method == ControllerMethod::Fixed && sub.inputs.is_empty() => {
+        None if matches!(o.method, ControllerMethod::Fixed | ControllerMethod::Cegis)
+            && sub.inputs.is_empty() =>
+        {
             o.controller = Some(Vec::new());
             o.controller_text = Some(Vec::new());
         }
-        None if o.method == ControllerMethod::Fixed => {
+        None if matches!(o.method, ControllerMethod::Fixed | ControllerMethod::Cegis) => {
             return Err(src.err(
                 t.at,
                 &join(&t.key, "controller"),
                 format!(
-                    "method `fixed` needs a controller; expected `controller = {{ {} = \"...\" }}` \
+                    "method `{}` needs a controller; expected `controller = {{ {} = \"...\" }}` \
                      with one expression per input",
+                    if o.method == ControllerMethod::Cegis {
+                        "cegis"
+                    } else {
+                        "fixed"
+                    },
                     sub.inputs[0]
                 ),
             ))

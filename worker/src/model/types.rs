@@ -105,6 +105,10 @@ pub enum ControllerMethod {
     Search,
     /// The paper's relaxation (ν an indeterminate on U, `−Σ(ν − λ(x))` in sos4): for comparison.
     Relaxation,
+    /// Counter-example guided synthesis (paper, Section 6.2) with the case's controller fixed:
+    /// dynamics may use `sin`/`cos`/`exp`; verified by interval branch and bound on the
+    /// expression trees.
+    Cegis,
 }
 
 /// Synthesis options for one subsystem.

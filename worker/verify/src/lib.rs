@@ -3,6 +3,9 @@
 //! Checks polynomial inequalities `p(x) ≥ margin` on axis-aligned boxes without trusting any
 //! SDP solver. Every barrier certificate smallgain prints is re-checked here.
 //!
+//! Beside polynomials, [`Tape`]s (expressions with `sin`, `cos`, `exp` and interval constants)
+//! are proved by [`prove_tape_at_least`] — the verifier of counter-example guided synthesis.
+//!
 //! Two kinds of check, not to be confused:
 //!
 //! - **Rigorous** ([`prove_at_least`], [`prove_at_most`], [`enclose`]): interval branch and
@@ -49,6 +52,8 @@ mod linalg;
 mod powers;
 mod quadratic;
 mod sampling;
+mod tape;
+mod tape_bnb;
 
 pub use bnb::{prove_at_least, prove_at_most, BnbOptions, Verdict};
 pub use compiled::{CompiledPoly, MAX_EXPONENT};
@@ -56,3 +61,5 @@ pub use domain::BoxDomain;
 pub use enclosure::{enclose, enclose_second_order};
 pub use error::VerifyError;
 pub use sampling::{sample_min, SampleResult, MAX_GRID_POINTS};
+pub use tape::{Node, Tape, TapeBuilder, TapeError};
+pub use tape_bnb::{prove_tape_at_least, Counterexample, TapeBnbOptions, TapeVerdict};
