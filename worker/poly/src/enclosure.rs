@@ -124,16 +124,33 @@ pub(crate) fn pow(x: Interval, n: u32) -> Interval {
     }
 }
 
-/// `Π_{j=1}^{n} (m/j)`, an upper bound of `m^n / n!` for `m ≥ 0`.
+/// An upper bound of `m^n / n!` for `m ≥ 0` (from enclosures of `m^n` and `1/n!`).
 fn taylor_term_bound(m: f64, n: u32) -> f64 {
-    let mut t = ONE;
-    for j in 1..=n {
-        t = t * point(m) / point(j as f64);
+    let inv = inv_factorials();
+    match inv.get(n as usize) {
+        Some(f) => (pow_point(m, n) * *f).sup(),
+        None => {
+            let mut t = ONE;
+            for j in 1..=n {
+                t = t * point(m) / point(j as f64);
+            }
+            t.sup()
+        }
     }
-    t.sup()
 }
 
-/// Enclosure of `e^a` for a finite `a`.
+/// Enclosures of `1/k!` for `k < 32`, computed once by outward-rounded division.
+fn inv_factorials() -> &'static [Interval; 32] {
+    static INV: std::sync::OnceLock<[Interval; 32]> = std::sync::OnceLock::new();
+    INV.get_or_init(|| {
+        let mut out = [ONE; 32];
+        for k in 1..32 {
+            out[k] = out[k - 1] / point(k as f64);
+        }
+        out
+    })
+}
+
 fn exp_point(a: f64) -> Interval {
     if a >= 710.0 {
         return hull(f64::MAX, f64::INFINITY);
@@ -163,19 +180,21 @@ fn exp_point(a: f64) -> Interval {
 
 /// `(sin r, cos r)` enclosures for `|r| ≤ 0.8`, by Taylor polynomials with remainder.
 fn sin_cos_reduced(r: Interval) -> (Interval, Interval) {
-    const N: u32 = 12;
+    const N: usize = 12;
+    let inv = inv_factorials();
     let m = r.mag();
     let r2 = r.sqr();
-    let mut s = ONE;
-    let mut c = ONE;
-    for j in (1..=N).rev() {
-        let j = j as f64;
-        s = ONE - r2 * s / point((2.0 * j) * (2.0 * j + 1.0));
-        c = ONE - r2 * c / point((2.0 * j - 1.0) * (2.0 * j));
+    // Horner in r²: sin r = r·Σ_{j≤N} (−1)^j r^{2j}/(2j+1)!, cos r = Σ_{j≤N} (−1)^j r^{2j}/(2j)!,
+    // with the enclosures of 1/k! precomputed.
+    let sign = |j: usize, x: Interval| if j % 2 == 0 { x } else { -x };
+    let mut s = sign(N, inv[2 * N + 1]);
+    let mut c = sign(N, inv[2 * N]);
+    for j in (0..N).rev() {
+        s = s * r2 + sign(j, inv[2 * j + 1]);
+        c = c * r2 + sign(j, inv[2 * j]);
     }
-    // Every derivative of sin and cos is bounded by 1: |R| ≤ m^d / d!, d the next degree.
-    let rs = taylor_term_bound(m, 2 * N + 3);
-    let rc = taylor_term_bound(m, 2 * N + 2);
+    let rs = taylor_term_bound(m, 2 * N as u32 + 3);
+    let rc = taylor_term_bound(m, 2 * N as u32 + 2);
     (r * s + hull(-rs, rs), c + hull(-rc, rc))
 }
 

@@ -2,7 +2,9 @@
 //! `sin`, `cos`, `exp` (not only polynomials), or return counterexample points — the verifier
 //! of counter-example guided synthesis.
 //!
-//! Each box gets the intersection of two rigorous enclosures: the natural interval extension
+//! Where a partial derivative has one sign on a box, the box is first reduced to the face where
+//! the minimum lies (monotonicity test). Each box gets the intersection of two rigorous
+//! enclosures: the natural interval extension
 //! and the mean-value form `f(m) + Σ ∂f/∂x_k(X)·(X_k − m_k)` (`m` the centre, evaluated with
 //! point intervals). A box whose lower bound reaches the margin is proved. Otherwise its centre
 //! is checked: if the outward-rounded enclosure of `f` there lies below the margin, the centre
@@ -115,9 +117,36 @@ fn centre(x: &[Interval]) -> Vec<f64> {
         .collect()
 }
 
-/// Lower bound of `f` over `x` and the axis to split (largest `width × |∂f/∂x_k|`).
-fn assess(t: &Tape, x: &[Interval]) -> (f64, usize) {
-    let (nat, grad) = t.eval_with_gradient(x);
+/// Monotonicity test: where `∂f/∂x_k` has one sign on the box, the minimum over the box is on
+/// the face `x_k = lo` (increasing) or `x_k = hi` (decreasing), so the box is replaced by that
+/// face (a sound reduction for proving lower bounds: the face's minimum is the box's).
+/// Returns whether an axis was reduced.
+fn reduce_monotone(x: &mut [Interval], grad: &[Interval]) -> bool {
+    let mut reduced = false;
+    for (xi, g) in x.iter_mut().zip(grad) {
+        if xi.wid() > 0.0 {
+            if g.inf() > 0.0 {
+                *xi = point(xi.inf());
+                reduced = true;
+            } else if g.sup() < 0.0 {
+                *xi = point(xi.sup());
+                reduced = true;
+            }
+        }
+    }
+    reduced
+}
+
+/// Lower bound of `f` over `x` (after monotonicity reductions, which shrink `x` to a face) and
+/// the axis to split (largest `width × |∂f/∂x_k|`).
+fn assess(t: &Tape, x: &mut [Interval]) -> (f64, usize) {
+    let (mut nat, mut grad) = t.eval_with_gradient(x);
+    for _ in 0..x.len() {
+        if !reduce_monotone(x, &grad) {
+            break;
+        }
+        (nat, grad) = t.eval_with_gradient(x);
+    }
     let m = centre(x);
     let mp: Vec<Interval> = m.iter().map(|&v| point(v)).collect();
     let mut mv = t.eval(&mp);
@@ -156,16 +185,18 @@ pub fn prove_tape_at_least(
     let mut min_proved = f64::INFINITY;
     let mut found: Vec<Counterexample> = Vec::new();
     let mut stuck: Option<(f64, Vec<f64>)> = None;
-    let push =
-        |x: Vec<Interval>, heap: &mut BinaryHeap<Node>, boxes: &mut usize, min_proved: &mut f64| {
-            *boxes += 1;
-            let (lb, axis) = assess(t, &x);
-            if lb >= margin {
-                *min_proved = min_proved.min(lb);
-            } else {
-                heap.push(Node { lb, x, axis });
-            }
-        };
+    let push = |mut x: Vec<Interval>,
+                heap: &mut BinaryHeap<Node>,
+                boxes: &mut usize,
+                min_proved: &mut f64| {
+        *boxes += 1;
+        let (lb, axis) = assess(t, &mut x);
+        if lb >= margin {
+            *min_proved = min_proved.min(lb);
+        } else {
+            heap.push(Node { lb, x, axis });
+        }
+    };
     push(root, &mut heap, &mut boxes, &mut min_proved);
     while let Some(node) = heap.pop() {
         let m = centre(&node.x);

@@ -40,8 +40,8 @@ pub struct LearnerParams {
     pub c_weight: f64,
     /// Weight of `ρ̄`.
     pub rho_weight: f64,
-    /// Every sampled condition must hold with this margin.
-    pub margin: f64,
+    /// Condition `k` must hold with margin `margins[k]` at its samples.
+    pub margins: Vec<f64>,
 }
 
 /// The learner's answer.
@@ -152,11 +152,11 @@ impl<'a> Learner<'a> {
                 row.add_scaled(c, k * v);
             }
         };
-        for (s, pts) in specs.iter().zip(samples) {
+        for ((s, pts), &margin) in specs.iter().zip(samples).zip(&prm.margins) {
             for pt in pts {
                 let at: HashMap<Var, f64> =
                     s.vars.iter().copied().zip(pt.iter().copied()).collect();
-                let mut row = AffExpr::constant(-prm.margin);
+                let mut row = AffExpr::constant(-margin);
                 match s.kind {
                     Kind::Sos1 => {
                         b_row(&self.basis_at(&at), 1.0, &mut row);

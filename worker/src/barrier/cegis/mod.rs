@@ -55,7 +55,7 @@ impl Default for CegisSettings {
             max_iterations: 40,
             time_limit_seconds: 600.0,
             delta: 1e-6,
-            learner_margin: 1e-4,
+            learner_margin: 1e-5,
             max_boxes: 400_000,
             counterexamples: 8,
             condition_seconds: 20.0,
@@ -184,23 +184,31 @@ pub fn synthesize(
             _ => grid(&s.domain, grid_size(s.domain.len())),
         })
         .collect();
-    let params = |kappa_bar: f64| LearnerParams {
+    // Margins per condition: sos4 (the one with the expression dynamics) starts at the
+    // learner margin, the polynomial conditions at the case's SOS margin; a condition the
+    // verifier leaves undecided without a violation gets 4× more (see below).
+    let initial_margins: Vec<f64> = specs
+        .iter()
+        .map(|s| match s.kind {
+            Kind::Sos4 => cs.learner_margin,
+            _ => st.margin.max(1e-9).min(cs.learner_margin),
+        })
+        .collect();
+    let params = |kappa_bar: f64, margins: &[f64]| LearnerParams {
         kappa_bar,
         gamma_sum: st.gain_budget * (1.0 - kappa_bar) / 4.0,
         c_weight: p.horizon as f64,
         rho_weight: p.horizon as f64 * w_term_max(p),
-        margin: cs.learner_margin,
+        margins: margins.to_vec(),
     };
     let mut solves = 0usize;
     // κ̄ by golden section on log(1 − κ̄) ∈ [−ln 0.5, −ln 1e-4], scored by Theorem 3.3.
-    let learn_at = |kb: f64, margin: f64, samples: &[Vec<Vec<f64>>], solves: &mut usize| {
+    let learn_at = |kb: f64, margins: &[f64], samples: &[Vec<Vec<f64>>], solves: &mut usize| {
         *solves += 1;
-        let mut prm = params(kb);
-        prm.margin = margin;
-        learner.solve(&specs, samples, &prm, &st.solver)
+        learner.solve(&specs, samples, &params(kb, margins), &st.solver)
     };
     let learn = |kb: f64, samples: &[Vec<Vec<f64>>], solves: &mut usize| {
-        learn_at(kb, cs.learner_margin, samples, solves)
+        learn_at(kb, &initial_margins, samples, solves)
     };
     let score = |l: &Learned| match l {
         Learned::Candidate(c) => subsystem_bound(p, c.eta, &c.sum).value,
@@ -238,7 +246,7 @@ pub fn synthesize(
     let kappa_bar = to_k(best.1);
     let mut verification_seconds = 0.0;
     let mut last_failure = String::from("no round ran");
-    let mut margin = cs.learner_margin;
+    let mut margins = initial_margins.clone();
     let trace = std::env::var_os("SMALLGAIN_CEGIS_TRACE").is_some();
     for iteration in 1..=cs.max_iterations {
         if t0.elapsed().as_secs_f64() > cs.time_limit_seconds {
@@ -248,7 +256,7 @@ pub fn synthesize(
             );
             break;
         }
-        let cand = match learn_at(kappa_bar, margin, &samples, &mut solves)? {
+        let cand = match learn_at(kappa_bar, &margins, &samples, &mut solves)? {
             Learned::Candidate(c) => c,
             Learned::Infeasible(why) => {
                 let mut r = no_cert(
@@ -291,9 +299,13 @@ pub fn synthesize(
             });
         }
         let mut added = 0;
-        let mut refuted = false;
         for (k, pts) in points.into_iter().enumerate() {
-            refuted |= ver.conditions[k].witness.is_some();
+            let c = &ver.conditions[k];
+            // Undecided without any violation: the candidate is too tight for the verifier's
+            // enclosures on δ-boxes, so the learner is asked for more slack there.
+            if !c.proved && c.witness.is_none() {
+                margins[k] *= 4.0;
+            }
             for pt in pts {
                 if !samples[k].contains(&pt) {
                     samples[k].push(pt);
@@ -306,21 +318,29 @@ pub fn synthesize(
                 .conditions
                 .iter()
                 .filter(|c| !c.proved)
-                .map(|c| format!("{} (min {:.2e}, {} boxes)", c.name, c.sampled_min, c.boxes))
+                .map(|c| {
+                    format!(
+                        "{} (min {:.2e}, {} boxes, {})",
+                        c.name,
+                        c.sampled_min,
+                        c.boxes,
+                        if c.witness.is_some() {
+                            "refuted"
+                        } else {
+                            "undecided"
+                        }
+                    )
+                })
                 .collect();
             eprintln!(
-                "cegis round {iteration}: margin {margin:.1e}, η {:.4}, c̄ {:.3e}, {added} new point(s), {:.1} s verifying; not proved: {}",
+                "cegis round {iteration}: η {:.4}, c̄ {:.3e}, {added} new point(s), {:.1} s verifying; not proved: {}",
                 cand.eta,
                 cand.sum.c_bar,
                 t1.elapsed().as_secs_f64(),
                 failed.join(", ")
             );
         }
-        // Undecided without any violation: the candidate is too tight for the verifier's
-        // enclosures on δ-boxes, so the learner is asked for more slack.
-        if !refuted {
-            margin *= 4.0;
-        }
+
         last_failure = ver
             .conditions
             .iter()
@@ -400,5 +420,167 @@ fn certificate(
             rounding_allowance: noise::ROUNDING,
             boxes,
         }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::conditions::Conditions;
+    use super::*;
+    use crate::barrier::sum_to_max::SumForm;
+    use crate::model::case_file;
+    use smallgain_poly::{parse_poly, Var};
+
+    fn problem() -> CsbcProblem {
+        let text = include_str!("../../../../examples/kuramoto-sin.toml");
+        let case = case_file::parse(text, "kuramoto-sin.toml").expect("parses");
+        CsbcProblem::from_case_expr(&case, 0).expect("problem")
+    }
+
+    fn poly(text: &str) -> Poly {
+        let th = Var::new("theta");
+        parse_poly(text, &|n| (n == "theta").then_some(th), &|_| None).expect("poly")
+    }
+
+    /// A barrier shaped like the certificates of this case, with chosen constants.
+    fn candidate(kappa_bar: f64, c_bar: f64) -> Candidate {
+        Candidate {
+            barrier: poly("0.2956*theta^4 - 1.857*theta^3 + 4.368*theta^2 - 4.556*theta + 1.7793"),
+            controller: vec![poly("-0.532*theta^2 + 1.69")],
+            eta: 0.01,
+            beta: 1.0,
+            alpha: 0.0,
+            sum: SumForm {
+                kappa_bar,
+                rho_bar: 0.0,
+                c_bar,
+            },
+        }
+    }
+
+    /// E[B(x⁺)] by 3-point Gauss–Hermite quadrature (exact for degree ≤ 5 in the standard
+    /// normal noise) on the case's dynamics text, evaluated directly: a third route, sharing
+    /// nothing with the tape or the moment expansion.
+    fn sos4_by_quadrature(p: &CsbcProblem, c: &Candidate, theta: f64, w1: f64, w2: f64) -> f64 {
+        let th = Var::new("theta");
+        let u = c.controller[0]
+            .eval(&[(th, theta)].into_iter().collect())
+            .expect("u");
+        let f = &p.dynamics_expr[0];
+        let b = |x: f64| c.barrier.eval(&[(th, x)].into_iter().collect()).expect("B");
+        let nodes = [
+            (0.0, 2.0 / 3.0),
+            (3f64.sqrt(), 1.0 / 6.0),
+            (-(3f64.sqrt()), 1.0 / 6.0),
+        ];
+        let e: f64 = nodes
+            .iter()
+            .map(|&(s, wt)| {
+                let next = f
+                    .eval(&|n| match n {
+                        "theta" => Some(theta),
+                        "u" => Some(u),
+                        "w1" => Some(w1),
+                        "w2" => Some(w2),
+                        "s" => Some(s),
+                        _ => None,
+                    })
+                    .expect("dynamics");
+                wt * b(next)
+            })
+            .sum();
+        c.sum.kappa_bar * b(theta) + c.sum.c_bar - e
+    }
+
+    #[test]
+    fn planted_wrong_candidate_is_refuted_by_points_that_really_violate_sos4() {
+        let p = problem();
+        let dynamics = noise::split_additive(&p.dynamics_expr, &p.states, &p.noise).expect("split");
+        let specs: Vec<Spec> = conditions::specs(&p)
+            .expect("specs")
+            .into_iter()
+            .filter(|s| s.kind == Kind::Sos4)
+            .collect();
+        // κ̄ = 0.5 with c̄ = 0 cannot hold where B is large and barely moves.
+        let wrong = candidate(0.5, 0.0);
+        let (v, points) = verifier::verify(
+            &p,
+            &dynamics,
+            &specs,
+            &wrong,
+            &CegisSettings::default().verifier(),
+        );
+        assert!(!v.verified);
+        let conds = Conditions::new(&p, &dynamics, &wrong).expect("conditions");
+        let mut checked = 0;
+        for ((s, pts), c) in specs.iter().zip(&points).zip(&v.conditions) {
+            if c.proved {
+                continue;
+            }
+            assert!(
+                c.witness.is_some(),
+                "{}: a refutation names its point",
+                c.name
+            );
+            for pt in pts {
+                let value = conds.value_at(s, pt).expect("value");
+                let quad = sos4_by_quadrature(&p, &wrong, pt[0], pt[1], pt[2]);
+                assert!(value < 0.0 && quad < 0.0, "{pt:?}: {value}, {quad}");
+                assert!(
+                    (value - quad).abs() <= 1e-9 * (1.0 + value.abs()),
+                    "{value} vs {quad}"
+                );
+                // The point lies in the condition's box.
+                assert!(pt
+                    .iter()
+                    .zip(&s.domain)
+                    .all(|(x, (lo, hi))| lo <= x && x <= hi));
+                checked += 1;
+            }
+        }
+        assert!(checked > 0, "no counterexample came back");
+    }
+
+    #[test]
+    fn a_true_decrease_condition_is_proved_with_its_margin() {
+        // c̄ = 50 dominates E[B(x⁺)] ≤ B(4.35) + … ≈ 18 on this case: sos4 holds everywhere.
+        let p = problem();
+        let dynamics = noise::split_additive(&p.dynamics_expr, &p.states, &p.noise).expect("split");
+        let specs: Vec<Spec> = conditions::specs(&p)
+            .expect("specs")
+            .into_iter()
+            .filter(|s| s.kind == Kind::Sos4)
+            .collect();
+        let ok = candidate(0.5, 50.0);
+        let (v, _) = verifier::verify(
+            &p,
+            &dynamics,
+            &specs,
+            &ok,
+            &CegisSettings::default().verifier(),
+        );
+        assert!(v.verified, "{:?}", v.conditions);
+        for c in &v.conditions {
+            let lb = c.proved_lower_bound.expect("proved");
+            assert!(
+                lb > 0.0 && lb <= c.sampled_min,
+                "{}: {lb} vs {}",
+                c.name,
+                c.sampled_min
+            );
+        }
+    }
+
+    #[test]
+    fn multiplicative_noise_and_missing_controller_are_input_errors() {
+        let text = include_str!("../../../../examples/kuramoto-sin.toml")
+            .replace("+ 0.01*s\"", "+ 0.01*theta*s\"");
+        let case = case_file::parse(&text, "kuramoto-sin.toml").expect("parses");
+        let p = CsbcProblem::from_case_expr(&case, 0).expect("problem");
+        let st = SynthesisSettings::default();
+        let e = synthesize(&p, &st, Some(vec![poly("1")])).unwrap_err();
+        assert!(e.contains("additive noise"), "{e}");
+        let e = synthesize(&problem(), &st, None).unwrap_err();
+        assert!(e.contains("needs a controller"), "{e}");
     }
 }
