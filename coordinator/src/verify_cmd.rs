@@ -113,7 +113,14 @@ pub fn verify_report(file: &Path) -> anyhow::Result<ExitCode> {
             }
             let ver = match certificate.method {
                 CertificateMethod::Cegis => {
-                    cegis::verify_certificate(&problem, certificate, &CegisSettings::default())
+                    // A re-check is not a search: a generous budget, so a certificate that was
+                    // proved on a busy machine is not reported as failing for lack of time.
+                    let budget = CegisSettings {
+                        condition_seconds: 600.0,
+                        max_boxes: 20_000_000,
+                        ..CegisSettings::default()
+                    };
+                    cegis::verify_certificate(&problem, certificate, &budget)
                 }
                 CertificateMethod::Sos if problem.is_polynomial() => {
                     verify::verify(&problem, certificate)

@@ -186,7 +186,7 @@ fn sin_cos_reduced(r: Interval) -> (Interval, Interval) {
     let r2 = r.sqr();
     // Horner in r²: sin r = r·Σ_{j≤N} (−1)^j r^{2j}/(2j+1)!, cos r = Σ_{j≤N} (−1)^j r^{2j}/(2j)!,
     // with the enclosures of 1/k! precomputed.
-    let sign = |j: usize, x: Interval| if j % 2 == 0 { x } else { -x };
+    let sign = |j: usize, x: Interval| if j.is_multiple_of(2) { x } else { -x };
     let mut s = sign(N, inv[2 * N + 1]);
     let mut c = sign(N, inv[2 * N]);
     for j in (0..N).rev() {
