@@ -117,7 +117,7 @@ fn cegis_needs_a_controller_and_additive_noise() {
 
 /// Issue 8's acceptance case: the ring oscillator with the exact sin coupling of its two
 /// neighbours' phases (conditions over (θ, w1, w2)); certificate found, verified, re-checked.
-/// The slowest test here (about a minute: the 3-D decrease condition).
+/// The slowest test here (about 20 s: the 3-D decrease condition).
 #[test]
 fn kuramoto_ring_with_exact_sin_coupling_is_certified_and_rechecked() {
     let dir = tempfile::tempdir().expect("tmp");

@@ -41,11 +41,12 @@ pub struct CegisSettings {
     pub delta: f64,
     /// Margin the learner imposes at every sample.
     pub learner_margin: f64,
-    /// Boxes per condition and verification.
+    /// Boxes per condition and verification (the budget that decides "undecided"; a box
+    /// budget rather than a time limit keeps results independent of the machine's load).
     pub max_boxes: usize,
     /// Counterexamples fed back per failed condition and round.
     pub counterexamples: usize,
-    /// Time the verifier may spend on one condition, in seconds.
+    /// Time the verifier may spend on one condition, in seconds (a safety net).
     pub condition_seconds: f64,
 }
 
@@ -56,9 +57,9 @@ impl Default for CegisSettings {
             time_limit_seconds: 600.0,
             delta: 1e-6,
             learner_margin: 1e-5,
-            max_boxes: 400_000,
+            max_boxes: 150_000,
             counterexamples: 8,
-            condition_seconds: 20.0,
+            condition_seconds: 120.0,
         }
     }
 }
@@ -302,9 +303,11 @@ pub fn synthesize(
         for (k, pts) in points.into_iter().enumerate() {
             let c = &ver.conditions[k];
             // Undecided without any violation: the candidate is too tight for the verifier's
-            // enclosures on δ-boxes, so the learner is asked for more slack there.
+            // enclosures on δ-boxes, so the learner is asked for more slack there (new
+            // information for the learner even when the point is already a sample).
             if !c.proved && c.witness.is_none() {
                 margins[k] *= 4.0;
+                added += 1;
             }
             for pt in pts {
                 if !samples[k].contains(&pt) {
