@@ -98,9 +98,14 @@ pub fn check(path: Option<&Path>) -> anyhow::Result<ExitCode> {
             case.safety.initial, case.safety.unsafe_regions, case.safety.horizon
         ),
     }
-    // Building every subsystem's problem checks polynomiality and the sets.
+    // Building every subsystem's problem checks polynomiality (unless the method is CEGIS,
+    // which takes sin/cos/exp dynamics) and the sets.
+    let st = SynthesisSettings {
+        method: case.synthesis.method,
+        ..SynthesisSettings::default()
+    };
     for i in 0..case.network.count.min(1000) {
-        if let Err(e) = SubsystemJob::from_case(&case, i, &SynthesisSettings::default()).problem() {
+        if let Err(e) = SubsystemJob::from_case(&case, i, &st).problem() {
             if let ProblemError::Infeasible(why) = &e {
                 println!("  note:        subsystem {i}: {why}");
                 break;
@@ -131,12 +136,13 @@ pub fn settings_for(case: &Case, method: Option<&str>) -> Result<SynthesisSettin
     let s = &case.synthesis;
     let method = match method {
         None => s.method,
-        Some("search") => ControllerMethod::Search,
+        Some("search" | "sos") => ControllerMethod::Search,
         Some("fixed") => ControllerMethod::Fixed,
         Some("relaxation") => ControllerMethod::Relaxation,
+        Some("cegis") => ControllerMethod::Cegis,
         Some(other) => {
             return Err(format!(
-                "--method: expected one of search, fixed, relaxation; found `{other}`"
+                "--method: expected one of search (alias sos), fixed, relaxation, cegis; found `{other}`"
             ))
         }
     };

@@ -5,9 +5,11 @@
 use crate::cli::{EXIT_INPUT, EXIT_OK, EXIT_UNVERIFIED};
 use crate::csbc_cmd::{load, EMBEDDED_NAME};
 use smallgain_poly::{parse_poly, Poly, Var};
+use smallgain_worker::barrier::cegis::{self, CegisSettings};
 use smallgain_worker::barrier::synthesis::subsystem_bound;
 use smallgain_worker::barrier::{
-    verify, CsbcProblem, SubsystemJob, SynthesisOutcome, SynthesisReport,
+    verify, CertificateMethod, CsbcProblem, SubsystemJob, SynthesisOutcome, SynthesisReport,
+    Verification,
 };
 use smallgain_worker::compose::{classes, gain_graph, network_bound};
 use std::path::Path;
@@ -48,7 +50,28 @@ pub fn recheck_report(
         let (b, k) = parsed?;
         certificate.barrier = b;
         certificate.controller = k;
-        let ver = verify::verify(problem, certificate);
+        let ver = match certificate.method {
+            CertificateMethod::Cegis => {
+                // A re-check is not a search: a generous budget, so a certificate that was
+                // proved on a busy machine is not reported as failing for lack of time.
+                let budget = CegisSettings {
+                    condition_seconds: 600.0,
+                    max_boxes: 20_000_000,
+                    ..CegisSettings::default()
+                };
+                cegis::verify_certificate(problem, certificate, &budget)
+            }
+            CertificateMethod::Sos if problem.is_polynomial() => {
+                verify::verify(problem, certificate)
+            }
+            CertificateMethod::Sos => {
+                check(
+                    false,
+                    format!("{what}: an SOS certificate for dynamics that are not polynomial"),
+                );
+                Verification::default()
+            }
+        };
         for c in &ver.conditions {
             check(
                 c.proved,
@@ -142,8 +165,13 @@ pub fn verify_report(file: &Path) -> anyhow::Result<ExitCode> {
             Ok(r) => r,
             Err(e) => return input_error(format!("classes[{k}].report: {e}")),
         };
+        // Expression dynamics are accepted here: a CEGIS certificate is re-checked against
+        // them; an SOS certificate needs the polynomial dynamics (checked in recheck_report).
         let job = SubsystemJob::from_case(&case, c.representative, &Default::default());
-        let problem = match job.problem() {
+        let problem = match CsbcProblem::from_case_expr(&job.case, 0).map(|mut p| {
+            p.index = c.representative;
+            p
+        }) {
             Ok(p) => p,
             Err(e) => {
                 // No problem, no certificate: the stored outcome must not claim one.
