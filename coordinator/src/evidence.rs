@@ -42,10 +42,9 @@ pub fn load_report(file: &Path) -> Result<Loaded, String> {
     }
     let name = value["case"].as_str().unwrap_or(EMBEDDED_NAME).to_string();
     let case = match value["case_source"].as_str() {
-        Some(src) => case_file::parse(
-            src,
-            &format!("{} (case_source, from {name})", file.display()),
-        ),
+        // Parsed under the original case path, so files it names resolve as when the report
+        // was made.
+        Some(src) => case_file::parse(src, &name),
         None if name == EMBEDDED_NAME => case_file::parse(EMBEDDED_ROOM, EMBEDDED_NAME),
         None => case_file::load(Path::new(&name)),
     }

@@ -120,9 +120,15 @@ pub fn verify_report(file: &Path) -> anyhow::Result<ExitCode> {
     let case_name = v["case"].as_str().unwrap_or("");
     // A self-contained report carries its case's text; older ones name the file.
     let case = match v["case_source"].as_str() {
+        // Parsed under the original case path: files it names (a coupling matrix, a HOA or
+        // MONA automaton) are found relative to it, as when the report was made.
         Some(src) => match smallgain_worker::model::case_file::parse(
             src,
-            &format!("{} (case_source)", file.display()),
+            if case_name.is_empty() || case_name == EMBEDDED_NAME {
+                EMBEDDED_NAME
+            } else {
+                case_name
+            },
         ) {
             Ok(c) => c,
             Err(e) => return input_error(e.to_string()),

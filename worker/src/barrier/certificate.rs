@@ -110,8 +110,9 @@ pub struct Certificate {
     /// How it was found (absent in older reports: `sos`).
     #[serde(default)]
     pub method: CertificateMethod,
-    /// CEGIS details, for `method = cegis`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// CEGIS details, for `method = cegis`. (Always serialised: the worker wire format is
+    /// bincode, which is not self-describing, so no field may be skipped.)
+    #[serde(default)]
     pub cegis: Option<CegisEvidence>,
 }
 
