@@ -335,11 +335,7 @@ pub fn run(
         case_source: &source,
         class_of: crate::evidence::class_of(&classes, case.network.count),
     };
-    std::fs::create_dir_all(out)
-        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
-    let file = out.join("report.json");
-    std::fs::write(&file, serde_json::to_string_pretty(&report)?)
-        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", file.display()))?;
+    let file = write_report(out, &report)?;
 
     println!("{}", case.name);
     println!(
@@ -409,4 +405,14 @@ fn evidence(file: &Path, plots: bool, latex: bool) -> anyhow::Result<Vec<String>
         None
     };
     crate::simulate_cmd::write_evidence(dir, &l, outcome.as_ref(), None, latex)
+}
+
+/// Writes `DIR/report.json` (creating `DIR`); returns its path.
+pub fn write_report(out: &Path, report: &impl Serialize) -> anyhow::Result<std::path::PathBuf> {
+    std::fs::create_dir_all(out)
+        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
+    let file = out.join("report.json");
+    std::fs::write(&file, serde_json::to_string_pretty(report)?)
+        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", file.display()))?;
+    Ok(file)
 }

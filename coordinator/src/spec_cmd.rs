@@ -388,14 +388,10 @@ pub fn run_spec(
         spec: sec,
         seconds: t0.elapsed().as_secs_f64(),
     };
-    std::fs::create_dir_all(out)
-        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
-    let file = out.join("report.json");
-    std::fs::write(&file, serde_json::to_string_pretty(&report)?)
-        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", file.display()))?;
+    let file = crate::run_cmd::write_report(out, &report)?;
     println!("{}", case.name);
     println!(
-        "  network:      {} subsystems ({:?}), {} class(es)",
+        "  network:      {} subsystems ({}), {} class(es)",
         case.network.count,
         case.network.topology,
         cls.len()
