@@ -74,7 +74,8 @@ fn room_empirical_probability_is_at_least_the_certified_bound() {
         &ROOM.replace("count = 1000", "count = 10"),
     );
     let dir = tmp.path().join("out");
-    let o = run_into(&dir, Some(&case), &["--plots", "--latex"]);
+    // In-process: no worker statistics, so the throughput plot is skipped with a note.
+    let o = run_into(&dir, Some(&case), &["--plots", "--latex", "--in-process"]);
     assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
     let report = json(&dir.join("report.json"));
     let certified = report["lower_bound"].as_f64().expect("lower bound");
