@@ -165,6 +165,39 @@ fn kuramoto_empirical_probability_is_at_least_the_certified_bound() {
     );
 }
 
+/// A spec report (LTLf, issue 6): the network under the hybrid (switching) controller, every
+/// initial label against its Corollary 5.8 bound.
+#[test]
+fn kuramoto_spec_empirical_probability_is_at_least_the_certified_bound() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let dir = tmp.path().join("out");
+    let o = run_into(&dir, Some("examples/kuramoto-spec.toml"), &["--in-process"]);
+    assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+    let o = simulate(&dir, "500", "1");
+    assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+    assert!(!stdout(&o).contains("SOUNDNESS ALARM"), "{}", stdout(&o));
+    let sim = json(&dir.join("simulation.json"));
+    assert_eq!(sim["schema"], "smallgain-spec-simulation/0", "{sim}");
+    assert_eq!(sim["subsystems"], 100);
+    assert_eq!(sim["horizon"], 7);
+    assert_eq!(sim["soundness_alarm"], false, "{sim}");
+    let labels = sim["labels"].as_array().expect("labels");
+    let names: Vec<&str> = labels.iter().filter_map(|l| l["label"].as_str()).collect();
+    assert_eq!(names, ["p1", "p4"], "{sim}");
+    for l in labels {
+        assert_eq!(l["runs"], 500);
+        let certified = l["certified_lower_bound"].as_f64().expect("bound");
+        assert!(certified > 0.9, "{l}");
+        let empirical = l["empirical"].as_f64().expect("empirical");
+        assert!(empirical >= certified, "{l}");
+        let (lo, hi) = (
+            l["ci95"][0].as_f64().unwrap(),
+            l["ci95"][1].as_f64().unwrap(),
+        );
+        assert!(lo <= empirical && empirical <= hi, "{l}");
+    }
+}
+
 /// A report whose certified bound the closed loop contradicts raises the alarm (exit 4):
 /// the case source is tampered to twenty times the noise, the bound left as it was.
 #[test]

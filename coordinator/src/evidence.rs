@@ -24,7 +24,7 @@ pub struct Loaded {
     pub case: Case,
     /// Classes, recomputed from the case.
     pub classes: Vec<Class>,
-    /// The classes' synthesis reports.
+    /// The classes' synthesis reports (empty for a spec report).
     pub reports: Vec<SynthesisReport>,
 }
 
@@ -50,6 +50,16 @@ pub fn load_report(file: &Path) -> Result<Loaded, String> {
     }
     .map_err(|e| e.to_string())?;
     let classes = classes(&case).map_err(|e| format!("network: {e}"))?;
+    if case.spec.is_some() {
+        // A spec report: the certificates live in `spec.partition_sets[*].classes`
+        // (read by `crate::spec_simulate`).
+        return Ok(Loaded {
+            value,
+            case,
+            classes,
+            reports: Vec::new(),
+        });
+    }
     let stored = value["classes"]
         .as_array()
         .ok_or_else(|| format!("{}: field `classes`: expected an array", file.display()))?;

@@ -14,6 +14,7 @@ mod run_cmd;
 mod runtime;
 mod simulate_cmd;
 mod spec_cmd;
+mod spec_simulate;
 mod verify_cmd;
 
 use clap::Parser;

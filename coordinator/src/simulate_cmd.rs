@@ -62,6 +62,9 @@ pub fn simulate(
         }
     };
     let dir = report.parent().unwrap_or(Path::new("."));
+    if l.case.spec.is_some() {
+        return simulate_spec(&l, report, dir, runs, seed, threads);
+    }
     eprintln!(
         "simulating {} runs of {} subsystems for {} steps …",
         runs, l.case.network.count, l.case.safety.horizon
@@ -113,5 +116,82 @@ pub fn simulate(
         return Ok(ExitCode::from(EXIT_UNVERIFIED));
     }
     println!("  consistent:   the certified bound is not contradicted by the simulation");
+    Ok(ExitCode::from(EXIT_OK))
+}
+
+/// `smallgain simulate` on a spec report: every initial label against its bound.
+fn simulate_spec(
+    l: &Loaded,
+    report: &Path,
+    dir: &Path,
+    runs: u64,
+    seed: u64,
+    threads: Option<usize>,
+) -> anyhow::Result<ExitCode> {
+    let horizon = l.case.spec.as_ref().map_or(0, |s| s.horizon);
+    eprintln!(
+        "simulating {} runs per initial label of {} subsystems for {} steps under the \
+         switching controller …",
+        runs, l.case.network.count, horizon
+    );
+    let summary = match crate::spec_simulate::simulate_spec(l, runs, seed, threads) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {}: {e}", report.display());
+            return Ok(ExitCode::from(EXIT_INPUT));
+        }
+    };
+    let sim_file = dir.join("simulation.json");
+    std::fs::write(&sim_file, serde_json::to_string_pretty(&summary)?)
+        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", sim_file.display()))?;
+    println!("{}", l.case.name);
+    println!(
+        "  simulated:    {} runs per initial label × {} subsystems × {} steps ({} threads, \
+         seed {seed}), spec {}",
+        summary.runs, summary.subsystems, summary.horizon, summary.threads, summary.spec
+    );
+    for s in &summary.labels {
+        println!(
+            "  label {}:     P(satisfy) = {}/{} = {:.6}, 95% Clopper-Pearson [{:.6}, {:.6}]; \
+             certified >= {:.6}{}",
+            s.label,
+            s.satisfied,
+            s.runs,
+            s.empirical,
+            s.ci95.0,
+            s.ci95.1,
+            s.certified_lower_bound,
+            if s.soundness_alarm { "  !!! ALARM" } else { "" }
+        );
+    }
+    for n in &summary.method {
+        if n.starts_with("partition set ") || n.starts_with("initial label ") {
+            println!("  note:         {n}");
+        }
+    }
+    println!("  wrote:        {}", sim_file.display());
+    if summary.soundness_alarm {
+        let bad: Vec<String> = summary
+            .labels
+            .iter()
+            .filter(|s| s.soundness_alarm)
+            .map(|s| {
+                format!(
+                    "label {}: [{:.6}, {:.6}] below {:.6}",
+                    s.label, s.ci95.0, s.ci95.1, s.certified_lower_bound
+                )
+            })
+            .collect();
+        let msg = format!(
+            "SOUNDNESS ALARM: the empirical 95% interval lies entirely BELOW the certified \
+             lower bound ({}). A certificate or the composition is wrong; do not trust this \
+             report.",
+            bad.join("; ")
+        );
+        println!("  !!! {msg}");
+        eprintln!("error: {msg}");
+        return Ok(ExitCode::from(EXIT_UNVERIFIED));
+    }
+    println!("  consistent:   the certified bounds are not contradicted by the simulation");
     Ok(ExitCode::from(EXIT_OK))
 }

@@ -59,6 +59,14 @@ impl<C> HybridController<C> {
         self.automaton.initial()
     }
 
+    /// The controller acting in switching state `q_s` (its mode's, else the fallback).
+    pub fn controller(&self, q_s: usize) -> Option<&C> {
+        self.controllers
+            .get(q_s)
+            .and_then(Option::as_ref)
+            .or(self.fallback.as_ref())
+    }
+
     /// One step on a label: `(u-controller, next switching state)`.
     pub fn decide(&self, q_s: usize, label: Letter) -> Decision<'_, C> {
         let next = self.automaton.step(q_s, label);

@@ -4,9 +4,9 @@
 //! - [`ClosedLoop`]: the network compiled once (every subsystem's dynamics, parameters,
 //!   in-neighbours' outputs as internal inputs, noise).
 //! - [`Controller`]: what drives it ([`ClassFeedback`]: one polynomial law per class; a
-//!   switching controller for DFA specifications plugs in through the same trait).
+//!   [`SwitchingFeedback`]: the hybrid controller of a DFA specification).
 //! - [`Monitor`]: what decides a run ([`SafetyMonitor`]: the single reachability element;
-//!   a DFA monitor plugs in through the same trait).
+//!   [`DfaMonitor`]: a DFA specification over its horizon, on the labels of [`NetworkLabeller`]).
 //! - [`monte_carlo`]: many runs in parallel, deterministic given the seed.
 //! - [`clopper_pearson`]: the exact binomial confidence interval for the empirical probability.
 
@@ -14,17 +14,23 @@ pub mod clopper_pearson;
 pub mod closed_loop;
 pub mod compiled;
 pub mod controller;
+pub mod dfa_monitor;
 pub mod initial;
+pub mod labels;
 pub mod monitor;
 pub mod monte_carlo;
 pub mod noise;
+pub mod switching;
 
 pub use clopper_pearson::clopper_pearson;
 pub use closed_loop::{ClosedLoop, Scratch};
 pub use controller::{ClassFeedback, Controller};
+pub use dfa_monitor::DfaMonitor;
 pub use initial::InitialSampler;
+pub use labels::NetworkLabeller;
 pub use monitor::{Monitor, SafetyMonitor, Verdict, Violation};
 pub use monte_carlo::{monte_carlo, Outcome, Settings};
+pub use switching::SwitchingFeedback;
 
 /// Why a simulation cannot be set up or run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
