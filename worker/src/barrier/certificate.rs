@@ -34,6 +34,24 @@ pub struct Verification {
     pub seconds: f64,
 }
 
+impl Verification {
+    /// The first condition that is not proved, described with its sampled minimum and, if
+    /// found, the witness point (introduced by `witness_label`, e.g. "violated at").
+    pub fn first_failure(&self, witness_label: &str) -> Option<String> {
+        self.conditions.iter().find(|c| !c.proved).map(|c| {
+            format!(
+                "{} not proved (sampled minimum {:.3e}{})",
+                c.name,
+                c.sampled_min,
+                c.witness
+                    .as_ref()
+                    .map(|w| format!(", {witness_label} {w:?}"))
+                    .unwrap_or_default()
+            )
+        })
+    }
+}
+
 /// Summary of the SDP post-check (the solver-side evidence; not the proof).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SolverEvidence {

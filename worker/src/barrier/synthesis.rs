@@ -678,22 +678,7 @@ fn certify(
     }
     let input_proof = prove_inputs_by_sos(p, &best.controller, &st.solver);
     cert.verification = verify::verify(p, &cert);
-    let failed = cert
-        .verification
-        .conditions
-        .iter()
-        .find(|c| !c.proved)
-        .map(|c| {
-            format!(
-                "{} not proved (sampled minimum {:.3e}{})",
-                c.name,
-                c.sampled_min,
-                c.witness
-                    .as_ref()
-                    .map(|w| format!(", violated at {w:?}"))
-                    .unwrap_or_default()
-            )
-        });
+    let failed = cert.verification.first_failure("violated at");
     let failure = failed.or(input_proof.err());
     (cert, failure)
 }

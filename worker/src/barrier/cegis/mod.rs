@@ -344,22 +344,7 @@ pub fn synthesize(
             );
         }
 
-        last_failure = ver
-            .conditions
-            .iter()
-            .find(|c| !c.proved)
-            .map(|c| {
-                format!(
-                    "{} not proved (sampled minimum {:.3e}{})",
-                    c.name,
-                    c.sampled_min,
-                    c.witness
-                        .as_ref()
-                        .map(|w| format!(", counterexample {w:?}"))
-                        .unwrap_or_default()
-                )
-            })
-            .unwrap_or_default();
+        last_failure = ver.first_failure("counterexample").unwrap_or_default();
         if added == 0 {
             last_failure = format!("no new counterexample to learn from; {last_failure}");
             break;
