@@ -4,7 +4,7 @@
 //! reported and solved again.
 
 use crate::runtime::payload::{decode_cached_report, encode_report};
-use smallgain_worker::barrier::{SubsystemJob, SynthesisReport};
+use smallgain_barrier::{SubsystemJob, SynthesisReport};
 use std::path::{Path, PathBuf};
 
 /// A result cache directory.

@@ -207,7 +207,8 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             core,
             parent,
             ipc_prefix,
-        }),
+        })
+        .map_err(anyhow::Error::from),
         Command::Simulate {
             report,
             runs,

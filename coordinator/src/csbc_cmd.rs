@@ -1,10 +1,10 @@
 //! `smallgain check` and `smallgain csbc`.
 
 use crate::cli::{EXIT_INPUT, EXIT_NO_CERTIFICATE, EXIT_OK, EXIT_UNVERIFIED};
-use smallgain_worker::barrier::{
+use smallgain_barrier::{
     ProblemError, SubsystemJob, SynthesisOutcome, SynthesisReport, SynthesisSettings,
 };
-use smallgain_worker::model::{case_file, Case, ControllerMethod};
+use smallgain_model::{case_file, Case, ControllerMethod};
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -58,11 +58,11 @@ pub fn check(path: Option<&Path>) -> anyhow::Result<ExitCode> {
             r.set.boxes.len()
         );
     }
-    let cov = smallgain_worker::model::labels::label_coverage(&case);
+    let cov = smallgain_model::labels::label_coverage(&case);
     for (a, b, at) in &cov.overlaps {
         println!(
             "  labels:      `{a}` and `{b}` overlap at {} (first match: labelled `{a}`)",
-            smallgain_worker::model::labels::describe(at)
+            smallgain_model::labels::describe(at)
         );
     }
     for (a, b) in &cov.any_pairs {
@@ -74,7 +74,7 @@ pub fn check(path: Option<&Path>) -> anyhow::Result<ExitCode> {
         println!(
             "  labels:      `else` (no region): {} box(es) of the state set, e.g. {}",
             cov.uncovered.len(),
-            smallgain_worker::model::labels::describe(&cov.uncovered[0])
+            smallgain_model::labels::describe(&cov.uncovered[0])
         );
     }
     if cov.inequalities_ignored {
@@ -82,7 +82,7 @@ pub fn check(path: Option<&Path>) -> anyhow::Result<ExitCode> {
     }
     match &case.spec {
         Some(sp) => {
-            let plan = smallgain_worker::compose::spec_bound::plan(sp);
+            let plan = smallgain_compose::spec_bound::plan(sp);
             println!(
                 "  spec:        {}: DFA of {} states, M = {}, from {:?}: {} reachability element(s) in {} partition set(s)",
                 sp.source,

@@ -6,11 +6,11 @@ use crate::csbc_cmd::{EMBEDDED_NAME, EMBEDDED_ROOM};
 use crate::plots;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
+use smallgain_barrier::{SynthesisOutcome, SynthesisReport};
+use smallgain_compose::{classes, lower_bound_by_horizon, Class};
+use smallgain_model::{case_file, Case};
 use smallgain_poly::parse_expr;
-use smallgain_worker::barrier::{SynthesisOutcome, SynthesisReport};
-use smallgain_worker::compose::{classes, lower_bound_by_horizon, Class};
-use smallgain_worker::model::{case_file, Case};
-use smallgain_worker::simulate::{
+use smallgain_simulate::{
     clopper_pearson, monte_carlo, ClassFeedback, ClosedLoop, InitialSampler, Outcome,
     SafetyMonitor, Settings,
 };

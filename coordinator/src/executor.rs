@@ -3,7 +3,7 @@
 //! thread; the worker-process executor (`crate::runtime`) ships them to worker processes.
 
 use crate::runtime::stats::WorkerStats;
-use smallgain_worker::barrier::{SubsystemJob, SynthesisReport};
+use smallgain_barrier::{SubsystemJob, SynthesisReport};
 
 /// Why a job has no report.
 #[derive(Clone, Debug, PartialEq)]

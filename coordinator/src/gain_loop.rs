@@ -4,9 +4,9 @@
 
 use crate::executor::{Executor, JobResult};
 use serde::Serialize;
-use smallgain_worker::barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
-use smallgain_worker::compose::{network_bound, Class, NetworkBound};
-use smallgain_worker::model::Case;
+use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
+use smallgain_compose::{network_bound, Class, NetworkBound};
+use smallgain_model::Case;
 use std::collections::BTreeSet;
 
 /// Default number of tightening rounds.

@@ -2,7 +2,7 @@
 //! full-precision coefficients (exactly the printed, verified certificate text).
 
 use crate::evidence::Loaded;
-use smallgain_worker::barrier::SynthesisOutcome;
+use smallgain_barrier::SynthesisOutcome;
 use std::fmt::Write as _;
 
 const GREEK: [&str; 24] = [

@@ -2,7 +2,7 @@
 //! constants, bounds, verification, timing, simulation, plots.
 
 use crate::evidence::{Loaded, SimulationSummary};
-use smallgain_worker::barrier::SynthesisOutcome;
+use smallgain_barrier::SynthesisOutcome;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -310,7 +310,7 @@ pub fn render(
     s
 }
 
-fn fmt_box(b: &smallgain_worker::model::BoxSet) -> String {
+fn fmt_box(b: &smallgain_model::BoxSet) -> String {
     b.bounds
         .iter()
         .map(|(n, i)| format!("{n} ∈ [{}, {}]", i.lo, i.hi))
@@ -318,7 +318,7 @@ fn fmt_box(b: &smallgain_worker::model::BoxSet) -> String {
         .join(" × ")
 }
 
-fn fmt_boxes(bs: &[smallgain_worker::model::BoxSet]) -> String {
+fn fmt_boxes(bs: &[smallgain_model::BoxSet]) -> String {
     if bs.is_empty() {
         return "everything".into();
     }

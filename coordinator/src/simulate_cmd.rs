@@ -11,7 +11,7 @@ use std::process::ExitCode;
 pub fn write_evidence(
     dir: &Path,
     l: &Loaded,
-    outcome: Option<&smallgain_worker::simulate::Outcome>,
+    outcome: Option<&smallgain_simulate::Outcome>,
     summary: Option<&SimulationSummary>,
     latex: bool,
 ) -> anyhow::Result<Vec<String>> {

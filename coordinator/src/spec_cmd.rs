@@ -5,13 +5,13 @@
 use crate::cli::{EXIT_INPUT, EXIT_OK, EXIT_UNVERIFIED};
 use crate::executor::{Executor, InProcess, JobResult};
 use serde::{Deserialize, Serialize};
-use smallgain_spec::{Dfa, HybridController, SwitchState};
-use smallgain_worker::barrier::{CsbcProblem, SubsystemJob, SynthesisReport, SynthesisSettings};
-use smallgain_worker::compose::spec_bound::{
+use smallgain_barrier::{CsbcProblem, SubsystemJob, SynthesisReport, SynthesisSettings};
+use smallgain_compose::spec_bound::{
     element_bounds, label_bounds, plan, run_elements, task_case, ElementBound, LabelBound, SpecPlan,
 };
-use smallgain_worker::compose::{classes, Class};
-use smallgain_worker::model::{Case, Network};
+use smallgain_compose::{classes, Class};
+use smallgain_model::{Case, Network};
+use smallgain_spec::{Dfa, HybridController, SwitchState};
 use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -197,7 +197,7 @@ fn switching_json(p: &SpecPlan) -> SwitchingJson {
 }
 
 fn section(
-    spec: &smallgain_worker::model::SpecTask,
+    spec: &smallgain_model::SpecTask,
     p: &SpecPlan,
     bounds: &[ElementBound],
     labels: Vec<LabelBound>,

@@ -6,14 +6,14 @@
 
 use crate::evidence::{class_of, representative, Loaded};
 use serde::{Deserialize, Serialize};
+use smallgain_barrier::{SynthesisOutcome, SynthesisReport};
+use smallgain_compose::spec_bound::plan;
 use smallgain_poly::parse_expr;
-use smallgain_spec::HybridController;
-use smallgain_worker::barrier::{SynthesisOutcome, SynthesisReport};
-use smallgain_worker::compose::spec_bound::plan;
-use smallgain_worker::simulate::{
+use smallgain_simulate::{
     clopper_pearson, monte_carlo, ClassFeedback, ClosedLoop, DfaMonitor, InitialSampler,
     NetworkLabeller, Settings, SwitchingFeedback,
 };
+use smallgain_spec::HybridController;
 
 /// One initial label's experiment.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -76,7 +76,7 @@ fn laws(texts: &[String], what: &str) -> Result<Vec<smallgain_poly::Expr>, Strin
 /// the case file's controller where a class or a switching state has none.
 fn hybrid(
     l: &Loaded,
-    p: &smallgain_worker::compose::spec_bound::SpecPlan,
+    p: &smallgain_compose::spec_bound::SpecPlan,
     notes: &mut Vec<String>,
 ) -> Result<HybridController<ClassFeedback>, String> {
     let parts = l.value["spec"]["partition_sets"]

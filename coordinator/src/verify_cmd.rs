@@ -4,14 +4,14 @@
 
 use crate::cli::{EXIT_INPUT, EXIT_OK, EXIT_UNVERIFIED};
 use crate::csbc_cmd::{load, EMBEDDED_NAME};
-use smallgain_poly::{parse_poly, Poly, Var};
-use smallgain_worker::barrier::cegis::{self, CegisSettings};
-use smallgain_worker::barrier::synthesis::subsystem_bound;
-use smallgain_worker::barrier::{
+use smallgain_barrier::cegis::{self, CegisSettings};
+use smallgain_barrier::synthesis::subsystem_bound;
+use smallgain_barrier::{
     verify, CertificateMethod, CsbcProblem, SubsystemJob, SynthesisOutcome, SynthesisReport,
     Verification,
 };
-use smallgain_worker::compose::{classes, gain_graph, network_bound};
+use smallgain_compose::{classes, gain_graph, network_bound};
+use smallgain_poly::{parse_poly, Poly, Var};
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -122,7 +122,7 @@ pub fn verify_report(file: &Path) -> anyhow::Result<ExitCode> {
     let case = match v["case_source"].as_str() {
         // Parsed under the original case path: files it names (a coupling matrix, a HOA or
         // MONA automaton) are found relative to it, as when the report was made.
-        Some(src) => match smallgain_worker::model::case_file::parse(
+        Some(src) => match smallgain_model::case_file::parse(
             src,
             if case_name.is_empty() || case_name == EMBEDDED_NAME {
                 EMBEDDED_NAME
@@ -241,8 +241,8 @@ fn agrees(a: f64, b: f64) -> bool {
 /// (eq. 4.2, checked directly on the gain graph of the re-verified certificates), the composed
 /// constants, condition (4.3) and the Theorem 3.3 value.
 fn check_composition(
-    case: &smallgain_worker::model::Case,
-    cls: &[smallgain_worker::compose::Class],
+    case: &smallgain_model::Case,
+    cls: &[smallgain_compose::Class],
     reports: &[SynthesisReport],
     stored: &serde_json::Value,
     check: &mut dyn FnMut(bool, String),

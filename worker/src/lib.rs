@@ -1,9 +1,13 @@
 //! # smallgain-worker
 //!
-//! Per-subsystem barrier-certificate math over the SOS engine, and the worker process.
+//! The worker process: it serves subsystem synthesis jobs ([`smallgain_barrier::SubsystemJob`])
+//! over iceoryx2 shared memory and answers with the certificate. The coordinator's binary runs
+//! it as the hidden `smallgain worker` subcommand ([`worker_main::run`]); what both sides share
+//! lives here too: the iceoryx2 plumbing ([`ipc`]), the payload codecs ([`payload`]) and the
+//! fault injection the tests use ([`fault`]). The maths is in `smallgain-barrier`; this crate
+//! knows nothing of it beyond the job it ships.
 
-pub mod barrier;
-pub mod compose;
-pub mod model;
-pub mod network;
-pub mod simulate;
+pub mod fault;
+pub mod ipc;
+pub mod payload;
+pub mod worker_main;

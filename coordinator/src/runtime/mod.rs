@@ -3,13 +3,10 @@
 //! share: iceoryx2 plumbing (`ipc`), payload codecs (`payload`), scheduling, statistics,
 //! progress display and fault injection for the tests.
 
-pub mod fault;
-pub mod ipc;
-pub mod payload;
 pub mod progress;
 pub mod schedule;
 pub mod stats;
 pub mod supervisor;
-pub mod worker_main;
 
+pub use smallgain_worker::{ipc, payload, worker_main};
 pub use supervisor::{default_workers, PoolOptions, WorkerPool};

@@ -1,0 +1,239 @@
+//! The whole network as one discrete-time stochastic system: every subsystem's dynamics
+//! compiled once, its own parameters, its internal inputs bound to its in-neighbours'
+//! outputs (`w_i = (h(x_j))_{j ∈ in_neighbours(i)}`, eq. (2.3) of the paper), and the model's
+//! noise. [`ClosedLoop::step`] advances the network by one step under a [`Controller`].
+
+use super::compiled::{Compiled, FlatPoly};
+use super::controller::Controller;
+use super::noise::NoiseSampler;
+use super::SimulateError;
+use rand::Rng;
+use smallgain_model::in_neighbours;
+use smallgain_model::{Case, Interval};
+
+/// The network, compiled for simulation.
+#[derive(Clone, Debug)]
+pub struct ClosedLoop {
+    /// Number of subsystems.
+    pub count: usize,
+    /// State names of one subsystem.
+    pub states: Vec<String>,
+    /// External input names of one subsystem.
+    pub inputs: Vec<String>,
+    n_w: usize,
+    n_noise: usize,
+    /// Parameter names, in slot order.
+    pub parameter_names: Vec<String>,
+    /// Per subsystem, its parameter values (`parameter_names` order).
+    pub parameters: Vec<Vec<f64>>,
+    dynamics: Vec<Rhs>,
+    outputs: Vec<Compiled>,
+    neighbours: Vec<Vec<usize>>,
+    noise: Vec<NoiseSampler>,
+    uncertain: Vec<Interval>,
+}
+
+/// One state's right-hand side: flat per-subsystem polynomial when the dynamics are
+/// polynomial (always, for a case that can be certified), else the compiled tree.
+#[derive(Clone, Debug)]
+enum Rhs {
+    Flat(FlatPoly),
+    Tree(Compiled),
+}
+
+/// Reusable buffers of one simulating thread.
+#[derive(Clone, Debug, Default)]
+pub struct Scratch {
+    slots: Vec<f64>,
+    outputs: Vec<f64>,
+    u: Vec<f64>,
+}
+
+impl ClosedLoop {
+    /// Compiles `case`'s network. Slot layout of one subsystem's value array:
+    /// states, inputs, internal inputs, noise, uncertain parameters, parameters.
+    ///
+    /// # Errors
+    /// A network the topology cannot build, internal inputs that do not match the
+    /// in-neighbours' outputs, a noise distribution that cannot be sampled.
+    pub fn from_case(case: &Case) -> Result<ClosedLoop, SimulateError> {
+        let t = &case.subsystem;
+        let n = case.network.count;
+        let neighbours =
+            in_neighbours(&case.network).map_err(|e| SimulateError::Model(e.to_string()))?;
+        let n_out = t.outputs.len();
+        for (i, nb) in neighbours.iter().enumerate() {
+            if nb.len() * n_out != t.internal_inputs.len() {
+                return Err(SimulateError::Model(format!(
+                    "subsystem {i} has {} in-neighbour(s) × {n_out} output(s), but the \
+                     subsystem declares {} internal input(s)",
+                    nb.len(),
+                    t.internal_inputs.len()
+                )));
+            }
+        }
+        let parameter_names: Vec<String> = t.parameters.keys().cloned().collect();
+        let mut names: Vec<&str> = Vec::new();
+        names.extend(t.states.iter().map(String::as_str));
+        names.extend(t.inputs.iter().map(String::as_str));
+        names.extend(t.internal_inputs.iter().map(String::as_str));
+        names.extend(t.noise.iter().map(|n| n.0.as_str()));
+        names.extend(t.uncertain.iter().map(|n| n.0.as_str()));
+        names.extend(parameter_names.iter().map(String::as_str));
+        let slot = |s: &str| names.iter().position(|x| *x == s);
+        let compile = |e, what: &str, text: &String| {
+            Compiled::new(e, &slot)
+                .map_err(|err| SimulateError::Model(format!("{what} `{text}`: {err}")))
+        };
+        let all_params: Vec<_> = (0..n).map(|i| case.parameters_for(i)).collect();
+        let dynamic_names = &names[..names.len() - parameter_names.len()];
+        let dynamics = t
+            .dynamics
+            .iter()
+            .zip(&t.dynamics_text)
+            .map(
+                |(e, s)| match FlatPoly::new(e, dynamic_names, &all_params) {
+                    Some(f) => Ok(Rhs::Flat(f)),
+                    None => compile(e, "dynamics", s).map(Rhs::Tree),
+                },
+            )
+            .collect::<Result<Vec<_>, _>>()?;
+        let outputs = t
+            .outputs
+            .iter()
+            .zip(&t.outputs_text)
+            .map(|(e, s)| compile(e, "output", s))
+            .collect::<Result<Vec<_>, _>>()?;
+        let noise = t
+            .noise
+            .iter()
+            .map(|(name, d)| NoiseSampler::new(name, d))
+            .collect::<Result<Vec<_>, _>>()?;
+        let parameters = all_params
+            .iter()
+            .map(|p| parameter_names.iter().map(|k| p[k]).collect())
+            .collect();
+        Ok(ClosedLoop {
+            count: n,
+            states: t.states.clone(),
+            inputs: t.inputs.clone(),
+            n_w: t.internal_inputs.len(),
+            n_noise: t.noise.len(),
+            parameter_names,
+            parameters,
+            dynamics,
+            outputs,
+            neighbours,
+            noise,
+            uncertain: t.uncertain.iter().map(|u| u.1).collect(),
+        })
+    }
+
+    /// States per subsystem.
+    pub fn dim(&self) -> usize {
+        self.states.len()
+    }
+
+    fn slots_per_subsystem(&self) -> usize {
+        self.states.len()
+            + self.inputs.len()
+            + self.n_w
+            + self.n_noise
+            + self.uncertain.len()
+            + self.parameter_names.len()
+    }
+
+    /// Buffers for [`ClosedLoop::step`], with the parameters already in place.
+    pub fn scratch(&self) -> Scratch {
+        let l = self.slots_per_subsystem();
+        let p0 = l - self.parameter_names.len();
+        let mut slots = vec![0.0; l * self.count];
+        for (i, p) in self.parameters.iter().enumerate() {
+            slots[i * l + p0..(i + 1) * l].copy_from_slice(p);
+        }
+        Scratch {
+            slots,
+            outputs: vec![0.0; self.count * self.outputs.len()],
+            u: vec![0.0; self.inputs.len()],
+        }
+    }
+
+    /// One step of the whole network: `next = f(x, u(x, q), w(x), noise)`, with `x` and `next`
+    /// the states of all subsystems, subsystem-major (`x[i·dim + k]`). Each subsystem draws
+    /// its own noise (independent across subsystems and time) and, for every uncertain
+    /// parameter, a value uniform in its interval (the model allows any value at any time).
+    pub fn step<C: Controller + ?Sized, R: Rng>(
+        &self,
+        x: &[f64],
+        mode: u32,
+        controller: &C,
+        rng: &mut R,
+        scratch: &mut Scratch,
+        next: &mut [f64],
+    ) {
+        let d = self.dim();
+        let l = self.slots_per_subsystem();
+        let (nu, nw, nn, nd) = (
+            self.inputs.len(),
+            self.n_w,
+            self.n_noise,
+            self.uncertain.len(),
+        );
+        let q = self.outputs.len();
+        // Outputs first: every subsystem's internal inputs read its neighbours' outputs.
+        if q > 0 {
+            for i in 0..self.count {
+                let s = &mut scratch.slots[i * l..(i + 1) * l];
+                for k in 0..d {
+                    s[k] = x[i * d + k];
+                }
+                for (k, h) in self.outputs.iter().enumerate() {
+                    scratch.outputs[i * q + k] = match h.as_slot() {
+                        Some(j) if j < d => x[i * d + j],
+                        _ => h.eval(s),
+                    };
+                }
+            }
+        }
+        for i in 0..self.count {
+            let xi = &x[i * d..(i + 1) * d];
+            controller.input(i, xi, mode, &mut scratch.u);
+            let s = &mut scratch.slots[i * l..(i + 1) * l];
+            // Element loops: these slices have a handful of entries (memmove calls cost more).
+            for (a, b) in s[..d].iter_mut().zip(xi) {
+                *a = *b;
+            }
+            for (a, b) in s[d..d + nu].iter_mut().zip(&scratch.u) {
+                *a = *b;
+            }
+            let mut at = d + nu;
+            if q > 0 {
+                for &j in &self.neighbours[i] {
+                    for k in 0..q {
+                        s[at + k] = scratch.outputs[j * q + k];
+                    }
+                    at += q;
+                }
+            }
+            debug_assert_eq!(at, d + nu + nw);
+            for k in 0..nn {
+                s[at + k] = self.noise[k].sample(rng);
+            }
+            at += nn;
+            for k in 0..nd {
+                let iv = self.uncertain[k];
+                s[at + k] = if iv.hi > iv.lo {
+                    rng.gen_range(iv.lo..=iv.hi)
+                } else {
+                    iv.lo
+                };
+            }
+            for (k, f) in self.dynamics.iter().enumerate() {
+                next[i * d + k] = match f {
+                    Rhs::Flat(p) => p.eval(i, s),
+                    Rhs::Tree(c) => c.eval(s),
+                };
+            }
+        }
+    }
+}

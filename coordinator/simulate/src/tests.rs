@@ -1,0 +1,135 @@
+//! Tests of the simulator against the model's closed forms.
+
+use super::*;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use smallgain_model::case_file;
+use smallgain_poly::{expectation, parse_expr, Var};
+
+const ROOM: &str = include_str!("../../../examples/room.toml");
+
+fn small_room(n: usize) -> smallgain_model::Case {
+    let text = ROOM.replace("count = 1000", &format!("count = {n}"));
+    case_file::parse(&text, "room.toml").unwrap()
+}
+
+fn paper_controller(case: &smallgain_model::Case) -> ClassFeedback {
+    let law = vec![vec![parse_expr("-0.012*T + 0.8").unwrap()]];
+    ClassFeedback::new(&case.subsystem.states, vec![0; case.network.count], &law).unwrap()
+}
+
+/// One step from a fixed network state: the sample mean and variance of each room's next
+/// temperature match `E[f]` and `E[f²] − E[f]²` computed exactly from the model's dynamics
+/// polynomial and noise moments (with u, w1, w2 substituted by the controller and the
+/// neighbours' outputs).
+#[test]
+fn one_step_mean_and_variance_match_the_closed_form() {
+    let case = small_room(5);
+    let net = ClosedLoop::from_case(&case).unwrap();
+    let ctl = paper_controller(&case);
+    let x = [18.0, 19.5, 21.0, 22.5, 20.0];
+    let mut scratch = net.scratch();
+    let mut next = vec![0.0; 5];
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let m = 200_000;
+    let (mut s1, mut s2) = (vec![0.0; 5], vec![0.0; 5]);
+    for _ in 0..m {
+        net.step(&x, 0, &ctl, &mut rng, &mut scratch, &mut next);
+        for i in 0..5 {
+            s1[i] += next[i];
+            s2[i] += next[i] * next[i];
+        }
+    }
+    let t = &case.subsystem;
+    let s = Var::new("s");
+    let noise = vec![(s, t.noise[0].1.clone())];
+    for i in 0..5 {
+        let p = case.parameters_for(i);
+        let (l, r) = ((i + 4) % 5, (i + 1) % 5);
+        let u = -0.012 * x[i] + 0.8;
+        let val = |n: &str| match n {
+            "T" => Some(x[i]),
+            "u" => Some(u),
+            "w1" => Some(x[l]),
+            "w2" => Some(x[r]),
+            _ => p.get(n).copied(),
+        };
+        let f = t.dynamics[0]
+            .to_poly(&|n| (n == "s").then_some(s), &val)
+            .unwrap();
+        let mean = expectation(&f, &noise).unwrap().coeff(&Default::default());
+        let second = expectation(&f.mul_poly(&f), &noise)
+            .unwrap()
+            .coeff(&Default::default());
+        let var = second - mean * mean;
+        assert!((var - 0.01).abs() < 1e-9, "closed-form variance {var}");
+        let sm = s1[i] / m as f64;
+        let sv = s2[i] / m as f64 - sm * sm;
+        // Standard errors: sqrt(var/m) ≈ 2.2e-4 for the mean, var·sqrt(2/m) ≈ 3.2e-5 for the
+        // variance; 5 standard errors.
+        assert!(
+            (sm - mean).abs() < 5.0 * (var / m as f64).sqrt(),
+            "room {i}: mean {sm} vs {mean}"
+        );
+        assert!(
+            (sv - var).abs() < 5.0 * var * (2.0 / m as f64).sqrt(),
+            "room {i}: var {sv} vs {var}"
+        );
+    }
+}
+
+#[test]
+fn results_do_not_depend_on_threads_and_monitor_follows_quantifiers() {
+    let case = small_room(20);
+    let net = ClosedLoop::from_case(&case).unwrap();
+    let ctl = paper_controller(&case);
+    let mon =
+        SafetyMonitor::from_case(&case, &net.parameter_names, net.parameters.clone()).unwrap();
+    let init =
+        InitialSampler::from_case(&case, &net.parameter_names, net.parameters.clone()).unwrap();
+    let run = |threads| {
+        monte_carlo(
+            &net,
+            &ctl,
+            &mon,
+            &init,
+            &Settings {
+                runs: 300,
+                seed: 11,
+                record_subsystem: 0,
+                record_runs: 3,
+                threads: Some(threads),
+            },
+        )
+        .unwrap()
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.satisfied, b.satisfied);
+    assert_eq!(a.first_violation, b.first_violation);
+    assert_eq!(a.trajectories, b.trajectories);
+    assert_eq!(a.trajectories.len(), 3);
+    assert_eq!(a.trajectories[0].len(), 11);
+    assert!(a.trajectories[0][0][0] >= 19.5 && a.trajectories[0][0][0] <= 20.0);
+    // `any`: one room in [23, 50] is a violation; every room inside [17, 23] is not.
+    let mut x = vec![20.0; 20];
+    assert_eq!(mon.observe(0, &x).1, Verdict::Pending);
+    x[7] = 23.5;
+    assert_eq!(mon.observe(0, &x).1, Verdict::Violated(Violation::Unsafe));
+    x[7] = 60.0;
+    assert_eq!(
+        mon.observe(0, &x).1,
+        Verdict::Violated(Violation::OutsideStateSet)
+    );
+    // `all`: with p1 as a product set, one cold room is not enough.
+    let all = ROOM.replace("count = 1000", "count = 20").replace(
+        "T = [1, 17] }, quantifier = \"any\"",
+        "T = [1, 17] }, quantifier = \"all\"",
+    );
+    let c2 = case_file::parse(&all, "room.toml").unwrap();
+    let m2 = SafetyMonitor::from_case(&c2, &net.parameter_names, net.parameters.clone()).unwrap();
+    let mut y = vec![20.0; 20];
+    y[3] = 10.0;
+    assert_eq!(m2.observe(0, &y).1, Verdict::Pending);
+    let y = vec![10.0; 20];
+    assert_eq!(m2.observe(0, &y).1, Verdict::Violated(Violation::Unsafe));
+}

@@ -1,0 +1,786 @@
+//! Controller and certificate synthesis for one subsystem: the Lemma 6.1 SDP inside a search
+//! over `κ̄` and the polynomial controller's coefficients, then the sum-to-max conversion,
+//! the Theorem 3.3 bound, and independent verification.
+
+use super::certificate::{Certificate, SolverEvidence, Verification};
+use super::kushner::{kushner_bound, KushnerBound};
+use super::lemma61::{self, piece_set, ControllerForm, Lemma61Params};
+use super::problem::{poly_range, CsbcProblem};
+use super::sum_to_max::{best_conversion, sum_to_max, Conversion, MaxForm, SumForm};
+use super::verify;
+use serde::{Deserialize, Serialize};
+use smallgain_model::ControllerMethod;
+use smallgain_poly::{Monomial, Poly, Var};
+use smallgain_sos::{Multipliers, Outcome, SolverOptions, SosProgram, Tolerances};
+use std::collections::HashMap;
+use std::time::Instant;
+
+/// Settings of one synthesis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SynthesisSettings {
+    /// Limits and tolerances of `method = cegis`.
+    #[serde(default)]
+    pub cegis: super::cegis::CegisSettings,
+    /// How the controller is obtained.
+    pub method: ControllerMethod,
+    /// Degree of `B`.
+    pub barrier_degree: u32,
+    /// Degree of the controller.
+    pub controller_degree: u32,
+    /// Budget on the max-form gain `ρ/α`.
+    pub gain_budget: f64,
+    /// Margin on every SOS condition.
+    pub margin: f64,
+    /// sos4 multiplier degree (`None`: automatic).
+    pub multiplier_degree: Option<u32>,
+    /// Largest number of SDP solves the search may spend.
+    pub max_solves: usize,
+    /// Run the independent verification (always on in the CLI).
+    pub verify: bool,
+    /// SDP solver options.
+    pub solver: SolverOptions,
+}
+
+impl Default for SynthesisSettings {
+    fn default() -> Self {
+        SynthesisSettings {
+            method: ControllerMethod::Search,
+            barrier_degree: 2,
+            controller_degree: 1,
+            gain_budget: 0.99,
+            margin: 1e-6,
+            multiplier_degree: None,
+            max_solves: 40,
+            verify: true,
+            solver: SolverOptions::default(),
+            cegis: super::cegis::CegisSettings::default(),
+        }
+    }
+}
+
+/// What synthesis established.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum SynthesisOutcome {
+    /// A certificate that passed independent verification.
+    Verified {
+        /// The certificate.
+        certificate: Box<Certificate>,
+    },
+    /// The solver produced a certificate that did not survive verification: never used for a
+    /// bound (the bound is 1).
+    Unverified {
+        /// The failed certificate.
+        certificate: Box<Certificate>,
+        /// Why it failed (condition and witness).
+        reason: String,
+    },
+    /// No certificate (infeasible SOS program, controller outside U, …): trivial bound 1.
+    NoCertificate {
+        /// Why.
+        reason: String,
+    },
+}
+
+impl SynthesisOutcome {
+    /// The verified certificate, if any.
+    pub fn certificate(&self) -> Option<&Certificate> {
+        match self {
+            SynthesisOutcome::Verified { certificate } => Some(certificate),
+            _ => None,
+        }
+    }
+
+    /// The bound this outcome supports (1 unless verified).
+    pub fn bound(&self) -> f64 {
+        self.certificate().map_or(1.0, |c| c.bound.value)
+    }
+}
+
+/// The report of one synthesis.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct SynthesisReport {
+    /// Subsystem index.
+    pub subsystem: usize,
+    /// The outcome.
+    pub outcome: SynthesisOutcome,
+    /// SDP solves spent.
+    pub solves: usize,
+    /// Wall-clock seconds of synthesis (search + final solve).
+    pub synthesis_seconds: f64,
+    /// Wall-clock seconds of verification.
+    pub verification_seconds: f64,
+}
+
+/// One evaluated point of the search.
+#[derive(Clone)]
+struct Candidate {
+    score: f64,
+
+    kappa_bar: f64,
+    controller: Vec<Poly>,
+    eta: f64,
+    alpha: f64,
+    sum: SumForm,
+    max: MaxForm,
+    bound: KushnerBound,
+    barrier: Poly,
+    evidence: SolverEvidence,
+}
+
+struct Search<'a> {
+    p: &'a CsbcProblem,
+    st: &'a SynthesisSettings,
+    /// Margin on the SOS conditions (raised when a certificate misses verification by less
+    /// than the solver's accuracy).
+    margin: f64,
+    solves: usize,
+    last_failure: String,
+}
+
+/// Network-composition proxy for choosing the max form: Theorem 3.3 with `κ̂ = max(κ, ρ/α)`
+/// (a network of copies with ϱ = identity); `+∞` when the gain budget is violated.
+pub(crate) fn composition_score(
+    p: &CsbcProblem,
+    eta: f64,
+    alpha: f64,
+    m: &MaxForm,
+    budget: f64,
+) -> f64 {
+    let gain = gain_of(m.rho, alpha);
+    if gain > budget {
+        return f64::INFINITY;
+    }
+    kushner_bound(eta, 1.0, m.c, m.kappa.max(gain), Some(p.horizon)).value
+}
+
+/// The max form used for composition: chosen within the gain budget if possible, else the
+/// best ignoring the budget (the composition will then report the cycle condition failing),
+/// else the nominal π = ½, δ̄ = 1.
+pub(crate) fn max_form_for(
+    p: &CsbcProblem,
+    budget: f64,
+    eta: f64,
+    alpha: f64,
+    sum: SumForm,
+) -> Option<MaxForm> {
+    best_conversion(sum, &|m| composition_score(p, eta, alpha, m, budget))
+        .or_else(|| best_conversion(sum, &|m| composition_score(p, eta, alpha, m, f64::INFINITY)))
+        .or_else(|| sum_to_max(sum, Conversion::Direct, 0.5, 0.0, 1.0))
+}
+
+/// `sup_W wᵀw/p`: the largest value the internal-input term of sos4 takes.
+pub(crate) fn w_term_max(p: &CsbcProblem) -> f64 {
+    let n = p.w_box.bounds.len().max(1) as f64;
+    p.w_box
+        .bounds
+        .iter()
+        .map(|(_, lo, hi)| lo.abs().max(hi.abs()).powi(2))
+        .sum::<f64>()
+        / n
+}
+
+/// The subsystem's own bound (Theorem 3.3 on the additive condition sos4 proves, with the
+/// internal inputs ranging over `W`): `E[B⁺] ≤ κ̄B + (c̄ + ρ̄ sup_W ‖w‖²/p)`.
+pub fn subsystem_bound(p: &CsbcProblem, eta: f64, s: &SumForm) -> KushnerBound {
+    let c_eff = s.c_bar + s.rho_bar * w_term_max(p);
+    kushner_bound(eta, 1.0, c_eff, s.kappa_bar, Some(p.horizon))
+}
+
+pub(crate) fn gain_of(rho: f64, alpha: f64) -> f64 {
+    if rho <= 0.0 {
+        0.0
+    } else if alpha <= 0.0 {
+        f64::INFINITY
+    } else {
+        rho / alpha
+    }
+}
+
+impl Search<'_> {
+    fn params(&self, kappa_bar: f64) -> Lemma61Params {
+        // ρ̄ ≤ γ(1−κ̄)α/4 leaves room for the conversion (π = ½, δ̄ = 1 gives ρ/α ≤ γκ).
+        // Objective: η + T_d·(c̄ + ρ̄ sup_W‖w‖²/p), the first-order form of Theorem 3.3.
+        Lemma61Params {
+            kappa_bar,
+            gamma_sum: self.st.gain_budget * (1.0 - kappa_bar) / 4.0,
+            c_weight: self.p.horizon as f64,
+            rho_weight: self.p.horizon as f64 * w_term_max(self.p),
+            barrier_degree: self.st.barrier_degree,
+            multiplier_degree: self.st.multiplier_degree,
+            margin: self.margin,
+        }
+    }
+
+    /// One SDP for a given controller form and κ̄.
+    fn evaluate(&mut self, form: &ControllerForm, kappa_bar: f64) -> Option<Candidate> {
+        if let ControllerForm::Fixed(k) = form {
+            if let Some(why) = input_violation(self.p, k) {
+                self.last_failure = why;
+                return None;
+            }
+        }
+        self.solves += 1;
+        let lp = lemma61::build(self.p, form, &self.params(kappa_bar));
+        let sol = match lp.prog.solve(&self.st.solver) {
+            Ok(s) => s,
+            Err(e) => {
+                self.last_failure = e.to_string();
+                return None;
+            }
+        };
+        match sol.outcome(&Tolerances::default()) {
+            Outcome::Verified => {}
+            other => {
+                self.last_failure = format!("SOS program (κ̄ = {kappa_bar}): {other:?}");
+                return None;
+            }
+        }
+        let eta = sol.value(&lp.eta).max(0.0);
+        let alpha = sol.value(&lp.alpha).max(0.0);
+        let sum = SumForm {
+            kappa_bar,
+            rho_bar: sol.value(&lp.rho_bar).max(0.0),
+            c_bar: sol.value(&lp.c_bar).max(0.0),
+        };
+        let p = self.p;
+        let Some(max) = max_form_for(p, self.st.gain_budget, eta, alpha, sum) else {
+            self.last_failure = format!("no max form for κ̄ = {kappa_bar}");
+            return None;
+        };
+        let bound = subsystem_bound(p, eta, &sum);
+        let score = bound.value;
+
+        let barrier = lp.scaling.to_user(&sol.poly(&lp.b));
+        let controller = match form {
+            ControllerForm::Fixed(k) => k.clone(),
+            ControllerForm::Relaxation { .. } => p
+                .inputs
+                .iter()
+                .zip(&lp.lambda)
+                .map(|(&u, l)| {
+                    let (c, h) = lp.scaling.get(u).unwrap_or((0.0, 1.0));
+                    &Poly::constant(c) + &lp.scaling.to_user(&sol.poly(l)).scale(h)
+                })
+                .collect(),
+        };
+        let evidence = SolverEvidence {
+            status: format!("{:?}", sol.status),
+            min_gram_eigenvalue: sol
+                .check
+                .sos
+                .iter()
+                .map(|c| c.min_eigenvalue)
+                .fold(f64::INFINITY, f64::min),
+            max_projected_residual: sol
+                .check
+                .sos
+                .iter()
+                .map(|c| c.projected_residual)
+                .fold(0.0, f64::max),
+        };
+        Some(Candidate {
+            score,
+            kappa_bar,
+            controller,
+            eta,
+            alpha,
+            sum,
+            max,
+            bound,
+            barrier,
+            evidence,
+        })
+    }
+
+    /// Best κ̄ for a controller: golden-section search on `log(1 − κ̄)` over
+    /// `κ̄ ∈ [0.5, 0.9999]`, starting from `first` (already evaluated at [`KAPPA_START`]).
+    /// Larger κ̄ loosens sos4 (smaller η, c̄) but weakens Theorem 3.3; near 1 the bound tends
+    /// to `η + c·T_d`.
+    fn best_kappa(
+        &mut self,
+        form: &ControllerForm,
+        first: Option<Candidate>,
+        evals: usize,
+    ) -> Option<Candidate> {
+        let mut best = first.or_else(|| self.evaluate(form, KAPPA_START));
+        let score = |c: &Option<Candidate>| c.as_ref().map_or(f64::INFINITY, |c| c.score);
+        let to_k = |l: f64| 1.0 - (-l).exp();
+        let (mut a, mut b) = (-(0.5f64.ln()), -(1e-4f64.ln()));
+        let g = 0.618_033_988_749_895;
+        let mut x1 = b - g * (b - a);
+        let mut x2 = a + g * (b - a);
+        let mut c1 = self.evaluate(form, to_k(x1));
+        let mut c2 = self.evaluate(form, to_k(x2));
+        for _ in 2..evals {
+            for c in [&c1, &c2] {
+                if score(c) < score(&best) {
+                    best = c.clone();
+                }
+            }
+            if score(&c1) <= score(&c2) {
+                b = x2;
+                x2 = x1;
+                c2 = c1;
+                x1 = b - g * (b - a);
+                c1 = self.evaluate(form, to_k(x1));
+            } else {
+                a = x1;
+                x1 = x2;
+                c1 = c2;
+                x2 = a + g * (b - a);
+                c2 = self.evaluate(form, to_k(x2));
+            }
+        }
+        for c in [c1, c2] {
+            if score(&c) < score(&best) {
+                best = c;
+            }
+        }
+        best
+    }
+}
+
+/// Where a fixed controller leaves `U` on the decrease domain (interval enclosure), if it does.
+fn input_violation(p: &CsbcProblem, k: &[Poly]) -> Option<String> {
+    (0..k.len().min(p.inputs.len())).find_map(|j| input_violation_one(p, j, &k[j], 1e-12))
+}
+
+/// Where input `j`'s controller `k` leaves `[lo − tol, hi + tol]` on the decrease domain.
+fn input_violation_one(p: &CsbcProblem, j: usize, k: &Poly, tol: f64) -> Option<String> {
+    let (u, (_, lo, hi)) = (p.inputs[j], &p.u_box.bounds[j]);
+    p.decrease_domain.iter().find_map(|piece| {
+        let (a, b) = poly_range(k, piece);
+        (a < *lo - tol || b > *hi + tol).then(|| {
+            format!(
+                "controller {u} = {k} ranges over [{a:.6}, {b:.6}] on the safe set, outside U = [{lo}, {hi}]"
+            )
+        })
+    })
+}
+
+/// A starting controller: for dynamics affine in `u`, the least-squares fit (degree
+/// `controller_degree`) of the one-step controller that sends the nominal next state to the
+/// centre of the initial set, clipped to `U`; otherwise the centre of `U`.
+pub fn heuristic_controller(p: &CsbcProblem, degree: u32) -> Vec<Poly> {
+    let centre = |piece: &super::problem::Piece, v: Var| {
+        piece
+            .vars()
+            .into_iter()
+            .find(|b| b.0 == v)
+            .map(|b| 0.5 * (b.1 + b.2))
+            .unwrap_or(0.0)
+    };
+    let u_mid: Vec<f64> = p.inputs.iter().map(|&u| centre(&p.u_box, u)).collect();
+    let fallback = || u_mid.iter().map(|&c| Poly::constant(c)).collect::<Vec<_>>();
+    if p.inputs.is_empty() {
+        return Vec::new();
+    }
+    let affine = p
+        .dynamics
+        .iter()
+        .all(|f| p.inputs.iter().all(|&u| f.degree_in(u) <= 1));
+    let target: Vec<f64> = p.states.iter().map(|&x| centre(&p.initial[0], x)).collect();
+    if !affine || p.states.len() != target.len() {
+        return fallback();
+    }
+    // Nominal values of everything but states and inputs.
+    let mut fixed: HashMap<Var, f64> = HashMap::new();
+    for &w in &p.internal {
+        fixed.insert(w, centre(&p.w_box, w));
+    }
+    for &d in &p.uncertain {
+        fixed.insert(d, centre(&p.d_box, d));
+    }
+    for (s, _) in &p.noise {
+        fixed.insert(*s, 0.0);
+    }
+    let basis = Monomial::all_up_to(&p.states, 0, degree);
+    let samples = 41usize;
+    let dom = &p.decrease_domain[0];
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    let mut rhs: Vec<Vec<f64>> = vec![Vec::new(); p.inputs.len()];
+    for k in 0..samples.pow(p.states.len().min(2) as u32) {
+        let mut pt = fixed.clone();
+        let mut kk = k;
+        for (i, &x) in p.states.iter().enumerate() {
+            let b = dom.vars().into_iter().find(|b| b.0 == x);
+            let (lo, hi) = b.map(|b| (b.1, b.2)).unwrap_or((0.0, 1.0));
+            let j = if i < 2 { kk % samples } else { samples / 2 };
+            kk /= samples;
+            pt.insert(x, lo + (hi - lo) * j as f64 / (samples - 1) as f64);
+        }
+        // f(x, u) = a(x) + G(x) u: a at u = 0, G columns by unit steps.
+        let at = |u: &[f64]| -> Vec<f64> {
+            let mut q = pt.clone();
+            for (&uv, &val) in p.inputs.iter().zip(u) {
+                q.insert(uv, val);
+            }
+            p.dynamics
+                .iter()
+                .map(|f| f.eval(&q).unwrap_or(0.0))
+                .collect()
+        };
+        let zero = vec![0.0; p.inputs.len()];
+        let a = at(&zero);
+        let g: Vec<Vec<f64>> = (0..p.inputs.len())
+            .map(|j| {
+                let mut e = zero.clone();
+                e[j] = 1.0;
+                at(&e).iter().zip(&a).map(|(x, y)| x - y).collect()
+            })
+            .collect();
+        let gm = nalgebra::DMatrix::from_fn(p.states.len(), p.inputs.len(), |r, c| g[c][r]);
+        let r = nalgebra::DVector::from_iterator(
+            p.states.len(),
+            target.iter().zip(&a).map(|(t, a)| t - a),
+        );
+        let Ok(u) = gm.svd(true, true).solve(&r, 1e-12) else {
+            return fallback();
+        };
+        for (j, (_, lo, hi)) in p.u_box.bounds.iter().enumerate() {
+            rhs[j].push(u[j].clamp(*lo, *hi));
+        }
+        rows.push(basis.iter().map(|m| m.eval(&pt).unwrap_or(0.0)).collect());
+    }
+    let am = nalgebra::DMatrix::from_fn(rows.len(), basis.len(), |r, c| rows[r][c]);
+    let svd = am.svd(true, true);
+    let mut out = Vec::new();
+    for (j, r) in rhs.iter().enumerate() {
+        let bv = nalgebra::DVector::from_vec(r.clone());
+        match svd.solve(&bv, 1e-12) {
+            Ok(theta) => {
+                let mut k = Poly::zero();
+                for (m, c) in basis.iter().zip(theta.iter()) {
+                    k.add_term(m.clone(), c, 1.0);
+                }
+                // Shrink towards the centre of U until the fit stays inside U.
+                let mut shrink = 1.0;
+                let mid = Poly::constant(u_mid[j]);
+                let mut cand = k.clone();
+                while input_violation_one(p, j, &cand, 0.0).is_some() && shrink > 1e-3 {
+                    shrink *= 0.8;
+                    cand = &mid + &(&k - &mid).scale(shrink);
+                }
+                out.push(cand);
+            }
+            Err(_) => return fallback(),
+        }
+    }
+    out
+}
+
+/// SOS proof that the controller keeps `u ∈ U` on the decrease domain (part of the
+/// certificate, beside the interval check in verification).
+fn prove_inputs_by_sos(p: &CsbcProblem, k: &[Poly], solver: &SolverOptions) -> Result<(), String> {
+    let s = lemma61::problem_scaling(p);
+    let mut prog = SosProgram::new();
+    for ((u, ku), (_, lo, hi)) in p.inputs.iter().zip(k).zip(&p.u_box.bounds) {
+        let ku_unit = s.to_unit(ku).to_aff();
+        for (i, piece) in p.decrease_domain.iter().enumerate() {
+            let set = piece_set(piece, &s);
+            let lo_c = &ku_unit - &Poly::constant(*lo).to_aff();
+            let hi_c = &Poly::constant(*hi).to_aff() - &ku_unit;
+            prog.add_nonneg_on(
+                &format!("{u} >= {lo} on piece {i}"),
+                &lo_c,
+                &set,
+                Multipliers::Auto,
+                0.0,
+            );
+            prog.add_nonneg_on(
+                &format!("{u} <= {hi} on piece {i}"),
+                &hi_c,
+                &set,
+                Multipliers::Auto,
+                0.0,
+            );
+        }
+    }
+    if prog.sos_constraints().is_empty() {
+        return Ok(());
+    }
+    let sol = prog.solve(solver).map_err(|e| e.to_string())?;
+    match sol.outcome(&Tolerances::default()) {
+        Outcome::Verified => Ok(()),
+        o => Err(format!(
+            "no SOS proof that the controller stays in U: {o:?}"
+        )),
+    }
+}
+
+/// κ̄ at which controllers are compared during the search.
+const KAPPA_START: f64 = 0.999;
+/// SDP solves spent on κ̄ for one controller.
+const KAPPA_EVALS: usize = 7;
+
+/// Synthesises (and verifies) a CSBC and controller for one subsystem.
+pub fn synthesize(
+    p: &CsbcProblem,
+    st: &SynthesisSettings,
+    start: Option<Vec<Poly>>,
+) -> SynthesisReport {
+    let t0 = Instant::now();
+    if !p.is_polynomial() {
+        return SynthesisReport {
+            subsystem: p.index,
+            outcome: SynthesisOutcome::NoCertificate {
+                reason: "the dynamics are not polynomial: the SOS methods need polynomial \
+                         dynamics (use method = \"cegis\")"
+                    .into(),
+            },
+            solves: 0,
+            synthesis_seconds: 0.0,
+            verification_seconds: 0.0,
+        };
+    }
+    let mut search = Search {
+        p,
+        st,
+        margin: st.margin,
+        solves: 0,
+        last_failure: String::new(),
+    };
+    let best = match st.method {
+        ControllerMethod::Relaxation => search.best_kappa(
+            &ControllerForm::Relaxation {
+                degree: st.controller_degree,
+            },
+            None,
+            KAPPA_EVALS,
+        ),
+        ControllerMethod::Fixed => match start {
+            Some(k) => search.best_kappa(&ControllerForm::Fixed(k), None, KAPPA_EVALS),
+            None => {
+                search.last_failure = "method `fixed` needs a controller".into();
+                None
+            }
+        },
+        ControllerMethod::Cegis => {
+            search.last_failure =
+                "method `cegis` is synthesised by barrier::cegis, not the SOS search".into();
+            None
+        }
+        ControllerMethod::Search => {
+            let mut starts = vec![heuristic_controller(p, st.controller_degree)];
+            starts.extend(start);
+            controller_search(&mut search, starts)
+        }
+    };
+    let Some(mut best) = best else {
+        let reason = if search.last_failure.is_empty() {
+            "no feasible certificate found".to_string()
+        } else {
+            search.last_failure
+        };
+        return SynthesisReport {
+            subsystem: p.index,
+            outcome: SynthesisOutcome::NoCertificate { reason },
+            solves: search.solves,
+            synthesis_seconds: t0.elapsed().as_secs_f64(),
+            verification_seconds: 0.0,
+        };
+    };
+    let mut verification_seconds = 0.0;
+    // A certificate that misses verification by about the solver's accuracy is re-solved
+    // with a 10× margin (same controller and κ̄), at most twice.
+    for attempt in 0..3 {
+        if best.eta >= 1.0 - 1e-9 {
+            return SynthesisReport {
+                subsystem: p.index,
+                outcome: SynthesisOutcome::NoCertificate {
+                    reason: format!(
+                        "the best barrier has η = {:.6} ≥ β = 1 on the initial set: it does not separate the initial and unsafe sets",
+                        best.eta
+                    ),
+                },
+                solves: search.solves,
+                synthesis_seconds: t0.elapsed().as_secs_f64() - verification_seconds,
+                verification_seconds,
+            };
+        }
+        let t1 = Instant::now();
+        let (cert, failure) = certify(p, st, &best);
+        verification_seconds += t1.elapsed().as_secs_f64();
+        let Some(reason) = failure else {
+            return SynthesisReport {
+                subsystem: p.index,
+                outcome: SynthesisOutcome::Verified {
+                    certificate: Box::new(cert),
+                },
+                solves: search.solves,
+                synthesis_seconds: t0.elapsed().as_secs_f64() - verification_seconds,
+                verification_seconds,
+            };
+        };
+        let retry = attempt < 2 && st.verify && {
+            search.margin *= 10.0;
+            let form = ControllerForm::Fixed(best.controller.clone());
+            match search.evaluate(&form, best.kappa_bar) {
+                Some(c) => {
+                    best = c;
+                    true
+                }
+                None => false,
+            }
+        };
+        if !retry {
+            let reason = if attempt < 2 && st.verify {
+                format!(
+                    "{reason}; re-solving with margin {:.0e} failed: {}",
+                    search.margin, search.last_failure
+                )
+            } else {
+                reason
+            };
+            return SynthesisReport {
+                subsystem: p.index,
+                outcome: SynthesisOutcome::Unverified {
+                    certificate: Box::new(cert),
+                    reason,
+                },
+                solves: search.solves,
+                synthesis_seconds: t0.elapsed().as_secs_f64() - verification_seconds,
+                verification_seconds,
+            };
+        }
+    }
+    unreachable!("the loop returns on its last attempt")
+}
+
+/// The certificate of a candidate, its independent verification, and the first failure.
+fn certify(
+    p: &CsbcProblem,
+    st: &SynthesisSettings,
+    best: &Candidate,
+) -> (Certificate, Option<String>) {
+    let gain = gain_of(best.max.rho, best.alpha);
+    let mut cert = Certificate {
+        subsystem: p.index,
+        barrier_text: best.barrier.to_string(),
+        barrier: best.barrier.clone(),
+        controller_text: best.controller.iter().map(|k| k.to_string()).collect(),
+        controller: best.controller.clone(),
+        eta: best.eta,
+        beta: 1.0,
+        alpha: best.alpha,
+        sum_form: best.sum,
+        max_form: best.max,
+        gain,
+        bound: best.bound,
+        solver: best.evidence.clone(),
+        verification: Verification::default(),
+        method: super::certificate::CertificateMethod::Sos,
+        cegis: None,
+    };
+    if !st.verify {
+        return (cert, Some("verification was switched off".into()));
+    }
+    let input_proof = prove_inputs_by_sos(p, &best.controller, &st.solver);
+    cert.verification = verify::verify(p, &cert);
+    let failed = cert.verification.first_failure("violated at");
+    let failure = failed.or(input_proof.err());
+    (cert, failure)
+}
+
+/// Hooke–Jeeves pattern search over the controller's coefficients (user units) from the best
+/// of the starting controllers, κ̄ held at [`KAPPA_START`], then κ̄ optimised for the winner.
+fn controller_search(s: &mut Search, starts: Vec<Vec<Poly>>) -> Option<Candidate> {
+    let p = s.p;
+    let basis = Monomial::all_up_to(&p.states, 0, s.st.controller_degree);
+    // θ[j][m]: coefficient of basis[m] in u_j.
+    let coeffs = |k: &Vec<Poly>| -> Vec<Vec<f64>> {
+        k.iter()
+            .map(|k| basis.iter().map(|m| k.coeff(m)).collect())
+            .collect()
+    };
+    let to_polys = |th: &Vec<Vec<f64>>| -> Vec<Poly> {
+        th.iter()
+            .map(|row| {
+                let mut k = Poly::zero();
+                for (m, c) in basis.iter().zip(row) {
+                    k.add_term(m.clone(), c, 1.0);
+                }
+                k
+            })
+            .collect()
+    };
+    // Every start gets its own κ̄; the best one is where the pattern search begins.
+    let mut best: Option<(Candidate, Vec<Vec<f64>>)> = None;
+    for k in &starts {
+        let th = coeffs(k);
+        if let Some(c) = s.best_kappa(&ControllerForm::Fixed(to_polys(&th)), None, KAPPA_EVALS) {
+            if best.as_ref().is_none_or(|b| c.score < b.0.score) {
+                best = Some((c, th));
+            }
+        }
+    }
+    let (mut best, mut theta) = best?;
+    let start_best = best.clone();
+    let kappa = best.kappa_bar;
+    // Steps: a tenth of U's width per unit of the monomial's size on X.
+    let mut steps: Vec<Vec<f64>> = p
+        .u_box
+        .bounds
+        .iter()
+        .map(|(_, lo, hi)| {
+            basis
+                .iter()
+                .map(|m| {
+                    let mp = Poly::term(m.clone(), 1.0);
+                    let (a, b) = poly_range(&mp, &p.x_box);
+                    0.1 * (hi - lo) / a.abs().max(b.abs()).max(1e-9)
+                })
+                .collect()
+        })
+        .collect();
+    let budget = s.st.max_solves;
+    'outer: while s.solves < budget {
+        let mut improved = false;
+        for j in 0..theta.len() {
+            for m in 0..basis.len() {
+                for dir in [1.0, -1.0] {
+                    if s.solves >= budget {
+                        break 'outer;
+                    }
+                    let mut th = theta.clone();
+                    th[j][m] += dir * steps[j][m];
+                    if let Some(c) = s.evaluate(&ControllerForm::Fixed(to_polys(&th)), kappa) {
+                        if c.score < best.score - 1e-9 {
+                            best = c;
+                            theta = th;
+                            improved = true;
+                            break;
+                        }
+                    }
+                }
+            }
+        }
+        if !improved {
+            let mut tiny = true;
+            for row in steps.iter_mut() {
+                for st in row.iter_mut() {
+                    *st *= 0.5;
+                    tiny &= *st < 1e-6;
+                }
+            }
+            if tiny {
+                break;
+            }
+        }
+    }
+    // Optimise κ̄ for the final controller; never return worse than the best start.
+    if let Some(c) = s.best_kappa(
+        &ControllerForm::Fixed(to_polys(&theta)),
+        Some(best.clone()),
+        KAPPA_EVALS,
+    ) {
+        if c.score < best.score {
+            best = c;
+        }
+    }
+    if start_best.score < best.score {
+        best = start_best;
+    }
+    Some(best)
+}

@@ -1,0 +1,12 @@
+//! The user's model: a subsystem template with its sets, the regions (atomic propositions),
+//! the safety task and synthesis options, as read from a case file (see `docs/case-format.md`).
+//! Parsing lives in [`case_file`]; everything here is plain validated data.
+
+pub mod case_file;
+pub mod labels;
+pub mod monolithic;
+pub mod topology;
+mod types;
+
+pub use topology::{edges, in_degree, in_neighbours, TopologyError};
+pub use types::*;
