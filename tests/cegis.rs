@@ -1,5 +1,6 @@
 //! `method = "cegis"` end to end: a certificate for dynamics with `sin`, found by the learner LP
 //! and the interval verifier, reported like an SOS one and re-checked by `smallgain verify`.
+#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 mod common;
 

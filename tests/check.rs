@@ -1,4 +1,5 @@
 //! `smallgain check`: every example validates; bad input gets a located error and exit 2.
+#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 mod common;
 

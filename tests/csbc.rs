@@ -1,4 +1,5 @@
 //! `smallgain csbc` end to end (issue 3 acceptance).
+#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 mod common;
 

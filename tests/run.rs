@@ -1,4 +1,5 @@
 //! `smallgain run` end to end: classes, per-class certificates, the network bound, report.json.
+#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 mod common;
 

@@ -1,5 +1,6 @@
 //! `smallgain simulate` and `run --plots --latex` end to end: the empirical probability of the
 //! closed loop against the certified bound, the plots, report.md, tables.tex.
+#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 mod common;
 

@@ -1,4 +1,5 @@
 //! `smallgain`: compositional control barrier certificates for networks of stochastic systems.
+#![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
 mod bench_cmd;
 mod cache;

@@ -9,6 +9,7 @@
 //! travel as two publish-subscribe topics (`jobs`, `results`) on a transport without
 //! request-response (e.g. a Zenoh bridge between hosts) as well as over the iceoryx2
 //! request-response service used on one host.
+#![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
 pub mod codec;
 pub mod limits;

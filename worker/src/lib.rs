@@ -6,6 +6,7 @@
 //! lives here too: the iceoryx2 plumbing ([`ipc`]), the payload codecs ([`payload`]) and the
 //! fault injection the tests use ([`fault`]). The maths is in `smallgain-barrier`; this crate
 //! knows nothing of it beyond the job it ships.
+#![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
 pub mod fault;
 pub mod ipc;

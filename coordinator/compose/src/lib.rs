@@ -10,6 +10,7 @@
 //!   (`max` is convex), see README.
 //! - [`spec_bound`]: a `[spec]` decomposed into partition sets (one CSBC task each), every
 //!   element's network-level bound at its horizon, Theorem 5.6 / Corollary 5.8 per initial label.
+#![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
 pub mod classes;
 pub mod horizon_curve;

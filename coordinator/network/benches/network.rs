@@ -1,5 +1,7 @@
 //! `cargo bench -p smallgain-worker --bench network`: the small-gain cycle condition and
 //! scalings (Howard policy iteration per SCC) on large gain graphs.
+#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
+#![allow(missing_docs)] // criterion's macros generate undocumented items
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use smallgain_model::{Network, Topology};

@@ -12,6 +12,7 @@
 //! No function here panics on any input; everything that can go wrong is a [`NetworkError`].
 
 #![warn(missing_docs)]
+#![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
 pub mod gain_graph;
 pub mod max_cycle_mean;

@@ -9,6 +9,7 @@
 //!   [`DfaMonitor`]: a DFA specification over its horizon, on the labels of [`NetworkLabeller`]).
 //! - [`monte_carlo`]: many runs in parallel, deterministic given the seed.
 //! - [`clopper_pearson`]: the exact binomial confidence interval for the empirical probability.
+#![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
 pub mod clopper_pearson;
 pub mod closed_loop;

@@ -3,6 +3,8 @@
 //!   post-check;
 //! - `room_synthesis`: the whole default synthesis (controller search and κ̄), no verification;
 //! - `kuramoto_deg8_sdp`: one Lemma 6.1 program with a degree-8 barrier.
+#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
+#![allow(missing_docs)] // criterion's macros generate undocumented items
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use smallgain_barrier::lemma61::{self, ControllerForm, Lemma61Params};

@@ -2,6 +2,7 @@
 //! Lemma 6.1's SOS program, the sum-to-max conversion, Theorem 3.3, synthesis and
 //! independent verification, and CEGIS for dynamics that are not polynomial (Section 6.2).
 //! Knows nothing of processes.
+#![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
 pub mod aggregate;
 pub mod cegis;

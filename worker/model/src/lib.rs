@@ -1,6 +1,7 @@
 //! The user's model: a subsystem template with its sets, the regions (atomic propositions),
 //! the safety task and synthesis options, as read from a case file (see `docs/case-format.md`).
 //! Parsing lives in [`case_file`]; everything here is plain validated data.
+#![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
 pub mod case_file;
 pub mod labels;

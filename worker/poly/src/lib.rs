@@ -10,6 +10,7 @@
 //! - [`Expr`] and [`parse_expr`]/[`parse_poly`]: text such as
 //!   `(1 - 2*eps - iota)*T + mu*u*(TH - T) + 0.1*s` to a polynomial, or to an expression tree
 //!   with `sin`/`cos`/`exp` that evaluates at points and over intervals.
+#![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
 mod affine;
 mod coefficient;

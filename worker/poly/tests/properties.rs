@@ -1,5 +1,6 @@
 //! Property tests of the whole algebra: products, composition, expectation (closed forms and
 //! Monte Carlo), parser round trips and the soundness of interval enclosures.
+#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 use inari::Interval;
 use proptest::prelude::*;

@@ -1,5 +1,7 @@
 //! `cargo bench -p smallgain-sos`: the quartic γ-maximisation and the room reference program,
 //! each timed end to end (model build + compile + Clarabel solve + post-check).
+#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
+#![allow(missing_docs)] // criterion's macros generate undocumented items
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use smallgain_poly::{AffExpr, Poly, PolyAff, Var};

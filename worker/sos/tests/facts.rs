@@ -1,4 +1,5 @@
 //! Acceptance facts of the SOS engine (issue 2).
+#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 mod common;
 

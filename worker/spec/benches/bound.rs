@@ -1,5 +1,7 @@
 //! Theorem 5.6 by dynamic programming on a 50-state DFA with M = 100 (target ≤ 100 ms).
 //! `cargo bench -p smallgain-spec --bench bound`
+#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
+#![allow(missing_docs)] // criterion's macros generate undocumented items
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rand::{Rng, SeedableRng};

@@ -12,6 +12,8 @@
 //! - [`bound`]: Theorem 5.6 (sum-product, by enumeration and by dynamic programming),
 //!   Corollary 5.8, Remark 5.7.
 //! - [`hybrid`]: the switching controller as an executable object.
+#![cfg_attr(test, allow(unused_crate_dependencies))]
+// dev-dependencies serve only some tests
 
 // Automata algorithms index states and letters by number throughout.
 #![allow(clippy::needless_range_loop)]

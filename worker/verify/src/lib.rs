@@ -41,6 +41,7 @@
 //! ```
 
 #![warn(missing_docs)]
+#![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
 mod arith;
 mod bnb;

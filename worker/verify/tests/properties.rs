@@ -1,4 +1,5 @@
 //! Property tests of the rigorous checks against brute force, and the budget scenarios.
+#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 use proptest::prelude::*;
 use smallgain_poly::{Monomial, Poly, Var};
