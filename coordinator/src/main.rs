@@ -7,6 +7,7 @@ mod cli;
 mod csbc_cmd;
 mod evidence;
 mod executor;
+mod exit;
 mod gain_loop;
 mod latex;
 mod plots;

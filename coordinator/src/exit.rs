@@ -1,0 +1,70 @@
+//! How a command ended, and the one place that turns it into the process's exit code.
+//!
+//! Every command returns `anyhow::Result<Outcome>`; `main` calls [`Outcome::code`] once (an
+//! `Err` is an internal error, exit 1). No other place builds an `ExitCode`. The codes are the
+//! README's: 0 verified, 1 internal error (or jobs that failed), 2 bad input, 3 no certificate,
+//! 4 a certificate failed verification (or a soundness alarm), 130 interrupted.
+#![allow(dead_code)] // removed once every command returns an Outcome
+
+/// The result of a command that ran to an answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Outcome {
+    /// Everything printed was verified.
+    Verified,
+    /// No certificate was found (an answer: the bound is the trivial one).
+    NoCertificate,
+    /// A certificate failed verification, or simulation contradicts a certified bound.
+    Unverified,
+    /// The input was rejected (the message, with its location, was printed).
+    BadInput,
+    /// Some jobs failed after every attempt (the rest completed), or the run broke down.
+    Failed,
+    /// Stopped by Ctrl-C; a partial report was kept.
+    Interrupted,
+}
+
+impl Outcome {
+    /// The process exit code of this outcome.
+    pub fn code(self) -> u8 {
+        match self {
+            Outcome::Verified => 0,
+            Outcome::Failed => 1,
+            Outcome::BadInput => 2,
+            Outcome::NoCertificate => 3,
+            Outcome::Unverified => 4,
+            Outcome::Interrupted => 130,
+        }
+    }
+
+    /// The exit code of an internal error (`Err` from a command).
+    pub const INTERNAL: u8 = 1;
+
+    /// The more severe of two outcomes (for commands that combine several answers): the
+    /// declaration order, `Verified` < `NoCertificate` < `Unverified` < `BadInput` < `Failed`
+    /// < `Interrupted`.
+    pub fn worst(self, other: Outcome) -> Outcome {
+        self.max(other)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Outcome;
+
+    #[test]
+    fn codes_are_the_documented_ones() {
+        let all = [
+            (Outcome::Verified, 0),
+            (Outcome::Failed, 1),
+            (Outcome::BadInput, 2),
+            (Outcome::NoCertificate, 3),
+            (Outcome::Unverified, 4),
+            (Outcome::Interrupted, 130),
+        ];
+        for (o, c) in all {
+            assert_eq!(o.code(), c);
+        }
+        assert_eq!(Outcome::NoCertificate.worst(Outcome::Unverified), Outcome::Unverified);
+        assert_eq!(Outcome::Verified.worst(Outcome::NoCertificate), Outcome::NoCertificate);
+    }
+}
