@@ -53,13 +53,14 @@ mod powers;
 mod quadratic;
 mod sampling;
 mod tape;
-mod tape_bnb;
 
-pub use bnb::{prove_at_least, prove_at_most, BnbOptions, Verdict};
+pub use bnb::{
+    prove_at_least, prove_at_most, prove_tape_at_least, BnbOptions, Counterexample, TapeBnbOptions,
+    TapeVerdict, Verdict,
+};
 pub use compiled::{CompiledPoly, MAX_EXPONENT};
 pub use domain::BoxDomain;
 pub use enclosure::{enclose, enclose_second_order};
 pub use error::VerifyError;
 pub use sampling::{sample_min, SampleResult, MAX_GRID_POINTS};
 pub use tape::{Node, Tape, TapeBuilder, TapeError};
-pub use tape_bnb::{prove_tape_at_least, Counterexample, TapeBnbOptions, TapeVerdict};

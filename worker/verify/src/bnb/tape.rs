@@ -6,20 +6,21 @@
 //! the minimum lies (monotonicity test). Each box gets the intersection of two rigorous
 //! enclosures: the natural interval extension
 //! and the mean-value form `f(m) + Σ ∂f/∂x_k(X)·(X_k − m_k)` (`m` the centre, evaluated with
-//! point intervals). A box whose lower bound reaches the margin is proved. Otherwise its centre
-//! is checked: if the outward-rounded enclosure of `f` there lies below the margin, the centre
-//! is a *rigorous* counterexample. Otherwise the box is bisected along the axis of largest
+//! point intervals). A box whose lower bound reaches the margin is proved. Otherwise, when it
+//! leaves the queue (worst lower bound first), its centre is checked: if the outward-rounded
+//! enclosure of `f` there lies below the margin, the centre is a *rigorous* counterexample, the
+//! box is dropped and the search goes on until `max_counterexamples` are found or the queue is
+//! empty. Otherwise the box is bisected along the axis of largest
 //! `width × |∂f/∂x_k|` — unless every side is already below `δ` times the domain's side: then
 //! it is a **δ-undecided** box (the δ of dReal's δ-completeness: the verifier never splits below
 //! δ, so an inequality that holds only with a margin below the enclosure error on δ-boxes is
 //! reported as undecided at that box, never as proved).
 
+use super::driver::{self, BoxEvaluator, DriverOptions, Enclosure, Outcome, Probe};
 use crate::tape::Tape;
 use inari::Interval;
 use serde::{Deserialize, Serialize};
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Budgets of [`prove_tape_at_least`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -84,37 +85,16 @@ pub enum TapeVerdict {
     },
 }
 
-struct Node {
-    lb: f64,
-    x: Vec<Interval>,
-    axis: usize,
-}
-
-impl PartialEq for Node {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
-    }
-}
-impl Eq for Node {}
-impl PartialOrd for Node {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Node {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.lb.total_cmp(&self.lb)
-    }
-}
-
 fn point(v: f64) -> Interval {
     Interval::try_from((v, v)).unwrap_or(Interval::ENTIRE)
 }
 
 fn centre(x: &[Interval]) -> Vec<f64> {
-    x.iter()
-        .map(|i| (0.5 * (i.inf() + i.sup())).clamp(i.inf(), i.sup()))
-        .collect()
+    x.iter().map(|i| centre_of(*i)).collect()
+}
+
+fn centre_of(i: Interval) -> f64 {
+    (0.5 * (i.inf() + i.sup())).clamp(i.inf(), i.sup())
 }
 
 /// Monotonicity test: where `∂f/∂x_k` has one sign on the box, the minimum over the box is on
@@ -166,127 +146,120 @@ fn assess(t: &Tape, x: &mut [Interval]) -> (f64, usize) {
     (if lb.is_nan() { f64::NEG_INFINITY } else { lb }, axis)
 }
 
+/// The tape back-end of the driver: monotonicity faces, natural and mean-value forms, centre
+/// probes when a box leaves the queue, δ-boxes.
+struct TapeEvaluator<'a> {
+    t: &'a Tape,
+    /// `delta × (domain side)` per axis: boxes with every side at most this are δ-boxes.
+    resolution: Vec<f64>,
+}
+
+impl BoxEvaluator for TapeEvaluator<'_> {
+    type Counterexample = Counterexample;
+
+    fn enclose(&mut self, x: &mut [Interval], _margin: f64) -> Enclosure {
+        let (lower, axis) = assess(self.t, x);
+        Enclosure {
+            lower,
+            axis: Some(axis),
+        }
+    }
+
+    fn probe_centre(&mut self, x: &[Interval], margin: f64) -> Option<Counterexample> {
+        let m = centre(x);
+        let mp: Vec<Interval> = m.iter().map(|&v| point(v)).collect();
+        let at = self.t.eval(&mp);
+        (at.sup() < margin).then(|| Counterexample {
+            point: m,
+            upper_bound: at.sup(),
+        })
+    }
+
+    /// Splits at the centre along `axis`, or along the widest axis when `axis` is degenerate
+    /// (a degenerate axis is never chosen when another has width).
+    fn bisect(&self, x: &[Interval], axis: usize) -> Option<[Vec<Interval>; 2]> {
+        let k = if x[axis].wid() > 0.0 {
+            axis
+        } else {
+            (0..x.len())
+                .max_by(|&a, &b| x[a].wid().total_cmp(&x[b].wid()))
+                .unwrap_or(0)
+        };
+        let (lo, hi) = (x[k].inf(), x[k].sup());
+        let mid = centre_of(x[k]);
+        if !(lo < mid && mid < hi) {
+            return None;
+        }
+        let mut a = x.to_vec();
+        a[k] = Interval::try_from((lo, mid)).unwrap_or(Interval::ENTIRE);
+        let mut b = x.to_vec();
+        b[k] = Interval::try_from((mid, hi)).unwrap_or(Interval::ENTIRE);
+        Some([a, b])
+    }
+
+    fn below_resolution(&self, x: &[Interval]) -> bool {
+        x.iter().zip(&self.resolution).all(|(i, &r)| i.wid() <= r)
+    }
+}
+
 /// Proves `t(x) ≥ margin` on the box `domain` (`(lo, hi)` per variable, finite, `lo ≤ hi`),
 /// or refutes it with rigorous counterexamples, or reports where it stopped.
+///
+/// A box is split only while fewer than `max_boxes` boxes have been evaluated, so the count
+/// may end one above `max_boxes`.
 pub fn prove_tape_at_least(
     t: &Tape,
     domain: &[(f64, f64)],
     margin: f64,
     opts: &TapeBnbOptions,
 ) -> TapeVerdict {
-    let start = Instant::now();
-    let sides: Vec<f64> = domain.iter().map(|&(lo, hi)| hi - lo).collect();
+    let mut ev = TapeEvaluator {
+        t,
+        resolution: domain
+            .iter()
+            .map(|&(lo, hi)| opts.delta * (hi - lo))
+            .collect(),
+    };
     let root: Vec<Interval> = domain
         .iter()
         .map(|&(lo, hi)| Interval::try_from((lo, hi)).unwrap_or(Interval::ENTIRE))
         .collect();
-    let mut heap = BinaryHeap::new();
-    let mut boxes = 0usize;
-    let mut min_proved = f64::INFINITY;
-    let mut found: Vec<Counterexample> = Vec::new();
-    let mut stuck: Option<(f64, Vec<f64>)> = None;
-    let push = |mut x: Vec<Interval>,
-                heap: &mut BinaryHeap<Node>,
-                boxes: &mut usize,
-                min_proved: &mut f64| {
-        *boxes += 1;
-        let (lb, axis) = assess(t, &mut x);
-        if lb >= margin {
-            *min_proved = min_proved.min(lb);
-        } else {
-            heap.push(Node { lb, x, axis });
-        }
+    let driver = DriverOptions {
+        margin,
+        max_boxes: opts.max_boxes,
+        reserve: 1,
+        time_limit: opts.time_limit,
+        clock_every: 1,
+        probe: Probe::OnPop,
+        max_counterexamples: opts.max_counterexamples,
+        stop_at_stuck: true,
     };
-    push(root, &mut heap, &mut boxes, &mut min_proved);
-    while let Some(node) = heap.pop() {
-        let m = centre(&node.x);
-        let mp: Vec<Interval> = m.iter().map(|&v| point(v)).collect();
-        let at = t.eval(&mp);
-        if at.sup() < margin {
-            found.push(Counterexample {
-                point: m,
-                upper_bound: at.sup(),
-            });
-            if found.len() >= opts.max_counterexamples {
-                break;
-            }
-            continue;
-        }
-        let small = node
-            .x
-            .iter()
-            .zip(&sides)
-            .all(|(i, s)| i.wid() <= opts.delta * s);
-        if small {
-            if stuck.as_ref().is_none_or(|s| node.lb < s.0) {
-                stuck = Some((node.lb, m));
-            }
-            if found.is_empty() {
-                return TapeVerdict::Undecided {
-                    boxes,
-                    worst_point: stuck.map(|s| s.1).unwrap_or_default(),
-                    worst_lower_bound: node.lb,
-                    delta_box: true,
-                };
-            }
-            continue;
-        }
-        let over_budget = boxes >= opts.max_boxes
-            || opts
-                .time_limit
-                .is_some_and(|limit| start.elapsed() >= limit);
-        if over_budget {
-            if !found.is_empty() {
-                break;
-            }
-            return TapeVerdict::Undecided {
-                boxes,
-                worst_point: m,
-                worst_lower_bound: node.lb,
-                delta_box: false,
-            };
-        }
-        // Split at the centre along the chosen axis (a degenerate axis is never chosen when
-        // another has width; if all are degenerate the centre test above decided the box).
-        let k = if node.x[node.axis].wid() > 0.0 {
-            node.axis
-        } else {
-            (0..node.x.len())
-                .max_by(|&a, &b| node.x[a].wid().total_cmp(&node.x[b].wid()))
-                .unwrap_or(0)
-        };
-        let (lo, hi) = (node.x[k].inf(), node.x[k].sup());
-        let mid = m[k];
-        if !(lo < mid && mid < hi) {
-            if stuck.as_ref().is_none_or(|s| node.lb < s.0) {
-                stuck = Some((node.lb, m));
-            }
-            if found.is_empty() {
-                return TapeVerdict::Undecided {
-                    boxes,
-                    worst_point: stuck.map(|s| s.1).unwrap_or_default(),
-                    worst_lower_bound: node.lb,
-                    delta_box: true,
-                };
-            }
-            continue;
-        }
-        let mut a = node.x.clone();
-        a[k] = Interval::try_from((lo, mid)).unwrap_or(Interval::ENTIRE);
-        let mut b = node.x;
-        b[k] = Interval::try_from((mid, hi)).unwrap_or(Interval::ENTIRE);
-        push(a, &mut heap, &mut boxes, &mut min_proved);
-        push(b, &mut heap, &mut boxes, &mut min_proved);
-    }
-    if !found.is_empty() {
-        return TapeVerdict::Refuted {
-            counterexamples: found,
+    match driver::run(&mut ev, root, &driver) {
+        Outcome::Proved {
             boxes,
-        };
-    }
-    TapeVerdict::Proved {
-        boxes,
-        min_lower_bound: min_proved,
+            min_lower_bound,
+        } => TapeVerdict::Proved {
+            boxes,
+            min_lower_bound,
+        },
+        Outcome::Refuted {
+            counterexamples,
+            boxes,
+        } => TapeVerdict::Refuted {
+            counterexamples,
+            boxes,
+        },
+        Outcome::Undecided {
+            boxes,
+            lower_bound,
+            x,
+            stuck,
+        } => TapeVerdict::Undecided {
+            boxes,
+            worst_point: centre(&x),
+            worst_lower_bound: lower_bound,
+            delta_box: stuck,
+        },
     }
 }
 
