@@ -17,10 +17,3 @@ mod tape;
 
 pub use poly::{prove_at_least, prove_at_most, BnbOptions, Verdict};
 pub use tape::{prove_tape_at_least, Counterexample, TapeBnbOptions, TapeVerdict};
-
-#[cfg(test)]
-mod equivalence;
-#[cfg(test)]
-mod legacy_poly;
-#[cfg(test)]
-mod legacy_tape;

@@ -11,14 +11,17 @@
 //! [`BoxEvaluator`]:
 //!
 //! - **Exact cover.** The two children of a box cover it exactly (they share the splitting
-//!   face), and a box is only ever replaced by its children, by a face on which its minimum is
-//!   attained (the evaluator's monotonicity reduction), or dropped as proved. So when the
-//!   queue empties and no box was left stuck, every point of the domain lies in a proved box:
-//!   [`Outcome::Proved`] is a proof for the whole domain.
+//!   face), and a box is only ever replaced by its children or by a face on which its minimum
+//!   is attained (the evaluator's monotonicity reduction), or dropped: as proved, as stuck
+//!   (which rules out a proof), or because its centre is a counterexample (which makes the
+//!   verdict a refutation). So when the queue empties with no counterexample and no stuck box,
+//!   every point of the domain lies in a proved box: [`Outcome::Proved`] is a proof for the
+//!   whole domain.
 //! - **Rigorous checks.** A box is proved only by a rigorous (outward-rounded) lower bound
 //!   `≥ margin`; a counterexample is reported only when the rigorous enclosure of the function
 //!   at the point lies entirely below the margin. Both are the evaluator's to compute; the
-//!   driver never compares float values. A NaN lower bound counts as `−∞`.
+//!   driver compares only its rigorous lower bounds with the margin. A NaN bound counts as
+//!   `−∞`.
 //! - **No guesses.** A box that cannot be split (or is below the evaluator's resolution) is
 //!   *stuck*: it is never counted as proved. Running out of boxes or time, or stopping at a
 //!   stuck box, gives [`Outcome::Undecided`] with the worst unresolved box.
