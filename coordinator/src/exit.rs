@@ -64,7 +64,13 @@ mod tests {
         for (o, c) in all {
             assert_eq!(o.code(), c);
         }
-        assert_eq!(Outcome::NoCertificate.worst(Outcome::Unverified), Outcome::Unverified);
-        assert_eq!(Outcome::Verified.worst(Outcome::NoCertificate), Outcome::NoCertificate);
+        assert_eq!(
+            Outcome::NoCertificate.worst(Outcome::Unverified),
+            Outcome::Unverified
+        );
+        assert_eq!(
+            Outcome::Verified.worst(Outcome::NoCertificate),
+            Outcome::NoCertificate
+        );
     }
 }

@@ -142,6 +142,11 @@ fn assess(t: &Tape, x: &mut [Interval]) -> (f64, usize) {
             axis = k;
         }
     }
+    // An empty enclosure (the expression is undefined on the box, e.g. a division by an exact
+    // zero) has inf = +∞: it must never count as a proof.
+    if nat.is_empty() || mv.is_empty() {
+        return (f64::NEG_INFINITY, axis);
+    }
     let lb = nat.inf().max(mv.inf());
     (if lb.is_nan() { f64::NEG_INFINITY } else { lb }, axis)
 }
@@ -279,6 +284,14 @@ mod tests {
             })
             .expect("builds");
         b.finish(root)
+    }
+
+    #[test]
+    fn an_expression_undefined_on_the_domain_is_never_proved() {
+        // 1/x on the degenerate domain x = 0: the enclosure is empty, which is no proof.
+        let t = tape("1 + 1/x", &["x"]);
+        let v = prove_tape_at_least(&t, &[(0.0, 0.0)], 0.0, &TapeBnbOptions::default());
+        assert!(!matches!(v, TapeVerdict::Proved { .. }), "{v:?}");
     }
 
     #[test]
