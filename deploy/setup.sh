@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs what building smallgain needs on a fresh Debian machine (idempotent, quiet when done).
 # Clarabel's SDP cones need LAPACK: we link Debian's OpenBLAS (see ../shared/notes/rust-stack.md).
-# mona is used only by the LTLf cross-check test (coordinator/spec/tests/mona_crosscheck.rs).
+# mona is used only by the LTLf cross-check test (worker/spec/tests/mona_crosscheck.rs).
 set -euo pipefail
 need=()
 for pkg in libopenblas-dev libgfortran-12-dev pkg-config mona; do

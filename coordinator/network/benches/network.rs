@@ -1,4 +1,4 @@
-//! `cargo bench -p smallgain-worker --bench network`: the small-gain cycle condition and
+//! `cargo bench -p smallgain-network --bench network`: the small-gain cycle condition and
 //! scalings (Howard policy iteration per SCC) on large gain graphs.
 #![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 #![allow(missing_docs)] // criterion's macros generate undocumented items

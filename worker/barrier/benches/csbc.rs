@@ -1,4 +1,4 @@
-//! `cargo bench -p smallgain-worker`: the CSBC programs of issue 3, timed end to end.
+//! `cargo bench -p smallgain-barrier --bench csbc`: the CSBC programs, timed end to end.
 //! - `room_fixed_sdp`: one Lemma 6.1 program (paper controller, κ̄ = 0.99): build + solve +
 //!   post-check;
 //! - `room_synthesis`: the whole default synthesis (controller search and κ̄), no verification;
