@@ -1,5 +1,5 @@
-//! What the simulator asks of a controller. Today: one polynomial feedback per class of
-//! identical subsystems (the synthesised `u_i(x_i)`). The switching controller of a DFA
+//! What the simulator asks of a controller: one polynomial feedback per class of identical
+//! subsystems (the synthesised `u_i(x_i)`, [`ClassFeedback`]). The switching controller of a DFA
 //! specification (`u = ν(x_i, q_s)` with the switching state `q_s` advanced on the network's
 //! labels) implements the same trait: the simulator passes the switching state it gets from
 //! [`Controller::next_mode`].

@@ -1,9 +1,9 @@
-//! What the simulator asks of a specification monitor, and the one monitor the model has
-//! today: the safety (single reachability element) task — start in `initial`, avoid the union
-//! of the `unsafe` regions for `k ∈ [0, T_d)`, regions combined over subsystems by their
-//! quantifier (`any`: one subsystem in the set suffices; `all`: every subsystem at once).
-//! A DFA monitor for LTLf specifications implements the same [`Monitor`] trait with its
-//! automaton state as the monitor state.
+//! What the simulator asks of a specification monitor, and the safety monitor: the single
+//! reachability element task — start in `initial`, avoid the union of the `unsafe` regions for
+//! `k ∈ [0, T_d)`, regions combined over subsystems by their quantifier (`any`: one subsystem
+//! in the set suffices; `all`: every subsystem at once). The DFA monitor of a `[spec]`
+//! ([`crate::DfaMonitor`]) implements the same [`Monitor`] trait with its automaton state as
+//! the monitor state.
 
 use super::compiled::Compiled;
 use super::SimulateError;

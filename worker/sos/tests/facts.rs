@@ -1,4 +1,4 @@
-//! Acceptance facts of the SOS engine (issue 2).
+//! Acceptance facts of the SOS engine: known optima, infeasibility, the room reference program.
 #![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 mod common;

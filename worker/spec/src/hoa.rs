@@ -238,6 +238,22 @@ pub enum HoaError {
     Dfa(#[from] DfaError),
 }
 
+/// What the header says: the start state, the declared state count, the APs with their
+/// offsets, and whether every state accepts (`Acceptance: 0 t`).
+struct Header {
+    start: usize,
+    n_states: Option<usize>,
+    aps: Vec<(String, usize)>,
+    all_accepting: bool,
+}
+
+/// The body: state names, accepting marks, and the edges `(from, label, to, offset)`.
+struct Body {
+    names: BTreeMap<usize, String>,
+    accepting: BTreeMap<usize, bool>,
+    edges: Vec<(usize, Label, usize, usize)>,
+}
+
 /// Parses a HOA automaton into a DFA over `alphabet` (region names then `else`); every AP must
 /// name a region.
 pub fn parse(text: &str, alphabet: &[String]) -> Result<Dfa, HoaError> {
@@ -256,6 +272,16 @@ pub fn parse(text: &str, alphabet: &[String]) -> Result<Dfa, HoaError> {
         Some((Tok::Ident(v), _)) if v.starts_with('v') => {}
         _ => return Err(p.err("expected the version `v1` after `HOA:`").into()),
     }
+    let header = header(&mut p)?;
+    p.n_ap = header.aps.len();
+    let ap_letter = ap_letters(text, &header.aps, alphabet)?;
+    let body = body(&mut p, header.all_accepting)?;
+    build(text, alphabet, &header, &ap_letter, &body)
+}
+
+/// The header items up to `--BODY--`.
+fn header(p: &mut P) -> Result<Header, HoaError> {
+    let text = p.text;
     let mut start: Option<usize> = None;
     let mut n_states: Option<usize> = None;
     let mut aps: Vec<(String, usize)> = Vec::new();
@@ -347,10 +373,22 @@ pub fn parse(text: &str, alphabet: &[String]) -> Result<Dfa, HoaError> {
         }
     }
     let start = start.ok_or_else(|| ParseError::at(text, 0, "missing `Start:`"))?;
-    p.n_ap = aps.len();
-    // AP index → letter.
+    Ok(Header {
+        start,
+        n_states,
+        aps,
+        all_accepting,
+    })
+}
+
+/// AP index → letter of `alphabet`; every AP must name a region.
+fn ap_letters(
+    text: &str,
+    aps: &[(String, usize)],
+    alphabet: &[String],
+) -> Result<Vec<usize>, HoaError> {
     let mut ap_letter = Vec::new();
-    for (name, at) in &aps {
+    for (name, at) in aps {
         match alphabet.iter().position(|a| a == name) {
             Some(l) if alphabet[l] != crate::dfa::ELSE => ap_letter.push(l),
             _ => {
@@ -371,9 +409,12 @@ pub fn parse(text: &str, alphabet: &[String]) -> Result<Dfa, HoaError> {
             }
         }
     }
-    let valuation =
-        |letter: usize| -> Vec<bool> { ap_letter.iter().map(|&l| l == letter).collect() };
-    // Body.
+    Ok(ap_letter)
+}
+
+/// The states and edges up to `--END--`.
+fn body(p: &mut P, all_accepting: bool) -> Result<Body, HoaError> {
+    let text = p.text;
     let mut names: BTreeMap<usize, String> = BTreeMap::new();
     let mut accepting: BTreeMap<usize, bool> = BTreeMap::new();
     let mut edges: Vec<(usize, Label, usize, usize)> = Vec::new(); // (from, label, to, offset)
@@ -443,6 +484,26 @@ pub fn parse(text: &str, alphabet: &[String]) -> Result<Dfa, HoaError> {
             }
         }
     }
+    Ok(Body {
+        names,
+        accepting,
+        edges,
+    })
+}
+
+/// The DFA of the parsed header and body: every edge label evaluated on every letter, checked
+/// for determinism.
+fn build(
+    text: &str,
+    alphabet: &[String],
+    header: &Header,
+    ap_letter: &[usize],
+    body: &Body,
+) -> Result<Dfa, HoaError> {
+    let (start, n_states) = (header.start, header.n_states);
+    let (names, accepting, edges) = (&body.names, &body.accepting, &body.edges);
+    let valuation =
+        |letter: usize| -> Vec<bool> { ap_letter.iter().map(|&l| l == letter).collect() };
     let max_state = edges
         .iter()
         .flat_map(|e| [e.0, e.2])
@@ -463,7 +524,7 @@ pub fn parse(text: &str, alphabet: &[String]) -> Result<Dfa, HoaError> {
     }
     let mut transitions = Vec::new();
     let mut seen: BTreeMap<(usize, usize), (usize, usize)> = BTreeMap::new();
-    for (from, label, to, at) in &edges {
+    for (from, label, to, at) in edges {
         for letter in 0..alphabet.len() {
             if label.eval(&valuation(letter)) {
                 if let Some(&(old, _)) = seen.get(&(*from, letter)) {

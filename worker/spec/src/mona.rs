@@ -50,29 +50,16 @@ fn numbers(text: &str, line_at: usize, rest: &str, what: &str) -> Result<Vec<usi
         .collect()
 }
 
-/// Parses `mona -w` output into a DFA over `alphabet` (region names, then `else`).
-pub fn parse(text: &str, alphabet: &[String]) -> Result<Dfa, MonaError> {
-    let mut lines = Vec::new();
-    let mut off = 0;
-    for l in text.split_inclusive('\n') {
-        lines.push((off, l.trim_end_matches(['\n', '\r'])));
-        off += l.len();
-    }
-    let head = lines
-        .iter()
-        .position(|(_, l)| l.starts_with("DFA for formula with free variables:"))
-        .ok_or_else(|| {
-            ParseError::at(
-                text,
-                0,
-                "no `DFA for formula with free variables:` line; expected the output of `mona -w`",
-            )
-        })?;
-    let (head_at, head_line) = lines[head];
-    let vars_text = &head_line["DFA for formula with free variables:".len()..];
-    let vars: Vec<&str> = vars_text.split_whitespace().collect();
+/// The letter of each free variable (a region's name, case-insensitive as a fallback).
+fn var_letters(
+    text: &str,
+    head_at: usize,
+    head_line: &str,
+    vars: &[&str],
+    alphabet: &[String],
+) -> Result<Vec<usize>, MonaError> {
     let mut var_letter = Vec::new();
-    for v in &vars {
+    for v in vars {
         let l = alphabet
             .iter()
             .position(|a| a == v)
@@ -99,11 +86,28 @@ pub fn parse(text: &str, alphabet: &[String]) -> Result<Dfa, MonaError> {
             }
         }
     }
+    Ok(var_letter)
+}
+
+/// One `mona -w` transition `(from, bits, to, offset)`.
+type Transition = (usize, String, usize, usize);
+
+/// What the sections after the free-variable line hold: the initial state (if given), the
+/// accepting states and the transitions.
+type Sections = (Option<usize>, Vec<usize>, Vec<Transition>);
+
+/// The sections after the free-variable line: the initial state, the accepting states and the
+/// transitions (MONA's analysis after them is ignored).
+fn sections(
+    text: &str,
+    lines: &[(usize, &str)],
+    n_vars: usize,
+) -> Result<Sections, MonaError> {
     let mut initial = None;
     let mut accepting: Vec<usize> = Vec::new();
-    let mut transitions: Vec<(usize, String, usize, usize)> = Vec::new();
+    let mut transitions: Vec<Transition> = Vec::new();
     let mut in_transitions = false;
-    for &(at, l) in &lines[head + 1..] {
+    for &(at, l) in lines {
         if let Some(r) = l.strip_prefix("Initial state:") {
             let v = numbers(text, at, r, "the initial state")?;
             if v.len() != 1 {
@@ -119,39 +123,70 @@ pub fn parse(text: &str, alphabet: &[String]) -> Result<Dfa, MonaError> {
         } else if l.starts_with("Transitions:") {
             in_transitions = true;
         } else if in_transitions && l.starts_with("State ") {
-            let err = |msg: &str| ParseError::at(text, at, msg.to_string());
-            let body = &l["State ".len()..];
-            let (s, rest) = body
-                .split_once(':')
-                .ok_or_else(|| err("expected `State N: BITS -> state M`"))?;
-            let (bits, dest) = rest
-                .split_once("-> state")
-                .ok_or_else(|| err("expected `State N: BITS -> state M`"))?;
-            let s: usize = s
-                .trim()
-                .parse()
-                .map_err(|_| err("expected a state number after `State`"))?;
-            let d: usize = dest
-                .trim()
-                .parse()
-                .map_err(|_| err("expected a state number after `-> state`"))?;
-            let bits = bits.trim().to_string();
-            if bits.len() != vars.len() || !bits.bytes().all(|b| b"01X".contains(&b)) {
-                return Err(ParseError::at(
-                    text,
-                    at,
-                    format!(
-                        "expected {} characters of 0, 1, X (one per free variable), found `{bits}`",
-                        vars.len()
-                    ),
-                )
-                .into());
-            }
-            transitions.push((s, bits, d, at));
+            transitions.push(transition_line(text, at, l, n_vars)?);
         } else if in_transitions && !l.trim().is_empty() {
             break; // MONA's analysis follows.
         }
     }
+    Ok((initial, accepting, transitions))
+}
+
+/// `State N: BITS -> state M`, with one bit (`0`, `1`, `X`) per free variable.
+fn transition_line(text: &str, at: usize, l: &str, n_vars: usize) -> Result<Transition, MonaError> {
+    let err = |msg: &str| ParseError::at(text, at, msg.to_string());
+    let body = &l["State ".len()..];
+    let (s, rest) = body
+        .split_once(':')
+        .ok_or_else(|| err("expected `State N: BITS -> state M`"))?;
+    let (bits, dest) = rest
+        .split_once("-> state")
+        .ok_or_else(|| err("expected `State N: BITS -> state M`"))?;
+    let s: usize = s
+        .trim()
+        .parse()
+        .map_err(|_| err("expected a state number after `State`"))?;
+    let d: usize = dest
+        .trim()
+        .parse()
+        .map_err(|_| err("expected a state number after `-> state`"))?;
+    let bits = bits.trim().to_string();
+    if bits.len() != n_vars || !bits.bytes().all(|b| b"01X".contains(&b)) {
+        return Err(ParseError::at(
+            text,
+            at,
+            format!(
+                "expected {} characters of 0, 1, X (one per free variable), found `{bits}`",
+                n_vars
+            ),
+        )
+        .into());
+    }
+    Ok((s, bits, d, at))
+}
+
+/// Parses `mona -w` output into a DFA over `alphabet` (region names, then `else`).
+pub fn parse(text: &str, alphabet: &[String]) -> Result<Dfa, MonaError> {
+    let mut lines = Vec::new();
+    let mut off = 0;
+    for l in text.split_inclusive('\n') {
+        lines.push((off, l.trim_end_matches(['\n', '\r'])));
+        off += l.len();
+    }
+    let head = lines
+        .iter()
+        .position(|(_, l)| l.starts_with("DFA for formula with free variables:"))
+        .ok_or_else(|| {
+            ParseError::at(
+                text,
+                0,
+                "no `DFA for formula with free variables:` line; expected the output of `mona -w`",
+            )
+        })?;
+    let (head_at, head_line) = lines[head];
+    let vars_text = &head_line["DFA for formula with free variables:".len()..];
+    let vars: Vec<&str> = vars_text.split_whitespace().collect();
+    let var_letter = var_letters(text, head_at, head_line, &vars, alphabet)?;
+    let (initial, accepting, transitions) = sections(text, &lines[head + 1..], vars.len())?;
     let pre = initial.ok_or_else(|| ParseError::at(text, head_at, "missing `Initial state:`"))?;
     let n = transitions
         .iter()
