@@ -3,7 +3,7 @@
 //! `κ_ij = ρ_i ∘ α_j^{-1}`, which for linear `ρ_i(s) = ρ_i·s`, `α_j(s) = α_j·s` is the factor
 //! `ρ_i / α_j`.
 
-use super::{topology, NetworkError};
+use super::{topology, NetworkError, TopologyError};
 use serde::{Deserialize, Serialize};
 use smallgain_model::Network;
 use std::collections::BTreeMap;
@@ -59,7 +59,7 @@ impl GainGraph {
     /// # Errors
     /// [`NetworkError::LengthMismatch`] if the two lists differ in length;
     /// [`NetworkError::InvalidParameter`] for a negative, NaN or infinite `κ_i`, `ρ_i`, `α_i`;
-    /// [`NetworkError::NodeOutOfRange`] / [`NetworkError::SelfLoop`] for a bad neighbour.
+    /// [`NetworkError::Topology`] for a bad neighbour.
     pub fn from_subsystems(
         gains: &[SubsystemGains],
         in_neighbours: &[Vec<usize>],
@@ -83,14 +83,15 @@ impl GainGraph {
         for (i, list) in in_neighbours.iter().enumerate() {
             for &j in list {
                 if j >= n {
-                    return Err(NetworkError::NodeOutOfRange {
+                    return Err(TopologyError::NodeOutOfRange {
                         from: j,
                         to: i,
                         count: n,
-                    });
+                    }
+                    .into());
                 }
                 if j == i {
-                    return Err(NetworkError::SelfLoop { node: i });
+                    return Err(TopologyError::SelfLoop { node: i }.into());
                 }
                 let (rho, alpha) = (gains[i].rho, gains[j].alpha);
                 let k = if rho == 0.0 {
@@ -134,7 +135,7 @@ impl GainGraph {
     /// endpoints `< n`, every weight `≥ 0` and not NaN (`+∞` allowed).
     ///
     /// # Errors
-    /// [`NetworkError::LengthMismatch`], [`NetworkError::NodeOutOfRange`] (with
+    /// [`NetworkError::LengthMismatch`], [`NetworkError::Topology`] (with
     /// `from` = sender `j`, `to` = receiver `i`) or [`NetworkError::InvalidGain`].
     pub fn validate(&self) -> Result<(), NetworkError> {
         if self.self_gain.len() != self.n {
@@ -155,11 +156,12 @@ impl GainGraph {
         }
         for &(i, j, k) in &self.edges {
             if i >= self.n || j >= self.n {
-                return Err(NetworkError::NodeOutOfRange {
+                return Err(TopologyError::NodeOutOfRange {
                     from: j,
                     to: i,
                     count: self.n,
-                });
+                }
+                .into());
             }
             if k.is_nan() || k < 0.0 {
                 return Err(NetworkError::InvalidGain {
@@ -286,11 +288,11 @@ mod tests {
         ));
         assert!(matches!(
             GainGraph::from_subsystems(&[ok, ok], &[vec![2], vec![]]),
-            Err(NetworkError::NodeOutOfRange { .. })
+            Err(NetworkError::Topology(TopologyError::NodeOutOfRange { .. }))
         ));
         assert!(matches!(
             GainGraph::from_subsystems(&[ok, ok], &[vec![0], vec![]]),
-            Err(NetworkError::SelfLoop { node: 0 })
+            Err(NetworkError::Topology(TopologyError::SelfLoop { node: 0 }))
         ));
         let bad = GainGraph {
             n: 2,

@@ -21,52 +21,15 @@ pub mod scaling;
 pub use gain_graph::{GainGraph, SubsystemGains};
 pub use max_cycle_mean::{max_cycle_mean, MaxCycleMean};
 pub use scaling::{scaling, scaling_with_target, small_gain, Scaling, SmallGain};
-pub use smallgain_model::topology::{self, edges, in_degree, in_neighbours};
-
-impl From<smallgain_model::topology::TopologyError> for NetworkError {
-    fn from(e: smallgain_model::topology::TopologyError) -> Self {
-        use smallgain_model::topology::TopologyError as T;
-        match e {
-            T::NodeOutOfRange { from, to, count } => {
-                NetworkError::NodeOutOfRange { from, to, count }
-            }
-            T::SelfLoop { node } => NetworkError::SelfLoop { node },
-            T::GridMismatch { rows, cols, count } => {
-                NetworkError::GridMismatch { rows, cols, count }
-            }
-        }
-    }
-}
+pub use smallgain_model::topology::{self, edges, in_degree, in_neighbours, TopologyError};
 
 /// Everything that can go wrong at the network level.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum NetworkError {
-    /// An edge or in-neighbour names a subsystem that does not exist.
-    #[error("edge {from} → {to} names a subsystem outside 0..{count}")]
-    NodeOutOfRange {
-        /// Sending subsystem.
-        from: usize,
-        /// Receiving subsystem.
-        to: usize,
-        /// Number of subsystems.
-        count: usize,
-    },
-    /// A subsystem is connected to itself (its own dynamics are not an interconnection).
-    #[error("subsystem {node} is connected to itself")]
-    SelfLoop {
-        /// The subsystem.
-        node: usize,
-    },
-    /// A grid whose size does not match the subsystem count.
-    #[error("a {rows}×{cols} grid does not have {count} subsystems")]
-    GridMismatch {
-        /// Rows.
-        rows: usize,
-        /// Columns.
-        cols: usize,
-        /// Number of subsystems.
-        count: usize,
-    },
+    /// An edge or in-neighbour names a subsystem that does not exist, a subsystem is connected
+    /// to itself, or a grid does not have the subsystem count.
+    #[error(transparent)]
+    Topology(#[from] TopologyError),
     /// Two per-subsystem lists of different lengths.
     #[error("{what}: expected {expected} entries, got {got}")]
     LengthMismatch {
