@@ -3,6 +3,7 @@
 #![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 mod common;
+mod report_schema;
 
 use common::*;
 
@@ -36,6 +37,8 @@ fn cegis_certifies_sin_dynamics_and_verify_rechecks_and_catches_tampering() {
     let o = smallgain(&["run", &case, "--out", &out]);
     assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
     let file = dir.path().join("out/report.json");
+    // The CEGIS evidence is part of the typed schema.
+    report_schema::assert_round_trip(&file);
     let text = std::fs::read_to_string(&file).expect("report");
     let r: serde_json::Value = serde_json::from_str(&text).expect("json");
     let cert = &r["classes"][0]["report"]["outcome"]["certificate"];
@@ -126,6 +129,7 @@ fn kuramoto_ring_with_exact_sin_coupling_is_certified_and_rechecked() {
     let o = smallgain(&["run", "examples/kuramoto-sin.toml", "--out", &out]);
     assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
     let file = dir.path().join("report.json");
+    report_schema::assert_round_trip(&file);
     let r: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&file).expect("report")).expect("json");
     let cert = &r["classes"][0]["report"]["outcome"]["certificate"];

@@ -3,8 +3,10 @@
 #![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 mod common;
+mod report_schema;
 
 use common::*;
+use report_schema::{assert_round_trip, assert_round_trip_all};
 use std::path::Path;
 
 const ROOM: &str = include_str!("../examples/room.toml");
@@ -78,6 +80,7 @@ fn room_empirical_probability_is_at_least_the_certified_bound() {
     // In-process: no worker statistics, so the throughput plot is skipped with a note.
     let o = run_into(&dir, Some(&case), &["--plots", "--latex", "--in-process"]);
     assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+    assert_round_trip(&dir.join("report.json"));
     let report = json(&dir.join("report.json"));
     let certified = report["lower_bound"].as_f64().expect("lower bound");
     assert!(certified > 0.7, "ten rooms: union bound {certified}");
@@ -152,6 +155,7 @@ fn kuramoto_empirical_probability_is_at_least_the_certified_bound() {
     let dir = tmp.path().join("out");
     let o = run_into(&dir, Some("examples/kuramoto.toml"), &["--method", "fixed"]);
     assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+    assert_round_trip(&dir.join("report.json"));
     let o = simulate(&dir, "2000", "1");
     assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
     let sim = json(&dir.join("simulation.json"));
@@ -175,6 +179,7 @@ fn kuramoto_spec_empirical_probability_is_at_least_the_certified_bound() {
     let dir = tmp.path().join("out");
     let o = run_into(&dir, Some("examples/kuramoto-spec.toml"), &["--in-process"]);
     assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+    assert_round_trip(&dir.join("report.json"));
     let o = simulate(&dir, "500", "1");
     assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
     assert!(!stdout(&o).contains("SOUNDNESS ALARM"), "{}", stdout(&o));
@@ -214,6 +219,8 @@ fn a_contradicted_bound_raises_the_soundness_alarm() {
     let o = run_into(&dir, Some(&case), &[]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let file = dir.join("report.json");
+    // With worker processes: the report has a `workers` section.
+    assert_round_trip(&file);
     let mut r = json(&file);
     let src = r["case_source"]
         .as_str()
@@ -242,4 +249,80 @@ fn bad_input_is_a_clear_error() {
     let o = smallgain(&["simulate", &p, "--runs", "0"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--runs"), "{}", stderr(&o));
+}
+
+/// The typed schema covers the full-size reports: the room (1000 subsystems, every scaling
+/// listed, worker statistics), the room spec (inline DFA) and an infeasible case (no
+/// certificate, the composition not formed).
+#[test]
+fn the_typed_schema_round_trips_the_example_reports() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    for (name, case) in [
+        ("room", "examples/room.toml"),
+        ("room-spec", "examples/room-spec.toml"),
+        ("infeasible", "examples/infeasible.toml"),
+    ] {
+        let dir = tmp.path().join(name);
+        let o = run_into(&dir, Some(case), &["--workers", "2"]);
+        assert!(
+            matches!(o.status.code(), Some(0 | 3)),
+            "{name}: {}\n{}",
+            stdout(&o),
+            stderr(&o)
+        );
+        assert_round_trip(&dir.join("report.json"));
+    }
+}
+
+/// A report whose structure was tampered with (a field of the wrong type, a missing field) is
+/// unreadable: `verify` and `simulate` exit 2 with an error naming the place, no panic.
+#[test]
+fn a_malformed_report_is_an_input_error() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let case = write_case(
+        &tmp,
+        "room10.toml",
+        &ROOM.replace("count = 1000", "count = 10"),
+    );
+    let dir = tmp.path().join("out");
+    let o = run_into(&dir, Some(&case), &["--in-process"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let good = json(&dir.join("report.json"));
+    let mut wrong_type = good.clone();
+    wrong_type["classes"][0]["members"] = "ten".into();
+    let mut missing = good.clone();
+    if let Some(b) = missing["bound"].as_object_mut() {
+        b.remove("upper_bound");
+    }
+    let mut bad_outcome = good.clone();
+    bad_outcome["classes"][0]["report"]["outcome"]["status"] = "proved".into();
+    for (what, t) in [
+        ("wrong type", wrong_type),
+        ("missing field", missing),
+        ("unknown outcome", bad_outcome),
+    ] {
+        let f = tmp.path().join("tampered.json");
+        std::fs::write(&f, serde_json::to_string_pretty(&t).expect("json")).expect("write");
+        let f = f.to_string_lossy().into_owned();
+        for cmd in ["verify", "simulate"] {
+            let o = smallgain(&[cmd, &f]);
+            assert_eq!(o.status.code(), Some(2), "{what}, {cmd}: {}", stderr(&o));
+            assert!(
+                stderr(&o).contains("not a valid safety report") && stderr(&o).contains("line"),
+                "{what}, {cmd}: {}",
+                stderr(&o)
+            );
+        }
+    }
+}
+
+/// Every `report.json` under `$SMALLGAIN_REPORTS` round-trips through the typed schema (for
+/// checking a set of reports made by hand, e.g. `tests/same-reports.sh`'s output).
+#[test]
+#[ignore = "needs SMALLGAIN_REPORTS=DIR"]
+fn the_typed_schema_round_trips_every_report_in_a_directory() {
+    let dir = std::env::var("SMALLGAIN_REPORTS").expect("SMALLGAIN_REPORTS=DIR");
+    let n = assert_round_trip_all(Path::new(&dir));
+    assert!(n > 0, "no report.json under {dir}");
+    eprintln!("{n} report(s) round-trip");
 }

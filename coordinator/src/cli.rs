@@ -166,7 +166,9 @@ pub enum BenchCommand {
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Verify { report } => crate::verify_cmd::verify_report(&report),
+        Command::Verify { report } => {
+            crate::verify_cmd::verify_report(&report).map(|o| ExitCode::from(o.code()))
+        }
         Command::Run {
             case,
             out,
@@ -215,7 +217,8 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             seed,
             threads,
             latex,
-        } => crate::simulate_cmd::simulate(&report, runs, seed, threads, latex),
+        } => crate::simulate_cmd::simulate(&report, runs, seed, threads, latex)
+            .map(|o| ExitCode::from(o.code())),
         Command::Check { case } => crate::csbc_cmd::check(case.as_deref()),
         Command::Csbc {
             case,

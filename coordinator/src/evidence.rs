@@ -1,14 +1,14 @@
-//! What `run --plots` and `simulate` share: a report read back with its embedded case, the
-//! class controllers, a closed-loop Monte Carlo, the bound-versus-horizon curve, and the plots
-//! written next to the report.
+//! What `run --plots` and `simulate` share for a safety report: the class controllers, a
+//! closed-loop Monte Carlo, the bound-versus-horizon curve (Theorem 3.3 recomputed for every
+//! horizon), and the plots written next to the report. Reading the report back is
+//! [`crate::report::load`]; the spec report's simulation is [`crate::spec_simulate`].
 
-use crate::csbc_cmd::{EMBEDDED_NAME, EMBEDDED_ROOM};
-use crate::plots;
-use serde::{Deserialize, Serialize};
-use serde_json::Value;
-use smallgain_barrier::{SynthesisOutcome, SynthesisReport};
-use smallgain_compose::{classes, lower_bound_by_horizon, Class};
-use smallgain_model::{case_file, Case};
+pub use crate::report::load::{class_of, load_report, representative, Loaded};
+use crate::report::plots;
+use crate::report::simulation::{HorizonPoint, SimulationSummary};
+use anyhow::anyhow;
+use smallgain_barrier::SynthesisOutcome;
+use smallgain_compose::lower_bound_by_horizon;
 use smallgain_poly::parse_expr;
 use smallgain_simulate::{
     clopper_pearson, monte_carlo, ClassFeedback, ClosedLoop, InitialSampler, Outcome,
@@ -16,97 +16,9 @@ use smallgain_simulate::{
 };
 use std::path::{Path, PathBuf};
 
-/// A report read back, with the case it was computed for.
-pub struct Loaded {
-    /// The report as JSON.
-    pub value: Value,
-    /// The case (from `case_source`, else from the `case` path).
-    pub case: Case,
-    /// Classes, recomputed from the case.
-    pub classes: Vec<Class>,
-    /// The classes' synthesis reports (empty for a spec report).
-    pub reports: Vec<SynthesisReport>,
-}
-
-/// Reads `file` (a `report.json`). Errors are input errors, with the file and field.
-pub fn load_report(file: &Path) -> Result<Loaded, String> {
-    let text = std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
-    let value: Value =
-        serde_json::from_str(&text).map_err(|e| format!("{}: not JSON: {e}", file.display()))?;
-    if value["schema"] != "smallgain-report/0" {
-        return Err(format!(
-            "{}: field `schema`: expected \"smallgain-report/0\", found {}",
-            file.display(),
-            value["schema"]
-        ));
-    }
-    let name = value["case"].as_str().unwrap_or(EMBEDDED_NAME).to_string();
-    let case = match value["case_source"].as_str() {
-        // Parsed under the original case path, so files it names resolve as when the report
-        // was made.
-        Some(src) => case_file::parse(src, &name),
-        None if name == EMBEDDED_NAME => case_file::parse(EMBEDDED_ROOM, EMBEDDED_NAME),
-        None => case_file::load(Path::new(&name)),
-    }
-    .map_err(|e| e.to_string())?;
-    let classes = classes(&case).map_err(|e| format!("network: {e}"))?;
-    if case.spec.is_some() {
-        // A spec report: the certificates live in `spec.partition_sets[*].classes`
-        // (read by `crate::spec_simulate`).
-        return Ok(Loaded {
-            value,
-            case,
-            classes,
-            reports: Vec::new(),
-        });
-    }
-    let stored = value["classes"]
-        .as_array()
-        .ok_or_else(|| format!("{}: field `classes`: expected an array", file.display()))?;
-    if stored.len() != classes.len() {
-        return Err(format!(
-            "{}: field `classes`: {} entries, but the case has {} classes",
-            file.display(),
-            stored.len(),
-            classes.len()
-        ));
-    }
-    let mut reports = Vec::with_capacity(stored.len());
-    for (k, (entry, c)) in stored.iter().zip(&classes).enumerate() {
-        if entry["key"] != c.key.as_str() {
-            return Err(format!(
-                "{}: classes[{k}].key: expected {} (recomputed from the case), found {}",
-                file.display(),
-                c.key,
-                entry["key"]
-            ));
-        }
-        let r: SynthesisReport = serde_json::from_value(entry["report"].clone())
-            .map_err(|e| format!("{}: classes[{k}].report: {e}", file.display()))?;
-        reports.push(r);
-    }
-    Ok(Loaded {
-        value,
-        case,
-        classes,
-        reports,
-    })
-}
-
-/// Subsystem `i`'s class, for every subsystem.
-pub fn class_of(classes: &[Class], n: usize) -> Vec<usize> {
-    let mut out = vec![0; n];
-    for (k, c) in classes.iter().enumerate() {
-        for &i in &c.members {
-            out[i] = k;
-        }
-    }
-    out
-}
-
 /// The synthesised controllers, one per class, plus notes on classes that had to fall back
 /// to the case file's controller.
-pub fn controllers(l: &Loaded) -> Result<(ClassFeedback, Vec<String>), String> {
+pub fn controllers(l: &Loaded) -> anyhow::Result<(ClassFeedback, Vec<String>)> {
     let mut laws = Vec::new();
     let mut notes = Vec::new();
     for (k, r) in l.reports.iter().enumerate() {
@@ -128,7 +40,7 @@ pub fn controllers(l: &Loaded) -> Result<(ClassFeedback, Vec<String>), String> {
                     t.clone()
                 }
                 None => {
-                    return Err(format!(
+                    return Err(anyhow!(
                         "class {k} has no certificate ({reason}) and the case gives no \
                          controller: nothing to simulate"
                     ))
@@ -137,7 +49,7 @@ pub fn controllers(l: &Loaded) -> Result<(ClassFeedback, Vec<String>), String> {
         };
         let exprs = texts
             .iter()
-            .map(|t| parse_expr(t).map_err(|e| format!("class {k}: controller `{t}`: {e}")))
+            .map(|t| parse_expr(t).map_err(|e| anyhow!("class {k}: controller `{t}`: {e}")))
             .collect::<Result<Vec<_>, _>>()?;
         laws.push(exprs);
     }
@@ -145,8 +57,7 @@ pub fn controllers(l: &Loaded) -> Result<(ClassFeedback, Vec<String>), String> {
         &l.case.subsystem.states,
         class_of(&l.classes, l.case.network.count),
         &laws,
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     Ok((fb, notes))
 }
 
@@ -156,13 +67,11 @@ pub fn simulate(
     runs: u64,
     seed: u64,
     threads: Option<usize>,
-) -> Result<(Outcome, Vec<String>), String> {
+) -> anyhow::Result<(Outcome, Vec<String>)> {
     let (ctl, notes) = controllers(l)?;
-    let net = ClosedLoop::from_case(&l.case).map_err(|e| e.to_string())?;
-    let mon = SafetyMonitor::from_case(&l.case, &net.parameter_names, net.parameters.clone())
-        .map_err(|e| e.to_string())?;
-    let init = InitialSampler::from_case(&l.case, &net.parameter_names, net.parameters.clone())
-        .map_err(|e| e.to_string())?;
+    let net = ClosedLoop::from_case(&l.case)?;
+    let mon = SafetyMonitor::from_case(&l.case, &net.parameter_names, net.parameters.clone())?;
+    let init = InitialSampler::from_case(&l.case, &net.parameter_names, net.parameters.clone())?;
     let settings = Settings {
         runs,
         seed,
@@ -170,66 +79,8 @@ pub fn simulate(
         record_runs: 10,
         threads,
     };
-    let out = monte_carlo(&net, &ctl, &mon, &init, &settings).map_err(|e| e.to_string())?;
+    let out = monte_carlo(&net, &ctl, &mon, &init, &settings)?;
     Ok((out, notes))
-}
-
-/// The subsystem whose trajectories are plotted: the representative of the largest class.
-pub fn representative(l: &Loaded) -> usize {
-    l.classes
-        .iter()
-        .max_by_key(|c| c.members.len())
-        .map_or(0, |c| c.representative)
-}
-
-/// One horizon of the bound-versus-horizon table.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct HorizonPoint {
-    /// Horizon `T` (the specification over `k ∈ [0, T)`).
-    pub horizon: u32,
-    /// Proved lower bound on `P(satisfy over [0, T))`.
-    pub certified: f64,
-    /// Empirical probability, if simulated.
-    pub empirical: Option<f64>,
-    /// 95 % Clopper–Pearson interval of the empirical probability.
-    pub ci95: Option<(f64, f64)>,
-}
-
-/// `DIR/simulation.json`.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct SimulationSummary {
-    /// Schema id.
-    pub schema: String,
-    /// Runs.
-    pub runs: u64,
-    /// Seed.
-    pub seed: u64,
-    /// Threads used.
-    pub threads: usize,
-    /// Wall-clock seconds of the Monte Carlo.
-    pub seconds: f64,
-    /// Subsystems per run.
-    pub subsystems: usize,
-    /// Horizon `T_d`.
-    pub horizon: u32,
-    /// Runs satisfying the specification over `[0, T_d)`.
-    pub satisfied: u64,
-    /// `satisfied / runs`.
-    pub empirical: f64,
-    /// 95 % Clopper–Pearson interval.
-    pub ci95: (f64, f64),
-    /// The report's proved lower bound.
-    pub certified_lower_bound: f64,
-    /// The interval's upper end is below the certified bound: a soundness bug.
-    pub soundness_alarm: bool,
-    /// Violating runs whose first violation was leaving the state set.
-    pub outside_state_set: u64,
-    /// Runs first violated at `x(k)`, `k = 0..=T_d`.
-    pub first_violation: Vec<u64>,
-    /// Bound and empirical probability for every horizon.
-    pub by_horizon: Vec<HorizonPoint>,
-    /// How the experiment was set up (initial states, uncertain parameters, controllers).
-    pub method: Vec<String>,
 }
 
 /// How the simulation draws what the model leaves open.
@@ -299,7 +150,7 @@ pub fn method_notes(l: &Loaded) -> Vec<String> {
 
 /// The summary of a Monte Carlo outcome against the report's bounds.
 pub fn summarise(l: &Loaded, out: &Outcome, seed: u64, notes: Vec<String>) -> SimulationSummary {
-    let certified = l.value["lower_bound"].as_f64().unwrap_or(0.0);
+    let certified = l.report.lower_bound();
     let empirical = out.satisfied as f64 / out.runs.max(1) as f64;
     let ci95 = clopper_pearson(out.satisfied, out.runs, 0.05);
     let curve = lower_bound_by_horizon(&l.case, &l.classes, &l.reports);
@@ -345,7 +196,7 @@ pub fn write_plots(
     l: &Loaded,
     out: &Outcome,
     summary: Option<&SimulationSummary>,
-) -> Result<(Vec<PathBuf>, Vec<String>), String> {
+) -> anyhow::Result<(Vec<PathBuf>, Vec<String>)> {
     let mut files = Vec::new();
     let mut notes = Vec::new();
     let case = &l.case;
@@ -467,7 +318,7 @@ pub fn write_plots(
             empirical,
         },
     )?);
-    match workers(&l.value) {
+    match workers(l) {
         Some(w) if !w.is_empty() => files.extend(plots::throughput(
             &dir.join("throughput"),
             &plots::Throughput {
@@ -484,19 +335,12 @@ pub fn write_plots(
     Ok((files, notes))
 }
 
-/// `report.workers[*]`: `(index, completions)`, if present and well-formed.
-pub fn workers(v: &Value) -> Option<Vec<(usize, Vec<f64>)>> {
-    let arr = v.get("workers")?.as_array()?;
-    arr.iter()
-        .map(|w| {
-            let index = w.get("index")?.as_u64()? as usize;
-            let times = w
-                .get("completions")?
-                .as_array()?
-                .iter()
-                .map(Value::as_f64)
-                .collect::<Option<Vec<f64>>>()?;
-            Some((index, times))
-        })
-        .collect()
+/// `report.workers[*]`: `(index, completions)`, if the report has a `workers` section.
+pub fn workers(l: &Loaded) -> Option<Vec<(usize, Vec<f64>)>> {
+    let ws = l.report.as_safety()?.workers.as_ref()?;
+    Some(
+        ws.iter()
+            .map(|w| (w.index, w.completions.clone()))
+            .collect(),
+    )
 }

@@ -1,10 +1,11 @@
 //! `smallgain simulate DIR/report.json --runs N --seed S`, and the evidence `run --plots`
 //! writes: plots, `report.md`, `tables.tex`.
 
-use crate::cli::{EXIT_INPUT, EXIT_OK, EXIT_UNVERIFIED};
-use crate::evidence::{self, Loaded, SimulationSummary};
+use crate::evidence;
+use crate::exit::Outcome;
+use crate::report::load::{load_report, Loaded};
+use crate::report::simulation::SimulationSummary;
 use std::path::Path;
-use std::process::ExitCode;
 
 /// Writes `report.md` (and `tables.tex` with `latex`) next to the report; with `outcome`,
 /// also the plots.
@@ -18,17 +19,17 @@ pub fn write_evidence(
     let mut written = Vec::new();
     let mut notes = Vec::new();
     if let Some(out) = outcome {
-        let (files, n) = evidence::write_plots(dir, l, out, summary).map_err(anyhow::Error::msg)?;
+        let (files, n) = evidence::write_plots(dir, l, out, summary)?;
         written.extend(files.iter().map(|f| f.display().to_string()));
         notes = n;
     }
     let md = dir.join("report.md");
-    std::fs::write(&md, crate::report_md::render(l, summary, dir, &notes))
+    std::fs::write(&md, crate::report::md::render(l, summary, dir, &notes))
         .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", md.display()))?;
     written.push(md.display().to_string());
     if latex {
         let tex = dir.join("tables.tex");
-        std::fs::write(&tex, crate::latex::tables(l))
+        std::fs::write(&tex, crate::report::latex::tables(l))
             .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", tex.display()))?;
         written.push(tex.display().to_string());
     }
@@ -45,20 +46,20 @@ pub fn simulate(
     seed: u64,
     threads: Option<usize>,
     latex: bool,
-) -> anyhow::Result<ExitCode> {
+) -> anyhow::Result<Outcome> {
     if runs == 0 {
         eprintln!("error: --runs: expected a positive number of runs, found 0");
-        return Ok(ExitCode::from(EXIT_INPUT));
+        return Ok(Outcome::BadInput);
     }
     if threads == Some(0) {
         eprintln!("error: --threads: expected at least 1");
-        return Ok(ExitCode::from(EXIT_INPUT));
+        return Ok(Outcome::BadInput);
     }
-    let l = match evidence::load_report(report) {
+    let l = match load_report(report) {
         Ok(l) => l,
         Err(e) => {
             eprintln!("error: {e}");
-            return Ok(ExitCode::from(EXIT_INPUT));
+            return Ok(Outcome::BadInput);
         }
     };
     let dir = report.parent().unwrap_or(Path::new("."));
@@ -73,7 +74,7 @@ pub fn simulate(
         Ok(o) => o,
         Err(e) => {
             eprintln!("error: {}: {e}", report.display());
-            return Ok(ExitCode::from(EXIT_INPUT));
+            return Ok(Outcome::BadInput);
         }
     };
     let summary = evidence::summarise(&l, &out, seed, notes);
@@ -113,10 +114,10 @@ pub fn simulate(
         );
         println!("  !!! {msg}");
         eprintln!("error: {msg}");
-        return Ok(ExitCode::from(EXIT_UNVERIFIED));
+        return Ok(Outcome::Unverified);
     }
     println!("  consistent:   the certified bound is not contradicted by the simulation");
-    Ok(ExitCode::from(EXIT_OK))
+    Ok(Outcome::Verified)
 }
 
 /// `smallgain simulate` on a spec report: every initial label against its bound.
@@ -127,7 +128,7 @@ fn simulate_spec(
     runs: u64,
     seed: u64,
     threads: Option<usize>,
-) -> anyhow::Result<ExitCode> {
+) -> anyhow::Result<Outcome> {
     let horizon = l.case.spec.as_ref().map_or(0, |s| s.horizon);
     eprintln!(
         "simulating {} runs per initial label of {} subsystems for {} steps under the \
@@ -138,7 +139,7 @@ fn simulate_spec(
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {}: {e}", report.display());
-            return Ok(ExitCode::from(EXIT_INPUT));
+            return Ok(Outcome::BadInput);
         }
     };
     let sim_file = dir.join("simulation.json");
@@ -190,8 +191,8 @@ fn simulate_spec(
         );
         println!("  !!! {msg}");
         eprintln!("error: {msg}");
-        return Ok(ExitCode::from(EXIT_UNVERIFIED));
+        return Ok(Outcome::Unverified);
     }
     println!("  consistent:   the certified bounds are not contradicted by the simulation");
-    Ok(ExitCode::from(EXIT_OK))
+    Ok(Outcome::Verified)
 }

@@ -2,7 +2,7 @@
 //! (class, partition set), every element's bound at its horizon, Theorem 5.6 / Corollary 5.8
 //! per initial label, the `spec` section of report.json (docs/report-schema.md).
 
-use crate::cli::{EXIT_INPUT, EXIT_OK, EXIT_UNVERIFIED};
+use crate::cli::EXIT_INPUT;
 use crate::executor::{Executor, InProcess, JobResult};
 use serde::{Deserialize, Serialize};
 use smallgain_barrier::{CsbcProblem, SubsystemJob, SynthesisReport, SynthesisSettings};
@@ -427,7 +427,11 @@ pub fn run_spec(
 
 /// `smallgain verify` on a spec report: the decomposition recomputed from the case, every
 /// certificate re-proved, every element bound and the sum-product recomputed.
-pub fn verify_spec(file: &Path, v: &serde_json::Value, case: &Case) -> anyhow::Result<ExitCode> {
+pub fn verify_spec(
+    file: &Path,
+    v: &serde_json::Value,
+    case: &Case,
+) -> anyhow::Result<crate::exit::Outcome> {
     let Some(spec) = &case.spec else {
         return Err(anyhow::anyhow!("no [spec]"));
     };
@@ -435,7 +439,7 @@ pub fn verify_spec(file: &Path, v: &serde_json::Value, case: &Case) -> anyhow::R
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {}: field `spec`: {e}", file.display());
-            return Ok(ExitCode::from(EXIT_INPUT));
+            return Ok(crate::exit::Outcome::BadInput);
         }
     };
     let mut failures: Vec<String> = Vec::new();
@@ -485,7 +489,7 @@ pub fn verify_spec(file: &Path, v: &serde_json::Value, case: &Case) -> anyhow::R
         Ok(c) => c,
         Err(e) => {
             eprintln!("error: network: {e}");
-            return Ok(ExitCode::from(EXIT_INPUT));
+            return Ok(crate::exit::Outcome::BadInput);
         }
     };
     let mut per: Vec<Option<Vec<SynthesisReport>>> = Vec::new();
@@ -530,7 +534,7 @@ pub fn verify_spec(file: &Path, v: &serde_json::Value, case: &Case) -> anyhow::R
                         &mut check,
                     ) {
                         eprintln!("error: spec.partition_sets[{k}].classes[{j}]: {e}");
-                        return Ok(ExitCode::from(EXIT_INPUT));
+                        return Ok(crate::exit::Outcome::BadInput);
                     }
                 }
                 Err(e) => check(
@@ -582,9 +586,9 @@ pub fn verify_spec(file: &Path, v: &serde_json::Value, case: &Case) -> anyhow::R
     }
     if failures.is_empty() {
         println!("all checks hold");
-        Ok(ExitCode::from(EXIT_OK))
+        Ok(crate::exit::Outcome::Verified)
     } else {
         println!("{} check(s) FAILED", failures.len());
-        Ok(ExitCode::from(EXIT_UNVERIFIED))
+        Ok(crate::exit::Outcome::Unverified)
     }
 }

@@ -4,9 +4,12 @@
 //! satisfies the specification iff no non-empty prefix of `L(x(0)), …, L(x(M − 1))` is
 //! accepted by `A^c` and no subsystem leaves the state set.
 
-use crate::evidence::{class_of, representative, Loaded};
-use serde::{Deserialize, Serialize};
-use smallgain_barrier::{SynthesisOutcome, SynthesisReport};
+use crate::report::json_string;
+use crate::report::load::{class_of, representative, Loaded};
+use crate::report::schema::SpecReport;
+use crate::report::simulation::{LabelSimulation, SpecSimulationSummary};
+use anyhow::{anyhow, Context};
+use smallgain_barrier::SynthesisOutcome;
 use smallgain_compose::spec_bound::plan;
 use smallgain_poly::parse_expr;
 use smallgain_simulate::{
@@ -15,60 +18,10 @@ use smallgain_simulate::{
 };
 use smallgain_spec::HybridController;
 
-/// One initial label's experiment.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct LabelSimulation {
-    /// The initial label `p`.
-    pub label: String,
-    /// Runs.
-    pub runs: u64,
-    /// Runs whose label word satisfies the specification within the horizon.
-    pub satisfied: u64,
-    /// `satisfied / runs`.
-    pub empirical: f64,
-    /// 95 % Clopper–Pearson interval.
-    pub ci95: (f64, f64),
-    /// The report's Corollary 5.8 lower bound for `p`.
-    pub certified_lower_bound: f64,
-    /// The interval's upper end is below the certified bound: a soundness bug.
-    pub soundness_alarm: bool,
-    /// Violating runs whose first violation was leaving the state set.
-    pub outside_state_set: u64,
-    /// Runs first violated at `x(k)`, `k = 0..=M`.
-    pub first_violation: Vec<u64>,
-    /// Wall-clock seconds.
-    pub seconds: f64,
-}
-
-/// `DIR/simulation.json` of a spec report.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct SpecSimulationSummary {
-    /// Schema id (`smallgain-spec-simulation/0`).
-    pub schema: String,
-    /// The specification's source.
-    pub spec: String,
-    /// Runs per initial label.
-    pub runs: u64,
-    /// Seed (the same for every label).
-    pub seed: u64,
-    /// Threads used.
-    pub threads: usize,
-    /// Subsystems per run.
-    pub subsystems: usize,
-    /// Horizon `M`.
-    pub horizon: u32,
-    /// Per initial label.
-    pub labels: Vec<LabelSimulation>,
-    /// Some label raised a soundness alarm.
-    pub soundness_alarm: bool,
-    /// How the experiment was set up, and which controllers act where.
-    pub method: Vec<String>,
-}
-
-fn laws(texts: &[String], what: &str) -> Result<Vec<smallgain_poly::Expr>, String> {
+fn laws(texts: &[String], what: &str) -> anyhow::Result<Vec<smallgain_poly::Expr>> {
     texts
         .iter()
-        .map(|t| parse_expr(t).map_err(|e| format!("{what}: controller `{t}`: {e}")))
+        .map(|t| parse_expr(t).map_err(|e| anyhow!("{what}: controller `{t}`: {e}")))
         .collect()
 }
 
@@ -76,14 +29,13 @@ fn laws(texts: &[String], what: &str) -> Result<Vec<smallgain_poly::Expr>, Strin
 /// the case file's controller where a class or a switching state has none.
 fn hybrid(
     l: &Loaded,
+    r: &SpecReport,
     p: &smallgain_compose::spec_bound::SpecPlan,
     notes: &mut Vec<String>,
-) -> Result<HybridController<ClassFeedback>, String> {
-    let parts = l.value["spec"]["partition_sets"]
-        .as_array()
-        .ok_or("field `spec.partition_sets`: expected an array")?;
+) -> anyhow::Result<HybridController<ClassFeedback>> {
+    let parts = &r.spec.partition_sets;
     if parts.len() != p.partitions.len() {
-        return Err(format!(
+        return Err(anyhow!(
             "field `spec.partition_sets`: {} entries, but the case has {} partition sets",
             parts.len(),
             p.partitions.len()
@@ -96,35 +48,35 @@ fn hybrid(
     for (k, part) in parts.iter().enumerate() {
         let g = &p.partitions[k];
         let (q, q1) = (&p.complement.states[g.q], &p.complement.states[g.q1]);
-        if part["q"] != q.as_str() || part["q1"] != q1.as_str() {
-            return Err(format!(
+        if part.q != *q || part.q1 != *q1 {
+            return Err(anyhow!(
                 "spec.partition_sets[{k}]: expected γ({q}, {q1}) (recomputed from the case), \
                  found γ({}, {})",
-                part["q"], part["q1"]
+                json_string(&part.q),
+                json_string(&part.q1)
             ));
         }
-        let classes = part["classes"].as_array().map_or(&[][..], Vec::as_slice);
+        let classes = &part.classes;
         if classes.len() != l.classes.len() {
             notes.push(format!(
                 "partition set {k} γ({q}, {q1}): no certificates ({}); its mode uses the case \
                  file's controller",
-                part["not_posed"].as_str().unwrap_or("no classes stored")
+                part.not_posed.as_deref().unwrap_or("no classes stored")
             ));
             per_set.push(None);
             continue;
         }
         let mut set_laws = Vec::new();
         for (j, (entry, c)) in classes.iter().zip(&l.classes).enumerate() {
-            if entry["key"] != c.key.as_str() {
-                return Err(format!(
+            if entry.key != c.key {
+                return Err(anyhow!(
                     "spec.partition_sets[{k}].classes[{j}].key: expected {} (recomputed from \
                      the case), found {}",
-                    c.key, entry["key"]
+                    c.key,
+                    json_string(&entry.key)
                 ));
             }
-            let r: SynthesisReport = serde_json::from_value(entry["report"].clone())
-                .map_err(|e| format!("spec.partition_sets[{k}].classes[{j}].report: {e}"))?;
-            let texts = match &r.outcome {
+            let texts = match &entry.report.outcome {
                 SynthesisOutcome::Verified { certificate } => certificate.controller_text.clone(),
                 SynthesisOutcome::Unverified { certificate, .. } => {
                     notes.push(format!(
@@ -142,7 +94,7 @@ fn hybrid(
                         t.clone()
                     }
                     None => {
-                        return Err(format!(
+                        return Err(anyhow!(
                             "partition set {k} class {j} has no certificate ({reason}) and the \
                              case gives no controller: nothing to simulate"
                         ))
@@ -151,8 +103,7 @@ fn hybrid(
             };
             set_laws.push(laws(&texts, &format!("partition set {k} class {j}"))?);
         }
-        let fb =
-            ClassFeedback::new(states, members.clone(), &set_laws).map_err(|e| e.to_string())?;
+        let fb = ClassFeedback::new(states, members.clone(), &set_laws)?;
         per_set.push(Some(fb));
     }
     let fallback = match &fallback_texts {
@@ -164,7 +115,7 @@ fn hybrid(
             );
             let law = laws(t, "the case file")?;
             let all = vec![law; l.classes.len().max(1)];
-            Some(ClassFeedback::new(states, members.clone(), &all).map_err(|e| e.to_string())?)
+            Some(ClassFeedback::new(states, members.clone(), &all)?)
         }
         None => {
             notes.push(
@@ -194,8 +145,12 @@ pub fn simulate_spec(
     runs: u64,
     seed: u64,
     threads: Option<usize>,
-) -> Result<SpecSimulationSummary, String> {
-    let spec = l.case.spec.as_ref().ok_or("the case has no [spec]")?;
+) -> anyhow::Result<SpecSimulationSummary> {
+    let spec = l.case.spec.as_ref().context("the case has no [spec]")?;
+    let r = l
+        .report
+        .as_spec()
+        .context("the report has no `spec` section")?;
     let p = plan(spec);
     let mut method = vec![
         format!(
@@ -219,15 +174,14 @@ pub fn simulate_spec(
          own ChaCha8 stream seeded by (seed, run)"
             .to_string(),
     ];
-    let hc = hybrid(l, &p, &mut method)?;
-    let net = ClosedLoop::from_case(&l.case).map_err(|e| e.to_string())?;
+    let hc = hybrid(l, r, &p, &mut method)?;
+    let net = ClosedLoop::from_case(&l.case)?;
     let labeller = NetworkLabeller::new(
         &l.case,
         &p.complement,
         &net.parameter_names,
         net.parameters.clone(),
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     let ctl = SwitchingFeedback::new(hc, labeller);
     let mon = DfaMonitor::new(
         &l.case,
@@ -235,11 +189,8 @@ pub fn simulate_spec(
         spec.horizon,
         &net.parameter_names,
         net.parameters.clone(),
-    )
-    .map_err(|e| e.to_string())?;
-    let stored = l.value["spec"]["initial_labels"]
-        .as_array()
-        .ok_or("field `spec.initial_labels`: expected an array")?;
+    )?;
+    let stored = &r.spec.initial_labels;
     let settings = Settings {
         runs,
         seed,
@@ -252,10 +203,10 @@ pub fn simulate_spec(
     for name in &spec.initial {
         let certified = stored
             .iter()
-            .find(|e| e["label"] == name.as_str())
-            .and_then(|e| e["lower_bound"].as_f64())
+            .find(|e| e.label == *name)
+            .map(|e| e.lower_bound)
             .ok_or_else(|| {
-                format!("field `spec.initial_labels`: no lower bound for initial label `{name}`")
+                anyhow!("field `spec.initial_labels`: no lower bound for initial label `{name}`")
             })?;
         let mut case = l.case.clone();
         case.safety.initial = name.clone();
@@ -267,7 +218,7 @@ pub fn simulate_spec(
                     continue;
                 }
             };
-        let out = monte_carlo(&net, &ctl, &mon, &init, &settings).map_err(|e| e.to_string())?;
+        let out = monte_carlo(&net, &ctl, &mon, &init, &settings)?;
         used_threads = out.threads;
         let ci95 = clopper_pearson(out.satisfied, out.runs, 0.05);
         labels.push(LabelSimulation {
@@ -284,7 +235,7 @@ pub fn simulate_spec(
         });
     }
     if labels.is_empty() {
-        return Err(format!(
+        return Err(anyhow!(
             "no initial label of the spec can be sampled: {}",
             method.last().cloned().unwrap_or_default()
         ));

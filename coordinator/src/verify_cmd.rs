@@ -2,31 +2,59 @@
 //! the classes, every certificate (re-parsed from its printed text and re-proved by interval
 //! branch and bound), every subsystem bound and the network bound arithmetic.
 
-use crate::cli::{EXIT_INPUT, EXIT_OK, EXIT_UNVERIFIED};
-use crate::csbc_cmd::{load, EMBEDDED_NAME};
+use crate::exit::Outcome;
+use crate::report::load::case_of;
+use crate::report::schema::{self, Report, SafetyReport};
 use smallgain_barrier::cegis::{self, CegisSettings};
 use smallgain_barrier::synthesis::subsystem_bound;
 use smallgain_barrier::{
     verify, CertificateMethod, CsbcProblem, SubsystemJob, SynthesisOutcome, SynthesisReport,
     Verification,
 };
-use smallgain_compose::{classes, gain_graph, network_bound};
-use smallgain_poly::{parse_poly, Poly, Var};
+use smallgain_compose::{
+    classes, gain_graph, network_bound, Class, CompositionFailure, PaperComposition,
+};
+use smallgain_model::Case;
+use smallgain_poly::{parse_poly, Poly, PolyTextError, Var};
+use std::fmt;
 use std::path::Path;
-use std::process::ExitCode;
 
-fn input_error(msg: String) -> anyhow::Result<ExitCode> {
+fn input_error(msg: impl fmt::Display) -> anyhow::Result<Outcome> {
     eprintln!("error: {msg}");
-    Ok(ExitCode::from(EXIT_INPUT))
+    Ok(Outcome::BadInput)
 }
 
-fn poly_of(text: &str, states: &[Var], what: &str) -> Result<Poly, String> {
+/// A stored certificate whose printed polynomial does not parse back (the report is
+/// unreadable, not unverified).
+#[derive(Debug)]
+pub struct UnparsableCertificate {
+    /// `barrier` or `controller`.
+    pub what: &'static str,
+    /// The stored text.
+    pub text: String,
+    /// Why it does not parse.
+    pub source: PolyTextError,
+}
+
+impl fmt::Display for UnparsableCertificate {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: `{}`: {}", self.what, self.text, self.source)
+    }
+}
+
+impl std::error::Error for UnparsableCertificate {}
+
+fn poly_of(text: &str, states: &[Var], what: &'static str) -> Result<Poly, UnparsableCertificate> {
     parse_poly(
         text,
         &|n| states.iter().copied().find(|v| v.name() == n),
         &|_| None,
     )
-    .map_err(|e| format!("{what}: `{text}`: {e}"))
+    .map_err(|source| UnparsableCertificate {
+        what,
+        text: text.to_string(),
+        source,
+    })
 }
 
 /// Re-checks one stored class report against its problem: re-parses the certificate from its
@@ -37,7 +65,7 @@ pub fn recheck_report(
     report: &mut SynthesisReport,
     what: &str,
     check: &mut dyn FnMut(bool, String),
-) -> Result<(), String> {
+) -> Result<(), UnparsableCertificate> {
     if let SynthesisOutcome::Verified { certificate } = &mut report.outcome {
         let parsed = poly_of(&certificate.barrier_text, &problem.states, "barrier").and_then(|b| {
             certificate
@@ -100,47 +128,35 @@ pub fn recheck_report(
     Ok(())
 }
 
-/// `smallgain verify`.
-pub fn verify_report(file: &Path) -> anyhow::Result<ExitCode> {
-    let text = match std::fs::read_to_string(file) {
-        Ok(t) => t,
-        Err(e) => return input_error(format!("{}: {e}", file.display())),
+/// `smallgain verify`: exit 0 if every check holds, 4 if one fails, 2 for a report that
+/// cannot be read (not JSON, another schema, a malformed structure, a case that does not load).
+pub fn verify_report(file: &Path) -> anyhow::Result<Outcome> {
+    let report = match schema::read(file) {
+        Ok(r) => r,
+        Err(e) => return input_error(e),
     };
-    let v: serde_json::Value = match serde_json::from_str(&text) {
-        Ok(v) => v,
-        Err(e) => return input_error(format!("{}: not JSON: {e}", file.display())),
+    let case = match case_of(&report) {
+        Ok(c) => c,
+        Err(e) => return input_error(e),
     };
-    if v["schema"] != "smallgain-report/0" {
-        return input_error(format!(
-            "{}: field `schema`: expected \"smallgain-report/0\", found {}",
-            file.display(),
-            v["schema"]
-        ));
-    }
-    let case_name = v["case"].as_str().unwrap_or("");
-    // A self-contained report carries its case's text; older ones name the file.
-    let case = match v["case_source"].as_str() {
-        // Parsed under the original case path: files it names (a coupling matrix, a HOA or
-        // MONA automaton) are found relative to it, as when the report was made.
-        Some(src) => match smallgain_model::case_file::parse(
-            src,
-            if case_name.is_empty() || case_name == EMBEDDED_NAME {
-                EMBEDDED_NAME
-            } else {
-                case_name
-            },
-        ) {
-            Ok(c) => c,
-            Err(e) => return input_error(e.to_string()),
-        },
-        None => match load((case_name != EMBEDDED_NAME).then(|| Path::new(case_name))) {
-            Ok(c) => c,
-            Err(code) => return Ok(code),
-        },
+    let r = match (&report, case.spec.is_some()) {
+        (Report::Spec(_), true) => {
+            return crate::spec_cmd::verify_spec(file, &report.to_value(), &case)
+        }
+        (Report::Safety(r), false) => r,
+        (Report::Safety(_), true) => {
+            return input_error(format!(
+                "{}: the case has a [spec] but the report has no `spec` section",
+                file.display()
+            ))
+        }
+        (Report::Spec(_), false) => {
+            return input_error(format!(
+                "{}: the report has a `spec` section but its case has no [spec]",
+                file.display()
+            ))
+        }
     };
-    if case.spec.is_some() {
-        return crate::spec_cmd::verify_spec(file, &v, &case);
-    }
     let mut failures: Vec<String> = Vec::new();
     let mut check = |ok: bool, what: String| {
         println!("  {} {what}", if ok { "ok    " } else { "FAILED" });
@@ -148,14 +164,62 @@ pub fn verify_report(file: &Path) -> anyhow::Result<ExitCode> {
             failures.push(what);
         }
     };
-    println!("{}: re-checking against {case_name}", file.display());
+    println!("{}: re-checking against {}", file.display(), r.case);
 
     // Classes: recomputed from the case, compared with the report.
     let cls = match classes(&case) {
         Ok(c) => c,
         Err(e) => return input_error(format!("network: {e}")),
     };
-    let stored = v["classes"].as_array().cloned().unwrap_or_default();
+    let reports = match recheck_classes(&case, &cls, r, &mut check) {
+        Ok(reports) => reports,
+        Err(e) => return input_error(e),
+    };
+    if reports.len() == cls.len() {
+        let nb = network_bound(&case, &cls, &reports);
+        let stored_upper = r.bound.upper_bound;
+        check(
+            stored_upper >= nb.upper_bound - 1e-12,
+            format!(
+                "network: P(violation) <= {stored_upper:.6} (recomputed {:.6}; {})",
+                nb.upper_bound, nb.method
+            ),
+        );
+        let stored_lower = r.lower_bound;
+        check(
+            stored_lower <= nb.lower_bound + 1e-12,
+            format!(
+                "network: P(satisfy) >= {stored_lower:.6} (recomputed {:.6})",
+                nb.lower_bound
+            ),
+        );
+        check_composition(
+            &case,
+            &cls,
+            &reports,
+            &r.bound.paper_theorem_4_2,
+            &mut check,
+        );
+    }
+    if failures.is_empty() {
+        println!("all checks hold");
+        Ok(Outcome::Verified)
+    } else {
+        println!("{} check(s) FAILED", failures.len());
+        Ok(Outcome::Unverified)
+    }
+}
+
+/// Re-checks every stored class against the recomputed classes (key, members) and re-proves
+/// its certificate; returns the re-checked reports (fewer than `cls` if the report has fewer
+/// classes). `Err`: a certificate's text does not parse (`classes[k]: …`).
+fn recheck_classes(
+    case: &Case,
+    cls: &[Class],
+    r: &SafetyReport,
+    check: &mut dyn FnMut(bool, String),
+) -> anyhow::Result<Vec<SynthesisReport>> {
+    let stored = &r.classes;
     check(
         stored.len() == cls.len(),
         format!("{} classes (report: {})", cls.len(), stored.len()),
@@ -164,16 +228,13 @@ pub fn verify_report(file: &Path) -> anyhow::Result<ExitCode> {
     for (k, c) in cls.iter().enumerate() {
         let Some(entry) = stored.get(k) else { break };
         check(
-            entry["key"] == c.key.as_str() && entry["members"] == c.members.len(),
+            entry.key == c.key && entry.members == c.members.len(),
             format!("class {k}: key {} with {} members", c.key, c.members.len()),
         );
-        let mut report: SynthesisReport = match serde_json::from_value(entry["report"].clone()) {
-            Ok(r) => r,
-            Err(e) => return input_error(format!("classes[{k}].report: {e}")),
-        };
+        let mut report = entry.report.clone();
         // Expression dynamics are accepted here: a CEGIS certificate is re-checked against
         // them; an SOS certificate needs the polynomial dynamics (checked in recheck_report).
-        let job = SubsystemJob::from_case(&case, c.representative, &Default::default());
+        let job = SubsystemJob::from_case(case, c.representative, &Default::default());
         let problem = match CsbcProblem::from_case_expr(&job.case, 0).map(|mut p| {
             p.index = c.representative;
             p
@@ -189,46 +250,12 @@ pub fn verify_report(file: &Path) -> anyhow::Result<ExitCode> {
                 continue;
             }
         };
-        if let Err(e) = recheck_report(&problem, &mut report, &format!("class {k}"), &mut check) {
-            return input_error(format!("classes[{k}]: {e}"));
+        if let Err(e) = recheck_report(&problem, &mut report, &format!("class {k}"), check) {
+            return Err(anyhow::anyhow!("classes[{k}]: {e}"));
         }
         reports.push(report);
     }
-    if reports.len() == cls.len() {
-        let nb = network_bound(&case, &cls, &reports);
-        let stored_upper = v["bound"]["upper_bound"].as_f64().unwrap_or(-1.0);
-        check(
-            stored_upper >= nb.upper_bound - 1e-12,
-            format!(
-                "network: P(violation) <= {stored_upper:.6} (recomputed {:.6}; {})",
-                nb.upper_bound, nb.method
-            ),
-        );
-        let stored_lower = v["lower_bound"].as_f64().unwrap_or(2.0);
-        check(
-            stored_lower <= nb.lower_bound + 1e-12,
-            format!(
-                "network: P(satisfy) >= {stored_lower:.6} (recomputed {:.6})",
-                nb.lower_bound
-            ),
-        );
-    }
-    if reports.len() == cls.len() {
-        check_composition(
-            &case,
-            &cls,
-            &reports,
-            &v["bound"]["paper_theorem_4_2"],
-            &mut check,
-        );
-    }
-    if failures.is_empty() {
-        println!("all checks hold");
-        Ok(ExitCode::from(EXIT_OK))
-    } else {
-        println!("{} check(s) FAILED", failures.len());
-        Ok(ExitCode::from(EXIT_UNVERIFIED))
-    }
+    Ok(reports)
 }
 
 /// Whether `a` and `b` agree to 1e-9 relative (or both are not finite).
@@ -241,66 +268,18 @@ fn agrees(a: f64, b: f64) -> bool {
 /// (eq. 4.2, checked directly on the gain graph of the re-verified certificates), the composed
 /// constants, condition (4.3) and the Theorem 3.3 value.
 fn check_composition(
-    case: &smallgain_model::Case,
-    cls: &[smallgain_compose::Class],
+    case: &Case,
+    cls: &[Class],
     reports: &[SynthesisReport],
-    stored: &serde_json::Value,
+    stored: &Result<PaperComposition, CompositionFailure>,
     check: &mut dyn FnMut(bool, String),
 ) {
     let nb = network_bound(case, cls, reports);
-    match (&nb.paper_theorem_4_2, stored.get("Ok"), stored.get("Err")) {
-        (Ok(p), Some(s), _) => {
-            let f = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
-            for (name, mine) in [
-                ("eta", p.eta),
-                ("beta", p.beta),
-                ("c", p.c),
-                ("kappa", p.kappa),
-            ] {
-                check(
-                    agrees(f(name), mine),
-                    format!(
-                        "Thm 4.2 composed {name} = {:.6e} (recomputed {mine:.6e})",
-                        f(name)
-                    ),
-                );
-            }
+    match (&nb.paper_theorem_4_2, stored) {
+        (Ok(p), Ok(s)) => check_formed(case, cls, reports, p, s, check),
+        (Err(e), Err(s)) => {
             check(
-                s["condition_4_3"].as_bool() == Some(p.beta > p.eta),
-                format!("Thm 4.2 condition (4.3) beta > eta: {}", p.beta > p.eta),
-            );
-            check(
-                agrees(
-                    s["bound"]["value"].as_f64().unwrap_or(f64::NAN),
-                    p.bound.value,
-                ),
-                format!(
-                    "Thm 4.2 bound {:.6e} (Theorem 3.3 recomputed)",
-                    p.bound.value
-                ),
-            );
-            if let Some(r) = s["varrho"].as_array() {
-                let r: Vec<f64> = r.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect();
-                match gain_graph(case, cls, reports) {
-                    Ok((g, _)) => {
-                        let m = g.scaled_max(&r);
-                        check(
-                            m < 1.0 && agrees(m, p.kappa),
-                            format!(
-                                "cycle condition: stored scalings give max_ij r_j k_ij / r_i = {m:.9} < 1"
-                            ),
-                        );
-                    }
-                    Err(e) => check(false, format!("gain graph: {}", e.reason)),
-                }
-            } else {
-                println!("         (scalings not listed for this network size; recomputed)");
-            }
-        }
-        (Err(e), None, Some(s)) => {
-            let stored_mean = s["max_cycle_mean"].as_f64();
-            check(
-                match (stored_mean, e.max_cycle_mean) {
+                match (s.max_cycle_mean, e.max_cycle_mean) {
                     (Some(a), Some(b)) => agrees(a, b),
                     (None, None) => true,
                     _ => false,
@@ -308,11 +287,11 @@ fn check_composition(
                 format!("Thm 4.2 not formed, bound 1: {}", e.reason),
             );
         }
-        (mine, _, _) => check(
+        (mine, _) => check(
             false,
             format!(
                 "Thm 4.2: the report says {}, recomputed {}",
-                if stored.get("Ok").is_some() {
+                if stored.is_ok() {
                     "formed"
                 } else {
                     "not formed"
@@ -320,5 +299,54 @@ fn check_composition(
                 if mine.is_ok() { "formed" } else { "not formed" }
             ),
         ),
+    }
+}
+
+/// [`check_composition`] when both the report and the recomputation formed it: `p` is
+/// recomputed, `s` stored.
+fn check_formed(
+    case: &Case,
+    cls: &[Class],
+    reports: &[SynthesisReport],
+    p: &PaperComposition,
+    s: &PaperComposition,
+    check: &mut dyn FnMut(bool, String),
+) {
+    for (name, stored, mine) in [
+        ("eta", s.eta, p.eta),
+        ("beta", s.beta, p.beta),
+        ("c", s.c, p.c),
+        ("kappa", s.kappa, p.kappa),
+    ] {
+        check(
+            agrees(stored, mine),
+            format!("Thm 4.2 composed {name} = {stored:.6e} (recomputed {mine:.6e})"),
+        );
+    }
+    check(
+        s.condition_4_3 == (p.beta > p.eta),
+        format!("Thm 4.2 condition (4.3) beta > eta: {}", p.beta > p.eta),
+    );
+    check(
+        agrees(s.bound.value, p.bound.value),
+        format!(
+            "Thm 4.2 bound {:.6e} (Theorem 3.3 recomputed)",
+            p.bound.value
+        ),
+    );
+    match &s.varrho {
+        Some(r) => match gain_graph(case, cls, reports) {
+            Ok((g, _)) => {
+                let m = g.scaled_max(r);
+                check(
+                    m < 1.0 && agrees(m, p.kappa),
+                    format!(
+                        "cycle condition: stored scalings give max_ij r_j k_ij / r_i = {m:.9} < 1"
+                    ),
+                );
+            }
+            Err(e) => check(false, format!("gain graph: {}", e.reason)),
+        },
+        None => println!("         (scalings not listed for this network size; recomputed)"),
     }
 }

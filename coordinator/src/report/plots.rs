@@ -7,7 +7,7 @@ use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
 const W: u32 = 900;
@@ -66,25 +66,47 @@ pub struct Throughput {
 
 type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
+/// A plot file that could not be drawn or written.
+#[derive(Debug)]
+pub struct PlotError {
+    /// The file.
+    pub file: PathBuf,
+    /// What the drawing back-end reported.
+    pub reason: String,
+}
+
+impl std::fmt::Display for PlotError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.file.display(), self.reason)
+    }
+}
+
+impl std::error::Error for PlotError {}
+
+fn plot_error(file: &Path, reason: impl std::fmt::Display) -> PlotError {
+    PlotError {
+        file: file.to_path_buf(),
+        reason: reason.to_string(),
+    }
+}
+
 fn both(
     stem: &Path,
     draw: &dyn Fn(&DrawingArea<SVGBackend, Shift>) -> DrawResult,
     draw_png: &dyn Fn(&DrawingArea<BitMapBackend, Shift>) -> DrawResult,
-) -> Result<Vec<PathBuf>, String> {
+) -> Result<Vec<PathBuf>, PlotError> {
     register_font();
     let svg = stem.with_extension("svg");
     let png = stem.with_extension("png");
     {
         let root = SVGBackend::new(&svg, (W, H)).into_drawing_area();
-        draw(&root).map_err(|e| format!("{}: {e}", svg.display()))?;
-        root.present()
-            .map_err(|e| format!("{}: {e}", svg.display()))?;
+        draw(&root).map_err(|e| plot_error(&svg, e))?;
+        root.present().map_err(|e| plot_error(&svg, e))?;
     }
     {
         let root = BitMapBackend::new(&png, (W, H)).into_drawing_area();
-        draw_png(&root).map_err(|e| format!("{}: {e}", png.display()))?;
-        root.present()
-            .map_err(|e| format!("{}: {e}", png.display()))?;
+        draw_png(&root).map_err(|e| plot_error(&png, e))?;
+        root.present().map_err(|e| plot_error(&png, e))?;
     }
     Ok(vec![svg, png])
 }
@@ -166,7 +188,7 @@ where
 }
 
 /// Writes `stem.svg` and `stem.png` with the trajectories.
-pub fn trajectories(stem: &Path, t: &Trajectories) -> Result<Vec<PathBuf>, String> {
+pub fn trajectories(stem: &Path, t: &Trajectories) -> Result<Vec<PathBuf>, PlotError> {
     both(stem, &|r| draw_trajectories(r, t), &|r| {
         draw_trajectories(r, t)
     })
@@ -234,7 +256,7 @@ where
 }
 
 /// Writes `stem.svg` and `stem.png` with the bound against the horizon.
-pub fn bound_curve(stem: &Path, b: &BoundCurve) -> Result<Vec<PathBuf>, String> {
+pub fn bound_curve(stem: &Path, b: &BoundCurve) -> Result<Vec<PathBuf>, PlotError> {
     both(stem, &|r| draw_bound(r, b), &|r| draw_bound(r, b))
 }
 
@@ -294,6 +316,6 @@ where
 }
 
 /// Writes `stem.svg` and `stem.png` with the per-worker completions.
-pub fn throughput(stem: &Path, t: &Throughput) -> Result<Vec<PathBuf>, String> {
+pub fn throughput(stem: &Path, t: &Throughput) -> Result<Vec<PathBuf>, PlotError> {
     both(stem, &|r| draw_throughput(r, t), &|r| draw_throughput(r, t))
 }

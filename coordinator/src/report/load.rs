@@ -1,0 +1,185 @@
+//! A report read back with the case it was computed for (from its `case_source`, else from
+//! its `case` path) and the classes recomputed from that case.
+
+use super::schema::{self, ReadError, Report};
+use crate::csbc_cmd::{EMBEDDED_NAME, EMBEDDED_ROOM};
+use smallgain_barrier::SynthesisReport;
+use smallgain_compose::{classes, Class};
+use smallgain_model::case_file::{self, CaseError};
+use smallgain_model::Case;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// A report read back, with the case it was computed for.
+pub struct Loaded {
+    /// The report.
+    pub report: Report,
+    /// The case (from `case_source`, else from the `case` path).
+    pub case: Case,
+    /// Classes, recomputed from the case.
+    pub classes: Vec<Class>,
+    /// The classes' synthesis reports (empty for a spec report: its certificates live in
+    /// `spec.partition_sets[*].classes`).
+    pub reports: Vec<SynthesisReport>,
+}
+
+/// Why a report could not be loaded (every variant is an input error).
+#[derive(Debug)]
+pub enum LoadError {
+    /// The file is not a readable report.
+    Read(ReadError),
+    /// The report's case does not load.
+    Case(CaseError),
+    /// The case's network has no classes (a topology error).
+    Network(Box<dyn std::error::Error + Send + Sync>),
+    /// The report does not fit the case it names.
+    Mismatch {
+        /// The report file.
+        file: PathBuf,
+        /// What differs.
+        what: Mismatch,
+    },
+}
+
+/// How a report differs from its case.
+#[derive(Debug)]
+pub enum Mismatch {
+    /// `classes` has another length than the recomputed classes.
+    ClassCount {
+        /// Entries in the report.
+        stored: usize,
+        /// Classes of the case.
+        recomputed: usize,
+    },
+    /// `classes[index].key` is not the recomputed key.
+    ClassKey {
+        /// The class.
+        index: usize,
+        /// Recomputed from the case.
+        expected: String,
+        /// In the report.
+        found: String,
+    },
+    /// The case has a `[spec]` and the report no `spec` section, or the other way round.
+    Kind {
+        /// Whether the case has a `[spec]`.
+        case_has_spec: bool,
+    },
+}
+
+impl fmt::Display for LoadError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LoadError::Read(e) => write!(f, "{e}"),
+            LoadError::Case(e) => write!(f, "{e}"),
+            LoadError::Network(e) => write!(f, "network: {e}"),
+            LoadError::Mismatch { file, what } => write!(f, "{}: {what}", file.display()),
+        }
+    }
+}
+
+impl fmt::Display for Mismatch {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Mismatch::ClassCount { stored, recomputed } => write!(
+                f,
+                "field `classes`: {stored} entries, but the case has {recomputed} classes"
+            ),
+            Mismatch::ClassKey {
+                index,
+                expected,
+                found,
+            } => write!(
+                f,
+                "classes[{index}].key: expected {expected} (recomputed from the case), found {}",
+                super::json_string(found)
+            ),
+            Mismatch::Kind {
+                case_has_spec: true,
+            } => write!(
+                f,
+                "the case has a [spec] but the report has no `spec` section"
+            ),
+            Mismatch::Kind {
+                case_has_spec: false,
+            } => write!(
+                f,
+                "the report has a `spec` section but its case has no [spec]"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for LoadError {}
+
+/// The case a report was computed for: parsed from its `case_source` under the original case
+/// path (so files it names, a coupling matrix or an automaton, resolve as when the report was
+/// made), else loaded from the `case` path (the built-in case for its embedded name).
+pub fn case_of(report: &Report) -> Result<Case, CaseError> {
+    let name = report.case();
+    let embedded = name.is_empty() || name == EMBEDDED_NAME;
+    match report.case_source() {
+        Some(src) => case_file::parse(src, if embedded { EMBEDDED_NAME } else { name }),
+        None if name == EMBEDDED_NAME => case_file::parse(EMBEDDED_ROOM, EMBEDDED_NAME),
+        None => case_file::load(Path::new(name)),
+    }
+}
+
+/// Reads `file` (a `report.json`) with its case; a safety report's classes must be the
+/// case's (count and keys). Every error is an input error naming the file and field.
+pub fn load_report(file: &Path) -> Result<Loaded, LoadError> {
+    let report = schema::read(file).map_err(LoadError::Read)?;
+    let case = case_of(&report).map_err(LoadError::Case)?;
+    let classes = classes(&case).map_err(|e| LoadError::Network(Box::new(e)))?;
+    let mismatch = |what| LoadError::Mismatch {
+        file: file.to_path_buf(),
+        what,
+    };
+    let reports = match (&report, case.spec.is_some()) {
+        (Report::Spec(_), true) => Vec::new(),
+        (Report::Safety(r), false) => {
+            if r.classes.len() != classes.len() {
+                return Err(mismatch(Mismatch::ClassCount {
+                    stored: r.classes.len(),
+                    recomputed: classes.len(),
+                }));
+            }
+            for (index, (entry, c)) in r.classes.iter().zip(&classes).enumerate() {
+                if entry.key != c.key {
+                    return Err(mismatch(Mismatch::ClassKey {
+                        index,
+                        expected: c.key.clone(),
+                        found: entry.key.clone(),
+                    }));
+                }
+            }
+            r.classes.iter().map(|e| e.report.clone()).collect()
+        }
+        (_, case_has_spec) => return Err(mismatch(Mismatch::Kind { case_has_spec })),
+    };
+    Ok(Loaded {
+        report,
+        case,
+        classes,
+        reports,
+    })
+}
+
+/// Subsystem `i`'s class, for every subsystem.
+pub fn class_of(classes: &[Class], n: usize) -> Vec<usize> {
+    let mut out = vec![0; n];
+    for (k, c) in classes.iter().enumerate() {
+        for &i in &c.members {
+            out[i] = k;
+        }
+    }
+    out
+}
+
+/// The subsystem whose trajectories are plotted: the representative of the largest class.
+pub fn representative(l: &Loaded) -> usize {
+    l.classes
+        .iter()
+        .max_by_key(|c| c.members.len())
+        .map_or(0, |c| c.representative)
+}

@@ -1,0 +1,23 @@
+//! `report.json` and what is made from it: the typed schema ([`schema`]), a report read back
+//! with its case ([`load`]), the `simulation.json` types ([`simulation`]), and the files
+//! written next to the report: `report.md` ([`md`]), `tables.tex` ([`latex`]), the plots
+//! ([`plots`]). Nothing here runs a synthesis or a simulation: the commands above do
+//! (`crate::evidence`, `crate::spec_simulate`, `crate::verify_cmd`).
+
+pub mod latex;
+pub mod load;
+pub mod md;
+pub mod plots;
+pub mod schema;
+pub mod simulation;
+
+/// A float as serde_json prints it in `report.json` (`1.0`, `6.7e-5`; `null` if not finite),
+/// for text that quotes the report's numbers exactly.
+pub fn json_number(x: f64) -> String {
+    serde_json::Value::from(x).to_string()
+}
+
+/// A string as JSON (quoted and escaped), for messages that quote a stored value.
+pub fn json_string(s: &str) -> String {
+    serde_json::Value::from(s).to_string()
+}

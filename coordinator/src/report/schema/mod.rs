@@ -1,0 +1,285 @@
+//! The typed `DIR/report.json` (docs/report-schema.md), schema id [`SCHEMA`].
+//!
+//! Two shapes share the schema id: the safety report ([`SafetyReport`]: the single
+//! reachability element of a `[safety]` task, Theorem 3.3 per class, the network bound and the
+//! paper's Theorem 4.2 composition) and the spec report ([`SpecReport`]: a `[spec]` case's
+//! reachability elements, partition sets and the Theorem 5.6 / Corollary 5.8 bounds). A report
+//! with a top-level `spec` field is a spec report. [`parse`] checks the `schema` field first
+//! (a clear error for any other file), then reads the whole structure: a missing field or a
+//! value of the wrong type is an error naming the line and column, never a panic.
+//!
+//! Every field the writers emit is covered (serialising a parsed report gives back the same
+//! JSON value, field order included), so the writers can serialise these types directly. The
+//! certificate-level types are the barrier and compose crates' own (`SynthesisReport`,
+//! `NetworkBound`, `LabelBound`): nothing is described twice.
+//!
+//! This module names no other module of the binary, so the end-to-end tests can include it
+//! (`#[path]`) to check the round trip on the reports the real binary writes.
+
+pub mod safety;
+pub mod spec;
+
+pub use safety::{ClassEntry, SafetyReport, Status};
+pub use spec::SpecReport;
+
+use serde::{Deserialize, Deserializer, Serialize};
+use serde_json::Value;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// The schema id every report carries in its `schema` field.
+pub const SCHEMA: &str = "smallgain-report/0";
+
+/// A `report.json`: a safety report or a spec report.
+#[derive(Clone, Debug, Serialize)]
+#[serde(untagged)]
+pub enum Report {
+    /// A `[safety]` case's report.
+    Safety(Box<SafetyReport>),
+    /// A `[spec]` case's report (it has a top-level `spec` field).
+    Spec(Box<SpecReport>),
+}
+
+/// Why a text is not a report.
+#[derive(Debug)]
+pub enum ParseError {
+    /// Not JSON at all.
+    NotJson(serde_json::Error),
+    /// The `schema` field is missing or names another schema (its JSON text).
+    Schema(String),
+    /// The structure does not match the schema (missing field, wrong type, …).
+    Structure {
+        /// `safety` or `spec`: which shape was expected.
+        kind: &'static str,
+        /// serde's description, with line and column when parsed from text.
+        source: serde_json::Error,
+    },
+}
+
+impl fmt::Display for ParseError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ParseError::NotJson(e) => write!(f, "not JSON: {e}"),
+            ParseError::Schema(found) => {
+                write!(f, "field `schema`: expected \"{SCHEMA}\", found {found}")
+            }
+            ParseError::Structure { kind, source } => write!(
+                f,
+                "not a valid {kind} report (schema {SCHEMA}, docs/report-schema.md): {source}"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for ParseError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            ParseError::NotJson(e) | ParseError::Structure { source: e, .. } => Some(e),
+            ParseError::Schema(_) => None,
+        }
+    }
+}
+
+/// Why a report file could not be read.
+#[derive(Debug)]
+pub struct ReadError {
+    /// The file.
+    pub file: PathBuf,
+    /// What went wrong.
+    pub kind: ReadErrorKind,
+}
+
+/// What went wrong reading a report file.
+#[derive(Debug)]
+pub enum ReadErrorKind {
+    /// The file could not be read.
+    Io(std::io::Error),
+    /// Its text is not a report.
+    Parse(ParseError),
+}
+
+impl fmt::Display for ReadError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.kind {
+            ReadErrorKind::Io(e) => write!(f, "{}: {e}", self.file.display()),
+            ReadErrorKind::Parse(e) => write!(f, "{}: {e}", self.file.display()),
+        }
+    }
+}
+
+impl std::error::Error for ReadError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match &self.kind {
+            ReadErrorKind::Io(e) => Some(e),
+            ReadErrorKind::Parse(e) => Some(e),
+        }
+    }
+}
+
+/// Checks the `schema` field of a report's JSON value.
+fn check_schema(v: &Value) -> Result<(), ParseError> {
+    if v.get("schema").and_then(Value::as_str) == Some(SCHEMA) {
+        Ok(())
+    } else {
+        Err(ParseError::Schema(
+            v.get("schema").unwrap_or(&Value::Null).to_string(),
+        ))
+    }
+}
+
+/// Whether a report's JSON value is a spec report (it has a top-level `spec` field).
+fn is_spec(v: &Value) -> bool {
+    v.get("spec").is_some()
+}
+
+/// Parses a report's text. Errors name the line and column of a structural problem.
+pub fn parse(text: &str) -> Result<Report, ParseError> {
+    let v: Value = serde_json::from_str(text).map_err(ParseError::NotJson)?;
+    check_schema(&v)?;
+    if is_spec(&v) {
+        serde_json::from_str(text)
+            .map(|r| Report::Spec(Box::new(r)))
+            .map_err(|source| ParseError::Structure {
+                kind: "spec",
+                source,
+            })
+    } else {
+        serde_json::from_str(text)
+            .map(|r| Report::Safety(Box::new(r)))
+            .map_err(|source| ParseError::Structure {
+                kind: "safety",
+                source,
+            })
+    }
+}
+
+/// Reads and parses a report file.
+pub fn read(file: &Path) -> Result<Report, ReadError> {
+    let err = |kind| ReadError {
+        file: file.to_path_buf(),
+        kind,
+    };
+    let text = std::fs::read_to_string(file).map_err(|e| err(ReadErrorKind::Io(e)))?;
+    parse(&text).map_err(|e| err(ReadErrorKind::Parse(e)))
+}
+
+impl Report {
+    /// Reads a report from a JSON value (as [`parse`], without line numbers in errors).
+    pub fn from_value(v: &Value) -> Result<Report, ParseError> {
+        check_schema(v)?;
+        if is_spec(v) {
+            SpecReport::deserialize(v)
+                .map(|r| Report::Spec(Box::new(r)))
+                .map_err(|source| ParseError::Structure {
+                    kind: "spec",
+                    source,
+                })
+        } else {
+            SafetyReport::deserialize(v)
+                .map(|r| Report::Safety(Box::new(r)))
+                .map_err(|source| ParseError::Structure {
+                    kind: "safety",
+                    source,
+                })
+        }
+    }
+
+    /// The report as a JSON value (the same value it was parsed from).
+    pub fn to_value(&self) -> Value {
+        // Serialising plain data structs to a `Value` cannot fail (map keys are strings).
+        serde_json::to_value(self).unwrap_or(Value::Null)
+    }
+
+    /// The case file the report was computed for (`<embedded examples/room.toml>` for the
+    /// built-in case).
+    pub fn case(&self) -> &str {
+        match self {
+            Report::Safety(r) => &r.case,
+            Report::Spec(r) => &r.case,
+        }
+    }
+
+    /// The case file's text, if the report carries it.
+    pub fn case_source(&self) -> Option<&str> {
+        match self {
+            Report::Safety(r) => r.case_source.as_deref(),
+            Report::Spec(r) => r.case_source.as_deref(),
+        }
+    }
+
+    /// The proved lower bound on the probability of satisfying the task.
+    pub fn lower_bound(&self) -> f64 {
+        match self {
+            Report::Safety(r) => r.lower_bound,
+            Report::Spec(r) => r.lower_bound,
+        }
+    }
+
+    /// Wall-clock seconds of the run.
+    pub fn seconds(&self) -> f64 {
+        match self {
+            Report::Safety(r) => r.seconds,
+            Report::Spec(r) => r.seconds,
+        }
+    }
+
+    /// The safety report, if this is one.
+    pub fn as_safety(&self) -> Option<&SafetyReport> {
+        match self {
+            Report::Safety(r) => Some(r),
+            Report::Spec(_) => None,
+        }
+    }
+
+    /// The spec report, if this is one.
+    pub fn as_spec(&self) -> Option<&SpecReport> {
+        match self {
+            Report::Spec(r) => Some(r),
+            Report::Safety(_) => None,
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Report {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Report, D::Error> {
+        let v = Value::deserialize(d)?;
+        Report::from_value(&v).map_err(serde::de::Error::custom)
+    }
+}
+
+/// A float that may have been written as `null` (serde_json writes a non-finite float so):
+/// read back as NaN, which is written as `null` again.
+fn nullable_f64<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn other_files_are_refused_clearly() {
+        let e = parse("{\"schema\": 7}").err().map(|e| e.to_string());
+        assert_eq!(
+            e.as_deref(),
+            Some("field `schema`: expected \"smallgain-report/0\", found 7")
+        );
+        let e = parse("[1, 2]").err().map(|e| e.to_string());
+        assert_eq!(
+            e.as_deref(),
+            Some("field `schema`: expected \"smallgain-report/0\", found null")
+        );
+        assert!(matches!(parse("{"), Err(ParseError::NotJson(_))));
+    }
+
+    #[test]
+    fn a_tampered_structure_is_an_error_with_its_place() {
+        let text = "{\n  \"schema\": \"smallgain-report/0\",\n  \"case\": 3\n}";
+        let e = parse(text).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.contains("not a valid safety report"), "{e}");
+        assert!(e.contains("line 3"), "{e}");
+        let spec = "{\"schema\": \"smallgain-report/0\", \"spec\": {}}";
+        let e = parse(spec).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.contains("not a valid spec report"), "{e}");
+    }
+}

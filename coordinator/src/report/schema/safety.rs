@@ -1,0 +1,181 @@
+//! The safety report: one reachability element (the `[safety]` task), one certificate per
+//! class of identical subsystems (Definition 3.2, Theorem 3.3), the proved network bound and
+//! the paper's Theorem 4.2 composition (reported, not proved).
+
+use serde::{Deserialize, Serialize};
+use smallgain_barrier::SynthesisReport;
+use smallgain_compose::NetworkBound;
+use smallgain_model::Network;
+
+/// `DIR/report.json` of a `[safety]` case (docs/report-schema.md). Fields in the order written.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct SafetyReport {
+    /// Schema id, [`super::SCHEMA`].
+    pub schema: String,
+    /// The case file as given on the command line (or `<embedded examples/room.toml>`).
+    pub case: String,
+    /// The network: subsystem count and topology.
+    pub network: Network,
+    /// The task's horizon `T_d` (the specification over `k ∈ [0, T_d)`).
+    pub horizon: u32,
+    /// PROVED lower bound on `P(satisfy the safety task)` (`bound.lower_bound`).
+    pub lower_bound: f64,
+    /// The proved network bound, how it was combined, and the paper's Theorem 4.2
+    /// composition (`{"Ok": …}` or `{"Err": …}`).
+    pub bound: NetworkBound,
+    /// The small-gain loop's rounds (empty if the cycle condition held at once).
+    pub gain_rounds: Vec<GainRound>,
+    /// Reachability elements (one for a `[safety]` task).
+    pub elements: Vec<Element>,
+    /// Identical subsystems share one certificate: one entry per class.
+    pub classes: Vec<ClassEntry>,
+    /// Whether every job was solved.
+    pub status: Status,
+    /// How the jobs were executed (differs between executors, not part of the result).
+    pub execution: Execution,
+    /// Per-worker statistics (absent when the run was in-process).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub workers: Option<Vec<Worker>>,
+    /// Wall-clock seconds of the run.
+    pub seconds: f64,
+    /// The case file's text, so the report is self-contained (absent in older reports: then
+    /// `simulate` and `verify` read the `case` path).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub case_source: Option<String>,
+    /// `class_of[i]`: the class (index into `classes`) of subsystem `i`.
+    pub class_of: Vec<usize>,
+}
+
+/// One round of the small-gain loop: the cycle that failed and the classes re-solved.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct GainRound {
+    /// 1-based round.
+    pub round: usize,
+    /// The failing maximum cycle geometric mean that triggered the round (≥ 1).
+    pub max_cycle_mean: f64,
+    /// The critical cycle (first ≤ 20 nodes).
+    pub critical_cycle: Vec<usize>,
+    /// Classes re-solved (indices into `classes`) and their new gain budgets.
+    pub resolved: Vec<(usize, f64)>,
+    /// Of those, how many came back verified and replaced the previous certificate.
+    pub replaced: usize,
+}
+
+/// One reachability element of the specification (the safety task is a single element).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Element {
+    /// The initial region.
+    pub initial: String,
+    /// The unsafe regions.
+    pub unsafe_regions: Vec<String>,
+    /// Its horizon.
+    pub horizon: u32,
+    /// PROVED upper bound on reaching the unsafe set from the initial set.
+    pub upper_bound: f64,
+    /// How the proved bound was combined over the subsystems.
+    pub method: String,
+    /// The paper's composed constants, when the composition could be formed (`null` else).
+    pub composed: Option<Composed>,
+}
+
+/// The paper's composed constants of one element (Theorem 4.2; reported, not proved).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Composed {
+    /// Composed `η = max_i ϱ_i⁻¹(η_i)`.
+    pub eta: f64,
+    /// Composed `β`.
+    pub beta: f64,
+    /// Composed `c`.
+    pub c: f64,
+    /// Composed `κ` (achieved by the scalings).
+    pub kappa: f64,
+    /// Condition (4.3): `β > η`.
+    pub condition_4_3: bool,
+    /// Theorem 3.3 with these constants.
+    pub upper_bound: f64,
+    /// Always `false`: the composition is not a proof (docs/report-schema.md).
+    pub proved: bool,
+}
+
+/// One class of identical subsystems and its certificate.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ClassEntry {
+    /// FNV-1a 64 of (in-degree, parameter bits), hex.
+    pub key: String,
+    /// The subsystem the certificate was synthesised for.
+    pub representative: usize,
+    /// Number of subsystems in the class.
+    pub members: usize,
+    /// The class's `smallgain csbc --json` report (docs/csbc-schema.md).
+    pub report: SynthesisReport,
+    /// Why the class has no solved report (its job failed after its retries, or the run was
+    /// interrupted; the report is then `no_certificate`, bound 1). Absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure: Option<String>,
+}
+
+/// Whether every job of the run was solved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    /// Every job solved.
+    Complete,
+    /// Some jobs failed after their retries (exit 1).
+    Incomplete,
+    /// Interrupted (exit 130).
+    Partial,
+}
+
+/// Which executor ran the jobs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Executor {
+    /// `--in-process`.
+    #[serde(rename = "in-process")]
+    InProcess,
+    /// The worker processes.
+    #[serde(rename = "workers")]
+    Workers,
+}
+
+/// How the jobs were executed (not part of the result: differs between executors).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Execution {
+    /// The executor.
+    pub executor: Executor,
+    /// Jobs (one per class).
+    pub jobs: usize,
+    /// Jobs sent to the executor.
+    pub solved: usize,
+    /// Jobs answered from the cache.
+    pub from_cache: usize,
+    /// Jobs that failed after their retries.
+    pub failed: usize,
+    /// Jobs not run because of an interruption.
+    pub interrupted: usize,
+}
+
+/// One worker slot's statistics (a slot keeps its index over replacements).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Worker {
+    /// Slot index; pinned to the index-th allowed core.
+    pub index: usize,
+    /// Process ids, one per generation (later ones: replacements).
+    pub pids: Vec<u32>,
+    /// The core it pinned itself to (`null`: not pinned).
+    pub core: Option<u32>,
+    /// Results it delivered that were counted.
+    pub jobs_done: usize,
+    /// Decode + solve + encode, as the worker timed it.
+    #[serde(deserialize_with = "super::nullable_f64")]
+    pub busy_seconds: f64,
+    /// `jobs_done / busy_seconds`.
+    #[serde(deserialize_with = "super::nullable_f64")]
+    pub jobs_per_second: f64,
+    /// Mean request + response delivery time (`null` when it did no job).
+    #[serde(deserialize_with = "super::nullable_f64")]
+    pub mean_ipc_latency_seconds: f64,
+    /// Replacements spawned for this slot.
+    pub restarts: u32,
+    /// Seconds since the run started of each of its results (the throughput plot).
+    pub completions: Vec<f64>,
+}
