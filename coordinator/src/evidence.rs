@@ -9,6 +9,7 @@ use crate::report::simulation::{HorizonPoint, SimulationSummary};
 use anyhow::anyhow;
 use smallgain_barrier::SynthesisOutcome;
 use smallgain_compose::lower_bound_by_horizon;
+use smallgain_model::Case;
 use smallgain_poly::parse_expr;
 use smallgain_simulate::{
     clopper_pearson, monte_carlo, ClassFeedback, ClosedLoop, InitialSampler, Outcome,
@@ -201,91 +202,13 @@ pub fn write_plots(
     let mut notes = Vec::new();
     let case = &l.case;
     let state = case.subsystem.states[0].clone();
-    let interval_of = |name: &str| -> Vec<(f64, f64)> {
-        case.regions
-            .iter()
-            .filter(|r| r.name == name)
-            .flat_map(|r| r.set.boxes.iter().filter_map(|b| b.get(&state)))
-            .map(|i| (i.lo, i.hi))
-            .collect()
-    };
-    let mut bands = Vec::new();
-    for (lo, hi) in interval_of(&case.safety.initial) {
-        bands.push(plots::Band {
-            lo,
-            hi,
-            label: format!("initial {}", case.safety.initial),
-            unsafe_region: false,
-        });
-    }
-    for u in &case.safety.unsafe_regions {
-        for (lo, hi) in interval_of(u) {
-            bands.push(plots::Band {
-                lo,
-                hi,
-                label: format!("unsafe {u}"),
-                unsafe_region: true,
-            });
-        }
-    }
-    let xs: Vec<_> = case
-        .subsystem
-        .state_set
-        .boxes
-        .iter()
-        .filter_map(|b| b.get(&state))
-        .collect();
-    let mut lo = xs.iter().map(|i| i.lo).fold(f64::INFINITY, f64::min);
-    let mut hi = xs.iter().map(|i| i.hi).fold(f64::NEG_INFINITY, f64::max);
+    let bands = bands(case, &state);
     let values: Vec<Vec<f64>> = out
         .trajectories
         .iter()
         .map(|t| t.iter().map(|x| x[0]).collect())
         .collect();
-    if !lo.is_finite() || !hi.is_finite() {
-        lo = values
-            .iter()
-            .flatten()
-            .copied()
-            .fold(f64::INFINITY, f64::min);
-        hi = values
-            .iter()
-            .flatten()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
-    }
-    // Zoom on what matters: the safe gap around the initial region (up to the nearest unsafe
-    // boundaries) and the trajectories, padded, inside X.
-    let init = interval_of(&case.safety.initial);
-    if let (Some(ilo), Some(ihi)) = (
-        init.iter().map(|b| b.0).reduce(f64::min),
-        init.iter().map(|b| b.1).reduce(f64::max),
-    ) {
-        let unsafe_ivs: Vec<(f64, f64)> = case
-            .safety
-            .unsafe_regions
-            .iter()
-            .flat_map(|u| interval_of(u))
-            .collect();
-        let below = unsafe_ivs
-            .iter()
-            .filter(|u| u.1 <= ilo)
-            .map(|u| u.1)
-            .fold(ilo, |a, b| if a == ilo { b } else { a.max(b) });
-        let above = unsafe_ivs
-            .iter()
-            .filter(|u| u.0 >= ihi)
-            .map(|u| u.0)
-            .fold(ihi, |a, b| if a == ihi { b } else { a.min(b) });
-        let tmin = values.iter().flatten().copied().fold(below, f64::min);
-        let tmax = values.iter().flatten().copied().fold(above, f64::max);
-        let pad = 0.15 * (tmax - tmin).max(1e-9);
-        lo = (tmin - pad).max(lo);
-        hi = (tmax + pad).min(hi);
-    }
-    if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
-        hi = lo + 1.0;
-    }
+    let (lo, hi) = y_range(case, &state, &values);
     files.extend(plots::trajectories(
         &dir.join("trajectories"),
         &plots::Trajectories {
@@ -333,6 +256,97 @@ pub fn write_plots(
         ),
     }
     Ok((files, notes))
+}
+
+/// The intervals of region `name` on the plotted state's axis.
+fn interval_of(case: &Case, state: &str, name: &str) -> Vec<(f64, f64)> {
+    case.regions
+        .iter()
+        .filter(|r| r.name == name)
+        .flat_map(|r| r.set.boxes.iter().filter_map(|b| b.get(state)))
+        .map(|i| (i.lo, i.hi))
+        .collect()
+}
+
+/// The shaded bands of the trajectory plot: the initial region, then the unsafe ones.
+fn bands(case: &Case, state: &str) -> Vec<plots::Band> {
+    let mut bands = Vec::new();
+    for (lo, hi) in interval_of(case, state, &case.safety.initial) {
+        bands.push(plots::Band {
+            lo,
+            hi,
+            label: format!("initial {}", case.safety.initial),
+            unsafe_region: false,
+        });
+    }
+    for u in &case.safety.unsafe_regions {
+        for (lo, hi) in interval_of(case, state, u) {
+            bands.push(plots::Band {
+                lo,
+                hi,
+                label: format!("unsafe {u}"),
+                unsafe_region: true,
+            });
+        }
+    }
+    bands
+}
+
+/// The trajectory plot's vertical range: the state set, zoomed on the safe gap around the
+/// initial region (up to the nearest unsafe boundaries) and the trajectories, padded.
+fn y_range(case: &Case, state: &str, values: &[Vec<f64>]) -> (f64, f64) {
+    let xs: Vec<_> = case
+        .subsystem
+        .state_set
+        .boxes
+        .iter()
+        .filter_map(|b| b.get(state))
+        .collect();
+    let mut lo = xs.iter().map(|i| i.lo).fold(f64::INFINITY, f64::min);
+    let mut hi = xs.iter().map(|i| i.hi).fold(f64::NEG_INFINITY, f64::max);
+    if !lo.is_finite() || !hi.is_finite() {
+        lo = values
+            .iter()
+            .flatten()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        hi = values
+            .iter()
+            .flatten()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+    }
+    let init = interval_of(case, state, &case.safety.initial);
+    if let (Some(ilo), Some(ihi)) = (
+        init.iter().map(|b| b.0).reduce(f64::min),
+        init.iter().map(|b| b.1).reduce(f64::max),
+    ) {
+        let unsafe_ivs: Vec<(f64, f64)> = case
+            .safety
+            .unsafe_regions
+            .iter()
+            .flat_map(|u| interval_of(case, state, u))
+            .collect();
+        let below = unsafe_ivs
+            .iter()
+            .filter(|u| u.1 <= ilo)
+            .map(|u| u.1)
+            .fold(ilo, |a, b| if a == ilo { b } else { a.max(b) });
+        let above = unsafe_ivs
+            .iter()
+            .filter(|u| u.0 >= ihi)
+            .map(|u| u.0)
+            .fold(ihi, |a, b| if a == ihi { b } else { a.min(b) });
+        let tmin = values.iter().flatten().copied().fold(below, f64::min);
+        let tmax = values.iter().flatten().copied().fold(above, f64::max);
+        let pad = 0.15 * (tmax - tmin).max(1e-9);
+        lo = (tmin - pad).max(lo);
+        hi = (tmax + pad).min(hi);
+    }
+    if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
+        hi = lo + 1.0;
+    }
+    (lo, hi)
 }
 
 /// `report.workers[*]`: `(index, completions)`, if the report has a `workers` section.

@@ -6,7 +6,7 @@
 
 use crate::report::json_string;
 use crate::report::load::{class_of, representative, Loaded};
-use crate::report::schema::SpecReport;
+use crate::report::schema::{ClassEntry, SpecReport};
 use crate::report::simulation::{LabelSimulation, SpecSimulationSummary};
 use anyhow::{anyhow, Context};
 use smallgain_barrier::SynthesisOutcome;
@@ -23,6 +23,55 @@ fn laws(texts: &[String], what: &str) -> anyhow::Result<Vec<smallgain_poly::Expr
         .iter()
         .map(|t| parse_expr(t).map_err(|e| anyhow!("{what}: controller `{t}`: {e}")))
         .collect()
+}
+
+/// Partition set `k`'s class laws: each class's synthesised controller, the case file's
+/// (`fallback_texts`) where a class has no certificate.
+fn set_laws(
+    l: &Loaded,
+    k: usize,
+    classes: &[ClassEntry],
+    fallback_texts: Option<&[String]>,
+    notes: &mut Vec<String>,
+) -> anyhow::Result<Vec<Vec<smallgain_poly::Expr>>> {
+    let mut set_laws = Vec::new();
+    for (j, (entry, c)) in classes.iter().zip(&l.classes).enumerate() {
+        if entry.key != c.key {
+            return Err(anyhow!(
+                "spec.partition_sets[{k}].classes[{j}].key: expected {} (recomputed from \
+                 the case), found {}",
+                c.key,
+                json_string(&entry.key)
+            ));
+        }
+        let texts = match &entry.report.outcome {
+            SynthesisOutcome::Verified { certificate } => certificate.controller_text.clone(),
+            SynthesisOutcome::Unverified { certificate, .. } => {
+                notes.push(format!(
+                    "partition set {k} class {j}: its certificate FAILED verification; the \
+                     simulation uses its (unverified) controller"
+                ));
+                certificate.controller_text.to_vec()
+            }
+            SynthesisOutcome::NoCertificate { reason } => match fallback_texts {
+                Some(t) => {
+                    notes.push(format!(
+                        "partition set {k} class {j}: no certificate ({reason}); the \
+                         simulation uses the case file's controller"
+                    ));
+                    t.to_vec()
+                }
+                None => {
+                    return Err(anyhow!(
+                        "partition set {k} class {j} has no certificate ({reason}) and the \
+                         case gives no controller: nothing to simulate"
+                    ))
+                }
+            },
+        };
+        set_laws.push(laws(&texts, &format!("partition set {k} class {j}"))?);
+    }
+    Ok(set_laws)
 }
 
 /// The hybrid controller of the report: per partition set, every class's synthesised law;
@@ -66,43 +115,7 @@ fn hybrid(
             per_set.push(None);
             continue;
         }
-        let mut set_laws = Vec::new();
-        for (j, (entry, c)) in classes.iter().zip(&l.classes).enumerate() {
-            if entry.key != c.key {
-                return Err(anyhow!(
-                    "spec.partition_sets[{k}].classes[{j}].key: expected {} (recomputed from \
-                     the case), found {}",
-                    c.key,
-                    json_string(&entry.key)
-                ));
-            }
-            let texts = match &entry.report.outcome {
-                SynthesisOutcome::Verified { certificate } => certificate.controller_text.clone(),
-                SynthesisOutcome::Unverified { certificate, .. } => {
-                    notes.push(format!(
-                        "partition set {k} class {j}: its certificate FAILED verification; the \
-                         simulation uses its (unverified) controller"
-                    ));
-                    certificate.controller_text.clone()
-                }
-                SynthesisOutcome::NoCertificate { reason } => match &fallback_texts {
-                    Some(t) => {
-                        notes.push(format!(
-                            "partition set {k} class {j}: no certificate ({reason}); the \
-                             simulation uses the case file's controller"
-                        ));
-                        t.clone()
-                    }
-                    None => {
-                        return Err(anyhow!(
-                            "partition set {k} class {j} has no certificate ({reason}) and the \
-                             case gives no controller: nothing to simulate"
-                        ))
-                    }
-                },
-            };
-            set_laws.push(laws(&texts, &format!("partition set {k} class {j}"))?);
-        }
+        let set_laws = set_laws(l, k, &part.classes, fallback_texts.as_deref(), notes)?;
         let fb = ClassFeedback::new(states, members.clone(), &set_laws)?;
         per_set.push(Some(fb));
     }
@@ -139,20 +152,9 @@ fn hybrid(
     ))
 }
 
-/// Simulates every initial label of the report's spec (`runs` runs each, seed `seed`).
-pub fn simulate_spec(
-    l: &Loaded,
-    runs: u64,
-    seed: u64,
-    threads: Option<usize>,
-) -> anyhow::Result<SpecSimulationSummary> {
-    let spec = l.case.spec.as_ref().context("the case has no [spec]")?;
-    let r = l
-        .report
-        .as_spec()
-        .context("the report has no `spec` section")?;
-    let p = plan(spec);
-    let mut method = vec![
+/// How the spec experiment is set up (the first lines of `method`).
+fn method_notes(l: &Loaded, spec: &smallgain_model::SpecTask) -> Vec<String> {
+    vec![
         format!(
             "the full network: {} subsystems under the hybrid (switching) controller of A^c_s: \
              the label of the network state (first matching region in file order, `all`/`any` \
@@ -173,7 +175,23 @@ pub fn simulate_spec(
          parameters uniform in their intervals per subsystem and step; each run draws from its \
          own ChaCha8 stream seeded by (seed, run)"
             .to_string(),
-    ];
+    ]
+}
+
+/// Simulates every initial label of the report's spec (`runs` runs each, seed `seed`).
+pub fn simulate_spec(
+    l: &Loaded,
+    runs: u64,
+    seed: u64,
+    threads: Option<usize>,
+) -> anyhow::Result<SpecSimulationSummary> {
+    let spec = l.case.spec.as_ref().context("the case has no [spec]")?;
+    let r = l
+        .report
+        .as_spec()
+        .context("the report has no `spec` section")?;
+    let p = plan(spec);
+    let mut method = method_notes(l, spec);
     let hc = hybrid(l, r, &p, &mut method)?;
     let net = ClosedLoop::from_case(&l.case)?;
     let labeller = NetworkLabeller::new(

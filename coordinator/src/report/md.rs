@@ -21,9 +21,25 @@ pub fn render(
     plots_dir: &Path,
     notes: &[String],
 ) -> String {
-    let c = &l.case;
-    let t = &c.subsystem;
     let mut s = String::new();
+    header(&mut s, l);
+    system(&mut s, l);
+    specification(&mut s, l);
+    certificates(&mut s, l);
+    if let Some(r) = l.report.as_safety() {
+        bound(&mut s, r);
+    }
+    if let Some(m) = sim {
+        simulation(&mut s, m);
+    }
+    timing(&mut s, l, sim);
+    plots(&mut s, plots_dir, notes);
+    s
+}
+
+/// The title and where the report came from.
+fn header(s: &mut String, l: &Loaded) {
+    let c = &l.case;
     let _ = writeln!(s, "# {}\n", c.name);
     let _ = writeln!(
         s,
@@ -31,7 +47,12 @@ pub fn render(
          `smallgain verify report.json`.\n",
         code(l.report.case())
     );
+}
 
+/// `## System`: the network and the subsystem template.
+fn system(s: &mut String, l: &Loaded) {
+    let c = &l.case;
+    let t = &c.subsystem;
     s.push_str("## System\n\n");
     let _ = writeln!(
         s,
@@ -76,7 +97,11 @@ pub fn render(
         fmt_boxes(&t.state_set.boxes),
         fmt_box(&t.input_set)
     );
+}
 
+/// `## Specification` and `## Elements`: the regions and the safety task's element.
+fn specification(s: &mut String, l: &Loaded) {
+    let c = &l.case;
     s.push_str("## Specification\n\n| region | quantifier | set |\n|---|---|---|\n");
     for r in &c.regions {
         let _ = writeln!(
@@ -108,7 +133,11 @@ pub fn render(
         c.safety.unsafe_regions.join(", "),
         c.safety.horizon
     );
+}
 
+/// `## Certificates`: every class's certificate, constants and verification.
+fn certificates(s: &mut String, l: &Loaded) {
+    let t = &l.case.subsystem;
     s.push_str("## Certificates\n\nFull-precision text (parses back exactly).\n\n");
     for (k, (cl, r)) in l.classes.iter().zip(&l.reports).enumerate() {
         let _ = writeln!(
@@ -182,65 +211,67 @@ pub fn render(
         }
         s.push('\n');
     }
+}
 
-    if let Some(r) = l.report.as_safety() {
-        bound(&mut s, r);
-    }
-
-    if let Some(m) = sim {
-        s.push_str("## Simulation\n\n");
-        if m.soundness_alarm {
-            let _ = writeln!(
-                s,
-                "**SOUNDNESS ALARM: the 95 % interval's upper end {:.6} is below the certified \
-                 lower bound {:.6}. The certificate or its composition is wrong.**\n",
-                m.ci95.1, m.certified_lower_bound
-            );
-        }
+/// `## Simulation`: the Monte Carlo against the certified bound.
+fn simulation(s: &mut String, m: &SimulationSummary) {
+    s.push_str("## Simulation\n\n");
+    if m.soundness_alarm {
         let _ = writeln!(
             s,
-            "{} closed-loop runs of all {} subsystems for {} steps (seed {}, {} thread(s), \
-             {:.2} s):\n\n- satisfied: {} / {} = **{:.6}**, 95 % Clopper–Pearson [{:.6}, {:.6}]\n\
-             - certified lower bound: **{:.6}** — {}\n- violating runs that left the state set: {}\n",
-            m.runs,
-            m.subsystems,
-            m.horizon,
-            m.seed,
-            m.threads,
-            m.seconds,
-            m.satisfied,
-            m.runs,
-            m.empirical,
-            m.ci95.0,
-            m.ci95.1,
-            m.certified_lower_bound,
-            if m.soundness_alarm {
-                "VIOLATED by the simulation"
-            } else {
-                "consistent with the simulation"
-            },
-            m.outside_state_set
+            "**SOUNDNESS ALARM: the 95 % interval's upper end {:.6} is below the certified \
+             lower bound {:.6}. The certificate or its composition is wrong.**\n",
+            m.ci95.1, m.certified_lower_bound
         );
-        s.push_str("How:\n\n");
-        for n in &m.method {
-            let _ = writeln!(s, "- {n}");
-        }
-        s.push_str("\n| horizon T | certified P(safe on [0,T)) ≥ | empirical | 95 % CI |\n|---|---|---|---|\n");
-        for p in &m.by_horizon {
-            let _ = writeln!(
-                s,
-                "| {} | {:.6} | {} | {} |",
-                p.horizon,
-                p.certified,
-                p.empirical.map(|x| format!("{x:.6}")).unwrap_or_default(),
-                p.ci95
-                    .map(|(a, b)| format!("[{a:.6}, {b:.6}]"))
-                    .unwrap_or_default()
-            );
-        }
-        s.push('\n');
     }
+    let _ = writeln!(
+        s,
+        "{} closed-loop runs of all {} subsystems for {} steps (seed {}, {} thread(s), \
+         {:.2} s):\n\n- satisfied: {} / {} = **{:.6}**, 95 % Clopper–Pearson [{:.6}, {:.6}]\n\
+         - certified lower bound: **{:.6}** — {}\n- violating runs that left the state set: {}\n",
+        m.runs,
+        m.subsystems,
+        m.horizon,
+        m.seed,
+        m.threads,
+        m.seconds,
+        m.satisfied,
+        m.runs,
+        m.empirical,
+        m.ci95.0,
+        m.ci95.1,
+        m.certified_lower_bound,
+        if m.soundness_alarm {
+            "VIOLATED by the simulation"
+        } else {
+            "consistent with the simulation"
+        },
+        m.outside_state_set
+    );
+    s.push_str("How:\n\n");
+    for n in &m.method {
+        let _ = writeln!(s, "- {n}");
+    }
+    s.push_str(
+        "\n| horizon T | certified P(safe on [0,T)) ≥ | empirical | 95 % CI |\n|---|---|---|---|\n",
+    );
+    for p in &m.by_horizon {
+        let _ = writeln!(
+            s,
+            "| {} | {:.6} | {} | {} |",
+            p.horizon,
+            p.certified,
+            p.empirical.map(|x| format!("{x:.6}")).unwrap_or_default(),
+            p.ci95
+                .map(|(a, b)| format!("[{a:.6}, {b:.6}]"))
+                .unwrap_or_default()
+        );
+    }
+    s.push('\n');
+}
 
+/// `## Timing`.
+fn timing(s: &mut String, l: &Loaded, sim: Option<&SimulationSummary>) {
     s.push_str("## Timing\n\n");
     let _ = writeln!(s, "- run: {:.2} s in total", l.report.seconds());
     for (k, r) in l.reports.iter().enumerate() {
@@ -258,7 +289,10 @@ pub fn render(
         );
     }
     s.push('\n');
+}
 
+/// `## Plots`: the plot files found in `plots_dir`, and the notes on skipped ones.
+fn plots(s: &mut String, plots_dir: &Path, notes: &[String]) {
     s.push_str("## Plots\n\n");
     let mut any = false;
     for (f, what) in [
@@ -277,7 +311,6 @@ pub fn render(
     for n in notes {
         let _ = writeln!(s, "- {n}");
     }
-    s
 }
 
 /// The `## Bound` section: the proved bound and the paper's Theorem 4.2 composition, with
