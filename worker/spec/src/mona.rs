@@ -98,11 +98,7 @@ type Sections = (Option<usize>, Vec<usize>, Vec<Transition>);
 
 /// The sections after the free-variable line: the initial state, the accepting states and the
 /// transitions (MONA's analysis after them is ignored).
-fn sections(
-    text: &str,
-    lines: &[(usize, &str)],
-    n_vars: usize,
-) -> Result<Sections, MonaError> {
+fn sections(text: &str, lines: &[(usize, &str)], n_vars: usize) -> Result<Sections, MonaError> {
     let mut initial = None;
     let mut accepting: Vec<usize> = Vec::new();
     let mut transitions: Vec<Transition> = Vec::new();
