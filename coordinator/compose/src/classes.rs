@@ -2,7 +2,7 @@
 //! problem: its parameter values (full precision) and its number of in-neighbours.
 
 use serde::{Deserialize, Serialize};
-use smallgain_model::Case;
+use smallgain_model::{fnv1a, Case};
 use smallgain_network::{in_neighbours, NetworkError};
 use std::collections::HashMap;
 
@@ -15,15 +15,6 @@ pub struct Class {
     pub representative: usize,
     /// All members, ascending.
     pub members: Vec<usize>,
-}
-
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= *b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
 }
 
 /// Groups the network's subsystems into classes, in order of first appearance.

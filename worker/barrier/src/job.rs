@@ -61,15 +61,7 @@ pub enum JobError {
     },
 }
 
-/// FNV-1a 64 of a byte string.
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= *b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
+pub use smallgain_model::fnv1a;
 
 impl SubsystemJob {
     /// The job of subsystem `i` of `case`. Internal inputs that no neighbour of `i` feeds (a

@@ -4,10 +4,12 @@
 #![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
 pub mod case_file;
+mod hash;
 pub mod labels;
 pub mod monolithic;
 pub mod topology;
 mod types;
 
+pub use hash::fnv1a;
 pub use topology::{edges, in_degree, in_neighbours, TopologyError};
 pub use types::*;
