@@ -164,7 +164,7 @@ fn internal_inputs_fit(src: &Src, t: &Tbl, network: &Network, sub: &SubsystemTem
                 ),
             ));
         }
-    } else if n_in % n_out != 0 {
+    } else if !n_in.is_multiple_of(n_out) {
         return Err(src.err(
             at,
             &key,

@@ -49,6 +49,28 @@ fn network_and_topology() {
         "network.topology.hypercube",
         &["exactly one of `grid2d`, `edges`"],
     );
+    let e = ok(&edit(
+        "topology = \"ring\"",
+        "topology = { edges = [[0, 1], [2, 1], [1, 0], [2, 0], [0, 2], [1, 2]] }",
+    ));
+    assert_eq!(
+        e.network.topology,
+        Topology::Edges(vec![(0, 1), (2, 1), (1, 0), (2, 0), (0, 2), (1, 2)])
+    );
+    // Defaults.
+    let d = ok(&edit("[network]\ncount = 3\ntopology = \"ring\"\n", ""));
+    assert_eq!(
+        d.network,
+        Network {
+            count: 1,
+            topology: Topology::Ring
+        }
+    );
+}
+
+/// Internal inputs against the topology's in-degrees, and `unconnected`.
+#[test]
+fn in_degrees_and_unconnected() {
     // A star's leaves have one in-neighbour, the hub two: unfed inputs need `unconnected`.
     check(
         &edit("topology = \"ring\"", "topology = \"star\""),
@@ -108,22 +130,5 @@ fn network_and_topology() {
         line_of(BASE, "internal_inputs"),
         "subsystem.internal_inputs",
         &["`outputs` is empty"],
-    );
-    let e = ok(&edit(
-        "topology = \"ring\"",
-        "topology = { edges = [[0, 1], [2, 1], [1, 0], [2, 0], [0, 2], [1, 2]] }",
-    ));
-    assert_eq!(
-        e.network.topology,
-        Topology::Edges(vec![(0, 1), (2, 1), (1, 0), (2, 0), (0, 2), (1, 2)])
-    );
-    // Defaults.
-    let d = ok(&edit("[network]\ncount = 3\ntopology = \"ring\"\n", ""));
-    assert_eq!(
-        d.network,
-        Network {
-            count: 1,
-            topology: Topology::Ring
-        }
     );
 }

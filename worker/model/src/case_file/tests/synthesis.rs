@@ -53,6 +53,26 @@ fn synthesis_options() {
         "synthesis.controller",
         &["method `fixed` needs a controller"],
     );
+    let c = ok(&edit(
+        "barrier_degree = 2",
+        "barrier_degree = 4\ncontroller_degree = 2\nmethod = \"fixed\"\ncontroller = { u = \"-a*x^2 + b\" }\ngain_budget = 0.5\nmargin = 0\nmultiplier_degree = 2",
+    ));
+    let s = &c.synthesis;
+    assert_eq!(
+        (s.barrier_degree, s.controller_degree, s.method),
+        (4, 2, ControllerMethod::Fixed)
+    );
+    assert_eq!(
+        (s.gain_budget, s.margin, s.multiplier_degree),
+        (0.5, 0.0, Some(2))
+    );
+    assert_eq!(s.controller.as_ref().map(Vec::len), Some(1));
+}
+
+/// The controller: one polynomial in the states per input, none with `relaxation`.
+#[test]
+fn controller_entries() {
+    let line = line_of(BASE, "barrier_degree");
     check(
         &edit("barrier_degree = 2", "controller = { x = \"1\" }"),
         line,
@@ -92,18 +112,4 @@ fn synthesis_options() {
         "synthesis.controller",
         &["does not use a controller"],
     );
-    let c = ok(&edit(
-        "barrier_degree = 2",
-        "barrier_degree = 4\ncontroller_degree = 2\nmethod = \"fixed\"\ncontroller = { u = \"-a*x^2 + b\" }\ngain_budget = 0.5\nmargin = 0\nmultiplier_degree = 2",
-    ));
-    let s = &c.synthesis;
-    assert_eq!(
-        (s.barrier_degree, s.controller_degree, s.method),
-        (4, 2, ControllerMethod::Fixed)
-    );
-    assert_eq!(
-        (s.gain_budget, s.margin, s.multiplier_degree),
-        (0.5, 0.0, Some(2))
-    );
-    assert_eq!(s.controller.as_ref().map(Vec::len), Some(1));
 }
