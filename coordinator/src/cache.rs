@@ -7,6 +7,29 @@ use crate::runtime::payload::{decode_cached_report, encode_report};
 use smallgain_barrier::{SubsystemJob, SynthesisReport};
 use std::path::{Path, PathBuf};
 
+/// Why the cache could not be opened or written.
+#[derive(Debug, thiserror::Error)]
+pub enum CacheError {
+    /// A file or directory operation failed.
+    #[error("{}: {source}", .path.display())]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// The failure.
+        source: std::io::Error,
+    },
+    /// The result could not be encoded.
+    #[error("{0}")]
+    Encode(String),
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CacheError + '_ {
+    move |source| CacheError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
 /// A result cache directory.
 pub struct Cache {
     dir: PathBuf,
@@ -14,9 +37,8 @@ pub struct Cache {
 
 impl Cache {
     /// Opens (creates) the cache directory.
-    pub fn open(dir: &Path) -> Result<Cache, String> {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| format!("cache directory {}: {e}", dir.display()))?;
+    pub fn open(dir: &Path) -> Result<Cache, CacheError> {
+        std::fs::create_dir_all(dir).map_err(io(dir))?;
         Ok(Cache {
             dir: dir.to_path_buf(),
         })
@@ -40,11 +62,11 @@ impl Cache {
     }
 
     /// Stores `report` as the result of `job`.
-    pub fn put(&self, job: &SubsystemJob, report: &SynthesisReport) -> Result<(), String> {
+    pub fn put(&self, job: &SubsystemJob, report: &SynthesisReport) -> Result<(), CacheError> {
         let f = self.file(job);
-        let bytes = encode_report(report)?;
+        let bytes = encode_report(report).map_err(CacheError::Encode)?;
         let tmp = f.with_extension(format!("tmp{}", std::process::id()));
-        std::fs::write(&tmp, bytes).map_err(|e| format!("{}: {e}", tmp.display()))?;
-        std::fs::rename(&tmp, &f).map_err(|e| format!("{}: {e}", f.display()))
+        std::fs::write(&tmp, bytes).map_err(io(&tmp))?;
+        std::fs::rename(&tmp, &f).map_err(io(&f))
     }
 }

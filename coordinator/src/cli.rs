@@ -1,21 +1,42 @@
-//! Command-line interface. Exit codes (documented in README):
-//! 0 success / certificate verified, 2 bad input, 3 no certificate (trivial bound 1),
-//! 4 a certificate was found but failed verification, 1 internal error.
+//! Command-line interface: the clap types only (`main` dispatches them to `crate::commands`).
+//! Exit codes are decided in `crate::exit`.
 
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
+use smallgain_model::ControllerMethod;
 use std::path::PathBuf;
-use std::process::ExitCode;
 
-/// Success, or a verified certificate.
+/// The exit codes `verify` and `simulate` still build themselves (they will return an
+/// `Outcome` like the other commands); `crate::exit::Outcome::code` gives the same numbers.
 pub const EXIT_OK: u8 = 0;
-/// Internal error.
-pub const EXIT_INTERNAL: u8 = 1;
-/// Bad input (case file, arguments).
+/// Bad input (report file, arguments).
 pub const EXIT_INPUT: u8 = 2;
-/// No certificate: the bound is the trivial 1.
-pub const EXIT_NO_CERTIFICATE: u8 = 3;
-/// The solver's certificate failed independent verification.
+/// A certificate failed verification, or a soundness alarm.
 pub const EXIT_UNVERIFIED: u8 = 4;
+
+/// `--method`: the controller method, overriding the case file's `[synthesis] method`.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Hooke-Jeeves search over the controller with the fixed-controller SDP inside.
+    #[value(alias = "sos")]
+    Search,
+    /// The case file's controller, unchanged.
+    Fixed,
+    /// The paper's relaxation (for comparison).
+    Relaxation,
+    /// Counterexample-guided synthesis for dynamics that are not polynomial.
+    Cegis,
+}
+
+impl From<Method> for ControllerMethod {
+    fn from(m: Method) -> ControllerMethod {
+        match m {
+            Method::Search => ControllerMethod::Search,
+            Method::Fixed => ControllerMethod::Fixed,
+            Method::Relaxation => ControllerMethod::Relaxation,
+            Method::Cegis => ControllerMethod::Cegis,
+        }
+    }
+}
 
 /// smallgain — prove that a large network of noisy control systems satisfies a temporal
 /// specification, and hand back the controller that does it.
@@ -31,29 +52,7 @@ pub struct Cli {
 pub enum Command {
     /// Certify the whole network: classes of identical subsystems, per-class synthesis and
     /// verification on worker processes, the network bound; writes DIR/report.json.
-    Run {
-        /// The case file; default: the embedded room network (examples/room.toml).
-        case: Option<PathBuf>,
-        /// Output directory for report.json.
-        #[arg(long, default_value = "out")]
-        out: PathBuf,
-        /// Override the controller method: search (alias sos) | fixed | relaxation | cegis.
-        #[arg(long)]
-        method: Option<String>,
-        /// Rounds of the small-gain loop: when the cycle condition fails, re-solve the classes
-        /// on the critical cycle with a tighter gain budget (0: never).
-        #[arg(long, default_value_t = crate::gain_loop::DEFAULT_ROUNDS)]
-        gain_rounds: usize,
-        #[command(flatten)]
-        runtime: RuntimeArgs,
-        /// Also write plots next to the report (trajectories of 10 closed-loop runs, bound
-        /// versus horizon, per-worker throughput).
-        #[arg(long)]
-        plots: bool,
-        /// Also write DIR/tables.tex (the paper's Tables 1-2 layout, full precision).
-        #[arg(long)]
-        latex: bool,
-    },
+    Run(RunArgs),
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -116,12 +115,38 @@ pub enum Command {
         #[arg(long, conflicts_with = "subsystem")]
         all: bool,
         /// Override the controller method: search (alias sos) | fixed | relaxation | cegis.
-        #[arg(long)]
-        method: Option<String>,
+        #[arg(long, value_enum)]
+        method: Option<Method>,
         /// Print JSON (schema: docs/csbc-schema.md) instead of text.
         #[arg(long)]
         json: bool,
     },
+}
+
+/// `smallgain run`'s arguments.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RunArgs {
+    /// The case file; default: the embedded room network (examples/room.toml).
+    pub case: Option<PathBuf>,
+    /// Output directory for report.json.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Override the controller method: search (alias sos) | fixed | relaxation | cegis.
+    #[arg(long, value_enum)]
+    pub method: Option<Method>,
+    /// Rounds of the small-gain loop: when the cycle condition fails, re-solve the classes
+    /// on the critical cycle with a tighter gain budget (0: never).
+    #[arg(long, default_value_t = crate::gain_loop::DEFAULT_ROUNDS)]
+    pub gain_rounds: usize,
+    #[command(flatten)]
+    pub runtime: RuntimeArgs,
+    /// Also write plots next to the report (trajectories of 10 closed-loop runs, bound
+    /// versus horizon, per-worker throughput).
+    #[arg(long)]
+    pub plots: bool,
+    /// Also write DIR/tables.tex (the paper's Tables 1-2 layout, full precision).
+    #[arg(long)]
+    pub latex: bool,
 }
 
 /// How `run` executes its jobs.
@@ -152,8 +177,8 @@ pub enum BenchCommand {
         /// The case file; default: the embedded room network.
         case: Option<PathBuf>,
         /// Override the controller method: search | fixed | relaxation.
-        #[arg(long)]
-        method: Option<String>,
+        #[arg(long, value_enum)]
+        method: Option<Method>,
         /// Largest worker count (default: available cores).
         #[arg(long)]
         max_workers: Option<usize>,
@@ -161,68 +186,4 @@ pub enum BenchCommand {
         #[arg(long)]
         in_process: bool,
     },
-}
-
-/// Runs a parsed command line.
-pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
-    match cli.command {
-        Command::Verify { report } => crate::verify_cmd::verify_report(&report),
-        Command::Run {
-            case,
-            out,
-            method,
-            gain_rounds,
-            runtime,
-            plots,
-            latex,
-        } => crate::run_cmd::run(
-            case.as_deref(),
-            &out,
-            method.as_deref(),
-            gain_rounds,
-            &runtime,
-            plots,
-            latex,
-        ),
-        Command::Bench {
-            what:
-                BenchCommand::Workers {
-                    case,
-                    method,
-                    max_workers,
-                    in_process,
-                },
-        } => crate::bench_cmd::workers(case.as_deref(), method.as_deref(), max_workers, in_process),
-        Command::Worker {
-            run_id,
-            index,
-            generation,
-            core,
-            parent,
-            ipc_prefix,
-        } => crate::runtime::worker_main::main(crate::runtime::worker_main::WorkerArgs {
-            run_id,
-            index,
-            generation,
-            core,
-            parent,
-            ipc_prefix,
-        })
-        .map_err(anyhow::Error::from),
-        Command::Simulate {
-            report,
-            runs,
-            seed,
-            threads,
-            latex,
-        } => crate::simulate_cmd::simulate(&report, runs, seed, threads, latex),
-        Command::Check { case } => crate::csbc_cmd::check(case.as_deref()),
-        Command::Csbc {
-            case,
-            subsystem,
-            all,
-            method,
-            json,
-        } => crate::csbc_cmd::csbc(case.as_deref(), subsystem, all, method.as_deref(), json),
-    }
 }

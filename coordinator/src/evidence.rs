@@ -2,7 +2,7 @@
 //! class controllers, a closed-loop Monte Carlo, the bound-versus-horizon curve, and the plots
 //! written next to the report.
 
-use crate::csbc_cmd::{EMBEDDED_NAME, EMBEDDED_ROOM};
+use crate::case_input::{EMBEDDED_NAME, EMBEDDED_ROOM};
 use crate::plots;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;

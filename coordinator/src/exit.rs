@@ -1,10 +1,13 @@
 //! How a command ended, and the one place that turns it into the process's exit code.
 //!
 //! Every command returns `anyhow::Result<Outcome>`; `main` calls [`Outcome::code`] once (an
-//! `Err` is an internal error, exit 1). No other place builds an `ExitCode`. The codes are the
-//! README's: 0 verified, 1 internal error (or jobs that failed), 2 bad input, 3 no certificate,
-//! 4 a certificate failed verification (or a soundness alarm), 130 interrupted.
-#![allow(dead_code)] // removed once every command returns an Outcome
+//! `Err` is an internal error, exit 1, unless it is `crate::case_input::BadInput`, exit 2).
+//! The codes are the README's: 0 verified, 1 internal error (or jobs that failed), 2 bad
+//! input, 3 no certificate, 4 a certificate failed verification (or a soundness alarm), 130
+//! interrupted. (`verify` and `simulate` still build their exit codes with the same numbers;
+//! the hidden worker process has its own.)
+
+use smallgain_barrier::{SynthesisOutcome, SynthesisReport};
 
 /// The result of a command that ran to an answer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -34,6 +37,17 @@ impl Outcome {
             Outcome::Unverified => 4,
             Outcome::Interrupted => 130,
         }
+    }
+
+    /// The outcome of a set of synthesis reports: `Unverified` if any certificate failed
+    /// verification, else `NoCertificate` if any subsystem has none, else `Verified`.
+    pub fn of_reports(reports: &[SynthesisReport]) -> Outcome {
+        let one = |r: &SynthesisReport| match r.outcome {
+            SynthesisOutcome::Verified { .. } => Outcome::Verified,
+            SynthesisOutcome::NoCertificate { .. } => Outcome::NoCertificate,
+            SynthesisOutcome::Unverified { .. } => Outcome::Unverified,
+        };
+        reports.iter().map(one).fold(Outcome::Verified, Outcome::worst)
     }
 
     /// The exit code of an internal error (`Err` from a command).

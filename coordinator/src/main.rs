@@ -1,34 +1,106 @@
 //! `smallgain`: compositional control barrier certificates for networks of stochastic systems.
 #![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
-mod bench_cmd;
 mod cache;
+mod case_input;
 mod cli;
-mod csbc_cmd;
+mod commands;
 mod evidence;
 mod executor;
 mod exit;
 mod gain_loop;
 mod latex;
+mod pipeline;
 mod plots;
 mod report_md;
-mod run_cmd;
 mod runtime;
 mod simulate_cmd;
-mod spec_cmd;
+mod spec_check;
+mod spec_md;
+mod spec_report;
 mod spec_simulate;
 mod verify_cmd;
 
+use case_input::BadInput;
 use clap::Parser;
+use cli::{BenchCommand, Cli, Command};
+use exit::Outcome;
 use std::process::ExitCode;
 
+/// How a command finished: an [`Outcome`], or an exit code the command chose itself (the
+/// worker process; `verify` and `simulate` until they return an `Outcome` too).
+enum Finished {
+    Outcome(Outcome),
+    Code(ExitCode),
+}
+
+fn dispatch(cli: Cli) -> anyhow::Result<Finished> {
+    let outcome = match cli.command {
+        Command::Run(a) => commands::run::run(&a)?,
+        Command::Check { case } => commands::check::check(case.as_deref())?,
+        Command::Csbc {
+            case,
+            subsystem,
+            all,
+            method,
+            json,
+        } => commands::csbc::csbc(case.as_deref(), subsystem, all, method, json)?,
+        Command::Bench {
+            what:
+                BenchCommand::Workers {
+                    case,
+                    method,
+                    max_workers,
+                    in_process,
+                },
+        } => commands::bench::workers(case.as_deref(), method, max_workers, in_process)?,
+        Command::Verify { report } => {
+            return verify_cmd::verify_report(&report).map(Finished::Code)
+        }
+        Command::Simulate {
+            report,
+            runs,
+            seed,
+            threads,
+            latex,
+        } => {
+            return simulate_cmd::simulate(&report, runs, seed, threads, latex).map(Finished::Code)
+        }
+        Command::Worker {
+            run_id,
+            index,
+            generation,
+            core,
+            parent,
+            ipc_prefix,
+        } => {
+            let args = runtime::worker_main::WorkerArgs {
+                run_id,
+                index,
+                generation,
+                core,
+                parent,
+                ipc_prefix,
+            };
+            return commands::worker::worker(args).map(Finished::Code);
+        }
+    };
+    Ok(Finished::Outcome(outcome))
+}
+
 fn main() -> ExitCode {
-    let cli = cli::Cli::parse();
-    match cli::run(cli) {
-        Ok(code) => code,
+    let code = match dispatch(Cli::parse()) {
+        Ok(Finished::Outcome(o)) => o.code(),
+        Ok(Finished::Code(c)) => return c,
+        // Rejected input was located by whoever rejected it; anything else is internal.
+        Err(e) if e.is::<BadInput>() => {
+            eprintln!("error: {e}");
+            Outcome::BadInput.code()
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(cli::EXIT_INTERNAL)
+            Outcome::INTERNAL
         }
-    }
+    };
+    ExitCode::from(code)
 }

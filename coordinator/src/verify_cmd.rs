@@ -3,7 +3,7 @@
 //! branch and bound), every subsystem bound and the network bound arithmetic.
 
 use crate::cli::{EXIT_INPUT, EXIT_OK, EXIT_UNVERIFIED};
-use crate::csbc_cmd::{load, EMBEDDED_NAME};
+use crate::case_input::{load, EMBEDDED_NAME};
 use smallgain_barrier::cegis::{self, CegisSettings};
 use smallgain_barrier::synthesis::subsystem_bound;
 use smallgain_barrier::{
@@ -135,11 +135,11 @@ pub fn verify_report(file: &Path) -> anyhow::Result<ExitCode> {
         },
         None => match load((case_name != EMBEDDED_NAME).then(|| Path::new(case_name))) {
             Ok(c) => c,
-            Err(code) => return Ok(code),
+            Err(e) => return input_error(e.0),
         },
     };
     if case.spec.is_some() {
-        return crate::spec_cmd::verify_spec(file, &v, &case);
+        return crate::spec_check::verify_spec(file, &v, &case);
     }
     let mut failures: Vec<String> = Vec::new();
     let mut check = |ok: bool, what: String| {

@@ -4,14 +4,15 @@
 //! in-process), then the IPC round trip of a real job's request and result sizes without the
 //! solve (median of 200 pings).
 
-use crate::csbc_cmd::load_with_settings;
+use crate::case_input::load_with_settings;
+use crate::cli::Method;
 use crate::executor::{Executor, InProcess, JobResult};
+use crate::exit::Outcome;
 use crate::runtime::payload::{encode_job, encode_report};
 use crate::runtime::{default_workers, PoolOptions, WorkerPool};
 use smallgain_barrier::SubsystemJob;
 use smallgain_compose::classes;
 use std::path::Path;
-use std::process::ExitCode;
 use std::time::Instant;
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -29,18 +30,16 @@ fn solved(results: &[JobResult]) -> usize {
 /// `smallgain bench workers`.
 pub fn workers(
     path: Option<&Path>,
-    method: Option<&str>,
+    method: Option<Method>,
     max_workers: Option<usize>,
     in_process: bool,
-) -> anyhow::Result<ExitCode> {
-    let (case, settings) = match load_with_settings(path, method) {
-        Ok(cs) => cs,
-        Err(code) => return Ok(code),
-    };
-    let classes = classes(&case).map_err(|e| anyhow::anyhow!("network: {e}"))?;
+) -> anyhow::Result<Outcome> {
+    let input = load_with_settings(path, method)?;
+    let (case, settings) = (&input.case, &input.settings);
+    let classes = classes(case).map_err(|e| anyhow::anyhow!("network: {e}"))?;
     let jobs: Vec<SubsystemJob> = classes
         .iter()
-        .map(|c| SubsystemJob::from_case(&case, c.representative, &settings))
+        .map(|c| SubsystemJob::from_case(case, c.representative, settings))
         .collect();
     let n = jobs.len();
     let max = max_workers.unwrap_or_else(default_workers).max(1);
@@ -136,5 +135,5 @@ pub fn workers(
             (report.synthesis_seconds + report.verification_seconds) * 1e3
         );
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(Outcome::Verified)
 }

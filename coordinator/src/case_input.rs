@@ -1,0 +1,94 @@
+//! The case a command works on: the case file (or the embedded room example), its text (kept
+//! in report.json as `case_source`), the name it is shown under, and the synthesis settings
+//! with the `--method` override.
+
+use crate::cli::Method;
+use smallgain_barrier::SynthesisSettings;
+use smallgain_model::{case_file, Case};
+use std::path::Path;
+
+/// The embedded default case: the paper's room network.
+pub const EMBEDDED_ROOM: &str = include_str!("../../examples/room.toml");
+/// Its display name.
+pub const EMBEDDED_NAME: &str = "<embedded examples/room.toml>";
+
+/// Rejected input: the message (file:line:column, key, what was expected) is printed as
+/// `error: …` and the command exits 2 (`main` recognises it in an `anyhow::Error`).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct BadInput(pub String);
+
+impl BadInput {
+    /// Bad input with this message.
+    pub fn new(msg: impl std::fmt::Display) -> BadInput {
+        BadInput(msg.to_string())
+    }
+}
+
+/// Loads the case at `path`, or the embedded room example.
+pub fn load(path: Option<&Path>) -> Result<Case, BadInput> {
+    match path {
+        Some(p) => case_file::load(p),
+        None => case_file::parse(EMBEDDED_ROOM, EMBEDDED_NAME),
+    }
+    .map_err(BadInput::new)
+}
+
+/// The name a case is shown under (its path, or the embedded example's name).
+pub fn shown(path: Option<&Path>) -> String {
+    path.map(|p| p.display().to_string())
+        .unwrap_or_else(|| EMBEDDED_NAME.to_string())
+}
+
+/// A loaded case with everything a run needs to report it.
+pub struct CaseInput {
+    /// The case.
+    pub case: Case,
+    /// Synthesis settings (the case's, with the `--method` override).
+    pub settings: SynthesisSettings,
+    /// The name it is shown under.
+    pub shown: String,
+    /// The path it was loaded from (`None`: the embedded example).
+    pub path: Option<std::path::PathBuf>,
+}
+
+impl CaseInput {
+    /// The case file's text, for the report's `case_source` (read again: the case was parsed
+    /// from it a moment ago).
+    pub fn source(&self) -> anyhow::Result<String> {
+        match &self.path {
+            Some(p) => std::fs::read_to_string(p)
+                .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", p.display())),
+            None => Ok(EMBEDDED_ROOM.to_string()),
+        }
+    }
+}
+
+/// The case and its synthesis settings (with an optional `--method` override).
+pub fn load_with_settings(
+    path: Option<&Path>,
+    method: Option<Method>,
+) -> Result<CaseInput, BadInput> {
+    let case = load(path)?;
+    let settings = settings_for(&case, method);
+    Ok(CaseInput {
+        case,
+        settings,
+        shown: shown(path),
+        path: path.map(Path::to_path_buf),
+    })
+}
+
+/// Settings from the case file's synthesis section, with an optional method override.
+pub fn settings_for(case: &Case, method: Option<Method>) -> SynthesisSettings {
+    let s = &case.synthesis;
+    SynthesisSettings {
+        method: method.map_or(s.method, Into::into),
+        barrier_degree: s.barrier_degree,
+        controller_degree: s.controller_degree,
+        gain_budget: s.gain_budget,
+        margin: s.margin,
+        multiplier_degree: s.multiplier_degree,
+        ..Default::default()
+    }
+}

@@ -1,0 +1,89 @@
+//! `smallgain check`: validate a case file and print what it describes (nothing is solved).
+
+use crate::case_input::{load, shown, BadInput};
+use crate::exit::Outcome;
+use smallgain_barrier::{ProblemError, SubsystemJob, SynthesisSettings};
+use std::path::Path;
+
+/// `smallgain check`.
+pub fn check(path: Option<&Path>) -> anyhow::Result<Outcome> {
+    let case = load(path)?;
+    println!("{}: ok", shown(path));
+    println!("  name:        {}", case.name);
+    println!(
+        "  subsystems:  {} ({})",
+        case.network.count, case.network.topology
+    );
+    let t = &case.subsystem;
+    println!(
+        "  subsystem:   states {:?}, inputs {:?}, internal inputs {:?}, noise {:?}",
+        t.states,
+        t.inputs,
+        t.internal_inputs,
+        t.noise.iter().map(|n| &n.0).collect::<Vec<_>>()
+    );
+    for r in &case.regions {
+        println!(
+            "  region {:<6} {:?} {} box(es)",
+            r.name,
+            r.quantifier,
+            r.set.boxes.len()
+        );
+    }
+    let cov = smallgain_model::labels::label_coverage(&case);
+    for (a, b, at) in &cov.overlaps {
+        println!(
+            "  labels:      `{a}` and `{b}` overlap at {} (first match: labelled `{a}`)",
+            smallgain_model::labels::describe(at)
+        );
+    }
+    for (a, b) in &cov.any_pairs {
+        println!(
+            "  labels:      `{a}` and `{b}` are both `any`: a network state with one subsystem in each is labelled `{a}`"
+        );
+    }
+    if !cov.uncovered.is_empty() {
+        println!(
+            "  labels:      `else` (no region): {} box(es) of the state set, e.g. {}",
+            cov.uncovered.len(),
+            smallgain_model::labels::describe(&cov.uncovered[0])
+        );
+    }
+    if cov.inequalities_ignored {
+        println!("  labels:      (inequalities of regions or the state set are not taken into account above)");
+    }
+    match &case.spec {
+        Some(sp) => {
+            let plan = smallgain_compose::spec_bound::plan(sp);
+            println!(
+                "  spec:        {}: DFA of {} states, M = {}, from {:?}: {} reachability element(s) in {} partition set(s)",
+                sp.source,
+                sp.dfa.len(),
+                sp.horizon,
+                sp.initial,
+                plan.elements.len(),
+                plan.partitions.len()
+            );
+        }
+        None => println!(
+            "  safety:      from {} avoid {:?} for {} steps",
+            case.safety.initial, case.safety.unsafe_regions, case.safety.horizon
+        ),
+    }
+    // Building every subsystem's problem checks polynomiality (unless the method is CEGIS,
+    // which takes sin/cos/exp dynamics) and the sets.
+    let st = SynthesisSettings {
+        method: case.synthesis.method,
+        ..SynthesisSettings::default()
+    };
+    for i in 0..case.network.count.min(1000) {
+        if let Err(e) = SubsystemJob::from_case(&case, i, &st).problem() {
+            if let ProblemError::Infeasible(why) = &e {
+                println!("  note:        subsystem {i}: {why}");
+                break;
+            }
+            return Err(BadInput::new(format!("subsystem {i}: {e}")).into());
+        }
+    }
+    Ok(Outcome::Verified)
+}

@@ -1,0 +1,153 @@
+//! `smallgain csbc`: synthesise and verify a control sub-barrier certificate (Definition 3.2,
+//! Lemma 6.1) for one subsystem or all of them, and print it (text or JSON).
+
+use crate::case_input::{load_with_settings, BadInput};
+use crate::cli::Method;
+use crate::exit::Outcome;
+use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
+use std::path::Path;
+
+fn print_report(r: &SynthesisReport) {
+    println!("subsystem {}:", r.subsystem);
+    let cert = match &r.outcome {
+        SynthesisOutcome::Verified { certificate } => {
+            println!("  status:      VERIFIED certificate");
+            certificate
+        }
+        SynthesisOutcome::Unverified {
+            certificate,
+            reason,
+        } => {
+            println!("  status:      UNVERIFIED — the solver's certificate failed: {reason}");
+            println!("               it is not used for any bound (bound = 1)");
+            certificate
+        }
+        SynthesisOutcome::NoCertificate { reason } => {
+            println!("  status:      NO CERTIFICATE — {reason}");
+            println!("  bound:       1 (trivial)");
+            println!(
+                "  time:        {:.1} ms, {} SDP solves",
+                r.synthesis_seconds * 1e3,
+                r.solves
+            );
+            return;
+        }
+    };
+    println!("  B(x)        = {}", cert.barrier_text);
+    for u in &cert.controller_text {
+        println!("  u(x)        = {u}");
+    }
+    let s = cert.sum_form;
+    let m = cert.max_form;
+    println!(
+        "  eta = {:.6e}  beta = {}  alpha = {:.6e}",
+        cert.eta, cert.beta, cert.alpha
+    );
+    println!(
+        "  sum form:   E[B(x+)] <= {:.6}·B + {:.6e}·|w|^2 + {:.6e}",
+        s.kappa_bar, s.rho_bar, s.c_bar
+    );
+    println!(
+        "  max form:   kappa = {:.6}, rho = {:.6e}, c = {:.6e}  ({:?}, pi = {:.4}, delta = {:.4e}{})",
+        m.kappa,
+        m.rho,
+        m.c,
+        m.conversion,
+        m.pi,
+        m.delta_bar,
+        m.pi_bar.map(|p| format!(", pi_bar = {p:.3}")).unwrap_or_default()
+    );
+    println!("  gain rho/alpha = {:.6}", cert.gain);
+    println!(
+        "  bound (Thm 3.3, {:?}): P(reach unsafe) <= {:.6}",
+        cert.bound.case, cert.bound.value
+    );
+    println!(
+        "  solver:     {} (min Gram eig {:.2e}, projected residual {:.2e})",
+        cert.solver.status, cert.solver.min_gram_eigenvalue, cert.solver.max_projected_residual
+    );
+    println!("  verification ({:.2} s):", cert.verification.seconds);
+    for c in &cert.verification.conditions {
+        println!(
+            "    {:<14} {}  sampled min {:+.3e}  proved lower bound {}",
+            c.name,
+            if c.proved { "proved " } else { "FAILED " },
+            c.sampled_min,
+            c.proved_lower_bound
+                .map(|v| format!("{v:+.3e}"))
+                .unwrap_or_else(|| "-".into())
+        );
+    }
+    println!(
+        "  time:       synthesis {:.1} ms ({} SDP solves), verification {:.1} ms",
+        r.synthesis_seconds * 1e3,
+        r.solves,
+        r.verification_seconds * 1e3
+    );
+}
+
+/// `smallgain csbc`.
+pub fn csbc(
+    path: Option<&Path>,
+    subsystem: usize,
+    all: bool,
+    method: Option<Method>,
+    json: bool,
+) -> anyhow::Result<Outcome> {
+    let input = load_with_settings(path, method)?;
+    let (case, settings) = (&input.case, &input.settings);
+    let indices: Vec<usize> = if all {
+        (0..case.network.count).collect()
+    } else {
+        if subsystem >= case.network.count {
+            return Err(BadInput::new(format!(
+                "--subsystem {subsystem}: the network has {} subsystems (0..{})",
+                case.network.count,
+                case.network.count - 1
+            ))
+            .into());
+        }
+        vec![subsystem]
+    };
+    let mut reports = Vec::new();
+    for i in indices {
+        let r = SubsystemJob::from_case(case, i, settings)
+            .solve()
+            .map_err(|e| BadInput::new(format!("{}: {e}", input.shown)))?;
+        if !json {
+            print_report(&r);
+        } else if all {
+            // Progress for long --all runs goes to stderr, so stdout stays pure JSON.
+            let what = match &r.outcome {
+                SynthesisOutcome::Verified { .. } => "verified",
+                SynthesisOutcome::Unverified { .. } => "UNVERIFIED",
+                SynthesisOutcome::NoCertificate { .. } => "no certificate",
+            };
+            eprintln!(
+                "[{}/{}] subsystem {i}: {what}, bound {:.6}, {:.0} ms",
+                reports.len() + 1,
+                case.network.count,
+                r.outcome.bound(),
+                (r.synthesis_seconds + r.verification_seconds) * 1e3
+            );
+        }
+        reports.push(r);
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&reports)?);
+    } else if reports.len() > 1 {
+        let v = reports
+            .iter()
+            .filter(|r| matches!(r.outcome, SynthesisOutcome::Verified { .. }))
+            .count();
+        let worst = reports
+            .iter()
+            .map(|r| r.outcome.bound())
+            .fold(0.0, f64::max);
+        println!(
+            "{v}/{} verified certificates; worst subsystem bound {worst:.6}",
+            reports.len()
+        );
+    }
+    Ok(Outcome::of_reports(&reports))
+}

@@ -1,0 +1,420 @@
+//! `smallgain run`: the whole network through `crate::pipeline` (classes → jobs → cache →
+//! executor → results, the small-gain loop), the network bound, DIR/report.json, report.md,
+//! and with `--plots` / `--latex` the plots and tables.tex. A safety case has one job per
+//! class; a `[spec]` case one per (partition set, class) (`crate::spec_report`).
+
+use crate::case_input::{load_with_settings, BadInput, CaseInput};
+use crate::cli::RunArgs;
+use crate::executor::JobResult;
+use crate::exit::Outcome;
+use crate::gain_loop::GainRound;
+use crate::pipeline::{Collected, Execution, Pipeline};
+use crate::runtime::stats::WorkerStats;
+use crate::spec_report::{assemble, spec_jobs, SpecBound, SpecReport};
+use serde::Serialize;
+use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
+use smallgain_compose::spec_bound::plan;
+use smallgain_compose::{classes, Class, NetworkBound};
+use smallgain_model::{Case, Network, Quantifier};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// One class in the report.
+#[derive(Serialize)]
+struct ClassEntry<'a> {
+    key: &'a str,
+    representative: usize,
+    members: usize,
+    report: &'a SynthesisReport,
+    /// Why the class has no solved report (job failed after its retries, or interrupted).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    failure: Option<String>,
+}
+
+/// The paper's composed constants of one element (Theorem 4.2; reported, not proved).
+#[derive(Serialize)]
+struct Composed {
+    eta: f64,
+    beta: f64,
+    c: f64,
+    kappa: f64,
+    condition_4_3: bool,
+    upper_bound: f64,
+    proved: bool,
+}
+
+/// One reachability element of the specification (the safety task is a single element).
+#[derive(Serialize)]
+struct Element<'a> {
+    initial: &'a str,
+    unsafe_regions: &'a [String],
+    horizon: u32,
+    /// Proved upper bound on reaching the unsafe set from the initial set.
+    upper_bound: f64,
+    method: &'a str,
+    /// The paper's composition, when it could be formed.
+    composed: Option<Composed>,
+}
+
+/// `DIR/report.json` (schema: docs/report-schema.md).
+#[derive(Serialize)]
+struct Report<'a> {
+    schema: &'static str,
+    case: &'a str,
+    network: &'a Network,
+    horizon: u32,
+    lower_bound: f64,
+    bound: &'a NetworkBound,
+    gain_rounds: &'a [GainRound],
+    elements: Vec<Element<'a>>,
+    classes: Vec<ClassEntry<'a>>,
+    /// `complete`, `incomplete` (some jobs failed) or `partial` (interrupted).
+    status: &'static str,
+    execution: Execution,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    workers: Option<Vec<WorkerStats>>,
+    seconds: f64,
+    /// The case file's text, so the report is self-contained (`simulate`, `verify`).
+    case_source: &'a str,
+    /// `class_of[i]`: the class (index into `classes`) of subsystem `i`.
+    class_of: Vec<usize>,
+}
+
+
+/// `smallgain run`.
+pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
+    let t0 = Instant::now();
+    let input = load_with_settings(a.case.as_deref(), a.method)?;
+    if input.case.spec.is_some() {
+        return run_spec(&input, a, t0);
+    }
+    let case = &input.case;
+    // The per-subsystem bounds assume every subsystem starts in its initial set (a product
+    // set). "Some subsystem starts there" would need η_j = sup B_j over X_j for the others.
+    let initial_any = case
+        .regions
+        .iter()
+        .any(|r| r.name == case.safety.initial && r.quantifier == Quantifier::Any);
+    if initial_any && case.network.count > 1 {
+        return Err(BadInput::new(format!(
+            "initial region `{}` has quantifier `any`; `run` supports product (`all`) initial sets only for now",
+            case.safety.initial
+        ))
+        .into());
+    }
+    let classes = network_classes(case)?;
+    eprintln!(
+        "{}: {} subsystems in {} class(es) of identical subsystems",
+        case.name,
+        case.network.count,
+        classes.len()
+    );
+    let mut jobs: Vec<SubsystemJob> = classes
+        .iter()
+        .map(|c| SubsystemJob::from_case(case, c.representative, &input.settings))
+        .collect();
+    let mut pipeline = Pipeline::open(&a.runtime)?;
+    let solved = pipeline.solve(&jobs, &mut |done, total, k, r| {
+        class_line(done, total, &classes[k], &jobs[k], r)
+    });
+    let workers = solved.workers.clone();
+    let mut collected = solved.collect(&jobs, &|k| {
+        format!(
+            "class {} (subsystem {})",
+            classes[k].key, jobs[k].subsystem
+        )
+    })?;
+    let (bound, gain_rounds) = pipeline.tighten_gains(
+        case,
+        &classes,
+        &mut jobs,
+        &mut collected.reports,
+        a.gain_rounds,
+    );
+    let source = input.source()?;
+    let report = Report {
+        schema: "smallgain-report/0",
+        case: &input.shown,
+        network: &case.network,
+        horizon: case.safety.horizon,
+        lower_bound: bound.lower_bound,
+        bound: &bound,
+        gain_rounds: &gain_rounds,
+        elements: vec![safety_element(case, &bound)],
+        classes: classes
+            .iter()
+            .zip(&collected.reports)
+            .zip(&collected.failures)
+            .map(|((c, r), failure)| ClassEntry {
+                key: &c.key,
+                representative: c.representative,
+                members: c.members.len(),
+                report: r,
+                failure: failure.clone(),
+            })
+            .collect(),
+        status: collected.status(),
+        execution: pipeline.execution(&collected),
+        workers,
+        seconds: t0.elapsed().as_secs_f64(),
+        case_source: &source,
+        class_of: crate::evidence::class_of(&classes, case.network.count),
+    };
+    let file = write_report(&a.out, &report)?;
+    print_safety(case, classes.len(), &bound);
+    println!("  report:       {}", file.display());
+    // The proved result is in report.json already; a failure to draw is reported, not fatal.
+    match evidence(&file, a.plots, a.latex) {
+        Ok(written) => print_written(&written),
+        Err(e) => eprintln!("warning: report.md/plots not written: {e:#}"),
+    }
+    println!("  time:         {:.2} s", report.seconds);
+    Ok(finish(&collected))
+}
+
+/// The classes of identical subsystems (an inconsistent network is bad input).
+fn network_classes(case: &Case) -> Result<Vec<Class>, BadInput> {
+    classes(case).map_err(|e| BadInput::new(format!("network: {e}")))
+}
+
+/// A safety class's progress line.
+fn class_line(done: usize, total: usize, class: &Class, job: &SubsystemJob, r: &JobResult) {
+    match r {
+        Ok(report) => {
+            let what = match &report.outcome {
+                SynthesisOutcome::Verified { .. } => "verified".to_string(),
+                SynthesisOutcome::Unverified { reason, .. } => format!("UNVERIFIED ({reason})"),
+                SynthesisOutcome::NoCertificate { reason } => format!("no certificate ({reason})"),
+            };
+            eprintln!(
+                "[{done}/{total}] class {} ({} member(s), e.g. subsystem {}): {what}, subsystem bound {:.3e}, {:.0} ms",
+                class.key,
+                class.members.len(),
+                job.subsystem,
+                report.outcome.bound(),
+                (report.synthesis_seconds + report.verification_seconds) * 1e3
+            );
+        }
+        Err(e) => eprintln!(
+            "[{done}/{total}] class {} (subsystem {}): {e}",
+            class.key, job.subsystem
+        ),
+    }
+}
+
+/// The safety task as the report's single element.
+fn safety_element<'a>(case: &'a Case, bound: &'a NetworkBound) -> Element<'a> {
+    Element {
+        initial: &case.safety.initial,
+        unsafe_regions: &case.safety.unsafe_regions,
+        horizon: case.safety.horizon,
+        upper_bound: bound.upper_bound,
+        method: &bound.method,
+        composed: bound.paper_theorem_4_2.as_ref().ok().map(|p| Composed {
+            eta: p.eta,
+            beta: p.beta,
+            c: p.c,
+            kappa: p.kappa,
+            condition_4_3: p.condition_4_3,
+            upper_bound: p.bound.value,
+            proved: false,
+        }),
+    }
+}
+
+/// The summary of a safety run on stdout (before the report's path).
+fn print_safety(case: &Case, classes: usize, bound: &NetworkBound) {
+    println!("{}", case.name);
+    println!(
+        "  network:      {} subsystems ({}), {} class(es)",
+        case.network.count, case.network.topology, classes
+    );
+    println!(
+        "  safety:       from {} avoid {:?} for {} steps",
+        case.safety.initial, case.safety.unsafe_regions, case.safety.horizon
+    );
+    println!(
+        "  PROVED:       P(satisfy) >= {:.6}   ({})",
+        bound.lower_bound, bound.method
+    );
+    match &bound.paper_theorem_4_2 {
+        Ok(p) => println!(
+            "  paper Thm 4.2 (NOT proved): P(satisfy) >= {:.6} with eta {:.3e}, beta {:.3}, c {:.3e}, kappa {:.6}; max cycle gain {}",
+            1.0 - p.bound.value,
+            p.eta,
+            p.beta,
+            p.c,
+            p.kappa,
+            p.max_cycle_mean
+                .map(|m| format!("{m:.6}"))
+                .unwrap_or_else(|| "none (no cycles)".into())
+        ),
+        Err(why) => println!("  paper Thm 4.2: not formed, bound 1: {}", why.reason),
+    }
+}
+
+fn print_written(written: &[String]) {
+    for w in written {
+        println!("                {w}");
+    }
+}
+
+/// The closing lines for jobs that were not solved, and the run's outcome.
+fn finish(collected: &Collected) -> Outcome {
+    if collected.interrupted > 0 {
+        println!(
+            "  PARTIAL:      interrupted; {} class(es) not solved (counted with bound 1)",
+            collected.interrupted
+        );
+    } else if collected.failed > 0 {
+        println!(
+            "  INCOMPLETE:   {} class(es) failed (counted with bound 1)",
+            collected.failed
+        );
+    }
+    collected.outcome()
+}
+
+/// Writes report.md (always), the plots (with `plots`: a 10-run closed-loop simulation for
+/// the trajectory figure) and tables.tex (with `latex`) next to `file`.
+fn evidence(file: &Path, plots: bool, latex: bool) -> anyhow::Result<Vec<String>> {
+    let l = crate::evidence::load_report(file).map_err(anyhow::Error::msg)?;
+    let dir = file.parent().unwrap_or(Path::new("."));
+    let outcome = if plots {
+        match crate::evidence::simulate(&l, 10, 0, None) {
+            Ok((o, _)) => Some(o),
+            Err(e) => {
+                eprintln!("note: no plots: the network cannot be simulated: {e}");
+                None
+            }
+        }
+    } else {
+        None
+    };
+    crate::simulate_cmd::write_evidence(dir, &l, outcome.as_ref(), None, latex)
+}
+
+/// Writes `DIR/report.json` (creating `DIR`); returns its path.
+fn write_report(out: &Path, report: &impl Serialize) -> anyhow::Result<PathBuf> {
+    std::fs::create_dir_all(out)
+        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
+    let file = out.join("report.json");
+    std::fs::write(&file, serde_json::to_string_pretty(report)?)
+        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", file.display()))?;
+    Ok(file)
+}
+
+/// `smallgain run` on a `[spec]` case: the jobs of every partition set through the same
+/// pipeline, the element and label bounds, the `spec` section.
+fn run_spec(input: &CaseInput, a: &RunArgs, t0: Instant) -> anyhow::Result<Outcome> {
+    let case = &input.case;
+    let spec = case
+        .spec
+        .as_ref()
+        .ok_or_else(|| anyhow::anyhow!("no [spec]"))?;
+    let p = plan(spec);
+    let cls = network_classes(case)?;
+    eprintln!(
+        "{}: spec with {} reachability element(s) in {} partition set(s); {} class(es): {} job(s)",
+        case.name,
+        p.elements.len(),
+        p.partitions.len(),
+        cls.len(),
+        p.partitions.len() * cls.len()
+    );
+    let sj = spec_jobs(case, &p, &cls, &input.settings);
+    let mut pipeline = Pipeline::open(&a.runtime)?;
+    let c = &p.complement;
+    let gamma = |k: usize| {
+        let g = &p.partitions[sj.owner[k]];
+        format!("γ({}, {})", c.states[g.q], c.states[g.q1])
+    };
+    let solved = pipeline.solve(&sj.jobs, &mut |done, total, k, r| {
+        let g = &p.partitions[sj.owner[k]];
+        match r {
+            Ok(rep) => eprintln!(
+                "[{done}/{total}] {} subsystem {}: {}, subsystem bound {:.3e} at T = {}",
+                gamma(k),
+                sj.jobs[k].subsystem,
+                if rep.outcome.certificate().is_some() {
+                    "verified"
+                } else {
+                    "no verified certificate"
+                },
+                rep.outcome.bound(),
+                g.max_horizon
+            ),
+            Err(e) => eprintln!("[{done}/{total}] error: {e}"),
+        }
+    });
+    let workers = solved.workers.clone();
+    let collected = solved.collect(&sj.jobs, &|k| {
+        format!("{} subsystem {}", gamma(k), sj.jobs[k].subsystem)
+    })?;
+    let sec = assemble(
+        case,
+        &p,
+        &cls,
+        &sj,
+        &collected.reports,
+        &collected.failures,
+    )?;
+    let source = input.source()?;
+    let report = SpecReport {
+        schema: "smallgain-report/0",
+        case: &input.shown,
+        network: &case.network,
+        horizon: sec.horizon,
+        lower_bound: sec.lower_bound,
+        bound: SpecBound::of(sec.lower_bound),
+        classes: Vec::new(),
+        spec: sec,
+        status: collected.status(),
+        execution: pipeline.execution(&collected),
+        workers,
+        seconds: t0.elapsed().as_secs_f64(),
+        case_source: &source,
+    };
+    let file = write_report(&a.out, &report)?;
+    print_spec(case, cls.len(), &report);
+    println!("  report:       {}", file.display());
+    match crate::spec_md::write(&file, case, &report, a.plots, a.latex) {
+        Ok(written) => print_written(&written),
+        Err(e) => eprintln!("warning: report.md/plots not written: {e:#}"),
+    }
+    println!("  time:         {:.2} s", report.seconds);
+    Ok(finish(&collected))
+}
+
+/// The summary of a spec run on stdout (before the report's path).
+fn print_spec(case: &Case, classes: usize, report: &SpecReport) {
+    println!("{}", case.name);
+    println!(
+        "  network:      {} subsystems ({}), {} class(es)",
+        case.network.count, case.network.topology, classes
+    );
+    println!(
+        "  spec:         {} over M = {} steps: {} element(s), {} partition set(s)",
+        report.spec.source,
+        report.spec.horizon,
+        report.spec.elements.len(),
+        report.spec.partition_sets.len()
+    );
+    for e in &report.spec.elements {
+        println!(
+            "  element      ({}, {}, {}, T_h = {}): bound {:.6}",
+            e.q, e.q1, e.q2, e.horizon, e.bound
+        );
+    }
+    for l in &report.spec.initial_labels {
+        println!(
+            "  PROVED:       from {}: P(satisfy) >= {:.6}   (Theorem 5.6 sum {:.6} over {} run(s))",
+            l.label,
+            l.lower_bound,
+            l.upper_bound_dp,
+            l.runs
+                .map(|n| n.to_string())
+                .unwrap_or_else(|| "many".into())
+        );
+    }
+}

@@ -1,0 +1,265 @@
+//! The one way a run solves its jobs, for safety cases and `[spec]` cases alike: the jobs
+//! (one per class, or per (partition set, class)) are looked up in the `--cache`, the rest go
+//! to the executor (`--workers N` worker processes or `--in-process`), the results are stored
+//! back in the cache and collected into one synthesis report per job (a job that failed every
+//! attempt, or was interrupted, counts as "no certificate", bound 1). The small-gain loop
+//! re-solves through the same executor.
+
+use crate::cache::Cache;
+use crate::case_input::BadInput;
+use crate::cli::RuntimeArgs;
+use crate::executor::{Executor, InProcess, JobFailure, JobResult};
+use crate::exit::Outcome;
+use crate::gain_loop::{tighten_gains, GainRound};
+use crate::runtime::stats::WorkerStats;
+use crate::runtime::{PoolOptions, WorkerPool};
+use serde::Serialize;
+use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
+use smallgain_compose::{Class, NetworkBound};
+use smallgain_model::Case;
+use std::io::IsTerminal;
+
+/// How the jobs were executed (not part of the result: differs between executors).
+#[derive(Serialize)]
+pub struct Execution {
+    executor: &'static str,
+    jobs: usize,
+    solved: usize,
+    from_cache: usize,
+    failed: usize,
+    interrupted: usize,
+}
+
+/// The cache and the executor of a run.
+pub struct Pipeline {
+    executor: Box<dyn Executor>,
+    cache: Option<Cache>,
+    in_process: bool,
+    /// One progress line per finished job (in-process, or stderr is not a terminal; on a
+    /// terminal the worker pool draws a progress bar instead).
+    lines: bool,
+}
+
+/// What [`Pipeline::solve`] got back.
+pub struct Solved {
+    /// One result per job, in job order.
+    pub results: Vec<JobResult>,
+    /// Jobs answered by the cache.
+    pub from_cache: usize,
+    /// Jobs sent to the executor.
+    pub sent: usize,
+    /// Per-worker statistics (none in-process).
+    pub workers: Option<Vec<WorkerStats>>,
+}
+
+/// The results as synthesis reports, one per job.
+pub struct Collected {
+    /// The reports; a job without one has a "not solved" no-certificate report.
+    pub reports: Vec<SynthesisReport>,
+    /// Why a job has no solved report.
+    pub failures: Vec<Option<String>>,
+    /// Jobs that failed after every attempt.
+    pub failed: usize,
+    /// Jobs not finished because of Ctrl-C.
+    pub interrupted: usize,
+    /// Jobs sent to the executor / answered by the cache.
+    sent: usize,
+    from_cache: usize,
+}
+
+/// A finished job's progress line: `(done, total, job index, result)`.
+pub type ProgressLine<'a> = dyn FnMut(usize, usize, usize, &JobResult) + 'a;
+
+impl Pipeline {
+    /// Opens the cache and starts the executor the flags ask for (worker processes unless
+    /// `--in-process`). Unusable flags are bad input.
+    pub fn open(rt: &RuntimeArgs) -> anyhow::Result<Pipeline> {
+        let cache = rt
+            .cache
+            .as_deref()
+            .map(Cache::open)
+            .transpose()
+            .map_err(|e| BadInput::new(format!("cache directory {e}")))?;
+        let executor: Box<dyn Executor> = if rt.in_process {
+            Box::new(InProcess)
+        } else {
+            Box::new(WorkerPool::new(pool_options(rt)?)?)
+        };
+        Ok(Pipeline {
+            executor,
+            cache,
+            in_process: rt.in_process,
+            lines: rt.in_process || !std::io::stderr().is_terminal(),
+        })
+    }
+
+    /// Solves `jobs`: cached results first, the rest on the executor (results stored back in
+    /// the cache). `progress` gets the job's index in `jobs`.
+    pub fn solve(&mut self, jobs: &[SubsystemJob], progress: &mut ProgressLine) -> Solved {
+        let cache = self.cache.as_ref();
+        let mut results: Vec<Option<JobResult>> = jobs
+            .iter()
+            .map(|j| cache.and_then(|c| c.get(j)).map(Ok))
+            .collect();
+        let from_cache = results.iter().filter(|r| r.is_some()).count();
+        let todo: Vec<usize> = (0..jobs.len()).filter(|&k| results[k].is_none()).collect();
+        let todo_jobs: Vec<SubsystemJob> = todo.iter().map(|&k| jobs[k].clone()).collect();
+        let lines = self.lines;
+        let mut local = |done: usize, total: usize, l: usize, r: &JobResult| {
+            if lines {
+                progress(done, total, todo[l], r);
+            }
+        };
+        let solved = self.executor.solve_all(&todo_jobs, &mut local);
+        let workers = self.executor.worker_stats();
+        for (&k, r) in todo.iter().zip(solved) {
+            if let (Ok(report), Some(c)) = (&r, cache) {
+                if let Err(e) = c.put(&jobs[k], report) {
+                    eprintln!("warning: cache: {e}");
+                }
+            }
+            results[k] = Some(r);
+        }
+        eprintln!(
+            "{} job(s): {} sent to the executor, {} from cache",
+            jobs.len(),
+            todo.len(),
+            from_cache
+        );
+        Solved {
+            results: results
+                .into_iter()
+                .map(|r| r.unwrap_or(Err(JobFailure::Interrupted)))
+                .collect(),
+            from_cache,
+            sent: todo.len(),
+            workers,
+        }
+    }
+
+    /// The small-gain loop (`crate::gain_loop`) on this pipeline's executor.
+    pub fn tighten_gains(
+        &mut self,
+        case: &Case,
+        classes: &[Class],
+        jobs: &mut [SubsystemJob],
+        reports: &mut [SynthesisReport],
+        rounds: usize,
+    ) -> (NetworkBound, Vec<GainRound>) {
+        tighten_gains(case, classes, jobs, reports, self.executor.as_mut(), rounds)
+    }
+
+    /// The report's `execution` section for `collected`.
+    pub fn execution(&self, collected: &Collected) -> Execution {
+        Execution {
+            executor: if self.in_process {
+                "in-process"
+            } else {
+                "workers"
+            },
+            jobs: collected.reports.len(),
+            solved: collected.sent,
+            from_cache: collected.from_cache,
+            failed: collected.failed,
+            interrupted: collected.interrupted,
+        }
+    }
+}
+
+/// The worker pool's options from the flags.
+fn pool_options(rt: &RuntimeArgs) -> Result<PoolOptions, BadInput> {
+    let mut opts = PoolOptions::default();
+    if let Some(w) = rt.workers {
+        if w == 0 {
+            return Err(BadInput::new("--workers: expected at least 1"));
+        }
+        opts.workers = w;
+    }
+    if !(rt.job_timeout.is_finite() && rt.job_timeout > 0.0) {
+        return Err(BadInput::new(
+            "--job-timeout: expected a positive number of seconds",
+        ));
+    }
+    opts.job_time_limit = std::time::Duration::from_secs_f64(rt.job_timeout);
+    opts.max_attempts = rt.max_attempts.max(1);
+    Ok(opts)
+}
+
+impl Solved {
+    /// One report per job. An input error of a job is bad input (it fails the same way
+    /// anywhere); a job that failed every attempt is reported (`error: <what>: …`, `what`
+    /// names job `k`) and, like an interrupted one, gets a no-certificate report.
+    pub fn collect(
+        self,
+        jobs: &[SubsystemJob],
+        what: &dyn Fn(usize) -> String,
+    ) -> Result<Collected, BadInput> {
+        let n = self.results.len();
+        let mut c = Collected {
+            reports: Vec::with_capacity(n),
+            failures: Vec::with_capacity(n),
+            failed: 0,
+            interrupted: 0,
+            sent: self.sent,
+            from_cache: self.from_cache,
+        };
+        for (k, r) in self.results.into_iter().enumerate() {
+            match r {
+                Ok(report) => {
+                    c.reports.push(report);
+                    c.failures.push(None);
+                }
+                Err(JobFailure::Input(e)) => return Err(BadInput(e)),
+                Err(f) => {
+                    if matches!(f, JobFailure::Interrupted) {
+                        c.interrupted += 1;
+                    } else {
+                        c.failed += 1;
+                        eprintln!("error: {}: {f}", what(k));
+                    }
+                    c.failures.push(Some(f.to_string()));
+                    c.reports.push(not_solved(jobs[k].subsystem, &f));
+                }
+            }
+        }
+        Ok(c)
+    }
+}
+
+/// No certificate for this job: its subsystems count with the trivial bound.
+fn not_solved(subsystem: usize, f: &JobFailure) -> SynthesisReport {
+    SynthesisReport {
+        subsystem,
+        outcome: SynthesisOutcome::NoCertificate {
+            reason: format!("not solved: {f}"),
+        },
+        solves: 0,
+        synthesis_seconds: 0.0,
+        verification_seconds: 0.0,
+    }
+}
+
+impl Collected {
+    /// The report's `status`: `complete`, `incomplete` (some jobs failed) or `partial`
+    /// (interrupted).
+    pub fn status(&self) -> &'static str {
+        if self.interrupted > 0 {
+            "partial"
+        } else if self.failed > 0 {
+            "incomplete"
+        } else {
+            "complete"
+        }
+    }
+
+    /// How the run ended: interrupted (130), jobs failed (1), else by the certificates.
+    pub fn outcome(&self) -> Outcome {
+        if self.interrupted > 0 {
+            Outcome::Interrupted
+        } else if self.failed > 0 {
+            Outcome::Failed
+        } else {
+            Outcome::of_reports(&self.reports)
+        }
+    }
+}
