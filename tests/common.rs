@@ -50,3 +50,13 @@ pub fn write_case(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
     std::fs::write(&p, text).expect("write case");
     p.to_string_lossy().into_owned()
 }
+
+/// Runs `smallgain ARGS` from `dir` (paths in ARGS must then be absolute).
+pub fn smallgain_in(dir: &std::path::Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_smallgain"))
+        .args(args)
+        .current_dir(dir)
+        .env("OPENBLAS_NUM_THREADS", "1")
+        .output()
+        .expect("the smallgain binary runs")
+}

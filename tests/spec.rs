@@ -238,3 +238,57 @@ fn bad_spec_input_gets_located_errors() {
         assert!(!err.contains("panicked"), "{err}");
     }
 }
+
+#[test]
+fn spec_runs_use_the_worker_pool_the_cache_and_write_the_evidence() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let cache = tmp.path().join("cache");
+    let cache = cache.to_string_lossy();
+    let run_into = |name: &str, extra: &[&str]| {
+        let out = tmp.path().join(name);
+        let out_s = out.to_string_lossy().into_owned();
+        let mut a = vec![
+            "run",
+            "examples/room-spec.toml",
+            "--workers",
+            "2",
+            "--cache",
+            &cache,
+            "--out",
+            &out_s,
+        ];
+        a.extend_from_slice(extra);
+        let o = smallgain(&a);
+        assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+        let text = std::fs::read_to_string(out.join("report.json")).expect("report.json");
+        let v: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+        (out, o, v)
+    };
+    let (first, o, r) = run_into("first", &["--plots"]);
+    // Solved on worker processes, like a safety case; the report is self-contained.
+    assert_eq!(r["execution"]["executor"], "workers", "{}", r["execution"]);
+    assert_eq!(r["execution"]["solved"], 1, "{}", r["execution"]);
+    assert_eq!(r["execution"]["from_cache"], 0);
+    assert_eq!(r["status"], "complete");
+    assert!(r["workers"].as_array().is_some_and(|w| w.len() == 2));
+    let source = std::fs::read_to_string(root().join("examples/room-spec.toml")).expect("case");
+    assert_eq!(r["case_source"].as_str(), Some(source.as_str()));
+    assert!(first.join("report.md").exists(), "{}", stdout(&o));
+    assert!(first.join("throughput.png").exists(), "{}", stdout(&o));
+    let md = std::fs::read_to_string(first.join("report.md")).expect("report.md");
+    assert!(
+        md.contains("Corollary 5.8") && md.contains("throughput.png"),
+        "{md}"
+    );
+    // The second run finds its job in the cache and proves the same bound.
+    let (_, o, again) = run_into("second", &[]);
+    assert_eq!(again["execution"]["from_cache"], 1, "{}", stderr(&o));
+    assert_eq!(again["execution"]["solved"], 0);
+    assert_eq!(again["spec"], r["spec"]);
+    // `verify` needs nothing but the report: run it from somewhere else.
+    let elsewhere = tempfile::tempdir().expect("tmp");
+    let f = first.join("report.json");
+    let v = smallgain_in(elsewhere.path(), &["verify", &f.to_string_lossy()]);
+    assert_eq!(v.status.code(), Some(0), "{}\n{}", stdout(&v), stderr(&v));
+    assert!(stdout(&v).contains("all checks hold"), "{}", stdout(&v));
+}

@@ -16,14 +16,15 @@ pub const EXIT_UNVERIFIED: u8 = 4;
 /// `--method`: the controller method, overriding the case file's `[synthesis] method`.
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Method {
-    /// Hooke-Jeeves search over the controller with the fixed-controller SDP inside.
+    // Hooke-Jeeves search over the controller with the fixed-controller SDP inside (plain
+    // comments here: doc comments would turn `--help` into its long form).
     #[value(alias = "sos")]
     Search,
-    /// The case file's controller, unchanged.
+    // The case file's controller, unchanged.
     Fixed,
-    /// The paper's relaxation (for comparison).
+    // The paper's relaxation (for comparison).
     Relaxation,
-    /// Counterexample-guided synthesis for dynamics that are not polynomial.
+    // Counterexample-guided synthesis for dynamics that are not polynomial.
     Cegis,
 }
 

@@ -47,7 +47,10 @@ impl Outcome {
             SynthesisOutcome::NoCertificate { .. } => Outcome::NoCertificate,
             SynthesisOutcome::Unverified { .. } => Outcome::Unverified,
         };
-        reports.iter().map(one).fold(Outcome::Verified, Outcome::worst)
+        reports
+            .iter()
+            .map(one)
+            .fold(Outcome::Verified, Outcome::worst)
     }
 
     /// The exit code of an internal error (`Err` from a command).
@@ -78,7 +81,13 @@ mod tests {
         for (o, c) in all {
             assert_eq!(o.code(), c);
         }
-        assert_eq!(Outcome::NoCertificate.worst(Outcome::Unverified), Outcome::Unverified);
-        assert_eq!(Outcome::Verified.worst(Outcome::NoCertificate), Outcome::NoCertificate);
+        assert_eq!(
+            Outcome::NoCertificate.worst(Outcome::Unverified),
+            Outcome::Unverified
+        );
+        assert_eq!(
+            Outcome::Verified.worst(Outcome::NoCertificate),
+            Outcome::NoCertificate
+        );
     }
 }

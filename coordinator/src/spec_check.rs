@@ -4,7 +4,7 @@ use crate::cli::{EXIT_INPUT, EXIT_OK, EXIT_UNVERIFIED};
 use crate::spec_report::{dfa_json, SpecSection};
 use smallgain_barrier::{CsbcProblem, SynthesisReport};
 use smallgain_compose::classes;
-use smallgain_compose::spec_bound::{element_bounds, label_bounds, plan, task_case};
+use smallgain_compose::spec_bound::{element_bounds, label_bounds, plan, task_case, SpecPlan};
 use smallgain_model::Case;
 use std::path::Path;
 use std::process::ExitCode;
@@ -31,40 +31,7 @@ pub fn verify_spec(file: &Path, v: &serde_json::Value, case: &Case) -> anyhow::R
     };
     println!("{}: re-checking the spec against the case", file.display());
     let p = plan(spec);
-    let c = &p.complement;
-    let st = |q: usize| c.states[q].clone();
-    check(
-        dfa_json(c).transitions == sec.complement.transitions,
-        "A^c recomputed from the case equals the report's".into(),
-    );
-    let same_elements = sec.elements.len() == p.elements.len()
-        && sec.elements.iter().zip(&p.elements).all(|(s, e)| {
-            (s.q.as_str(), s.q1.as_str(), s.q2.as_str(), s.horizon)
-                == (
-                    st(e.q).as_str(),
-                    st(e.q1).as_str(),
-                    st(e.q2).as_str(),
-                    e.horizon,
-                )
-        });
-    check(
-        same_elements,
-        format!("{} reachability elements with horizons", p.elements.len()),
-    );
-    let same_parts = sec.partition_sets.len() == p.partitions.len()
-        && sec.partition_sets.iter().zip(&p.partitions).all(|(s, g)| {
-            (s.q.clone(), s.q1.clone(), &s.elements) == (st(g.q), st(g.q1), &g.elements)
-        });
-    check(same_parts, format!("{} partition sets", p.partitions.len()));
-    if let (Some(stored), Some(runs)) = (&sec.runs, &p.runs) {
-        check(
-            stored.len() == runs.len(),
-            format!(
-                "{} accepting runs of A^c (R^p_M over the initial labels)",
-                runs.len()
-            ),
-        );
-    }
+    check_structure(&sec, &p, &mut check);
     let cls = match classes(case) {
         Ok(c) => c,
         Err(e) => {
@@ -170,5 +137,44 @@ pub fn verify_spec(file: &Path, v: &serde_json::Value, case: &Case) -> anyhow::R
     } else {
         println!("{} check(s) FAILED", failures.len());
         Ok(ExitCode::from(EXIT_UNVERIFIED))
+    }
+}
+
+/// The decomposition recomputed from the case against the report's: `A^c`, the elements with
+/// their horizons, the partition sets, the number of accepting runs.
+fn check_structure(sec: &SpecSection, p: &SpecPlan, check: &mut dyn FnMut(bool, String)) {
+    let c = &p.complement;
+    let st = |q: usize| c.states[q].clone();
+    check(
+        dfa_json(c).transitions == sec.complement.transitions,
+        "A^c recomputed from the case equals the report's".into(),
+    );
+    let same_elements = sec.elements.len() == p.elements.len()
+        && sec.elements.iter().zip(&p.elements).all(|(s, e)| {
+            (s.q.as_str(), s.q1.as_str(), s.q2.as_str(), s.horizon)
+                == (
+                    st(e.q).as_str(),
+                    st(e.q1).as_str(),
+                    st(e.q2).as_str(),
+                    e.horizon,
+                )
+        });
+    check(
+        same_elements,
+        format!("{} reachability elements with horizons", p.elements.len()),
+    );
+    let same_parts = sec.partition_sets.len() == p.partitions.len()
+        && sec.partition_sets.iter().zip(&p.partitions).all(|(s, g)| {
+            (s.q.clone(), s.q1.clone(), &s.elements) == (st(g.q), st(g.q1), &g.elements)
+        });
+    check(same_parts, format!("{} partition sets", p.partitions.len()));
+    if let (Some(stored), Some(runs)) = (&sec.runs, &p.runs) {
+        check(
+            stored.len() == runs.len(),
+            format!(
+                "{} accepting runs of A^c (R^p_M over the initial labels)",
+                runs.len()
+            ),
+        );
     }
 }

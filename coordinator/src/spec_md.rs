@@ -40,9 +40,8 @@ pub fn write(
                 .map_err(anyhow::Error::msg)?;
                 written.extend(files.iter().map(|f| f.display().to_string()));
             }
-            _ => notes.push(
-                "per-worker throughput: not plotted — the run was in-process".to_string(),
-            ),
+            _ => notes
+                .push("per-worker throughput: not plotted — the run was in-process".to_string()),
         }
         notes.push(
             "trajectory and bound-versus-horizon plots are drawn for safety reports only"
@@ -119,6 +118,9 @@ pub fn render(case: &Case, r: &SpecReport, plots_dir: &Path, notes: &[String]) -
                         code(&certificate.barrier_text),
                         certificate.bound.value
                     );
+                    for (u, txt) in t.inputs.iter().zip(&certificate.controller_text) {
+                        let _ = writeln!(s, "  - {u}(x) = {}", code(txt));
+                    }
                 }
                 SynthesisOutcome::Unverified { reason, .. } => {
                     let _ = writeln!(s, "**FAILED verification** ({reason}); bound 1");

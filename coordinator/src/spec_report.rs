@@ -386,4 +386,3 @@ fn partition_json(p: &SpecPlan, k: usize, cls: &[Class], g_in: PartitionInput) -
             .unwrap_or_default(),
     }
 }
-

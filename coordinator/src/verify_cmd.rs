@@ -2,8 +2,8 @@
 //! the classes, every certificate (re-parsed from its printed text and re-proved by interval
 //! branch and bound), every subsystem bound and the network bound arithmetic.
 
-use crate::cli::{EXIT_INPUT, EXIT_OK, EXIT_UNVERIFIED};
 use crate::case_input::{load, EMBEDDED_NAME};
+use crate::cli::{EXIT_INPUT, EXIT_OK, EXIT_UNVERIFIED};
 use smallgain_barrier::cegis::{self, CegisSettings};
 use smallgain_barrier::synthesis::subsystem_bound;
 use smallgain_barrier::{

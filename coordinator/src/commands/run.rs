@@ -80,7 +80,6 @@ struct Report<'a> {
     class_of: Vec<usize>,
 }
 
-
 /// `smallgain run`.
 pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     let t0 = Instant::now();
@@ -119,10 +118,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     });
     let workers = solved.workers.clone();
     let mut collected = solved.collect(&jobs, &|k| {
-        format!(
-            "class {} (subsystem {})",
-            classes[k].key, jobs[k].subsystem
-        )
+        format!("class {} (subsystem {})", classes[k].key, jobs[k].subsystem)
     })?;
     let (bound, gain_rounds) = pipeline.tighten_gains(
         case,
@@ -351,14 +347,7 @@ fn run_spec(input: &CaseInput, a: &RunArgs, t0: Instant) -> anyhow::Result<Outco
     let collected = solved.collect(&sj.jobs, &|k| {
         format!("{} subsystem {}", gamma(k), sj.jobs[k].subsystem)
     })?;
-    let sec = assemble(
-        case,
-        &p,
-        &cls,
-        &sj,
-        &collected.reports,
-        &collected.failures,
-    )?;
+    let sec = assemble(case, &p, &cls, &sj, &collected.reports, &collected.failures)?;
     let source = input.source()?;
     let report = SpecReport {
         schema: "smallgain-report/0",
