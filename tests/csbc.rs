@@ -1,4 +1,4 @@
-//! `smallgain csbc` end to end (issue 3 acceptance).
+//! `smallgain csbc` end to end.
 #![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 mod common;

@@ -270,7 +270,10 @@ fn spec_runs_use_the_worker_pool_the_cache_and_write_the_evidence() {
     assert_eq!(r["execution"]["solved"], 1, "{}", r["execution"]);
     assert_eq!(r["execution"]["from_cache"], 0);
     assert_eq!(r["status"], "complete");
-    assert!(r["workers"].as_array().is_some_and(|w| w.len() == 2));
+    // One job: the pool starts one worker for it, which delivers it.
+    let workers = r["workers"].as_array().expect("workers");
+    let done: u64 = workers.iter().filter_map(|w| w["jobs_done"].as_u64()).sum();
+    assert_eq!(done, 1, "{workers:?}");
     let source = std::fs::read_to_string(root().join("examples/room-spec.toml")).expect("case");
     assert_eq!(r["case_source"].as_str(), Some(source.as_str()));
     assert!(first.join("report.md").exists(), "{}", stdout(&o));

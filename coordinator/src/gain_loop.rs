@@ -1,4 +1,4 @@
-//! The coordinator's "collect gains, solve centrally" loop (issue 4): when the small-gain
+//! The coordinator's "collect gains, solve centrally" loop: when the small-gain
 //! cycle condition (Assumption 1) fails, tighten the gain budget `γ` of the classes on the
 //! critical cycle and re-solve them, a bounded number of rounds.
 
