@@ -141,7 +141,7 @@ pub fn verify_report(file: &Path) -> anyhow::Result<Outcome> {
     };
     let r = match (&report, case.spec.is_some()) {
         (Report::Spec(_), true) => {
-            return crate::spec_cmd::verify_spec(file, &report.to_value(), &case)
+            return crate::spec_check::verify_spec(file, &report.to_value(), &case)
         }
         (Report::Safety(r), false) => r,
         (Report::Safety(_), true) => {

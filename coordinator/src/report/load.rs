@@ -2,7 +2,7 @@
 //! its `case` path) and the classes recomputed from that case.
 
 use super::schema::{self, ReadError, Report};
-use crate::csbc_cmd::{EMBEDDED_NAME, EMBEDDED_ROOM};
+use crate::case_input::{EMBEDDED_NAME, EMBEDDED_ROOM};
 use smallgain_barrier::SynthesisReport;
 use smallgain_compose::{classes, Class};
 use smallgain_model::case_file::{self, CaseError};

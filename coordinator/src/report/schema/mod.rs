@@ -19,7 +19,7 @@
 pub mod safety;
 pub mod spec;
 
-pub use safety::{ClassEntry, SafetyReport, Status};
+pub use safety::{ClassEntry, Execution, SafetyReport, Status, Worker};
 pub use spec::SpecReport;
 
 use serde::{Deserialize, Deserializer, Serialize};

@@ -2,7 +2,7 @@
 //! synthesis per (partition set, class), each element's network-level bound at its horizon
 //! `T_h`, and Theorem 5.6 / Corollary 5.8 per initial label.
 
-use super::{ClassEntry, Status};
+use super::{ClassEntry, Execution, Status, Worker};
 use serde::{Deserialize, Serialize};
 use smallgain_compose::spec_bound::LabelBound;
 use smallgain_model::Network;
@@ -26,14 +26,20 @@ pub struct SpecReport {
     pub classes: Vec<ClassEntry>,
     /// The decomposition and its bounds.
     pub spec: SpecSection,
+    /// Whether every job was solved (absent in spec reports older than the shared pipeline).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub status: Option<Status>,
+    /// How the jobs were executed (absent in older spec reports).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub execution: Option<Execution>,
+    /// Per-worker statistics (only with worker processes).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub workers: Option<Vec<Worker>>,
     /// Wall-clock seconds of the run.
     pub seconds: f64,
     /// The case file's text (absent in older spec reports: then the `case` path is read).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub case_source: Option<String>,
-    /// Whether every job was solved (absent in older spec reports).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub status: Option<Status>,
 }
 
 /// The overall bound of a spec report.
