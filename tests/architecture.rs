@@ -121,7 +121,7 @@ fn dependencies_point_one_way() {
                 "{name} ({dir}) depends on {d}: worker/* and protocol/ never depend on coordinator/*"
             );
             assert!(
-                !(dir == "protocol"),
+                dir != "protocol",
                 "protocol depends on {d}: it depends on no other smallgain crate"
             );
         }
