@@ -42,7 +42,7 @@ impl Cache {
     /// Stores `report` as the result of `job`.
     pub fn put(&self, job: &SubsystemJob, report: &SynthesisReport) -> Result<(), String> {
         let f = self.file(job);
-        let bytes = encode_report(report)?;
+        let bytes = encode_report(report).map_err(|e| e.to_string())?;
         let tmp = f.with_extension(format!("tmp{}", std::process::id()));
         std::fs::write(&tmp, bytes).map_err(|e| format!("{}: {e}", tmp.display()))?;
         std::fs::rename(&tmp, &f).map_err(|e| format!("{}: {e}", f.display()))

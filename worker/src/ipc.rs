@@ -8,9 +8,62 @@ use iceoryx2::port::client::Client;
 use iceoryx2::port::server::Server;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::request_response;
-use smallgain_protocol::codec::{encode_into, encoded_len};
+use smallgain_protocol::codec::{encode_into, encoded_len, CodecError};
 use smallgain_protocol::names::FILE_PREFIX;
 use smallgain_protocol::{Request, Response};
+
+/// Why a piece of iceoryx2 plumbing failed. iceoryx2's own errors are kept as their `Debug`
+/// text (what they print), next to what was being done.
+#[derive(Debug, thiserror::Error)]
+pub enum IpcError {
+    /// The file prefix cannot be an iceoryx2 file name.
+    #[error("IPC file prefix `{prefix}` is not a valid file name: {reason}")]
+    InvalidPrefix {
+        /// The prefix.
+        prefix: String,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+    /// A service name iceoryx2 refuses.
+    #[error("service name `{name}`: {reason}")]
+    InvalidServiceName {
+        /// The name.
+        name: String,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+    /// A node name iceoryx2 refuses.
+    #[error("node name `{name}`: {reason}")]
+    InvalidNodeName {
+        /// The name.
+        name: String,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+    /// The message cannot be encoded.
+    #[error(transparent)]
+    Codec(#[from] CodecError),
+    /// No shared-memory slice of the message's size could be loaned.
+    #[error("cannot loan {size} bytes of shared memory: {reason}")]
+    Loan {
+        /// Bytes asked for.
+        size: usize,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+    /// The loaned request could not be sent.
+    #[error("cannot send request: {reason}")]
+    SendRequest {
+        /// iceoryx2's reason.
+        reason: String,
+    },
+    /// The loaned response could not be sent.
+    #[error("cannot send response: {reason}")]
+    SendResponse {
+        /// iceoryx2's reason.
+        reason: String,
+    },
+}
 
 /// The service flavour: inter-process, shared memory in /dev/shm.
 pub type Svc = ipc::Service;
@@ -40,22 +93,30 @@ pub fn file_prefix() -> String {
 
 /// The iceoryx2 configuration with our file prefix; quiets iceoryx2's own logging (no config
 /// file is expected) unless `IOX2_LOG_LEVEL` says otherwise.
-pub fn config(prefix: &str) -> Result<Config, String> {
+pub fn config(prefix: &str) -> Result<Config, IpcError> {
     set_log_level_from_env_or(LogLevel::Fatal);
     let mut c = Config::global_config().clone();
-    c.global.prefix = FileName::new(prefix.as_bytes())
-        .map_err(|e| format!("IPC file prefix `{prefix}` is not a valid file name: {e:?}"))?;
+    c.global.prefix = FileName::new(prefix.as_bytes()).map_err(|e| IpcError::InvalidPrefix {
+        prefix: prefix.to_string(),
+        reason: format!("{e:?}"),
+    })?;
     Ok(c)
 }
 
 /// A service name from text.
-pub fn service_name(name: &str) -> Result<ServiceName, String> {
-    ServiceName::new(name).map_err(|e| format!("service name `{name}`: {e:?}"))
+pub fn service_name(name: &str) -> Result<ServiceName, IpcError> {
+    ServiceName::new(name).map_err(|e| IpcError::InvalidServiceName {
+        name: name.to_string(),
+        reason: format!("{e:?}"),
+    })
 }
 
 /// A node name from text.
-pub fn node_name(name: &str) -> Result<NodeName, String> {
-    NodeName::new(name).map_err(|e| format!("node name `{name}`: {e:?}"))
+pub fn node_name(name: &str) -> Result<NodeName, IpcError> {
+    NodeName::new(name).map_err(|e| IpcError::InvalidNodeName {
+        name: name.to_string(),
+        reason: format!("{e:?}"),
+    })
 }
 
 /// The node name of worker `index`, generation `generation`, of run `run_id`.
@@ -64,28 +125,32 @@ pub fn worker_node_name(run_id: &str, index: usize, generation: u32) -> String {
 }
 
 /// Sends `req`, encoded straight into the loaned request slice.
-pub fn send_request(client: &JobsClient, req: &Request) -> Result<Pending, String> {
-    let n = encoded_len(req).map_err(|e| e.to_string())?;
-    let mut slot = client
-        .loan_slice(n)
-        .map_err(|e| format!("cannot loan {n} bytes of shared memory: {e:?}"))?;
-    encode_into(req, slot.payload_mut()).map_err(|e| e.to_string())?;
-    slot.send()
-        .map_err(|e| format!("cannot send request: {e:?}"))
+pub fn send_request(client: &JobsClient, req: &Request) -> Result<Pending, IpcError> {
+    let n = encoded_len(req)?;
+    let mut slot = client.loan_slice(n).map_err(|e| IpcError::Loan {
+        size: n,
+        reason: format!("{e:?}"),
+    })?;
+    encode_into(req, slot.payload_mut())?;
+    slot.send().map_err(|e| IpcError::SendRequest {
+        reason: format!("{e:?}"),
+    })
 }
 
 /// Answers `active` with `resp`, encoded straight into the loaned response slice.
 pub fn send_response(
     active: &iceoryx2::active_request::ActiveRequest<Svc, [u8], (), [u8], ()>,
     resp: &Response,
-) -> Result<(), String> {
-    let n = encoded_len(resp).map_err(|e| e.to_string())?;
-    let mut slot = active
-        .loan_slice(n)
-        .map_err(|e| format!("cannot loan {n} bytes of shared memory: {e:?}"))?;
-    encode_into(resp, slot.payload_mut()).map_err(|e| e.to_string())?;
-    slot.send()
-        .map_err(|e| format!("cannot send response: {e:?}"))
+) -> Result<(), IpcError> {
+    let n = encoded_len(resp)?;
+    let mut slot = active.loan_slice(n).map_err(|e| IpcError::Loan {
+        size: n,
+        reason: format!("{e:?}"),
+    })?;
+    encode_into(resp, slot.payload_mut())?;
+    slot.send().map_err(|e| IpcError::SendResponse {
+        reason: format!("{e:?}"),
+    })
 }
 
 /// The host's monotonic clock in nanoseconds (CLOCK_MONOTONIC: the same clock in every process

@@ -7,9 +7,54 @@
 //! as in-process.
 
 use serde::{Deserialize, Serialize};
-use smallgain_barrier::{Certificate, SubsystemJob, SynthesisOutcome, SynthesisReport};
-use smallgain_protocol::codec::{decode_payload, encode_payload};
+use smallgain_barrier::certificate::RestoreError;
+use smallgain_barrier::{Certificate, JobError, SubsystemJob, SynthesisOutcome, SynthesisReport};
+use smallgain_protocol::codec::{decode_payload, encode_payload, CodecError};
 use smallgain_protocol::limits::{MAX_REQUEST_BYTES, MAX_RESPONSE_BYTES};
+
+/// Why a payload could not be encoded or decoded.
+#[derive(Debug, thiserror::Error)]
+pub enum PayloadError {
+    /// A job the codec cannot carry.
+    #[error("job of subsystem {subsystem}: {source}")]
+    EncodeJob {
+        /// The job's subsystem.
+        subsystem: usize,
+        /// The codec's reason.
+        source: CodecError,
+    },
+    /// A job payload that does not decode.
+    #[error("job payload: {0}")]
+    DecodeJob(#[source] CodecError),
+    /// A decoded job whose expressions do not parse back.
+    #[error(transparent)]
+    RestoreJob(#[from] JobError),
+    /// A report the codec cannot carry.
+    #[error("report of subsystem {subsystem}: {source}")]
+    EncodeReport {
+        /// The report's subsystem.
+        subsystem: usize,
+        /// The codec's reason.
+        source: CodecError,
+    },
+    /// A result payload that does not decode.
+    #[error("result payload: {0}")]
+    DecodeReport(#[source] CodecError),
+    /// A cache entry that does not decode.
+    #[error("cached result: {0}")]
+    DecodeCached(#[source] CodecError),
+    /// A result for another subsystem than the job's.
+    #[error("result payload is for subsystem {found}, the job was subsystem {expected}")]
+    WrongSubsystem {
+        /// The subsystem the result names.
+        found: usize,
+        /// The job's subsystem.
+        expected: usize,
+    },
+    /// A decoded certificate whose polynomials do not parse back.
+    #[error(transparent)]
+    RestoreCertificate(#[from] RestoreError),
+}
 
 /// The outcome as it travels.
 #[derive(Serialize, Deserialize)]
@@ -30,20 +75,23 @@ struct WireReport {
 }
 
 /// Encodes a job for the wire.
-pub fn encode_job(job: &SubsystemJob) -> Result<Vec<u8>, String> {
-    encode_payload(job).map_err(|e| format!("job of subsystem {}: {e}", job.subsystem))
+pub fn encode_job(job: &SubsystemJob) -> Result<Vec<u8>, PayloadError> {
+    encode_payload(job).map_err(|source| PayloadError::EncodeJob {
+        subsystem: job.subsystem,
+        source,
+    })
 }
 
 /// Decodes and restores a job received from the coordinator.
-pub fn decode_job(bytes: &[u8]) -> Result<SubsystemJob, String> {
+pub fn decode_job(bytes: &[u8]) -> Result<SubsystemJob, PayloadError> {
     let mut job: SubsystemJob =
-        decode_payload(bytes, MAX_REQUEST_BYTES).map_err(|e| format!("job payload: {e}"))?;
-    job.restore().map_err(|e| e.to_string())?;
+        decode_payload(bytes, MAX_REQUEST_BYTES).map_err(PayloadError::DecodeJob)?;
+    job.restore()?;
     Ok(job)
 }
 
 /// Encodes a report for the wire.
-pub fn encode_report(r: &SynthesisReport) -> Result<Vec<u8>, String> {
+pub fn encode_report(r: &SynthesisReport) -> Result<Vec<u8>, PayloadError> {
     let outcome = match &r.outcome {
         SynthesisOutcome::Verified { certificate } => WireOutcome::Verified(certificate.clone()),
         SynthesisOutcome::Unverified {
@@ -59,21 +107,27 @@ pub fn encode_report(r: &SynthesisReport) -> Result<Vec<u8>, String> {
         synthesis_seconds: r.synthesis_seconds,
         verification_seconds: r.verification_seconds,
     })
-    .map_err(|e| format!("report of subsystem {}: {e}", r.subsystem))
+    .map_err(|source| PayloadError::EncodeReport {
+        subsystem: r.subsystem,
+        source,
+    })
 }
 
 /// Decodes a report for `job` and rebuilds its certificate's polynomials.
-pub fn decode_report(bytes: &[u8], job: &SubsystemJob) -> Result<SynthesisReport, String> {
+pub fn decode_report(bytes: &[u8], job: &SubsystemJob) -> Result<SynthesisReport, PayloadError> {
     let w: WireReport =
-        decode_payload(bytes, MAX_RESPONSE_BYTES).map_err(|e| format!("result payload: {e}"))?;
+        decode_payload(bytes, MAX_RESPONSE_BYTES).map_err(PayloadError::DecodeReport)?;
     finish(w, job)
 }
 
 /// Decodes a cached report (solved for another member of the same content class, perhaps) and
 /// labels it with `job`'s subsystem.
-pub fn decode_cached_report(bytes: &[u8], job: &SubsystemJob) -> Result<SynthesisReport, String> {
+pub fn decode_cached_report(
+    bytes: &[u8],
+    job: &SubsystemJob,
+) -> Result<SynthesisReport, PayloadError> {
     let mut w: WireReport =
-        decode_payload(bytes, MAX_RESPONSE_BYTES).map_err(|e| format!("cached result: {e}"))?;
+        decode_payload(bytes, MAX_RESPONSE_BYTES).map_err(PayloadError::DecodeCached)?;
     w.subsystem = job.subsystem;
     match &mut w.outcome {
         WireOutcome::Verified(c) | WireOutcome::Unverified(c, _) => c.subsystem = job.subsystem,
@@ -82,21 +136,21 @@ pub fn decode_cached_report(bytes: &[u8], job: &SubsystemJob) -> Result<Synthesi
     finish(w, job)
 }
 
-fn finish(w: WireReport, job: &SubsystemJob) -> Result<SynthesisReport, String> {
+fn finish(w: WireReport, job: &SubsystemJob) -> Result<SynthesisReport, PayloadError> {
     if w.subsystem != job.subsystem {
-        return Err(format!(
-            "result payload is for subsystem {}, the job was subsystem {}",
-            w.subsystem, job.subsystem
-        ));
+        return Err(PayloadError::WrongSubsystem {
+            found: w.subsystem,
+            expected: job.subsystem,
+        });
     }
     let states = &job.case.subsystem.states;
     let outcome = match w.outcome {
         WireOutcome::Verified(mut c) => {
-            c.restore(states).map_err(|e| e.to_string())?;
+            c.restore(states)?;
             SynthesisOutcome::Verified { certificate: c }
         }
         WireOutcome::Unverified(mut c, reason) => {
-            c.restore(states).map_err(|e| e.to_string())?;
+            c.restore(states)?;
             SynthesisOutcome::Unverified {
                 certificate: c,
                 reason,
@@ -141,6 +195,12 @@ mod tests {
         assert_eq!(a.barrier, b.barrier);
         assert_eq!(a.controller, b.controller);
         let other = SubsystemJob::from_case(&case, 4, &st);
-        assert!(decode_report(&encode_report(&report).expect("encodes"), &other).is_err());
+        assert!(matches!(
+            decode_report(&encode_report(&report).expect("encodes"), &other),
+            Err(PayloadError::WrongSubsystem {
+                found: 3,
+                expected: 4
+            })
+        ));
     }
 }

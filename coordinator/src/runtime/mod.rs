@@ -1,12 +1,13 @@
-//! The worker runtime: the coordinator's worker-process executor (`supervisor`), the worker
-//! process itself (`worker_main`, the hidden `smallgain worker` subcommand), and what they
-//! share: iceoryx2 plumbing (`ipc`), payload codecs (`payload`), scheduling, statistics,
-//! progress display and fault injection for the tests.
+//! The worker runtime on the coordinator's side: the worker-process executor ([`pool`]), the
+//! order jobs are handed out in ([`schedule`]), per-worker statistics ([`stats`]) and the
+//! progress display ([`progress`]). The worker process itself is the `smallgain-worker` crate
+//! (worker/src), re-exported here as [`worker_main`], with the payload codecs both sides share
+//! ([`payload`]).
 
+pub mod pool;
 pub mod progress;
 pub mod schedule;
 pub mod stats;
-pub mod supervisor;
 
-pub use smallgain_worker::{ipc, payload, worker_main};
-pub use supervisor::{default_workers, PoolOptions, WorkerPool};
+pub use pool::{default_workers, PoolOptions, WorkerPool};
+pub use smallgain_worker::{payload, worker_main};

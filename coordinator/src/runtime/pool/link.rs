@@ -1,0 +1,93 @@
+//! The coordinator's own iceoryx2 endpoint for one run: its node (whose creation, for a real
+//! run, also cleans the leftovers of crashed runs), the done event every worker notifies when
+//! it answered, and the list of this prefix's dead nodes.
+
+use super::{unix, PoolError};
+use iceoryx2::node::NodeView;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
+use smallgain_protocol::names;
+use smallgain_worker::ipc::{self, Svc};
+
+/// Notifiers the done service admits (every worker generation of a run notifies it).
+const MAX_DONE_NOTIFIERS: usize = 256;
+
+/// The coordinator's node and done listener.
+pub struct Link {
+    config: Config,
+    /// The coordinator's node.
+    pub node: Node<Svc>,
+    /// Woken by every worker answer.
+    pub done: Listener<Svc>,
+    // Keeps the done service alive while workers notify it.
+    _done_factory: EventFactory<Svc>,
+}
+
+/// What the link is opened for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Purpose {
+    /// A run of jobs: clean crashed runs' leftovers first, admit many notifiers.
+    Run,
+    /// The IPC round-trip benchmark: one worker.
+    Ping,
+}
+
+fn setup(action: &'static str) -> impl Fn(&dyn std::fmt::Debug) -> PoolError {
+    move |e| PoolError::Setup {
+        action,
+        reason: format!("{e:?}"),
+    }
+}
+
+impl Link {
+    /// Creates the node and the done service of run `run_id` under file prefix `prefix`.
+    pub fn open(prefix: &str, run_id: &str, purpose: Purpose) -> Result<Link, PoolError> {
+        let config = ipc::config(prefix)?;
+        let node = NodeBuilder::new()
+            .name(&ipc::node_name(&format!("smallgain-{run_id}-coordinator"))?)
+            .config(&config)
+            .create::<Svc>()
+            .map_err(|e| PoolError::Node {
+                reason: format!("{e:?}"),
+            })?;
+        if purpose == Purpose::Run {
+            // Leftovers of crashed runs (of any run id) are removed here.
+            unix::cleanup_dead_nodes(&node);
+        }
+        let builder = node
+            .service_builder(&ipc::service_name(&names::done_service(run_id))?)
+            .event();
+        let builder = match purpose {
+            Purpose::Run => builder.max_notifiers(MAX_DONE_NOTIFIERS),
+            Purpose::Ping => builder,
+        };
+        let done_factory = builder
+            .create()
+            .map_err(|e| setup("create the done service")(&e))?;
+        let done = done_factory
+            .listener_builder()
+            .create()
+            .map_err(|e| setup("create the done listener")(&e))?;
+        Ok(Link {
+            config,
+            node,
+            done,
+            _done_factory: done_factory,
+        })
+    }
+
+    /// Names of the dead nodes under this prefix (a killed worker shows here within a few ms).
+    pub fn dead_nodes(&self) -> Vec<String> {
+        let mut dead = Vec::new();
+        let _ = Node::<Svc>::list(&self.config, |state| {
+            if let NodeState::Dead(view) = state {
+                if let Some(d) = view.details() {
+                    dead.push(d.name().as_str().to_string());
+                }
+            }
+            CallbackProgression::Continue
+        });
+        dead
+    }
+}
