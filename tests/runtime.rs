@@ -521,8 +521,19 @@ fn workers_exit_when_the_coordinator_dies_and_the_next_run_cleans_up() {
     let case = rooms(&dir, 200);
     let out = dir.path().join("out");
     let mut live = Live::start(&p, &case, &out, &["--workers", "2"]);
-    let w0 = ready_pid(&live.wait_for(|l| l.starts_with("worker 0 ready")));
-    let w1 = ready_pid(&live.wait_for(|l| l.starts_with("worker 1 ready")));
+    // The two workers answer their hello in either order.
+    let (mut w0, mut w1) = (None, None);
+    while w0.is_none() || w1.is_none() {
+        let l =
+            live.wait_for(|l| l.starts_with("worker 0 ready") || l.starts_with("worker 1 ready"));
+        let pid = Some(ready_pid(&l));
+        if l.starts_with("worker 0") {
+            w0 = pid;
+        } else {
+            w1 = pid;
+        }
+    }
+    let (w0, w1) = (w0.expect("worker 0"), w1.expect("worker 1"));
     live.wait_jobs(2);
     sigkill(live.child.id() as i32);
     let (code, _) = live.finish();

@@ -13,15 +13,16 @@ use smallgain_worker::ipc::{self, Svc};
 /// Notifiers the done service admits (every worker generation of a run notifies it).
 const MAX_DONE_NOTIFIERS: usize = 256;
 
-/// The coordinator's node and done listener.
+/// The coordinator's node and done listener (fields drop in order: the port, its service, then
+/// the node).
 pub struct Link {
-    config: Config,
-    /// The coordinator's node.
-    pub node: Node<Svc>,
     /// Woken by every worker answer.
     pub done: Listener<Svc>,
     // Keeps the done service alive while workers notify it.
     _done_factory: EventFactory<Svc>,
+    /// The coordinator's node.
+    pub node: Node<Svc>,
+    config: Config,
 }
 
 /// What the link is opened for.
@@ -70,10 +71,10 @@ impl Link {
             .create()
             .map_err(|e| setup("create the done listener")(&e))?;
         Ok(Link {
-            config,
-            node,
             done,
             _done_factory: done_factory,
+            node,
+            config,
         })
     }
 
