@@ -1,7 +1,8 @@
 //! Where subsystem jobs are solved. `run` hands the executor every class's job and gets one
 //! result per job, in job order. The in-process executor solves them one after another on this
 //! thread; the worker-process executor (`crate::runtime::WorkerPool`) ships them to worker
-//! processes. This module is the interface only: it depends on nothing of the runtime.
+//! processes. This module (the interface, its result types and the in-process executor) depends
+//! on nothing of the runtime; the runtime depends on it.
 
 use serde::Serialize;
 use smallgain_barrier::{SubsystemJob, SynthesisReport};
