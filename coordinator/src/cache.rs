@@ -19,8 +19,8 @@ pub enum CacheError {
         source: std::io::Error,
     },
     /// The result could not be encoded.
-    #[error("{0}")]
-    Encode(String),
+    #[error(transparent)]
+    Encode(#[from] smallgain_worker::payload::PayloadError),
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CacheError + '_ {
@@ -64,7 +64,7 @@ impl Cache {
     /// Stores `report` as the result of `job`.
     pub fn put(&self, job: &SubsystemJob, report: &SynthesisReport) -> Result<(), CacheError> {
         let f = self.file(job);
-        let bytes = encode_report(report).map_err(CacheError::Encode)?;
+        let bytes = encode_report(report)?;
         let tmp = f.with_extension(format!("tmp{}", std::process::id()));
         std::fs::write(&tmp, bytes).map_err(io(&tmp))?;
         std::fs::rename(&tmp, &f).map_err(io(&f))
