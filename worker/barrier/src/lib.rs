@@ -8,6 +8,7 @@ pub mod aggregate;
 pub mod cegis;
 pub mod certificate;
 pub mod job;
+pub mod kappa_search;
 pub mod kushner;
 pub mod lemma61;
 pub mod problem;

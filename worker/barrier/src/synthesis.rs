@@ -3,6 +3,7 @@
 //! the Theorem 3.3 bound, and independent verification.
 
 use super::certificate::{Certificate, SolverEvidence, Verification};
+use super::kappa_search::golden_section;
 use super::kushner::{kushner_bound, KushnerBound};
 use super::lemma61::{self, piece_set, ControllerForm, Lemma61Params};
 use super::problem::{poly_range, CsbcProblem};
@@ -13,6 +14,7 @@ use smallgain_model::ControllerMethod;
 use smallgain_poly::{Monomial, Poly, Var};
 use smallgain_sos::{Multipliers, Outcome, SolverOptions, SosProgram, Tolerances};
 use std::collections::HashMap;
+use std::convert::Infallible;
 use std::time::Instant;
 
 /// Settings of one synthesis.
@@ -293,10 +295,8 @@ impl Search<'_> {
         })
     }
 
-    /// Best κ̄ for a controller: golden-section search on `log(1 − κ̄)` over
-    /// `κ̄ ∈ [0.5, 0.9999]`, starting from `first` (already evaluated at [`KAPPA_START`]).
-    /// Larger κ̄ loosens sos4 (smaller η, c̄) but weakens Theorem 3.3; near 1 the bound tends
-    /// to `η + c·T_d`.
+    /// Best κ̄ for a controller ([`golden_section`], [`KAPPA_EVALS`] solves), starting from
+    /// `first` (already evaluated at [`KAPPA_START`]); the first strictly best point wins.
     fn best_kappa(
         &mut self,
         form: &ControllerForm,
@@ -305,36 +305,14 @@ impl Search<'_> {
     ) -> Option<Candidate> {
         let mut best = first.or_else(|| self.evaluate(form, KAPPA_START));
         let score = |c: &Option<Candidate>| c.as_ref().map_or(f64::INFINITY, |c| c.score);
-        let to_k = |l: f64| 1.0 - (-l).exp();
-        let (mut a, mut b) = (-(0.5f64.ln()), -(1e-4f64.ln()));
-        let g = 0.618_033_988_749_895;
-        let mut x1 = b - g * (b - a);
-        let mut x2 = a + g * (b - a);
-        let mut c1 = self.evaluate(form, to_k(x1));
-        let mut c2 = self.evaluate(form, to_k(x2));
-        for _ in 2..evals {
-            for c in [&c1, &c2] {
-                if score(c) < score(&best) {
-                    best = c.clone();
-                }
-            }
-            if score(&c1) <= score(&c2) {
-                b = x2;
-                x2 = x1;
-                c2 = c1;
-                x1 = b - g * (b - a);
-                c1 = self.evaluate(form, to_k(x1));
-            } else {
-                a = x1;
-                x1 = x2;
-                c1 = c2;
-                x2 = a + g * (b - a);
-                c2 = self.evaluate(form, to_k(x2));
-            }
-        }
-        for c in [c1, c2] {
-            if score(&c) < score(&best) {
-                best = c;
+        let Ok(points) = golden_section::<_, Infallible>(
+            evals,
+            |kappa_bar| Ok(self.evaluate(form, kappa_bar)),
+            score,
+        );
+        for point in points {
+            if point.score < score(&best) {
+                best = point.value;
             }
         }
         best

@@ -17,6 +17,7 @@ pub mod verifier;
 use super::certificate::{
     CegisEvidence, Certificate, CertificateMethod, SolverEvidence, Verification,
 };
+use super::kappa_search::golden_section;
 use super::problem::CsbcProblem;
 use super::synthesis::{
     gain_of, max_form_for, subsystem_bound, w_term_max, SynthesisOutcome, SynthesisReport,
@@ -28,6 +29,9 @@ use serde::{Deserialize, Serialize};
 use smallgain_poly::Poly;
 use std::time::{Duration, Instant};
 use verifier::{grid, grid_size, VerifierOptions};
+
+/// Learner LPs spent on κ̄ before the rounds.
+const KAPPA_EVALS: usize = 10;
 
 /// Limits and tolerances of CEGIS.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -203,7 +207,7 @@ pub fn synthesize(
         margins: margins.to_vec(),
     };
     let mut solves = 0usize;
-    // κ̄ by golden section on log(1 − κ̄) ∈ [−ln 0.5, −ln 1e-4], scored by Theorem 3.3.
+    // κ̄ by golden section (scored by Theorem 3.3) on the initial samples.
     let learn_at = |kb: f64, margins: &[f64], samples: &[Vec<Vec<f64>>], solves: &mut usize| {
         *solves += 1;
         learner.solve(&specs, samples, &params(kb, margins), &st.solver)
@@ -215,36 +219,19 @@ pub fn synthesize(
         Learned::Candidate(c) => subsystem_bound(p, c.eta, &c.sum).value,
         Learned::Infeasible(_) => f64::INFINITY,
     };
-    let to_k = |l: f64| 1.0 - (-l).exp();
-    let (mut a, mut b) = (-(0.5f64.ln()), -(1e-4f64.ln()));
-    let g = 0.618_033_988_749_895;
-    let mut x1 = b - g * (b - a);
-    let mut x2 = a + g * (b - a);
-    let mut f1 = score(&learn(to_k(x1), &samples, &mut solves)?);
-    let mut f2 = score(&learn(to_k(x2), &samples, &mut solves)?);
-    let mut best = if f1 <= f2 { (f1, x1) } else { (f2, x2) };
-    for _ in 0..8 {
-        if f1 <= f2 {
-            b = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = b - g * (b - a);
-            f1 = score(&learn(to_k(x1), &samples, &mut solves)?);
-            if f1 < best.0 {
-                best = (f1, x1);
-            }
-        } else {
-            a = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = a + g * (b - a);
-            f2 = score(&learn(to_k(x2), &samples, &mut solves)?);
-            if f2 < best.0 {
-                best = (f2, x2);
-            }
+    let points = golden_section(
+        KAPPA_EVALS,
+        |kb| learn(kb, &samples, &mut solves),
+        score,
+    )?;
+    // The better of the first two points (the first on a tie), then any strictly better one.
+    let mut best = if points[0].score <= points[1].score { 0 } else { 1 };
+    for (i, point) in points.iter().enumerate().skip(2) {
+        if point.score < points[best].score {
+            best = i;
         }
     }
-    let kappa_bar = to_k(best.1);
+    let kappa_bar = points[best].kappa_bar;
     let mut verification_seconds = 0.0;
     let mut last_failure = String::from("no round ran");
     let mut margins = initial_margins.clone();
