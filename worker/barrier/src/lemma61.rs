@@ -3,10 +3,12 @@
 //! box to `[−1, 1]` before the program is built (interior-point solvers fail in raw units).
 
 use super::aggregate::aggregate;
+use super::definition32::{self, required, Family, Kind, Pieces};
 use super::problem::{CsbcProblem, Piece};
 use smallgain_poly::{expectation, AffExpr, BoxScaling, Coefficient, Monomial, Poly, PolyAff, Var};
 use smallgain_sos::{BasicSet, Multipliers, SosProgram};
 use std::collections::HashMap;
+use std::convert::Infallible;
 
 /// How the controller enters sos4.
 #[derive(Clone, Debug)]
@@ -113,67 +115,11 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
     let extra: Vec<Poly> = p.state_ineqs.iter().map(|g| s.to_unit(g)).collect();
     let with_extra = |set: BasicSet| set.and(&BasicSet::new(extra.clone()));
 
-    // sos1: B − α‖h‖² ≥ 0 on the decrease domain.
     let hh = p
         .outputs
         .iter()
         .fold(Poly::zero(), |acc, h| &acc + &s.to_unit(&h.pow(2)));
     let alpha = alpha_var.scaled(1.0 / magnitude(&hh));
-    let sos1 = &b - &aff(&alpha).mul_poly(&hh);
-    for (k, piece) in p.decrease_domain.iter().enumerate() {
-        let name = indexed("sos1", k, p.decrease_domain.len());
-        prog.add_nonneg_on(
-            &name,
-            &sos1,
-            &with_extra(piece_set(piece, &s)),
-            Multipliers::Auto,
-            margin,
-        );
-    }
-    // sos2: η − B ≥ 0 on X0.
-    let sos2 = &aff(&eta) - &b;
-    for (k, piece) in p.initial.iter().enumerate() {
-        let name = indexed("sos2", k, p.initial.len());
-        prog.add_nonneg_on(
-            &name,
-            &sos2,
-            &piece_set(piece, &s),
-            Multipliers::Auto,
-            margin,
-        );
-    }
-    // sos3: B − β ≥ 0 on Xu (β = 1).
-    let sos3 = &b - &PolyAff::constant(AffExpr::constant(1.0));
-    for (k, piece) in p.unsafe_pieces.iter().enumerate() {
-        let name = indexed("sos3", k, p.unsafe_pieces.len());
-        prog.add_nonneg_on(
-            &name,
-            &sos3,
-            &piece_set(piece, &s),
-            Multipliers::Auto,
-            margin,
-        );
-    }
-
-    // sos4: κ̄B + ρ̄‖w‖²/p + c̄ − E[B(f)] ≥ 0 on D × U(relaxation) × W × Dd.
-    let mut lambda = Vec::new();
-    let closed: Vec<Poly> = match controller {
-        ControllerForm::Fixed(k) => {
-            let subs: HashMap<Var, Poly> =
-                p.inputs.iter().copied().zip(k.iter().cloned()).collect();
-            p.dynamics.iter().map(|f| f.compose(&subs)).collect()
-        }
-        ControllerForm::Relaxation { .. } => p.dynamics.clone(),
-    };
-    let unit_next: HashMap<Var, Poly> = p
-        .states
-        .iter()
-        .zip(&closed)
-        .map(|(&x, f)| {
-            let (c, h) = s.get(x).unwrap_or((0.0, 1.0));
-            (x, (&s.to_unit(f) - &Poly::constant(c)).scale(1.0 / h))
-        })
-        .collect();
     let pdim = p.internal.len().max(1) as f64;
     let ww = p
         .internal
@@ -183,45 +129,63 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
         })
         .scale(1.0 / pdim);
     let rho_bar = rho_var.scaled(1.0 / magnitude(&ww));
-    // Internal inputs entering only as one linear combination: impose sos4 over the aggregate.
-    let w_scale: Option<Vec<(f64, f64)>> = p.internal.iter().map(|&w| s.get(w)).collect();
-    let agg = match (&w_scale, p.w_box.is_bounded()) {
-        (Some(sc), true) => aggregate(&unit_next, &p.internal, sc),
-        _ => None,
+    let next = next_state(p, controller, &s);
+    let mut pieces = UnitPieces {
+        p,
+        b: &b,
+        eta: &eta,
+        c_bar: &c_bar,
+        alpha: &alpha,
+        rho_bar: &rho_bar,
+        kappa_bar: prm.kappa_bar,
+        hh,
+        ww,
+        next,
     };
-    let (bf, ww, w_dom) = match &agg {
-        Some(a) => {
-            let v = Poly::var(a.v);
-            let unit_interval = BasicSet::new(vec![&Poly::constant(1.0) - &v.pow(2)]);
-            (b.compose(&a.next), a.ww.clone(), unit_interval)
-        }
-        None => (b.compose(&unit_next), ww, piece_set(&p.w_box, &s)),
-    };
-    let ebf = match expectation(&bf, &p.noise) {
-        Ok(e) => e,
-        Err(_) => bf.clone(), // moments were validated when the case was read
-    };
-    let mut sos4 =
-        &(&(&b.scale(prm.kappa_bar) + &aff(&rho_bar).mul_poly(&ww)) + &aff(&c_bar)) - &ebf;
-    let mut dom = BasicSet::new(Vec::new());
-    if let ControllerForm::Relaxation { degree } = controller {
-        let lb = Monomial::all_up_to(&p.states, 0, *degree);
-        for &u in &p.inputs {
-            let l = prog.new_poly(&lb);
-            sos4 = &sos4 - &(&PolyAff::term(Monomial::var(u), AffExpr::constant(1.0)) - &l);
-            lambda.push(l);
-        }
-        dom = dom.and(&piece_set(&p.u_box, &s));
-    }
-    dom = dom.and(&w_dom).and(&piece_set(&p.d_box, &s));
     let mult = prm
         .multiplier_degree
         .map(Multipliers::Degree)
         .unwrap_or(Multipliers::Auto);
-    for (k, piece) in p.decrease_domain.iter().enumerate() {
-        let name = indexed("sos4", k, p.decrease_domain.len());
-        let set = with_extra(piece_set(piece, &s)).and(&dom);
-        prog.add_nonneg_on(&name, &sos4, &set, mult, margin);
+    // sos1–sos4 of Definition 3.2; u ∈ U is proved apart (synthesis) or relaxed (below).
+    let mut lambda = Vec::new();
+    let mut polys: Vec<(Kind, PolyAff)> = Vec::new();
+    let mut sos4_dom = None;
+    for d in definition32::conditions(p) {
+        if d.kind.is_input() {
+            continue;
+        }
+        let poly = match polys.iter().find(|(k, _)| *k == d.kind) {
+            Some((_, poly)) => poly.clone(),
+            None => {
+                let Ok(mut poly) = required(d.kind, &mut pieces);
+                if d.kind == Kind::Sos4 {
+                    // The paper's relaxation: u an indeterminate on U, −Σ_j (u_j − λ_j(x)).
+                    if let ControllerForm::Relaxation { degree } = controller {
+                        let lb = Monomial::all_up_to(&p.states, 0, *degree);
+                        for &u in &p.inputs {
+                            let l = prog.new_poly(&lb);
+                            poly = &poly
+                                - &(&PolyAff::term(Monomial::var(u), AffExpr::constant(1.0)) - &l);
+                            lambda.push(l);
+                        }
+                    }
+                }
+                polys.push((d.kind, poly.clone()));
+                poly
+            }
+        };
+        let piece = piece_set(d.piece(p), &s);
+        let (set, mult) = match d.family {
+            Family::DecreaseDomain if d.with_w_d => {
+                let dom = sos4_dom.get_or_insert_with(|| {
+                    decrease_extra_domain(p, controller, &s, pieces.next.w_dom.clone())
+                });
+                (with_extra(piece).and(dom), mult)
+            }
+            Family::DecreaseDomain => (with_extra(piece), Multipliers::Auto),
+            Family::Initial | Family::Unsafe => (piece, Multipliers::Auto),
+        };
+        prog.add_nonneg_on(&d.name, &poly, &set, mult, margin);
     }
 
     // Without internal inputs (outputs) ρ̄ (α) means nothing: pin it to 0.
@@ -248,6 +212,137 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
         rho_bar,
         lambda,
         scaling: s,
+    }
+}
+
+/// `f` in unit coordinates of the states (the controller substituted when it is fixed), or
+/// its aggregate form when the internal inputs enter only as one linear combination.
+struct NextState {
+    /// `B ∘ f` needs: the substitution of the next state, per state.
+    subs: HashMap<Var, Poly>,
+    /// `‖w‖²/p` in the aggregate's variable (when aggregated).
+    ww: Option<Poly>,
+    /// The set of the internal inputs (or of the aggregate).
+    w_dom: BasicSet,
+}
+
+fn next_state(p: &CsbcProblem, controller: &ControllerForm, s: &BoxScaling) -> NextState {
+    let closed: Vec<Poly> = match controller {
+        ControllerForm::Fixed(k) => {
+            let subs: HashMap<Var, Poly> =
+                p.inputs.iter().copied().zip(k.iter().cloned()).collect();
+            p.dynamics.iter().map(|f| f.compose(&subs)).collect()
+        }
+        ControllerForm::Relaxation { .. } => p.dynamics.clone(),
+    };
+    let unit_next: HashMap<Var, Poly> = p
+        .states
+        .iter()
+        .zip(&closed)
+        .map(|(&x, f)| {
+            let (c, h) = s.get(x).unwrap_or((0.0, 1.0));
+            (x, (&s.to_unit(f) - &Poly::constant(c)).scale(1.0 / h))
+        })
+        .collect();
+    // Internal inputs entering only as one linear combination: impose sos4 over the aggregate.
+    let w_scale: Option<Vec<(f64, f64)>> = p.internal.iter().map(|&w| s.get(w)).collect();
+    let agg = match (&w_scale, p.w_box.is_bounded()) {
+        (Some(sc), true) => aggregate(&unit_next, &p.internal, sc),
+        _ => None,
+    };
+    match agg {
+        Some(a) => {
+            let v = Poly::var(a.v);
+            NextState {
+                subs: a.next,
+                ww: Some(a.ww),
+                w_dom: BasicSet::new(vec![&Poly::constant(1.0) - &v.pow(2)]),
+            }
+        }
+        None => NextState {
+            subs: unit_next,
+            ww: None,
+            w_dom: piece_set(&p.w_box, s),
+        },
+    }
+}
+
+/// The factors of sos4's set besides the decrease-domain piece: `U` (relaxation), `W` (or the
+/// aggregate's interval) and `D`.
+fn decrease_extra_domain(
+    p: &CsbcProblem,
+    controller: &ControllerForm,
+    s: &BoxScaling,
+    w_dom: BasicSet,
+) -> BasicSet {
+    let mut dom = BasicSet::new(Vec::new());
+    if let ControllerForm::Relaxation { .. } = controller {
+        dom = dom.and(&piece_set(&p.u_box, s));
+    }
+    dom.and(&w_dom).and(&piece_set(&p.d_box, s))
+}
+
+/// The pieces of Lemma 6.1's program: `B` and the constants are decision variables.
+struct UnitPieces<'a> {
+    p: &'a CsbcProblem,
+    b: &'a PolyAff,
+    eta: &'a AffExpr,
+    c_bar: &'a AffExpr,
+    alpha: &'a AffExpr,
+    rho_bar: &'a AffExpr,
+    kappa_bar: f64,
+    hh: Poly,
+    ww: Poly,
+    next: NextState,
+}
+
+impl Pieces for UnitPieces<'_> {
+    type Expr = PolyAff;
+    type Error = Infallible;
+    fn barrier(&mut self) -> Result<PolyAff, Infallible> {
+        Ok(self.b.clone())
+    }
+    fn eta(&mut self) -> Result<PolyAff, Infallible> {
+        Ok(aff(self.eta))
+    }
+    /// `β = 1` (fixed by scaling).
+    fn beta(&mut self) -> Result<PolyAff, Infallible> {
+        Ok(PolyAff::constant(AffExpr::constant(1.0)))
+    }
+    fn alpha_hh(&mut self) -> Result<PolyAff, Infallible> {
+        Ok(aff(self.alpha).mul_poly(&self.hh))
+    }
+    fn kappa_b(&mut self) -> Result<PolyAff, Infallible> {
+        Ok(self.b.scale(self.kappa_bar))
+    }
+    fn rho_ww(&mut self) -> Result<PolyAff, Infallible> {
+        let ww = self.next.ww.as_ref().unwrap_or(&self.ww);
+        Ok(aff(self.rho_bar).mul_poly(ww))
+    }
+    fn c_bar(&mut self) -> Result<PolyAff, Infallible> {
+        Ok(aff(self.c_bar))
+    }
+    fn expected_next(&mut self) -> Result<PolyAff, Infallible> {
+        let bf = self.b.compose(&self.next.subs);
+        Ok(match expectation(&bf, &self.p.noise) {
+            Ok(e) => e,
+            Err(_) => bf, // moments were validated when the case was read
+        })
+    }
+    fn input(&mut self, _: usize) -> Result<PolyAff, Infallible> {
+        unreachable!("Lemma 6.1's program does not impose u ∈ U")
+    }
+    fn input_low(&mut self, _: usize) -> Result<PolyAff, Infallible> {
+        unreachable!("Lemma 6.1's program does not impose u ∈ U")
+    }
+    fn input_high(&mut self, _: usize) -> Result<PolyAff, Infallible> {
+        unreachable!("Lemma 6.1's program does not impose u ∈ U")
+    }
+    fn add(&mut self, a: PolyAff, b: PolyAff) -> PolyAff {
+        &a + &b
+    }
+    fn sub(&mut self, a: PolyAff, b: PolyAff) -> PolyAff {
+        &a - &b
     }
 }
 

@@ -7,6 +7,7 @@
 pub mod aggregate;
 pub mod cegis;
 pub mod certificate;
+pub mod definition32;
 pub mod job;
 pub mod kappa_search;
 pub mod kushner;

@@ -1,14 +1,15 @@
 //! Independent verification of a certificate, in user units, without the SDP solver: every
-//! condition of Definition 3.2 as a polynomial inequality on a box, checked pointwise (dense
+//! condition of Definition 3.2 ([`crate::definition32`]) as a polynomial inequality on a box, checked pointwise (dense
 //! sampling plus local refinement) and proved by interval branch and bound. The expectation
 //! `E[B(f(x, u(x), w))]` is computed exactly from the noise moments.
 
 use super::certificate::{Certificate, ConditionCheck, Verification};
-use super::lemma61::indexed;
+use super::definition32::{self, required, Kind, Pieces};
 use super::problem::{CsbcProblem, Piece};
 use smallgain_poly::{expectation, Poly, Var};
 use smallgain_verify::{prove_at_least, sample_min, BnbOptions, BoxDomain, Verdict};
 use std::collections::HashMap;
+use std::convert::Infallible;
 use std::time::{Duration, Instant};
 
 /// One condition `poly ≥ 0` on a box.
@@ -25,76 +26,108 @@ fn product(pieces: &[&Piece]) -> Vec<(Var, f64, f64)> {
     pieces.iter().flat_map(|p| p.vars()).collect()
 }
 
-/// The conditions a certificate must satisfy (sos1–sos4 and the input set).
+/// The pieces of a certificate as polynomials in user units (the controller substituted).
+struct UserPieces<'a> {
+    p: &'a CsbcProblem,
+    c: &'a Certificate,
+}
+
+impl Pieces for UserPieces<'_> {
+    type Expr = Poly;
+    type Error = Infallible;
+    fn barrier(&mut self) -> Result<Poly, Infallible> {
+        Ok(self.c.barrier.clone())
+    }
+    fn eta(&mut self) -> Result<Poly, Infallible> {
+        Ok(Poly::constant(self.c.eta))
+    }
+    fn beta(&mut self) -> Result<Poly, Infallible> {
+        Ok(Poly::constant(self.c.beta))
+    }
+    fn alpha_hh(&mut self) -> Result<Poly, Infallible> {
+        let hh = self
+            .p
+            .outputs
+            .iter()
+            .fold(Poly::zero(), |a, h| &a + &h.pow(2));
+        Ok(hh.scale(self.c.alpha))
+    }
+    fn kappa_b(&mut self) -> Result<Poly, Infallible> {
+        Ok(self.c.barrier.scale(self.c.sum_form.kappa_bar))
+    }
+    fn rho_ww(&mut self) -> Result<Poly, Infallible> {
+        let p = self.p;
+        let pdim = p.internal.len().max(1) as f64;
+        let ww = p
+            .internal
+            .iter()
+            .fold(Poly::zero(), |a, &w| &a + &Poly::var(w).pow(2))
+            .scale(1.0 / pdim);
+        Ok(ww.scale(self.c.sum_form.rho_bar))
+    }
+    fn c_bar(&mut self) -> Result<Poly, Infallible> {
+        Ok(Poly::constant(self.c.sum_form.c_bar))
+    }
+    /// `E[B(f(x, K(x), w, d, s))]`.
+    fn expected_next(&mut self) -> Result<Poly, Infallible> {
+        let (p, c) = (self.p, self.c);
+        let ksub: HashMap<Var, Poly> = p
+            .inputs
+            .iter()
+            .copied()
+            .zip(c.controller.iter().cloned())
+            .collect();
+        let next: HashMap<Var, Poly> = p
+            .states
+            .iter()
+            .copied()
+            .zip(p.dynamics.iter().map(|f| f.compose(&ksub)))
+            .collect();
+        let bf = c.barrier.compose(&next);
+        Ok(expectation(&bf, &p.noise).unwrap_or(bf))
+    }
+    fn input(&mut self, j: usize) -> Result<Poly, Infallible> {
+        Ok(self.c.controller[j].clone())
+    }
+    fn input_low(&mut self, j: usize) -> Result<Poly, Infallible> {
+        Ok(Poly::constant(self.p.u_box.bounds[j].1))
+    }
+    fn input_high(&mut self, j: usize) -> Result<Poly, Infallible> {
+        Ok(Poly::constant(self.p.u_box.bounds[j].2))
+    }
+    fn add(&mut self, a: Poly, b: Poly) -> Poly {
+        &a + &b
+    }
+    fn sub(&mut self, a: Poly, b: Poly) -> Poly {
+        &a - &b
+    }
+}
+
+/// The conditions a certificate must satisfy ([`definition32::conditions`]: sos1–sos4 and the
+/// input set, for the inputs the certificate has a controller for).
 pub fn conditions(p: &CsbcProblem, c: &Certificate) -> Vec<Condition> {
-    let b = &c.barrier;
+    let mut pieces = UserPieces { p, c };
+    let mut polys: Vec<(Kind, Poly)> = Vec::new();
     let mut out = Vec::new();
-    let hh = p.outputs.iter().fold(Poly::zero(), |a, h| &a + &h.pow(2));
-    let nd = p.decrease_domain.len();
-    for (k, piece) in p.decrease_domain.iter().enumerate() {
-        out.push(Condition {
-            name: indexed("sos1", k, nd),
-            poly: b - &hh.scale(c.alpha),
-            domain: piece.vars(),
-        });
-    }
-    for (k, piece) in p.initial.iter().enumerate() {
-        out.push(Condition {
-            name: indexed("sos2", k, p.initial.len()),
-            poly: &Poly::constant(c.eta) - b,
-            domain: piece.vars(),
-        });
-    }
-    for (k, piece) in p.unsafe_pieces.iter().enumerate() {
-        out.push(Condition {
-            name: indexed("sos3", k, p.unsafe_pieces.len()),
-            poly: b - &Poly::constant(c.beta),
-            domain: piece.vars(),
-        });
-    }
-    // sos4 with the controller substituted: κ̄B + ρ̄‖w‖²/p + c̄ − E[B(f(x, K(x), w, d, s))].
-    let ksub: HashMap<Var, Poly> = p
-        .inputs
-        .iter()
-        .copied()
-        .zip(c.controller.iter().cloned())
-        .collect();
-    let next: HashMap<Var, Poly> = p
-        .states
-        .iter()
-        .copied()
-        .zip(p.dynamics.iter().map(|f| f.compose(&ksub)))
-        .collect();
-    let bf = b.compose(&next);
-    let ebf = expectation(&bf, &p.noise).unwrap_or(bf);
-    let pdim = p.internal.len().max(1) as f64;
-    let ww = p
-        .internal
-        .iter()
-        .fold(Poly::zero(), |a, &w| &a + &Poly::var(w).pow(2))
-        .scale(1.0 / pdim);
-    let s = c.sum_form;
-    let sos4 = &(&(&b.scale(s.kappa_bar) + &ww.scale(s.rho_bar)) + &Poly::constant(s.c_bar)) - &ebf;
-    for (k, piece) in p.decrease_domain.iter().enumerate() {
-        out.push(Condition {
-            name: indexed("sos4", k, nd),
-            poly: sos4.clone(),
-            domain: product(&[piece, &p.w_box, &p.d_box]),
-        });
-    }
-    for ((u, ku), (_, lo, hi)) in p.inputs.iter().zip(&c.controller).zip(&p.u_box.bounds) {
-        for (k, piece) in p.decrease_domain.iter().enumerate() {
-            out.push(Condition {
-                name: indexed(&format!("{u} >= {lo}"), k, nd),
-                poly: ku - &Poly::constant(*lo),
-                domain: piece.vars(),
-            });
-            out.push(Condition {
-                name: indexed(&format!("{u} <= {hi}"), k, nd),
-                poly: &Poly::constant(*hi) - ku,
-                domain: piece.vars(),
-            });
+    for d in definition32::conditions(p) {
+        if let Kind::InputLow(j) | Kind::InputHigh(j) = d.kind {
+            if j >= c.controller.len() {
+                continue;
+            }
         }
+        let poly = match polys.iter().find(|(k, _)| *k == d.kind) {
+            Some((_, poly)) => poly.clone(),
+            None => {
+                let Ok(poly) = required(d.kind, &mut pieces);
+                polys.push((d.kind, poly.clone()));
+                poly
+            }
+        };
+        out.push(Condition {
+            name: d.name.clone(),
+            poly,
+            domain: product(&d.boxes(p)),
+        });
     }
     out
 }

@@ -11,29 +11,14 @@
 //! floats (for sampling and for checking counterexamples).
 
 use super::noise::{expected_next, next_var, widened, AdditiveDynamics};
-use crate::lemma61::indexed;
+use crate::definition32::{self, required, Pieces};
 use crate::problem::{CsbcProblem, Piece};
 use crate::sum_to_max::SumForm;
 use smallgain_poly::{expectation, Poly, Var};
 use smallgain_verify::{Node, Tape, TapeBuilder};
 use std::collections::HashMap;
 
-/// Which condition.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Kind {
-    /// `B − α‖h‖² ≥ 0`.
-    Sos1,
-    /// `η − B ≥ 0`.
-    Sos2,
-    /// `B − β ≥ 0`.
-    Sos3,
-    /// The decrease condition.
-    Sos4,
-    /// `K_j − lo_j ≥ 0`.
-    InputLow(usize),
-    /// `hi_j − K_j ≥ 0`.
-    InputHigh(usize),
-}
+pub use crate::definition32::Kind;
 
 /// One condition on one box.
 #[derive(Clone, Debug)]
@@ -71,46 +56,12 @@ fn spec(name: String, kind: Kind, pieces: &[&Piece]) -> Result<Spec, String> {
     })
 }
 
-/// Every condition of the problem (controller fixed).
+/// Every condition of the problem ([`definition32::conditions`]; the controller fixed).
 pub fn specs(p: &CsbcProblem) -> Result<Vec<Spec>, String> {
-    let mut out = Vec::new();
-    let nd = p.decrease_domain.len();
-    for (k, piece) in p.decrease_domain.iter().enumerate() {
-        out.push(spec(indexed("sos1", k, nd), Kind::Sos1, &[piece])?);
-    }
-    for (k, piece) in p.initial.iter().enumerate() {
-        out.push(spec(
-            indexed("sos2", k, p.initial.len()),
-            Kind::Sos2,
-            &[piece],
-        )?);
-    }
-    for (k, piece) in p.unsafe_pieces.iter().enumerate() {
-        let n = p.unsafe_pieces.len();
-        out.push(spec(indexed("sos3", k, n), Kind::Sos3, &[piece])?);
-    }
-    for (k, piece) in p.decrease_domain.iter().enumerate() {
-        out.push(spec(
-            indexed("sos4", k, nd),
-            Kind::Sos4,
-            &[piece, &p.w_box, &p.d_box],
-        )?);
-    }
-    for (j, (u, (_, lo, hi))) in p.inputs.iter().zip(&p.u_box.bounds).enumerate() {
-        for (k, piece) in p.decrease_domain.iter().enumerate() {
-            out.push(spec(
-                indexed(&format!("{u} >= {lo}"), k, nd),
-                Kind::InputLow(j),
-                &[piece],
-            )?);
-            out.push(spec(
-                indexed(&format!("{u} <= {hi}"), k, nd),
-                Kind::InputHigh(j),
-                &[piece],
-            )?);
-        }
-    }
-    Ok(out)
+    definition32::conditions(p)
+        .into_iter()
+        .map(|d| spec(d.name.clone(), d.kind, &d.boxes(p)))
+        .collect()
 }
 
 /// A candidate certificate in user units.
@@ -159,147 +110,243 @@ impl<'a> Conditions<'a> {
 
     /// The rigorous tape of condition `s` (variables in `s.vars` order).
     pub fn tape(&self, s: &Spec) -> Result<Tape, String> {
-        let p = self.p;
-        let c = self.cand;
-        let mut b = TapeBuilder::new(s.vars.len());
-        let mut nodes: HashMap<Var, Node> = HashMap::new();
-        for (i, &v) in s.vars.iter().enumerate() {
-            let n = b.var(i);
-            nodes.insert(v, n);
-        }
-        let err = |e: smallgain_verify::TapeError| format!("{}: {e}", s.name);
-        let var_of = |nodes: &HashMap<Var, Node>| {
-            let nodes = nodes.clone();
-            move |v: Var| nodes.get(&v).copied()
-        };
-        let bx = b.poly(&c.barrier, &var_of(&nodes)).map_err(err)?;
-        let root = match s.kind {
-            Kind::Sos1 => {
-                let mut hs = Vec::new();
-                for h in &p.outputs {
-                    let hn = b.poly(h, &var_of(&nodes)).map_err(err)?;
-                    hs.push(b.pow(hn, 2));
-                }
-                let hh = b.sum(&hs);
-                let a = b.constant(c.alpha);
-                let ahh = b.mul(a, hh);
-                b.sub(bx, ahh)
-            }
-            Kind::Sos2 => {
-                let e = b.constant(c.eta);
-                b.sub(e, bx)
-            }
-            Kind::Sos3 => {
-                let beta = b.constant(c.beta);
-                b.sub(bx, beta)
-            }
-            Kind::InputLow(j) | Kind::InputHigh(j) => {
-                let k = b.poly(&c.controller[j], &var_of(&nodes)).map_err(err)?;
-                let (_, lo, hi) = p.u_box.bounds[j];
-                if matches!(s.kind, Kind::InputLow(_)) {
-                    let lo = b.constant(lo);
-                    b.sub(k, lo)
-                } else {
-                    let hi = b.constant(hi);
-                    b.sub(hi, k)
-                }
-            }
-            Kind::Sos4 => {
-                // Controller nodes, then the drift with u ↦ K(x).
-                let mut sym: HashMap<String, Node> =
-                    nodes.iter().map(|(v, n)| (v.name(), *n)).collect();
-                for (&u, k) in p.inputs.iter().zip(&c.controller) {
-                    let kn = b.poly(k, &var_of(&nodes)).map_err(err)?;
-                    sym.insert(u.name(), kn);
-                }
-                let mut next: HashMap<Var, Node> = HashMap::new();
-                for (&x, g) in p.states.iter().zip(&self.dynamics.drift) {
-                    let gn = b
-                        .expr(g, &mut |_, name| sym.get(name).copied())
-                        .map_err(err)?;
-                    next.insert(next_var(x), gn);
-                }
-                let q_abs = &self.q_abs;
-                let eq = b
-                    .poly_with(&self.q, &|v| next.get(&v).copied(), &|m, x| {
-                        widened(q_abs, m, x)
-                    })
-                    .map_err(err)?;
-                let kb = b.constant(c.sum.kappa_bar);
-                let kbx = b.mul(kb, bx);
-                let mut ws = Vec::new();
-                for w in &p.internal {
-                    if let Some(&n) = nodes.get(w) {
-                        ws.push(b.pow(n, 2));
-                    }
-                }
-                let ww = b.sum(&ws);
-                let pdim = b.constant(p.internal.len().max(1) as f64);
-                let ww = b.div(ww, pdim);
-                let rho = b.constant(c.sum.rho_bar);
-                let rww = b.mul(rho, ww);
-                let cb = b.constant(c.sum.c_bar);
-                let lhs = b.add(kbx, rww);
-                let lhs = b.add(lhs, cb);
-                b.sub(lhs, eq)
-            }
-        };
-        Ok(b.finish(root))
+        let mut pieces = TapePieces::new(self, s)?;
+        let root = required(s.kind, &mut pieces)?;
+        Ok(pieces.b.finish(root))
     }
 
     /// The value of condition `s` at `point` in floats, computed independently of the tape:
     /// the drift by [`smallgain_poly::Expr::eval`], the expectation by
     /// [`smallgain_poly::expectation`] of `B(g + n(s))` at that drift.
     pub fn value_at(&self, s: &Spec, point: &[f64]) -> Result<f64, String> {
-        let p = self.p;
-        let c = self.cand;
-        let at: HashMap<Var, f64> = s.vars.iter().copied().zip(point.iter().copied()).collect();
-        let ev = |q: &Poly| {
-            q.eval(&at)
-                .ok_or_else(|| format!("{}: a variable has no value", s.name))
-        };
-        let bx = ev(&c.barrier)?;
-        Ok(match s.kind {
-            Kind::Sos1 => {
-                let mut hh = 0.0;
-                for h in &p.outputs {
-                    hh += ev(h)?.powi(2);
-                }
-                bx - c.alpha * hh
-            }
-            Kind::Sos2 => c.eta - bx,
-            Kind::Sos3 => bx - c.beta,
-            Kind::InputLow(j) => ev(&c.controller[j])? - p.u_box.bounds[j].1,
-            Kind::InputHigh(j) => p.u_box.bounds[j].2 - ev(&c.controller[j])?,
-            Kind::Sos4 => {
-                let mut names: HashMap<String, f64> =
-                    at.iter().map(|(v, x)| (v.name(), *x)).collect();
-                for (&u, k) in p.inputs.iter().zip(&c.controller) {
-                    names.insert(u.name(), ev(k)?);
-                }
-                let mut subs: HashMap<Var, Poly> = HashMap::new();
-                for ((&x, g), n) in p
-                    .states
-                    .iter()
-                    .zip(&self.dynamics.drift)
-                    .zip(&self.dynamics.noise)
-                {
-                    let gv = g
-                        .eval(&|name| names.get(name).copied())
-                        .map_err(|e| format!("{}: {e}", s.name))?;
-                    subs.insert(x, &Poly::constant(gv) + n);
-                }
-                let e =
-                    expectation(&c.barrier.compose(&subs), &p.noise).map_err(|e| e.to_string())?;
-                let e = e.eval(&HashMap::new()).unwrap_or(f64::NAN);
-                let ww: f64 = p
-                    .internal
-                    .iter()
-                    .map(|w| at.get(w).copied().unwrap_or(0.0).powi(2))
-                    .sum::<f64>()
-                    / p.internal.len().max(1) as f64;
-                c.sum.kappa_bar * bx + c.sum.rho_bar * ww + c.sum.c_bar - e
-            }
+        let mut pieces = FloatPieces::new(self, s, point)?;
+        required(s.kind, &mut pieces)
+    }
+}
+
+/// The pieces of a candidate as nodes of one condition's tape.
+struct TapePieces<'c> {
+    conds: &'c Conditions<'c>,
+    name: &'c str,
+    b: TapeBuilder,
+    nodes: HashMap<Var, Node>,
+    /// `B(x)`, built first.
+    bx: Node,
+}
+
+impl<'c> TapePieces<'c> {
+    fn new(conds: &'c Conditions<'c>, s: &'c Spec) -> Result<TapePieces<'c>, String> {
+        let mut b = TapeBuilder::new(s.vars.len());
+        let mut nodes: HashMap<Var, Node> = HashMap::new();
+        for (i, &v) in s.vars.iter().enumerate() {
+            let n = b.var(i);
+            nodes.insert(v, n);
+        }
+        let bx = b
+            .poly(&conds.cand.barrier, &|v| nodes.get(&v).copied())
+            .map_err(|e| format!("{}: {e}", s.name))?;
+        Ok(TapePieces {
+            conds,
+            name: &s.name,
+            b,
+            nodes,
+            bx,
         })
+    }
+
+    fn err(&self, e: smallgain_verify::TapeError) -> String {
+        format!("{}: {e}", self.name)
+    }
+
+    fn poly(&mut self, q: &Poly) -> Result<Node, String> {
+        let nodes = &self.nodes;
+        let r = self.b.poly(q, &|v| nodes.get(&v).copied());
+        r.map_err(|e| self.err(e))
+    }
+}
+
+impl Pieces for TapePieces<'_> {
+    type Expr = Node;
+    type Error = String;
+    fn barrier(&mut self) -> Result<Node, String> {
+        Ok(self.bx)
+    }
+    fn eta(&mut self) -> Result<Node, String> {
+        Ok(self.b.constant(self.conds.cand.eta))
+    }
+    fn beta(&mut self) -> Result<Node, String> {
+        Ok(self.b.constant(self.conds.cand.beta))
+    }
+    fn alpha_hh(&mut self) -> Result<Node, String> {
+        let mut hs = Vec::new();
+        for h in &self.conds.p.outputs {
+            let hn = self.poly(h)?;
+            hs.push(self.b.pow(hn, 2));
+        }
+        let hh = self.b.sum(&hs);
+        let a = self.b.constant(self.conds.cand.alpha);
+        Ok(self.b.mul(a, hh))
+    }
+    fn kappa_b(&mut self) -> Result<Node, String> {
+        let kb = self.b.constant(self.conds.cand.sum.kappa_bar);
+        Ok(self.b.mul(kb, self.bx))
+    }
+    fn rho_ww(&mut self) -> Result<Node, String> {
+        let p = self.conds.p;
+        let mut ws = Vec::new();
+        for w in &p.internal {
+            if let Some(&n) = self.nodes.get(w) {
+                ws.push(self.b.pow(n, 2));
+            }
+        }
+        let ww = self.b.sum(&ws);
+        let pdim = self.b.constant(p.internal.len().max(1) as f64);
+        let ww = self.b.div(ww, pdim);
+        let rho = self.b.constant(self.conds.cand.sum.rho_bar);
+        Ok(self.b.mul(rho, ww))
+    }
+    fn c_bar(&mut self) -> Result<Node, String> {
+        Ok(self.b.constant(self.conds.cand.sum.c_bar))
+    }
+    /// `Q(g(x, K(x), w, d))`: controller nodes, then the drift with `u ↦ K(x)`, then `Q` with
+    /// its coefficients widened by the rounding allowance.
+    fn expected_next(&mut self) -> Result<Node, String> {
+        let (p, c) = (self.conds.p, self.conds.cand);
+        let mut sym: HashMap<String, Node> =
+            self.nodes.iter().map(|(v, n)| (v.name(), *n)).collect();
+        for (&u, k) in p.inputs.iter().zip(&c.controller) {
+            let kn = self.poly(k)?;
+            sym.insert(u.name(), kn);
+        }
+        let mut next: HashMap<Var, Node> = HashMap::new();
+        for (&x, g) in p.states.iter().zip(&self.conds.dynamics.drift) {
+            let gn = self.b.expr(g, &mut |_, name| sym.get(name).copied());
+            next.insert(next_var(x), gn.map_err(|e| self.err(e))?);
+        }
+        let q_abs = &self.conds.q_abs;
+        let eq = self
+            .b
+            .poly_with(&self.conds.q, &|v| next.get(&v).copied(), &|m, x| {
+                widened(q_abs, m, x)
+            });
+        eq.map_err(|e| self.err(e))
+    }
+    fn input(&mut self, j: usize) -> Result<Node, String> {
+        let k = &self.conds.cand.controller[j];
+        self.poly(k)
+    }
+    fn input_low(&mut self, j: usize) -> Result<Node, String> {
+        Ok(self.b.constant(self.conds.p.u_box.bounds[j].1))
+    }
+    fn input_high(&mut self, j: usize) -> Result<Node, String> {
+        Ok(self.b.constant(self.conds.p.u_box.bounds[j].2))
+    }
+    fn add(&mut self, a: Node, b: Node) -> Node {
+        self.b.add(a, b)
+    }
+    fn sub(&mut self, a: Node, b: Node) -> Node {
+        self.b.sub(a, b)
+    }
+}
+
+/// The pieces of a candidate as floats at one point of a condition's box.
+struct FloatPieces<'c> {
+    conds: &'c Conditions<'c>,
+    name: &'c str,
+    at: HashMap<Var, f64>,
+    /// `B(x)`, evaluated first.
+    bx: f64,
+}
+
+impl<'c> FloatPieces<'c> {
+    fn new(
+        conds: &'c Conditions<'c>,
+        s: &'c Spec,
+        point: &[f64],
+    ) -> Result<FloatPieces<'c>, String> {
+        let at: HashMap<Var, f64> = s.vars.iter().copied().zip(point.iter().copied()).collect();
+        let mut pieces = FloatPieces {
+            conds,
+            name: &s.name,
+            at,
+            bx: 0.0,
+        };
+        pieces.bx = pieces.ev(&conds.cand.barrier)?;
+        Ok(pieces)
+    }
+
+    fn ev(&self, q: &Poly) -> Result<f64, String> {
+        q.eval(&self.at)
+            .ok_or_else(|| format!("{}: a variable has no value", self.name))
+    }
+}
+
+impl Pieces for FloatPieces<'_> {
+    type Expr = f64;
+    type Error = String;
+    fn barrier(&mut self) -> Result<f64, String> {
+        Ok(self.bx)
+    }
+    fn eta(&mut self) -> Result<f64, String> {
+        Ok(self.conds.cand.eta)
+    }
+    fn beta(&mut self) -> Result<f64, String> {
+        Ok(self.conds.cand.beta)
+    }
+    fn alpha_hh(&mut self) -> Result<f64, String> {
+        let mut hh = 0.0;
+        for h in &self.conds.p.outputs {
+            hh += self.ev(h)?.powi(2);
+        }
+        Ok(self.conds.cand.alpha * hh)
+    }
+    fn kappa_b(&mut self) -> Result<f64, String> {
+        Ok(self.conds.cand.sum.kappa_bar * self.bx)
+    }
+    fn rho_ww(&mut self) -> Result<f64, String> {
+        let p = self.conds.p;
+        let ww: f64 = p
+            .internal
+            .iter()
+            .map(|w| self.at.get(w).copied().unwrap_or(0.0).powi(2))
+            .sum::<f64>()
+            / p.internal.len().max(1) as f64;
+        Ok(self.conds.cand.sum.rho_bar * ww)
+    }
+    fn c_bar(&mut self) -> Result<f64, String> {
+        Ok(self.conds.cand.sum.c_bar)
+    }
+    /// `E[B(g + n(s))]` with the drift `g` evaluated at the point (`u = K(x)`).
+    fn expected_next(&mut self) -> Result<f64, String> {
+        let (p, c) = (self.conds.p, self.conds.cand);
+        let mut names: HashMap<String, f64> = self.at.iter().map(|(v, x)| (v.name(), *x)).collect();
+        for (&u, k) in p.inputs.iter().zip(&c.controller) {
+            names.insert(u.name(), self.ev(k)?);
+        }
+        let mut subs: HashMap<Var, Poly> = HashMap::new();
+        let dynamics = self.conds.dynamics;
+        for ((&x, g), n) in p.states.iter().zip(&dynamics.drift).zip(&dynamics.noise) {
+            let gv = g
+                .eval(&|name| names.get(name).copied())
+                .map_err(|e| format!("{}: {e}", self.name))?;
+            subs.insert(x, &Poly::constant(gv) + n);
+        }
+        let e = expectation(&c.barrier.compose(&subs), &p.noise).map_err(|e| e.to_string())?;
+        Ok(e.eval(&HashMap::new()).unwrap_or(f64::NAN))
+    }
+    fn input(&mut self, j: usize) -> Result<f64, String> {
+        self.ev(&self.conds.cand.controller[j])
+    }
+    fn input_low(&mut self, j: usize) -> Result<f64, String> {
+        Ok(self.conds.p.u_box.bounds[j].1)
+    }
+    fn input_high(&mut self, j: usize) -> Result<f64, String> {
+        Ok(self.conds.p.u_box.bounds[j].2)
+    }
+    fn add(&mut self, a: f64, b: f64) -> f64 {
+        a + b
+    }
+    fn sub(&mut self, a: f64, b: f64) -> f64 {
+        a - b
     }
 }

@@ -219,13 +219,13 @@ pub fn synthesize(
         Learned::Candidate(c) => subsystem_bound(p, c.eta, &c.sum).value,
         Learned::Infeasible(_) => f64::INFINITY,
     };
-    let points = golden_section(
-        KAPPA_EVALS,
-        |kb| learn(kb, &samples, &mut solves),
-        score,
-    )?;
+    let points = golden_section(KAPPA_EVALS, |kb| learn(kb, &samples, &mut solves), score)?;
     // The better of the first two points (the first on a tie), then any strictly better one.
-    let mut best = if points[0].score <= points[1].score { 0 } else { 1 };
+    let mut best = if points[0].score <= points[1].score {
+        0
+    } else {
+        1
+    };
     for (i, point) in points.iter().enumerate().skip(2) {
         if point.score < points[best].score {
             best = i;
