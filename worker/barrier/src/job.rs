@@ -44,12 +44,12 @@ pub enum JobError {
     },
     /// The case is outside what `method = cegis` handles (multiplicative noise, unbounded
     /// sets, …).
-    #[error("subsystem {subsystem}: method cegis: {reason}")]
+    #[error("subsystem {subsystem}: method cegis: {source}")]
     Cegis {
         /// Subsystem index.
         subsystem: usize,
         /// Why.
-        reason: String,
+        source: super::cegis::CegisError,
     },
     /// The case's controller is not a polynomial in the states.
     #[error("subsystem {subsystem}: controller: {reason}")]
@@ -186,10 +186,10 @@ impl SubsystemJob {
         };
         let start = self.start_controller()?;
         if self.settings.method == ControllerMethod::Cegis {
-            return super::cegis::synthesize(&problem, &self.settings, start).map_err(|reason| {
+            return super::cegis::synthesize(&problem, &self.settings, start).map_err(|source| {
                 JobError::Cegis {
                     subsystem: self.subsystem,
-                    reason,
+                    source,
                 }
             });
         }

@@ -10,6 +10,7 @@
 //! Each condition becomes a [`Tape`] (rigorous) and has an independent pointwise evaluation in
 //! floats (for sampling and for checking counterexamples).
 
+use super::error::CegisError;
 use super::noise::{expected_next, next_var, widened, AdditiveDynamics};
 use crate::definition32::{self, required, Pieces};
 use crate::problem::{CsbcProblem, Piece};
@@ -33,16 +34,18 @@ pub struct Spec {
     pub domain: Vec<(f64, f64)>,
 }
 
-fn spec(name: String, kind: Kind, pieces: &[&Piece]) -> Result<Spec, String> {
+fn spec(name: String, kind: Kind, pieces: &[&Piece]) -> Result<Spec, CegisError> {
     let mut vars = Vec::new();
     let mut domain = Vec::new();
     for piece in pieces {
         for (v, lo, hi) in piece.vars() {
             if !(lo.is_finite() && hi.is_finite()) {
-                return Err(format!(
-                    "{name}: `{v}` ranges over [{lo}, {hi}]; method `cegis` needs compact sets \
-                     (the paper's Assumption 2): bound every state, input and internal input"
-                ));
+                return Err(CegisError::Unbounded {
+                    condition: name,
+                    var: v.to_string(),
+                    lo,
+                    hi,
+                });
             }
             vars.push(v);
             domain.push((lo, hi));
@@ -57,7 +60,7 @@ fn spec(name: String, kind: Kind, pieces: &[&Piece]) -> Result<Spec, String> {
 }
 
 /// Every condition of the problem ([`definition32::conditions`]; the controller fixed).
-pub fn specs(p: &CsbcProblem) -> Result<Vec<Spec>, String> {
+pub fn specs(p: &CsbcProblem) -> Result<Vec<Spec>, CegisError> {
     definition32::conditions(p)
         .into_iter()
         .map(|d| spec(d.name.clone(), d.kind, &d.boxes(p)))
@@ -97,7 +100,7 @@ impl<'a> Conditions<'a> {
         p: &'a CsbcProblem,
         dynamics: &'a AdditiveDynamics,
         cand: &'a Candidate,
-    ) -> Result<Conditions<'a>, String> {
+    ) -> Result<Conditions<'a>, CegisError> {
         let (q, q_abs) = expected_next(&cand.barrier, &p.states, &dynamics.noise, &p.noise)?;
         Ok(Conditions {
             p,
@@ -109,7 +112,7 @@ impl<'a> Conditions<'a> {
     }
 
     /// The rigorous tape of condition `s` (variables in `s.vars` order).
-    pub fn tape(&self, s: &Spec) -> Result<Tape, String> {
+    pub fn tape(&self, s: &Spec) -> Result<Tape, CegisError> {
         let mut pieces = TapePieces::new(self, s)?;
         let root = required(s.kind, &mut pieces)?;
         Ok(pieces.b.finish(root))
@@ -118,7 +121,7 @@ impl<'a> Conditions<'a> {
     /// The value of condition `s` at `point` in floats, computed independently of the tape:
     /// the drift by [`smallgain_poly::Expr::eval`], the expectation by
     /// [`smallgain_poly::expectation`] of `B(g + n(s))` at that drift.
-    pub fn value_at(&self, s: &Spec, point: &[f64]) -> Result<f64, String> {
+    pub fn value_at(&self, s: &Spec, point: &[f64]) -> Result<f64, CegisError> {
         let mut pieces = FloatPieces::new(self, s, point)?;
         required(s.kind, &mut pieces)
     }
@@ -135,7 +138,7 @@ struct TapePieces<'c> {
 }
 
 impl<'c> TapePieces<'c> {
-    fn new(conds: &'c Conditions<'c>, s: &'c Spec) -> Result<TapePieces<'c>, String> {
+    fn new(conds: &'c Conditions<'c>, s: &'c Spec) -> Result<TapePieces<'c>, CegisError> {
         let mut b = TapeBuilder::new(s.vars.len());
         let mut nodes: HashMap<Var, Node> = HashMap::new();
         for (i, &v) in s.vars.iter().enumerate() {
@@ -144,7 +147,10 @@ impl<'c> TapePieces<'c> {
         }
         let bx = b
             .poly(&conds.cand.barrier, &|v| nodes.get(&v).copied())
-            .map_err(|e| format!("{}: {e}", s.name))?;
+            .map_err(|source| CegisError::Tape {
+                condition: s.name.clone(),
+                source,
+            })?;
         Ok(TapePieces {
             conds,
             name: &s.name,
@@ -154,11 +160,14 @@ impl<'c> TapePieces<'c> {
         })
     }
 
-    fn err(&self, e: smallgain_verify::TapeError) -> String {
-        format!("{}: {e}", self.name)
+    fn err(&self, source: smallgain_verify::TapeError) -> CegisError {
+        CegisError::Tape {
+            condition: self.name.to_string(),
+            source,
+        }
     }
 
-    fn poly(&mut self, q: &Poly) -> Result<Node, String> {
+    fn poly(&mut self, q: &Poly) -> Result<Node, CegisError> {
         let nodes = &self.nodes;
         let r = self.b.poly(q, &|v| nodes.get(&v).copied());
         r.map_err(|e| self.err(e))
@@ -167,17 +176,17 @@ impl<'c> TapePieces<'c> {
 
 impl Pieces for TapePieces<'_> {
     type Expr = Node;
-    type Error = String;
-    fn barrier(&mut self) -> Result<Node, String> {
+    type Error = CegisError;
+    fn barrier(&mut self) -> Result<Node, CegisError> {
         Ok(self.bx)
     }
-    fn eta(&mut self) -> Result<Node, String> {
+    fn eta(&mut self) -> Result<Node, CegisError> {
         Ok(self.b.constant(self.conds.cand.eta))
     }
-    fn beta(&mut self) -> Result<Node, String> {
+    fn beta(&mut self) -> Result<Node, CegisError> {
         Ok(self.b.constant(self.conds.cand.beta))
     }
-    fn alpha_hh(&mut self) -> Result<Node, String> {
+    fn alpha_hh(&mut self) -> Result<Node, CegisError> {
         let mut hs = Vec::new();
         for h in &self.conds.p.outputs {
             let hn = self.poly(h)?;
@@ -187,11 +196,11 @@ impl Pieces for TapePieces<'_> {
         let a = self.b.constant(self.conds.cand.alpha);
         Ok(self.b.mul(a, hh))
     }
-    fn kappa_b(&mut self) -> Result<Node, String> {
+    fn kappa_b(&mut self) -> Result<Node, CegisError> {
         let kb = self.b.constant(self.conds.cand.sum.kappa_bar);
         Ok(self.b.mul(kb, self.bx))
     }
-    fn rho_ww(&mut self) -> Result<Node, String> {
+    fn rho_ww(&mut self) -> Result<Node, CegisError> {
         let p = self.conds.p;
         let mut ws = Vec::new();
         for w in &p.internal {
@@ -205,12 +214,12 @@ impl Pieces for TapePieces<'_> {
         let rho = self.b.constant(self.conds.cand.sum.rho_bar);
         Ok(self.b.mul(rho, ww))
     }
-    fn c_bar(&mut self) -> Result<Node, String> {
+    fn c_bar(&mut self) -> Result<Node, CegisError> {
         Ok(self.b.constant(self.conds.cand.sum.c_bar))
     }
     /// `Q(g(x, K(x), w, d))`: controller nodes, then the drift with `u ↦ K(x)`, then `Q` with
     /// its coefficients widened by the rounding allowance.
-    fn expected_next(&mut self) -> Result<Node, String> {
+    fn expected_next(&mut self) -> Result<Node, CegisError> {
         let (p, c) = (self.conds.p, self.conds.cand);
         let mut sym: HashMap<String, Node> =
             self.nodes.iter().map(|(v, n)| (v.name(), *n)).collect();
@@ -231,14 +240,14 @@ impl Pieces for TapePieces<'_> {
             });
         eq.map_err(|e| self.err(e))
     }
-    fn input(&mut self, j: usize) -> Result<Node, String> {
+    fn input(&mut self, j: usize) -> Result<Node, CegisError> {
         let k = &self.conds.cand.controller[j];
         self.poly(k)
     }
-    fn input_low(&mut self, j: usize) -> Result<Node, String> {
+    fn input_low(&mut self, j: usize) -> Result<Node, CegisError> {
         Ok(self.b.constant(self.conds.p.u_box.bounds[j].1))
     }
-    fn input_high(&mut self, j: usize) -> Result<Node, String> {
+    fn input_high(&mut self, j: usize) -> Result<Node, CegisError> {
         Ok(self.b.constant(self.conds.p.u_box.bounds[j].2))
     }
     fn add(&mut self, a: Node, b: Node) -> Node {
@@ -263,7 +272,7 @@ impl<'c> FloatPieces<'c> {
         conds: &'c Conditions<'c>,
         s: &'c Spec,
         point: &[f64],
-    ) -> Result<FloatPieces<'c>, String> {
+    ) -> Result<FloatPieces<'c>, CegisError> {
         let at: HashMap<Var, f64> = s.vars.iter().copied().zip(point.iter().copied()).collect();
         let mut pieces = FloatPieces {
             conds,
@@ -275,35 +284,36 @@ impl<'c> FloatPieces<'c> {
         Ok(pieces)
     }
 
-    fn ev(&self, q: &Poly) -> Result<f64, String> {
-        q.eval(&self.at)
-            .ok_or_else(|| format!("{}: a variable has no value", self.name))
+    fn ev(&self, q: &Poly) -> Result<f64, CegisError> {
+        q.eval(&self.at).ok_or_else(|| CegisError::NoValue {
+            condition: self.name.to_string(),
+        })
     }
 }
 
 impl Pieces for FloatPieces<'_> {
     type Expr = f64;
-    type Error = String;
-    fn barrier(&mut self) -> Result<f64, String> {
+    type Error = CegisError;
+    fn barrier(&mut self) -> Result<f64, CegisError> {
         Ok(self.bx)
     }
-    fn eta(&mut self) -> Result<f64, String> {
+    fn eta(&mut self) -> Result<f64, CegisError> {
         Ok(self.conds.cand.eta)
     }
-    fn beta(&mut self) -> Result<f64, String> {
+    fn beta(&mut self) -> Result<f64, CegisError> {
         Ok(self.conds.cand.beta)
     }
-    fn alpha_hh(&mut self) -> Result<f64, String> {
+    fn alpha_hh(&mut self) -> Result<f64, CegisError> {
         let mut hh = 0.0;
         for h in &self.conds.p.outputs {
             hh += self.ev(h)?.powi(2);
         }
         Ok(self.conds.cand.alpha * hh)
     }
-    fn kappa_b(&mut self) -> Result<f64, String> {
+    fn kappa_b(&mut self) -> Result<f64, CegisError> {
         Ok(self.conds.cand.sum.kappa_bar * self.bx)
     }
-    fn rho_ww(&mut self) -> Result<f64, String> {
+    fn rho_ww(&mut self) -> Result<f64, CegisError> {
         let p = self.conds.p;
         let ww: f64 = p
             .internal
@@ -313,11 +323,11 @@ impl Pieces for FloatPieces<'_> {
             / p.internal.len().max(1) as f64;
         Ok(self.conds.cand.sum.rho_bar * ww)
     }
-    fn c_bar(&mut self) -> Result<f64, String> {
+    fn c_bar(&mut self) -> Result<f64, CegisError> {
         Ok(self.conds.cand.sum.c_bar)
     }
     /// `E[B(g + n(s))]` with the drift `g` evaluated at the point (`u = K(x)`).
-    fn expected_next(&mut self) -> Result<f64, String> {
+    fn expected_next(&mut self) -> Result<f64, CegisError> {
         let (p, c) = (self.conds.p, self.conds.cand);
         let mut names: HashMap<String, f64> = self.at.iter().map(|(v, x)| (v.name(), *x)).collect();
         for (&u, k) in p.inputs.iter().zip(&c.controller) {
@@ -326,21 +336,24 @@ impl Pieces for FloatPieces<'_> {
         let mut subs: HashMap<Var, Poly> = HashMap::new();
         let dynamics = self.conds.dynamics;
         for ((&x, g), n) in p.states.iter().zip(&dynamics.drift).zip(&dynamics.noise) {
-            let gv = g
-                .eval(&|name| names.get(name).copied())
-                .map_err(|e| format!("{}: {e}", self.name))?;
+            let gv =
+                g.eval(&|name| names.get(name).copied())
+                    .map_err(|source| CegisError::Eval {
+                        condition: self.name.to_string(),
+                        source,
+                    })?;
             subs.insert(x, &Poly::constant(gv) + n);
         }
-        let e = expectation(&c.barrier.compose(&subs), &p.noise).map_err(|e| e.to_string())?;
+        let e = expectation(&c.barrier.compose(&subs), &p.noise)?;
         Ok(e.eval(&HashMap::new()).unwrap_or(f64::NAN))
     }
-    fn input(&mut self, j: usize) -> Result<f64, String> {
+    fn input(&mut self, j: usize) -> Result<f64, CegisError> {
         self.ev(&self.conds.cand.controller[j])
     }
-    fn input_low(&mut self, j: usize) -> Result<f64, String> {
+    fn input_low(&mut self, j: usize) -> Result<f64, CegisError> {
         Ok(self.conds.p.u_box.bounds[j].1)
     }
-    fn input_high(&mut self, j: usize) -> Result<f64, String> {
+    fn input_high(&mut self, j: usize) -> Result<f64, CegisError> {
         Ok(self.conds.p.u_box.bounds[j].2)
     }
     fn add(&mut self, a: f64, b: f64) -> f64 {

@@ -7,6 +7,7 @@
 //! Clarabel stays behind its one module.
 
 use super::conditions::{Candidate, Kind, Spec};
+use super::error::CegisError;
 use super::noise::{next_var, AdditiveDynamics};
 use crate::lemma61::problem_scaling;
 use crate::problem::CsbcProblem;
@@ -44,12 +45,31 @@ pub struct LearnerParams {
     pub margins: Vec<f64>,
 }
 
+/// Why the learner has no candidate.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NoCandidate {
+    /// The LP is infeasible.
+    #[error("the learner's LP (κ̄ = {kappa_bar}) is infeasible at the samples")]
+    Infeasible {
+        /// `κ̄` of the LP.
+        kappa_bar: f64,
+    },
+    /// The solver ended otherwise.
+    #[error("the learner's LP (κ̄ = {kappa_bar}): {outcome}")]
+    Unsolved {
+        /// `κ̄` of the LP.
+        kappa_bar: f64,
+        /// The solver's outcome.
+        outcome: String,
+    },
+}
+
 /// The learner's answer.
 pub enum Learned {
     /// A candidate (to be verified).
     Candidate(Candidate),
     /// No `B` of this degree meets the conditions even at the samples: no certificate.
-    Infeasible(String),
+    Infeasible(NoCandidate),
 }
 
 impl<'a> Learner<'a> {
@@ -59,7 +79,7 @@ impl<'a> Learner<'a> {
         dynamics: &'a AdditiveDynamics,
         controller: &'a [Poly],
         degree: u32,
-    ) -> Result<Learner<'a>, String> {
+    ) -> Result<Learner<'a>, CegisError> {
         let scaling = problem_scaling(p);
         let basis = Monomial::all_up_to(&p.states, 0, degree);
         let subs: HashMap<Var, Poly> = p
@@ -75,8 +95,7 @@ impl<'a> Learner<'a> {
         let q_basis = basis
             .iter()
             .map(|m| expectation(&Poly::term(m.clone(), 1.0).compose(&subs), &p.noise))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| e.to_string())?;
+            .collect::<Result<Vec<_>, _>>()?;
         Ok(Learner {
             p,
             dynamics,
@@ -105,7 +124,7 @@ impl<'a> Learner<'a> {
     }
 
     /// `E[m(x⁺)]` per basis monomial at a point of sos4's box.
-    fn expected_basis_at(&self, at: &HashMap<Var, f64>) -> Result<Vec<f64>, String> {
+    fn expected_basis_at(&self, at: &HashMap<Var, f64>) -> Result<Vec<f64>, CegisError> {
         let mut names: HashMap<String, f64> = at.iter().map(|(v, x)| (v.name(), *x)).collect();
         for (&u, k) in self.p.inputs.iter().zip(self.controller) {
             names.insert(u.name(), k.eval(at).unwrap_or(f64::NAN));
@@ -114,7 +133,10 @@ impl<'a> Learner<'a> {
         for (&x, g) in self.p.states.iter().zip(&self.dynamics.drift) {
             let v = g
                 .eval(&|n| names.get(n).copied())
-                .map_err(|e| format!("drift of `{x}`: {e}"))?;
+                .map_err(|source| CegisError::Drift {
+                    state: x.to_string(),
+                    source,
+                })?;
             y.insert(next_var(x), v);
         }
         Ok(self
@@ -131,7 +153,7 @@ impl<'a> Learner<'a> {
         samples: &[Vec<Vec<f64>>],
         prm: &LearnerParams,
         solver: &SolverOptions,
-    ) -> Result<Learned, String> {
+    ) -> Result<Learned, CegisError> {
         let p = self.p;
         let mut prog = SosProgram::new();
         let coefs: Vec<AffExpr> = self.basis.iter().map(|_| prog.new_free()).collect();
@@ -206,20 +228,21 @@ impl<'a> Learner<'a> {
         obj.add_scaled(&c_bar, prm.c_weight);
         obj.add_scaled(&rho, prm.rho_weight);
         prog.minimize(obj);
-        let sol = prog.solve(solver).map_err(|e| e.to_string())?;
+        let sol = prog
+            .solve(solver)
+            .map_err(|e| CegisError::Solver(e.to_string()))?;
         match sol.outcome(&Tolerances::default()) {
             Outcome::Verified => {}
             Outcome::Infeasible => {
-                return Ok(Learned::Infeasible(format!(
-                    "the learner's LP (κ̄ = {}) is infeasible at the samples",
-                    prm.kappa_bar
-                )))
+                return Ok(Learned::Infeasible(NoCandidate::Infeasible {
+                    kappa_bar: prm.kappa_bar,
+                }))
             }
             other => {
-                return Ok(Learned::Infeasible(format!(
-                    "the learner's LP (κ̄ = {}): {other:?}",
-                    prm.kappa_bar
-                )))
+                return Ok(Learned::Infeasible(NoCandidate::Unsolved {
+                    kappa_bar: prm.kappa_bar,
+                    outcome: format!("{other:?}"),
+                }))
             }
         }
         let mut unit = Poly::zero();

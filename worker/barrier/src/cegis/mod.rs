@@ -10,6 +10,7 @@
 //! initial samples, then held for the CEGIS rounds.
 
 pub mod conditions;
+pub mod error;
 pub mod learner;
 pub mod noise;
 pub mod verifier;
@@ -24,6 +25,7 @@ use super::synthesis::{
     SynthesisSettings,
 };
 use conditions::{Candidate, Kind, Spec};
+pub use error::CegisError;
 use learner::{Learned, Learner, LearnerParams};
 use serde::{Deserialize, Serialize};
 use smallgain_poly::Poly;
@@ -92,9 +94,9 @@ fn lp_evidence(iterations: usize) -> SolverEvidence {
 /// `smallgain verify` runs).
 pub fn verify_certificate(p: &CsbcProblem, cert: &Certificate, st: &CegisSettings) -> Verification {
     let t0 = Instant::now();
-    let fail = |why: String| Verification {
+    let fail = |why: CegisError| Verification {
         conditions: vec![super::certificate::ConditionCheck {
-            name: why,
+            name: why.to_string(),
             sampled_min: f64::NEG_INFINITY,
             proved_lower_bound: None,
             proved: false,
@@ -132,13 +134,13 @@ pub fn synthesize(
     p: &CsbcProblem,
     st: &SynthesisSettings,
     controller: Option<Vec<Poly>>,
-) -> Result<SynthesisReport, String> {
+) -> Result<SynthesisReport, CegisError> {
     let t0 = Instant::now();
     let cs = &st.cegis;
     let controller = match controller {
         Some(k) => k,
         None if p.inputs.is_empty() => Vec::new(),
-        None => return Err("method `cegis` needs a controller (it is kept fixed)".into()),
+        None => return Err(CegisError::NoController),
     };
     let dynamics = noise::split_additive(&p.dynamics_expr, &p.states, &p.noise)?;
     let specs = conditions::specs(p)?;
@@ -554,8 +556,8 @@ mod tests {
         let p = CsbcProblem::from_case_expr(&case, 0).expect("problem");
         let st = SynthesisSettings::default();
         let e = synthesize(&p, &st, Some(vec![poly("1")])).unwrap_err();
-        assert!(e.contains("additive noise"), "{e}");
+        assert!(e.to_string().contains("additive noise"), "{e}");
         let e = synthesize(&problem(), &st, None).unwrap_err();
-        assert!(e.contains("needs a controller"), "{e}");
+        assert!(e.to_string().contains("needs a controller"), "{e}");
     }
 }

@@ -3,6 +3,7 @@
 //! `E[B(x⁺)] = Q(g)` with `Q(y) = E[B(y + n(s))]` a polynomial in `y`, computed exactly from the
 //! noise moments (the paper's sos4 expectation, eq. 6.1, for non-polynomial drift).
 
+use super::error::CegisError;
 use smallgain_poly::{expectation, AddOp, Distribution, Expr, Monomial, Poly, Var};
 use std::collections::{BTreeSet, HashMap};
 
@@ -35,7 +36,7 @@ pub fn split_additive(
     dynamics: &[Expr],
     states: &[Var],
     noise: &[(Var, Distribution)],
-) -> Result<AdditiveDynamics, String> {
+) -> Result<AdditiveDynamics, CegisError> {
     let noise_names: BTreeSet<String> = noise.iter().map(|(v, _)| v.name()).collect();
     let mut drift = Vec::new();
     let mut noise_parts = Vec::new();
@@ -52,17 +53,22 @@ pub fn split_additive(
                 continue;
             }
             if let Some(other) = syms.iter().find(|s| !noise_names.contains(*s)) {
-                return Err(format!(
-                    "dynamics of `{x}`: the term `{t}` multiplies noise by `{other}`; method \
-                     `cegis` needs additive noise, x+ = g(x, u, w, d) + n(s)"
-                ));
+                return Err(CegisError::MultiplicativeNoise {
+                    state: x.to_string(),
+                    term: t.to_string(),
+                    other: other.to_string(),
+                });
             }
             let tp = t
                 .to_poly(
                     &|name| Some(Var::new(name)).filter(|_| noise_names.contains(name)),
                     &|_| None,
                 )
-                .map_err(|e| format!("dynamics of `{x}`: noise term `{t}`: {e}"))?;
+                .map_err(|source| CegisError::NoiseTerm {
+                    state: x.to_string(),
+                    term: t.to_string(),
+                    source,
+                })?;
             n = if neg { &n - &tp } else { &n + &tp };
         }
         let g = match g_terms.split_first() {
@@ -105,7 +111,7 @@ pub fn expected_next(
     states: &[Var],
     noise_polys: &[Poly],
     noise: &[(Var, Distribution)],
-) -> Result<(Poly, Poly), String> {
+) -> Result<(Poly, Poly), CegisError> {
     let abs = |p: &Poly| {
         let mut out = Poly::zero();
         for (m, c) in p.terms() {
@@ -132,10 +138,9 @@ pub fn expected_next(
                 .collect();
             m.map(|m| (*v, Distribution::RawMoments(m)))
         })
-        .collect::<Result<_, _>>()
-        .map_err(|e| e.to_string())?;
-    let q = expectation(&b.compose(&subs), noise).map_err(|e| e.to_string())?;
-    let q_abs = expectation(&abs(b).compose(&subs_abs), &abs_noise).map_err(|e| e.to_string())?;
+        .collect::<Result<_, _>>()?;
+    let q = expectation(&b.compose(&subs), noise)?;
+    let q_abs = expectation(&abs(b).compose(&subs_abs), &abs_noise)?;
     Ok((q, q_abs))
 }
 
@@ -178,6 +183,6 @@ mod tests {
         let s = Var::new("s");
         let e = split_additive(&[f], &[Var::new("x")], &[(s, Distribution::StandardNormal)])
             .unwrap_err();
-        assert!(e.contains("additive"), "{e}");
+        assert!(e.to_string().contains("additive"), "{e}");
     }
 }

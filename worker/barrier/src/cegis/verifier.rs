@@ -6,6 +6,7 @@
 //! ([`Conditions::value_at`]) before it is called a violation.
 
 use super::conditions::{Candidate, Conditions, Spec};
+use super::error::CegisError;
 use super::noise::AdditiveDynamics;
 use crate::certificate::{ConditionCheck, Verification};
 use crate::problem::CsbcProblem;
@@ -72,7 +73,7 @@ pub fn grid_size(dim: usize) -> usize {
 /// Checks one condition.
 pub fn check(conds: &Conditions, s: &Spec, opts: &VerifierOptions) -> Checked {
     let name = s.name.clone();
-    let failed = |why: String| Checked {
+    let failed = |why: CegisError| Checked {
         check: ConditionCheck {
             name: format!("{name} ({why})"),
             sampled_min: f64::NEG_INFINITY,
