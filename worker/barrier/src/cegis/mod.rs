@@ -27,6 +27,7 @@ use super::synthesis::{
 use conditions::{Candidate, Kind, Spec};
 pub use error::CegisError;
 use learner::{Learned, Learner, LearnerParams};
+use noise::AdditiveDynamics;
 use serde::{Deserialize, Serialize};
 use smallgain_poly::Poly;
 use std::time::{Duration, Instant};
@@ -136,7 +137,6 @@ pub fn synthesize(
     controller: Option<Vec<Poly>>,
 ) -> Result<SynthesisReport, CegisError> {
     let t0 = Instant::now();
-    let cs = &st.cegis;
     let controller = match controller {
         Some(k) => k,
         None if p.inputs.is_empty() => Vec::new(),
@@ -145,24 +145,95 @@ pub fn synthesize(
     let dynamics = noise::split_additive(&p.dynamics_expr, &p.states, &p.noise)?;
     let specs = conditions::specs(p)?;
     let learner = Learner::new(p, &dynamics, &controller, st.barrier_degree)?;
-    let no_cert = |reason: String, solves: usize, t0: Instant| SynthesisReport {
-        subsystem: p.index,
-        outcome: SynthesisOutcome::NoCertificate { reason },
-        solves,
-        synthesis_seconds: t0.elapsed().as_secs_f64(),
+    let mut run = Run {
+        p,
+        st,
+        dynamics: &dynamics,
+        specs: &specs,
+        learner,
+        vopts: st.cegis.verifier(),
+        t0,
+        solves: 0,
         verification_seconds: 0.0,
+        samples: initial_samples(&specs),
+        margins: initial_margins(st, &specs),
     };
-    let vopts = cs.verifier();
-    // The controller is fixed: its range is checked once, before any learning.
-    let input_specs: Vec<Spec> = specs
+    if let Some(why) = run.controller_leaves_u(&controller) {
+        return Ok(run.no_cert(why));
+    }
+    let kappa_bar = run.choose_kappa()?;
+    run.rounds(kappa_bar)
+}
+
+/// The learner's samples before the first round: a grid per condition (none for the input
+/// conditions, which are checked, not learned).
+fn initial_samples(specs: &[Spec]) -> Vec<Vec<Vec<f64>>> {
+    specs
         .iter()
-        .filter(|s| matches!(s.kind, Kind::InputLow(_) | Kind::InputHigh(_)))
-        .cloned()
-        .collect();
-    if !input_specs.is_empty() {
+        .map(|s| match s.kind {
+            Kind::InputLow(_) | Kind::InputHigh(_) => Vec::new(),
+            _ => grid(&s.domain, grid_size(s.domain.len())),
+        })
+        .collect()
+}
+
+/// Margins per condition: sos4 (the one with the expression dynamics) starts at the learner
+/// margin, the polynomial conditions at the case's SOS margin; a condition the verifier leaves
+/// undecided without a violation gets 4× more (see [`Run::learn_from`]).
+fn initial_margins(st: &SynthesisSettings, specs: &[Spec]) -> Vec<f64> {
+    specs
+        .iter()
+        .map(|s| match s.kind {
+            Kind::Sos4 => st.cegis.learner_margin,
+            _ => st.margin.max(1e-9).min(st.cegis.learner_margin),
+        })
+        .collect()
+}
+
+/// One CEGIS synthesis in progress.
+struct Run<'a> {
+    p: &'a CsbcProblem,
+    st: &'a SynthesisSettings,
+    dynamics: &'a AdditiveDynamics,
+    specs: &'a [Spec],
+    learner: Learner<'a>,
+    vopts: VerifierOptions,
+    t0: Instant,
+    /// Learner LPs solved.
+    solves: usize,
+    verification_seconds: f64,
+    /// Sample points per condition.
+    samples: Vec<Vec<Vec<f64>>>,
+    /// Learner margin per condition.
+    margins: Vec<f64>,
+}
+
+impl Run<'_> {
+    /// A "no certificate" report with the time spent so far.
+    fn no_cert(&self, reason: String) -> SynthesisReport {
+        SynthesisReport {
+            subsystem: self.p.index,
+            outcome: SynthesisOutcome::NoCertificate { reason },
+            solves: self.solves,
+            synthesis_seconds: self.t0.elapsed().as_secs_f64(),
+            verification_seconds: self.verification_seconds,
+        }
+    }
+
+    /// The controller is fixed: its range is checked once, before any learning.
+    fn controller_leaves_u(&self, controller: &[Poly]) -> Option<String> {
+        let input_specs: Vec<Spec> = self
+            .specs
+            .iter()
+            .filter(|s| matches!(s.kind, Kind::InputLow(_) | Kind::InputHigh(_)))
+            .cloned()
+            .collect();
+        if input_specs.is_empty() {
+            return None;
+        }
         let probe = Candidate {
             barrier: Poly::zero(),
-            controller: controller.clone(),
+            controller: controller.to_vec(),
             eta: 0.0,
             beta: 1.0,
             alpha: 0.0,
@@ -172,122 +243,126 @@ pub fn synthesize(
                 c_bar: 0.0,
             },
         };
-        let (v, _) = verifier::verify(p, &dynamics, &input_specs, &probe, &vopts);
-        if let Some(c) = v.conditions.iter().find(|c| !c.proved) {
-            return Ok(no_cert(
-                format!(
-                    "the controller is not proved to stay in U: {} fails",
-                    c.name
-                ),
-                0,
-                t0,
-            ));
-        }
+        let (v, _) = verifier::verify(self.p, self.dynamics, &input_specs, &probe, &self.vopts);
+        let failed = v.conditions.iter().find(|c| !c.proved)?;
+        Some(format!(
+            "the controller is not proved to stay in U: {} fails",
+            failed.name
+        ))
     }
-    let mut samples: Vec<Vec<Vec<f64>>> = specs
-        .iter()
-        .map(|s| match s.kind {
-            Kind::InputLow(_) | Kind::InputHigh(_) => Vec::new(),
-            _ => grid(&s.domain, grid_size(s.domain.len())),
-        })
-        .collect();
-    // Margins per condition: sos4 (the one with the expression dynamics) starts at the
-    // learner margin, the polynomial conditions at the case's SOS margin; a condition the
-    // verifier leaves undecided without a violation gets 4× more (see below).
-    let initial_margins: Vec<f64> = specs
-        .iter()
-        .map(|s| match s.kind {
-            Kind::Sos4 => cs.learner_margin,
-            _ => st.margin.max(1e-9).min(cs.learner_margin),
-        })
-        .collect();
-    let params = |kappa_bar: f64, margins: &[f64]| LearnerParams {
-        kappa_bar,
-        gamma_sum: st.gain_budget * (1.0 - kappa_bar) / 4.0,
-        c_weight: p.horizon as f64,
-        rho_weight: p.horizon as f64 * w_term_max(p),
-        margins: margins.to_vec(),
-    };
-    let mut solves = 0usize;
-    // κ̄ by golden section (scored by Theorem 3.3) on the initial samples.
-    let learn_at = |kb: f64, margins: &[f64], samples: &[Vec<Vec<f64>>], solves: &mut usize| {
-        *solves += 1;
-        learner.solve(&specs, samples, &params(kb, margins), &st.solver)
-    };
-    let learn = |kb: f64, samples: &[Vec<Vec<f64>>], solves: &mut usize| {
-        learn_at(kb, &initial_margins, samples, solves)
-    };
-    let score = |l: &Learned| match l {
-        Learned::Candidate(c) => subsystem_bound(p, c.eta, &c.sum).value,
-        Learned::Infeasible(_) => f64::INFINITY,
-    };
-    let points = golden_section(KAPPA_EVALS, |kb| learn(kb, &samples, &mut solves), score)?;
-    // The better of the first two points (the first on a tie), then any strictly better one.
-    let mut best = if points[0].score <= points[1].score {
-        0
-    } else {
-        1
-    };
-    for (i, point) in points.iter().enumerate().skip(2) {
-        if point.score < points[best].score {
-            best = i;
-        }
-    }
-    let kappa_bar = points[best].kappa_bar;
-    let mut verification_seconds = 0.0;
-    let mut last_failure = String::from("no round ran");
-    let mut margins = initial_margins.clone();
-    let trace = std::env::var_os("SMALLGAIN_CEGIS_TRACE").is_some();
-    for iteration in 1..=cs.max_iterations {
-        if t0.elapsed().as_secs_f64() > cs.time_limit_seconds {
-            last_failure = format!(
-                "time limit of {} s reached; last: {last_failure}",
-                cs.time_limit_seconds
-            );
-            break;
-        }
-        let cand = match learn_at(kappa_bar, &margins, &samples, &mut solves)? {
-            Learned::Candidate(c) => c,
-            Learned::Infeasible(why) => {
-                let mut r = no_cert(
-                    format!("{why} (round {iteration}; last: {last_failure})"),
-                    solves,
-                    t0,
-                );
-                r.verification_seconds = verification_seconds;
-                return Ok(r);
-            }
+
+    /// One learner LP at `kappa_bar` with `margins`.
+    fn learn(&mut self, kappa_bar: f64, margins: &[f64]) -> Result<Learned, CegisError> {
+        self.solves += 1;
+        let (p, st) = (self.p, self.st);
+        let params = LearnerParams {
+            kappa_bar,
+            gamma_sum: st.gain_budget * (1.0 - kappa_bar) / 4.0,
+            c_weight: p.horizon as f64,
+            rho_weight: p.horizon as f64 * w_term_max(p),
+            margins: margins.to_vec(),
         };
-        if cand.eta >= cand.beta - 1e-9 {
-            let mut r = no_cert(
-                format!(
+        self.learner
+            .solve(self.specs, &self.samples, &params, &st.solver)
+    }
+
+    /// κ̄ by golden section (scored by Theorem 3.3) on the initial samples and margins.
+    fn choose_kappa(&mut self) -> Result<f64, CegisError> {
+        let p = self.p;
+        let score = |l: &Learned| match l {
+            Learned::Candidate(c) => subsystem_bound(p, c.eta, &c.sum).value,
+            Learned::Infeasible(_) => f64::INFINITY,
+        };
+        let margins = self.margins.clone();
+        let points = golden_section(KAPPA_EVALS, |kb| self.learn(kb, &margins), score)?;
+        // The better of the first two points (the first on a tie), then any strictly better.
+        let mut best = if points[0].score <= points[1].score {
+            0
+        } else {
+            1
+        };
+        for (i, point) in points.iter().enumerate().skip(2) {
+            if point.score < points[best].score {
+                best = i;
+            }
+        }
+        Ok(points[best].kappa_bar)
+    }
+
+    /// Learner and verifier rounds at `kappa_bar` until a certificate is verified or a limit
+    /// is reached.
+    fn rounds(&mut self, kappa_bar: f64) -> Result<SynthesisReport, CegisError> {
+        let cs = &self.st.cegis;
+        let mut last_failure = String::from("no round ran");
+        let trace = std::env::var_os("SMALLGAIN_CEGIS_TRACE").is_some();
+        for iteration in 1..=cs.max_iterations {
+            if self.t0.elapsed().as_secs_f64() > cs.time_limit_seconds {
+                last_failure = format!(
+                    "time limit of {} s reached; last: {last_failure}",
+                    cs.time_limit_seconds
+                );
+                break;
+            }
+            let margins = self.margins.clone();
+            let cand = match self.learn(kappa_bar, &margins)? {
+                Learned::Candidate(c) => c,
+                Learned::Infeasible(why) => {
+                    return Ok(
+                        self.no_cert(format!("{why} (round {iteration}; last: {last_failure})"))
+                    );
+                }
+            };
+            if cand.eta >= cand.beta - 1e-9 {
+                return Ok(self.no_cert(format!(
                     "the learned barrier has η = {:.6} ≥ β = 1 on the initial set: it does not \
                      separate the initial and unsafe sets",
                     cand.eta
-                ),
-                solves,
-                t0,
-            );
-            r.verification_seconds = verification_seconds;
-            return Ok(r);
+                )));
+            }
+            let t1 = Instant::now();
+            let (ver, points) =
+                verifier::verify(self.p, self.dynamics, self.specs, &cand, &self.vopts);
+            self.verification_seconds += t1.elapsed().as_secs_f64();
+            if ver.verified {
+                return Ok(self.verified(&cand, ver, iteration));
+            }
+            let added = self.learn_from(&ver, points);
+            if trace {
+                trace_round(iteration, &cand, added, t1, &ver);
+            }
+            last_failure = ver.first_failure("counterexample").unwrap_or_default();
+            if added == 0 {
+                last_failure = format!("no new counterexample to learn from; {last_failure}");
+                break;
+            }
         }
-        let t1 = Instant::now();
-        let (ver, points) = verifier::verify(p, &dynamics, &specs, &cand, &vopts);
-        verification_seconds += t1.elapsed().as_secs_f64();
-        if ver.verified {
-            let n_samples = samples.iter().map(Vec::len).sum();
-            let boxes = ver.conditions.iter().map(|c| c.boxes).sum();
-            let cert = certificate(p, st, &cand, ver, iteration, n_samples, boxes);
-            return Ok(SynthesisReport {
-                subsystem: p.index,
-                outcome: SynthesisOutcome::Verified {
-                    certificate: Box::new(cert),
-                },
-                solves,
-                synthesis_seconds: t0.elapsed().as_secs_f64() - verification_seconds,
-                verification_seconds,
-            });
+        let mut r = self.no_cert(format!(
+            "CEGIS stopped after {} round(s) limit or time without a verified certificate: {last_failure}",
+            cs.max_iterations
+        ));
+        r.synthesis_seconds -= self.verification_seconds;
+        Ok(r)
+    }
+
+    /// The report of a verified candidate.
+    fn verified(&self, cand: &Candidate, ver: Verification, iteration: usize) -> SynthesisReport {
+        let n_samples = self.samples.iter().map(Vec::len).sum();
+        let boxes = ver.conditions.iter().map(|c| c.boxes).sum();
+        let cert = certificate(self.p, self.st, cand, ver, iteration, n_samples, boxes);
+        SynthesisReport {
+            subsystem: self.p.index,
+            outcome: SynthesisOutcome::Verified {
+                certificate: Box::new(cert),
+            },
+            solves: self.solves,
+            synthesis_seconds: self.t0.elapsed().as_secs_f64() - self.verification_seconds,
+            verification_seconds: self.verification_seconds,
         }
+    }
+
+    /// Feeds a failed verification back: new points to the samples, more margin where the
+    /// verifier was undecided. Returns how much is new.
+    fn learn_from(&mut self, ver: &Verification, points: Vec<Vec<Vec<f64>>>) -> usize {
         let mut added = 0;
         for (k, pts) in points.into_iter().enumerate() {
             let c = &ver.conditions[k];
@@ -295,61 +370,47 @@ pub fn synthesize(
             // enclosures on δ-boxes, so the learner is asked for more slack there (new
             // information for the learner even when the point is already a sample).
             if !c.proved && c.witness.is_none() {
-                margins[k] *= 4.0;
+                self.margins[k] *= 4.0;
                 added += 1;
             }
             for pt in pts {
-                if !samples[k].contains(&pt) {
-                    samples[k].push(pt);
+                if !self.samples[k].contains(&pt) {
+                    self.samples[k].push(pt);
                     added += 1;
                 }
             }
         }
-        if trace {
-            let failed: Vec<String> = ver
-                .conditions
-                .iter()
-                .filter(|c| !c.proved)
-                .map(|c| {
-                    format!(
-                        "{} (min {:.2e}, {} boxes, {})",
-                        c.name,
-                        c.sampled_min,
-                        c.boxes,
-                        if c.witness.is_some() {
-                            "refuted"
-                        } else {
-                            "undecided"
-                        }
-                    )
-                })
-                .collect();
-            eprintln!(
-                "cegis round {iteration}: η {:.4}, c̄ {:.3e}, {added} new point(s), {:.1} s verifying; not proved: {}",
-                cand.eta,
-                cand.sum.c_bar,
-                t1.elapsed().as_secs_f64(),
-                failed.join(", ")
-            );
-        }
-
-        last_failure = ver.first_failure("counterexample").unwrap_or_default();
-        if added == 0 {
-            last_failure = format!("no new counterexample to learn from; {last_failure}");
-            break;
-        }
+        added
     }
-    let mut r = no_cert(
-        format!(
-            "CEGIS stopped after {} round(s) limit or time without a verified certificate: {last_failure}",
-            cs.max_iterations
-        ),
-        solves,
-        t0,
+}
+
+/// One line per round on stderr (`SMALLGAIN_CEGIS_TRACE`).
+fn trace_round(iteration: usize, cand: &Candidate, added: usize, t1: Instant, ver: &Verification) {
+    let failed: Vec<String> = ver
+        .conditions
+        .iter()
+        .filter(|c| !c.proved)
+        .map(|c| {
+            format!(
+                "{} (min {:.2e}, {} boxes, {})",
+                c.name,
+                c.sampled_min,
+                c.boxes,
+                if c.witness.is_some() {
+                    "refuted"
+                } else {
+                    "undecided"
+                }
+            )
+        })
+        .collect();
+    eprintln!(
+        "cegis round {iteration}: η {:.4}, c̄ {:.3e}, {added} new point(s), {:.1} s verifying; not proved: {}",
+        cand.eta,
+        cand.sum.c_bar,
+        t1.elapsed().as_secs_f64(),
+        failed.join(", ")
     );
-    r.synthesis_seconds -= verification_seconds;
-    r.verification_seconds = verification_seconds;
-    Ok(r)
 }
 
 /// The certificate of a verified candidate: the same constants as an SOS certificate.
