@@ -70,7 +70,7 @@ mod tests {
         let target: f64 = 0.99;
         let pts = golden_section::<_, Infallible>(
             20,
-            |k| Ok(k),
+            Ok,
             |k| ((1.0 - k).ln() - (1.0 - target).ln()).abs(),
         )
         .expect("no errors");

@@ -115,19 +115,8 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
     let extra: Vec<Poly> = p.state_ineqs.iter().map(|g| s.to_unit(g)).collect();
     let with_extra = |set: BasicSet| set.and(&BasicSet::new(extra.clone()));
 
-    let hh = p
-        .outputs
-        .iter()
-        .fold(Poly::zero(), |acc, h| &acc + &s.to_unit(&h.pow(2)));
+    let (hh, ww) = squared_norms(p, &s);
     let alpha = alpha_var.scaled(1.0 / magnitude(&hh));
-    let pdim = p.internal.len().max(1) as f64;
-    let ww = p
-        .internal
-        .iter()
-        .fold(Poly::zero(), |acc, &w| {
-            &acc + &s.to_unit(&Poly::var(w).pow(2))
-        })
-        .scale(1.0 / pdim);
     let rho_bar = rho_var.scaled(1.0 / magnitude(&ww));
     let next = next_state(p, controller, &s);
     let mut pieces = UnitPieces {
@@ -158,17 +147,8 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
             Some((_, poly)) => poly.clone(),
             None => {
                 let Ok(mut poly) = required(d.kind, &mut pieces);
-                if d.kind == Kind::Sos4 {
-                    // The paper's relaxation: u an indeterminate on U, −Σ_j (u_j − λ_j(x)).
-                    if let ControllerForm::Relaxation { degree } = controller {
-                        let lb = Monomial::all_up_to(&p.states, 0, *degree);
-                        for &u in &p.inputs {
-                            let l = prog.new_poly(&lb);
-                            poly = &poly
-                                - &(&PolyAff::term(Monomial::var(u), AffExpr::constant(1.0)) - &l);
-                            lambda.push(l);
-                        }
-                    }
+                if let (Kind::Sos4, ControllerForm::Relaxation { degree }) = (d.kind, controller) {
+                    poly = relax_inputs(&mut prog, p, *degree, poly, &mut lambda);
                 }
                 polys.push((d.kind, poly.clone()));
                 poly
@@ -213,6 +193,41 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
         lambda,
         scaling: s,
     }
+}
+
+/// `‖h‖²` and `‖w‖²/p` in unit coordinates.
+fn squared_norms(p: &CsbcProblem, s: &BoxScaling) -> (Poly, Poly) {
+    let hh = p
+        .outputs
+        .iter()
+        .fold(Poly::zero(), |acc, h| &acc + &s.to_unit(&h.pow(2)));
+    let pdim = p.internal.len().max(1) as f64;
+    let ww = p
+        .internal
+        .iter()
+        .fold(Poly::zero(), |acc, &w| {
+            &acc + &s.to_unit(&Poly::var(w).pow(2))
+        })
+        .scale(1.0 / pdim);
+    (hh, ww)
+}
+
+/// The paper's relaxation of sos4: `u` an indeterminate on `U`, `λ(x)` of `degree` a decision
+/// polynomial per input, and `−Σ_j (u_j − λ_j(x))` added.
+fn relax_inputs(
+    prog: &mut SosProgram,
+    p: &CsbcProblem,
+    degree: u32,
+    mut sos4: PolyAff,
+    lambda: &mut Vec<PolyAff>,
+) -> PolyAff {
+    let lb = Monomial::all_up_to(&p.states, 0, degree);
+    for &u in &p.inputs {
+        let l = prog.new_poly(&lb);
+        sos4 = &sos4 - &(&PolyAff::term(Monomial::var(u), AffExpr::constant(1.0)) - &l);
+        lambda.push(l);
+    }
+    sos4
 }
 
 /// `f` in unit coordinates of the states (the controller substituted when it is fixed), or

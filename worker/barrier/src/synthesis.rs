@@ -295,6 +295,37 @@ impl Search<'_> {
         })
     }
 
+    /// The best candidate of the settings' controller method (`start`: the case's controller).
+    fn by_method(&mut self, start: Option<Vec<Poly>>) -> Option<Candidate> {
+        let st = self.st;
+        match st.method {
+            ControllerMethod::Relaxation => self.best_kappa(
+                &ControllerForm::Relaxation {
+                    degree: st.controller_degree,
+                },
+                None,
+                KAPPA_EVALS,
+            ),
+            ControllerMethod::Fixed => match start {
+                Some(k) => self.best_kappa(&ControllerForm::Fixed(k), None, KAPPA_EVALS),
+                None => {
+                    self.last_failure = "method `fixed` needs a controller".into();
+                    None
+                }
+            },
+            ControllerMethod::Cegis => {
+                self.last_failure =
+                    "method `cegis` is synthesised by barrier::cegis, not the SOS search".into();
+                None
+            }
+            ControllerMethod::Search => {
+                let mut starts = vec![heuristic_controller(self.p, st.controller_degree)];
+                starts.extend(start);
+                controller_search(self, starts)
+            }
+        }
+    }
+
     /// Best κ̄ for a controller ([`golden_section`], [`KAPPA_EVALS`] solves), starting from
     /// `first` (already evaluated at [`KAPPA_START`]); the first strictly best point wins.
     fn best_kappa(
@@ -421,6 +452,18 @@ pub fn heuristic_controller(p: &CsbcProblem, degree: u32) -> Vec<Poly> {
         }
         rows.push(basis.iter().map(|m| m.eval(&pt).unwrap_or(0.0)).collect());
     }
+    fit_controller(p, &basis, &rows, &rhs, &u_mid).unwrap_or_else(fallback)
+}
+
+/// Least-squares fit of each input's samples `rhs[j]` on the basis values `rows`, shrunk
+/// towards the centre of `U` until the fit stays inside `U`; `None` if a fit fails.
+fn fit_controller(
+    p: &CsbcProblem,
+    basis: &[Monomial],
+    rows: &[Vec<f64>],
+    rhs: &[Vec<f64>],
+    u_mid: &[f64],
+) -> Option<Vec<Poly>> {
     let am = nalgebra::DMatrix::from_fn(rows.len(), basis.len(), |r, c| rows[r][c]);
     let svd = am.svd(true, true);
     let mut out = Vec::new();
@@ -442,10 +485,10 @@ pub fn heuristic_controller(p: &CsbcProblem, degree: u32) -> Vec<Poly> {
                 }
                 out.push(cand);
             }
-            Err(_) => return fallback(),
+            Err(_) => return None,
         }
     }
-    out
+    Some(out)
 }
 
 /// SOS proof that the controller keeps `u ∈ U` on the decrease domain (part of the
@@ -519,33 +562,8 @@ pub fn synthesize(
         solves: 0,
         last_failure: String::new(),
     };
-    let best = match st.method {
-        ControllerMethod::Relaxation => search.best_kappa(
-            &ControllerForm::Relaxation {
-                degree: st.controller_degree,
-            },
-            None,
-            KAPPA_EVALS,
-        ),
-        ControllerMethod::Fixed => match start {
-            Some(k) => search.best_kappa(&ControllerForm::Fixed(k), None, KAPPA_EVALS),
-            None => {
-                search.last_failure = "method `fixed` needs a controller".into();
-                None
-            }
-        },
-        ControllerMethod::Cegis => {
-            search.last_failure =
-                "method `cegis` is synthesised by barrier::cegis, not the SOS search".into();
-            None
-        }
-        ControllerMethod::Search => {
-            let mut starts = vec![heuristic_controller(p, st.controller_degree)];
-            starts.extend(start);
-            controller_search(&mut search, starts)
-        }
-    };
-    let Some(mut best) = best else {
+    let best = search.by_method(start);
+    let Some(best) = best else {
         let reason = if search.last_failure.is_empty() {
             "no feasible certificate found".to_string()
         } else {
@@ -559,9 +577,14 @@ pub fn synthesize(
             verification_seconds: 0.0,
         };
     };
+    certify_with_retries(&mut search, best, t0)
+}
+
+/// Verifies the best candidate; a certificate that misses verification by about the solver's
+/// accuracy is re-solved with a 10× margin (same controller and κ̄), at most twice.
+fn certify_with_retries(search: &mut Search, mut best: Candidate, t0: Instant) -> SynthesisReport {
+    let (p, st) = (search.p, search.st);
     let mut verification_seconds = 0.0;
-    // A certificate that misses verification by about the solver's accuracy is re-solved
-    // with a 10× margin (same controller and κ̄), at most twice.
     for attempt in 0..3 {
         if best.eta >= 1.0 - 1e-9 {
             return SynthesisReport {

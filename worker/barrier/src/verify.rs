@@ -1,7 +1,7 @@
 //! Independent verification of a certificate, in user units, without the SDP solver: every
-//! condition of Definition 3.2 ([`crate::definition32`]) as a polynomial inequality on a box, checked pointwise (dense
-//! sampling plus local refinement) and proved by interval branch and bound. The expectation
-//! `E[B(f(x, u(x), w))]` is computed exactly from the noise moments.
+//! condition of Definition 3.2 ([`crate::definition32`]) as a polynomial inequality on a box,
+//! checked pointwise (dense sampling plus local refinement) and proved by interval branch and
+//! bound. The expectation `E[B(f(x, u(x), w))]` is computed exactly from the noise moments.
 
 use super::certificate::{Certificate, ConditionCheck, Verification};
 use super::definition32::{self, required, Kind, Pieces};
