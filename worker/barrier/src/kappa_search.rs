@@ -68,11 +68,9 @@ mod tests {
     #[test]
     fn finds_the_minimum_of_a_unimodal_score() {
         let target: f64 = 0.99;
-        let pts = golden_section::<_, Infallible>(
-            20,
-            Ok,
-            |k| ((1.0 - k).ln() - (1.0 - target).ln()).abs(),
-        )
+        let pts = golden_section::<_, Infallible>(20, Ok, |k| {
+            ((1.0 - k).ln() - (1.0 - target).ln()).abs()
+        })
         .expect("no errors");
         assert_eq!(pts.len(), 20);
         let best = pts

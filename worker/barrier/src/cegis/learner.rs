@@ -169,52 +169,27 @@ impl<'a> Learner<'a> {
             lo.add_scaled(c, 1.0);
             prog.add_ge(&format!("coefficient {k} >= -bound"), lo);
         }
-        let b_row = |vals: &[f64], k: f64, row: &mut AffExpr| {
-            for (c, v) in coefs.iter().zip(vals) {
-                row.add_scaled(c, k * v);
-            }
+        let unknowns = Unknowns {
+            coefs,
+            eta,
+            c_bar,
+            alpha,
+            rho,
         };
         for ((s, pts), &margin) in specs.iter().zip(samples).zip(&prm.margins) {
             for pt in pts {
-                let at: HashMap<Var, f64> =
-                    s.vars.iter().copied().zip(pt.iter().copied()).collect();
-                let mut row = AffExpr::constant(-margin);
-                match s.kind {
-                    Kind::Sos1 => {
-                        b_row(&self.basis_at(&at), 1.0, &mut row);
-                        let hh: f64 = p
-                            .outputs
-                            .iter()
-                            .map(|h| h.eval(&at).unwrap_or(f64::NAN).powi(2))
-                            .sum();
-                        row.add_scaled(&alpha, -hh);
-                    }
-                    Kind::Sos2 => {
-                        row.add_scaled(&eta, 1.0);
-                        b_row(&self.basis_at(&at), -1.0, &mut row);
-                    }
-                    Kind::Sos3 => {
-                        b_row(&self.basis_at(&at), 1.0, &mut row);
-                        row.add_scaled(&AffExpr::constant(1.0), -1.0); // − β
-                    }
-                    Kind::Sos4 => {
-                        b_row(&self.basis_at(&at), prm.kappa_bar, &mut row);
-                        b_row(&self.expected_basis_at(&at)?, -1.0, &mut row);
-                        let ww: f64 = p
-                            .internal
-                            .iter()
-                            .map(|w| at.get(w).copied().unwrap_or(0.0).powi(2))
-                            .sum::<f64>()
-                            / p.internal.len().max(1) as f64;
-                        row.add_scaled(&rho, ww);
-                        row.add_scaled(&c_bar, 1.0);
-                    }
-                    // The controller is fixed: its range is checked, not learned.
-                    Kind::InputLow(_) | Kind::InputHigh(_) => continue,
+                if let Some(row) = self.sample_row(s, pt, margin, prm.kappa_bar, &unknowns)? {
+                    prog.add_ge(&s.name, row);
                 }
-                prog.add_ge(&s.name, row);
             }
         }
+        let Unknowns {
+            coefs,
+            eta,
+            c_bar,
+            alpha,
+            rho,
+        } = unknowns;
         if p.internal.is_empty() {
             prog.add_eq("no internal inputs: rho = 0", rho.clone());
         }
@@ -262,4 +237,66 @@ impl<'a> Learner<'a> {
             },
         }))
     }
+
+    /// Condition `s` at sample `pt` as a linear row `≥ 0` in the unknowns (`None` for the
+    /// input conditions: the controller is fixed, its range is checked, not learned).
+    fn sample_row(
+        &self,
+        s: &Spec,
+        pt: &[f64],
+        margin: f64,
+        kappa_bar: f64,
+        u: &Unknowns,
+    ) -> Result<Option<AffExpr>, CegisError> {
+        let p = self.p;
+        let b_row = |vals: &[f64], k: f64, row: &mut AffExpr| {
+            for (c, v) in u.coefs.iter().zip(vals) {
+                row.add_scaled(c, k * v);
+            }
+        };
+        let at: HashMap<Var, f64> = s.vars.iter().copied().zip(pt.iter().copied()).collect();
+        let mut row = AffExpr::constant(-margin);
+        match s.kind {
+            Kind::Sos1 => {
+                b_row(&self.basis_at(&at), 1.0, &mut row);
+                let hh: f64 = p
+                    .outputs
+                    .iter()
+                    .map(|h| h.eval(&at).unwrap_or(f64::NAN).powi(2))
+                    .sum();
+                row.add_scaled(&u.alpha, -hh);
+            }
+            Kind::Sos2 => {
+                row.add_scaled(&u.eta, 1.0);
+                b_row(&self.basis_at(&at), -1.0, &mut row);
+            }
+            Kind::Sos3 => {
+                b_row(&self.basis_at(&at), 1.0, &mut row);
+                row.add_scaled(&AffExpr::constant(1.0), -1.0); // − β
+            }
+            Kind::Sos4 => {
+                b_row(&self.basis_at(&at), kappa_bar, &mut row);
+                b_row(&self.expected_basis_at(&at)?, -1.0, &mut row);
+                let ww: f64 = p
+                    .internal
+                    .iter()
+                    .map(|w| at.get(w).copied().unwrap_or(0.0).powi(2))
+                    .sum::<f64>()
+                    / p.internal.len().max(1) as f64;
+                row.add_scaled(&u.rho, ww);
+                row.add_scaled(&u.c_bar, 1.0);
+            }
+            Kind::InputLow(_) | Kind::InputHigh(_) => return Ok(None),
+        }
+        Ok(Some(row))
+    }
+}
+
+/// The learner LP's unknowns: `B`'s unit-coordinate coefficients and the constants.
+struct Unknowns {
+    coefs: Vec<AffExpr>,
+    eta: AffExpr,
+    c_bar: AffExpr,
+    alpha: AffExpr,
+    rho: AffExpr,
 }
