@@ -181,6 +181,54 @@ fn subtract(a: &Piece, b: &Piece) -> Vec<Piece> {
     out
 }
 
+/// The unsafe pieces (`Xu ∩ X`) and their quantifier (`any` if one region says so); an error
+/// where an unsafe region meets the initial set (no barrier can separate them there).
+fn unsafe_pieces(
+    case: &Case,
+    initial_name: &str,
+    initial: &[Piece],
+    x_pieces: &[Piece],
+) -> Result<(Vec<Piece>, Quantifier), ProblemError> {
+    let mut unsafe_pieces = Vec::new();
+    let mut quantifier = Quantifier::All;
+    for name in &case.safety.unsafe_regions {
+        let r = case
+            .regions
+            .iter()
+            .find(|r| &r.name == name)
+            .ok_or_else(|| ProblemError::UnknownRegion(name.to_string()))?;
+        // B ≤ η < β on X0 and B ≥ β on Xu cannot both hold where they meet.
+        for a in initial {
+            for b in set_pieces(&r.set) {
+                if let Some(common) = a.intersect(&b) {
+                    let at: Vec<String> = common
+                        .bounds
+                        .iter()
+                        .map(|(n, lo, hi)| format!("{n} ∈ [{lo}, {hi}]"))
+                        .collect();
+                    return Err(ProblemError::Infeasible(format!(
+                        "the initial region `{}` and the unsafe region `{}` overlap at {}: no barrier can be ≤ η < β and ≥ β there",
+                        initial_name,
+                        r.name,
+                        at.join(", ")
+                    )));
+                }
+            }
+        }
+        if r.quantifier == Quantifier::Any {
+            quantifier = Quantifier::Any;
+        }
+        for p in set_pieces(&r.set) {
+            for x in x_pieces {
+                if let Some(q) = p.intersect(x) {
+                    unsafe_pieces.push(q);
+                }
+            }
+        }
+    }
+    Ok((unsafe_pieces, quantifier))
+}
+
 impl CsbcProblem {
     /// Builds the problem of subsystem `index` for the case's safety task (polynomial
     /// dynamics required).
@@ -251,39 +299,8 @@ impl CsbcProblem {
                 init_region.name
             )));
         }
-        let mut unsafe_pieces = Vec::new();
-        let mut quantifier = Quantifier::All;
-        for name in &case.safety.unsafe_regions {
-            let r = region(name)?;
-            // B ≤ η < β on X0 and B ≥ β on Xu cannot both hold where they meet.
-            for a in &initial {
-                for b in set_pieces(&r.set) {
-                    if let Some(common) = a.intersect(&b) {
-                        let at: Vec<String> = common
-                            .bounds
-                            .iter()
-                            .map(|(n, lo, hi)| format!("{n} ∈ [{lo}, {hi}]"))
-                            .collect();
-                        return Err(ProblemError::Infeasible(format!(
-                            "the initial region `{}` and the unsafe region `{}` overlap at {}: no barrier can be ≤ η < β and ≥ β there",
-                            init_region.name,
-                            r.name,
-                            at.join(", ")
-                        )));
-                    }
-                }
-            }
-            if r.quantifier == Quantifier::Any {
-                quantifier = Quantifier::Any;
-            }
-            for p in set_pieces(&r.set) {
-                for x in &x_pieces {
-                    if let Some(q) = p.intersect(x) {
-                        unsafe_pieces.push(q);
-                    }
-                }
-            }
-        }
+        let (unsafe_pieces, quantifier) =
+            unsafe_pieces(case, &init_region.name, &initial, &x_pieces)?;
         // With an `any` unsafe region the network is stopped as soon as one subsystem is
         // unsafe, so sos1/sos4 are needed only on the safe set X \ Xu (and neighbours'
         // outputs range over h of it). With `all` (product) sets they are needed on all of X.
