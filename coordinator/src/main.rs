@@ -10,14 +10,10 @@ mod executor;
 mod exit;
 mod gain_loop;
 mod pipeline;
+mod recheck;
 mod report;
 mod runtime;
-mod simulate_cmd;
-mod spec_check;
-mod spec_md;
-mod spec_report;
 mod spec_simulate;
-mod verify_cmd;
 
 use case_input::BadInput;
 use clap::Parser;
@@ -52,14 +48,14 @@ fn dispatch(cli: Cli) -> anyhow::Result<Finished> {
                     in_process,
                 },
         } => commands::bench::workers(case.as_deref(), method, max_workers, in_process)?,
-        Command::Verify { report } => verify_cmd::verify_report(&report)?,
+        Command::Verify { report } => commands::verify::verify_report(&report)?,
         Command::Simulate {
             report,
             runs,
             seed,
             threads,
             latex,
-        } => simulate_cmd::simulate(&report, runs, seed, threads, latex)?,
+        } => commands::simulate::simulate(&report, runs, seed, threads, latex)?,
         Command::Worker {
             run_id,
             index,

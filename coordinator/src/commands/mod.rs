@@ -1,9 +1,11 @@
 //! The subcommands `main` dispatches to, one file each. No command imports another: what
-//! they share lives in `crate::case_input`, `crate::pipeline`, `crate::exit` and the report
-//! modules. (`verify` and `simulate` are still `crate::verify_cmd` and `crate::simulate_cmd`.)
+//! they share lives in `crate::case_input`, `crate::pipeline`, `crate::exit`, `crate::recheck`,
+//! `crate::evidence` and the report modules.
 
 pub mod bench;
 pub mod check;
 pub mod csbc;
 pub mod run;
+pub mod simulate;
+pub mod verify;
 pub mod worker;

@@ -9,8 +9,8 @@ use crate::executor::JobResult;
 use crate::exit::Outcome;
 use crate::gain_loop::GainRound;
 use crate::pipeline::{Collected, Execution, Pipeline};
+use crate::report::spec_report::{assemble, spec_jobs, SpecBound, SpecReport};
 use crate::runtime::stats::WorkerStats;
-use crate::spec_report::{assemble, spec_jobs, SpecBound, SpecReport};
 use serde::Serialize;
 use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
 use smallgain_compose::spec_bound::plan;
@@ -287,7 +287,7 @@ fn evidence(file: &Path, plots: bool, latex: bool) -> anyhow::Result<Vec<String>
     } else {
         None
     };
-    crate::simulate_cmd::write_evidence(dir, &l, outcome.as_ref(), None, latex)
+    crate::evidence::write_evidence(dir, &l, outcome.as_ref(), None, latex)
 }
 
 /// Writes `DIR/report.json` (creating `DIR`); returns its path.
@@ -367,7 +367,7 @@ fn run_spec(input: &CaseInput, a: &RunArgs, t0: Instant) -> anyhow::Result<Outco
     let file = write_report(&a.out, &report)?;
     print_spec(case, cls.len(), &report);
     println!("  report:       {}", file.display());
-    match crate::spec_md::write(&file, case, &report, a.plots, a.latex) {
+    match crate::report::spec_md::write(&file, case, &report, a.plots, a.latex) {
         Ok(written) => print_written(&written),
         Err(e) => eprintln!("warning: report.md/plots not written: {e:#}"),
     }

@@ -2,7 +2,8 @@
 //! with its case ([`load`]), the `simulation.json` types ([`simulation`]), and the files
 //! written next to the report: `report.md` ([`md`]), `tables.tex` ([`latex`]), the plots
 //! ([`plots`]). Nothing here runs a synthesis or a simulation: the commands above do
-//! (`crate::evidence`, `crate::spec_simulate`, `crate::verify_cmd`).
+//! (`crate::evidence`, `crate::spec_simulate`, `crate::commands`). [`spec_report`] assembles a
+//! spec run's report, [`spec_md`] its `report.md`.
 
 pub mod latex;
 pub mod load;
@@ -10,6 +11,8 @@ pub mod md;
 pub mod plots;
 pub mod schema;
 pub mod simulation;
+pub mod spec_md;
+pub mod spec_report;
 
 /// A float as serde_json prints it in `report.json` (`1.0`, `6.7e-5`; `null` if not finite),
 /// for text that quotes the report's numbers exactly.

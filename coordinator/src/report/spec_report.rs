@@ -1,7 +1,7 @@
 //! The report of a case with a `[spec]`: one synthesis job per (partition set, class), every
 //! element's bound at its horizon, Theorem 5.6 / Corollary 5.8 per initial label, the `spec`
 //! section of report.json (docs/report-schema.md). `smallgain run` solves the jobs through
-//! `crate::pipeline` like a safety case's; `crate::spec_check` re-checks the section.
+//! `crate::pipeline` like a safety case's; `crate::recheck::spec` re-checks the section.
 
 use crate::pipeline::Execution;
 pub use crate::report::schema::spec::{

@@ -4,40 +4,7 @@
 use crate::evidence;
 use crate::exit::Outcome;
 use crate::report::load::{load_report, Loaded};
-use crate::report::simulation::SimulationSummary;
 use std::path::Path;
-
-/// Writes `report.md` (and `tables.tex` with `latex`) next to the report; with `outcome`,
-/// also the plots.
-pub fn write_evidence(
-    dir: &Path,
-    l: &Loaded,
-    outcome: Option<&smallgain_simulate::Outcome>,
-    summary: Option<&SimulationSummary>,
-    latex: bool,
-) -> anyhow::Result<Vec<String>> {
-    let mut written = Vec::new();
-    let mut notes = Vec::new();
-    if let Some(out) = outcome {
-        let (files, n) = evidence::write_plots(dir, l, out, summary)?;
-        written.extend(files.iter().map(|f| f.display().to_string()));
-        notes = n;
-    }
-    let md = dir.join("report.md");
-    std::fs::write(&md, crate::report::md::render(l, summary, dir, &notes))
-        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", md.display()))?;
-    written.push(md.display().to_string());
-    if latex {
-        let tex = dir.join("tables.tex");
-        std::fs::write(&tex, crate::report::latex::tables(l))
-            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", tex.display()))?;
-        written.push(tex.display().to_string());
-    }
-    for n in &notes {
-        eprintln!("note: {n}");
-    }
-    Ok(written)
-}
 
 /// `smallgain simulate`.
 pub fn simulate(
@@ -81,7 +48,7 @@ pub fn simulate(
     let sim_file = dir.join("simulation.json");
     std::fs::write(&sim_file, serde_json::to_string_pretty(&summary)?)
         .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", sim_file.display()))?;
-    let written = write_evidence(dir, &l, Some(&out), Some(&summary), latex)?;
+    let written = evidence::write_evidence(dir, &l, Some(&out), Some(&summary), latex)?;
 
     println!("{}", l.case.name);
     println!(

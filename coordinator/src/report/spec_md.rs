@@ -4,8 +4,8 @@
 //! per-worker throughput plot. The trajectory and bound-versus-horizon plots and tables.tex
 //! are drawn for safety reports only.
 
+use super::spec_report::SpecReport;
 use crate::report::plots;
-use crate::spec_report::SpecReport;
 use smallgain_barrier::SynthesisOutcome;
 use smallgain_model::Case;
 use std::fmt::Write as _;

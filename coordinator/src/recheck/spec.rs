@@ -1,7 +1,7 @@
 //! `smallgain verify` on a report of a `[spec]` case (docs/report-schema.md, `spec` section).
 
 use crate::exit::Outcome;
-use crate::spec_report::{dfa_json, SpecSection};
+use crate::report::spec_report::{dfa_json, SpecSection};
 use smallgain_barrier::{CsbcProblem, SynthesisReport};
 use smallgain_compose::classes;
 use smallgain_compose::spec_bound::{element_bounds, label_bounds, plan, task_case, SpecPlan};
@@ -73,7 +73,7 @@ pub fn verify_spec(file: &Path, v: &serde_json::Value, case: &Case) -> anyhow::R
             let mut report = entry.report.clone();
             match CsbcProblem::from_case(&tc, cl.representative) {
                 Ok(problem) => {
-                    if let Err(e) = crate::verify_cmd::recheck_report(
+                    if let Err(e) = super::recheck_report(
                         &problem,
                         &mut report,
                         &format!("partition set {k} class {j}"),
