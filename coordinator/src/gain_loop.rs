@@ -3,7 +3,6 @@
 //! critical cycle and re-solve them, a bounded number of rounds.
 
 use crate::executor::{Executor, JobResult};
-use serde::Serialize;
 use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
 use smallgain_compose::{network_bound, Class, NetworkBound};
 use smallgain_model::Case;
@@ -15,20 +14,8 @@ pub const DEFAULT_ROUNDS: usize = 3;
 /// Aim for this cycle gain when tightening (a little below 1, for slack).
 const TARGET_CYCLE_GAIN: f64 = 0.95;
 
-/// One round of the loop, for the report.
-#[derive(Clone, Debug, Serialize)]
-pub struct GainRound {
-    /// 1-based round.
-    pub round: usize,
-    /// The failing maximum cycle geometric mean that triggered the round.
-    pub max_cycle_mean: f64,
-    /// The critical cycle (first ≤ 20 nodes).
-    pub critical_cycle: Vec<usize>,
-    /// Classes re-solved (indices into the report's classes) and their new budgets.
-    pub resolved: Vec<(usize, f64)>,
-    /// Of those, how many came back verified and replaced the previous certificate.
-    pub replaced: usize,
-}
+/// One round of the loop, as the report writes it.
+pub use crate::report::schema::safety::GainRound;
 
 /// Runs the loop; updates `reports` (and the class budgets in `jobs`) in place and returns the
 /// final bound with the rounds taken. A re-solved class replaces its certificate only when the

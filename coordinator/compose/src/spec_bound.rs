@@ -74,12 +74,40 @@ fn letters_to_names(c: &Dfa, ls: &[usize]) -> Vec<String> {
     ls.iter().map(|&l| c.alphabet[l].clone()).collect()
 }
 
+/// Why a partition set's task cannot be posed (Remark 5.7: its elements then get bound 1).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TaskError {
+    /// Several initial labels whose regions do not combine into one.
+    #[error(
+        "initial labels {0:?} mix quantifiers or carry inequalities: their union is not one region"
+    )]
+    MixedInitial(Vec<String>),
+    /// An `any` initial region in a network of more than one subsystem.
+    #[error(
+        "initial region `{0}` has quantifier `any`: per-subsystem bounds need product (`all`) \
+         initial sets"
+    )]
+    AnyInitial(String),
+}
+
+/// Theorem 5.6's two evaluations disagree (an internal error: they compute the same sum).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("Theorem 5.6 for `{label}`: dynamic programme {dp} and enumeration {enumerated} disagree")]
+pub struct BoundMismatch {
+    /// The initial label.
+    pub label: String,
+    /// The dynamic programme's value.
+    pub dp: f64,
+    /// The enumeration's value.
+    pub enumerated: f64,
+}
+
 /// The one-task case of partition set `k`: `[safety]` replaced by (initial = `σ(q, q')`,
 /// unsafe = the targets, horizon = the set's largest `T_h`). Several initial labels become one
 /// synthetic region (their boxes' union); `else` becomes the whole state set. `Err` when the
 /// task cannot be posed (initial labels with different quantifiers or inequalities, or an
 /// `any` initial region in a network): the set then has no certificate (bound 1).
-pub fn task_case(case: &Case, plan: &SpecPlan, k: usize) -> Result<Case, String> {
+pub fn task_case(case: &Case, plan: &SpecPlan, k: usize) -> Result<Case, TaskError> {
     let g = &plan.partitions[k];
     let c = &plan.complement;
     let mut out = case.clone();
@@ -118,10 +146,7 @@ pub fn task_case(case: &Case, plan: &SpecPlan, k: usize) -> Result<Case, String>
                 .iter()
                 .any(|r| r.quantifier != q || !r.set.ineq_text.is_empty())
             {
-                return Err(format!(
-                    "initial labels {init_names:?} mix quantifiers or carry inequalities: their \
-                     union is not one region"
-                ));
+                return Err(TaskError::MixedInitial(init_names));
             }
             Region {
                 name: format!("({})", init_names.join("|")),
@@ -134,11 +159,7 @@ pub fn task_case(case: &Case, plan: &SpecPlan, k: usize) -> Result<Case, String>
         }
     };
     if initial.quantifier == Quantifier::Any && case.network.count > 1 {
-        return Err(format!(
-            "initial region `{}` has quantifier `any`: per-subsystem bounds need product \
-             (`all`) initial sets",
-            initial.name
-        ));
+        return Err(TaskError::AnyInitial(initial.name));
     }
     let targets: Vec<Region> = letters_to_names(c, &g.target_letters)
         .iter()
@@ -257,7 +278,10 @@ pub struct LabelBound {
 }
 
 /// Theorem 5.6 / Corollary 5.8 per initial label. `Err` if DP and enumeration disagree (a bug).
-pub fn label_bounds(plan: &SpecPlan, bounds: &[ElementBound]) -> Result<Vec<LabelBound>, String> {
+pub fn label_bounds(
+    plan: &SpecPlan,
+    bounds: &[ElementBound],
+) -> Result<Vec<LabelBound>, BoundMismatch> {
     let c = &plan.complement;
     let table: BTreeMap<Element, f64> = bounds.iter().map(|b| (b.element, b.bound)).collect();
     // Elements not in the table lie on no accepting run of their length: they never reach the
@@ -277,10 +301,11 @@ pub fn label_bounds(plan: &SpecPlan, bounds: &[ElementBound]) -> Result<Vec<Labe
                     let rp = runs_from_label(c, all, p);
                     let en = sum_product_enumerated(c, &rp, plan.m, &kappa);
                     if (en - dp).abs() > 1e-9 * en.abs().max(1.0) {
-                        return Err(format!(
-                            "Theorem 5.6 for `{}`: dynamic programme {dp} and enumeration {en} disagree",
-                            c.alphabet[p]
-                        ));
+                        return Err(BoundMismatch {
+                            label: c.alphabet[p].clone(),
+                            dp,
+                            enumerated: en,
+                        });
                     }
                     (Some(rp.len()), Some(en))
                 }

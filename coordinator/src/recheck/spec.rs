@@ -127,7 +127,7 @@ pub fn verify_spec(file: &Path, v: &serde_json::Value, case: &Case) -> anyhow::R
                     format!("spec: P(satisfy) >= {stored:.6} (recomputed {min:.6})"),
                 );
             }
-            Err(e) => check(false, e),
+            Err(e) => check(false, e.to_string()),
         }
     }
     if failures.is_empty() {

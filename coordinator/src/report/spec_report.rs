@@ -114,7 +114,7 @@ pub fn spec_jobs(
             }
             Err(why) => {
                 eprintln!("partition set {k}: no task: {why} (bound 1, Remark 5.7)");
-                out.not_posed.push(Some(why));
+                out.not_posed.push(Some(why.to_string()));
             }
         }
     }

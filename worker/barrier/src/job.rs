@@ -27,12 +27,12 @@ pub struct SubsystemJob {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum JobError {
     /// A deserialised job's expressions do not parse.
-    #[error("subsystem {subsystem}: job does not decode: {reason}")]
+    #[error("subsystem {subsystem}: job does not decode: {source}")]
     Decode {
         /// Subsystem index.
         subsystem: usize,
-        /// Why.
-        reason: String,
+        /// Which expression does not parse back.
+        source: smallgain_model::RestoreError,
     },
     /// The problem could not be formed.
     #[error("subsystem {subsystem}: {source}")]
@@ -116,9 +116,9 @@ impl SubsystemJob {
     pub fn restore(&mut self) -> Result<(), JobError> {
         self.case
             .restore_expressions()
-            .map_err(|reason| JobError::Decode {
+            .map_err(|source| JobError::Decode {
                 subsystem: self.subsystem,
-                reason,
+                source,
             })
     }
 

@@ -267,15 +267,33 @@ pub struct Case {
     pub synthesis: SynthesisOptions,
 }
 
+/// An expression of a case that crossed a process boundary does not parse back.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{what} `{text}`: {source}")]
+pub struct RestoreError {
+    /// Which expression (`dynamics`, `output`, `controller`, …).
+    pub what: &'static str,
+    /// Its text.
+    pub text: String,
+    /// Why it does not parse.
+    pub source: smallgain_poly::ParseError,
+}
+
 impl Case {
     /// Re-parses the expression trees from their source text. Serialisation keeps only the
     /// text (the trees carry source spans), so a case that crossed a process boundary calls this
     /// before use. Idempotent.
-    pub fn restore_expressions(&mut self) -> Result<(), String> {
-        fn parse_all(texts: &[String], what: &str) -> Result<Vec<Expr>, String> {
+    pub fn restore_expressions(&mut self) -> Result<(), RestoreError> {
+        fn parse_all(texts: &[String], what: &'static str) -> Result<Vec<Expr>, RestoreError> {
             texts
                 .iter()
-                .map(|t| smallgain_poly::parse_expr(t).map_err(|e| format!("{what} `{t}`: {e}")))
+                .map(|t| {
+                    smallgain_poly::parse_expr(t).map_err(|source| RestoreError {
+                        what,
+                        text: t.clone(),
+                        source,
+                    })
+                })
                 .collect()
         }
         let t = &mut self.subsystem;

@@ -262,5 +262,6 @@ fn apply_coupling(src: &Src, root: &Tbl, sub_t: &Tbl, case: &mut Case, c: &Coupl
             ));
         }
     }
-    monolithic::partition(case, c).map_err(|m| src.err(root.at, "network.coupling.state", m))
+    monolithic::partition(case, c)
+        .map_err(|m| src.err(root.at, "network.coupling.state", m.to_string()))
 }
