@@ -171,7 +171,7 @@ fn kuramoto_empirical_probability_is_at_least_the_certified_bound() {
     );
 }
 
-/// A spec report (LTLf, issue 6): the network under the hybrid (switching) controller, every
+/// A spec report (LTLf): the network under the hybrid (switching) controller, every
 /// initial label against its Corollary 5.8 bound.
 #[test]
 fn kuramoto_spec_empirical_probability_is_at_least_the_certified_bound() {
