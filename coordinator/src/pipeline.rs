@@ -11,24 +11,14 @@ use crate::cli::RuntimeArgs;
 use crate::executor::{Executor, InProcess, JobFailure, JobResult};
 use crate::exit::Outcome;
 use crate::gain_loop::{tighten_gains, GainRound};
+use crate::report::schema::safety::Executor as ExecutorKind;
+use crate::report::schema::{Execution, Status, Worker};
 use crate::runtime::stats::WorkerStats;
 use crate::runtime::{PoolOptions, WorkerPool};
-use serde::Serialize;
 use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
 use smallgain_compose::{Class, NetworkBound};
 use smallgain_model::Case;
 use std::io::IsTerminal;
-
-/// How the jobs were executed (not part of the result: differs between executors).
-#[derive(Serialize)]
-pub struct Execution {
-    executor: &'static str,
-    jobs: usize,
-    solved: usize,
-    from_cache: usize,
-    failed: usize,
-    interrupted: usize,
-}
 
 /// The cache and the executor of a run.
 pub struct Pipeline {
@@ -153,9 +143,9 @@ impl Pipeline {
     pub fn execution(&self, collected: &Collected) -> Execution {
         Execution {
             executor: if self.in_process {
-                "in-process"
+                ExecutorKind::InProcess
             } else {
-                "workers"
+                ExecutorKind::Workers
             },
             jobs: collected.reports.len(),
             solved: collected.sent,
@@ -242,13 +232,13 @@ fn not_solved(subsystem: usize, f: &JobFailure) -> SynthesisReport {
 impl Collected {
     /// The report's `status`: `complete`, `incomplete` (some jobs failed) or `partial`
     /// (interrupted).
-    pub fn status(&self) -> &'static str {
+    pub fn status(&self) -> Status {
         if self.interrupted > 0 {
-            "partial"
+            Status::Partial
         } else if self.failed > 0 {
-            "incomplete"
+            Status::Incomplete
         } else {
-            "complete"
+            Status::Complete
         }
     }
 
@@ -262,4 +252,22 @@ impl Collected {
             Outcome::of_reports(&self.reports)
         }
     }
+}
+
+/// The report's `workers` entries of the pool's statistics.
+pub fn worker_entries(stats: &[WorkerStats]) -> Vec<Worker> {
+    stats
+        .iter()
+        .map(|w| Worker {
+            index: w.index,
+            pids: w.pids.clone(),
+            core: w.core,
+            jobs_done: w.jobs_done,
+            busy_seconds: w.busy_seconds,
+            jobs_per_second: w.jobs_per_second,
+            mean_ipc_latency_seconds: w.mean_ipc_latency_seconds,
+            restarts: w.restarts,
+            completions: w.completions.clone(),
+        })
+        .collect()
 }

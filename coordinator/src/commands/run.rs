@@ -7,78 +7,17 @@ use crate::case_input::{load_with_settings, BadInput, CaseInput};
 use crate::cli::RunArgs;
 use crate::executor::JobResult;
 use crate::exit::Outcome;
-use crate::gain_loop::GainRound;
-use crate::pipeline::{Collected, Execution, Pipeline};
-use crate::report::spec_report::{assemble, spec_jobs, SpecBound, SpecReport};
-use crate::runtime::stats::WorkerStats;
+use crate::pipeline::{worker_entries, Collected, Pipeline};
+use crate::report::schema::safety::{Composed, Element};
+use crate::report::schema::{ClassEntry, SafetyReport, SpecReport, SCHEMA};
+use crate::report::spec_report::{assemble, spec_jobs, SpecBound};
 use serde::Serialize;
-use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
+use smallgain_barrier::{SubsystemJob, SynthesisOutcome};
 use smallgain_compose::spec_bound::plan;
 use smallgain_compose::{classes, Class, NetworkBound};
-use smallgain_model::{Case, Network, Quantifier};
+use smallgain_model::{Case, Quantifier};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-/// One class in the report.
-#[derive(Serialize)]
-struct ClassEntry<'a> {
-    key: &'a str,
-    representative: usize,
-    members: usize,
-    report: &'a SynthesisReport,
-    /// Why the class has no solved report (job failed after its retries, or interrupted).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    failure: Option<String>,
-}
-
-/// The paper's composed constants of one element (Theorem 4.2; reported, not proved).
-#[derive(Serialize)]
-struct Composed {
-    eta: f64,
-    beta: f64,
-    c: f64,
-    kappa: f64,
-    condition_4_3: bool,
-    upper_bound: f64,
-    proved: bool,
-}
-
-/// One reachability element of the specification (the safety task is a single element).
-#[derive(Serialize)]
-struct Element<'a> {
-    initial: &'a str,
-    unsafe_regions: &'a [String],
-    horizon: u32,
-    /// Proved upper bound on reaching the unsafe set from the initial set.
-    upper_bound: f64,
-    method: &'a str,
-    /// The paper's composition, when it could be formed.
-    composed: Option<Composed>,
-}
-
-/// `DIR/report.json` (schema: docs/report-schema.md).
-#[derive(Serialize)]
-struct Report<'a> {
-    schema: &'static str,
-    case: &'a str,
-    network: &'a Network,
-    horizon: u32,
-    lower_bound: f64,
-    bound: &'a NetworkBound,
-    gain_rounds: &'a [GainRound],
-    elements: Vec<Element<'a>>,
-    classes: Vec<ClassEntry<'a>>,
-    /// `complete`, `incomplete` (some jobs failed) or `partial` (interrupted).
-    status: &'static str,
-    execution: Execution,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    workers: Option<Vec<WorkerStats>>,
-    seconds: f64,
-    /// The case file's text, so the report is self-contained (`simulate`, `verify`).
-    case_source: &'a str,
-    /// `class_of[i]`: the class (index into `classes`) of subsystem `i`.
-    class_of: Vec<usize>,
-}
 
 /// `smallgain run`.
 pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
@@ -128,32 +67,32 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         a.gain_rounds,
     );
     let source = input.source()?;
-    let report = Report {
-        schema: "smallgain-report/0",
-        case: &input.shown,
-        network: &case.network,
+    let report = SafetyReport {
+        schema: SCHEMA.into(),
+        case: input.shown.clone(),
+        network: case.network.clone(),
         horizon: case.safety.horizon,
         lower_bound: bound.lower_bound,
-        bound: &bound,
-        gain_rounds: &gain_rounds,
+        bound: bound.clone(),
+        gain_rounds,
         elements: vec![safety_element(case, &bound)],
         classes: classes
             .iter()
             .zip(&collected.reports)
             .zip(&collected.failures)
             .map(|((c, r), failure)| ClassEntry {
-                key: &c.key,
+                key: c.key.clone(),
                 representative: c.representative,
                 members: c.members.len(),
-                report: r,
+                report: r.clone(),
                 failure: failure.clone(),
             })
             .collect(),
         status: collected.status(),
         execution: pipeline.execution(&collected),
-        workers,
+        workers: workers.as_deref().map(worker_entries),
         seconds: t0.elapsed().as_secs_f64(),
-        case_source: &source,
+        case_source: Some(source),
         class_of: crate::evidence::class_of(&classes, case.network.count),
     };
     let file = write_report(&a.out, &report)?;
@@ -199,13 +138,13 @@ fn class_line(done: usize, total: usize, class: &Class, job: &SubsystemJob, r: &
 }
 
 /// The safety task as the report's single element.
-fn safety_element<'a>(case: &'a Case, bound: &'a NetworkBound) -> Element<'a> {
+fn safety_element(case: &Case, bound: &NetworkBound) -> Element {
     Element {
-        initial: &case.safety.initial,
-        unsafe_regions: &case.safety.unsafe_regions,
+        initial: case.safety.initial.clone(),
+        unsafe_regions: case.safety.unsafe_regions.clone(),
         horizon: case.safety.horizon,
         upper_bound: bound.upper_bound,
-        method: &bound.method,
+        method: bound.method.clone(),
         composed: bound.paper_theorem_4_2.as_ref().ok().map(|p| Composed {
             eta: p.eta,
             beta: p.beta,
@@ -350,19 +289,19 @@ fn run_spec(input: &CaseInput, a: &RunArgs, t0: Instant) -> anyhow::Result<Outco
     let sec = assemble(case, &p, &cls, &sj, &collected.reports, &collected.failures)?;
     let source = input.source()?;
     let report = SpecReport {
-        schema: "smallgain-report/0",
-        case: &input.shown,
-        network: &case.network,
+        schema: SCHEMA.into(),
+        case: input.shown.clone(),
+        network: case.network.clone(),
         horizon: sec.horizon,
         lower_bound: sec.lower_bound,
         bound: SpecBound::of(sec.lower_bound),
         classes: Vec::new(),
         spec: sec,
-        status: collected.status(),
-        execution: pipeline.execution(&collected),
-        workers,
+        status: Some(collected.status()),
+        execution: Some(pipeline.execution(&collected)),
+        workers: workers.as_deref().map(worker_entries),
         seconds: t0.elapsed().as_secs_f64(),
-        case_source: &source,
+        case_source: Some(source),
     };
     let file = write_report(&a.out, &report)?;
     print_spec(case, cls.len(), &report);

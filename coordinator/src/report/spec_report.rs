@@ -3,20 +3,17 @@
 //! section of report.json (docs/report-schema.md). `smallgain run` solves the jobs through
 //! `crate::pipeline` like a safety case's; `crate::recheck::spec` re-checks the section.
 
-use crate::pipeline::Execution;
 pub use crate::report::schema::spec::{
     Dfa as DfaJson, PartitionSet as PartitionJson, Run as RunJson, SpecBound,
     SpecElement as ElementJson, SpecSection, SwitchingAutomaton as SwitchingJson,
 };
 pub use crate::report::schema::ClassEntry;
-use crate::runtime::stats::WorkerStats;
-use serde::Serialize;
 use smallgain_barrier::{SubsystemJob, SynthesisReport, SynthesisSettings};
 use smallgain_compose::spec_bound::{
     element_bounds, label_bounds, run_elements, task_case, ElementBound, LabelBound, SpecPlan,
 };
 use smallgain_compose::Class;
-use smallgain_model::{Case, Network};
+use smallgain_model::Case;
 use smallgain_spec::{Dfa, HybridController, SwitchState};
 
 /// `A^c` as the report writes it.
@@ -56,28 +53,6 @@ impl SpecBound {
                 .into(),
         }
     }
-}
-
-/// `DIR/report.json` of a spec case (schema: docs/report-schema.md): the safety report's
-/// top level with no classes, and the `spec` section.
-#[derive(Serialize)]
-pub struct SpecReport<'a> {
-    pub(crate) schema: &'static str,
-    pub(crate) case: &'a str,
-    pub(crate) network: &'a Network,
-    pub(crate) horizon: u32,
-    pub(crate) lower_bound: f64,
-    pub(crate) bound: SpecBound,
-    pub(crate) classes: Vec<()>,
-    pub(crate) spec: SpecSection,
-    /// `complete`, `incomplete` (some jobs failed) or `partial` (interrupted).
-    pub(crate) status: &'static str,
-    pub(crate) execution: Execution,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub(crate) workers: Option<Vec<WorkerStats>>,
-    pub(crate) seconds: f64,
-    /// The case file's text, so the report is self-contained (`simulate`, `verify`).
-    pub(crate) case_source: &'a str,
 }
 
 /// The jobs of a spec case: one per (partition set, class), in partition-set order.

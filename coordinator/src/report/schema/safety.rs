@@ -126,6 +126,17 @@ pub enum Status {
     Partial,
 }
 
+impl std::fmt::Display for Status {
+    /// The word the report writes: `complete`, `incomplete` or `partial`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Status::Complete => "complete",
+            Status::Incomplete => "incomplete",
+            Status::Partial => "partial",
+        })
+    }
+}
+
 /// Which executor ran the jobs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Executor {
