@@ -222,3 +222,26 @@ fn the_function_scanner_measures_rustfmt_layout() {
     assert_eq!(found[0].0, 4);
     assert_eq!(found[0].1, MAX_FN_LINES + 2);
 }
+
+#[test]
+fn nothing_that_crosses_the_wire_skips_fields_conditionally() {
+    // Jobs and results (worker/*, protocol/) are bincode, which is not self-describing: a field
+    // skipped on one side only shifts every later field. JSON-only types live in coordinator/.
+    let mut files = Vec::new();
+    for top in ["worker", "protocol"] {
+        sources(&root().join(top), &mut files);
+    }
+    let offenders: Vec<String> = files
+        .iter()
+        .filter(|f| {
+            std::fs::read_to_string(f)
+                .map(|t| t.contains(concat!("skip_serializing", "_if")))
+                .unwrap_or(false)
+        })
+        .map(|f| f.display().to_string())
+        .collect();
+    assert!(
+        offenders.is_empty(),
+        "conditional skips on wire types: {offenders:?}"
+    );
+}
