@@ -94,3 +94,33 @@ fn a_monolithic_matrix_is_partitioned_and_its_errors_are_located() {
         "{err}"
     );
 }
+
+#[test]
+fn devices_named_as_files_are_located_input_errors_not_reads() {
+    // The case file itself.
+    let o = smallgain(&["check", "/dev/zero"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("not a regular file"), "{}", stderr(&o));
+    // A coupling matrix: the key's place in the case file, the path, the reason.
+    let dir = tempfile::tempdir().expect("tmp");
+    let text = std::fs::read_to_string(root().join("examples/room-monolithic.toml"))
+        .expect("example")
+        .replace("entries = \"room-A.txt\"", "matrix = \"/dev/zero\"");
+    let path = write_case(&dir, "mono.toml", &text);
+    let o = smallgain(&["check", &path]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("mono.toml:14:"), "{err}");
+    assert!(err.contains("/dev/zero: not a regular file"), "{err}");
+    // An automaton file of a [spec].
+    let text = std::fs::read_to_string(root().join("examples/room-spec.toml")).expect("example");
+    let i = text.find("dfa = {").expect("inline dfa");
+    let j = text[i..].find("] }").expect("end") + i + 3;
+    let case = format!("{}hoa = \"/dev/zero\"{}", &text[..i], &text[j..]);
+    let path = write_case(&dir, "spec.toml", &case);
+    let o = smallgain(&["check", &path]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("spec.toml:"), "{err}");
+    assert!(err.contains("not a regular file"), "{err}");
+}

@@ -112,10 +112,13 @@ impl CaseError {
 
 /// Reads and validates the case file at `path` (errors name the path as given).
 pub fn load(path: &Path) -> Result<Case, CaseError> {
-    let bytes = std::fs::read(path).map_err(|source| CaseError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes =
+        crate::files::read_capped(path, crate::files::MAX_FILE_BYTES).map_err(|source| {
+            CaseError::Io {
+                path: path.to_path_buf(),
+                source,
+            }
+        })?;
     let file = path.display().to_string();
     match String::from_utf8(bytes) {
         Ok(text) => parse(&text, &file),

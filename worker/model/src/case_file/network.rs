@@ -101,7 +101,7 @@ fn read_coupling_file(
         .parent()
         .unwrap_or(Path::new(""))
         .join(name);
-    let text = std::fs::read_to_string(&path)
+    let text = crate::files::read_text(&path)
         .map_err(|e| v.msg(src, format!("cannot read {}: {e}", path.display())))?;
     parse(&text, count).map_err(|e| CaseError::Invalid {
         file: path.display().to_string(),
