@@ -244,10 +244,7 @@ pub fn write_plots(
     match workers(l) {
         Some(w) if !w.is_empty() => files.extend(plots::throughput(
             &dir.join("throughput"),
-            &plots::Throughput {
-                title: format!("jobs completed per worker ({} workers)", w.len()),
-                workers: w,
-            },
+            &plots::Throughput::of_workers(w),
         )?),
         _ => notes.push(
             "per-worker throughput: not plotted — the report has no `workers` section (the run \

@@ -3,7 +3,7 @@
 //! branch and bound), every subsystem bound and the network bound arithmetic.
 
 use crate::exit::Outcome;
-use crate::recheck::recheck_report;
+use crate::recheck::{recheck_report, Checks};
 use crate::report::load::case_of;
 use crate::report::schema::{self, Report, SafetyReport};
 use smallgain_barrier::{CsbcProblem, SubsystemJob, SynthesisOutcome, SynthesisReport};
@@ -48,13 +48,8 @@ pub fn verify_report(file: &Path) -> anyhow::Result<Outcome> {
             ))
         }
     };
-    let mut failures: Vec<String> = Vec::new();
-    let mut check = |ok: bool, what: String| {
-        println!("  {} {what}", if ok { "ok    " } else { "FAILED" });
-        if !ok {
-            failures.push(what);
-        }
-    };
+    let mut checks = Checks::default();
+    let mut check = |ok: bool, what: String| checks.record(ok, what);
     println!("{}: re-checking against {}", file.display(), r.case);
 
     // Classes: recomputed from the case, compared with the report.
@@ -92,13 +87,7 @@ pub fn verify_report(file: &Path) -> anyhow::Result<Outcome> {
             &mut check,
         );
     }
-    if failures.is_empty() {
-        println!("all checks hold");
-        Ok(Outcome::Verified)
-    } else {
-        println!("{} check(s) FAILED", failures.len());
-        Ok(Outcome::Unverified)
-    }
+    Ok(checks.verdict())
 }
 
 /// Re-checks every stored class against the recomputed classes (key, members) and re-proves

@@ -5,6 +5,7 @@
 
 pub mod spec;
 
+use crate::exit::Outcome;
 use smallgain_barrier::cegis::{self, CegisSettings};
 use smallgain_barrier::synthesis::subsystem_bound;
 use smallgain_barrier::{
@@ -12,6 +13,34 @@ use smallgain_barrier::{
 };
 use smallgain_poly::{parse_poly, Poly, PolyTextError, Var};
 use std::fmt;
+
+/// The checks of one `verify` run: each printed as it is made (`ok` or `FAILED`), the failures
+/// kept for the verdict.
+#[derive(Default)]
+pub struct Checks {
+    failures: Vec<String>,
+}
+
+impl Checks {
+    /// Prints one check and remembers it if it failed.
+    pub fn record(&mut self, ok: bool, what: String) {
+        println!("  {} {what}", if ok { "ok    " } else { "FAILED" });
+        if !ok {
+            self.failures.push(what);
+        }
+    }
+
+    /// Prints the verdict: verified if every check held, else unverified.
+    pub fn verdict(self) -> Outcome {
+        if self.failures.is_empty() {
+            println!("all checks hold");
+            Outcome::Verified
+        } else {
+            println!("{} check(s) FAILED", self.failures.len());
+            Outcome::Unverified
+        }
+    }
+}
 
 /// A stored certificate whose printed polynomial does not parse back (the report is
 /// unreadable, not unverified).

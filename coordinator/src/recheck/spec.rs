@@ -1,5 +1,6 @@
 //! `smallgain verify` on a report of a `[spec]` case (docs/report-schema.md, `spec` section).
 
+use super::Checks;
 use crate::exit::Outcome;
 use crate::report::spec_report::{dfa_json, SpecSection};
 use smallgain_barrier::{CsbcProblem, SynthesisReport};
@@ -21,13 +22,8 @@ pub fn verify_spec(file: &Path, v: &serde_json::Value, case: &Case) -> anyhow::R
             return Ok(Outcome::BadInput);
         }
     };
-    let mut failures: Vec<String> = Vec::new();
-    let mut check = |ok: bool, what: String| {
-        println!("  {} {what}", if ok { "ok    " } else { "FAILED" });
-        if !ok {
-            failures.push(what);
-        }
-    };
+    let mut checks = Checks::default();
+    let mut check = |ok: bool, what: String| checks.record(ok, what);
     println!("{}: re-checking the spec against the case", file.display());
     let p = plan(spec);
     check_structure(&sec, &p, &mut check);
@@ -130,13 +126,7 @@ pub fn verify_spec(file: &Path, v: &serde_json::Value, case: &Case) -> anyhow::R
             Err(e) => check(false, e.to_string()),
         }
     }
-    if failures.is_empty() {
-        println!("all checks hold");
-        Ok(Outcome::Verified)
-    } else {
-        println!("{} check(s) FAILED", failures.len());
-        Ok(Outcome::Unverified)
-    }
+    Ok(checks.verdict())
 }
 
 /// The decomposition recomputed from the case against the report's: `A^c`, the elements with

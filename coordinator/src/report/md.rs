@@ -1,17 +1,13 @@
 //! `DIR/report.md`: the human report — system, specification, elements, certificates,
 //! constants, bounds, verification, timing, simulation, plots.
 
-use super::json_number;
 use super::load::Loaded;
 use super::schema::SafetyReport;
 use super::simulation::SimulationSummary;
+use super::{code, json_number};
 use smallgain_barrier::SynthesisOutcome;
 use std::fmt::Write as _;
 use std::path::Path;
-
-fn code(s: &str) -> String {
-    format!("`{}`", s.replace('`', "'"))
-}
 
 /// The report's markdown. `plots_dir`: where to look for the plot files to embed; `notes`:
 /// lines about skipped plots.

@@ -14,6 +14,11 @@ pub mod simulation;
 pub mod spec_md;
 pub mod spec_report;
 
+/// Inline code in markdown (a backtick inside becomes `'`).
+fn code(s: &str) -> String {
+    format!("`{}`", s.replace('`', "'"))
+}
+
 /// A float as serde_json prints it in `report.json` (`1.0`, `6.7e-5`; `null` if not finite),
 /// for text that quotes the report's numbers exactly.
 pub fn json_number(x: f64) -> String {

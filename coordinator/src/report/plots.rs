@@ -64,6 +64,16 @@ pub struct Throughput {
     pub workers: Vec<(usize, Vec<f64>)>,
 }
 
+impl Throughput {
+    /// The per-worker throughput plot of a run's `workers` section.
+    pub fn of_workers(workers: Vec<(usize, Vec<f64>)>) -> Throughput {
+        Throughput {
+            title: format!("jobs completed per worker ({} workers)", workers.len()),
+            workers,
+        }
+    }
+}
+
 type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
 /// A plot file that could not be drawn or written.

@@ -5,15 +5,11 @@
 //! are drawn for safety reports only.
 
 use super::schema::SpecReport;
-use crate::report::plots;
+use super::{code, plots};
 use smallgain_barrier::SynthesisOutcome;
 use smallgain_model::Case;
 use std::fmt::Write as _;
 use std::path::Path;
-
-fn code(s: &str) -> String {
-    format!("`{}`", s.replace('`', "'"))
-}
 
 /// Writes report.md (and the throughput plot with `plots`) next to `file`; returns the files
 /// written.
@@ -32,10 +28,9 @@ pub fn write(
             Some(w) if !w.is_empty() => {
                 let files = plots::throughput(
                     &dir.join("throughput"),
-                    &plots::Throughput {
-                        title: format!("jobs completed per worker ({} workers)", w.len()),
-                        workers: w.iter().map(|s| (s.index, s.completions.clone())).collect(),
-                    },
+                    &plots::Throughput::of_workers(
+                        w.iter().map(|s| (s.index, s.completions.clone())).collect(),
+                    ),
                 )
                 .map_err(anyhow::Error::msg)?;
                 written.extend(files.iter().map(|f| f.display().to_string()));
