@@ -31,9 +31,7 @@ pub fn verify_report(file: &Path) -> anyhow::Result<Outcome> {
         Err(e) => return input_error(e),
     };
     let r = match (&report, case.spec.is_some()) {
-        (Report::Spec(_), true) => {
-            return crate::recheck::spec::verify_spec(file, &report.to_value(), &case)
-        }
+        (Report::Spec(r), true) => return crate::recheck::spec::verify_spec(file, r, &case),
         (Report::Safety(r), false) => r,
         (Report::Safety(_), true) => {
             return input_error(format!(

@@ -2,6 +2,7 @@
 
 use super::Checks;
 use crate::exit::Outcome;
+use crate::report::schema::SpecReport;
 use crate::report::spec_report::{dfa_json, SpecSection};
 use smallgain_barrier::{CsbcProblem, SynthesisReport};
 use smallgain_compose::classes;
@@ -11,22 +12,16 @@ use std::path::Path;
 
 /// `smallgain verify` on a spec report: the decomposition recomputed from the case, every
 /// certificate re-proved, every element bound and the sum-product recomputed.
-pub fn verify_spec(file: &Path, v: &serde_json::Value, case: &Case) -> anyhow::Result<Outcome> {
+pub fn verify_spec(file: &Path, r: &SpecReport, case: &Case) -> anyhow::Result<Outcome> {
     let Some(spec) = &case.spec else {
         return Err(anyhow::anyhow!("no [spec]"));
     };
-    let sec: SpecSection = match serde_json::from_value(v["spec"].clone()) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {}: field `spec`: {e}", file.display());
-            return Ok(Outcome::BadInput);
-        }
-    };
+    let sec = &r.spec;
     let mut checks = Checks::default();
     let mut check = |ok: bool, what: String| checks.record(ok, what);
     println!("{}: re-checking the spec against the case", file.display());
     let p = plan(spec);
-    check_structure(&sec, &p, &mut check);
+    check_structure(sec, &p, &mut check);
     let cls = match classes(case) {
         Ok(c) => c,
         Err(e) => {
@@ -117,7 +112,7 @@ pub fn verify_spec(file: &Path, v: &serde_json::Value, case: &Case) -> anyhow::R
                     );
                 }
                 let min = labels.iter().map(|l| l.lower_bound).fold(1.0f64, f64::min);
-                let stored = v["lower_bound"].as_f64().unwrap_or(2.0);
+                let stored = r.lower_bound;
                 check(
                     stored <= min + 1e-12 && sec.lower_bound <= min + 1e-12,
                     format!("spec: P(satisfy) >= {stored:.6} (recomputed {min:.6})"),

@@ -184,12 +184,6 @@ impl Report {
         }
     }
 
-    /// The report as a JSON value (the same value it was parsed from).
-    pub fn to_value(&self) -> Value {
-        // Serialising plain data structs to a `Value` cannot fail (map keys are strings).
-        serde_json::to_value(self).unwrap_or(Value::Null)
-    }
-
     /// The case file the report was computed for (`<embedded examples/room.toml>` for the
     /// built-in case).
     pub fn case(&self) -> &str {
