@@ -9,6 +9,7 @@ use crate::executor::JobResult;
 use crate::exit::Outcome;
 use crate::pipeline::{worker_entries, Collected, Pipeline};
 use crate::report::schema::safety::{Composed, Element};
+use crate::report::load::{absolute_case_file, sha256_hex};
 use crate::report::schema::{ClassEntry, SafetyReport, SpecReport, SCHEMA};
 use crate::report::spec_report::{assemble, spec_jobs, SpecBound};
 use serde::Serialize;
@@ -92,7 +93,9 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         execution: pipeline.execution(&collected),
         workers: workers.as_deref().map(worker_entries),
         seconds: t0.elapsed().as_secs_f64(),
-        case_source: Some(source),
+        case_sha256: sha256_hex(&source),
+        case_file: absolute_case_file(input.path.as_deref()),
+        case_source: source,
         class_of: crate::evidence::class_of(&classes, case.network.count),
     };
     let file = write_report(&a.out, &report)?;
@@ -297,11 +300,13 @@ fn run_spec(input: &CaseInput, a: &RunArgs, t0: Instant) -> anyhow::Result<Outco
         bound: SpecBound::of(sec.lower_bound),
         classes: Vec::new(),
         spec: sec,
-        status: Some(collected.status()),
-        execution: Some(pipeline.execution(&collected)),
+        status: collected.status(),
+        execution: pipeline.execution(&collected),
         workers: workers.as_deref().map(worker_entries),
         seconds: t0.elapsed().as_secs_f64(),
-        case_source: Some(source),
+        case_sha256: sha256_hex(&source),
+        case_file: absolute_case_file(input.path.as_deref()),
+        case_source: source,
     };
     let file = write_report(&a.out, &report)?;
     print_spec(case, cls.len(), &report);

@@ -1,8 +1,9 @@
-//! A report read back with the case it was computed for (from its `case_source`, else from
-//! its `case` path) and the classes recomputed from that case.
+//! A report read back with the case it was computed for (its embedded `case_source`) and the
+//! classes recomputed from that case; the SHA-256 content hash reports store for their case
+//! (`smallgain verify` resolves and checks the case itself, `crate::recheck::case`).
 
 use super::schema::{self, ReadError, Report};
-use crate::case_input::{EMBEDDED_NAME, EMBEDDED_ROOM};
+use crate::case_input::EMBEDDED_NAME;
 use smallgain_barrier::SynthesisReport;
 use smallgain_compose::{classes, Class};
 use smallgain_model::case_file::{self, CaseError};
@@ -14,7 +15,7 @@ use std::path::{Path, PathBuf};
 pub struct Loaded {
     /// The report.
     pub report: Report,
-    /// The case (from `case_source`, else from the `case` path).
+    /// The case (parsed from `case_source`).
     pub case: Case,
     /// Classes, recomputed from the case.
     pub classes: Vec<Class>,
@@ -112,17 +113,40 @@ impl fmt::Display for Mismatch {
 
 impl std::error::Error for LoadError {}
 
-/// The case a report was computed for: parsed from its `case_source` under the original case
-/// path (so files it names, a coupling matrix or an automaton, resolve as when the report was
-/// made), else loaded from the `case` path (the built-in case for its embedded name).
+/// The case a report was computed for, parsed from its `case_source` under
+/// [`source_name`] (so files it names, a coupling matrix or an automaton, resolve as when the
+/// report was made, from any working directory).
 pub fn case_of(report: &Report) -> Result<Case, CaseError> {
-    let name = report.case();
-    let embedded = name.is_empty() || name == EMBEDDED_NAME;
-    match report.case_source() {
-        Some(src) => case_file::parse(src, if embedded { EMBEDDED_NAME } else { name }),
-        None if name == EMBEDDED_NAME => case_file::parse(EMBEDDED_ROOM, EMBEDDED_NAME),
-        None => case_file::load(Path::new(name)),
+    case_file::parse(report.case_source(), &source_name(report))
+}
+
+/// The file name a report's case source is parsed under: the case file's absolute path when
+/// the run was made, else the `case` path as given (the embedded room's name for the built-in
+/// case). Relative paths inside the case resolve against its folder.
+pub fn source_name(report: &Report) -> String {
+    match report.case_file() {
+        Some(f) => f.to_string(),
+        None if report.case().is_empty() => EMBEDDED_NAME.to_string(),
+        None => report.case().to_string(),
     }
+}
+
+/// SHA-256 of a case's text, lowercase hex (the report's `case_sha256`).
+pub fn sha256_hex(text: &str) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(text.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// The absolute path of a case file for the report's `case_file` (`None`: the embedded room).
+pub fn absolute_case_file(path: Option<&Path>) -> Option<String> {
+    let p = path?;
+    let abs = std::fs::canonicalize(p)
+        .or_else(|_| std::env::current_dir().map(|d| d.join(p)))
+        .unwrap_or_else(|_| p.to_path_buf());
+    Some(abs.display().to_string())
 }
 
 /// Reads `file` (a `report.json`) with its case; a safety report's classes must be the
@@ -182,4 +206,19 @@ pub fn representative(l: &Loaded) -> usize {
         .iter()
         .max_by_key(|c| c.members.len())
         .map_or(0, |c| c.representative)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn sha256_of_known_texts() {
+        assert_eq!(
+            super::sha256_hex(""),
+            "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855"
+        );
+        assert_eq!(
+            super::sha256_hex("abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
+    }
 }

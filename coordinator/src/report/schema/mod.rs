@@ -5,8 +5,12 @@
 //! paper's Theorem 4.2 composition) and the spec report ([`SpecReport`]: a `[spec]` case's
 //! reachability elements, partition sets and the Theorem 5.6 / Corollary 5.8 bounds). A report
 //! with a top-level `spec` field is a spec report. [`parse`] checks the `schema` field first
-//! (a clear error for any other file), then reads the whole structure: a missing field or a
-//! value of the wrong type is an error naming the line and column, never a panic.
+//! (a clear error for any other file), then reads the whole structure: a missing field, an
+//! unknown field or a value of the wrong type is an error naming the line and column, never a
+//! panic. Reading is strict all the way down: the parsed report is serialised again and must
+//! give back the JSON value read (numbers compared as numbers), so a field the nested
+//! certificate types would have ignored or defaulted is an error naming its JSON path
+//! ([`ParseError::NotCanonical`]).
 //!
 //! Every field the writers emit is covered (serialising a parsed report gives back the same
 //! JSON value, field order included), so the writers can serialise these types directly. The
@@ -54,6 +58,14 @@ pub enum ParseError {
         /// serde's description, with line and column when parsed from text.
         source: serde_json::Error,
     },
+    /// The structure reads, but serialising it again does not give back the JSON value read:
+    /// a field the schema does not have, or one it would have defaulted.
+    NotCanonical {
+        /// `safety` or `spec`.
+        kind: &'static str,
+        /// The JSON path (`classes[0].report.outcome…`) and what differs there.
+        at: String,
+    },
 }
 
 impl fmt::Display for ParseError {
@@ -67,6 +79,10 @@ impl fmt::Display for ParseError {
                 f,
                 "not a valid {kind} report (schema {SCHEMA}, docs/report-schema.md): {source}"
             ),
+            ParseError::NotCanonical { kind, at } => write!(
+                f,
+                "not a valid {kind} report (schema {SCHEMA}, docs/report-schema.md): {at}"
+            ),
         }
     }
 }
@@ -75,7 +91,7 @@ impl std::error::Error for ParseError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             ParseError::NotJson(e) | ParseError::Structure { source: e, .. } => Some(e),
-            ParseError::Schema(_) => None,
+            ParseError::Schema(_) | ParseError::NotCanonical { .. } => None,
         }
     }
 }
@@ -132,24 +148,79 @@ fn is_spec(v: &Value) -> bool {
     v.get("spec").is_some()
 }
 
-/// Parses a report's text. Errors name the line and column of a structural problem.
+/// Parses a report's text. Errors name the line and column of a structural problem, or the
+/// JSON path of a field the schema does not have.
 pub fn parse(text: &str) -> Result<Report, ParseError> {
     let v: Value = serde_json::from_str(text).map_err(ParseError::NotJson)?;
     check_schema(&v)?;
-    if is_spec(&v) {
-        serde_json::from_str(text)
-            .map(|r| Report::Spec(Box::new(r)))
-            .map_err(|source| ParseError::Structure {
-                kind: "spec",
-                source,
-            })
+    let (kind, r) = if is_spec(&v) {
+        let r = serde_json::from_str(text).map(|r| Report::Spec(Box::new(r)));
+        ("spec", r)
     } else {
-        serde_json::from_str(text)
-            .map(|r| Report::Safety(Box::new(r)))
-            .map_err(|source| ParseError::Structure {
-                kind: "safety",
-                source,
-            })
+        let r = serde_json::from_str(text).map(|r| Report::Safety(Box::new(r)));
+        ("safety", r)
+    };
+    let r = r.map_err(|source| ParseError::Structure { kind, source })?;
+    check_canonical(&v, &r, kind)?;
+    Ok(r)
+}
+
+/// The parsed report serialised again must be the JSON value read.
+fn check_canonical(v: &Value, r: &Report, kind: &'static str) -> Result<(), ParseError> {
+    let again = serde_json::to_value(r).map_err(|source| ParseError::Structure { kind, source })?;
+    match first_difference(v, &again, "") {
+        None => Ok(()),
+        Some(at) => Err(ParseError::NotCanonical { kind, at }),
+    }
+}
+
+/// The first place where `read` (the file) and `again` (the typed report serialised) differ,
+/// with its JSON path; numbers are compared by value (`1` and `1.0` are the same).
+pub fn first_difference(read: &Value, again: &Value, at: &str) -> Option<String> {
+    let here = || if at.is_empty() { "the top level" } else { at };
+    match (read, again) {
+        (Value::Object(x), Value::Object(y)) => {
+            for (k, a) in x {
+                let path = if at.is_empty() { k.clone() } else { format!("{at}.{k}") };
+                match y.get(k) {
+                    Some(b) => {
+                        if let Some(d) = first_difference(a, b, &path) {
+                            return Some(d);
+                        }
+                    }
+                    None => return Some(format!("`{path}`: unknown field")),
+                }
+            }
+            y.keys()
+                .find(|k| !x.contains_key(*k))
+                .map(|k| format!("`{}`: missing field `{k}`", here()))
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            if x.len() != y.len() {
+                return Some(format!("`{}`: array does not read back", here()));
+            }
+            x.iter()
+                .zip(y)
+                .enumerate()
+                .find_map(|(i, (a, b))| first_difference(a, b, &format!("{at}[{i}]")))
+        }
+        (Value::Number(a), Value::Number(b)) if a.as_f64() == b.as_f64() => None,
+        (a, b) if a == b => None,
+        (a, b) => Some(format!(
+            "`{}`: {} does not read back (reads as {})",
+            here(),
+            short(a),
+            short(b)
+        )),
+    }
+}
+
+/// A JSON value for a message, cut to 60 characters.
+fn short(v: &Value) -> String {
+    let s = v.to_string();
+    match s.char_indices().nth(60) {
+        Some((i, _)) => format!("{}…", &s[..i]),
+        None => s,
     }
 }
 
@@ -167,21 +238,15 @@ impl Report {
     /// Reads a report from a JSON value (as [`parse`], without line numbers in errors).
     pub fn from_value(v: &Value) -> Result<Report, ParseError> {
         check_schema(v)?;
-        if is_spec(v) {
-            SpecReport::deserialize(v)
-                .map(|r| Report::Spec(Box::new(r)))
-                .map_err(|source| ParseError::Structure {
-                    kind: "spec",
-                    source,
-                })
+        let (kind, r) = if is_spec(v) {
+            ("spec", SpecReport::deserialize(v).map(|r| Report::Spec(Box::new(r))))
         } else {
-            SafetyReport::deserialize(v)
-                .map(|r| Report::Safety(Box::new(r)))
-                .map_err(|source| ParseError::Structure {
-                    kind: "safety",
-                    source,
-                })
-        }
+            let r = SafetyReport::deserialize(v).map(|r| Report::Safety(Box::new(r)));
+            ("safety", r)
+        };
+        let r = r.map_err(|source| ParseError::Structure { kind, source })?;
+        check_canonical(v, &r, kind)?;
+        Ok(r)
     }
 
     /// The case file the report was computed for (`<embedded examples/room.toml>` for the
@@ -193,11 +258,27 @@ impl Report {
         }
     }
 
-    /// The case file's text, if the report carries it.
-    pub fn case_source(&self) -> Option<&str> {
+    /// The case file's text, as the report carries it.
+    pub fn case_source(&self) -> &str {
         match self {
-            Report::Safety(r) => r.case_source.as_deref(),
-            Report::Spec(r) => r.case_source.as_deref(),
+            Report::Safety(r) => &r.case_source,
+            Report::Spec(r) => &r.case_source,
+        }
+    }
+
+    /// The stored SHA-256 of the case source (lowercase hex).
+    pub fn case_sha256(&self) -> &str {
+        match self {
+            Report::Safety(r) => &r.case_sha256,
+            Report::Spec(r) => &r.case_sha256,
+        }
+    }
+
+    /// The case file's absolute path when the run was made (`None`: the embedded room).
+    pub fn case_file(&self) -> Option<&str> {
+        match self {
+            Report::Safety(r) => r.case_file.as_deref(),
+            Report::Spec(r) => r.case_file.as_deref(),
         }
     }
 
@@ -275,5 +356,29 @@ mod tests {
         let spec = "{\"schema\": \"smallgain-report/0\", \"spec\": {}}";
         let e = parse(spec).err().map(|e| e.to_string()).unwrap_or_default();
         assert!(e.contains("not a valid spec report"), "{e}");
+    }
+
+    #[test]
+    fn differences_name_their_json_path() {
+        let read: Value =
+            serde_json::from_str(r#"{"a": [1, {"b": 2.0, "x": 3}], "c": true}"#).unwrap_or_default();
+        let again: Value =
+            serde_json::from_str(r#"{"a": [1.0, {"b": 2}], "c": true, "d": 1}"#).unwrap_or_default();
+        assert_eq!(
+            first_difference(&read, &again, "").as_deref(),
+            Some("`a[1].x`: unknown field")
+        );
+        let again: Value =
+            serde_json::from_str(r#"{"a": [1, {"b": 2, "x": 3}], "c": true, "d": 1}"#).unwrap_or_default();
+        assert_eq!(
+            first_difference(&read, &again, "").as_deref(),
+            Some("`the top level`: missing field `d`")
+        );
+        let again: Value =
+            serde_json::from_str(r#"{"a": [1, {"b": 2, "x": 3}], "c": false}"#).unwrap_or_default();
+        assert_eq!(
+            first_difference(&read, &again, "").as_deref(),
+            Some("`c`: true does not read back (reads as false)")
+        );
     }
 }

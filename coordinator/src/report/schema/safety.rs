@@ -9,6 +9,7 @@ use smallgain_model::Network;
 
 /// `DIR/report.json` of a `[safety]` case (docs/report-schema.md). Fields in the order written.
 #[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SafetyReport {
     /// Schema id, [`super::SCHEMA`].
     pub schema: String,
@@ -38,16 +39,19 @@ pub struct SafetyReport {
     pub workers: Option<Vec<Worker>>,
     /// Wall-clock seconds of the run.
     pub seconds: f64,
-    /// The case file's text, so the report is self-contained (absent in older reports: then
-    /// `simulate` and `verify` read the `case` path).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub case_source: Option<String>,
+    /// The case file's text, so the report is self-contained.
+    pub case_source: String,
+    /// SHA-256 of `case_source` (lowercase hex): `verify` checks the case it uses against it.
+    pub case_sha256: String,
+    /// The case file's absolute path when the run was made (`null`: the embedded room).
+    pub case_file: Option<String>,
     /// `class_of[i]`: the class (index into `classes`) of subsystem `i`.
     pub class_of: Vec<usize>,
 }
 
 /// One round of the small-gain loop: the cycle that failed and the classes re-solved.
 #[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GainRound {
     /// 1-based round.
     pub round: usize,
@@ -63,6 +67,7 @@ pub struct GainRound {
 
 /// One reachability element of the specification (the safety task is a single element).
 #[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Element {
     /// The initial region.
     pub initial: String,
@@ -80,6 +85,7 @@ pub struct Element {
 
 /// The paper's composed constants of one element (Theorem 4.2; reported, not proved).
 #[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Composed {
     /// Composed `η = max_i ϱ_i⁻¹(η_i)`.
     pub eta: f64,
@@ -99,6 +105,7 @@ pub struct Composed {
 
 /// One class of identical subsystems and its certificate.
 #[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ClassEntry {
     /// FNV-1a 64 of (in-degree, parameter bits), hex.
     pub key: String,
@@ -150,6 +157,7 @@ pub enum Executor {
 
 /// How the jobs were executed (not part of the result: differs between executors).
 #[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Execution {
     /// The executor.
     pub executor: Executor,
@@ -167,6 +175,7 @@ pub struct Execution {
 
 /// One worker slot's statistics (a slot keeps its index over replacements).
 #[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Worker {
     /// Slot index; pinned to the index-th allowed core.
     pub index: usize,

@@ -9,6 +9,7 @@ use smallgain_model::Network;
 
 /// `DIR/report.json` of a `[spec]` case (docs/report-schema.md, "The `spec` section").
 #[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SpecReport {
     /// Schema id, [`super::SCHEMA`].
     pub schema: String,
@@ -26,24 +27,26 @@ pub struct SpecReport {
     pub classes: Vec<ClassEntry>,
     /// The decomposition and its bounds.
     pub spec: SpecSection,
-    /// Whether every job was solved (absent in spec reports older than the shared pipeline).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub status: Option<Status>,
-    /// How the jobs were executed (absent in older spec reports).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub execution: Option<Execution>,
+    /// Whether every job was solved.
+    pub status: Status,
+    /// How the jobs were executed.
+    pub execution: Execution,
     /// Per-worker statistics (only with worker processes).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub workers: Option<Vec<Worker>>,
     /// Wall-clock seconds of the run.
     pub seconds: f64,
-    /// The case file's text (absent in older spec reports: then the `case` path is read).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub case_source: Option<String>,
+    /// The case file's text, so the report is self-contained.
+    pub case_source: String,
+    /// SHA-256 of `case_source` (lowercase hex): `verify` checks the case it uses against it.
+    pub case_sha256: String,
+    /// The case file's absolute path when the run was made (`null`: the embedded room).
+    pub case_file: Option<String>,
 }
 
 /// The overall bound of a spec report.
 #[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SpecBound {
     /// `1 − lower_bound`.
     pub upper_bound: f64,
@@ -55,6 +58,7 @@ pub struct SpecBound {
 
 /// The `spec` section.
 #[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SpecSection {
     /// Where the specification came from (`ltlf: …`, `inline`, `hoa: FILE`, `mona: FILE`).
     pub source: String,
@@ -80,6 +84,7 @@ pub struct SpecSection {
 
 /// A deterministic automaton as written in the report.
 #[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Dfa {
     /// State names.
     pub states: Vec<String>,
@@ -93,6 +98,7 @@ pub struct Dfa {
 
 /// One accepting run of `A^c` (an element of `R^p_M`).
 #[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Run {
     /// Its states.
     pub states: Vec<String>,
@@ -104,6 +110,7 @@ pub struct Run {
 
 /// One reachability element `(q, q', q'', T_h)`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SpecElement {
     /// `q`.
     pub q: String,
@@ -123,6 +130,7 @@ pub struct SpecElement {
 
 /// One partition set and its synthesis.
 #[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PartitionSet {
     /// `q`.
     pub q: String,
@@ -146,6 +154,7 @@ pub struct PartitionSet {
 
 /// `A^c_s` as written in the report.
 #[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SwitchingAutomaton {
     /// State names.
     pub states: Vec<String>,
