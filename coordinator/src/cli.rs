@@ -86,11 +86,16 @@ pub enum Command {
         #[arg(long)]
         latex: bool,
     },
-    /// Re-check a report written by `run`: classes, every certificate (re-parsed and re-proved),
-    /// every bound, the network arithmetic. Trusts no stored verdict; exit 0 only if all holds.
+    /// Re-check a report written by `run`: every number and flag is recomputed from the case
+    /// and the printed certificates (re-parsed and re-proved) and compared. Trusts no stored
+    /// verdict; exit 0 only if all holds, 4 if a claim fails or the case is another one.
     Verify {
         /// The report (DIR/report.json).
         report: PathBuf,
+        /// The case file to check against (default: the file the report names; its SHA-256
+        /// must match the report's `case_sha256`).
+        #[arg(long)]
+        case: Option<PathBuf>,
     },
     /// Validate a case file and print what it describes (nothing is solved).
     Check {

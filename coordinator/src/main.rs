@@ -48,7 +48,9 @@ fn dispatch(cli: Cli) -> anyhow::Result<Finished> {
                     in_process,
                 },
         } => commands::bench::workers(case.as_deref(), method, max_workers, in_process)?,
-        Command::Verify { report } => commands::verify::verify_report(&report)?,
+        Command::Verify { report, case } => {
+            commands::verify::verify_report(&report, case.as_deref())?
+        }
         Command::Simulate {
             report,
             runs,

@@ -8,7 +8,7 @@ use crate::cli::RunArgs;
 use crate::executor::JobResult;
 use crate::exit::Outcome;
 use crate::pipeline::{worker_entries, Collected, Pipeline};
-use crate::report::schema::safety::{Composed, Element};
+use crate::report::schema::safety::Element;
 use crate::report::load::{absolute_case_file, sha256_hex};
 use crate::report::schema::{ClassEntry, SafetyReport, SpecReport, SCHEMA};
 use crate::report::spec_report::{assemble, spec_jobs, SpecBound};
@@ -76,7 +76,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         lower_bound: bound.lower_bound,
         bound: bound.clone(),
         gain_rounds,
-        elements: vec![safety_element(case, &bound)],
+        elements: vec![Element::of_safety(case, &bound)],
         classes: classes
             .iter()
             .zip(&collected.reports)
@@ -137,26 +137,6 @@ fn class_line(done: usize, total: usize, class: &Class, job: &SubsystemJob, r: &
             "[{done}/{total}] class {} (subsystem {}): {e}",
             class.key, job.subsystem
         ),
-    }
-}
-
-/// The safety task as the report's single element.
-fn safety_element(case: &Case, bound: &NetworkBound) -> Element {
-    Element {
-        initial: case.safety.initial.clone(),
-        unsafe_regions: case.safety.unsafe_regions.clone(),
-        horizon: case.safety.horizon,
-        upper_bound: bound.upper_bound,
-        method: bound.method.clone(),
-        composed: bound.paper_theorem_4_2.as_ref().ok().map(|p| Composed {
-            eta: p.eta,
-            beta: p.beta,
-            c: p.c,
-            kappa: p.kappa,
-            condition_4_3: p.condition_4_3,
-            upper_bound: p.bound.value,
-            proved: false,
-        }),
     }
 }
 

@@ -1,13 +1,20 @@
-//! Re-proving what a report claims, for `smallgain verify` (safety and spec reports): a stored class report
-//! against its problem (the certificate re-parsed from its printed text, every condition
-//! re-proved by interval branch and bound, the Theorem 3.3 bound recomputed), and a spec
-//! report's decomposition and bounds ([`spec`]).
+//! Re-proving what a report claims, for `smallgain verify` (safety and spec reports): a stored
+//! class report against its problem (the certificate re-parsed from its printed text, every
+//! condition of Definition 3.2 re-proved by interval branch and bound, Lemma 6.1's max form
+//! recomputed from the sum form and the stored conversion parameters, the gain `ρ/α`, the
+//! Theorem 3.3 bound), the case the report is checked against ([`case`]), the field-by-field
+//! comparison of a report with its recomputation ([`claims`]), and the safety ([`safety`])
+//! and spec ([`spec`]) reports' network-level claims.
 
+pub mod case;
+pub mod claims;
+pub mod safety;
 pub mod spec;
 
 use crate::exit::Outcome;
 use smallgain_barrier::cegis::{self, CegisSettings};
-use smallgain_barrier::synthesis::subsystem_bound;
+use smallgain_barrier::sum_to_max::sum_to_max;
+use smallgain_barrier::synthesis::{gain_of, subsystem_bound};
 use smallgain_barrier::{
     verify, CertificateMethod, CsbcProblem, SynthesisOutcome, SynthesisReport, Verification,
 };
@@ -77,14 +84,19 @@ fn poly_of(text: &str, states: &[Var], what: &'static str) -> Result<Poly, Unpar
 
 /// Re-checks one stored class report against its problem: re-parses the certificate from its
 /// printed text, re-proves every condition, recomputes the Theorem 3.3 bound (the stored one
-/// must not be smaller). The report is updated with the recomputed values. `Err`: unreadable.
+/// must not be smaller). The report is updated to what the case and the printed certificate
+/// determine (docs/report-schema.md, "Claims"): the subsystem index, the verification, the
+/// max form from the sum form and the stored `π`, `π̄`, `δ̄`, the gain and the bound; what is
+/// not a claim (timings, solver evidence, CEGIS history) is kept. `Err`: unreadable.
 pub fn recheck_report(
     problem: &CsbcProblem,
     report: &mut SynthesisReport,
     what: &str,
     check: &mut dyn FnMut(bool, String),
 ) -> Result<(), UnparsableCertificate> {
+    report.subsystem = problem.index;
     if let SynthesisOutcome::Verified { certificate } = &mut report.outcome {
+        certificate.subsystem = problem.index;
         let parsed = poly_of(&certificate.barrier_text, &problem.states, "barrier").and_then(|b| {
             certificate
                 .controller_text
@@ -130,6 +142,25 @@ pub fn recheck_report(
                 ),
             );
         }
+        let ver = keep_non_claims(ver, &certificate.verification, certificate.method);
+        let m = &certificate.max_form;
+        match sum_to_max(
+            certificate.sum_form,
+            m.conversion,
+            m.pi,
+            m.pi_bar.unwrap_or(0.0),
+            m.delta_bar,
+        ) {
+            Some(recomputed) => certificate.max_form = recomputed,
+            None => check(
+                false,
+                format!(
+                    "{what}: max form: pi = {}, pi_bar = {:?}, delta_bar = {} are outside Lemma 6.1's ranges",
+                    m.pi, m.pi_bar, m.delta_bar
+                ),
+            ),
+        }
+        certificate.gain = gain_of(certificate.max_form.rho, certificate.alpha);
         let b = subsystem_bound(problem, certificate.eta, &certificate.sum_form);
         check(
             certificate.bound.value >= b.value - 1e-12,
@@ -144,4 +175,26 @@ pub fn recheck_report(
         println!("         {what}: no verified certificate: bound 1");
     }
     Ok(())
+}
+
+/// The re-run verification with what is not a claim taken from the stored one: its seconds,
+/// and for a CEGIS certificate (re-checked with `verify`'s own, larger budget) every
+/// condition's diagnostics (sampled minimum, proved lower bound, witness, boxes) — its names
+/// and proved flags stay claims. An SOS certificate's verification is deterministic and is
+/// compared whole.
+fn keep_non_claims(
+    mut ver: Verification,
+    stored: &Verification,
+    method: CertificateMethod,
+) -> Verification {
+    ver.seconds = stored.seconds;
+    if method == CertificateMethod::Cegis && ver.conditions.len() == stored.conditions.len() {
+        for (c, s) in ver.conditions.iter_mut().zip(&stored.conditions) {
+            c.sampled_min = s.sampled_min;
+            c.proved_lower_bound = s.proved_lower_bound;
+            c.witness = s.witness.clone();
+            c.boxes = s.boxes;
+        }
+    }
+    ver
 }

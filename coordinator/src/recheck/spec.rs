@@ -1,34 +1,31 @@
-//! `smallgain verify` on a report of a `[spec]` case (docs/report-schema.md, `spec` section).
+//! `smallgain verify` on a report of a `[spec]` case (docs/report-schema.md, `spec` section):
+//! the decomposition of Section 5 recomputed from the case, every certificate re-proved, every
+//! element bound (Lemma 5.4) and Theorem 5.6 / Corollary 5.8's sum-product recomputed, and
+//! the whole report compared field by field with its recomputation ([`super::claims`]).
 
-use super::Checks;
+use super::case::UsedCase;
+use super::{claims, Checks};
 use crate::exit::Outcome;
-use crate::report::schema::SpecReport;
-use crate::report::spec_report::{dfa_json, SpecSection};
+use crate::report::schema::{SpecReport, Status, SCHEMA};
+use crate::report::spec_report::{assemble, dfa_json, spec_jobs, SpecBound, SpecSection};
 use smallgain_barrier::{CsbcProblem, SynthesisReport};
-use smallgain_compose::classes;
 use smallgain_compose::spec_bound::{element_bounds, label_bounds, plan, task_case, SpecPlan};
-use smallgain_model::Case;
-use std::path::Path;
+use smallgain_compose::{classes, Class};
 
 /// `smallgain verify` on a spec report: the decomposition recomputed from the case, every
-/// certificate re-proved, every element bound and the sum-product recomputed.
-pub fn verify_spec(file: &Path, r: &SpecReport, case: &Case) -> anyhow::Result<Outcome> {
+/// certificate re-proved, every element bound and the sum-product recomputed, then every
+/// field compared. `Err`: bad input (the case's network, an unparsable certificate).
+pub fn verify_spec(r: &SpecReport, used: &UsedCase) -> anyhow::Result<Outcome> {
+    let case = &used.case;
     let Some(spec) = &case.spec else {
-        return Err(anyhow::anyhow!("no [spec]"));
+        return Err(anyhow::anyhow!("the case has no [spec]"));
     };
     let sec = &r.spec;
     let mut checks = Checks::default();
     let mut check = |ok: bool, what: String| checks.record(ok, what);
-    println!("{}: re-checking the spec against the case", file.display());
     let p = plan(spec);
     check_structure(sec, &p, &mut check);
-    let cls = match classes(case) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("error: network: {e}");
-            return Ok(Outcome::BadInput);
-        }
-    };
+    let cls = classes(case).map_err(|e| anyhow::anyhow!("network: {e}"))?;
     let mut per: Vec<Option<Vec<SynthesisReport>>> = Vec::new();
     for (k, part) in sec.partition_sets.iter().enumerate() {
         if k >= p.partitions.len() {
@@ -70,8 +67,9 @@ pub fn verify_spec(file: &Path, r: &SpecReport, case: &Case) -> anyhow::Result<O
                         &format!("partition set {k} class {j}"),
                         &mut check,
                     ) {
-                        eprintln!("error: spec.partition_sets[{k}].classes[{j}]: {e}");
-                        return Ok(Outcome::BadInput);
+                        return Err(anyhow::anyhow!(
+                            "spec.partition_sets[{k}].classes[{j}]: {e}"
+                        ));
                     }
                 }
                 Err(e) => check(
@@ -120,8 +118,75 @@ pub fn verify_spec(file: &Path, r: &SpecReport, case: &Case) -> anyhow::Result<O
             }
             Err(e) => check(false, e.to_string()),
         }
+        check_status(r, &mut check);
+        compare_all(r, used, &p, &cls, &per, &mut check);
     }
     Ok(checks.verdict())
+}
+
+/// `complete` exactly when no job of any partition set has a failure.
+fn check_status(r: &SpecReport, check: &mut dyn FnMut(bool, String)) {
+    let failed = r
+        .spec
+        .partition_sets
+        .iter()
+        .flat_map(|g| &g.classes)
+        .filter(|c| c.failure.is_some())
+        .count();
+    check(
+        (r.status == Status::Complete) == (failed == 0),
+        format!("status {}: {failed} job(s) with a failure", r.status),
+    );
+}
+
+/// The report recomputed from the case and the re-proved reports `per` (one per partition set
+/// whose task can be posed), compared with the stored one field by field.
+fn compare_all(
+    r: &SpecReport,
+    used: &UsedCase,
+    p: &SpecPlan,
+    cls: &[Class],
+    per: &[Option<Vec<SynthesisReport>>],
+    check: &mut dyn FnMut(bool, String),
+) {
+    let case = &used.case;
+    let sj = spec_jobs(case, p, cls, &Default::default());
+    let mut reports = Vec::new();
+    let mut failures = Vec::new();
+    for (k, reps) in per.iter().enumerate() {
+        let Some(reps) = reps else { continue };
+        if reps.len() != cls.len() {
+            check(
+                false,
+                format!("partition set {k}: {} class reports, {} classes", reps.len(), cls.len()),
+            );
+            return;
+        }
+        reports.extend(reps.iter().cloned());
+        failures.extend(r.spec.partition_sets[k].classes.iter().map(|c| c.failure.clone()));
+    }
+    let sec = match assemble(case, p, cls, &sj, &reports, &failures) {
+        Ok(sec) => sec,
+        Err(e) => return check(false, format!("spec section: {e}")),
+    };
+    let recomputed = SpecReport {
+        schema: SCHEMA.into(),
+        case: r.case.clone(),
+        network: case.network.clone(),
+        horizon: sec.horizon,
+        lower_bound: sec.lower_bound,
+        bound: SpecBound::of(sec.lower_bound),
+        classes: Vec::new(),
+        spec: sec,
+        status: r.status,
+        execution: r.execution.clone(),
+        workers: r.workers.clone(),
+        seconds: r.seconds,
+        case_source: used.text.clone(),
+        case_sha256: used.sha256.clone(),
+        case_file: r.case_file.clone(),
+    };
+    claims::compare(r, &recomputed, "report", check);
 }
 
 /// The decomposition recomputed from the case against the report's: `A^c`, the elements with

@@ -191,7 +191,9 @@ pub fn subsystem_bound(p: &CsbcProblem, eta: f64, s: &SumForm) -> KushnerBound {
     kushner_bound(eta, 1.0, c_eff, s.kappa_bar, Some(p.horizon))
 }
 
-pub(crate) fn gain_of(rho: f64, alpha: f64) -> f64 {
+/// A certificate's max-form gain to a neighbour, `ρ/α` (`0` without coupling, `+∞` for
+/// `α ≤ 0`): the `gain` field of [`crate::Certificate`].
+pub fn gain_of(rho: f64, alpha: f64) -> f64 {
     if rho <= 0.0 {
         0.0
     } else if alpha <= 0.0 {

@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 use smallgain_barrier::SynthesisReport;
 use smallgain_compose::NetworkBound;
-use smallgain_model::Network;
+use smallgain_model::{Case, Network};
 
 /// `DIR/report.json` of a `[safety]` case (docs/report-schema.md). Fields in the order written.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -81,6 +81,28 @@ pub struct Element {
     pub method: String,
     /// The paper's composed constants, when the composition could be formed (`null` else).
     pub composed: Option<Composed>,
+}
+
+impl Element {
+    /// A `[safety]` task as the report's single element, with its network bound.
+    pub fn of_safety(case: &Case, bound: &NetworkBound) -> Element {
+        Element {
+            initial: case.safety.initial.clone(),
+            unsafe_regions: case.safety.unsafe_regions.clone(),
+            horizon: case.safety.horizon,
+            upper_bound: bound.upper_bound,
+            method: bound.method.clone(),
+            composed: bound.paper_theorem_4_2.as_ref().ok().map(|p| Composed {
+                eta: p.eta,
+                beta: p.beta,
+                c: p.c,
+                kappa: p.kappa,
+                condition_4_3: p.condition_4_3,
+                upper_bound: p.bound.value,
+                proved: false,
+            }),
+        }
+    }
 }
 
 /// The paper's composed constants of one element (Theorem 4.2; reported, not proved).

@@ -1,0 +1,186 @@
+//! Which case `smallgain verify` checks a report against, and the check that it is the case the
+//! report was computed for: its SHA-256 must be the report's `case_sha256`.
+//!
+//! Resolution, in order: the file given with `--case`; for a report of the built-in case, this
+//! binary's embedded room example; the case file the report names (its absolute path when the
+//! run was made, then the `case` path as given, relative to the working directory). Only when
+//! none of those can be read is the report's embedded `case_source` used, after its own hash
+//! is checked, and the output says so loudly. Files the case names (a coupling matrix, an
+//! automaton) resolve against the folder of the case file used, or of the original case file
+//! for the embedded copy, so `verify` works from any working directory.
+
+use crate::case_input::{EMBEDDED_NAME, EMBEDDED_ROOM};
+use crate::report::load::sha256_hex;
+use crate::report::schema::Report;
+use smallgain_model::case_file::{self, CaseError};
+use smallgain_model::Case;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// Where the case `verify` used came from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum CaseOrigin {
+    /// The file given with `--case`.
+    Given(PathBuf),
+    /// The case file the report names.
+    Named(PathBuf),
+    /// This binary's embedded room example (the report is of the built-in case).
+    Builtin,
+    /// The copy embedded in the report (`case_source`): the named file could not be read.
+    EmbeddedCopy,
+}
+
+/// The case `verify` checks a report against.
+pub struct UsedCase {
+    /// The parsed case.
+    pub case: Case,
+    /// Its text.
+    pub text: String,
+    /// SHA-256 of the text, lowercase hex.
+    pub sha256: String,
+    /// Where it came from.
+    pub origin: CaseOrigin,
+}
+
+impl fmt::Display for UsedCase {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.origin {
+            CaseOrigin::Given(p) => write!(f, "case: {} (--case), sha256 {}", p.display(), self.sha256),
+            CaseOrigin::Named(p) => write!(
+                f,
+                "case: {} (the file the report names), sha256 {}",
+                p.display(),
+                self.sha256
+            ),
+            CaseOrigin::Builtin => write!(
+                f,
+                "case: this binary's embedded room example ({EMBEDDED_NAME}), sha256 {}",
+                self.sha256
+            ),
+            CaseOrigin::EmbeddedCopy => write!(
+                f,
+                "case: EMBEDDED COPY in the report (case_source), sha256 {} \
+                 (the case file it names cannot be read; pass --case FILE to check against a file)",
+                self.sha256
+            ),
+        }
+    }
+}
+
+/// Why no case could be used.
+#[derive(Debug)]
+pub enum CaseProblem {
+    /// The case found is not the one the report was computed for (exit 4).
+    OtherCase(String),
+    /// A case file cannot be read or does not parse (exit 2).
+    Bad(String),
+}
+
+impl From<CaseError> for CaseProblem {
+    fn from(e: CaseError) -> CaseProblem {
+        CaseProblem::Bad(e.to_string())
+    }
+}
+
+/// Reads a case file (regular, capped as every file a case names).
+fn read(path: &Path) -> std::io::Result<String> {
+    smallgain_model::files::read_text(path)
+}
+
+/// Resolves the case for `report` (`given`: the `--case` file), checks its hash against the
+/// stored one, and parses it.
+pub fn resolve(report: &Report, given: Option<&Path>) -> Result<UsedCase, CaseProblem> {
+    let stored = report.case_sha256();
+    if let Some(p) = given {
+        let text = read(p).map_err(|e| CaseProblem::Bad(format!("{}: {e}", p.display())))?;
+        let sha256 = sha256_hex(&text);
+        if sha256 != stored {
+            return Err(CaseProblem::OtherCase(format!(
+                "the report is for another case: {} has sha256 {sha256}, the report was \
+                 computed for a case with sha256 {stored}",
+                p.display()
+            )));
+        }
+        let case = case_file::parse(&text, &p.display().to_string())?;
+        return Ok(UsedCase {
+            case,
+            text,
+            sha256,
+            origin: CaseOrigin::Given(p.to_path_buf()),
+        });
+    }
+    if report.case() == EMBEDDED_NAME && report.case_file().is_none() {
+        let text = EMBEDDED_ROOM.to_string();
+        let sha256 = sha256_hex(&text);
+        if sha256 != stored {
+            return Err(CaseProblem::OtherCase(format!(
+                "the report is of the built-in room example with sha256 {stored}, but this \
+                 binary's embedded room has sha256 {sha256} (another version); pass --case FILE"
+            )));
+        }
+        let case = case_file::parse(&text, EMBEDDED_NAME)?;
+        return Ok(UsedCase {
+            case,
+            text,
+            sha256,
+            origin: CaseOrigin::Builtin,
+        });
+    }
+    named_or_embedded(report)
+}
+
+/// The case file the report names, else its embedded copy (hash-checked).
+fn named_or_embedded(report: &Report) -> Result<UsedCase, CaseProblem> {
+    let stored = report.case_sha256();
+    let mut tried: Vec<String> = Vec::new();
+    let candidates = report
+        .case_file()
+        .into_iter()
+        .chain(std::iter::once(report.case()))
+        .filter(|s| !s.is_empty());
+    for name in candidates {
+        let p = PathBuf::from(name);
+        match read(&p) {
+            Ok(text) => {
+                let sha256 = sha256_hex(&text);
+                if sha256 != stored {
+                    return Err(CaseProblem::OtherCase(format!(
+                        "the case file {} has sha256 {sha256}, but the report was computed for \
+                         a case with sha256 {stored}: the file changed since the run, or the \
+                         report was edited (pass --case FILE to check against another copy)",
+                        p.display()
+                    )));
+                }
+                let case = case_file::parse(&text, name)?;
+                return Ok(UsedCase {
+                    case,
+                    text,
+                    sha256,
+                    origin: CaseOrigin::Named(p),
+                });
+            }
+            Err(e) => tried.push(format!("{}: {e}", p.display())),
+        }
+    }
+    println!(
+        "note: the case file the report names cannot be read ({}); using the copy embedded in \
+         the report after checking its hash",
+        tried.join("; ")
+    );
+    let text = report.case_source().to_string();
+    let sha256 = sha256_hex(&text);
+    if sha256 != stored {
+        return Err(CaseProblem::OtherCase(format!(
+            "the report's embedded case_source has sha256 {sha256}, but its case_sha256 is \
+             {stored}: the report was edited"
+        )));
+    }
+    let name = report.case_file().unwrap_or(report.case()).to_string();
+    let case = case_file::parse(&text, &name)?;
+    Ok(UsedCase {
+        case,
+        text,
+        sha256,
+        origin: CaseOrigin::EmbeddedCopy,
+    })
+}
