@@ -1,0 +1,363 @@
+//! Acceptance test of `smallgain verify`: every numeric and boolean field of real reports (a
+//! 10-room safety case and the room spec), changed one at a time, and the case (its embedded
+//! source, its hash, the file on disk, `--case`) changed: every change that alters a claim is
+//! rejected (exit 4, or 2 for a report that no longer reads), and only the fields
+//! docs/report-schema.md lists as "not claims" are accepted unchanged (exit 0). Zero false
+//! accepts; the number of mutants tried is printed.
+#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
+
+mod common;
+
+use common::*;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+/// The fields that are not claims (docs/report-schema.md), as paths with array indices written
+/// `[]`: read strictly, never compared.
+const NON_CLAIMS: &[&str] = &[
+    "seconds",
+    "execution.",
+    "workers[].",
+    "gain_rounds[].",
+    "report.solves",
+    "report.synthesis_seconds",
+    "report.verification_seconds",
+    "certificate.solver.",
+    "certificate.verification.seconds",
+    "certificate.cegis.",
+];
+
+fn is_non_claim(path: &str) -> bool {
+    NON_CLAIMS.iter().any(|p| {
+        path == *p || path.starts_with(p) || path.contains(&format!(".{p}"))
+    })
+}
+
+/// Every numeric and boolean leaf: (JSON pointer, path with `[]` for indices).
+fn leaves(v: &Value, pointer: &str, path: &str, out: &mut Vec<(String, String)>) {
+    match v {
+        Value::Object(m) => {
+            for (k, x) in m {
+                let p = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                leaves(x, &format!("{pointer}/{k}"), &p, out);
+            }
+        }
+        Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                leaves(x, &format!("{pointer}/{i}"), &format!("{path}[]"), out);
+            }
+        }
+        Value::Number(_) | Value::Bool(_) => out.push((pointer.to_string(), path.to_string())),
+        _ => {}
+    }
+}
+
+/// The changes tried on one leaf: a flip, `+1` for an integer, and for a float a large and a
+/// small relative change (`0` becomes `1` and `1e-4`).
+fn mutations(v: &Value) -> Vec<Value> {
+    match v {
+        Value::Bool(b) => vec![Value::Bool(!b)],
+        Value::Number(n) if n.is_u64() || n.is_i64() => {
+            let x = n.as_i64().unwrap_or(0);
+            vec![Value::from(x + 1)]
+        }
+        Value::Number(n) => {
+            let x = n.as_f64().unwrap_or(0.0);
+            if x == 0.0 {
+                vec![Value::from(1.0), Value::from(1e-4)]
+            } else {
+                vec![Value::from(x * 1.5), Value::from(x * (1.0 - 1e-4))]
+            }
+        }
+        _ => Vec::new(),
+    }
+}
+
+/// The tally of one mutation campaign.
+#[derive(Default)]
+struct Tally {
+    tried: usize,
+    rejected: usize,
+    non_claims_accepted: usize,
+    false_accepts: Vec<String>,
+    non_claims_rejected: Vec<String>,
+}
+
+fn verify(report: &Path, extra: &[&str]) -> std::process::Output {
+    let f = report.to_string_lossy().into_owned();
+    let mut a = vec!["verify", f.as_str()];
+    a.extend_from_slice(extra);
+    smallgain(&a)
+}
+
+/// Writes `v` to `file` and runs `verify` on it.
+fn verify_value(v: &Value, file: &Path, extra: &[&str]) -> std::process::Output {
+    std::fs::write(file, serde_json::to_string_pretty(v).expect("json")).expect("write");
+    verify(file, extra)
+}
+
+/// Mutates every numeric and boolean field of `report` one at a time.
+fn mutate_every_field(report: &Value, scratch: &Path, t: &mut Tally) {
+    let mut ls = Vec::new();
+    leaves(report, "", "", &mut ls);
+    for (pointer, path) in ls {
+        let original = report.pointer(&pointer).cloned().expect("leaf");
+        for m in mutations(&original) {
+            let mut v = report.clone();
+            *v.pointer_mut(&pointer).expect("leaf") = m.clone();
+            let o = verify_value(&v, scratch, &[]);
+            let code = o.status.code();
+            t.tried += 1;
+            let what = format!("{pointer}: {original} -> {m} (exit {code:?})");
+            if is_non_claim(&path) {
+                if code == Some(0) {
+                    t.non_claims_accepted += 1;
+                } else {
+                    t.non_claims_rejected.push(what);
+                }
+            } else if matches!(code, Some(4) | Some(2)) {
+                t.rejected += 1;
+            } else {
+                t.false_accepts.push(format!("{what}\n{}", stdout(&o)));
+            }
+        }
+    }
+}
+
+/// One mutant that must be rejected with `code`; `needle`, if given, must be in the output.
+fn expect(t: &mut Tally, what: &str, o: &std::process::Output, code: i32, needle: Option<&str>) {
+    t.tried += 1;
+    let out = format!("{}{}", stdout(o), stderr(o));
+    let ok = o.status.code() == Some(code) && needle.is_none_or(|n| out.contains(n));
+    if ok {
+        if code != 0 {
+            t.rejected += 1;
+        }
+    } else {
+        t.false_accepts.push(format!(
+            "{what}: expected exit {code}{}, got {:?}\n{out}",
+            needle.map(|n| format!(" with `{n}`")).unwrap_or_default(),
+            o.status.code()
+        ));
+    }
+}
+
+/// The case and its report: `run CASE --in-process --out DIR`.
+fn run_case(case: &Path, out: &Path) -> Value {
+    let c = case.to_string_lossy().into_owned();
+    let d = out.to_string_lossy().into_owned();
+    let o = smallgain(&["run", &c, "--in-process", "--out", &d]);
+    assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+    let text = std::fs::read_to_string(out.join("report.json")).expect("report.json");
+    serde_json::from_str(&text).expect("JSON")
+}
+
+/// The case and its hash: edited in the report, on disk, given with `--case`, missing.
+fn mutate_the_case(case: &Path, report: &Value, dir: &Path, t: &mut Tally) {
+    let scratch = dir.join("case-mutant.json");
+    let src = report["case_source"].as_str().expect("case_source").to_string();
+    assert!(src.contains("0.1*s"), "fixture changed");
+    let noisy = src.replace("0.1*s", "0.01*s");
+    // The embedded source edited: it no longer is the case file.
+    let mut v = report.clone();
+    v["case_source"] = noisy.clone().into();
+    let o = verify_value(&v, &scratch, &[]);
+    expect(t, "case_source edited", &o, 4, Some("case_source"));
+    // The stored hash edited.
+    let mut v = report.clone();
+    v["case_sha256"] = "0".repeat(64).into();
+    let o = verify_value(&v, &scratch, &[]);
+    expect(t, "case_sha256 edited", &o, 4, Some("sha256"));
+    // A consistent forgery (source and hash) is caught by the case file.
+    let mut v = report.clone();
+    v["case_source"] = noisy.clone().into();
+    v["case_sha256"] = sha256_of(&noisy).into();
+    let o = verify_value(&v, &scratch, &[]);
+    expect(t, "case_source and hash forged", &o, 4, Some("the file changed"));
+    // `--case` with another case: exit 4, its own hash printed.
+    let other = dir.join("other.toml");
+    std::fs::write(&other, &noisy).expect("write");
+    let good = dir.join("report.json");
+    let other_s = other.to_string_lossy().into_owned();
+    let o = verify(&good, &["--case", &other_s]);
+    expect(t, "--case another case", &o, 4, Some(&sha256_of(&noisy)));
+    // `--case` with a copy of the case elsewhere: accepted and said so.
+    let copy = dir.join("copy").join("case.toml");
+    std::fs::create_dir_all(copy.parent().expect("dir")).expect("mkdir");
+    std::fs::write(&copy, &src).expect("write");
+    let copy_s = copy.to_string_lossy().into_owned();
+    let o = verify(&good, &["--case", &copy_s]);
+    expect(t, "--case a copy", &o, 0, Some("(--case)"));
+    // The case file edited on disk: the report is for another case.
+    let original = std::fs::read_to_string(case).expect("case");
+    std::fs::write(case, &noisy).expect("write");
+    let o = verify(&good, &[]);
+    expect(t, "case file edited", &o, 4, Some("the file changed"));
+    // The case file gone: the embedded copy is used, loudly, after its hash is checked.
+    std::fs::remove_file(case).expect("rm");
+    let o = verify(&good, &[]);
+    expect(t, "case file missing", &o, 0, Some("EMBEDDED COPY"));
+    let mut v = report.clone();
+    v["case_source"] = noisy.clone().into();
+    let o = verify_value(&v, &scratch, &[]);
+    expect(t, "case file missing, source edited", &o, 4, Some("sha256"));
+    let mut v = report.clone();
+    v["case_source"] = noisy.clone().into();
+    v["case_sha256"] = sha256_of(&noisy).into();
+    let o = verify_value(&v, &scratch, &[]);
+    expect(t, "case file missing, source and hash forged", &o, 4, None);
+    std::fs::write(case, original).expect("restore");
+    // A report claiming to be of the built-in room: this binary's room is another case.
+    let mut v = report.clone();
+    v["case"] = "<embedded examples/room.toml>".into();
+    v["case_file"] = Value::Null;
+    let o = verify_value(&v, &scratch, &[]);
+    expect(t, "built-in room claimed", &o, 4, Some("built-in room"));
+}
+
+/// Unknown and missing fields, top level and nested: exit 2 with the place.
+fn mutate_the_structure(report: &Value, dir: &Path, t: &mut Tally, cert: &str) {
+    let scratch = dir.join("structure-mutant.json");
+    let mut v = report.clone();
+    v["extra"] = 1.into();
+    let o = verify_value(&v, &scratch, &[]);
+    expect(t, "unknown top-level field", &o, 2, Some("unknown field"));
+    let mut v = report.clone();
+    v.pointer_mut(cert).expect("certificate")["note"] = "x".into();
+    let o = verify_value(&v, &scratch, &[]);
+    expect(t, "unknown nested field", &o, 2, Some("note"));
+    for field in ["case_sha256", "case_file", "status", "horizon"] {
+        let mut v = report.clone();
+        v.as_object_mut().expect("object").remove(field);
+        let o = verify_value(&v, &scratch, &[]);
+        expect(t, &format!("missing `{field}`"), &o, 2, Some(field));
+    }
+    let mut v = report.clone();
+    v.pointer_mut(cert)
+        .and_then(Value::as_object_mut)
+        .expect("certificate")
+        .remove("method");
+    let o = verify_value(&v, &scratch, &[]);
+    expect(t, "missing nested `method`", &o, 2, Some("method"));
+}
+
+/// SHA-256 of a text, lowercase hex (what the report's `case_sha256` holds).
+fn sha256_of(text: &str) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(text.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+fn report_tally(name: &str, t: &Tally) {
+    println!(
+        "{name}: {} mutants tried: {} rejected, {} non-claim changes accepted, {} false accepts",
+        t.tried,
+        t.rejected,
+        t.non_claims_accepted,
+        t.false_accepts.len()
+    );
+    assert!(
+        t.false_accepts.is_empty(),
+        "{name}: false accepts:\n{}",
+        t.false_accepts.join("\n")
+    );
+    assert!(
+        t.non_claims_rejected.is_empty(),
+        "{name}: a field documented as not a claim was compared:\n{}",
+        t.non_claims_rejected.join("\n")
+    );
+}
+
+/// The 10-room case at barrier degree 2 (quick), written to `dir`.
+fn room10(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("examples/room.toml"))
+        .expect("example")
+        .replace("count = 1000", "count = 10")
+        .replace("barrier_degree = 4", "barrier_degree = 2");
+    assert!(text.contains("count = 10\n"), "fixture changed");
+    let p = dir.join("room10.toml");
+    std::fs::write(&p, text).expect("write");
+    p
+}
+
+#[test]
+fn every_changed_claim_of_a_safety_report_is_rejected() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let case = room10(tmp.path());
+    let out = tmp.path().join("out");
+    let report = run_case(&case, &out);
+    let ok = verify(&out.join("report.json"), &[]);
+    assert_eq!(ok.status.code(), Some(0), "{}", stdout(&ok));
+    assert!(stdout(&ok).contains("(the file the report names)"));
+    let mut t = Tally::default();
+    mutate_every_field(&report, &tmp.path().join("mutant.json"), &mut t);
+    mutate_the_case(&case, &report, &out, &mut t);
+    mutate_the_structure(
+        &report,
+        &out,
+        &mut t,
+        "/classes/0/report/outcome/certificate",
+    );
+    report_tally("safety report", &t);
+}
+
+#[test]
+fn every_changed_claim_of_a_spec_report_is_rejected() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let case = tmp.path().join("room-spec.toml");
+    std::fs::copy(root().join("examples/room-spec.toml"), &case).expect("copy");
+    let out = tmp.path().join("out");
+    let report = run_case(&case, &out);
+    let mut t = Tally::default();
+    mutate_every_field(&report, &tmp.path().join("mutant.json"), &mut t);
+    mutate_the_structure(
+        &report,
+        &out,
+        &mut t,
+        "/spec/partition_sets/0/classes/0/report/outcome/certificate",
+    );
+    report_tally("spec report", &t);
+}
+
+/// A case naming a file by a relative path, run from its folder, verified from elsewhere:
+/// the coupling file resolves against the case file's folder.
+#[test]
+fn verify_works_from_any_directory() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let work = tmp.path().join("work");
+    std::fs::create_dir_all(&work).expect("mkdir");
+    let text = std::fs::read_to_string(root().join("examples/room-monolithic.toml"))
+        .expect("example")
+        .replace("count = 1000", "count = 10")
+        .replace("room-A.txt", "A.txt");
+    let mut entries = String::new();
+    for i in 0..10 {
+        entries += &format!("{i} {i} 0.9299999999999999\n");
+        entries += &format!("{i} {} 0.005\n", (i + 9) % 10);
+        entries += &format!("{i} {} 0.005\n", (i + 1) % 10);
+    }
+    std::fs::write(work.join("A.txt"), entries).expect("write");
+    std::fs::write(work.join("case.toml"), text).expect("write");
+    let o = smallgain_in(
+        &work,
+        &["run", "case.toml", "--in-process", "--method", "fixed", "--out", "out"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+    let report = work.join("out").join("report.json");
+    let f = report.to_string_lossy().into_owned();
+    let elsewhere = tempfile::tempdir().expect("tmp");
+    let v = smallgain_in(elsewhere.path(), &["verify", &f]);
+    assert_eq!(v.status.code(), Some(0), "{}\n{}", stdout(&v), stderr(&v));
+    assert!(stdout(&v).contains("(the file the report names)"), "{}", stdout(&v));
+    // The case file gone: its embedded copy still finds A.txt beside where it was.
+    std::fs::remove_file(work.join("case.toml")).expect("rm");
+    let v = smallgain_in(elsewhere.path(), &["verify", &f]);
+    assert_eq!(v.status.code(), Some(0), "{}\n{}", stdout(&v), stderr(&v));
+    assert!(stdout(&v).contains("EMBEDDED COPY"), "{}", stdout(&v));
+}
