@@ -28,9 +28,9 @@ const NON_CLAIMS: &[&str] = &[
 ];
 
 fn is_non_claim(path: &str) -> bool {
-    NON_CLAIMS.iter().any(|p| {
-        path == *p || path.starts_with(p) || path.contains(&format!(".{p}"))
-    })
+    NON_CLAIMS
+        .iter()
+        .any(|p| path == *p || path.starts_with(p) || path.contains(&format!(".{p}")))
 }
 
 /// Every numeric and boolean leaf: (JSON pointer, path with `[]` for indices).
@@ -159,7 +159,10 @@ fn run_case(case: &Path, out: &Path) -> Value {
 /// The case and its hash: edited in the report, on disk, given with `--case`, missing.
 fn mutate_the_case(case: &Path, report: &Value, dir: &Path, t: &mut Tally) {
     let scratch = dir.join("case-mutant.json");
-    let src = report["case_source"].as_str().expect("case_source").to_string();
+    let src = report["case_source"]
+        .as_str()
+        .expect("case_source")
+        .to_string();
     assert!(src.contains("0.1*s"), "fixture changed");
     let noisy = src.replace("0.1*s", "0.01*s");
     // The embedded source edited: it no longer is the case file.
@@ -177,7 +180,13 @@ fn mutate_the_case(case: &Path, report: &Value, dir: &Path, t: &mut Tally) {
     v["case_source"] = noisy.clone().into();
     v["case_sha256"] = sha256_of(&noisy).into();
     let o = verify_value(&v, &scratch, &[]);
-    expect(t, "case_source and hash forged", &o, 4, Some("the file changed"));
+    expect(
+        t,
+        "case_source and hash forged",
+        &o,
+        4,
+        Some("the file changed"),
+    );
     // `--case` with another case: exit 4, its own hash printed.
     let other = dir.join("other.toml");
     std::fs::write(&other, &noisy).expect("write");
@@ -346,7 +355,15 @@ fn verify_works_from_any_directory() {
     std::fs::write(work.join("case.toml"), text).expect("write");
     let o = smallgain_in(
         &work,
-        &["run", "case.toml", "--in-process", "--method", "fixed", "--out", "out"],
+        &[
+            "run",
+            "case.toml",
+            "--in-process",
+            "--method",
+            "fixed",
+            "--out",
+            "out",
+        ],
     );
     assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
     let report = work.join("out").join("report.json");
@@ -354,7 +371,11 @@ fn verify_works_from_any_directory() {
     let elsewhere = tempfile::tempdir().expect("tmp");
     let v = smallgain_in(elsewhere.path(), &["verify", &f]);
     assert_eq!(v.status.code(), Some(0), "{}\n{}", stdout(&v), stderr(&v));
-    assert!(stdout(&v).contains("(the file the report names)"), "{}", stdout(&v));
+    assert!(
+        stdout(&v).contains("(the file the report names)"),
+        "{}",
+        stdout(&v)
+    );
     // The case file gone: its embedded copy still finds A.txt beside where it was.
     std::fs::remove_file(work.join("case.toml")).expect("rm");
     let v = smallgain_in(elsewhere.path(), &["verify", &f]);

@@ -45,7 +45,9 @@ pub struct UsedCase {
 impl fmt::Display for UsedCase {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match &self.origin {
-            CaseOrigin::Given(p) => write!(f, "case: {} (--case), sha256 {}", p.display(), self.sha256),
+            CaseOrigin::Given(p) => {
+                write!(f, "case: {} (--case), sha256 {}", p.display(), self.sha256)
+            }
             CaseOrigin::Named(p) => write!(
                 f,
                 "case: {} (the file the report names), sha256 {}",

@@ -16,9 +16,7 @@ fn numbers_agree(a: &serde_json::Number, b: &serde_json::Number) -> bool {
         return true;
     }
     match (a.as_f64(), b.as_f64()) {
-        (Some(x), Some(y)) => {
-            x == y || (x - y).abs() <= RELATIVE_TOLERANCE * x.abs().max(y.abs())
-        }
+        (Some(x), Some(y)) => x == y || (x - y).abs() <= RELATIVE_TOLERANCE * x.abs().max(y.abs()),
         _ => false,
     }
 }
@@ -34,7 +32,13 @@ fn short(v: &Value) -> String {
 
 /// Every place where `stored` and `recomputed` differ, with its JSON path.
 pub fn differences(stored: &Value, recomputed: &Value, at: &str, out: &mut Vec<String>) {
-    let join = |k: &str| if at.is_empty() { k.to_string() } else { format!("{at}.{k}") };
+    let join = |k: &str| {
+        if at.is_empty() {
+            k.to_string()
+        } else {
+            format!("{at}.{k}")
+        }
+    };
     match (stored, recomputed) {
         (Value::Object(x), Value::Object(y)) => {
             for (k, a) in x {
@@ -75,7 +79,10 @@ pub fn compare<T: Serialize>(
     what: &str,
     check: &mut dyn FnMut(bool, String),
 ) {
-    let (a, b) = match (serde_json::to_value(stored), serde_json::to_value(recomputed)) {
+    let (a, b) = match (
+        serde_json::to_value(stored),
+        serde_json::to_value(recomputed),
+    ) {
         (Ok(a), Ok(b)) => (a, b),
         (Err(e), _) | (_, Err(e)) => {
             check(false, format!("{what}: cannot be serialised: {e}"));
@@ -117,9 +124,16 @@ mod tests {
 
     #[test]
     fn every_difference_is_named_by_its_path() {
-        assert!(diffs(r#"{"a": [1, 2.0], "b": true}"#, r#"{"a": [1.0, 2], "b": true}"#).is_empty());
+        assert!(diffs(
+            r#"{"a": [1, 2.0], "b": true}"#,
+            r#"{"a": [1.0, 2], "b": true}"#
+        )
+        .is_empty());
         assert_eq!(
-            diffs(r#"{"a": [1, 2.5], "b": true}"#, r#"{"a": [1, 2.6], "b": false}"#),
+            diffs(
+                r#"{"a": [1, 2.5], "b": true}"#,
+                r#"{"a": [1, 2.6], "b": false}"#
+            ),
             vec![
                 "`a[1]`: the report says 2.5, recomputed 2.6".to_string(),
                 "`b`: the report says true, recomputed false".to_string()

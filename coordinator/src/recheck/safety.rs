@@ -42,13 +42,7 @@ pub fn verify_safety(r: &SafetyReport, used: &UsedCase) -> anyhow::Result<Outcom
                 nb.lower_bound
             ),
         );
-        check_composition(
-            case,
-            &cls,
-            &reports,
-            &r.bound.paper_theorem_4_2,
-            &mut check,
-        );
+        check_composition(case, &cls, &reports, &r.bound.paper_theorem_4_2, &mut check);
         check_status(r, &mut check);
         let recomputed = SafetyReport {
             schema: SCHEMA.into(),

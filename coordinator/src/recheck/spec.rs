@@ -158,12 +158,21 @@ fn compare_all(
         if reps.len() != cls.len() {
             check(
                 false,
-                format!("partition set {k}: {} class reports, {} classes", reps.len(), cls.len()),
+                format!(
+                    "partition set {k}: {} class reports, {} classes",
+                    reps.len(),
+                    cls.len()
+                ),
             );
             return;
         }
         reports.extend(reps.iter().cloned());
-        failures.extend(r.spec.partition_sets[k].classes.iter().map(|c| c.failure.clone()));
+        failures.extend(
+            r.spec.partition_sets[k]
+                .classes
+                .iter()
+                .map(|c| c.failure.clone()),
+        );
     }
     let sec = match assemble(case, p, cls, &sj, &reports, &failures) {
         Ok(sec) => sec,

@@ -135,7 +135,7 @@ pub fn render(case: &Case, r: &SpecReport, plots_dir: &Path, notes: &[String]) -
         s,
         "\nWorst initial label: P(satisfy) ≥ {:?} (status: {}).\n",
         r.lower_bound,
-        r.status.to_string()
+        r.status
     );
     let _ = writeln!(s, "## Timing\n\n- run: {:.2} s in total\n", r.seconds);
     s.push_str("## Plots\n\n");

@@ -181,7 +181,11 @@ pub fn first_difference(read: &Value, again: &Value, at: &str) -> Option<String>
     match (read, again) {
         (Value::Object(x), Value::Object(y)) => {
             for (k, a) in x {
-                let path = if at.is_empty() { k.clone() } else { format!("{at}.{k}") };
+                let path = if at.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{at}.{k}")
+                };
                 match y.get(k) {
                     Some(b) => {
                         if let Some(d) = first_difference(a, b, &path) {
@@ -239,7 +243,10 @@ impl Report {
     pub fn from_value(v: &Value) -> Result<Report, ParseError> {
         check_schema(v)?;
         let (kind, r) = if is_spec(v) {
-            ("spec", SpecReport::deserialize(v).map(|r| Report::Spec(Box::new(r))))
+            (
+                "spec",
+                SpecReport::deserialize(v).map(|r| Report::Spec(Box::new(r))),
+            )
         } else {
             let r = SafetyReport::deserialize(v).map(|r| Report::Safety(Box::new(r)));
             ("safety", r)
@@ -360,16 +367,17 @@ mod tests {
 
     #[test]
     fn differences_name_their_json_path() {
-        let read: Value =
-            serde_json::from_str(r#"{"a": [1, {"b": 2.0, "x": 3}], "c": true}"#).unwrap_or_default();
-        let again: Value =
-            serde_json::from_str(r#"{"a": [1.0, {"b": 2}], "c": true, "d": 1}"#).unwrap_or_default();
+        let read: Value = serde_json::from_str(r#"{"a": [1, {"b": 2.0, "x": 3}], "c": true}"#)
+            .unwrap_or_default();
+        let again: Value = serde_json::from_str(r#"{"a": [1.0, {"b": 2}], "c": true, "d": 1}"#)
+            .unwrap_or_default();
         assert_eq!(
             first_difference(&read, &again, "").as_deref(),
             Some("`a[1].x`: unknown field")
         );
         let again: Value =
-            serde_json::from_str(r#"{"a": [1, {"b": 2, "x": 3}], "c": true, "d": 1}"#).unwrap_or_default();
+            serde_json::from_str(r#"{"a": [1, {"b": 2, "x": 3}], "c": true, "d": 1}"#)
+                .unwrap_or_default();
         assert_eq!(
             first_difference(&read, &again, "").as_deref(),
             Some("`the top level`: missing field `d`")
