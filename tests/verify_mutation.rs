@@ -1,9 +1,9 @@
-//! Acceptance test of `smallgain verify`: every numeric and boolean field of real reports (a
-//! 10-room safety case and the room spec), changed one at a time, and the case (its embedded
+//! Acceptance test of `smallgain verify`: every numeric, boolean and text field of real reports
+//! (a 10-room safety case and the room spec), changed one at a time, and the case (its embedded
 //! source, its hash, the file on disk, `--case`) changed: every change that alters a claim is
 //! rejected (exit 4, or 2 for a report that no longer reads), and only the fields
-//! docs/report-schema.md lists as "not claims" are accepted unchanged (exit 0). Zero false
-//! accepts; the number of mutants tried is printed.
+//! docs/report-schema.md lists as "not claims" are accepted (exit 0; a text that is not one of
+//! the schema's words may be exit 2). Zero false accepts; the number of mutants tried is printed.
 #![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 mod common;
@@ -12,10 +12,13 @@ use common::*;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
-/// The fields that are not claims (docs/report-schema.md), as paths with array indices written
-/// `[]`: read strictly, never compared.
+/// The top-level fields that are not claims (docs/report-schema.md): read strictly, never
+/// compared (`case` and `case_file` say where to find the case, whose content is hash-checked).
+const TOP_LEVEL_NON_CLAIMS: &[&str] = &["case", "case_file", "seconds"];
+
+/// The nested fields that are not claims, as paths with array indices written `[]`: a pattern
+/// ending in `.` covers everything under it, any other ends the path.
 const NON_CLAIMS: &[&str] = &[
-    "seconds",
     "execution.",
     "workers[].",
     "gain_rounds[].",
@@ -28,12 +31,42 @@ const NON_CLAIMS: &[&str] = &[
 ];
 
 fn is_non_claim(path: &str) -> bool {
-    NON_CLAIMS
-        .iter()
-        .any(|p| path == *p || path.starts_with(p) || path.contains(&format!(".{p}")))
+    TOP_LEVEL_NON_CLAIMS.contains(&path)
+        || NON_CLAIMS.iter().any(|p| {
+            if p.ends_with('.') {
+                path.starts_with(p) || path.contains(&format!(".{p}"))
+            } else {
+                path == *p || path.ends_with(&format!(".{p}"))
+            }
+        })
 }
 
-/// Every numeric and boolean leaf: (JSON pointer, path with `[]` for indices).
+#[test]
+fn the_non_claim_list_is_precise() {
+    for p in [
+        "seconds",
+        "case",
+        "execution.jobs",
+        "classes[].report.solves",
+        "classes[].report.outcome.certificate.solver.status",
+        "spec.partition_sets[].classes[].report.outcome.certificate.verification.seconds",
+    ] {
+        assert!(is_non_claim(p), "{p}");
+    }
+    for p in [
+        "case_source",
+        "case_sha256",
+        "horizon",
+        "classes[].report.outcome.certificate.bound.case",
+        "classes[].report.outcome.certificate.verification.verified",
+        "classes[].report.outcome.certificate.verification.conditions[].boxes",
+        "bound.paper_theorem_4_2.Ok.bound.value",
+    ] {
+        assert!(!is_non_claim(p), "{p}");
+    }
+}
+
+/// Every numeric, boolean and text leaf: (JSON pointer, path with `[]` for indices).
 fn leaves(v: &Value, pointer: &str, path: &str, out: &mut Vec<(String, String)>) {
     match v {
         Value::Object(m) => {
@@ -51,15 +84,18 @@ fn leaves(v: &Value, pointer: &str, path: &str, out: &mut Vec<(String, String)>)
                 leaves(x, &format!("{pointer}/{i}"), &format!("{path}[]"), out);
             }
         }
-        Value::Number(_) | Value::Bool(_) => out.push((pointer.to_string(), path.to_string())),
-        _ => {}
+        Value::Number(_) | Value::Bool(_) | Value::String(_) => {
+            out.push((pointer.to_string(), path.to_string()))
+        }
+        Value::Null => {}
     }
 }
 
-/// The changes tried on one leaf: a flip, `+1` for an integer, and for a float a large and a
-/// small relative change (`0` becomes `1` and `1e-4`).
+/// The changes tried on one leaf: a flip, `+1` for an integer, for a float a large and a
+/// small relative change (`0` becomes `1` and `1e-4`), and for a text one more character.
 fn mutations(v: &Value) -> Vec<Value> {
     match v {
+        Value::String(s) => vec![Value::String(format!("{s}x"))],
         Value::Bool(b) => vec![Value::Bool(!b)],
         Value::Number(n) if n.is_u64() || n.is_i64() => {
             let x = n.as_i64().unwrap_or(0);
@@ -100,7 +136,7 @@ fn verify_value(v: &Value, file: &Path, extra: &[&str]) -> std::process::Output 
     verify(file, extra)
 }
 
-/// Mutates every numeric and boolean field of `report` one at a time.
+/// Mutates every numeric, boolean and text field of `report` one at a time.
 fn mutate_every_field(report: &Value, scratch: &Path, t: &mut Tally) {
     let mut ls = Vec::new();
     leaves(report, "", "", &mut ls);
@@ -114,7 +150,7 @@ fn mutate_every_field(report: &Value, scratch: &Path, t: &mut Tally) {
             t.tried += 1;
             let what = format!("{pointer}: {original} -> {m} (exit {code:?})");
             if is_non_claim(&path) {
-                if code == Some(0) {
+                if code == Some(0) || (m.is_string() && code == Some(2)) {
                     t.non_claims_accepted += 1;
                 } else {
                     t.non_claims_rejected.push(what);

@@ -134,8 +134,7 @@ pub fn render(case: &Case, r: &SpecReport, plots_dir: &Path, notes: &[String]) -
     let _ = writeln!(
         s,
         "\nWorst initial label: P(satisfy) ≥ {:?} (status: {}).\n",
-        r.lower_bound,
-        r.status
+        r.lower_bound, r.status
     );
     let _ = writeln!(s, "## Timing\n\n- run: {:.2} s in total\n", r.seconds);
     s.push_str("## Plots\n\n");
