@@ -1,5 +1,10 @@
-//! iceoryx2 plumbing shared by coordinator and worker: configuration (one fixed file prefix),
-//! port types, and sending a protocol message straight into a loaned shared-memory slice.
+//! iceoryx2 plumbing shared by coordinator and worker: configuration (a file prefix and a
+//! private root directory per run), port types, and sending a protocol message straight into a
+//! loaned shared-memory slice.
+//!
+//! Isolation: iceoryx2's node, service and socket files live under the run's root directory,
+//! which the coordinator creates inside a per-user 0700 directory and hands to its workers in
+//! [`ROOT_ENV`]; the shared-memory segments in /dev/shm carry the run's prefix and are 0600.
 //!
 //! iceoryx2 ports of `ipc::Service` are `!Send`; each process keeps all of them on one thread.
 
@@ -24,6 +29,17 @@ pub enum IpcError {
         /// iceoryx2's reason.
         reason: String,
     },
+    /// The iceoryx2 root directory cannot be an iceoryx2 path.
+    #[error("IPC root directory `{root}` is not a valid path: {reason}")]
+    InvalidRoot {
+        /// The directory.
+        root: String,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+    /// A worker was started without its run's root directory.
+    #[error("{ROOT_ENV} is not set: a worker is started by `smallgain run`, which sets it")]
+    NoRoot,
     /// A service name iceoryx2 refuses.
     #[error("service name `{name}`: {reason}")]
     InvalidServiceName {
@@ -83,6 +99,10 @@ pub const MAX_ACTIVE_REQUESTS: usize = 8;
 /// see exactly the files of its own runs in /dev/shm).
 pub const PREFIX_ENV: &str = "SMALLGAIN_IPC_PREFIX";
 
+/// Environment variable through which the coordinator passes its run's iceoryx2 root directory
+/// to the workers it spawns (coordinator and workers must use the same configuration).
+pub const ROOT_ENV: &str = "SMALLGAIN_IPC_ROOT";
+
 /// The file prefix in force: `SMALLGAIN_IPC_PREFIX` or the project's fixed prefix.
 pub fn file_prefix() -> String {
     std::env::var(PREFIX_ENV)
@@ -91,15 +111,35 @@ pub fn file_prefix() -> String {
         .unwrap_or_else(|| FILE_PREFIX.to_string())
 }
 
-/// The iceoryx2 configuration with our file prefix; quiets iceoryx2's own logging (no config
-/// file is expected) unless `IOX2_LOG_LEVEL` says otherwise.
+/// The iceoryx2 configuration of a worker: file prefix `prefix`, root directory from
+/// [`ROOT_ENV`] (set by the coordinator that spawned it; without it the worker refuses to start
+/// rather than fall back to iceoryx2's shared default directory).
 pub fn config(prefix: &str) -> Result<Config, IpcError> {
+    let root = std::env::var_os(ROOT_ENV)
+        .filter(|r| !r.is_empty())
+        .ok_or(IpcError::NoRoot)?;
+    config_at(prefix, std::path::Path::new(&root))
+}
+
+/// The iceoryx2 configuration with file prefix `prefix` and every node, service and socket file
+/// under directory `root`; quiets iceoryx2's own logging (no config file is expected) unless
+/// `IOX2_LOG_LEVEL` says otherwise.
+pub fn config_at(prefix: &str, root: &std::path::Path) -> Result<Config, IpcError> {
     set_log_level_from_env_or(LogLevel::Fatal);
     let mut c = Config::global_config().clone();
     c.global.prefix = FileName::new(prefix.as_bytes()).map_err(|e| IpcError::InvalidPrefix {
         prefix: prefix.to_string(),
         reason: format!("{e:?}"),
     })?;
+    let mut text = root.as_os_str().as_encoded_bytes().to_vec();
+    if !text.ends_with(b"/") {
+        text.push(b'/');
+    }
+    let path = Path::new(&text).map_err(|e| IpcError::InvalidRoot {
+        root: root.display().to_string(),
+        reason: format!("{e:?}"),
+    })?;
+    c.global.set_root_path(&path);
     Ok(c)
 }
 

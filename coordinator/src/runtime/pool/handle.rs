@@ -4,6 +4,7 @@
 //! What becomes of its jobs when it fails is the dispatcher's business; replacing it is the
 //! pool's.
 
+use super::link::Link;
 use super::unix;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
@@ -150,7 +151,7 @@ pub struct Spawner {
     pub exe: PathBuf,
     /// The run id (part of every service name).
     pub run_id: String,
-    /// The iceoryx2 file prefix.
+    /// The start of the iceoryx2 file prefix (each run appends its tag).
     pub prefix: String,
     /// The cores workers are pinned to, slot k on `cores[k mod len]`.
     pub cores: Vec<usize>,
@@ -224,13 +225,15 @@ pub struct WorkerHandle {
 }
 
 impl Spawner {
-    /// Creates slot `slot`'s services (generation `generation`) and starts its process.
+    /// Creates slot `slot`'s services (generation `generation`) on the run's `link` and starts
+    /// its process with the run's prefix and root directory.
     pub fn spawn(
         &self,
-        node: &Node<Svc>,
+        link: &Link,
         slot: usize,
         generation: u32,
     ) -> Result<WorkerHandle, SpawnError> {
+        let node = &link.node;
         let service = |service: &'static str| {
             move |e: &dyn std::fmt::Debug| SpawnError::Service {
                 slot,
@@ -278,7 +281,8 @@ impl Spawner {
             .args(["--generation", &generation.to_string()])
             .args(["--core", &core.to_string()])
             .args(["--parent", &std::process::id().to_string()])
-            .args(["--ipc-prefix", &self.prefix])
+            .args(["--ipc-prefix", link.prefix()])
+            .env(ipc::ROOT_ENV, link.root())
             .spawn()
             .map_err(|source| SpawnError::Process {
                 slot,

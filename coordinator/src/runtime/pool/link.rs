@@ -1,7 +1,9 @@
-//! The coordinator's own iceoryx2 endpoint for one run: its node (whose creation, for a real
-//! run, also cleans the leftovers of crashed runs), the done event every worker notifies when
-//! it answered, and the list of this prefix's dead nodes.
+//! The coordinator's own iceoryx2 endpoint for one run: the run's private place (its
+//! [`RunDir`]: prefix, root directory, lock; setting it up also removes the leftovers of
+//! crashed runs), its node, the done event every worker notifies when it answered, and the
+//! list of the run's dead nodes.
 
+use super::rundir::RunDir;
 use super::{unix, PoolError};
 use iceoryx2::node::NodeView;
 use iceoryx2::port::listener::Listener;
@@ -23,6 +25,8 @@ pub struct Link {
     /// The coordinator's node.
     pub node: Node<Svc>,
     config: Config,
+    // Dropped last: removes the run's files once the node and its services are gone.
+    run_dir: RunDir,
 }
 
 /// What the link is opened for.
@@ -42,9 +46,11 @@ fn setup(action: &'static str) -> impl Fn(&dyn std::fmt::Debug) -> PoolError {
 }
 
 impl Link {
-    /// Creates the node and the done service of run `run_id` under file prefix `prefix`.
+    /// Creates the private place, the node and the done service of run `run_id`, whose file
+    /// prefix starts with `prefix`.
     pub fn open(prefix: &str, run_id: &str, purpose: Purpose) -> Result<Link, PoolError> {
-        let config = ipc::config(prefix)?;
+        let run_dir = RunDir::create(prefix)?;
+        let config = ipc::config_at(run_dir.prefix(), run_dir.root())?;
         let node = NodeBuilder::new()
             .name(&ipc::node_name(&format!("smallgain-{run_id}-coordinator"))?)
             .config(&config)
@@ -52,8 +58,8 @@ impl Link {
             .map_err(|e| PoolError::Node {
                 reason: format!("{e:?}"),
             })?;
+        run_dir.harden();
         if purpose == Purpose::Run {
-            // Leftovers of crashed runs (of any run id) are removed here.
             unix::cleanup_dead_nodes(&node);
         }
         let builder = node
@@ -75,7 +81,18 @@ impl Link {
             _done_factory: done_factory,
             node,
             config,
+            run_dir,
         })
+    }
+
+    /// The run's iceoryx2 file prefix (the workers get it too).
+    pub fn prefix(&self) -> &str {
+        self.run_dir.prefix()
+    }
+
+    /// The run's iceoryx2 root directory (the workers get it too).
+    pub fn root(&self) -> &std::path::Path {
+        self.run_dir.root()
     }
 
     /// Names of the dead nodes under this prefix (a killed worker shows here within a few ms).

@@ -11,7 +11,7 @@
 //!
 //! The parts: [`dispatcher`] (which job goes where, attempts, re-queueing, results), [`handle`]
 //! (one worker process: spawn, hello, health), [`link`] (the coordinator's node and done
-//! event), [`unix`] (cores, process groups, signals, /dev/shm cleanup) and [`events`] (what
+//! event), [`rundir`] (the run's private directory and file prefix, and their removal), [`unix`] (cores, process groups, signals, /dev/shm cleanup) and [`events`] (what
 //! the operator is told). This module runs the loop that ties them together.
 
 pub mod dispatcher;
@@ -19,6 +19,7 @@ pub mod events;
 pub mod handle;
 pub mod link;
 mod ping;
+pub mod rundir;
 pub mod unix;
 
 use crate::executor::{Executor, JobFailure, JobResult, Progress, WorkerStats};
@@ -86,6 +87,9 @@ pub enum PoolError {
     /// The executable to spawn workers from is unknown.
     #[error("cannot locate the smallgain executable: {0}")]
     Locate(#[source] std::io::Error),
+    /// The run's private directory could not be set up.
+    #[error("shared-memory directory: {0}")]
+    RunDir(#[from] rundir::RunDirError),
     /// A name of the IPC set-up was refused, or a request could not be sent.
     #[error(transparent)]
     Ipc(#[from] IpcError),
@@ -213,7 +217,7 @@ impl WorkerPool {
             t_start,
         };
         for k in 0..n_workers {
-            let w = session.spawner.spawn(&link.node, k, 0)?;
+            let w = session.spawner.spawn(&link, k, 0)?;
             session.stats[k].pids.push(w.pid);
             session.reporter.event(Event::Started {
                 slot: k,
@@ -348,7 +352,7 @@ impl Session<'_, '_, '_, '_> {
             }
             return;
         }
-        match self.spawner.spawn(&self.link.node, k, generation) {
+        match self.spawner.spawn(self.link, k, generation) {
             Ok(mut fresh) => {
                 fresh.start_failures = start_failures;
                 self.stats[k].restarts += 1;

@@ -23,7 +23,7 @@ impl WorkerPool {
     ) -> Result<Vec<f64>, PoolError> {
         let link = Link::open(&self.spawner.prefix, &self.spawner.run_id, Purpose::Ping)?;
         self.stats = vec![WorkerStats::default()];
-        let mut w = self.spawner.spawn(&link.node, 0, 0)?;
+        let mut w = self.spawner.spawn(&link, 0, 0)?;
         self.await_ready(&link, &mut w)?;
         let mut out = Vec::with_capacity(count);
         for c in 0..count as u64 {
