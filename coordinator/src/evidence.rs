@@ -373,13 +373,14 @@ pub fn write_evidence(
         notes = n;
     }
     let md = dir.join("report.md");
-    std::fs::write(&md, crate::report::md::render(l, summary, dir, &notes))
-        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", md.display()))?;
+    crate::output::write_atomic(
+        &md,
+        crate::report::md::render(l, summary, dir, &notes).as_bytes(),
+    )?;
     written.push(md.display().to_string());
     if latex {
         let tex = dir.join("tables.tex");
-        std::fs::write(&tex, crate::report::latex::tables(l))
-            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", tex.display()))?;
+        crate::output::write_atomic(&tex, crate::report::latex::tables(l).as_bytes())?;
         written.push(tex.display().to_string());
     }
     for n in &notes {

@@ -9,6 +9,7 @@ mod evidence;
 mod executor;
 mod exit;
 mod gain_loop;
+mod output;
 mod pipeline;
 mod recheck;
 mod report;

@@ -23,6 +23,8 @@ use std::time::Instant;
 pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     let t0 = Instant::now();
     let input = load_with_settings(a.case.as_deref(), a.method)?;
+    // Before any solving: an unwritable output directory would lose every result.
+    crate::output::check_dir(&a.out).map_err(|e| BadInput::new(e.to_string()))?;
     if input.case.spec.is_some() {
         return run_spec(&input, a, t0);
     }
@@ -229,13 +231,11 @@ fn evidence(file: &Path, plots: bool, latex: bool) -> anyhow::Result<Vec<String>
     crate::evidence::write_evidence(dir, &l, outcome.as_ref(), None, latex)
 }
 
-/// Writes `DIR/report.json` (creating `DIR`); returns its path.
+/// Writes `DIR/report.json` atomically (creating `DIR`); returns its path.
 fn write_report(out: &Path, report: &impl Serialize) -> anyhow::Result<PathBuf> {
-    std::fs::create_dir_all(out)
-        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
+    crate::output::check_dir(out)?;
     let file = out.join("report.json");
-    std::fs::write(&file, serde_json::to_string_pretty(report)?)
-        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", file.display()))?;
+    crate::output::write_atomic(&file, serde_json::to_string_pretty(report)?.as_bytes())?;
     Ok(file)
 }
 

@@ -30,6 +30,11 @@ pub fn simulate(
         }
     };
     let dir = report.parent().unwrap_or(Path::new("."));
+    // Before simulating: the results go next to the report.
+    if let Err(e) = crate::output::check_dir(dir) {
+        eprintln!("error: {e}");
+        return Ok(Outcome::BadInput);
+    }
     if l.case.spec.is_some() {
         return simulate_spec(&l, report, dir, runs, seed, threads);
     }
@@ -46,8 +51,10 @@ pub fn simulate(
     };
     let summary = evidence::summarise(&l, &out, seed, notes);
     let sim_file = dir.join("simulation.json");
-    std::fs::write(&sim_file, serde_json::to_string_pretty(&summary)?)
-        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", sim_file.display()))?;
+    crate::output::write_atomic(
+        &sim_file,
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
     let written = evidence::write_evidence(dir, &l, Some(&out), Some(&summary), latex)?;
 
     println!("{}", l.case.name);
@@ -110,8 +117,10 @@ fn simulate_spec(
         }
     };
     let sim_file = dir.join("simulation.json");
-    std::fs::write(&sim_file, serde_json::to_string_pretty(&summary)?)
-        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", sim_file.display()))?;
+    crate::output::write_atomic(
+        &sim_file,
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
     println!("{}", l.case.name);
     println!(
         "  simulated:    {} runs per initial label × {} subsystems × {} steps ({} threads, \

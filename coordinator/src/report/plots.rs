@@ -93,6 +93,18 @@ impl std::fmt::Display for PlotError {
 
 impl std::error::Error for PlotError {}
 
+impl From<crate::output::OutputError> for PlotError {
+    fn from(e: crate::output::OutputError) -> PlotError {
+        match e {
+            crate::output::OutputError::Write { path, source } => plot_error(&path, source),
+            other => PlotError {
+                file: PathBuf::new(),
+                reason: other.to_string(),
+            },
+        }
+    }
+}
+
 fn plot_error(file: &Path, reason: impl std::fmt::Display) -> PlotError {
     PlotError {
         file: file.to_path_buf(),
@@ -108,16 +120,17 @@ fn both(
     register_font();
     let svg = stem.with_extension("svg");
     let png = stem.with_extension("png");
-    {
-        let root = SVGBackend::new(&svg, (W, H)).into_drawing_area();
+    // Each file is drawn into a temporary file next to it and renamed into place.
+    crate::output::replace_with(&svg, |tmp| {
+        let root = SVGBackend::new(tmp, (W, H)).into_drawing_area();
         draw(&root).map_err(|e| plot_error(&svg, e))?;
-        root.present().map_err(|e| plot_error(&svg, e))?;
-    }
-    {
-        let root = BitMapBackend::new(&png, (W, H)).into_drawing_area();
+        root.present().map_err(|e| plot_error(&svg, e))
+    })?;
+    crate::output::replace_with(&png, |tmp| {
+        let root = BitMapBackend::new(tmp, (W, H)).into_drawing_area();
         draw_png(&root).map_err(|e| plot_error(&png, e))?;
-        root.present().map_err(|e| plot_error(&png, e))?;
-    }
+        root.present().map_err(|e| plot_error(&png, e))
+    })?;
     Ok(vec![svg, png])
 }
 

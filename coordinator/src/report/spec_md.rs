@@ -47,8 +47,7 @@ pub fn write(
         notes.push("tables.tex is written for safety reports only".to_string());
     }
     let md = dir.join("report.md");
-    std::fs::write(&md, render(case, report, dir, &notes))
-        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", md.display()))?;
+    crate::output::write_atomic(&md, render(case, report, dir, &notes).as_bytes())?;
     written.push(md.display().to_string());
     for n in &notes {
         eprintln!("note: {n}");

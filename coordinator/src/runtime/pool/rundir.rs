@@ -234,7 +234,11 @@ fn shm_files(prefix: &str) -> Vec<(PathBuf, u32)> {
     };
     let uid = euid();
     rd.flatten()
-        .filter(|e| e.file_name().as_encoded_bytes().starts_with(prefix.as_bytes()))
+        .filter(|e| {
+            e.file_name()
+                .as_encoded_bytes()
+                .starts_with(prefix.as_bytes())
+        })
         .filter_map(|e| {
             let m = std::fs::symlink_metadata(e.path()).ok()?;
             (m.file_type().is_file() && m.uid() == uid).then(|| (e.path(), m.mode()))

@@ -1,0 +1,399 @@
+//! Shared-memory isolation and the output directory, end to end with the real binary:
+//!
+//! - two users (root and `nobody`) run `smallgain run` at the same time on one host; both
+//!   succeed, no file of theirs under /dev/shm or their iceoryx2 roots is world-writable while
+//!   they run, and nothing of theirs is left afterwards (skipped with a note unless root);
+//! - a worker killed right after it was spawned leaves nothing behind once the run ends;
+//! - an unwritable output directory fails with exit 2 before any solving.
+#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
+
+mod common;
+
+use common::*;
+use std::io::{BufRead, BufReader};
+use std::os::unix::fs::{MetadataExt, PermissionsExt};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// A copy of the heterogeneous room example with `count` rooms (one class per room).
+fn rooms(dir: &Path, count: usize) -> PathBuf {
+    let text =
+        std::fs::read_to_string(root().join("examples/room-heterogeneous.toml")).expect("example");
+    assert!(text.contains("count = 100\n"), "fixture changed");
+    let f = dir.join(format!("rooms-{count}.toml"));
+    std::fs::write(
+        &f,
+        text.replace("count = 100\n", &format!("count = {count}\n")),
+    )
+    .expect("case");
+    std::fs::set_permissions(&f, std::fs::Permissions::from_mode(0o644)).expect("chmod");
+    f
+}
+
+fn uid_of(user: &str) -> Option<u32> {
+    let o = Command::new("id").args(["-u", user]).output().ok()?;
+    String::from_utf8_lossy(&o.stdout).trim().parse().ok()
+}
+
+/// Whether this test may run commands as `nobody` (root, and `runuser` works).
+fn can_run_as_nobody() -> Option<u32> {
+    // SAFETY: geteuid(2) has no preconditions.
+    if unsafe { libc::geteuid() } != 0 {
+        return None;
+    }
+    let ok = Command::new("runuser")
+        .args(["-u", "nobody", "--", "true"])
+        .status()
+        .is_ok_and(|s| s.success());
+    if ok {
+        uid_of("nobody")
+    } else {
+        None
+    }
+}
+
+/// A directory in /tmp that `nobody` can traverse, holding a 0755 copy of the binary.
+fn shared_dir() -> (tempfile::TempDir, PathBuf) {
+    let d = tempfile::Builder::new()
+        .prefix("sgshm")
+        .tempdir_in("/tmp")
+        .expect("tmp");
+    std::fs::set_permissions(d.path(), std::fs::Permissions::from_mode(0o755)).expect("chmod");
+    let bin = d.path().join("smallgain");
+    std::fs::copy(env!("CARGO_BIN_EXE_smallgain"), &bin).expect("copy the binary");
+    std::fs::set_permissions(&bin, std::fs::Permissions::from_mode(0o755)).expect("chmod");
+    (d, bin)
+}
+
+/// `smallgain ARGS` as `user` (None: this user), with the iceoryx2 prefix `prefix` and the
+/// per-user directory under /tmp (no XDG_RUNTIME_DIR, no TMPDIR).
+fn command(bin: &Path, user: Option<&str>, prefix: &str, args: &[&str]) -> Command {
+    let mut c = match user {
+        Some(u) => {
+            let mut c = Command::new("runuser");
+            c.args(["-u", u, "--"]).arg(bin);
+            c
+        }
+        None => Command::new(bin),
+    };
+    c.args(args)
+        .current_dir("/")
+        .env_remove("XDG_RUNTIME_DIR")
+        .env_remove("TMPDIR")
+        .env("OPENBLAS_NUM_THREADS", "1")
+        .env("SMALLGAIN_IPC_PREFIX", prefix);
+    c
+}
+
+fn chown(path: &Path, uid: u32) {
+    let c = std::ffi::CString::new(path.as_os_str().as_encoded_bytes()).expect("path");
+    // SAFETY: chown(2) on a NUL-terminated path we own.
+    assert_eq!(
+        unsafe { libc::chown(c.as_ptr(), uid, u32::MAX) },
+        0,
+        "chown"
+    );
+}
+
+/// What one look at the shared-memory files found.
+#[derive(Default)]
+struct Seen {
+    /// World-writable files of the runs (path and mode).
+    world_writable: Vec<String>,
+    /// Owners of /dev/shm files of the prefix seen.
+    owners: std::collections::BTreeSet<u32>,
+    /// Run tags (lock files of the prefix) seen in the per-user directories.
+    tags: std::collections::BTreeSet<(PathBuf, String)>,
+}
+
+fn walk(dir: &Path, out: &mut Vec<(PathBuf, std::fs::Metadata)>) {
+    let Ok(rd) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in rd.flatten() {
+        let Ok(m) = std::fs::symlink_metadata(e.path()) else {
+            continue;
+        };
+        if m.is_dir() {
+            walk(&e.path(), out);
+        }
+        out.push((e.path(), m));
+    }
+}
+
+/// Looks at /dev/shm (files of `prefix`) and everything under the per-user directories
+/// `bases`.
+fn look(prefix: &str, bases: &[PathBuf], seen: &mut Seen) {
+    let mut shm = Vec::new();
+    walk(Path::new("/dev/shm"), &mut shm);
+    for (p, m) in &shm {
+        let name = p.file_name().unwrap_or_default().to_string_lossy();
+        if name.starts_with(prefix) {
+            seen.owners.insert(m.uid());
+            if m.mode() & 0o002 != 0 {
+                seen.world_writable
+                    .push(format!("{} {:o}", p.display(), m.mode() & 0o7777));
+            }
+        }
+    }
+    for base in bases {
+        let mut all = Vec::new();
+        walk(base, &mut all);
+        for (p, m) in &all {
+            if m.mode() & 0o002 != 0 && !m.file_type().is_symlink() {
+                seen.world_writable
+                    .push(format!("{} {:o}", p.display(), m.mode() & 0o7777));
+            }
+            let name = p.file_name().unwrap_or_default().to_string_lossy();
+            if let Some(tag) = name.strip_suffix(".lock") {
+                let text = std::fs::read_to_string(p).unwrap_or_default();
+                if text.starts_with(prefix) {
+                    seen.tags.insert((base.clone(), tag.to_string()));
+                }
+            }
+        }
+    }
+}
+
+/// What of the runs of `prefix` is left: /dev/shm files of the prefix, their tags' directories
+/// and locks, anything of the prefix under /tmp/iceoryx2.
+fn leftovers(prefix: &str, tags: &std::collections::BTreeSet<(PathBuf, String)>) -> Vec<String> {
+    let mut left = Vec::new();
+    for dir in ["/dev/shm", "/tmp/iceoryx2"] {
+        let mut all = Vec::new();
+        walk(Path::new(dir), &mut all);
+        for (p, _) in all {
+            if p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with(prefix))
+            {
+                left.push(p.display().to_string());
+            }
+        }
+    }
+    for (base, tag) in tags {
+        for p in [base.join(tag), base.join(format!("{tag}.lock"))] {
+            if p.exists() {
+                left.push(p.display().to_string());
+            }
+        }
+    }
+    left
+}
+
+#[test]
+fn two_users_run_at_once_with_private_shared_memory_and_leave_nothing() {
+    let Some(nobody) = can_run_as_nobody() else {
+        eprintln!("note: skipped: needs root and `runuser -u nobody` to run as a second user");
+        return;
+    };
+    let (d, bin) = shared_dir();
+    let case = rooms(d.path(), 12);
+    let out_root = d.path().join("out-root");
+    let out_nobody = d.path().join("out-nobody");
+    std::fs::create_dir(&out_nobody).expect("mkdir");
+    chown(&out_nobody, nobody);
+    let prefix = format!("sgshm{}_", std::process::id());
+    let bases = vec![
+        PathBuf::from("/tmp/smallgain-0"),
+        PathBuf::from(format!("/tmp/smallgain-{nobody}")),
+    ];
+    let args = |out: &Path| {
+        vec![
+            "run".to_string(),
+            case.display().to_string(),
+            "--method".into(),
+            "fixed".into(),
+            "--workers".into(),
+            "2".into(),
+            "--out".into(),
+            out.display().to_string(),
+        ]
+    };
+    let spawn = |user: Option<&str>, out: &Path| {
+        let a = args(out);
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        command(&bin, user, &prefix, &a)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("smallgain starts")
+    };
+    let mut as_root = spawn(None, &out_root);
+    let mut as_nobody = spawn(Some("nobody"), &out_nobody);
+    let mut seen = Seen::default();
+    let deadline = Instant::now() + Duration::from_secs(300);
+    let (mut r, mut n) = (None, None);
+    while (r.is_none() || n.is_none()) && Instant::now() < deadline {
+        look(&prefix, &bases, &mut seen);
+        r = r.or_else(|| as_root.try_wait().expect("wait"));
+        n = n.or_else(|| as_nobody.try_wait().expect("wait"));
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let outputs = [as_root, as_nobody].map(|c| c.wait_with_output().expect("output"));
+    for (who, o) in ["root", "nobody"].iter().zip(&outputs) {
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{who}: {}\n{}",
+            stdout(o),
+            stderr(o)
+        );
+        assert!(stdout(o).contains("PROVED"), "{who}: {}", stdout(o));
+        assert!(
+            !stderr(o).contains("restricted to 0600"),
+            "{who}: iceoryx2 made a file group/other-accessible: {}",
+            stderr(o)
+        );
+    }
+    assert!(out_root.join("report.json").is_file());
+    assert!(out_nobody.join("report.json").is_file());
+    assert!(
+        seen.world_writable.is_empty(),
+        "world-writable while running: {:?}",
+        seen.world_writable
+    );
+    // The polls saw both users' runs at work, in their own directories.
+    assert!(
+        seen.owners.contains(&0) && seen.owners.contains(&nobody),
+        "owners seen: {:?}",
+        seen.owners
+    );
+    let bases_seen: std::collections::BTreeSet<_> = seen.tags.iter().map(|(b, _)| b).collect();
+    assert_eq!(bases_seen.len(), 2, "{:?}", seen.tags);
+    for base in &bases {
+        let m = std::fs::symlink_metadata(base).expect("per-user directory");
+        assert_eq!(m.mode() & 0o777, 0o700, "{}", base.display());
+    }
+    let left = leftovers(&prefix, &seen.tags);
+    assert!(left.is_empty(), "left behind: {left:?}");
+}
+
+#[test]
+fn a_worker_killed_right_after_spawn_leaves_nothing_behind() {
+    let d = tempfile::tempdir().expect("tmp");
+    let case = rooms(d.path(), 6);
+    let prefix = format!("sgshmk{}_", std::process::id());
+    let out = d.path().join("out");
+    let c = case.display().to_string();
+    let o = out.display().to_string();
+    let mut child = command(
+        Path::new(env!("CARGO_BIN_EXE_smallgain")),
+        None,
+        &prefix,
+        &[
+            "run",
+            &c,
+            "--method",
+            "fixed",
+            "--workers",
+            "2",
+            "--out",
+            &o,
+        ],
+    )
+    .stdout(Stdio::piped())
+    .stderr(Stdio::piped())
+    .spawn()
+    .expect("starts");
+    let base = PathBuf::from(format!("/tmp/smallgain-{}", unsafe { libc::geteuid() }));
+    let mut seen = Seen::default();
+    let mut killed = 0;
+    let mut lines = Vec::new();
+    for l in BufReader::new(child.stderr.take().expect("stderr")).lines() {
+        let l = l.expect("line");
+        // "worker K started: pid P (run R)": SIGKILL it at once, while it creates its node.
+        if killed < 2 && l.starts_with("worker ") && l.contains(" started: pid ") {
+            let pid: i32 = l
+                .split(" pid ")
+                .nth(1)
+                .and_then(|r| r.split_whitespace().next())
+                .and_then(|p| p.parse().ok())
+                .expect("pid");
+            // SAFETY: kill(2) on the worker the run just spawned.
+            unsafe { libc::kill(pid, libc::SIGKILL) };
+            killed += 1;
+        }
+        look(&prefix, std::slice::from_ref(&base), &mut seen);
+        lines.push(l);
+    }
+    let status = child.wait().expect("wait");
+    let log = lines.join("\n");
+    assert_eq!(killed, 2, "{log}");
+    assert_eq!(status.code(), Some(0), "{log}");
+    assert!(log.contains("replaced"), "{log}");
+    assert!(!seen.tags.is_empty(), "the run's directory was seen");
+    let left = leftovers(&prefix, &seen.tags);
+    assert!(left.is_empty(), "left behind: {left:?}");
+}
+
+fn timed(c: &mut Command) -> (Output, Duration) {
+    let t = Instant::now();
+    let o = c.output().expect("runs");
+    (o, t.elapsed())
+}
+
+#[test]
+fn an_unwritable_output_directory_fails_before_solving() {
+    let d = tempfile::tempdir().expect("tmp");
+    let case = rooms(d.path(), 8);
+    let c = case.display().to_string();
+    let bin = Path::new(env!("CARGO_BIN_EXE_smallgain"));
+    let prefix = format!("sgshmo{}_", std::process::id());
+    // A path under a regular file.
+    let plain = d.path().join("plain");
+    std::fs::write(&plain, "x").expect("write");
+    let bad = plain.join("out").display().to_string();
+    let (o, t_bad) = timed(&mut command(
+        bin,
+        None,
+        &prefix,
+        &["run", &c, "--method", "fixed", "--out", &bad],
+    ));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains(&format!("output directory {bad}: cannot create it")),
+        "{err}"
+    );
+    assert!(!err.contains("[1/"), "nothing was solved: {err}");
+    // The same case with a writable directory solves (and takes far longer).
+    let good = d.path().join("good").display().to_string();
+    let (o, t_good) = timed(&mut command(
+        bin,
+        None,
+        &prefix,
+        &["run", &c, "--method", "fixed", "--out", &good],
+    ));
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        t_bad * 5 < t_good,
+        "refused in {t_bad:?}, solved in {t_good:?}"
+    );
+    // A directory the user cannot write (as nobody: root writes anywhere).
+    let Some(nobody) = can_run_as_nobody() else {
+        eprintln!("note: the read-only directory case skipped: needs root and runuser");
+        return;
+    };
+    let (sd, sbin) = shared_dir();
+    let case = rooms(sd.path(), 8);
+    let ro = sd.path().join("ro");
+    std::fs::create_dir(&ro).expect("mkdir");
+    chown(&ro, nobody);
+    std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o500)).expect("chmod");
+    let (c, r) = (case.display().to_string(), ro.display().to_string());
+    let (o, t_ro) = timed(&mut command(
+        &sbin,
+        Some("nobody"),
+        &prefix,
+        &["run", &c, "--method", "fixed", "--out", &r],
+    ));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains(&format!("output directory {r}: cannot write in it")),
+        "{err}"
+    );
+    assert!(err.contains("Permission denied"), "{err}");
+    assert!(t_ro * 5 < t_good, "refused in {t_ro:?}");
+}
