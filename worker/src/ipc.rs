@@ -205,3 +205,20 @@ pub fn monotonic_ns() -> u64 {
     unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_config_has_the_run_prefix_and_root_directory() {
+        let c = config_at("sgx_ab12_", std::path::Path::new("/tmp/smallgain-0/ab12")).expect("ok");
+        assert_eq!(c.global.prefix.to_string(), "sgx_ab12_");
+        assert_eq!(c.global.root_path().to_string(), "/tmp/smallgain-0/ab12/");
+        let long = format!("/tmp/{}", "x".repeat(300));
+        let e = config_at("sgx_", std::path::Path::new(&long)).expect_err("too long");
+        assert!(matches!(e, IpcError::InvalidRoot { .. }), "{e}");
+        let e = config_at("a/b", std::path::Path::new("/tmp")).expect_err("not a file name");
+        assert!(matches!(e, IpcError::InvalidPrefix { .. }), "{e}");
+    }
+}
