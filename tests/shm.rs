@@ -302,15 +302,22 @@ fn a_worker_killed_right_after_spawn_leaves_nothing_behind() {
     let mut lines = Vec::new();
     for l in BufReader::new(child.stderr.take().expect("stderr")).lines() {
         let l = l.expect("line");
-        // "worker K started: pid P (run R)": SIGKILL it at once, while it creates its node.
-        if killed < 2 && l.starts_with("worker ") && l.contains(" started: pid ") {
+        // "worker K started: pid P (run R)" and "worker K replaced: pid P (generation 1)": SIGKILL
+        // the first at once and the replacement a few milliseconds in, so the kills land at
+        // different points of start-up (before exec, while it creates its node or services).
+        let first = l.contains(" started: pid ");
+        let second = l.contains(" replaced: pid ") && l.ends_with("(generation 1)");
+        if l.starts_with("worker ") && (first || second) {
             let pid: i32 = l
                 .split(" pid ")
                 .nth(1)
                 .and_then(|r| r.split_whitespace().next())
                 .and_then(|p| p.parse().ok())
                 .expect("pid");
-            // SAFETY: kill(2) on the worker the run just spawned.
+            if second {
+                std::thread::sleep(Duration::from_millis(3 + 4 * (killed as u64 % 2)));
+            }
+            // SAFETY: kill(2) on a worker the run just spawned.
             unsafe { libc::kill(pid, libc::SIGKILL) };
             killed += 1;
         }
@@ -319,10 +326,15 @@ fn a_worker_killed_right_after_spawn_leaves_nothing_behind() {
     }
     let status = child.wait().expect("wait");
     let log = lines.join("\n");
-    assert_eq!(killed, 2, "{log}");
+    assert_eq!(killed, 4, "two workers and their first replacements: {log}");
     assert_eq!(status.code(), Some(0), "{log}");
     assert!(log.contains("replaced"), "{log}");
     assert!(!seen.tags.is_empty(), "the run's directory was seen");
+    assert!(
+        seen.world_writable.is_empty(),
+        "world-writable while running: {:?}",
+        seen.world_writable
+    );
     let left = leftovers(&prefix, &seen.tags);
     assert!(left.is_empty(), "left behind: {left:?}");
 }
