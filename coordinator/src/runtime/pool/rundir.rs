@@ -39,6 +39,10 @@ const GLOBAL_MGMT: &str = "9204dd183d1c4d8e1ff592a30766ffa6765aa8b5_node.0_10_0.
 /// iceoryx2 0.10.0's package version as its dynamic storages store it (major<<32 | minor<<16 |
 /// patch), the mark of an initialised segment.
 const ICEORYX2_VERSION: u64 = 10 << 16;
+/// Longest Unix socket path (`sun_path` is 108 bytes with the NUL).
+const MAX_SOCKET_PATH: usize = 107;
+/// What iceoryx2 appends to `ROOT/PREFIX` for an event socket: a decimal u128 id and `.event`.
+const SOCKET_NAME_TAIL: usize = 39 + ".event".len();
 /// A `.lock.tmp` older than this belongs to a coordinator that died while creating it.
 const STALE_TMP: Duration = Duration::from_secs(60);
 
@@ -52,6 +56,14 @@ pub enum RunDirError {
         path: PathBuf,
         /// The operating system's reason.
         source: std::io::Error,
+    },
+    /// The run's socket paths would not fit a Unix socket address.
+    #[error("{}: too long for iceoryx2's sockets with file prefix `{prefix}` (at most {} bytes together); set TMPDIR or XDG_RUNTIME_DIR to a shorter directory, or a shorter SMALLGAIN_IPC_PREFIX", path.display(), MAX_SOCKET_PATH - SOCKET_NAME_TAIL - 1)]
+    TooLong {
+        /// The run's root directory.
+        path: PathBuf,
+        /// The run's file prefix.
+        prefix: String,
     },
     /// The per-user directory exists but is not private to this user.
     #[error("{}: {reason}; refusing to put shared-memory files there (remove it, or point XDG_RUNTIME_DIR at a private directory)", path.display())]
@@ -138,6 +150,14 @@ impl RunDir {
     pub fn create(base_prefix: &str) -> Result<RunDir, RunDirError> {
         let base = user_base();
         private_dir(&base)?;
+        // ROOT/PREFIX<id>.event must fit a socket address (the tag is 8 hex digits, twice).
+        let socket_len = base.as_os_str().len() + 10 + base_prefix.len() + 9 + SOCKET_NAME_TAIL;
+        if socket_len > MAX_SOCKET_PATH {
+            return Err(RunDirError::TooLong {
+                path: base.join("<tag>"),
+                prefix: format!("{base_prefix}<tag>_"),
+            });
+        }
         sweep(&base);
         let (tag, tmp, mut lock) = new_lock(&base)?;
         let prefix = format!("{base_prefix}{tag}_");
@@ -339,6 +359,15 @@ mod tests {
         private_dir(&fresh).expect("created");
         let m = std::fs::metadata(&fresh).expect("stat");
         assert_eq!(m.mode() & 0o777, 0o700);
+    }
+
+    #[test]
+    fn a_prefix_too_long_for_a_socket_path_is_refused() {
+        let e = RunDir::create(&"p".repeat(80)).expect_err("too long");
+        assert!(
+            e.to_string().contains("too long for iceoryx2's sockets"),
+            "{e}"
+        );
     }
 
     #[test]
