@@ -348,7 +348,7 @@ fn timed(c: &mut Command) -> (Output, Duration) {
 #[test]
 fn an_unwritable_output_directory_fails_before_solving() {
     let d = tempfile::tempdir().expect("tmp");
-    let case = rooms(d.path(), 8);
+    let case = rooms(d.path(), 16);
     let c = case.display().to_string();
     let bin = Path::new(env!("CARGO_BIN_EXE_smallgain"));
     let prefix = format!("sgshmo{}_", std::process::id());
@@ -388,7 +388,7 @@ fn an_unwritable_output_directory_fails_before_solving() {
         return;
     };
     let (sd, sbin) = shared_dir();
-    let case = rooms(sd.path(), 8);
+    let case = rooms(sd.path(), 16);
     let ro = sd.path().join("ro");
     std::fs::create_dir(&ro).expect("mkdir");
     chown(&ro, nobody);
@@ -407,5 +407,11 @@ fn an_unwritable_output_directory_fails_before_solving() {
         "{err}"
     );
     assert!(err.contains("Permission denied"), "{err}");
-    assert!(t_ro * 5 < t_good, "refused in {t_ro:?}");
+    // runuser itself takes a while (PAM): compare with it starting the binary for nothing.
+    let (v, t_runuser) = timed(&mut command(&sbin, Some("nobody"), &prefix, &["--version"]));
+    assert!(v.status.success(), "{}", stderr(&v));
+    assert!(
+        t_ro < t_runuser + t_good / 4,
+        "refused in {t_ro:?} (runuser alone {t_runuser:?}), solved in {t_good:?}"
+    );
 }

@@ -162,12 +162,18 @@ impl RunDir {
         let (tag, tmp, mut lock) = new_lock(&base)?;
         let prefix = format!("{base_prefix}{tag}_");
         let lock_path = base.join(format!("{tag}.lock"));
-        // SAFETY: flock(2) on a descriptor we own.
-        if unsafe { libc::flock(lock.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } != 0 {
-            return Err(io(&tmp)(std::io::Error::last_os_error()));
+        let locked = (|| {
+            // SAFETY: flock(2) on a descriptor we own.
+            if unsafe { libc::flock(lock.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } != 0 {
+                return Err(io(&tmp)(std::io::Error::last_os_error()));
+            }
+            lock.write_all(prefix.as_bytes()).map_err(io(&tmp))?;
+            std::fs::rename(&tmp, &lock_path).map_err(io(&lock_path))
+        })();
+        if let Err(e) = locked {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(e);
         }
-        lock.write_all(prefix.as_bytes()).map_err(io(&tmp))?;
-        std::fs::rename(&tmp, &lock_path).map_err(io(&lock_path))?;
         let root = base.join(&tag);
         // From here on, drop removes whatever was made.
         let run = RunDir {
