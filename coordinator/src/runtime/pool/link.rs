@@ -4,7 +4,7 @@
 //! list of the run's dead nodes.
 
 use super::rundir::RunDir;
-use super::{unix, PoolError};
+use super::PoolError;
 use iceoryx2::node::NodeView;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
@@ -32,7 +32,7 @@ pub struct Link {
 /// What the link is opened for.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Purpose {
-    /// A run of jobs: clean crashed runs' leftovers first, admit many notifiers.
+    /// A run of jobs: admit many notifiers (every worker generation).
     Run,
     /// The IPC round-trip benchmark: one worker.
     Ping,
@@ -59,9 +59,6 @@ impl Link {
                 reason: format!("{e:?}"),
             })?;
         run_dir.harden();
-        if purpose == Purpose::Run {
-            unix::cleanup_dead_nodes(&node);
-        }
         let builder = node
             .service_builder(&ipc::service_name(&names::done_service(run_id))?)
             .event();

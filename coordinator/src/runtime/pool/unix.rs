@@ -63,7 +63,7 @@ pub fn reap_by(child: &mut Child, deadline: Instant) {
     }
 }
 
-/// Removes the shared-memory and node files of dead nodes (of any run with our prefix).
+/// Removes the shared-memory and node files of the run's dead nodes (its replaced workers).
 pub fn cleanup_dead_nodes(node: &Node<Svc>) {
     let _ = node.try_cleanup_dead_nodes();
 }
