@@ -147,6 +147,7 @@ mod tests {
             job_id: 7,
             attempt: 2,
             correlation_id: 99,
+            content_key: "00ff".into(),
             status: JobStatus::Rejected {
                 reason: "bad".into(),
             },

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 pub const PROTOCOL_MAGIC: u32 = 0x5347_5031; // "SGP1"
 
 /// Bumped whenever a message changes shape; a peer with another version is refused clearly.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// What goes on the wire: magic and version first (checked before the body is decoded).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -66,7 +66,7 @@ pub struct JobRequest {
     pub attempt: u32,
     /// Unique per message; echoed in the response.
     pub correlation_id: u64,
-    /// Content hash of the job (cache and class key).
+    /// The job's full key: SHA-256 (hex) of its canonical encoding (also the cache key).
     pub content_key: String,
     /// Wall-clock limit the coordinator enforces (informational for the worker).
     pub time_limit_seconds: f64,
@@ -144,6 +144,9 @@ pub struct JobResponse {
     pub attempt: u32,
     /// The request's correlation id.
     pub correlation_id: u64,
+    /// The key of the job the worker solved, computed from the payload it decoded (not copied
+    /// from the request): the coordinator refuses a result whose key is not its own job's.
+    pub content_key: String,
     /// Outcome class.
     pub status: JobStatus,
     /// The encoded result when [`JobStatus::Solved`] (opaque to the protocol).

@@ -61,7 +61,16 @@ pub enum JobError {
     },
 }
 
-pub use smallgain_model::fnv1a;
+
+/// SHA-256 (lowercase hex) of canonical job bytes: [`SubsystemJob::content_key`] of the job
+/// they encode.
+pub fn key_of(canonical: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(canonical)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
 
 impl SubsystemJob {
     /// The job of subsystem `i` of `case`. Internal inputs that no neighbour of `i` feeds (a
@@ -92,12 +101,19 @@ impl SubsystemJob {
         }
     }
 
-    /// Content key: FNV-1a 64 (hex) of the canonical JSON of the case and settings (floats are
-    /// printed shortest-round-trip, so equal keys mean equal problems up to hash collisions).
+    /// The canonical encoding of the job: the JSON of the case and the settings (floats
+    /// printed shortest-round-trip, maps in key order; `subsystem` left out). Two jobs with
+    /// equal canonical bytes pose the same problem; this is the key material the cache stores.
+    pub fn canonical_bytes(&self) -> Vec<u8> {
+        serde_json::to_vec(&(&self.case, &self.settings))
+            .unwrap_or_else(|e| format!("unserialisable job: {e}").into_bytes())
+    }
+
+    /// Content key: SHA-256 (lowercase hex, 64 digits) of [`Self::canonical_bytes`]. Jobs and
+    /// results carry it, the worker echoes the key of the job it solved, and the cache files
+    /// are named by it.
     pub fn content_key(&self) -> String {
-        let canon = serde_json::to_string(&(&self.case, &self.settings))
-            .unwrap_or_else(|e| format!("unserialisable job: {e}"));
-        format!("{:016x}", fnv1a(canon.as_bytes()))
+        key_of(&self.canonical_bytes())
     }
 
     /// A relative size of the job (for largest-first scheduling): the number of monomials of
@@ -210,6 +226,17 @@ mod tests {
         back.restore().expect("re-parses");
         assert_eq!(back, a);
         assert_eq!(back.content_key(), a.content_key());
+        assert_eq!(a.content_key().len(), 64);
+        assert_eq!(a.content_key(), key_of(&a.canonical_bytes()));
+    }
+
+    #[test]
+    fn the_key_is_sha256_of_the_canonical_bytes() {
+        // FIPS 180-2 test vector.
+        assert_eq!(
+            key_of(b"abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
     }
 
     #[test]

@@ -13,12 +13,14 @@ pub mod kappa_search;
 pub mod kushner;
 pub mod lemma61;
 pub mod problem;
+pub mod reprove;
 pub mod sum_to_max;
 pub mod synthesis;
 pub mod verify;
 
 pub use certificate::{Certificate, CertificateMethod, ConditionCheck, Verification};
-pub use job::{JobError, SubsystemJob};
+pub use job::{key_of, JobError, SubsystemJob};
 pub use kushner::{kushner_bound, KushnerBound, KushnerCase};
 pub use problem::{CsbcProblem, Piece, ProblemError};
+pub use reprove::{reprove, Rejection};
 pub use synthesis::{synthesize, SynthesisOutcome, SynthesisReport, SynthesisSettings};

@@ -1,0 +1,296 @@
+//! Re-proving a synthesis result that was computed somewhere else (a worker process, the result
+//! cache, another host) against the receiver's own copy of the job, before it is used for a
+//! bound.
+//!
+//! A verified certificate is re-parsed from its printed text, every condition of
+//! Definition 3.2 ([`crate::definition32`]) is re-proved for the job's own problem with the
+//! claimed constants (`η`, `β`, `α`, the sum form `κ̄, ρ̄, c̄`) by the independent verifier
+//! ([`crate::verify`], or the CEGIS verifier for a CEGIS certificate), and every derived number
+//! is recomputed from those constants: the max form (Lemma 6.1's conversion with the claimed
+//! `π, π̄, δ̄`), the gain `ρ/α` and the Theorem 3.3 bound. A claimed number that differs from
+//! its recomputation rejects the result; an accepted one carries the recomputed values and this
+//! re-proof's verification. Outcomes without a verified certificate support only the trivial
+//! bound 1 and are accepted as they are.
+
+use super::cegis::{self, CegisSettings};
+use super::certificate::{Certificate, CertificateMethod, RestoreError, Verification};
+use super::job::SubsystemJob;
+use super::problem::ProblemError;
+use super::sum_to_max::sum_to_max;
+use super::synthesis::{gain_of, subsystem_bound, SynthesisOutcome, SynthesisReport};
+use super::verify;
+
+/// Why a result was not accepted.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Rejection {
+    /// The result (or its certificate) names another subsystem than the job.
+    #[error("the result is for subsystem {found}, the job is subsystem {expected}")]
+    WrongSubsystem {
+        /// What the result names.
+        found: usize,
+        /// The job's subsystem.
+        expected: usize,
+    },
+    /// The certificate's printed polynomials do not parse over the job's states.
+    #[error(transparent)]
+    Unparsable(#[from] RestoreError),
+    /// The job's own problem could not be formed (so nothing can be proved for it).
+    #[error("the job's problem: {0}")]
+    Problem(#[from] ProblemError),
+    /// The controller has another number of components than the problem has inputs.
+    #[error("the certificate has {found} controller component(s), the problem has {expected} input(s)")]
+    Controller {
+        /// Components in the certificate.
+        found: usize,
+        /// Inputs of the problem.
+        expected: usize,
+    },
+    /// A constant outside the range the proof needs (`β ≥ 1`, finite non-negative `η`, `α`,
+    /// `ρ̄`, `c̄`, `0 ≤ κ̄ < 1`, conversion parameters in range).
+    #[error("constant {what} = {value} is out of range")]
+    OutOfRange {
+        /// Which constant.
+        what: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// An SOS certificate for dynamics that are not polynomial.
+    #[error("an SOS certificate for dynamics that are not polynomial")]
+    NotPolynomial,
+    /// A condition of Definition 3.2 is not proved for the job's problem.
+    #[error("not proved for the job's problem: {0}")]
+    NotProved(String),
+    /// A derived number differs from its recomputation.
+    #[error("claimed {what} = {claimed:e}, recomputed {recomputed:e}")]
+    Mismatch {
+        /// Which number.
+        what: &'static str,
+        /// What the result claimed.
+        claimed: f64,
+        /// What the constants give.
+        recomputed: f64,
+    },
+}
+
+/// Equal up to floating-point noise (an honest result is recomputed by the same arithmetic and
+/// matches exactly; the tolerance only allows for another host's libm).
+fn same(a: f64, b: f64) -> bool {
+    a == b || (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
+}
+
+fn check_same(what: &'static str, claimed: f64, recomputed: f64) -> Result<(), Rejection> {
+    if same(claimed, recomputed) {
+        Ok(())
+    } else {
+        Err(Rejection::Mismatch {
+            what,
+            claimed,
+            recomputed,
+        })
+    }
+}
+
+fn in_range(what: &'static str, value: f64, ok: bool) -> Result<(), Rejection> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(Rejection::OutOfRange { what, value })
+    }
+}
+
+/// Re-proves `report` for `job` (the receiver's own copy, never the sender's echo). `Ok`: the
+/// report may be used; a verified certificate now carries the recomputed max form, gain, bound
+/// and this re-proof's verification. `Err`: the result must be discarded.
+pub fn reprove(job: &SubsystemJob, report: &mut SynthesisReport) -> Result<(), Rejection> {
+    if report.subsystem != job.subsystem {
+        return Err(Rejection::WrongSubsystem {
+            found: report.subsystem,
+            expected: job.subsystem,
+        });
+    }
+    let SynthesisOutcome::Verified { certificate } = &mut report.outcome else {
+        return Ok(());
+    };
+    let c: &mut Certificate = certificate;
+    if c.subsystem != job.subsystem {
+        return Err(Rejection::WrongSubsystem {
+            found: c.subsystem,
+            expected: job.subsystem,
+        });
+    }
+    c.restore(&job.case.subsystem.states)?;
+    let problem = job.problem()?;
+    if c.controller.len() != problem.inputs.len() {
+        return Err(Rejection::Controller {
+            found: c.controller.len(),
+            expected: problem.inputs.len(),
+        });
+    }
+    check_constants(c)?;
+    let verification = match c.method {
+        CertificateMethod::Sos if !problem.is_polynomial() => return Err(Rejection::NotPolynomial),
+        CertificateMethod::Sos => verify::verify(&problem, c),
+        CertificateMethod::Cegis => {
+            // The synthesis' box budget (so the verdict does not depend on the machine) with a
+            // generous time net (so a busy machine does not reject an honest certificate).
+            let budget = CegisSettings {
+                condition_seconds: job.settings.cegis.condition_seconds.max(600.0),
+                ..job.settings.cegis.clone()
+            };
+            cegis::verify_certificate(&problem, c, &budget)
+        }
+    };
+    if !verification.verified {
+        let why = verification
+            .first_failure("violated at")
+            .unwrap_or_else(|| "no condition was checked".into());
+        return Err(Rejection::NotProved(why));
+    }
+    recompute(&problem, c, verification)
+}
+
+/// The constants the conditions are proved with, in the range Theorem 3.3 and Lemma 6.1 need.
+fn check_constants(c: &Certificate) -> Result<(), Rejection> {
+    // The bound is computed with β = 1, sound when sos3 proves B ≥ β ≥ 1 on the unsafe set.
+    in_range("beta", c.beta, c.beta >= 1.0)?;
+    in_range("eta", c.eta, c.eta >= 0.0)?;
+    in_range("alpha", c.alpha, c.alpha >= 0.0)?;
+    let s = &c.sum_form;
+    in_range("kappa_bar", s.kappa_bar, (0.0..1.0).contains(&s.kappa_bar))?;
+    in_range("rho_bar", s.rho_bar, s.rho_bar >= 0.0)?;
+    in_range("c_bar", s.c_bar, s.c_bar >= 0.0)
+}
+
+/// Recomputes the max form, the gain and the bound from the proved constants; a claim that
+/// differs rejects the result, else the certificate gets the recomputed values.
+fn recompute(
+    problem: &super::problem::CsbcProblem,
+    c: &mut Certificate,
+    verification: Verification,
+) -> Result<(), Rejection> {
+    let m = c.max_form;
+    let Some(max) = sum_to_max(
+        c.sum_form,
+        m.conversion,
+        m.pi,
+        m.pi_bar.unwrap_or(0.0),
+        m.delta_bar,
+    ) else {
+        return Err(Rejection::OutOfRange {
+            what: "max_form conversion parameter (pi, pi_bar or delta_bar)",
+            value: m.pi,
+        });
+    };
+    check_same("max_form.kappa", m.kappa, max.kappa)?;
+    check_same("max_form.rho", m.rho, max.rho)?;
+    check_same("max_form.c", m.c, max.c)?;
+    if m.pi_bar.is_some() != max.pi_bar.is_some() {
+        return Err(Rejection::OutOfRange {
+            what: "max_form.pi_bar",
+            value: m.pi_bar.unwrap_or(f64::NAN),
+        });
+    }
+    let gain = gain_of(max.rho, c.alpha);
+    check_same("gain", c.gain, gain)?;
+    let bound = subsystem_bound(problem, c.eta, &c.sum_form);
+    check_same("bound", c.bound.value, bound.value)?;
+    if c.bound.case != bound.case {
+        return Err(Rejection::Mismatch {
+            what: "bound (Theorem 3.3 case)",
+            claimed: c.bound.value,
+            recomputed: bound.value,
+        });
+    }
+    c.max_form = max;
+    c.gain = gain;
+    c.bound = bound;
+    c.verification = verification;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::SynthesisSettings;
+    use smallgain_model::{case_file, ControllerMethod};
+
+    fn job(i: usize) -> SubsystemJob {
+        let text = include_str!("../../../examples/room-heterogeneous.toml");
+        let case = case_file::parse(text, "room-heterogeneous.toml").expect("parses");
+        let st = SynthesisSettings {
+            method: ControllerMethod::Fixed,
+            ..SynthesisSettings::default()
+        };
+        SubsystemJob::from_case(&case, i, &st)
+    }
+
+    fn cert(r: &mut SynthesisReport) -> &mut Certificate {
+        match &mut r.outcome {
+            SynthesisOutcome::Verified { certificate } => certificate,
+            _ => panic!("verified"),
+        }
+    }
+
+    #[test]
+    fn an_honest_result_is_accepted_unchanged_and_forgeries_are_rejected() {
+        let j = job(2);
+        let honest = j.solve().expect("solves");
+        let mut r = honest.clone();
+        reprove(&j, &mut r).expect("honest result re-proves");
+        let (a, b) = (cert(&mut r).clone(), cert(&mut honest.clone()).clone());
+        assert_eq!(a.bound, b.bound);
+        assert_eq!(a.max_form, b.max_form);
+        assert_eq!(a.gain, b.gain);
+
+        // A lowered bound, max form or gain is recomputed and rejected.
+        let forge = |f: &dyn Fn(&mut Certificate)| {
+            let mut r = honest.clone();
+            f(cert(&mut r));
+            reprove(&j, &mut r)
+        };
+        assert!(matches!(
+            forge(&|c| c.bound.value = 1e-30),
+            Err(Rejection::Mismatch { what: "bound", .. })
+        ));
+        assert!(matches!(
+            forge(&|c| c.max_form.c *= 0.5),
+            Err(Rejection::Mismatch { .. })
+        ));
+        assert!(matches!(
+            forge(&|c| c.gain *= 0.5),
+            Err(Rejection::Mismatch { what: "gain", .. })
+        ));
+        // Lowered proved constants no longer satisfy the conditions.
+        assert!(matches!(
+            forge(&|c| c.eta *= 0.5),
+            Err(Rejection::NotProved(_))
+        ));
+        assert!(matches!(
+            forge(&|c| c.beta = 0.5),
+            Err(Rejection::OutOfRange { what: "beta", .. })
+        ));
+        // The printed barrier is what is proved, not the parsed polynomial it came with.
+        assert!(matches!(
+            forge(&|c| c.barrier_text = format!("({}) + 10", c.barrier_text)),
+            Err(Rejection::NotProved(_))
+        ));
+        assert!(matches!(
+            forge(&|c| c.barrier_text = "T +".into()),
+            Err(Rejection::Unparsable(_))
+        ));
+    }
+
+    #[test]
+    fn a_certificate_for_noise_free_dynamics_is_rejected() {
+        let j = job(1);
+        let mut quiet = j.clone();
+        let noise: Vec<String> = quiet.case.subsystem.noise.drain(..).map(|(n, _)| n).collect();
+        for n in noise {
+            quiet.case.subsystem.parameters.insert(n, 0.0);
+        }
+        let mut r = quiet.solve().expect("solves");
+        assert!(r.outcome.certificate().is_some(), "noise-free room verifies");
+        let verdict = reprove(&j, &mut r);
+        assert!(matches!(verdict, Err(Rejection::NotProved(_))), "{verdict:?}");
+    }
+}
