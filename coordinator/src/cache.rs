@@ -1,9 +1,12 @@
-//! `--cache DIR`: job results keyed by the job's content hash, so a rerun of an unchanged case
-//! solves nothing. One file per key (`DIR/<key>.result`, the protocol codec's encoding of the
-//! result payload), written atomically (temporary file + rename); an unreadable entry is
-//! reported and solved again.
+//! `--cache DIR`: job results keyed by the job's content key (SHA-256 of its canonical bytes),
+//! so a rerun of an unchanged case solves nothing. One file per key (`DIR/<key>.result`),
+//! written atomically (temporary file + rename): the protocol codec's encoding of a versioned
+//! entry holding the key material (the job's canonical bytes) and the result. On read the
+//! format and the key material must be the job's; an entry that is unreadable or names another
+//! job is reported and solved again. A readable entry is no more trusted than a worker's answer:
+//! the pipeline re-proves it before use (`crate::pipeline`).
 
-use crate::runtime::payload::{decode_cached_report, encode_report};
+use crate::runtime::payload::{decode_cached_report, encode_cached_report};
 use smallgain_barrier::{SubsystemJob, SynthesisReport};
 use std::path::{Path, PathBuf};
 
@@ -48,7 +51,7 @@ impl Cache {
         self.dir.join(format!("{}.result", job.content_key()))
     }
 
-    /// The cached result of `job`, if any.
+    /// The cached result of `job`, if any (still to be re-proved).
     pub fn get(&self, job: &SubsystemJob) -> Option<SynthesisReport> {
         let f = self.file(job);
         let bytes = std::fs::read(&f).ok()?;
@@ -64,7 +67,7 @@ impl Cache {
     /// Stores `report` as the result of `job`.
     pub fn put(&self, job: &SubsystemJob, report: &SynthesisReport) -> Result<(), CacheError> {
         let f = self.file(job);
-        let bytes = encode_report(report)?;
+        let bytes = encode_cached_report(job, report)?;
         let tmp = f.with_extension(format!("tmp{}", std::process::id()));
         std::fs::write(&tmp, bytes).map_err(io(&tmp))?;
         std::fs::rename(&tmp, &f).map_err(io(&f))

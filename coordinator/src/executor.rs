@@ -1,7 +1,8 @@
 //! Where subsystem jobs are solved. `run` hands the executor every class's job and gets one
 //! result per job, in job order. The in-process executor solves them one after another on this
 //! thread; the worker-process executor (`crate::runtime::WorkerPool`) ships them to worker
-//! processes. This module (the interface, its result types and the in-process executor) depends
+//! processes. Only the in-process executor is [`Executor::trusted`]: the pipeline re-proves
+//! every other executor's results. This module (the interface, its result types and the in-process executor) depends
 //! on nothing of the runtime; the runtime depends on it.
 
 use serde::Serialize;
@@ -101,6 +102,12 @@ pub trait Executor {
     fn worker_stats(&self) -> Option<Vec<WorkerStats>> {
         None
     }
+
+    /// Whether the results are computed in this process (and need no re-proof). Every other
+    /// executor's results are re-proved by the pipeline before they are used.
+    fn trusted(&self) -> bool {
+        false
+    }
 }
 
 /// Solves jobs on the calling thread.
@@ -115,5 +122,9 @@ impl Executor for InProcess {
             out.push(r);
         }
         out
+    }
+
+    fn trusted(&self) -> bool {
+        true
     }
 }

@@ -4,14 +4,23 @@
 //! back in the cache and collected into one synthesis report per job (a job that failed every
 //! attempt, or was interrupted, counts as "no certificate", bound 1). The small-gain loop
 //! re-solves through the same executor.
+//!
+//! Every result this process did not compute itself — a cache entry, or an answer of an
+//! executor that is not [`Executor::trusted`] (worker processes, later other hosts) — is
+//! re-proved by [`admit`] against this process's own copy of the job before it is used
+//! (`smallgain_barrier::reprove`: the certificate re-parsed, every condition re-proved, the
+//! max form, gain and bound recomputed). A result that fails is discarded, reported on stderr
+//! and in the report's `execution.rejected`, and solved again: a cache entry by the executor, a
+//! worker's answer in-process.
 
 use crate::cache::Cache;
 use crate::case_input::BadInput;
 use crate::cli::RuntimeArgs;
-use crate::executor::{Executor, InProcess, JobFailure, JobResult};
+use crate::executor::{Executor, InProcess, JobFailure, JobResult, Progress};
 use crate::exit::Outcome;
 use crate::gain_loop::{tighten_gains, GainRound};
 use crate::report::schema::safety::Executor as ExecutorKind;
+use crate::report::schema::safety::{RejectedResult, ResultSource};
 use crate::report::schema::{Execution, Status, Worker};
 use crate::runtime::stats::WorkerStats;
 use crate::runtime::{PoolOptions, WorkerPool};
@@ -19,6 +28,7 @@ use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
 use smallgain_compose::{Class, NetworkBound};
 use smallgain_model::Case;
 use std::io::IsTerminal;
+use std::time::Instant;
 
 /// The cache and the executor of a run.
 pub struct Pipeline {
@@ -28,6 +38,90 @@ pub struct Pipeline {
     /// One progress line per finished job (in-process, or stderr is not a terminal; on a
     /// terminal the worker pool draws a progress bar instead).
     lines: bool,
+    /// What the re-proof of outside results found so far.
+    reproofs: Reproofs,
+}
+
+/// The re-proofs of a run: how many, how long, and the results rejected.
+#[derive(Default)]
+struct Reproofs {
+    /// Results re-proved.
+    checked: usize,
+    /// Seconds spent re-proving.
+    seconds: f64,
+    /// The results that failed.
+    rejected: Vec<RejectedResult>,
+}
+
+/// Re-proves `report`, job `k`'s result from `source`, against `job` (this process's own copy):
+/// the report to use, or `None` (recorded in `log` and on stderr) if it must be discarded.
+fn admit(
+    k: usize,
+    job: &SubsystemJob,
+    mut report: SynthesisReport,
+    source: ResultSource,
+    log: &mut Reproofs,
+) -> Option<SynthesisReport> {
+    let t0 = Instant::now();
+    let verdict = smallgain_barrier::reprove(job, &mut report);
+    log.checked += 1;
+    log.seconds += t0.elapsed().as_secs_f64();
+    match verdict {
+        Ok(()) => Some(report),
+        Err(why) => {
+            let again = match source {
+                ResultSource::Cache => "solving it again",
+                ResultSource::Worker => "solving it in-process",
+            };
+            eprintln!(
+                "warning: job {k} (subsystem {}): result from {source} rejected: {why}; {again}",
+                job.subsystem
+            );
+            log.rejected.push(RejectedResult {
+                job: k,
+                subsystem: job.subsystem,
+                key: job.content_key(),
+                source,
+                reason: why.to_string(),
+            });
+            None
+        }
+    }
+}
+
+/// An executor whose untrusted results go through [`admit`]; a rejected one is solved again
+/// in-process. Itself trusted.
+struct Reproving<'a> {
+    inner: &'a mut dyn Executor,
+    log: &'a mut Reproofs,
+}
+
+impl Executor for Reproving<'_> {
+    fn solve_all(&mut self, jobs: &[SubsystemJob], progress: &mut Progress) -> Vec<JobResult> {
+        let out = self.inner.solve_all(jobs, progress);
+        if self.inner.trusted() {
+            return out;
+        }
+        jobs.iter()
+            .zip(out)
+            .enumerate()
+            .map(|(k, (job, r))| {
+                let report = r?;
+                match admit(k, job, report, ResultSource::Worker, self.log) {
+                    Some(r) => Ok(r),
+                    None => job.solve().map_err(|e| JobFailure::Input(e.to_string())),
+                }
+            })
+            .collect()
+    }
+
+    fn worker_stats(&self) -> Option<Vec<WorkerStats>> {
+        self.inner.worker_stats()
+    }
+
+    fn trusted(&self) -> bool {
+        true
+    }
 }
 
 /// What [`Pipeline::solve`] got back.
@@ -80,16 +174,23 @@ impl Pipeline {
             cache,
             in_process: rt.in_process,
             lines: rt.in_process || !std::io::stderr().is_terminal(),
+            reproofs: Reproofs::default(),
         })
     }
 
-    /// Solves `jobs`: cached results first, the rest on the executor (results stored back in
-    /// the cache). `progress` gets the job's index in `jobs`.
+    /// Solves `jobs`: cached results first (each re-proved; one that fails is solved like a
+    /// miss), the rest on the executor (results re-proved unless the executor is trusted, and
+    /// stored back in the cache). `progress` gets the job's index in `jobs`.
     pub fn solve(&mut self, jobs: &[SubsystemJob], progress: &mut ProgressLine) -> Solved {
         let cache = self.cache.as_ref();
+        let log = &mut self.reproofs;
         let mut results: Vec<Option<JobResult>> = jobs
             .iter()
-            .map(|j| cache.and_then(|c| c.get(j)).map(Ok))
+            .enumerate()
+            .map(|(k, j)| {
+                let cached = cache.and_then(|c| c.get(j))?;
+                admit(k, j, cached, ResultSource::Cache, log).map(Ok)
+            })
             .collect();
         let from_cache = results.iter().filter(|r| r.is_some()).count();
         let todo: Vec<usize> = (0..jobs.len()).filter(|&k| results[k].is_none()).collect();
@@ -100,8 +201,12 @@ impl Pipeline {
                 progress(done, total, todo[l], r);
             }
         };
-        let solved = self.executor.solve_all(&todo_jobs, &mut local);
-        let workers = self.executor.worker_stats();
+        let mut executor = Reproving {
+            inner: self.executor.as_mut(),
+            log,
+        };
+        let solved = executor.solve_all(&todo_jobs, &mut local);
+        let workers = executor.worker_stats();
         for (&k, r) in todo.iter().zip(solved) {
             if let (Ok(report), Some(c)) = (&r, cache) {
                 if let Err(e) = c.put(&jobs[k], report) {
@@ -116,6 +221,7 @@ impl Pipeline {
             todo.len(),
             from_cache
         );
+        self.report_reproofs();
         Solved {
             results: results
                 .into_iter()
@@ -124,6 +230,19 @@ impl Pipeline {
             from_cache,
             sent: todo.len(),
             workers,
+        }
+    }
+
+    /// One stderr line on the re-proofs so far (none if there were none).
+    fn report_reproofs(&self) {
+        let r = &self.reproofs;
+        if r.checked > 0 {
+            eprintln!(
+                "re-proved {} result(s) from workers or the cache in {:.3} s: {} rejected",
+                r.checked,
+                r.seconds,
+                r.rejected.len()
+            );
         }
     }
 
@@ -136,7 +255,16 @@ impl Pipeline {
         reports: &mut [SynthesisReport],
         rounds: usize,
     ) -> (NetworkBound, Vec<GainRound>) {
-        tighten_gains(case, classes, jobs, reports, self.executor.as_mut(), rounds)
+        let before = self.reproofs.checked;
+        let mut executor = Reproving {
+            inner: self.executor.as_mut(),
+            log: &mut self.reproofs,
+        };
+        let out = tighten_gains(case, classes, jobs, reports, &mut executor, rounds);
+        if self.reproofs.checked > before {
+            self.report_reproofs();
+        }
+        out
     }
 
     /// The report's `execution` section for `collected`.
@@ -152,6 +280,7 @@ impl Pipeline {
             from_cache: collected.from_cache,
             failed: collected.failed,
             interrupted: collected.interrupted,
+            rejected: self.reproofs.rejected.clone(),
         }
     }
 }

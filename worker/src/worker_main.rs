@@ -3,7 +3,7 @@
 //! exits when the coordinator dies. It knows the protocol and `SubsystemJob::solve`, nothing
 //! else.
 
-use crate::fault::Faults;
+use crate::fault::{self, Faults};
 use crate::ipc::{self, IpcError, JobsFactory, JobsServer, Svc};
 use crate::payload::{decode_job, encode_report};
 use iceoryx2::active_request::ActiveRequest;
@@ -359,13 +359,14 @@ impl Serving<'_> {
                     ..Timings::default()
                 };
                 match run_job(&job, &self.faults, t0, &mut timings) {
-                    JobAnswer::Respond(status, payload) => {
+                    JobAnswer::Respond(content_key, status, payload) => {
                         self.jobs_done += 1;
                         timings.responded_ns = ipc::monotonic_ns();
                         Response::Result(JobResponse {
                             job_id: job.job_id,
                             attempt: job.attempt,
                             correlation_id: job.correlation_id,
+                            content_key,
                             status,
                             payload,
                             timings,
@@ -403,8 +404,10 @@ fn send_garbage(active: &ActiveJob) -> Result<(), IpcError> {
     })
 }
 
+/// What the worker answers a job: the key of the job it decoded (not the request's copy), the
+/// status and the payload; or garbage (fault injection).
 enum JobAnswer {
-    Respond(JobStatus, Vec<u8>),
+    Respond(String, JobStatus, Vec<u8>),
     Garbage,
 }
 
@@ -415,9 +418,11 @@ fn run_job(job: &JobRequest, faults: &Faults, t0: Instant, timings: &mut Timings
         Ok(j) => j,
         Err(e) => {
             let reason = e.to_string();
-            return JobAnswer::Respond(JobStatus::Rejected { reason }, Vec::new());
+            let key = job.content_key.clone();
+            return JobAnswer::Respond(key, JobStatus::Rejected { reason }, Vec::new());
         }
     };
+    let key = sj.content_key();
     let subsystem = sj.subsystem;
     if faults.delay_ms > 0 {
         std::thread::sleep(Duration::from_millis(faults.delay_ms));
@@ -436,18 +441,35 @@ fn run_job(job: &JobRequest, faults: &Faults, t0: Instant, timings: &mut Timings
         return JobAnswer::Garbage;
     }
     let t1 = Instant::now();
-    let solved = sj.solve();
+    let solved = if faults.forge == Some(subsystem) {
+        eprintln!(
+            "worker: SMALLGAIN_FAULT_FORGE_SUBSYSTEM={subsystem}: solving noise-free dynamics"
+        );
+        fault::forge_job(&sj).solve()
+    } else {
+        sj.solve()
+    };
+    let solved = solved.map(|mut r| {
+        if faults.forge_bound == Some(subsystem) {
+            eprintln!(
+                "worker: SMALLGAIN_FAULT_FORGE_BOUND_SUBSYSTEM={subsystem}: lowering the bound"
+            );
+            fault::forge_bound(&mut r);
+        }
+        r
+    });
     timings.solve_seconds = t1.elapsed().as_secs_f64();
     let t2 = Instant::now();
     let answer = match solved {
         Ok(report) => match encode_report(&report) {
-            Ok(bytes) => JobAnswer::Respond(JobStatus::Solved, bytes),
+            Ok(bytes) => JobAnswer::Respond(key, JobStatus::Solved, bytes),
             Err(e) => {
                 let reason = e.to_string();
-                JobAnswer::Respond(JobStatus::Rejected { reason }, Vec::new())
+                JobAnswer::Respond(key, JobStatus::Rejected { reason }, Vec::new())
             }
         },
         Err(err) => JobAnswer::Respond(
+            key,
             JobStatus::Rejected {
                 reason: err.to_string(),
             },

@@ -270,6 +270,9 @@ fn simulation(s: &mut String, m: &SimulationSummary) {
 fn timing(s: &mut String, l: &Loaded, sim: Option<&SimulationSummary>) {
     s.push_str("## Timing\n\n");
     let _ = writeln!(s, "- run: {:.2} s in total", l.report.seconds());
+    if let Some(r) = l.report.as_safety() {
+        rejected(s, &r.execution);
+    }
     for (k, r) in l.reports.iter().enumerate() {
         let _ = writeln!(
             s,
@@ -285,6 +288,20 @@ fn timing(s: &mut String, l: &Loaded, sim: Option<&SimulationSummary>) {
         );
     }
     s.push('\n');
+}
+
+/// One line per result from a worker or the cache that failed its re-proof.
+pub(super) fn rejected(s: &mut String, e: &super::schema::Execution) {
+    for r in &e.rejected {
+        let _ = writeln!(
+            s,
+            "- **rejected** result of job {} (subsystem {}) from the {}: {}; solved again",
+            r.job,
+            r.subsystem,
+            r.source,
+            r.reason.replace('\n', " ")
+        );
+    }
 }
 
 /// `## Plots`: the plot files found in `plots_dir`, and the notes on skipped ones.

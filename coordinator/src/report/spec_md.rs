@@ -137,7 +137,11 @@ pub fn render(case: &Case, r: &SpecReport, plots_dir: &Path, notes: &[String]) -
         r.lower_bound,
         r.status.map(|s| s.to_string()).unwrap_or_default()
     );
-    let _ = writeln!(s, "## Timing\n\n- run: {:.2} s in total\n", r.seconds);
+    let _ = writeln!(s, "## Timing\n\n- run: {:.2} s in total", r.seconds);
+    if let Some(e) = &r.execution {
+        super::md::rejected(&mut s, e);
+    }
+    s.push('\n');
     s.push_str("## Plots\n\n");
     if plots_dir.join("throughput.png").exists() {
         s.push_str(

@@ -61,7 +61,6 @@ pub enum JobError {
     },
 }
 
-
 /// SHA-256 (lowercase hex) of canonical job bytes: [`SubsystemJob::content_key`] of the job
 /// they encode.
 pub fn key_of(canonical: &[u8]) -> String {

@@ -38,7 +38,9 @@ pub enum Rejection {
     #[error("the job's problem: {0}")]
     Problem(#[from] ProblemError),
     /// The controller has another number of components than the problem has inputs.
-    #[error("the certificate has {found} controller component(s), the problem has {expected} input(s)")]
+    #[error(
+        "the certificate has {found} controller component(s), the problem has {expected} input(s)"
+    )]
     Controller {
         /// Components in the certificate.
         found: usize,
@@ -284,13 +286,25 @@ mod tests {
     fn a_certificate_for_noise_free_dynamics_is_rejected() {
         let j = job(1);
         let mut quiet = j.clone();
-        let noise: Vec<String> = quiet.case.subsystem.noise.drain(..).map(|(n, _)| n).collect();
+        let noise: Vec<String> = quiet
+            .case
+            .subsystem
+            .noise
+            .drain(..)
+            .map(|(n, _)| n)
+            .collect();
         for n in noise {
             quiet.case.subsystem.parameters.insert(n, 0.0);
         }
         let mut r = quiet.solve().expect("solves");
-        assert!(r.outcome.certificate().is_some(), "noise-free room verifies");
+        assert!(
+            r.outcome.certificate().is_some(),
+            "noise-free room verifies"
+        );
         let verdict = reprove(&j, &mut r);
-        assert!(matches!(verdict, Err(Rejection::NotProved(_))), "{verdict:?}");
+        assert!(
+            matches!(verdict, Err(Rejection::NotProved(_))),
+            "{verdict:?}"
+        );
     }
 }

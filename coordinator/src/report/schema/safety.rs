@@ -163,6 +163,44 @@ pub struct Execution {
     pub failed: usize,
     /// Jobs not run because of an interruption.
     pub interrupted: usize,
+    /// Results from a worker or the cache that failed their re-proof and were discarded.
+    pub rejected: Vec<RejectedResult>,
+}
+
+/// A result from outside this process that failed its re-proof: discarded, the job solved again
+/// (a cache entry by the executor, a worker's answer in-process).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RejectedResult {
+    /// The job's index in the batch it belonged to (the run's jobs, or a small-gain round's).
+    pub job: usize,
+    /// The job's subsystem (its class representative).
+    pub subsystem: usize,
+    /// The job's key (SHA-256 of its canonical bytes).
+    pub key: String,
+    /// Where the result came from.
+    pub source: ResultSource,
+    /// Why it was rejected.
+    pub reason: String,
+}
+
+/// Where a result that is re-proved came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ResultSource {
+    /// A worker process (or another executor outside this process).
+    Worker,
+    /// The `--cache` directory.
+    Cache,
+}
+
+impl std::fmt::Display for ResultSource {
+    /// `worker` or `cache`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ResultSource::Worker => "worker",
+            ResultSource::Cache => "cache",
+        })
+    }
 }
 
 /// One worker slot's statistics (a slot keeps its index over replacements).

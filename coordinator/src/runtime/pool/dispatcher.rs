@@ -12,7 +12,7 @@ use crate::runtime::schedule::{Schedule, Slot};
 use smallgain_barrier::SubsystemJob;
 use smallgain_protocol::{JobRequest, JobStatus, Request};
 use smallgain_worker::ipc;
-use smallgain_worker::payload::{decode_report, encode_job};
+use smallgain_worker::payload::{check_key, decode_report, encode_job};
 use std::time::{Duration, Instant};
 
 /// The jobs of one `solve_all` and their state.
@@ -167,8 +167,8 @@ impl<'j> Dispatcher<'j> {
     }
 
     /// Counts an answer from worker `slot` (into its `stats`); reports the job if it is
-    /// resolved now. `Ok(false)`: a duplicate; `Err`: the payload is garbage (the worker is
-    /// replaced and the job retried).
+    /// resolved now. `Ok(false)`: a duplicate; `Err`: the payload is garbage or the echoed job key
+    /// is not the job's (the worker is replaced and the job retried).
     pub fn accept(
         &mut self,
         c: Completed,
@@ -182,6 +182,8 @@ impl<'j> Dispatcher<'j> {
             return Ok(false);
         }
         let r = c.response;
+        check_key(&r.content_key, &self.keys[j])
+            .map_err(|source| WorkerFault::GarbageResult { job: j, source })?;
         let result = match r.status {
             JobStatus::Solved => Ok(decode_report(&r.payload, &self.jobs[j])
                 .map_err(|source| WorkerFault::GarbageResult { job: j, source })?),
