@@ -130,6 +130,50 @@ fn a_forging_worker_is_caught_its_jobs_solved_in_process_and_the_bound_is_the_ho
     assert_eq!(strip(&r), strip(&honest));
     let md = std::fs::read_to_string(out.join("report.md")).expect("report.md");
     assert!(md.contains("**rejected** result of job"), "{md}");
+
+    // With the other classes from the cache, only the forged jobs go to the workers; their
+    // rejections name their index among the run's jobs, not among those sent.
+    let cache = dir.path().join("cache");
+    let c = cache.to_string_lossy().into_owned();
+    let o = run(
+        "fill",
+        &case,
+        &dir.path().join("fill"),
+        &["--in-process", "--cache", &c],
+        &[],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    for class in [2, 4] {
+        let text = certificate(&honest, class)["barrier_text"]
+            .as_str()
+            .expect("text");
+        std::fs::remove_file(entry_with(&cache, text.as_bytes())).expect("removed");
+    }
+    let out = dir.path().join("forged-cached");
+    let o = run(
+        "forgec",
+        &case,
+        &out,
+        &["--workers", "2", "--cache", &c],
+        &[
+            ("SMALLGAIN_FAULT_FORGE_SUBSYSTEM", "2"),
+            ("SMALLGAIN_FAULT_FORGE_BOUND_SUBSYSTEM", "4"),
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let r = report(&out);
+    assert_eq!(r["execution"]["from_cache"], 4);
+    let jobs: Vec<(u64, u64)> = rejected(&r)
+        .iter()
+        .map(|e| {
+            (
+                e["job"].as_u64().unwrap_or(99),
+                e["subsystem"].as_u64().unwrap_or(99),
+            )
+        })
+        .collect();
+    assert_eq!(jobs, [(2, 2), (4, 4)], "{}", stderr(&o));
+    assert_eq!(strip(&r), strip(&honest));
 }
 
 /// The cache file whose bytes contain `needle`.

@@ -94,6 +94,9 @@ fn admit(
 struct Reproving<'a> {
     inner: &'a mut dyn Executor,
     log: &'a mut Reproofs,
+    /// `positions[k]`: the index a rejection of the `k`-th job is recorded under (its index in
+    /// the caller's batch); `None`: `k`.
+    positions: Option<&'a [usize]>,
 }
 
 impl Executor for Reproving<'_> {
@@ -107,7 +110,8 @@ impl Executor for Reproving<'_> {
             .enumerate()
             .map(|(k, (job, r))| {
                 let report = r?;
-                match admit(k, job, report, ResultSource::Worker, self.log) {
+                let at = self.positions.map_or(k, |p| p[k]);
+                match admit(at, job, report, ResultSource::Worker, self.log) {
                     Some(r) => Ok(r),
                     None => job.solve().map_err(|e| JobFailure::Input(e.to_string())),
                 }
@@ -204,6 +208,7 @@ impl Pipeline {
         let mut executor = Reproving {
             inner: self.executor.as_mut(),
             log,
+            positions: Some(&todo),
         };
         let solved = executor.solve_all(&todo_jobs, &mut local);
         let workers = executor.worker_stats();
@@ -259,6 +264,7 @@ impl Pipeline {
         let mut executor = Reproving {
             inner: self.executor.as_mut(),
             log: &mut self.reproofs,
+            positions: None,
         };
         let out = tighten_gains(case, classes, jobs, reports, &mut executor, rounds);
         if self.reproofs.checked > before {

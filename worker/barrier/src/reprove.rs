@@ -9,7 +9,7 @@
 //! is recomputed from those constants: the max form (Lemma 6.1's conversion with the claimed
 //! `π, π̄, δ̄`), the gain `ρ/α` and the Theorem 3.3 bound. A claimed number that differs from
 //! its recomputation rejects the result; an accepted one carries the recomputed values and this
-//! re-proof's verification. Outcomes without a verified certificate support only the trivial
+//! re-proof's verification (conditions and margins; the sender's time is kept). Outcomes without a verified certificate support only the trivial
 //! bound 1 and are accepted as they are.
 
 use super::cegis::{self, CegisSettings};
@@ -206,7 +206,12 @@ fn recompute(
     c.max_form = max;
     c.gain = gain;
     c.bound = bound;
-    c.verification = verification;
+    // The re-proof's conditions replace the claimed ones; the time stays the one the sender
+    // reported (like the synthesis times, informational), so an honest result reads the same.
+    c.verification = Verification {
+        seconds: c.verification.seconds,
+        ..verification
+    };
     Ok(())
 }
 
@@ -243,6 +248,10 @@ mod tests {
         assert_eq!(a.bound, b.bound);
         assert_eq!(a.max_form, b.max_form);
         assert_eq!(a.gain, b.gain);
+        assert_eq!(
+            a.verification, b.verification,
+            "re-proved to the same margins"
+        );
 
         // A lowered bound, max form or gain is recomputed and rejected.
         let forge = |f: &dyn Fn(&mut Certificate)| {
