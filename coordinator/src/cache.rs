@@ -73,3 +73,42 @@ impl Cache {
         std::fs::rename(&tmp, &f).map_err(io(&f))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use smallgain_barrier::{SynthesisOutcome, SynthesisSettings};
+    use smallgain_model::case_file;
+
+    #[test]
+    fn an_entry_is_found_only_under_its_own_job_and_key_material() {
+        let text = include_str!("../../examples/room-heterogeneous.toml");
+        let case = case_file::parse(text, "room-heterogeneous.toml").expect("parses");
+        let st = SynthesisSettings::default();
+        let (a, b) = (
+            SubsystemJob::from_case(&case, 0, &st),
+            SubsystemJob::from_case(&case, 1, &st),
+        );
+        let dir = tempfile::tempdir().expect("tmp");
+        let cache = Cache::open(dir.path()).expect("opens");
+        let report = SynthesisReport {
+            subsystem: 0,
+            outcome: SynthesisOutcome::NoCertificate {
+                reason: "test".into(),
+            },
+            solves: 0,
+            synthesis_seconds: 0.0,
+            verification_seconds: 0.0,
+        };
+        cache.put(&a, &report).expect("stored");
+        assert!(cache.get(&a).is_some());
+        assert!(cache.get(&b).is_none(), "no entry under b's key");
+        // a's entry renamed to b's key: the key material is a's, so it is refused.
+        std::fs::copy(cache.file(&a), cache.file(&b)).expect("copied");
+        assert!(cache.get(&b).is_none(), "a's entry is not b's result");
+        // A truncated entry is ignored, not a panic.
+        let bytes = std::fs::read(cache.file(&a)).expect("entry");
+        std::fs::write(cache.file(&a), &bytes[..bytes.len() / 2]).expect("truncated");
+        assert!(cache.get(&a).is_none());
+    }
+}
