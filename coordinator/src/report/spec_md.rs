@@ -136,9 +136,7 @@ pub fn render(case: &Case, r: &SpecReport, plots_dir: &Path, notes: &[String]) -
         r.lower_bound, r.status
     );
     let _ = writeln!(s, "## Timing\n\n- run: {:.2} s in total", r.seconds);
-    if let Some(e) = &r.execution {
-        super::md::rejected(&mut s, e);
-    }
+    super::md::rejected(&mut s, &r.execution);
     s.push('\n');
     s.push_str("## Plots\n\n");
     if plots_dir.join("throughput.png").exists() {
