@@ -15,8 +15,8 @@ use smallgain_barrier::{CsbcProblem, SynthesisOutcome, SynthesisReport};
 use smallgain_model::{Case, Quantifier, Region, Safety, SetSpec, SpecTask};
 use smallgain_spec::{
     accepting_runs, complement, elements_of_run, partition_sets, reachable_elements,
-    runs_from_label, satisfaction_lower_bound, sum_product_dp, sum_product_enumerated,
-    trivial_if_none, Dfa, Element, PartitionSet, Run, SwitchingAutomaton, ELSE,
+    runs_from_label, satisfaction_lower_bound, sum_product, sum_product_enumerated,
+    trivial_if_none, Dfa, Element, ElementKappa, PartitionSet, Run, SwitchingAutomaton, ELSE,
 };
 use std::collections::BTreeMap;
 
@@ -90,7 +90,8 @@ pub enum TaskError {
     AnyInitial(String),
 }
 
-/// Theorem 5.6's two evaluations disagree (an internal error: they compute the same sum).
+/// Theorem 5.6's two evaluations disagree (an internal error: they compute the same sum, or
+/// the dynamic programme an upper bound of it).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("Theorem 5.6 for `{label}`: dynamic programme {dp} and enumeration {enumerated} disagree")]
 pub struct BoundMismatch {
@@ -269,12 +270,32 @@ pub struct LabelBound {
     pub label: String,
     /// `|R^p_M|` (`None`: too many to enumerate).
     pub runs: Option<usize>,
-    /// The sum-product by dynamic programming.
+    /// The sum-product by dynamic programming (exact, or an upper bound for very long runs).
     pub upper_bound_dp: f64,
     /// The sum-product by enumeration (`None`: too many runs).
     pub upper_bound_enumerated: Option<f64>,
-    /// Corollary 5.8: `1 − min(1, upper)`.
+    /// Corollary 5.8: `1 − min(1, upper)`, with `upper` the enumerated sum when there is one
+    /// (exact), else the dynamic programme's.
     pub lower_bound: f64,
+}
+
+/// The elements' `ϰ` as a table: an element not in it lies on no run (1, Remark 5.7, is the
+/// sound default anyway); the maximum over a range of horizons is taken over the entries, which
+/// are every element occurring on a run.
+struct KappaTable(BTreeMap<Element, f64>);
+
+impl ElementKappa for KappaTable {
+    fn at(&self, e: &Element) -> f64 {
+        trivial_if_none(self.0.get(e).copied())
+    }
+
+    fn max_over(&self, q: usize, q1: usize, q2: usize, lo: u32, hi: u32) -> f64 {
+        let key = |horizon| Element { q, q1, q2, horizon };
+        self.0
+            .range(key(lo)..=key(hi))
+            .map(|(_, &b)| b)
+            .fold(0.0, f64::max)
+    }
 }
 
 /// Theorem 5.6 / Corollary 5.8 per initial label. `Err` if DP and enumeration disagree (a bug).
@@ -283,10 +304,7 @@ pub fn label_bounds(
     bounds: &[ElementBound],
 ) -> Result<Vec<LabelBound>, BoundMismatch> {
     let c = &plan.complement;
-    let table: BTreeMap<Element, f64> = bounds.iter().map(|b| (b.element, b.bound)).collect();
-    // Elements not in the table lie on no accepting run of their length: they never reach the
-    // sum; 1 is the sound default anyway (Remark 5.7).
-    let kappa = |e: &Element| trivial_if_none(table.get(e).copied());
+    let kappa = KappaTable(bounds.iter().map(|b| (b.element, b.bound)).collect());
     let all = plan
         .runs
         .as_ref()
@@ -295,12 +313,14 @@ pub fn label_bounds(
     plan.labels
         .iter()
         .map(|&p| {
-            let dp = sum_product_dp(c, plan.m, p, &kappa);
+            let sp = sum_product(c, plan.m, p, &kappa);
+            let dp = sp.value;
             let (runs, en) = match &all {
                 Some(all) => {
                     let rp = runs_from_label(c, all, p);
                     let en = sum_product_enumerated(c, &rp, plan.m, &kappa);
-                    if (en - dp).abs() > 1e-9 * en.abs().max(1.0) {
+                    let tol = 1e-9 * en.abs().max(1.0);
+                    if (sp.exact && (en - dp).abs() > tol) || (!sp.exact && dp < en - tol) {
                         return Err(BoundMismatch {
                             label: c.alphabet[p].clone(),
                             dp,
@@ -316,7 +336,7 @@ pub fn label_bounds(
                 runs,
                 upper_bound_dp: dp,
                 upper_bound_enumerated: en,
-                lower_bound: satisfaction_lower_bound(dp),
+                lower_bound: satisfaction_lower_bound(en.map_or(dp, |en| en.min(dp))),
             })
         })
         .collect()

@@ -54,74 +54,219 @@ pub fn reachability_elements(dfa_c: &Dfa, runs: &[Run], m: usize) -> Vec<Element
     all
 }
 
-/// `P_M(A^c)` restricted to the runs of `R^p_M` for `p ∈ labels`, without enumerating runs:
-/// an element `(a, b, c)` sits at transitions `l, l+1` of a run of `n` states iff `(a, b)` can
-/// be transition `l` of a run starting with one of `labels` and `c` reaches `F̄` in exactly
-/// `n − 3 − l` more transitions. `O(M² · Σ_b indeg(b)·outdeg(b))`.
+/// `P_M(A^c)` restricted to the runs of `R^p_M` for `p ∈ labels` (cut at their first final
+/// state, see [`crate::runs`]), without enumerating runs: an element `(a, b, c)` sits at
+/// transitions `l, l+1` of a run of `n` states iff `(a, b)` can be transition `l` of a cut
+/// prefix starting with one of `labels`, `b ∉ F̄`, and `c` reaches `F̄` in exactly `n − 3 − l`
+/// more transitions without meeting `F̄` before. The sets of such `l` and of such remainders are
+/// bit sets over `[0, M]`; an element's horizons come from their sum set. `O(M · |edges|)` plus
+/// one sum set (`O(M²/64)` at worst, usually far less) per element with a self-loop middle state.
 pub fn reachable_elements(dfa_c: &Dfa, m: usize, labels: &[crate::dfa::Letter]) -> Vec<Element> {
     let n_states = dfa_c.len();
+    let fin = &dfa_c.accepting;
     let succ: Vec<Vec<usize>> = (0..n_states).map(|q| dfa_c.successors(q)).collect();
+    if m < 2 {
+        return Vec::new();
+    }
     let q0 = dfa_c.initial;
-    // fwd[l][a][b]: (a, b) can be transition l.
-    let mut first = vec![vec![false; n_states]; n_states];
+    // The edges of the self-loop-free graph, and for each the transitions l ∈ [0, M − 2] it
+    // can be (as transition l of a cut prefix).
+    let mut edges: Vec<(usize, usize)> = Vec::new();
+    let mut id = vec![vec![usize::MAX; n_states]; n_states];
+    for a in 0..n_states {
+        for &b in &succ[a] {
+            id[a][b] = edges.len();
+            edges.push((a, b));
+        }
+    }
+    let mut at = vec![BitSet::new(m - 1); edges.len()];
+    let mut now = vec![false; edges.len()];
     for &p in labels {
         if crate::runs::initial_self_loop(dfa_c, p) {
             for &b in &succ[q0] {
-                first[q0][b] = true;
+                now[id[q0][b]] = true;
             }
         } else {
-            first[q0][dfa_c.step(q0, p)] = true;
+            now[id[q0][dfa_c.step(q0, p)]] = true;
         }
     }
-    let mut fwd = vec![first];
-    for l in 1..m.max(1) {
-        let prev = &fwd[l - 1];
-        let mut next = vec![vec![false; n_states]; n_states];
-        for a in 0..n_states {
-            for b in 0..n_states {
-                if prev[a][b] {
+    for l in 0..m - 1 {
+        let mut next = vec![false; edges.len()];
+        for (e, &(_, b)) in edges.iter().enumerate() {
+            if now[e] {
+                at[e].set(l);
+                if !fin[b] {
                     for &c in &succ[b] {
-                        next[b][c] = true;
+                        next[id[b][c]] = true;
                     }
                 }
             }
         }
-        fwd.push(next);
+        now = next;
     }
-    // bwd[j][c]: c reaches F̄ in exactly j transitions.
-    let mut bwd = vec![dfa_c.accepting.clone()];
-    for j in 1..m.max(1) {
-        let prev = &bwd[j - 1];
-        bwd.push(
-            (0..n_states)
-                .map(|c| succ[c].iter().any(|&d| prev[d]))
-                .collect(),
-        );
+    // rest[c]: the j ∈ [0, M − 2] such that c reaches F̄ in exactly j transitions, F̄ met last.
+    let mut rest = vec![BitSet::new(m - 1); n_states];
+    let mut reach: Vec<bool> = fin.clone();
+    for j in 0..m - 1 {
+        for c in 0..n_states {
+            if reach[c] {
+                rest[c].set(j);
+            }
+        }
+        reach = (0..n_states)
+            .map(|c| !fin[c] && succ[c].iter().any(|&d| reach[d]))
+            .collect();
     }
     let mut out = Vec::new();
-    for n in 3..=m + 1 {
-        for l in 0..=n - 3 {
-            let j = n - 3 - l;
-            for a in 0..n_states {
-                for b in 0..n_states {
-                    if !fwd[l][a][b] {
-                        continue;
-                    }
-                    for &c in &succ[b] {
-                        if bwd[j][c] {
-                            out.push(Element {
-                                q: a,
-                                q1: b,
-                                q2: c,
-                                horizon: horizon(dfa_c, n, b, m),
-                            });
-                        }
-                    }
-                }
+    for (e, &(a, b)) in edges.iter().enumerate() {
+        if fin[b] {
+            continue;
+        }
+        let Some(l_min) = at[e].first() else {
+            continue;
+        };
+        for &c in &succ[b] {
+            let Some(j_min) = rest[c].first() else {
+                continue;
+            };
+            if l_min + j_min > m - 2 {
+                continue;
+            }
+            if !dfa_c.has_self_loop(b) {
+                out.push(Element {
+                    q: a,
+                    q1: b,
+                    q2: c,
+                    horizon: 1,
+                });
+                continue;
+            }
+            // s = l + j ∈ [0, M − 2] ↔ a run of n = s + 3 states.
+            for s in at[e].sum_set(&rest[c]).iter() {
+                out.push(Element {
+                    q: a,
+                    q1: b,
+                    q2: c,
+                    horizon: horizon(dfa_c, s + 3, b, m),
+                });
             }
         }
     }
     out.sort_unstable();
     out.dedup();
     out
+}
+
+/// A fixed-size set of small integers.
+#[derive(Clone, Debug)]
+struct BitSet {
+    words: Vec<u64>,
+    bits: usize,
+}
+
+impl BitSet {
+    fn new(bits: usize) -> BitSet {
+        BitSet {
+            words: vec![0; bits.div_ceil(64)],
+            bits,
+        }
+    }
+
+    fn set(&mut self, i: usize) {
+        self.words[i / 64] |= 1 << (i % 64);
+    }
+
+    fn first(&self) -> Option<usize> {
+        self.words
+            .iter()
+            .enumerate()
+            .find(|(_, w)| **w != 0)
+            .map(|(k, w)| 64 * k + w.trailing_zeros() as usize)
+    }
+
+    fn count(&self) -> usize {
+        self.words.iter().map(|w| w.count_ones() as usize).sum()
+    }
+
+    fn iter(&self) -> impl Iterator<Item = usize> + '_ {
+        self.words.iter().enumerate().flat_map(|(k, &w)| {
+            (0..64)
+                .filter(move |b| w >> b & 1 == 1)
+                .map(move |b| 64 * k + b)
+        })
+    }
+
+    /// `self |= other << k`, truncated to the set's size.
+    fn or_shifted(&mut self, other: &BitSet, k: usize) {
+        let (wk, bk) = (k / 64, k % 64);
+        for i in (wk..self.words.len()).rev() {
+            let lo = other.words.get(i - wk).copied().unwrap_or(0);
+            let hi = if bk > 0 && i > wk {
+                other.words.get(i - wk - 1).copied().unwrap_or(0) >> (64 - bk)
+            } else {
+                0
+            };
+            self.words[i] |= (lo << bk) | hi;
+        }
+        let extra = self.words.len() * 64 - self.bits;
+        if extra > 0 {
+            if let Some(last) = self.words.last_mut() {
+                *last &= u64::MAX >> extra;
+            }
+        }
+    }
+
+    /// `{x + y | x ∈ self, y ∈ other}` within the set's size. Shifts the larger set by each
+    /// element of the smaller one, and stops once every sum from the smallest on is present.
+    fn sum_set(&self, other: &BitSet) -> BitSet {
+        let (small, large) = if self.count() <= other.count() {
+            (self, other)
+        } else {
+            (other, self)
+        };
+        let mut out = BitSet::new(self.bits);
+        let (Some(a), Some(b)) = (small.first(), large.first()) else {
+            return out;
+        };
+        let full = self.bits.saturating_sub(a + b);
+        for (k, x) in small.iter().enumerate() {
+            if x >= self.bits {
+                break;
+            }
+            out.or_shifted(large, x);
+            if k % 64 == 63 && out.count() == full {
+                break;
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::BitSet;
+
+    #[test]
+    fn sum_sets_by_shifting() {
+        let mut a = BitSet::new(200);
+        let mut b = BitSet::new(200);
+        for x in [0, 3, 70, 130] {
+            a.set(x);
+        }
+        for y in [1, 64, 65, 190] {
+            b.set(y);
+        }
+        let mut want: Vec<usize> = Vec::new();
+        for x in [0, 3, 70, 130] {
+            for y in [1, 64, 65, 190] {
+                if x + y < 200 {
+                    want.push(x + y);
+                }
+            }
+        }
+        want.sort();
+        want.dedup();
+        assert_eq!(a.sum_set(&b).iter().collect::<Vec<_>>(), want);
+        assert_eq!(b.sum_set(&a).iter().collect::<Vec<_>>(), want);
+    }
 }

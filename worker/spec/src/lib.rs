@@ -6,7 +6,8 @@
 //! - [`hoa`], [`mona`], [`ltlf`]: the three text inputs (HOA as Spot writes it, `mona -w`
 //!   output, LTLf formulas translated by progression and minimised).
 //! - [`complement()`] builds `A^c`.
-//! - [`runs`]: `R_M` and `R^p_M` (accepting state runs without self-loops).
+//! - [`runs`]: `R_M` and `R^p_M` (accepting state runs without self-loops, cut at the first
+//!   final state).
 //! - [`decompose`]: reachability elements `P^p(q)` with horizons `T_h` (eq. 5.1), Remark 5.3.
 //! - [`partition`]: partition sets `γ(q, q', Δ(q'))` and the switching automaton `A^c_s`.
 //! - [`bound`]: Theorem 5.6 (sum-product, by enumeration and by dynamic programming),
@@ -31,7 +32,8 @@ pub mod partition;
 pub mod runs;
 
 pub use bound::{
-    satisfaction_lower_bound, sum_product_dp, sum_product_enumerated, trivial_if_none,
+    satisfaction_lower_bound, sum_product, sum_product_dp, sum_product_enumerated, trivial_if_none,
+    ElementKappa, SumProduct,
 };
 pub use complement::complement;
 pub use decompose::{elements_of_run, reachability_elements, reachable_elements, Element};

@@ -1,10 +1,14 @@
-//! Accepting state runs of `A^c` without self-loops (Section 5):
-//! `R_M = {(q0, …, qm) | m ≤ M, qm ∈ F̄, q_i ≠ q_{i+1}}` and
+//! Accepting state runs of `A^c` without self-loops (Section 5), cut at the first final state:
+//! `R_M = {(q0, …, qm) | m ≤ M, qm ∈ F̄, q_i ∉ F̄ for 0 < i < m, q_i ≠ q_{i+1}}` and
 //! `R^p_M = {q ∈ R_M | σ(q0, q1) = p}`.
 //!
 //! Runs are walks in the graph of `A^c` without self-loop edges (states may repeat, consecutive
-//! states differ). Intermediate states may lie in `F̄`: the specification is judged on the whole
-//! word, so a run may leave `F̄` and come back.
+//! states differ). A run ends at its first final state after `q0`: the specification is
+//! violated as soon as `A^c` accepts a non-empty prefix of the word (the event `simulate`
+//! judges), and every such word has exactly one first accepted prefix, whose self-loop-free
+//! state run is in `R_M`. This event contains the paper's "the whole word `L(x_M)` is accepted
+//! by `A^c`", so Theorem 5.6 summed over the cut runs bounds both; the paper's `R_M` also
+//! counts runs that continue past a final state, which only adds terms.
 
 use crate::dfa::{Dfa, Letter};
 use serde::{Deserialize, Serialize};
@@ -46,8 +50,8 @@ pub struct TooManyRuns {
     pub max_len: usize,
 }
 
-/// `R_M` of the complement DFA `dfa_c` (its accepting states are `F̄`), in depth-first order;
-/// at most `limit` runs. Branches that cannot reach `F̄` within the remaining length are cut,
+/// `R_M` of the complement DFA `dfa_c` (its accepting states are `F̄`), cut at the first final
+/// state after `q0`, in depth-first order; at most `limit` runs. Branches that cannot reach `F̄` within the remaining length are cut,
 /// so the work is `O(M · |R_M|)`.
 pub fn accepting_runs(dfa_c: &Dfa, m: usize, limit: usize) -> Result<Vec<Run>, TooManyRuns> {
     let succ: Vec<Vec<usize>> = (0..dfa_c.len()).map(|q| dfa_c.successors(q)).collect();
@@ -89,6 +93,9 @@ pub fn accepting_runs(dfa_c: &Dfa, m: usize, limit: usize) -> Result<Vec<Run>, T
             s.out.push(Run {
                 states: path.clone(),
             });
+            if path.len() > 1 {
+                return Ok(()); // the first final state after q0 ends the run
+            }
         }
         if path.len() > s.m {
             return Ok(());
