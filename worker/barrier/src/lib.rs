@@ -1,13 +1,15 @@
 //! Barrier-certificate math for one subsystem (the paper's Sections 3 and 6.1): the problem,
 //! Definition 3.2's conditions (listed once, [`definition32`]), Lemma 6.1's SOS program, the
 //! sum-to-max conversion, Theorem 3.3, synthesis and independent verification, and CEGIS for
-//! dynamics that are not polynomial (Section 6.2). Knows nothing of processes.
+//! dynamics that are not polynomial (Section 6.2), and certificate forms beyond the paper's
+//! ([`forms`]: the tube). Knows nothing of processes.
 #![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
 pub mod aggregate;
 pub mod cegis;
 pub mod certificate;
 pub mod definition32;
+pub mod forms;
 pub mod job;
 pub mod kappa_search;
 pub mod kushner;

@@ -1,0 +1,374 @@
+//! The tube certificate: a box `R` with `X0 ⊆ R ⊆ X \ Xu` that the closed loop maps into itself
+//! for every state in `R`, internal input in `W`, uncertainty in `D` and every noise vector
+//! whose Gaussian components lie within `r` standard deviations of their means (uniform
+//! components over their whole support). Invariance is proved by interval branch and bound
+//! (`smallgain_verify`, outward rounding): no probability enters it. The subsystem can then
+//! reach `Xu` (or leave `R`) only at a step where some Gaussian component is more than `r`
+//! standard deviations away, so over `T_d` transitions with `m` Gaussian components per step
+//! (a union bound over the `T_d·m` draws)
+//!
+//! `ϰ ≤ T_d · m · P(|s| > r)`,   `P(|s| > r) = erfc(r/√2)` (rounded upwards).
+//!
+//! The certified event is "reach `Xu` or leave `R`" (it contains "reach `Xu`" and "leave
+//! `X`"); with neighbours stopped at their first violation, the union bound over subsystems
+//! (docs/soundness.md, §2 and §4) applies as for the SOS form.
+
+use crate::certificate::{ConditionCheck, Verification};
+use crate::problem::{CsbcProblem, Piece};
+use serde::{Deserialize, Serialize};
+use smallgain_model::Quantifier;
+use smallgain_poly::{Distribution, Poly, Var};
+use smallgain_verify::{prove_at_least, BnbOptions, BoxDomain, Verdict};
+use std::collections::HashMap;
+use std::time::Instant;
+
+/// A proved tube for one subsystem.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TubeCertificate {
+    /// The invariant box `R`: `(state, lo, hi)`.
+    pub tube: Vec<(String, f64, f64)>,
+    /// `r`: Gaussian noise components within `r` standard deviations of their means.
+    pub radius: f64,
+    /// `T_d · m`: the Gaussian draws of the subsystem over the horizon.
+    pub draws: u64,
+    /// An upper bound of `P(|s| > r)` for a standard normal `s`.
+    pub tail: f64,
+    /// `min(1, draws · tail)`: the subsystem's bound.
+    pub bound: f64,
+    /// The closed loop's controller, one text per input (full precision).
+    pub controller_text: Vec<String>,
+    /// The invariance (and `u ∈ U`) conditions as proved.
+    pub verification: Verification,
+}
+
+/// Why the tube form does not apply to a problem.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TubeError {
+    /// The problem is outside what the form handles.
+    #[error("tube form: {0}")]
+    NotApplicable(String),
+    /// No box was proved invariant.
+    #[error("tube form: no invariant box found ({0})")]
+    NotFound(String),
+}
+
+/// Search settings of the tube form.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TubeSettings {
+    /// Fractions `θ` of the way from `X0`'s hull to the safe piece at which boxes are tried.
+    pub shrink: Vec<f64>,
+    /// Largest `r` tried.
+    pub radius_max: f64,
+    /// Bisection steps on `r`.
+    pub bisections: u32,
+    /// Branch-and-bound budget per condition.
+    pub max_boxes: usize,
+}
+
+impl Default for TubeSettings {
+    fn default() -> Self {
+        TubeSettings {
+            shrink: vec![0.5, 0.8, 0.9, 0.95, 0.99, 0.999],
+            radius_max: 38.0,
+            bisections: 24,
+            max_boxes: 20_000,
+        }
+    }
+}
+
+/// `P(|s| > r)` for a standard normal `s`, rounded upwards: `erfc` of an argument rounded down,
+/// inflated by a relative `1e-12` (far above libm's error), and never below the smallest
+/// positive normal number (no underflow to 0).
+pub fn gaussian_two_sided_tail(r: f64) -> f64 {
+    if r <= 0.0 {
+        return 1.0;
+    }
+    let x = r / std::f64::consts::SQRT_2 * (1.0 - 4.0 * f64::EPSILON);
+    (libm::erfc(x) * (1.0 + 1e-12))
+        .max(f64::MIN_POSITIVE)
+        .min(1.0)
+}
+
+/// The Gaussian components per step, and each noise variable's box for radius `r`.
+fn noise_boxes(p: &CsbcProblem, r: f64) -> Result<(u64, Vec<(Var, f64, f64)>), TubeError> {
+    let mut gaussian = 0;
+    let mut boxes = Vec::new();
+    for (v, d) in &p.noise {
+        let (lo, hi) = match *d {
+            Distribution::StandardNormal => {
+                gaussian += 1;
+                (-r, r)
+            }
+            Distribution::Normal { mean, std } => {
+                gaussian += 1;
+                (mean - r * std, mean + r * std)
+            }
+            Distribution::Uniform { a, b } => (a, b),
+            ref other => {
+                return Err(TubeError::NotApplicable(format!(
+                    "noise `{}` has distribution {other:?} (normal or uniform only)",
+                    v.name()
+                )))
+            }
+        };
+        boxes.push((*v, lo, hi));
+    }
+    Ok((gaussian, boxes))
+}
+
+/// The subsystem's bound for radius `r`: `(draws, tail, min(1, draws·tail))`.
+pub fn tube_bound(p: &CsbcProblem, r: f64) -> Result<(u64, f64, f64), TubeError> {
+    let (m, _) = noise_boxes(p, r)?;
+    let draws = u64::from(p.horizon) * m;
+    let tail = if m == 0 {
+        0.0
+    } else {
+        gaussian_two_sided_tail(r)
+    };
+    Ok((draws, tail, (draws as f64 * tail).min(1.0)))
+}
+
+/// Proves the tube's conditions: for each state `x_k`, `lo_k ≤ f_k(x, u(x), w, d, s) ≤ hi_k` on
+/// `R × W × D × noise box(r)`, and `u(x) ∈ U` on `R`; and checks `X0 ⊆ R ⊆ X`, `R ∩ Xu = ∅`
+/// (box arithmetic, exact). This is what `verify` re-runs on a printed tube.
+pub fn prove_tube(
+    p: &CsbcProblem,
+    controller: &[Poly],
+    tube: &[(String, f64, f64)],
+    r: f64,
+    max_boxes: usize,
+) -> Result<Verification, TubeError> {
+    let t0 = Instant::now();
+    let mut conditions = Vec::new();
+    let set_check = |name: &str, ok: bool| ConditionCheck {
+        name: name.to_string(),
+        sampled_min: if ok { 0.0 } else { -1.0 },
+        proved_lower_bound: ok.then_some(0.0),
+        proved: ok,
+        witness: None,
+        boxes: 0,
+    };
+    let r_box = Piece {
+        bounds: tube.to_vec(),
+    };
+    conditions.push(set_check(
+        "X0 ⊆ tube",
+        p.initial.iter().all(|x0| inside(x0, &r_box)),
+    ));
+    conditions.push(set_check("tube ⊆ X", inside(&r_box, &p.x_box)));
+    conditions.push(set_check(
+        "tube ∩ Xu = ∅",
+        p.unsafe_pieces.iter().all(|u| disjoint(&r_box, u)),
+    ));
+    let closed = closed_loop(p, controller)?;
+    let (_, noise) = noise_boxes(p, r)?;
+    let mut axes: Vec<(Var, f64, f64)> = r_box.vars();
+    axes.extend(p.w_box.vars());
+    axes.extend(p.d_box.vars());
+    axes.extend(noise);
+    let domain = BoxDomain::new(axes)
+        .map_err(|e| TubeError::NotApplicable(format!("domain of the tube: {e}")))?;
+    let state_domain = BoxDomain::new(r_box.vars())
+        .map_err(|e| TubeError::NotApplicable(format!("the tube: {e}")))?;
+    let opts = BnbOptions {
+        max_boxes,
+        ..BnbOptions::default()
+    };
+    let mut prove = |name: String, q: Poly, dom: &BoxDomain| -> Result<(), TubeError> {
+        let v = prove_at_least(&q, dom, 0.0, &opts)
+            .map_err(|e| TubeError::NotApplicable(format!("{name}: {e}")))?;
+        conditions.push(ConditionCheck {
+            name,
+            sampled_min: match &v {
+                Verdict::Proved {
+                    min_lower_bound, ..
+                } => *min_lower_bound,
+                Verdict::Refuted { value, .. } => *value,
+                Verdict::Undecided {
+                    worst_lower_bound, ..
+                } => *worst_lower_bound,
+            },
+            proved_lower_bound: match &v {
+                Verdict::Proved {
+                    min_lower_bound, ..
+                } => Some(*min_lower_bound),
+                _ => None,
+            },
+            proved: v.is_proved(),
+            witness: match &v {
+                Verdict::Refuted { point, .. } => Some(point.clone()),
+                _ => None,
+            },
+            boxes: v.boxes().unwrap_or(0),
+        });
+        Ok(())
+    };
+    for ((name, lo, hi), f) in tube.iter().zip(&closed) {
+        prove(
+            format!("{name}⁺ ≥ {lo}"),
+            f.clone() - Poly::constant(*lo),
+            &domain,
+        )?;
+        prove(
+            format!("{name}⁺ ≤ {hi}"),
+            Poly::constant(*hi) - f.clone(),
+            &domain,
+        )?;
+    }
+    for ((name, lo, hi), u) in p.u_box.bounds.iter().zip(controller) {
+        prove(
+            format!("{name} ≥ {lo}"),
+            u.clone() - Poly::constant(*lo),
+            &state_domain,
+        )?;
+        prove(
+            format!("{name} ≤ {hi}"),
+            Poly::constant(*hi) - u.clone(),
+            &state_domain,
+        )?;
+    }
+    let verified = conditions.iter().all(|c| c.proved);
+    Ok(Verification {
+        conditions,
+        verified,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// `f(x, u(x), w, d, s)` per state, in the order of the states.
+fn closed_loop(p: &CsbcProblem, controller: &[Poly]) -> Result<Vec<Poly>, TubeError> {
+    if p.dynamics.len() != p.states.len() {
+        return Err(TubeError::NotApplicable(
+            "the dynamics are not polynomial".into(),
+        ));
+    }
+    if controller.len() != p.inputs.len() {
+        return Err(TubeError::NotApplicable(format!(
+            "{} controller components for {} inputs",
+            controller.len(),
+            p.inputs.len()
+        )));
+    }
+    let subs: HashMap<Var, Poly> = p
+        .inputs
+        .iter()
+        .copied()
+        .zip(controller.iter().cloned())
+        .collect();
+    Ok(p.dynamics.iter().map(|f| f.compose(&subs)).collect())
+}
+
+fn side<'a>(p: &'a Piece, name: &str) -> Option<&'a (String, f64, f64)> {
+    p.bounds.iter().find(|b| b.0 == name)
+}
+
+/// `a ⊆ b` (an axis `b` does not bound is unbounded in `b`; one `a` does not bound is
+/// unbounded in `a`).
+fn inside(a: &Piece, b: &Piece) -> bool {
+    b.bounds.iter().all(|(n, lo, hi)| match side(a, n) {
+        Some((_, alo, ahi)) => lo <= alo && ahi <= hi,
+        None => false,
+    })
+}
+
+/// `a ∩ b = ∅` for closed boxes: some axis where they are strictly apart.
+fn disjoint(a: &Piece, b: &Piece) -> bool {
+    a.bounds.iter().any(|(n, alo, ahi)| match side(b, n) {
+        Some((_, blo, bhi)) => ahi < blo || bhi < alo,
+        None => false,
+    })
+}
+
+/// Finds the tube with the smallest bound for the given controller: boxes between `X0`'s hull
+/// and the safe piece containing it, and for each the largest proved `r` (bisection; the
+/// invariance is monotone in `r`).
+pub fn synthesize_tube(
+    p: &CsbcProblem,
+    controller: &[Poly],
+    st: &TubeSettings,
+) -> Result<TubeCertificate, TubeError> {
+    if p.unsafe_quantifier != Quantifier::Any {
+        return Err(TubeError::NotApplicable(
+            "only `any` unsafe regions (the safe set is X \\ Xu)".into(),
+        ));
+    }
+    if !p.state_ineqs.is_empty() {
+        return Err(TubeError::NotApplicable(
+            "the state set has inequalities (boxes only)".into(),
+        ));
+    }
+    let names: Vec<String> = p.states.iter().map(|v| v.name()).collect();
+    let hull = hull_of(&p.initial, &names)
+        .ok_or_else(|| TubeError::NotApplicable("no bounded initial set".into()))?;
+    let piece = p
+        .decrease_domain
+        .iter()
+        .find(|d| inside(&hull, d))
+        .ok_or_else(|| TubeError::NotApplicable("X0 is not inside one piece of X \\ Xu".into()))?;
+    let mut best: Option<TubeCertificate> = None;
+    let mut last_reason = String::from("no box tried");
+    for &theta in &st.shrink {
+        let tube: Vec<(String, f64, f64)> = hull
+            .bounds
+            .iter()
+            .map(|(n, lo, hi)| {
+                let (_, plo, phi) = side(piece, n).cloned().unwrap_or((n.clone(), *lo, *hi));
+                (n.clone(), lo - theta * (lo - plo), hi + theta * (phi - hi))
+            })
+            .collect();
+        let proved = |r: f64| -> Result<Option<Verification>, TubeError> {
+            let v = prove_tube(p, controller, &tube, r, st.max_boxes)?;
+            Ok(v.verified.then_some(v))
+        };
+        let Some(mut ver) = proved(0.0)? else {
+            last_reason = format!("θ = {theta}: not invariant even without noise");
+            continue;
+        };
+        let (mut lo, mut hi) = (0.0, st.radius_max);
+        if let Some(v) = proved(hi)? {
+            lo = hi;
+            ver = v;
+        } else {
+            for _ in 0..st.bisections {
+                let mid = 0.5 * (lo + hi);
+                match proved(mid)? {
+                    Some(v) => {
+                        lo = mid;
+                        ver = v;
+                    }
+                    None => hi = mid,
+                }
+            }
+        }
+        let (draws, tail, bound) = tube_bound(p, lo)?;
+        if best.as_ref().is_none_or(|b| bound < b.bound) {
+            best = Some(TubeCertificate {
+                tube,
+                radius: lo,
+                draws,
+                tail,
+                bound,
+                controller_text: controller.iter().map(|u| u.to_string()).collect(),
+                verification: ver,
+            });
+        }
+    }
+    best.ok_or(TubeError::NotFound(last_reason))
+}
+
+fn hull_of(pieces: &[Piece], names: &[String]) -> Option<Piece> {
+    let mut out = Vec::new();
+    for n in names {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for pc in pieces {
+            let (_, a, b) = side(pc, n)?;
+            lo = lo.min(*a);
+            hi = hi.max(*b);
+        }
+        if !(lo.is_finite() && hi.is_finite()) {
+            return None;
+        }
+        out.push((n.clone(), lo, hi));
+    }
+    Some(Piece { bounds: out })
+}
