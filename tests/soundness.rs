@@ -61,7 +61,10 @@ fn theorem_4_2_with_theorem_3_3_is_not_sound() {
         assert!(union >= truth);
         // The step that fails: E[max_i B_i(x⁺)] ≤ κ̂·max_i B_i(x) + c at x = 0.
         let lhs = expected_max_barrier(n);
-        assert!((lhs - max_want).abs() < 1e-3, "N = {n}: E[max B_i⁺] = {lhs}");
+        assert!(
+            (lhs - max_want).abs() < 1e-3,
+            "N = {n}: E[max B_i⁺] = {lhs}"
+        );
         assert!(lhs > kappa_hat * 0.0 + c);
     }
 }
