@@ -131,6 +131,10 @@ pub struct RunArgs {
     /// on the critical cycle with a tighter gain budget (0: never).
     #[arg(long, default_value_t = crate::gain_loop::DEFAULT_ROUNDS)]
     pub gain_rounds: usize,
+    /// Certificate forms to try, comma-separated, cheapest first: tube, sos (`--forms sos`:
+    /// the paper's method alone). Overrides `[synthesis] forms`; default: all.
+    #[arg(long, value_name = "LIST")]
+    pub forms: Option<String>,
     #[command(flatten)]
     pub runtime: RuntimeArgs,
     /// Also write plots next to the report (trajectories of 10 closed-loop runs, bound

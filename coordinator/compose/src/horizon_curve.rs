@@ -3,7 +3,7 @@
 //! [`network_bound`] combines them.
 
 use super::{network_bound, Class};
-use smallgain_barrier::synthesis::subsystem_bound;
+use smallgain_barrier::forms::certificate_bound;
 use smallgain_barrier::{CsbcProblem, SynthesisOutcome, SynthesisReport};
 use smallgain_model::Case;
 
@@ -31,8 +31,7 @@ pub fn lower_bound_by_horizon(
                         (SynthesisOutcome::Verified { certificate }, Some(p)) => {
                             let mut p = p.clone();
                             p.horizon = t;
-                            certificate.bound =
-                                subsystem_bound(&p, certificate.eta, &certificate.sum_form);
+                            certificate.bound = certificate_bound(&p, certificate);
                         }
                         (SynthesisOutcome::Verified { .. }, None) => {
                             r.outcome = SynthesisOutcome::NoCertificate {

@@ -164,6 +164,17 @@ fn paper_composition(
     reports: &[SynthesisReport],
     any: bool,
 ) -> Result<PaperComposition, CompositionFailure> {
+    if reports.iter().any(|r| {
+        r.outcome
+            .certificate()
+            .is_some_and(|c| c.method == smallgain_barrier::CertificateMethod::Tube)
+    }) {
+        return Err(CompositionFailure::other(
+            "a class is certified by the tube form, which has no barrier for Theorem 4.2 to \
+             compose"
+                .into(),
+        ));
+    }
     let (graph, per) = gain_graph(case, classes, reports)?;
     let sg = small_gain(&graph).map_err(|e| match e {
         NetworkError::CycleConditionFails {

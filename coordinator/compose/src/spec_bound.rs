@@ -10,7 +10,7 @@
 
 use super::{network_bound, Class};
 use serde::{Deserialize, Serialize};
-use smallgain_barrier::synthesis::subsystem_bound;
+use smallgain_barrier::forms::certificate_bound;
 use smallgain_barrier::{CsbcProblem, SynthesisOutcome, SynthesisReport};
 use smallgain_model::{Case, Quantifier, Region, Safety, SetSpec, SpecTask};
 use smallgain_spec::{
@@ -238,10 +238,7 @@ pub fn element_bounds(
                     let mut r = r.clone();
                     if let SynthesisOutcome::Verified { certificate } = &mut r.outcome {
                         match CsbcProblem::from_case(&tc, cl.representative) {
-                            Ok(p) => {
-                                certificate.bound =
-                                    subsystem_bound(&p, certificate.eta, &certificate.sum_form)
-                            }
+                            Ok(p) => certificate.bound = certificate_bound(&p, certificate),
                             Err(e) => {
                                 r.outcome = SynthesisOutcome::NoCertificate {
                                     reason: e.to_string(),

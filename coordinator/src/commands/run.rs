@@ -22,7 +22,12 @@ use std::time::Instant;
 /// `smallgain run`.
 pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     let t0 = Instant::now();
-    let input = load_with_settings(a.case.as_deref(), a.method)?;
+    let mut input = load_with_settings(a.case.as_deref(), a.method)?;
+    if let Some(list) = &a.forms {
+        let forms = smallgain_barrier::forms::parse_forms(list)
+            .map_err(|e| BadInput::new(format!("--forms: {e}")))?;
+        input.case.synthesis.forms = forms.iter().map(|f| f.name().to_string()).collect();
+    }
     if input.case.spec.is_some() {
         return run_spec(&input, a, t0);
     }

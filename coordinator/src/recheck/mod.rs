@@ -7,7 +7,8 @@ pub mod spec;
 
 use crate::exit::Outcome;
 use smallgain_barrier::cegis::{self, CegisSettings};
-use smallgain_barrier::synthesis::subsystem_bound;
+use smallgain_barrier::forms::certificate_bound;
+use smallgain_barrier::forms::tube::prove_tube;
 use smallgain_barrier::{
     verify, CertificateMethod, CsbcProblem, SynthesisOutcome, SynthesisReport, Verification,
 };
@@ -107,6 +108,26 @@ pub fn recheck_report(
                 };
                 cegis::verify_certificate(problem, certificate, &budget)
             }
+            CertificateMethod::Tube => match &certificate.tube {
+                Some(t) => prove_tube(
+                    problem,
+                    &certificate.controller,
+                    &t.tube,
+                    t.radius,
+                    2_000_000,
+                )
+                .unwrap_or_else(|e| {
+                    check(false, format!("{what}: tube: {e}"));
+                    Verification::default()
+                }),
+                None => {
+                    check(
+                        false,
+                        format!("{what}: a tube certificate without its tube"),
+                    );
+                    Verification::default()
+                }
+            },
             CertificateMethod::Sos if problem.is_polynomial() => {
                 verify::verify(problem, certificate)
             }
@@ -130,7 +151,7 @@ pub fn recheck_report(
                 ),
             );
         }
-        let b = subsystem_bound(problem, certificate.eta, &certificate.sum_form);
+        let b = certificate_bound(problem, certificate);
         check(
             certificate.bound.value >= b.value - 1e-12,
             format!(

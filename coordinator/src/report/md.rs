@@ -163,6 +163,23 @@ fn certificates(s: &mut String, l: &Loaded) {
                 continue;
             }
         };
+        if let Some(tube) = &cert.tube {
+            // The tube form: an invariant box and the Gaussian tail (docs/soundness.md §4).
+            let _ = writeln!(
+                s,
+                "- form: **tube** — box {:?} invariant for noise within r = {:.4} σ; bound = {} draws × P(|s| > r) = {} × {:.3e} = {:.3e}",
+                tube.tube, tube.radius, tube.draws, tube.draws, tube.tail, tube.bound
+            );
+        } else {
+            let ratio = cert.eta / cert.beta;
+            let _ = writeln!(
+                s,
+                "- form: **{:?}** (polynomial barrier); bound breakdown: η/β = {:.3e}, T·c/β and higher terms = {:.3e}",
+                cert.method,
+                ratio,
+                (cert.bound.value - ratio).max(0.0)
+            );
+        }
         let _ = writeln!(s, "- B(x) = {}", code(&cert.barrier_text));
         for (u, txt) in t.inputs.iter().zip(&cert.controller_text) {
             let _ = writeln!(s, "- {u}(x) = {}", code(txt));

@@ -72,6 +72,9 @@ pub enum CertificateMethod {
     Sos,
     /// Counter-example guided synthesis; verified on the expression dynamics (`sin`, …).
     Cegis,
+    /// The tube form ([`crate::forms::tube`]): an invariant box and the Gaussian tail; the
+    /// barrier fields are placeholders, the proof is in [`Certificate::tube`].
+    Tube,
 }
 
 /// What CEGIS did to find a certificate (paper, Section 6.2).
@@ -132,6 +135,9 @@ pub struct Certificate {
     /// bincode, which is not self-describing, so no field may be skipped.)
     #[serde(default)]
     pub cegis: Option<CegisEvidence>,
+    /// The tube, for `method = tube` (always serialised, as `cegis`).
+    #[serde(default)]
+    pub tube: Option<crate::forms::tube::TubeCertificate>,
 }
 
 /// Why a certificate's printed polynomials do not parse back.

@@ -155,7 +155,8 @@ impl SubsystemJob {
         Ok(p)
     }
 
-    /// Runs the job: builds the problem, synthesises, verifies. A problem that admits no
+    /// Runs the job: builds the problem, runs the portfolio of certificate forms the case
+    /// selects ([`crate::forms`]), verifies. A problem that admits no
     /// certificate (e.g. overlapping initial and unsafe sets) is an answer, not an error.
     pub fn solve(&self) -> Result<SynthesisReport, JobError> {
         let problem = match self.problem() {
@@ -177,15 +178,20 @@ impl SubsystemJob {
             }
         };
         let start = self.start_controller()?;
-        if self.settings.method == ControllerMethod::Cegis {
-            return super::cegis::synthesize(&problem, &self.settings, start).map_err(|source| {
-                JobError::Cegis {
-                    subsystem: self.subsystem,
-                    source,
-                }
-            });
-        }
-        Ok(synthesize(&problem, &self.settings, start))
+        // The case file rejects unknown names; `selected` of an empty list is every form.
+        let forms = super::forms::selected(&self.case.synthesis.forms)
+            .unwrap_or_else(|_| super::forms::Form::ALL.to_vec());
+        super::forms::solve_portfolio(&problem, &forms, start, |start| {
+            if self.settings.method == ControllerMethod::Cegis {
+                return super::cegis::synthesize(&problem, &self.settings, start).map_err(
+                    |source| JobError::Cegis {
+                        subsystem: self.subsystem,
+                        source,
+                    },
+                );
+            }
+            Ok(synthesize(&problem, &self.settings, start))
+        })
     }
 }
 

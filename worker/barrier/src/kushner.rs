@@ -14,6 +14,9 @@ pub enum KushnerCase {
     Supermartingale,
     /// The constants give nothing (`η ≥ β`, `κ̂ ≥ 1`, or a value above 1): the trivial bound 1.
     Trivial,
+    /// Not Theorem 3.3: the tube form's bound, `T_d · m · P(|s| > r)`
+    /// ([`crate::forms::tube`]).
+    Tube,
 }
 
 /// A reachability bound with the case it came from.

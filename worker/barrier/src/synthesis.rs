@@ -567,6 +567,7 @@ fn certify(
         verification: Verification::default(),
         method: super::certificate::CertificateMethod::Sos,
         cegis: None,
+        tube: None,
     };
     if !st.verify {
         return (cert, Some("verification was switched off".into()));

@@ -115,3 +115,49 @@ fn tube_bounds_the_exit_probability_within_a_stated_factor() {
         assert!(!wider.verified);
     }
 }
+
+#[test]
+fn room_with_the_papers_controller() {
+    // examples/room.toml, one room, neighbours anywhere in W = [17, 23]², u = −0.012 T + 0.8.
+    let text = include_str!("../../../examples/room.toml");
+    let c = case_file::parse(text, "room.toml").expect("parses");
+    let p = CsbcProblem::from_case(&c, 0).expect("problem");
+    let t = smallgain_poly::Var::new("T");
+    let u = smallgain_poly::Poly::var(t).scale(-0.012) + smallgain_poly::Poly::constant(0.8);
+    let t0 = std::time::Instant::now();
+    let cert = synthesize_tube(&p, &[u], &TubeSettings::default()).expect("a tube");
+    println!(
+        "room: tube {:?}, r = {:.4}, {} draws, bound {:.3e} per room ({:.2} s)",
+        cert.tube,
+        cert.radius,
+        cert.draws,
+        cert.bound,
+        t0.elapsed().as_secs_f64()
+    );
+    assert!(cert.verification.verified);
+    assert_eq!(cert.draws, 10);
+    // The nominal closed loop keeps [17, 23] with margin ≥ 0.44 °C against 0.1·s: r ≥ 4.
+    assert!(cert.radius >= 4.0 && cert.bound < 1e-3, "{cert:?}");
+}
+
+#[test]
+fn room_with_a_steeper_controller() {
+    // A steeper linear controller u = 0.56 − 0.16·(T − 20) still maps [17, 23] into U = [0, 1]
+    // and contracts the closed loop harder: the tube's radius grows to about 16.6σ (neighbours still
+    // anywhere in W = [17, 23]²).
+    let text = include_str!("../../../examples/room.toml");
+    let c = case_file::parse(text, "room.toml").expect("parses");
+    let p = CsbcProblem::from_case(&c, 0).expect("problem");
+    let t = smallgain_poly::Var::new("T");
+    let u = smallgain_poly::Poly::var(t).scale(-0.16) + smallgain_poly::Poly::constant(0.56 + 3.2);
+    let cert = synthesize_tube(&p, &[u], &TubeSettings::default()).expect("a tube");
+    println!(
+        "room, steep controller: tube {:?}, r = {:.4}, bound {:.3e} per room, {:.3e} for 10^6 rooms",
+        cert.tube,
+        cert.radius,
+        cert.bound,
+        1e6 * cert.bound
+    );
+    assert!(cert.verification.verified);
+    assert!(cert.radius > 15.0 && 1e6 * cert.bound < 1e-50, "{cert:?}");
+}

@@ -147,6 +147,9 @@ pub struct SynthesisOptions {
     pub margin: f64,
     /// Degree of the SOS multipliers of sos4 (`None`: automatic).
     pub multiplier_degree: Option<u32>,
+    /// Certificate forms to try (`tube`, `sos`; empty: all).
+    #[serde(default)]
+    pub forms: Vec<String>,
 }
 
 impl Default for SynthesisOptions {
@@ -160,6 +163,7 @@ impl Default for SynthesisOptions {
             gain_budget: 0.99,
             margin: 1e-6,
             multiplier_degree: None,
+            forms: Vec::new(),
         }
     }
 }

@@ -458,6 +458,7 @@ fn certificate(
             rounding_allowance: noise::ROUNDING,
             boxes,
         }),
+        tube: None,
     }
 }
 

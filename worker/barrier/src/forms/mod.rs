@@ -13,9 +13,17 @@
 
 pub mod tube;
 
+use crate::certificate::{Certificate, CertificateMethod, SolverEvidence};
+use crate::kushner::{KushnerBound, KushnerCase};
+use crate::problem::CsbcProblem;
+use crate::sum_to_max::{Conversion, MaxForm, SumForm};
+use crate::synthesis::{subsystem_bound, SynthesisOutcome, SynthesisReport};
 use serde::{Deserialize, Serialize};
+use smallgain_poly::Poly;
 use std::fmt;
 use std::str::FromStr;
+use std::time::Instant;
+use tube::{synthesize_tube, tube_bound, TubeCertificate, TubeSettings};
 
 /// One certificate form.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -75,6 +83,150 @@ pub fn parse_forms(list: &str) -> Result<Vec<Form>, UnknownForm> {
         return Err(UnknownForm(list.to_string()));
     }
     Ok(out)
+}
+
+/// The forms a case selects (`[synthesis] forms`; empty: every form), in portfolio order.
+pub fn selected(names: &[String]) -> Result<Vec<Form>, UnknownForm> {
+    if names.is_empty() {
+        return Ok(Form::ALL.to_vec());
+    }
+    parse_forms(&names.join(","))
+}
+
+/// A certificate's subsystem bound at the problem's horizon: the tube's tail bound for a tube,
+/// Theorem 3.3 on the proved sum form otherwise.
+pub fn certificate_bound(p: &CsbcProblem, c: &Certificate) -> KushnerBound {
+    match (&c.method, &c.tube) {
+        (CertificateMethod::Tube, Some(t)) => match tube_bound(p, t.radius) {
+            Ok((_, _, value)) => KushnerBound {
+                value,
+                case: KushnerCase::Tube,
+            },
+            Err(_) => KushnerBound {
+                value: 1.0,
+                case: KushnerCase::Trivial,
+            },
+        },
+        (CertificateMethod::Tube, None) => KushnerBound {
+            value: 1.0,
+            case: KushnerCase::Trivial,
+        },
+        _ => subsystem_bound(p, c.eta, &c.sum_form),
+    }
+}
+
+/// A proved tube in the certificate shape the report and `verify` read: method `tube`, the
+/// barrier fields placeholders (`B = 0`, no gain), the proof in `tube`.
+pub fn tube_certificate(p: &CsbcProblem, controller: Vec<Poly>, t: TubeCertificate) -> Certificate {
+    let bound = KushnerBound {
+        value: t.bound,
+        case: KushnerCase::Tube,
+    };
+    Certificate {
+        subsystem: p.index,
+        barrier: Poly::zero(),
+        barrier_text: "0".into(),
+        controller_text: t.controller_text.clone(),
+        controller,
+        eta: 0.0,
+        beta: 1.0,
+        alpha: 0.0,
+        sum_form: SumForm {
+            kappa_bar: 0.0,
+            rho_bar: 0.0,
+            c_bar: 0.0,
+        },
+        max_form: MaxForm {
+            kappa: 0.0,
+            rho: 0.0,
+            c: 0.0,
+            pi: 0.5,
+            pi_bar: None,
+            delta_bar: 1.0,
+            conversion: Conversion::Direct,
+        },
+        gain: 0.0,
+        bound,
+        solver: SolverEvidence {
+            status: "none (interval proof of an invariant box)".into(),
+            min_gram_eigenvalue: 0.0,
+            max_projected_residual: 0.0,
+        },
+        verification: t.verification.clone(),
+        method: CertificateMethod::Tube,
+        cegis: None,
+        tube: Some(t),
+    }
+}
+
+/// The portfolio: the tube (cheapest) with the case's controller, then `sos` (the paper's
+/// method, run by `sos`), then the tube again with the controller `sos` found; the smallest
+/// verified bound wins. `forms` restricts which run.
+pub fn solve_portfolio<E>(
+    p: &CsbcProblem,
+    forms: &[Form],
+    start: Option<Vec<Poly>>,
+    sos: impl FnOnce(Option<Vec<Poly>>) -> Result<SynthesisReport, E>,
+) -> Result<SynthesisReport, E> {
+    let tube_on = forms.contains(&Form::Tube);
+    let try_tube = |controller: Vec<Poly>| -> Result<SynthesisReport, String> {
+        let t0 = Instant::now();
+        let t =
+            synthesize_tube(p, &controller, &TubeSettings::default()).map_err(|e| e.to_string())?;
+        let secs = t0.elapsed().as_secs_f64();
+        Ok(SynthesisReport {
+            subsystem: p.index,
+            outcome: SynthesisOutcome::Verified {
+                certificate: Box::new(tube_certificate(p, controller, t)),
+            },
+            solves: 0,
+            synthesis_seconds: secs,
+            verification_seconds: 0.0,
+        })
+    };
+    let mut best: Option<SynthesisReport> = None;
+    let mut why = String::from("no form selected");
+    let keep = |r: SynthesisReport, best: &mut Option<SynthesisReport>| {
+        let better = match best {
+            None => true,
+            Some(b) => {
+                let (rv, bv) = (
+                    r.outcome.certificate().is_some(),
+                    b.outcome.certificate().is_some(),
+                );
+                (rv && !bv) || (rv == bv && r.outcome.bound() < b.outcome.bound())
+            }
+        };
+        if better {
+            *best = Some(r);
+        }
+    };
+    if tube_on {
+        let controller = start.clone().or_else(|| p.inputs.is_empty().then(Vec::new));
+        match controller.map(try_tube) {
+            Some(Ok(r)) => keep(r, &mut best),
+            Some(Err(e)) => why = e,
+            None => why = "tube form: no controller given to start from".into(),
+        }
+    }
+    if forms.contains(&Form::Sos) {
+        let r = sos(start)?;
+        if tube_on {
+            if let Some(c) = r.outcome.certificate() {
+                if let Ok(t) = try_tube(c.controller.clone()) {
+                    keep(t, &mut best);
+                }
+            }
+        }
+        keep(r, &mut best);
+    }
+    Ok(best.unwrap_or(SynthesisReport {
+        subsystem: p.index,
+        outcome: SynthesisOutcome::NoCertificate { reason: why },
+        solves: 0,
+        synthesis_seconds: 0.0,
+        verification_seconds: 0.0,
+    }))
 }
 
 #[cfg(test)]

@@ -84,13 +84,14 @@ pub fn gaussian_two_sided_tail(r: f64) -> f64 {
         return 1.0;
     }
     let x = r / std::f64::consts::SQRT_2 * (1.0 - 4.0 * f64::EPSILON);
-    (libm::erfc(x) * (1.0 + 1e-12))
-        .max(f64::MIN_POSITIVE)
-        .min(1.0)
+    (libm::erfc(x) * (1.0 + 1e-12)).clamp(f64::MIN_POSITIVE, 1.0)
 }
 
+/// An axis of a box domain: `(variable, lo, hi)`.
+type Axis = (Var, f64, f64);
+
 /// The Gaussian components per step, and each noise variable's box for radius `r`.
-fn noise_boxes(p: &CsbcProblem, r: f64) -> Result<(u64, Vec<(Var, f64, f64)>), TubeError> {
+fn noise_boxes(p: &CsbcProblem, r: f64) -> Result<(u64, Vec<Axis>), TubeError> {
     let mut gaussian = 0;
     let mut boxes = Vec::new();
     for (v, d) in &p.noise {
@@ -162,7 +163,7 @@ pub fn prove_tube(
     ));
     let closed = closed_loop(p, controller)?;
     let (_, noise) = noise_boxes(p, r)?;
-    let mut axes: Vec<(Var, f64, f64)> = r_box.vars();
+    let mut axes: Vec<Axis> = r_box.vars();
     axes.extend(p.w_box.vars());
     axes.extend(p.d_box.vars());
     axes.extend(noise);

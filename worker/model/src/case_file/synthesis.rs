@@ -27,13 +27,43 @@ pub(super) fn synthesis(
             "gain_budget",
             "margin",
             "multiplier_degree",
+            "forms",
         ],
     )?;
     let mut o = SynthesisOptions::default();
     degrees_and_method(src, t, &mut o)?;
     budget_margin_multipliers(src, t, &mut o)?;
     controller(src, t, sub, syms, &mut o)?;
+    o.forms = forms(src, t)?;
     Ok(o)
+}
+
+/// The certificate forms the run may use (`forms = ["tube", "sos"]`; absent: all).
+pub const FORMS: [&str; 2] = ["tube", "sos"];
+
+fn forms(src: &Src, t: &Tbl) -> R<Vec<String>> {
+    let Some(v) = t.get("forms") else {
+        return Ok(Vec::new());
+    };
+    let expected = "a non-empty list of certificate forms from \"tube\", \"sos\"";
+    let items = v.array(src, expected)?;
+    if items.is_empty() {
+        return Err(v.bad(src, expected));
+    }
+    let mut out: Vec<String> = Vec::new();
+    for it in items {
+        let name = it.str(src, expected)?;
+        if !FORMS.contains(&name) {
+            return Err(it.msg(
+                src,
+                format!("unknown certificate form `{name}`; expected one of \"tube\", \"sos\""),
+            ));
+        }
+        if !out.iter().any(|f| f == name) {
+            out.push(name.to_string());
+        }
+    }
+    Ok(out)
 }
 
 /// `barrier_degree` (even), `controller_degree` and `method`.
