@@ -159,9 +159,14 @@ pub fn tube_certificate(p: &CsbcProblem, controller: Vec<Poly>, t: TubeCertifica
     }
 }
 
+/// A verified bound at or below this ends the portfolio early: no later form could matter
+/// for any network a case file can describe.
+pub const NEGLIGIBLE: f64 = 1e-30;
+
 /// The portfolio: the tube (cheapest) with the case's controller, then `sos` (the paper's
 /// method, run by `sos`), then the tube again with the controller `sos` found; the smallest
-/// verified bound wins. `forms` restricts which run.
+/// verified bound wins. `forms` restricts which run; a bound ≤ [`NEGLIGIBLE`] from the tube
+/// skips `sos`.
 pub fn solve_portfolio<E>(
     p: &CsbcProblem,
     forms: &[Form],
@@ -209,7 +214,10 @@ pub fn solve_portfolio<E>(
             None => why = "tube form: no controller given to start from".into(),
         }
     }
-    if forms.contains(&Form::Sos) {
+    let negligible = best
+        .as_ref()
+        .is_some_and(|b| b.outcome.certificate().is_some() && b.outcome.bound() <= NEGLIGIBLE);
+    if forms.contains(&Form::Sos) && !negligible {
         let r = sos(start)?;
         if tube_on {
             if let Some(c) = r.outcome.certificate() {
