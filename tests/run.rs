@@ -24,7 +24,8 @@ fn report(dir: &tempfile::TempDir) -> serde_json::Value {
 
 #[test]
 fn embedded_room_network_runs_and_reports() {
-    let (dir, o) = run(&[]);
+    // The paper's method alone (the tube form would win and leave Theorem 4.2 unformed).
+    let (dir, o) = run(&["--forms", "sos"]);
     assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
     assert!(stdout(&o).contains("PROVED"), "{}", stdout(&o));
     let r = report(&dir);
@@ -84,7 +85,13 @@ fn kuramoto_network_has_a_nontrivial_proved_bound() {
 
 #[test]
 fn verify_rechecks_a_report_and_catches_tampering() {
-    let (dir, o) = run(&["examples/kuramoto.toml", "--method", "fixed"]);
+    let (dir, o) = run(&[
+        "examples/kuramoto.toml",
+        "--method",
+        "fixed",
+        "--forms",
+        "sos",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let file = dir.path().join("report.json");
     let f = file.to_string_lossy().into_owned();
@@ -148,7 +155,7 @@ fn an_any_initial_region_is_refused_clearly() {
 #[test]
 fn a_failing_cycle_condition_is_reported_with_its_cycle_and_bound_one() {
     // The 30 x 30 grid: the edge rooms' certificates have ρ/α ≫ 1, so Assumption 1 fails.
-    let (dir, o) = run(&["examples/room-grid.toml"]);
+    let (dir, o) = run(&["examples/room-grid.toml", "--forms", "sos"]);
     // Documented: the exit code follows the proved bound, which does not rely on small gain.
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(
@@ -186,7 +193,7 @@ fn a_failing_cycle_condition_is_reported_with_its_cycle_and_bound_one() {
 
 #[test]
 fn verify_checks_the_stored_scalings_against_the_gain_graph() {
-    let (dir, o) = run(&["--gain-rounds", "0"]);
+    let (dir, o) = run(&["--gain-rounds", "0", "--forms", "sos"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let mut r = report(&dir);
     let paper = &r["bound"]["paper_theorem_4_2"]["Ok"];

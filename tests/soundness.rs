@@ -9,6 +9,9 @@
 //! `Σ_i ϰ_i`, stays above it.
 #![allow(unused_crate_dependencies)] // a test target uses only some of the package's dependencies
 
+mod common;
+
+use common::*;
 use smallgain_barrier::{kushner_bound, KushnerCase};
 
 /// `P(|s| ≥ r)` for a standard normal `s`, by composite Simpson on `[0, r]` (error ≪ 1e-12).
@@ -93,4 +96,43 @@ fn monte_carlo_agrees_with_the_exact_value_at_ten_subsystems() {
     let p = violated as f64 / runs as f64;
     // 0.372 ± 5 standard deviations (0.0034 each).
     assert!((p - 0.372).abs() < 0.018, "{p}");
+}
+
+/// The tube form on the embedded room: it wins, `verify` re-proves it, and a tube whose printed
+/// radius or box was widened is rejected (never accepted with the old bound).
+#[test]
+fn a_tube_certificate_is_re_proved_and_tampering_is_caught() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = dir.path().to_string_lossy().into_owned();
+    let o = smallgain(&["run", "--forms", "tube", "--in-process", "--out", &out]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let file = dir.path().join("report.json");
+    let text = std::fs::read_to_string(&file).expect("report");
+    let r: serde_json::Value = serde_json::from_str(&text).expect("json");
+    let cert = &r["classes"][0]["report"]["outcome"]["certificate"];
+    assert_eq!(cert["method"], "tube", "{cert}");
+    assert_eq!(cert["bound"]["case"], "Tube");
+    let tube = &cert["tube"];
+    let bound = cert["bound"]["value"].as_f64().expect("bound");
+    assert!(bound > 0.0 && bound < 1e-4, "{bound}");
+    assert!(std::fs::read_to_string(dir.path().join("report.md"))
+        .expect("report.md")
+        .contains("form: **tube**"));
+    let ok = smallgain(&["verify", &file.to_string_lossy()]);
+    assert_eq!(ok.status.code(), Some(0), "{}", stdout(&ok));
+    let tamper = |what: &str, edit: &dyn Fn(&mut serde_json::Value)| {
+        let mut t = r.clone();
+        edit(&mut t["classes"][0]["report"]["outcome"]["certificate"]);
+        let path = dir.path().join(format!("tampered-{what}.json"));
+        std::fs::write(&path, t.to_string()).expect("write");
+        let v = smallgain(&["verify", &path.to_string_lossy()]);
+        assert_eq!(v.status.code(), Some(4), "{what}: {}", stdout(&v));
+    };
+    let radius = tube["radius"].as_f64().expect("radius");
+    // A larger radius (a smaller tail): the box is no longer invariant.
+    tamper("radius", &|c| c["tube"]["radius"] = (radius * 1.05).into());
+    // A box reaching into the unsafe set.
+    tamper("box", &|c| c["tube"]["tube"][0][1] = 16.5.into());
+    // A smaller stored bound than the tube supports.
+    tamper("bound", &|c| c["bound"]["value"] = (bound / 10.0).into());
 }

@@ -7,10 +7,12 @@ mod common;
 
 use common::*;
 
-fn run(case: &str) -> (tempfile::TempDir, std::process::Output, serde_json::Value) {
+fn run(case: &str, extra: &[&str]) -> (tempfile::TempDir, std::process::Output, serde_json::Value) {
     let dir = tempfile::tempdir().expect("tmp");
     let out = dir.path().to_string_lossy().into_owned();
-    let o = smallgain(&["run", case, "--out", &out]);
+    let mut args = vec!["run", case, "--out", &out];
+    args.extend_from_slice(extra);
+    let o = smallgain(&args);
     let text = std::fs::read_to_string(dir.path().join("report.json"))
         .unwrap_or_else(|e| panic!("report.json ({e}): {}\n{}", stdout(&o), stderr(&o)));
     let v = serde_json::from_str(&text).expect("JSON");
@@ -24,7 +26,9 @@ fn verify(dir: &tempfile::TempDir) -> std::process::Output {
 
 #[test]
 fn room_spec_runs_and_verifies_and_tampering_is_caught() {
-    let (dir, o, r) = run("examples/room-spec.toml");
+    // The paper's method alone: the tube form would prove a lower bound of 1, above any
+    // tampered claim below.
+    let (dir, o, r) = run("examples/room-spec.toml", &["--forms", "sos"]);
     assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
     let spec = &r["spec"];
     // The paper's decomposition: R^{p0}_M = {(q0, q1, q2)}, one element (q0, q1, q2, 9).
@@ -66,7 +70,7 @@ fn room_spec_runs_and_verifies_and_tampering_is_caught() {
 
 #[test]
 fn kuramoto_spec_end_to_end() {
-    let (dir, o, r) = run("examples/kuramoto-spec.toml");
+    let (dir, o, r) = run("examples/kuramoto-spec.toml", &[]);
     assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
     let spec = &r["spec"];
     assert_eq!(spec["horizon"], 7);
