@@ -326,6 +326,32 @@ fn plots(s: &mut String, plots_dir: &Path, notes: &[String]) {
     }
 }
 
+/// How the union bound scales with the network: the same classes in the same proportions at
+/// `N` subsystems give `P(violate) ≤ N·ϰ̄` (`ϰ̄` the members-weighted mean class bound), so the
+/// lower bound crosses 0.99, 0.9 and 0 at `N = 0.01/ϰ̄, 0.1/ϰ̄, 1/ϰ̄`.
+fn network_size(s: &mut String, r: &SafetyReport) {
+    let n: usize = r.classes.iter().map(|c| c.members).sum();
+    if n == 0 || !r.bound.method.starts_with("union bound") {
+        return;
+    }
+    let total: f64 = r
+        .classes
+        .iter()
+        .map(|c| c.members as f64 * c.report.outcome.bound())
+        .sum();
+    let per = total / n as f64;
+    if per <= 0.0 {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "- network size (same classes, same proportions; P(violate) ≤ N × {per:.3e}): P(satisfy) ≥ 0.99 up to N = {:.3e}, ≥ 0.9 up to N = {:.3e}, trivial (0) from N = {:.3e}",
+        0.01 / per,
+        0.1 / per,
+        1.0 / per
+    );
+}
+
 /// The `## Bound` section: the proved bound and the paper's Theorem 4.2 composition, with
 /// the report's numbers exactly as stored.
 fn bound(s: &mut String, r: &SafetyReport) {
@@ -338,6 +364,7 @@ fn bound(s: &mut String, r: &SafetyReport) {
         json_number(b.upper_bound),
         b.method
     );
+    network_size(s, r);
     match &b.paper_theorem_4_2 {
         Ok(p) => {
             let _ = writeln!(
