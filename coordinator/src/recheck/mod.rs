@@ -13,8 +13,10 @@ pub mod spec;
 
 use crate::exit::Outcome;
 use smallgain_barrier::cegis::{self, CegisSettings};
+use smallgain_barrier::forms::tube::prove_tube;
+use smallgain_barrier::forms::{certificate_bound, tube_certificate};
 use smallgain_barrier::sum_to_max::sum_to_max;
-use smallgain_barrier::synthesis::{gain_of, subsystem_bound};
+use smallgain_barrier::synthesis::gain_of;
 use smallgain_barrier::{
     verify, CertificateMethod, CsbcProblem, SynthesisOutcome, SynthesisReport, Verification,
 };
@@ -119,6 +121,26 @@ pub fn recheck_report(
                 };
                 cegis::verify_certificate(problem, certificate, &budget)
             }
+            CertificateMethod::Tube => match &certificate.tube {
+                Some(t) => prove_tube(
+                    problem,
+                    &certificate.controller,
+                    &t.tube,
+                    t.radius,
+                    2_000_000,
+                )
+                .unwrap_or_else(|e| {
+                    check(false, format!("{what}: tube: {e}"));
+                    Verification::default()
+                }),
+                None => {
+                    check(
+                        false,
+                        format!("{what}: a tube certificate without its tube"),
+                    );
+                    Verification::default()
+                }
+            },
             CertificateMethod::Sos if problem.is_polynomial() => {
                 verify::verify(problem, certificate)
             }
@@ -144,7 +166,23 @@ pub fn recheck_report(
         }
         let ver = keep_non_claims(ver, &certificate.verification, certificate.method);
         let m = &certificate.max_form;
-        match sum_to_max(
+        let tube = certificate
+            .tube
+            .clone()
+            .filter(|_| certificate.method == CertificateMethod::Tube);
+        if let Some(t) = tube {
+            // A tube certificate's barrier fields are placeholders: the canonical ones are
+            // claims too (nothing else may be stored there).
+            let canon = tube_certificate(problem, certificate.controller.clone(), t);
+            certificate.barrier_text = canon.barrier_text;
+            certificate.eta = canon.eta;
+            certificate.beta = canon.beta;
+            certificate.alpha = canon.alpha;
+            certificate.sum_form = canon.sum_form;
+            certificate.max_form = canon.max_form;
+            certificate.gain = canon.gain;
+        } else {
+            match sum_to_max(
             certificate.sum_form,
             m.conversion,
             m.pi,
@@ -160,8 +198,9 @@ pub fn recheck_report(
                 ),
             ),
         }
-        certificate.gain = gain_of(certificate.max_form.rho, certificate.alpha);
-        let b = subsystem_bound(problem, certificate.eta, &certificate.sum_form);
+            certificate.gain = gain_of(certificate.max_form.rho, certificate.alpha);
+        }
+        let b = certificate_bound(problem, certificate);
         check(
             certificate.bound.value >= b.value - 1e-12,
             format!(

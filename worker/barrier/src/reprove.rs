@@ -14,6 +14,8 @@
 
 use super::cegis::{self, CegisSettings};
 use super::certificate::{Certificate, CertificateMethod, RestoreError, Verification};
+use super::forms::tube::prove_tube;
+use super::forms::{certificate_bound, tube_certificate};
 use super::job::SubsystemJob;
 use super::problem::ProblemError;
 use super::sum_to_max::sum_to_max;
@@ -128,8 +130,12 @@ pub fn reprove(job: &SubsystemJob, report: &mut SynthesisReport) -> Result<(), R
             expected: problem.inputs.len(),
         });
     }
+    if c.method == CertificateMethod::Tube {
+        return reprove_tube(&problem, c);
+    }
     check_constants(c)?;
     let verification = match c.method {
+        CertificateMethod::Tube => unreachable!("handled above"),
         CertificateMethod::Sos if !problem.is_polynomial() => return Err(Rejection::NotPolynomial),
         CertificateMethod::Sos => verify::verify(&problem, c),
         CertificateMethod::Cegis => {
@@ -149,6 +155,48 @@ pub fn reprove(job: &SubsystemJob, report: &mut SynthesisReport) -> Result<(), R
         return Err(Rejection::NotProved(why));
     }
     recompute(&problem, c, verification)
+}
+
+/// Re-proves a tube certificate: the box invariance re-run by interval branch and bound, the
+/// bound recomputed from the radius, and the barrier fields checked to be the canonical
+/// placeholders (nothing else may be stored there).
+fn reprove_tube(
+    problem: &super::problem::CsbcProblem,
+    c: &mut Certificate,
+) -> Result<(), Rejection> {
+    let Some(t) = c.tube.clone() else {
+        return Err(Rejection::NotProved(
+            "a tube certificate without its tube".into(),
+        ));
+    };
+    let verification = prove_tube(problem, &c.controller, &t.tube, t.radius, 2_000_000)
+        .map_err(|e| Rejection::NotProved(format!("tube: {e}")))?;
+    if !verification.verified {
+        let why = verification
+            .first_failure("violated at")
+            .unwrap_or_else(|| "no condition was checked".into());
+        return Err(Rejection::NotProved(why));
+    }
+    let canon = tube_certificate(problem, c.controller.clone(), t);
+    let bound = certificate_bound(problem, &canon);
+    check_same("bound", c.bound.value, bound.value)?;
+    check_same("eta", c.eta, canon.eta)?;
+    check_same("beta", c.beta, canon.beta)?;
+    check_same("alpha", c.alpha, canon.alpha)?;
+    check_same("gain", c.gain, canon.gain)?;
+    check_same("kappa_bar", c.sum_form.kappa_bar, canon.sum_form.kappa_bar)?;
+    check_same("rho_bar", c.sum_form.rho_bar, canon.sum_form.rho_bar)?;
+    check_same("c_bar", c.sum_form.c_bar, canon.sum_form.c_bar)?;
+    c.barrier_text = canon.barrier_text;
+    c.barrier = canon.barrier;
+    c.sum_form = canon.sum_form;
+    c.max_form = canon.max_form;
+    c.bound = bound;
+    c.verification = Verification {
+        seconds: c.verification.seconds,
+        ..verification
+    };
+    Ok(())
 }
 
 /// The constants the conditions are proved with, in the range Theorem 3.3 and Lemma 6.1 need.

@@ -1,0 +1,255 @@
+//! Certificate forms beyond the paper's polynomial barrier, and the portfolio that picks among
+//! them. Each form certifies one subsystem against internal inputs anywhere in `W` and bounds
+//! the probability that the subsystem (stopped at the network's first violation) reaches its
+//! unsafe set within the horizon, so the network's union bound (docs/soundness.md) takes any of
+//! them.
+//!
+//! - `sos`: the paper's Lemma 6.1 polynomial barrier ([`crate::synthesis`]).
+//! - `tube`: an interval-proved invariant box plus the Gaussian tail over the noise draws
+//!   ([`tube`]).
+//!
+//! The portfolio tries the forms cheapest first (`tube`, then `sos`) and keeps the smallest
+//! verified bound.
+
+pub mod tube;
+
+use crate::certificate::{Certificate, CertificateMethod, SolverEvidence};
+use crate::kushner::{KushnerBound, KushnerCase};
+use crate::problem::CsbcProblem;
+use crate::sum_to_max::{Conversion, MaxForm, SumForm};
+use crate::synthesis::{subsystem_bound, SynthesisOutcome, SynthesisReport};
+use serde::{Deserialize, Serialize};
+use smallgain_poly::Poly;
+use std::fmt;
+use std::str::FromStr;
+use std::time::Instant;
+use tube::{synthesize_tube, tube_bound, TubeCertificate, TubeSettings};
+
+/// One certificate form.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Form {
+    /// An invariant box proved by interval arithmetic, plus the Gaussian tail.
+    Tube,
+    /// The paper's polynomial SOS barrier (Lemma 6.1).
+    Sos,
+}
+
+impl Form {
+    /// Every form, cheapest first (the order the portfolio tries them).
+    pub const ALL: [Form; 2] = [Form::Tube, Form::Sos];
+
+    /// The form's name as `--forms` and `[synthesis] forms` spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Form::Tube => "tube",
+            Form::Sos => "sos",
+        }
+    }
+}
+
+impl fmt::Display for Form {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A form name that is not one of [`Form::ALL`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown certificate form `{0}`; expected one of: tube, sos")]
+pub struct UnknownForm(pub String);
+
+impl FromStr for Form {
+    type Err = UnknownForm;
+    fn from_str(s: &str) -> Result<Form, UnknownForm> {
+        Form::ALL
+            .into_iter()
+            .find(|f| f.name() == s.trim())
+            .ok_or_else(|| UnknownForm(s.trim().to_string()))
+    }
+}
+
+/// Parses a comma-separated list (`"sos"`, `"tube,sos"`) into the forms in portfolio order,
+/// without duplicates.
+pub fn parse_forms(list: &str) -> Result<Vec<Form>, UnknownForm> {
+    let mut out: Vec<Form> = list
+        .split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(Form::from_str)
+        .collect::<Result<_, _>>()?;
+    out.sort();
+    out.dedup();
+    if out.is_empty() {
+        return Err(UnknownForm(list.to_string()));
+    }
+    Ok(out)
+}
+
+/// The forms a case selects (`[synthesis] forms`; empty: every form), in portfolio order.
+pub fn selected(names: &[String]) -> Result<Vec<Form>, UnknownForm> {
+    if names.is_empty() {
+        return Ok(Form::ALL.to_vec());
+    }
+    parse_forms(&names.join(","))
+}
+
+/// A certificate's subsystem bound at the problem's horizon: the tube's tail bound for a tube,
+/// Theorem 3.3 on the proved sum form otherwise.
+pub fn certificate_bound(p: &CsbcProblem, c: &Certificate) -> KushnerBound {
+    match (&c.method, &c.tube) {
+        (CertificateMethod::Tube, Some(t)) => match tube_bound(p, t.radius) {
+            Ok((_, _, value)) => KushnerBound {
+                value,
+                case: KushnerCase::Tube,
+            },
+            Err(_) => KushnerBound {
+                value: 1.0,
+                case: KushnerCase::Trivial,
+            },
+        },
+        (CertificateMethod::Tube, None) => KushnerBound {
+            value: 1.0,
+            case: KushnerCase::Trivial,
+        },
+        _ => subsystem_bound(p, c.eta, &c.sum_form),
+    }
+}
+
+/// A proved tube in the certificate shape the report and `verify` read: method `tube`, the
+/// barrier fields placeholders (`B = 0`, no gain), the proof in `tube`.
+pub fn tube_certificate(p: &CsbcProblem, controller: Vec<Poly>, t: TubeCertificate) -> Certificate {
+    let bound = KushnerBound {
+        value: t.bound,
+        case: KushnerCase::Tube,
+    };
+    Certificate {
+        subsystem: p.index,
+        barrier: Poly::zero(),
+        barrier_text: "0".into(),
+        controller_text: t.controller_text.clone(),
+        controller,
+        eta: 0.0,
+        beta: 1.0,
+        alpha: 0.0,
+        sum_form: SumForm {
+            kappa_bar: 0.0,
+            rho_bar: 0.0,
+            c_bar: 0.0,
+        },
+        max_form: MaxForm {
+            kappa: 0.0,
+            rho: 0.0,
+            c: 0.0,
+            pi: 0.5,
+            pi_bar: None,
+            delta_bar: 1.0,
+            conversion: Conversion::Direct,
+        },
+        gain: 0.0,
+        bound,
+        solver: SolverEvidence {
+            status: "none (interval proof of an invariant box)".into(),
+            min_gram_eigenvalue: 0.0,
+            max_projected_residual: 0.0,
+        },
+        verification: t.verification.clone(),
+        method: CertificateMethod::Tube,
+        cegis: None,
+        tube: Some(t),
+    }
+}
+
+/// A verified bound at or below this ends the portfolio early: no later form could matter
+/// for any network a case file can describe.
+pub const NEGLIGIBLE: f64 = 1e-30;
+
+/// The portfolio: the tube (cheapest) with the case's controller, then `sos` (the paper's
+/// method, run by `sos`), then the tube again with the controller `sos` found; the smallest
+/// verified bound wins. `forms` restricts which run; a bound ≤ [`NEGLIGIBLE`] from the tube
+/// skips `sos`.
+pub fn solve_portfolio<E>(
+    p: &CsbcProblem,
+    forms: &[Form],
+    start: Option<Vec<Poly>>,
+    sos: impl FnOnce(Option<Vec<Poly>>) -> Result<SynthesisReport, E>,
+) -> Result<SynthesisReport, E> {
+    let tube_on = forms.contains(&Form::Tube);
+    let try_tube = |controller: Vec<Poly>| -> Result<SynthesisReport, String> {
+        let t0 = Instant::now();
+        let t =
+            synthesize_tube(p, &controller, &TubeSettings::default()).map_err(|e| e.to_string())?;
+        let secs = t0.elapsed().as_secs_f64();
+        Ok(SynthesisReport {
+            subsystem: p.index,
+            outcome: SynthesisOutcome::Verified {
+                certificate: Box::new(tube_certificate(p, controller, t)),
+            },
+            solves: 0,
+            synthesis_seconds: secs,
+            verification_seconds: 0.0,
+        })
+    };
+    let mut best: Option<SynthesisReport> = None;
+    let mut why = String::from("no form selected");
+    let keep = |r: SynthesisReport, best: &mut Option<SynthesisReport>| {
+        let better = match best {
+            None => true,
+            Some(b) => {
+                let (rv, bv) = (
+                    r.outcome.certificate().is_some(),
+                    b.outcome.certificate().is_some(),
+                );
+                (rv && !bv) || (rv == bv && r.outcome.bound() < b.outcome.bound())
+            }
+        };
+        if better {
+            *best = Some(r);
+        }
+    };
+    if tube_on {
+        let controller = start.clone().or_else(|| p.inputs.is_empty().then(Vec::new));
+        match controller.map(try_tube) {
+            Some(Ok(r)) => keep(r, &mut best),
+            Some(Err(e)) => why = e,
+            None => why = "tube form: no controller given to start from".into(),
+        }
+    }
+    let negligible = best
+        .as_ref()
+        .is_some_and(|b| b.outcome.certificate().is_some() && b.outcome.bound() <= NEGLIGIBLE);
+    if forms.contains(&Form::Sos) && !negligible {
+        let r = sos(start)?;
+        if tube_on {
+            if let Some(c) = r.outcome.certificate() {
+                if let Ok(t) = try_tube(c.controller.clone()) {
+                    keep(t, &mut best);
+                }
+            }
+        }
+        keep(r, &mut best);
+    }
+    Ok(best.unwrap_or(SynthesisReport {
+        subsystem: p.index,
+        outcome: SynthesisOutcome::NoCertificate { reason: why },
+        solves: 0,
+        synthesis_seconds: 0.0,
+        verification_seconds: 0.0,
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lists_parse_in_portfolio_order() {
+        assert_eq!(parse_forms("sos").unwrap(), vec![Form::Sos]);
+        assert_eq!(
+            parse_forms("sos, tube").unwrap(),
+            vec![Form::Tube, Form::Sos]
+        );
+        assert_eq!(parse_forms("tube,tube").unwrap(), vec![Form::Tube]);
+        assert!(parse_forms("exp").is_err());
+        assert!(parse_forms("").is_err());
+    }
+}
