@@ -1,24 +1,13 @@
 //! `smallgain`: compositional control barrier certificates for networks of stochastic systems.
-#![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
+//! The command line over the library (`lib.rs`): parse, dispatch, decide the exit code once.
+// The library (lib.rs) uses the package's dependencies; this file only dispatches.
+#![allow(unused_crate_dependencies)]
 
-mod cache;
-mod case_input;
-mod cli;
-mod commands;
-mod evidence;
-mod executor;
-mod exit;
-mod gain_loop;
-mod pipeline;
-mod recheck;
-mod report;
-mod runtime;
-mod spec_simulate;
-
-use case_input::BadInput;
 use clap::Parser;
-use cli::{BenchCommand, Cli, Command};
-use exit::Outcome;
+use smallgain::case_input::BadInput;
+use smallgain::cli::{BenchCommand, Cli, Command};
+use smallgain::exit::Outcome;
+use smallgain::{commands, runtime};
 use std::process::ExitCode;
 
 /// How a command finished: an [`Outcome`], or the exit code the worker process chose itself

@@ -13,6 +13,12 @@ pub struct Display {
     drawn: bool,
 }
 
+impl Default for Display {
+    fn default() -> Display {
+        Display::new()
+    }
+}
+
 impl Display {
     /// A display on stderr.
     pub fn new() -> Display {

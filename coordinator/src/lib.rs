@@ -1,0 +1,33 @@
+//! `smallgain` as a library: the coordinator's pipeline, commands and report code, used by the
+//! `smallgain` binary (`main.rs`: parse, dispatch, decide the exit code) and by the Python
+//! extension (`python/`), which calls the same functions instead of running the binary.
+#![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
+
+/// `--cache DIR`: job results keyed by content hash.
+pub mod cache;
+/// The case a command works on, its text and settings; [`case_input::BadInput`].
+pub mod case_input;
+/// The clap types of the command line. Its doc comments are `--help` text, so some fields and
+/// variants are documented by their `#[arg]` attributes only.
+#[allow(missing_docs)]
+pub mod cli;
+/// One function per subcommand.
+pub mod commands;
+/// Monte Carlo, controllers and plots from a safety report.
+pub mod evidence;
+/// The `Executor` interface and the in-process executor.
+pub mod executor;
+/// How a command ended, and its exit code.
+pub mod exit;
+/// The small-gain re-solve loop.
+pub mod gain_loop;
+/// Case → classes → jobs → cache → executor → results.
+pub mod pipeline;
+/// Re-proving a stored report (`verify`).
+pub mod recheck;
+/// `report.json`'s schema and the files made from it.
+pub mod report;
+/// The worker-pool executor.
+pub mod runtime;
+/// Simulation of a spec report.
+pub mod spec_simulate;
