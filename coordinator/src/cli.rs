@@ -160,6 +160,9 @@ pub struct RuntimeArgs {
     /// Tries per job before it is reported failed.
     #[arg(long, default_value_t = 3)]
     pub max_attempts: u32,
+    // What a host embedding the library adds (no flag: empty on the command line).
+    #[arg(skip)]
+    pub host: crate::pipeline::Host,
 }
 
 /// Benchmarks.

@@ -14,11 +14,31 @@ use crate::gain_loop::{tighten_gains, GainRound};
 use crate::report::schema::safety::Executor as ExecutorKind;
 use crate::report::schema::{Execution, Status, Worker};
 use crate::runtime::stats::WorkerStats;
-use crate::runtime::{PoolOptions, WorkerPool};
+use crate::runtime::{PoolOptions, WorkerPool, WorkerProgram};
 use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
 use smallgain_compose::{Class, NetworkBound};
 use smallgain_model::Case;
 use std::io::IsTerminal;
+use std::sync::Arc;
+
+/// What a host that embeds the library (the Python extension) adds to a run; the command line
+/// leaves it empty.
+#[derive(Clone, Default)]
+pub struct Host {
+    /// What starts a worker process, if not this executable's `worker` subcommand.
+    pub worker_program: Option<WorkerProgram>,
+    /// Told `(done, total)` as each job the executor solves finishes, whatever stderr is.
+    pub progress: Option<Arc<dyn Fn(usize, usize) + Send + Sync>>,
+}
+
+impl std::fmt::Debug for Host {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Host")
+            .field("worker_program", &self.worker_program)
+            .field("progress", &self.progress.is_some())
+            .finish()
+    }
+}
 
 /// The cache and the executor of a run.
 pub struct Pipeline {
@@ -28,6 +48,8 @@ pub struct Pipeline {
     /// One progress line per finished job (in-process, or stderr is not a terminal; on a
     /// terminal the worker pool draws a progress bar instead).
     lines: bool,
+    /// The host's progress observer.
+    observer: Option<Arc<dyn Fn(usize, usize) + Send + Sync>>,
 }
 
 /// What [`Pipeline::solve`] got back.
@@ -80,6 +102,7 @@ impl Pipeline {
             cache,
             in_process: rt.in_process,
             lines: rt.in_process || !std::io::stderr().is_terminal(),
+            observer: rt.host.progress.clone(),
         })
     }
 
@@ -95,7 +118,11 @@ impl Pipeline {
         let todo: Vec<usize> = (0..jobs.len()).filter(|&k| results[k].is_none()).collect();
         let todo_jobs: Vec<SubsystemJob> = todo.iter().map(|&k| jobs[k].clone()).collect();
         let lines = self.lines;
+        let observer = self.observer.clone();
         let mut local = |done: usize, total: usize, l: usize, r: &JobResult| {
+            if let Some(o) = &observer {
+                o(done, total);
+            }
             if lines {
                 progress(done, total, todo[l], r);
             }
@@ -172,6 +199,7 @@ fn pool_options(rt: &RuntimeArgs) -> Result<PoolOptions, BadInput> {
     }
     opts.job_time_limit = std::time::Duration::from_secs_f64(rt.job_timeout);
     opts.max_attempts = rt.max_attempts.max(1);
+    opts.worker_program = rt.host.worker_program.clone();
     Ok(opts)
 }
 

@@ -9,5 +9,5 @@ pub mod progress;
 pub mod schedule;
 pub mod stats;
 
-pub use pool::{default_workers, PoolOptions, WorkerPool};
+pub use pool::{default_workers, PoolOptions, WorkerPool, WorkerProgram};
 pub use smallgain_worker::{payload, worker_main};

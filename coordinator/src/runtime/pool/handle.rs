@@ -148,6 +148,8 @@ pub fn summary(r: &Response) -> String {
 pub struct Spawner {
     /// The executable whose hidden `worker` subcommand is the worker.
     pub exe: PathBuf,
+    /// Arguments before `worker` (empty for the `smallgain` executable).
+    pub exe_args: Vec<std::ffi::OsString>,
     /// The run id (part of every service name).
     pub run_id: String,
     /// The iceoryx2 file prefix.
@@ -272,6 +274,7 @@ impl Spawner {
             .map_err(|e| port("notifier")(&e))?;
         let core = self.cores[slot % self.cores.len()];
         let child = unix::worker_command(&self.exe)
+            .args(&self.exe_args)
             .arg("worker")
             .args(["--run-id", &self.run_id])
             .args(["--index", &slot.to_string()])

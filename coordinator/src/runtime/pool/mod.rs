@@ -53,6 +53,19 @@ pub struct PoolOptions {
     pub job_time_limit: Duration,
     /// Time a fresh worker has to answer its hello.
     pub startup_limit: Duration,
+    /// What starts a worker process; `None`: this executable's hidden `worker` subcommand.
+    pub worker_program: Option<WorkerProgram>,
+}
+
+/// A program that runs the worker loop given the `worker …` arguments after `args`: for a
+/// host whose executable is not `smallgain` (the Python extension runs the interpreter with a
+/// `-c` line that calls the same worker entry point).
+#[derive(Clone, Debug)]
+pub struct WorkerProgram {
+    /// The executable.
+    pub program: std::path::PathBuf,
+    /// Arguments before `worker --run-id …`.
+    pub args: Vec<std::ffi::OsString>,
 }
 
 impl Default for PoolOptions {
@@ -63,6 +76,7 @@ impl Default for PoolOptions {
             max_attempts: 3,
             job_time_limit: Duration::from_secs(600),
             startup_limit: Duration::from_secs(30),
+            worker_program: None,
         }
     }
 }
@@ -147,13 +161,21 @@ pub struct WorkerPool {
 }
 
 impl WorkerPool {
-    /// A pool running this executable's hidden `worker` subcommand.
+    /// A pool running this executable's hidden `worker` subcommand (or the options'
+    /// `worker_program`).
     pub fn new(opts: PoolOptions) -> Result<WorkerPool, PoolError> {
-        let exe = std::env::current_exe().map_err(PoolError::Locate)?;
+        let (exe, exe_args) = match &opts.worker_program {
+            Some(w) => (w.program.clone(), w.args.clone()),
+            None => (
+                std::env::current_exe().map_err(PoolError::Locate)?,
+                Vec::new(),
+            ),
+        };
         Ok(WorkerPool {
             opts,
             spawner: Spawner {
                 exe,
+                exe_args,
                 run_id: new_run_id(),
                 prefix: ipc::file_prefix(),
                 cores: unix::allowed_cores(),
