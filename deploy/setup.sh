@@ -14,3 +14,16 @@ if [ "${#need[@]}" -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need[@]}" >/dev/null
 fi
 command -v cargo >/dev/null || { echo "setup: cargo not found (install Rust with rustup)" >&2; exit 1; }
+# The Python front (python/, `import smallgain`): a venv with maturin, pytest and numpy, plus
+# tqdm, sympy and the notebook test's nbclient/nbformat/ipykernel. Kept between runs outside
+# the tree ($SMALLGAIN_VENV); rebuilt only when this list changes.
+venv="${SMALLGAIN_VENV:-$HOME/.cache/smallgain-venv}"
+py_reqs="maturin>=1.5,<2 pytest numpy tqdm sympy nbclient nbformat ipykernel"
+if [ "$(cat "$venv/.smallgain-reqs" 2>/dev/null)" != "$py_reqs" ]; then
+  command -v python3 >/dev/null || { echo "setup: python3 not found (needed for python/)" >&2; exit 1; }
+  echo "setup: creating the Python venv $venv" >&2
+  python3 -m venv "$venv"
+  # shellcheck disable=SC2086 # the list is split on purpose
+  "$venv/bin/pip" install -q --disable-pip-version-check $py_reqs
+  echo "$py_reqs" > "$venv/.smallgain-reqs"
+fi

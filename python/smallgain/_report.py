@@ -1,0 +1,277 @@
+"""Reports: read back with the CLI's typed loader, certificates as numpy-vectorised callables,
+re-verification, Monte Carlo as arrays, sympy, and Jupyter display."""
+
+import html
+import json
+import os
+
+import numpy as np
+
+from . import _native, _svg
+from ._native import CaseError, NoCertificate, Unverified
+
+OUTCOMES = {0: "verified", 1: "failed", 2: "bad input", 3: "no certificate",
+            4: "unverified", 130: "interrupted"}
+
+
+def _evaluate(text, states, constants, xs, kw):
+    """``text`` at the broadcast of the state arrays ``xs`` (positional, in ``states`` order,
+    or by name in ``kw``)."""
+    if kw:
+        if xs:
+            raise TypeError("give the states either by position or by name, not both")
+        missing = [s for s in states if s not in kw]
+        if missing:
+            raise TypeError(f"missing state(s) {missing}")
+        xs = [kw[s] for s in states]
+    if len(xs) == 1 and len(states) > 1:
+        a = np.asarray(xs[0], dtype=float)
+        if a.shape[-1:] != (len(states),):
+            raise ValueError(f"expected {len(states)} state arrays or one array of shape "
+                             f"(..., {len(states)})")
+        xs = [a[..., j] for j in range(len(states))]
+    if len(xs) != len(states):
+        raise TypeError(f"expected {len(states)} state argument(s) ({', '.join(states)}), "
+                        f"got {len(xs)}")
+    arrays = np.broadcast_arrays(*[np.asarray(x, dtype=float) for x in xs])
+    shape = arrays[0].shape if arrays else ()
+    cols = [np.ascontiguousarray(a.ravel()) for a in arrays]
+    return _native.eval_expr(text, list(states), cols, dict(constants)).reshape(shape)[()]
+
+
+class Certificate:
+    """One class's control sub-barrier certificate: ``B`` and the controller ``u`` as callables
+    vectorised over numpy arrays (one argument per state, broadcast), evaluated from the exact
+    printed text (``barrier_text``, ``controller_text``) by the library's evaluator."""
+
+    def __init__(self, klass, entry, states, inputs, constants):
+        c = entry["certificate"]
+        self.klass = klass
+        self.status = entry["status"]
+        self.reason = entry.get("reason")
+        self.subsystem = c["subsystem"]
+        self.states = list(states)
+        self.inputs = list(inputs)
+        self.barrier_text = c["barrier"]
+        self.controller_text = list(c["controller"])
+        self.eta, self.beta, self.alpha = c["eta"], c["beta"], c["alpha"]
+        self.gain = c["gain"]
+        self.bound = c["bound"]
+        self._constants = constants
+
+    def B(self, *xs, **kw):
+        """B(x) at the points (arrays broadcast together); the result has their shape."""
+        return _evaluate(self.barrier_text, self.states, self._constants, xs, kw)
+
+    def u(self, *xs, **kw):
+        """The controller at the points: the broadcast shape for one input, else an array with
+        a leading axis over the inputs."""
+        vals = [_evaluate(t, self.states, self._constants, xs, kw) for t in self.controller_text]
+        return vals[0] if len(vals) == 1 else np.stack(vals)
+
+    def to_sympy(self):
+        """``{"B": expr, "u": [expr, ...]}`` as sympy expressions (needs sympy)."""
+        import sympy
+
+        names = {s: sympy.Symbol(s) for s in self.states + list(self._constants)}
+        conv = lambda t: sympy.sympify(t, locals=names, convert_xor=True)  # noqa: E731
+        return {"B": conv(self.barrier_text), "u": [conv(t) for t in self.controller_text]}
+
+    def __repr__(self):
+        return (f"<smallgain.Certificate class {self.klass} ({self.status}): "
+                f"B = {self.barrier_text}; u = {self.controller_text}>")
+
+
+class Simulation:
+    """Monte Carlo of the closed-loop network (``Report.simulate``).
+
+    Shapes (``T_d`` the horizon, ``n`` the subsystem's states, ``R = min(record, runs)``):
+    ``trajectories`` (R, T_d + 1, n), the recorded subsystem's states x(0..T_d) in runs
+    0..R-1; ``steps`` (T_d + 1,) = 0..T_d; ``first_violation`` (T_d + 1,), runs whose first
+    violation was at step k. Scalars: ``runs``, ``satisfied``, ``empirical``, ``ci95`` (the
+    95 % Clopper–Pearson interval of P(satisfy)) and ``certified_lower_bound``.
+    """
+
+    def __init__(self, d):
+        self.trajectories = d["trajectories"]
+        self.first_violation = d["first_violation"]
+        self.steps = np.arange(self.first_violation.shape[0])
+        self.runs = d["runs"]
+        self.satisfied = d["satisfied"]
+        self.outside_state_set = d["outside_state_set"]
+        self.empirical = d["empirical"]
+        self.ci95 = tuple(d["ci95"])
+        self.certified_lower_bound = d["certified_lower_bound"]
+        self.recorded_subsystem = d["recorded_subsystem"]
+        self.states = list(d["states"])
+        self.seconds = d["seconds"]
+        self.method = list(d["method"])
+
+    def __repr__(self):
+        lo, hi = self.ci95
+        return (f"<smallgain.Simulation {self.runs} runs: P(satisfy) = {self.empirical:.6f}, "
+                f"95% CI [{lo:.6f}, {hi:.6f}], certified >= {self.certified_lower_bound:.6f}>")
+
+
+class Report:
+    """A run's ``report.json``, read back with the CLI's loader (schema checked, classes
+    recomputed from the stored case)."""
+
+    def __init__(self, path, exit_code=None):
+        self.path = os.fspath(path)
+        info = json.loads(_native.load_report(self.path))
+        with open(self.path, encoding="utf-8") as f:
+            self.data = json.load(f)
+        self.kind = info["kind"]
+        self.case = info["case"]
+        self.lower_bound = info["lower_bound"]
+        self.class_of = info["class_of"]
+        self.representative = info["representative"]
+        self._classes = info["classes"]
+        self.exit_code = exit_code
+        self.outcome = OUTCOMES.get(exit_code) if exit_code is not None else None
+
+    @classmethod
+    def open(cls, path):
+        """Reads ``path`` (a report.json). Raises :class:`CaseError` if it does not read."""
+        return cls(path)
+
+    @property
+    def classes(self):
+        """One dict per class of identical subsystems: key, members, representative, status
+        (verified, unverified, no_certificate), subsystem bound, reason."""
+        out = []
+        for k, c in enumerate(self._classes):
+            o = c.get("outcome", {})
+            cert = o.get("certificate") or {}
+            out.append({"index": k, "key": c["key"], "members": len(c["members"]),
+                        "representative": c["representative"], "status": o.get("status"),
+                        "bound": cert.get("bound", 1.0) if o.get("status") == "verified"
+                        else 1.0, "reason": o.get("reason")})
+        return out
+
+    def certificate(self, i=0, *, subsystem=None, allow_unverified=False):
+        """Class ``i``'s certificate (or the class of ``subsystem``). Raises
+        :class:`NoCertificate` if it has none, :class:`Unverified` if its certificate failed
+        verification (unless ``allow_unverified``)."""
+        if self.kind != "safety":
+            raise CaseError(f"{self.path}: a spec report; its certificates are per partition "
+                            "set (read report.json's spec section)")
+        if subsystem is not None:
+            i = self.class_of[subsystem]
+        entry = self._classes[i].get("outcome", {})
+        status = entry.get("status")
+        if status == "no_certificate":
+            raise NoCertificate(f"class {i}: no certificate: {entry.get('reason')}")
+        if status == "unverified" and not allow_unverified:
+            raise Unverified(f"class {i}: the certificate failed verification: "
+                             f"{entry.get('reason')}")
+        c = self.case
+        return Certificate(i, entry, c["states"], c["inputs"], c["parameters"])
+
+    def verify(self):
+        """``smallgain verify``: re-proves every certificate and bound from scratch. Returns
+        True; raises :class:`Unverified` if a check fails, :class:`CaseError` if the report
+        does not read."""
+        code = _native.verify_report(self.path)
+        if code == 0:
+            return True
+        if code == 2:
+            raise CaseError(f"{self.path}: the report does not read (see the messages above)")
+        raise Unverified(f"{self.path}: verification failed (exit {code}; the failed checks "
+                         "are printed above)")
+
+    def simulate(self, runs=1000, seed=0, *, record=10, threads=None):
+        """Monte Carlo of the whole network under the report's controllers (``smallgain
+        simulate``'s experiment): a :class:`Simulation` with numpy arrays and the
+        Clopper–Pearson interval."""
+        return Simulation(_native.simulate(self.path, int(runs), int(seed), int(record),
+                                           threads))
+
+    def to_sympy(self):
+        """Per class with a certificate: ``{"B": expr, "u": [...]}`` (sympy)."""
+        out = []
+        for k, c in enumerate(self.classes):
+            out.append(self.certificate(k).to_sympy() if c["status"] == "verified" else None)
+        return out
+
+    # --- plots and display -------------------------------------------------------------
+
+    def _bands(self):
+        task = self.case["task"]
+        st = self.case["states"][0]
+        bands = []
+        for r in self.case["regions"]:
+            colour = "#2ca02c" if r["name"] == task.get("initial") else (
+                "#d62728" if r["name"] in task.get("unsafe", []) else "#999999")
+            for b in r["boxes"]:
+                if st in b:
+                    bands.append((b[st][0], b[st][1], colour, r["name"]))
+        return bands
+
+    def plot_barrier(self, i=0, points=300):
+        """B(x) of class ``i`` over the state set (first state; others at their centre), the
+        regions shaded (initial green, unsafe red) and the level β: an inline SVG."""
+        cert = self.certificate(i, allow_unverified=True)
+        box = self.case["state_set"][0]
+        st = cert.states
+        x = np.linspace(box[st[0]][0], box[st[0]][1], points)
+        args = [x] + [np.full_like(x, 0.5 * (box[s][0] + box[s][1])) for s in st[1:]]
+        beta = np.full_like(x, cert.beta)
+        return _svg.plot([(x, cert.B(*args), f"B({st[0]})"), (x, beta, "β")], self._bands(),
+                         title=f"class {i}: B with the sets", xlabel=st[0], ylabel="B")
+
+    def plot_trajectories(self, sim=None):
+        """The recorded runs of ``sim`` (default: a 10-run simulation) with the sets."""
+        sim = sim or self.simulate(runs=10)
+        series = [(sim.steps, sim.trajectories[r, :, 0], "runs" if r == 0 else "")
+                  for r in range(sim.trajectories.shape[0])]
+        hb = [(lo, hi, c, n) for lo, hi, c, n in self._bands()]
+        return _svg.plot(series, hbands=hb, title=f"subsystem {sim.recorded_subsystem}",
+                         xlabel="step k", ylabel=sim.states[0])
+
+    def summary_rows(self):
+        c = self.case
+        task = c["task"]
+        rows = [("case", c["name"]), ("network", f"{c['count']} subsystems ({c['topology']})"),
+                ("classes", str(len(self._classes)))]
+        if task["kind"] == "safety":
+            rows.append(("task", f"from {task['initial']} avoid {', '.join(task['unsafe'])} "
+                                 f"for {task['horizon']} steps"))
+        else:
+            rows.append(("task", f"{task['source']} over {task['horizon']} steps"))
+        rows.append(("PROVED", f"P(satisfy) ≥ {self.lower_bound:.6f}"))
+        if self.outcome:
+            rows.append(("outcome", self.outcome))
+        rows.append(("report", self.path))
+        return rows
+
+    def _repr_markdown_(self):
+        lines = ["| | |", "|---|---|"]
+        lines += [f"| {k} | {v} |" for k, v in self.summary_rows()]
+        if self.kind == "safety":
+            lines += ["", "| class | members | status | subsystem bound |", "|---|---|---|---|"]
+            lines += [f"| {c['index']} | {c['members']} | {c['status']} | {c['bound']:.3e} |"
+                      for c in self.classes]
+        return "\n".join(lines)
+
+    def _repr_html_(self):
+        e = html.escape
+        rows = "".join(f"<tr><th style='text-align:left'>{e(k)}</th><td>{e(str(v))}</td></tr>"
+                       for k, v in self.summary_rows())
+        parts = [f"<table>{rows}</table>"]
+        if self.kind == "safety":
+            cls = "".join(f"<tr><td>{c['index']}</td><td>{c['members']}</td>"
+                          f"<td>{e(str(c['status']))}</td><td>{c['bound']:.3e}</td></tr>"
+                          for c in self.classes)
+            parts.append("<table><tr><th>class</th><th>members</th><th>status</th>"
+                         f"<th>subsystem bound</th></tr>{cls}</table>")
+            first = next((c["index"] for c in self.classes if c["status"] != "no_certificate"),
+                         None)
+            if first is not None:
+                parts.append(self.plot_barrier(first).text)
+        return "\n".join(parts)
+
+    def __repr__(self):
+        return (f"<smallgain.Report {self.case['name']!r}: P(satisfy) >= {self.lower_bound:.6f}"
+                f", {len(self._classes)} class(es), {self.path}>")

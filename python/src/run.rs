@@ -1,0 +1,195 @@
+//! `Case.run`, `Report.verify` and reading a report back: `smallgain run` and `smallgain
+//! verify` through their library functions (`smallgain::commands`), with the worker processes
+//! started from the interpreter (the pool's worker program) and the host's progress observer.
+
+use crate::case::summary;
+use crate::{command_error, guard, CaseError};
+use pyo3::prelude::*;
+use serde::Deserialize;
+use serde_json::json;
+use smallgain::cli::{Method, RunArgs, RuntimeArgs};
+use smallgain::pipeline::Host;
+use smallgain::report::load::{class_of, load_report as load, representative};
+use smallgain::runtime::WorkerProgram;
+use smallgain_barrier::SynthesisOutcome;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// What `Case.run` passes (as JSON): the `smallgain run` flags.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RunOptions {
+    /// `--out`.
+    out: PathBuf,
+    /// `--workers`.
+    workers: Option<usize>,
+    /// `--in-process`.
+    in_process: bool,
+    /// `--cache`.
+    cache: Option<PathBuf>,
+    /// `--method`.
+    method: Option<String>,
+    /// `--gain-rounds`.
+    gain_rounds: Option<usize>,
+    /// `--plots`.
+    plots: bool,
+    /// `--job-timeout`.
+    job_timeout: Option<f64>,
+    /// The worker program and its leading arguments (the interpreter, `-c`, the entry line).
+    worker_program: Option<Vec<String>>,
+}
+
+fn run_args(case: &Path, o: RunOptions, progress: Option<Py<PyAny>>) -> PyResult<RunArgs> {
+    let method = o
+        .method
+        .as_deref()
+        .map(|m| {
+            <Method as clap::ValueEnum>::from_str(m, true).map_err(|_| {
+                CaseError::new_err(format!(
+                    "method: expected one of search, fixed, relaxation, cegis, found `{m}`"
+                ))
+            })
+        })
+        .transpose()?;
+    let worker_program = match o.worker_program {
+        Some(mut v) if !v.is_empty() => {
+            let program = PathBuf::from(v.remove(0));
+            Some(WorkerProgram {
+                program,
+                args: v.into_iter().map(Into::into).collect(),
+            })
+        }
+        _ => None,
+    };
+    let progress = progress.map(|cb| {
+        Arc::new(move |done: usize, total: usize| {
+            Python::attach(|py| {
+                if let Err(e) = cb.call1(py, (done, total)) {
+                    e.print(py);
+                }
+            })
+        }) as Arc<dyn Fn(usize, usize) + Send + Sync>
+    });
+    Ok(RunArgs {
+        case: Some(case.to_path_buf()),
+        out: o.out,
+        method,
+        gain_rounds: o
+            .gain_rounds
+            .unwrap_or(smallgain::gain_loop::DEFAULT_ROUNDS),
+        runtime: RuntimeArgs {
+            workers: o.workers,
+            in_process: o.in_process,
+            cache: o.cache,
+            job_timeout: o.job_timeout.unwrap_or(600.0),
+            max_attempts: 3,
+            host: Host {
+                worker_program,
+                progress,
+            },
+        },
+        plots: o.plots,
+        latex: false,
+    })
+}
+
+/// `smallgain run CASE` with the options (JSON, see `RunOptions`); `progress(done, total)` is
+/// called as jobs finish. Returns the run's exit code (its `Outcome`) and the report's path.
+/// Bad input raises `CaseError`.
+#[pyfunction]
+#[pyo3(signature = (case_path, options, progress=None))]
+pub(crate) fn run_case(
+    py: Python<'_>,
+    case_path: PathBuf,
+    options: &str,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<(u8, String)> {
+    let o: RunOptions = serde_json::from_str(options)
+        .map_err(|e| CaseError::new_err(format!("run options: {e}")))?;
+    let args = run_args(&case_path, o, progress)?;
+    let file = args.out.join("report.json");
+    let outcome =
+        py.detach(|| guard(|| smallgain::commands::run::run(&args).map_err(command_error)))?;
+    Ok((outcome.code(), file.display().to_string()))
+}
+
+/// `smallgain verify REPORT`: re-proves the report from scratch. Returns the exit code (0 all
+/// holds, 4 a check failed, 2 the report does not read).
+#[pyfunction]
+pub(crate) fn verify_report(py: Python<'_>, path: PathBuf) -> PyResult<u8> {
+    py.detach(|| {
+        guard(|| {
+            smallgain::commands::verify::verify_report(&path)
+                .map(|o| o.code())
+                .map_err(command_error)
+        })
+    })
+}
+
+/// Reads a report back as `smallgain simulate` does (the typed schema, its case, the classes
+/// recomputed and compared). Returns JSON: the case summary, the kind, the bound, and per
+/// class its members and certificate (texts and numbers) or why it has none. A report that
+/// does not read raises `CaseError`.
+#[pyfunction]
+pub(crate) fn load_report(path: PathBuf) -> PyResult<String> {
+    guard(|| {
+        let l = load(&path).map_err(|e| CaseError::new_err(e.to_string()))?;
+        let classes: Vec<serde_json::Value> = l
+            .classes
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                let mut v = json!({
+                    "key": c.key,
+                    "representative": c.representative,
+                    "members": c.members,
+                });
+                if let Some(r) = l.reports.get(k) {
+                    v["outcome"] = outcome_json(&r.outcome);
+                }
+                v
+            })
+            .collect();
+        let kind = if l.case.spec.is_some() {
+            "spec"
+        } else {
+            "safety"
+        };
+        Ok(json!({
+            "kind": kind,
+            "case": summary(&l.case),
+            "lower_bound": l.report.lower_bound(),
+            "classes": classes,
+            "class_of": class_of(&l.classes, l.case.network.count),
+            "representative": representative(&l),
+        })
+        .to_string())
+    })
+}
+
+fn outcome_json(o: &SynthesisOutcome) -> serde_json::Value {
+    let cert = |c: &smallgain_barrier::Certificate| {
+        json!({
+            "subsystem": c.subsystem,
+            "barrier": c.barrier_text,
+            "controller": c.controller_text,
+            "eta": c.eta,
+            "beta": c.beta,
+            "alpha": c.alpha,
+            "gain": c.gain,
+            "bound": c.bound.value,
+        })
+    };
+    match o {
+        SynthesisOutcome::Verified { certificate } => {
+            json!({"status": "verified", "certificate": cert(certificate)})
+        }
+        SynthesisOutcome::Unverified {
+            certificate,
+            reason,
+        } => json!({"status": "unverified", "reason": reason, "certificate": cert(certificate)}),
+        SynthesisOutcome::NoCertificate { reason } => {
+            json!({"status": "no_certificate", "reason": reason})
+        }
+    }
+}

@@ -1,0 +1,98 @@
+"""The report from Python: certificates as numpy callables equal to the Rust evaluation of
+the printed text, simulate's documented shapes, verify (and a tampered report), sympy and the
+Jupyter display."""
+
+import json
+
+import numpy as np
+import pytest
+
+import smallgain
+from smallgain import _native
+
+
+def test_barrier_over_a_numpy_grid_equals_the_rust_evaluation_of_the_text(room_run):
+    _, report = room_run
+    cert = report.certificate(0)
+    assert cert.states == ["T"] and cert.status == "verified"
+    grid = np.linspace(1.0, 50.0, 98).reshape(7, 14)
+    values = cert.B(grid)
+    assert values.shape == (7, 14)
+    # Point by point through the library's evaluator of the printed text...
+    for x, v in zip(grid.ravel(), values.ravel()):
+        one = _native.eval_expr(cert.barrier_text, ["T"], [np.array([x])], {})
+        assert one.shape == (1,) and one[0] == v
+    # ...and independently of it: sympy reads the same text.
+    sympy = pytest.importorskip("sympy")
+    B = sympy.lambdify(sympy.Symbol("T"), cert.to_sympy()["B"], "numpy")
+    # (Summation order differs: agreement to rounding of the largest term.)
+    np.testing.assert_allclose(B(grid), values, rtol=1e-12, atol=1e-12 * np.abs(values).max())
+    # B >= 0 on the state set and B <= eta on the initial set (Definition 3.2, sampled).
+    assert values.min() >= -1e-9
+    assert cert.B(np.linspace(19.5, 20.0, 11)).max() <= cert.eta + 1e-9
+    # By name, scalars, and the controller.
+    assert cert.B(T=20.0) == cert.B(20.0)
+    assert np.ndim(cert.B(20.0)) == 0
+    assert cert.u(grid).shape == (7, 14)
+    with pytest.raises(TypeError):
+        cert.B(grid, grid)
+
+
+def test_simulate_arrays_have_the_documented_shapes(room_run):
+    _, report = room_run
+    horizon = report.case["task"]["horizon"]
+    sim = report.simulate(runs=300, seed=7)
+    assert sim.trajectories.shape == (10, horizon + 1, 1)
+    assert sim.trajectories.dtype == np.float64
+    assert sim.steps.shape == sim.first_violation.shape == (horizon + 1,)
+    assert sim.runs == 300
+    assert sim.satisfied == sim.runs - int(sim.first_violation[:horizon].sum())
+    lo, hi = sim.ci95
+    assert 0.0 <= lo <= sim.empirical <= hi <= 1.0
+    assert sim.certified_lower_bound == report.lower_bound
+    # Rooms start in [19.5, 20].
+    assert np.all((sim.trajectories[:, 0, 0] >= 19.5) & (sim.trajectories[:, 0, 0] <= 20.0))
+    few = report.simulate(runs=3, seed=7, record=5)
+    assert few.trajectories.shape == (3, horizon + 1, 1)
+    # Same seed, same runs.
+    np.testing.assert_array_equal(few.trajectories, sim.trajectories[:3])
+    with pytest.raises(smallgain.CaseError):
+        report.simulate(runs=0)
+
+
+def test_verify_passes_and_a_tampered_report_raises(room_run, tmp_path):
+    _, report = room_run
+    assert report.verify() is True
+    bad_dir = tmp_path / "tampered"
+    bad_dir.mkdir()
+    data = json.loads(open(report.path).read())
+    data["lower_bound"] = min(1.0, data["lower_bound"] + 0.05)
+    (bad_dir / "report.json").write_text(json.dumps(data))
+    with pytest.raises(smallgain.Unverified):
+        smallgain.Report.open(bad_dir / "report.json").verify()
+    # A certificate changed in its printed text fails its re-proof.
+    data = json.loads(open(report.path).read())
+    cert = data["classes"][0]["report"]["outcome"]["certificate"]
+    cert["barrier_text"] = cert["barrier_text"] + " - 100"
+    (bad_dir / "report.json").write_text(json.dumps(data))
+    with pytest.raises(smallgain.Unverified):
+        smallgain.Report.open(bad_dir / "report.json").verify()
+
+
+def test_a_report_that_does_not_read_raises_case_error(tmp_path):
+    p = tmp_path / "report.json"
+    p.write_text('{"schema": "something else"}')
+    with pytest.raises(smallgain.CaseError):
+        smallgain.Report.open(p)
+
+
+def test_jupyter_display(room_run):
+    _, report = room_run
+    h = report._repr_html_()
+    assert "P(satisfy)" in h and "<svg" in h and "verified" in h
+    md = report._repr_markdown_()
+    assert f"{report.lower_bound:.6f}" in md
+    assert "<svg" in report.plot_barrier(0)._repr_svg_()
+    sympy = pytest.importorskip("sympy")
+    exprs = report.to_sympy()
+    assert isinstance(exprs[0]["B"], sympy.Expr)
