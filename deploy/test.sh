@@ -18,4 +18,4 @@ wheels="$CARGO_TARGET_DIR/wheels"
 rm -rf "$wheels"
 "$venv/bin/maturin" build --release -q -m python/Cargo.toml -i "$venv/bin/python" -o "$wheels"
 "$venv/bin/pip" install -q --disable-pip-version-check --force-reinstall --no-deps "$wheels"/smallgain-*.whl
-"$venv/bin/python" -m pytest -q python/tests
+SMALLGAIN_WHEEL="$(ls "$wheels"/smallgain-*.whl)" "$venv/bin/python" -m pytest -q python/tests

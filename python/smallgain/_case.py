@@ -181,7 +181,13 @@ class _Bar:
 
     def __init__(self):
         try:
-            from tqdm.auto import tqdm
+            # tqdm.auto's notebook bar needs ipywidgets; without it the plain bar, no warning.
+            import importlib.util
+
+            if importlib.util.find_spec("ipywidgets") is not None:
+                from tqdm.auto import tqdm
+            else:
+                from tqdm import tqdm
         except ImportError:
             self.ok, self.bar = False, None
             return

@@ -116,6 +116,13 @@ fn exit_code_number(code: std::process::ExitCode) -> u8 {
         .unwrap_or(1)
 }
 
+/// Panics inside [`guard`], for the test that a panic becomes `InternalError` and the
+/// interpreter goes on.
+#[pyfunction]
+fn _panic_for_tests() -> PyResult<()> {
+    guard(|| panic!("a deliberate panic"))
+}
+
 /// The module.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -127,6 +134,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InternalError", py.get_type::<InternalError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(_worker_main, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add_function(wrap_pyfunction!(case::parse_case, m)?)?;
     m.add_function(wrap_pyfunction!(case::check_case, m)?)?;
     m.add_function(wrap_pyfunction!(run::run_case, m)?)?;
