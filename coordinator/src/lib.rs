@@ -21,6 +21,8 @@ pub mod executor;
 pub mod exit;
 /// The small-gain re-solve loop.
 pub mod gain_loop;
+/// Output directories checked up front; result files written atomically.
+pub mod output;
 /// Case → classes → jobs → cache → executor → results.
 pub mod pipeline;
 /// Re-proving a stored report (`verify`).

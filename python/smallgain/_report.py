@@ -169,11 +169,12 @@ class Report:
         c = self.case
         return Certificate(i, entry, c["states"], c["inputs"], c["parameters"])
 
-    def verify(self):
-        """``smallgain verify``: re-proves every certificate and bound from scratch. Returns
-        True; raises :class:`Unverified` if a check fails, :class:`CaseError` if the report
-        does not read."""
-        code = _native.verify_report(self.path)
+    def verify(self, case=None):
+        """``smallgain verify`` (``--case`` when ``case`` is a path): re-proves every certificate
+        and bound from scratch. Returns True; raises :class:`Unverified` if a check fails,
+        :class:`CaseError` if the report does not read."""
+        case = os.fspath(case) if case is not None else None
+        code = _native.verify_report(self.path, case)
         if code == 0:
             return True
         if code == 2:

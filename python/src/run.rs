@@ -113,13 +113,15 @@ pub(crate) fn run_case(
     Ok((outcome.code(), file.display().to_string()))
 }
 
-/// `smallgain verify REPORT`: re-proves the report from scratch. Returns the exit code (0 all
-/// holds, 4 a check failed, 2 the report does not read).
+/// `smallgain verify REPORT [--case CASE]`: re-proves the report from scratch. Returns the
+/// exit code (0 all holds, 4 a check failed or the case is another one, 2 the report does not
+/// read).
 #[pyfunction]
-pub(crate) fn verify_report(py: Python<'_>, path: PathBuf) -> PyResult<u8> {
+#[pyo3(signature = (path, case=None))]
+pub(crate) fn verify_report(py: Python<'_>, path: PathBuf, case: Option<PathBuf>) -> PyResult<u8> {
     py.detach(|| {
         guard(|| {
-            smallgain::commands::verify::verify_report(&path)
+            smallgain::commands::verify::verify_report(&path, case.as_deref())
                 .map(|o| o.code())
                 .map_err(command_error)
         })

@@ -8,7 +8,8 @@ use crate::cli::RunArgs;
 use crate::executor::JobResult;
 use crate::exit::Outcome;
 use crate::pipeline::{worker_entries, Collected, Pipeline};
-use crate::report::schema::safety::{Composed, Element};
+use crate::report::load::{absolute_case_file, sha256_hex};
+use crate::report::schema::safety::Element;
 use crate::report::schema::{ClassEntry, SafetyReport, SpecReport, SCHEMA};
 use crate::report::spec_report::{assemble, spec_jobs, SpecBound};
 use serde::Serialize;
@@ -23,6 +24,8 @@ use std::time::Instant;
 pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     let t0 = Instant::now();
     let input = load_with_settings(a.case.as_deref(), a.method)?;
+    // Before any solving: an unwritable output directory would lose every result.
+    crate::output::check_dir(&a.out).map_err(|e| BadInput::new(e.to_string()))?;
     if input.case.spec.is_some() {
         return run_spec(&input, a, t0);
     }
@@ -75,7 +78,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         lower_bound: bound.lower_bound,
         bound: bound.clone(),
         gain_rounds,
-        elements: vec![safety_element(case, &bound)],
+        elements: vec![Element::of_safety(case, &bound)],
         classes: classes
             .iter()
             .zip(&collected.reports)
@@ -92,7 +95,9 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         execution: pipeline.execution(&collected),
         workers: workers.as_deref().map(worker_entries),
         seconds: t0.elapsed().as_secs_f64(),
-        case_source: Some(source),
+        case_sha256: sha256_hex(&source),
+        case_file: absolute_case_file(input.path.as_deref()),
+        case_source: source,
         class_of: crate::evidence::class_of(&classes, case.network.count),
     };
     let file = write_report(&a.out, &report)?;
@@ -134,26 +139,6 @@ fn class_line(done: usize, total: usize, class: &Class, job: &SubsystemJob, r: &
             "[{done}/{total}] class {} (subsystem {}): {e}",
             class.key, job.subsystem
         ),
-    }
-}
-
-/// The safety task as the report's single element.
-fn safety_element(case: &Case, bound: &NetworkBound) -> Element {
-    Element {
-        initial: case.safety.initial.clone(),
-        unsafe_regions: case.safety.unsafe_regions.clone(),
-        horizon: case.safety.horizon,
-        upper_bound: bound.upper_bound,
-        method: bound.method.clone(),
-        composed: bound.paper_theorem_4_2.as_ref().ok().map(|p| Composed {
-            eta: p.eta,
-            beta: p.beta,
-            c: p.c,
-            kappa: p.kappa,
-            condition_4_3: p.condition_4_3,
-            upper_bound: p.bound.value,
-            proved: false,
-        }),
     }
 }
 
@@ -229,13 +214,11 @@ fn evidence(file: &Path, plots: bool, latex: bool) -> anyhow::Result<Vec<String>
     crate::evidence::write_evidence(dir, &l, outcome.as_ref(), None, latex)
 }
 
-/// Writes `DIR/report.json` (creating `DIR`); returns its path.
+/// Writes `DIR/report.json` atomically (creating `DIR`); returns its path.
 fn write_report(out: &Path, report: &impl Serialize) -> anyhow::Result<PathBuf> {
-    std::fs::create_dir_all(out)
-        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
+    crate::output::check_dir(out)?;
     let file = out.join("report.json");
-    std::fs::write(&file, serde_json::to_string_pretty(report)?)
-        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", file.display()))?;
+    crate::output::write_atomic(&file, serde_json::to_string_pretty(report)?.as_bytes())?;
     Ok(file)
 }
 
@@ -297,11 +280,13 @@ fn run_spec(input: &CaseInput, a: &RunArgs, t0: Instant) -> anyhow::Result<Outco
         bound: SpecBound::of(sec.lower_bound),
         classes: Vec::new(),
         spec: sec,
-        status: Some(collected.status()),
-        execution: Some(pipeline.execution(&collected)),
+        status: collected.status(),
+        execution: pipeline.execution(&collected),
         workers: workers.as_deref().map(worker_entries),
         seconds: t0.elapsed().as_secs_f64(),
-        case_source: Some(source),
+        case_sha256: sha256_hex(&source),
+        case_file: absolute_case_file(input.path.as_deref()),
+        case_source: source,
     };
     let file = write_report(&a.out, &report)?;
     print_spec(case, cls.len(), &report);

@@ -47,8 +47,7 @@ pub fn write(
         notes.push("tables.tex is written for safety reports only".to_string());
     }
     let md = dir.join("report.md");
-    std::fs::write(&md, render(case, report, dir, &notes))
-        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", md.display()))?;
+    crate::output::write_atomic(&md, render(case, report, dir, &notes).as_bytes())?;
     written.push(md.display().to_string());
     for n in &notes {
         eprintln!("note: {n}");
@@ -134,8 +133,7 @@ pub fn render(case: &Case, r: &SpecReport, plots_dir: &Path, notes: &[String]) -
     let _ = writeln!(
         s,
         "\nWorst initial label: P(satisfy) ≥ {:?} (status: {}).\n",
-        r.lower_bound,
-        r.status.map(|s| s.to_string()).unwrap_or_default()
+        r.lower_bound, r.status
     );
     let _ = writeln!(s, "## Timing\n\n- run: {:.2} s in total\n", r.seconds);
     s.push_str("## Plots\n\n");
