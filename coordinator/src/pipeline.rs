@@ -23,12 +23,32 @@ use crate::report::schema::safety::Executor as ExecutorKind;
 use crate::report::schema::safety::{RejectedResult, ResultSource};
 use crate::report::schema::{Execution, Status, Worker};
 use crate::runtime::stats::WorkerStats;
-use crate::runtime::{PoolOptions, WorkerPool};
+use crate::runtime::{PoolOptions, WorkerPool, WorkerProgram};
 use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
 use smallgain_compose::{Class, NetworkBound};
 use smallgain_model::Case;
 use std::io::IsTerminal;
 use std::time::Instant;
+use std::sync::Arc;
+
+/// What a host that embeds the library (the Python extension) adds to a run; the command line
+/// leaves it empty.
+#[derive(Clone, Default)]
+pub struct Host {
+    /// What starts a worker process, if not this executable's `worker` subcommand.
+    pub worker_program: Option<WorkerProgram>,
+    /// Told `(done, total)` as each job the executor solves finishes, whatever stderr is.
+    pub progress: Option<Arc<dyn Fn(usize, usize) + Send + Sync>>,
+}
+
+impl std::fmt::Debug for Host {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Host")
+            .field("worker_program", &self.worker_program)
+            .field("progress", &self.progress.is_some())
+            .finish()
+    }
+}
 
 /// The cache and the executor of a run.
 pub struct Pipeline {
@@ -40,6 +60,8 @@ pub struct Pipeline {
     lines: bool,
     /// What the re-proof of outside results found so far.
     reproofs: Reproofs,
+    /// The host's progress observer.
+    observer: Option<Arc<dyn Fn(usize, usize) + Send + Sync>>,
 }
 
 /// The re-proofs of a run: how many, how long, and the results rejected.
@@ -179,6 +201,7 @@ impl Pipeline {
             in_process: rt.in_process,
             lines: rt.in_process || !std::io::stderr().is_terminal(),
             reproofs: Reproofs::default(),
+            observer: rt.host.progress.clone(),
         })
     }
 
@@ -200,7 +223,11 @@ impl Pipeline {
         let todo: Vec<usize> = (0..jobs.len()).filter(|&k| results[k].is_none()).collect();
         let todo_jobs: Vec<SubsystemJob> = todo.iter().map(|&k| jobs[k].clone()).collect();
         let lines = self.lines;
+        let observer = self.observer.clone();
         let mut local = |done: usize, total: usize, l: usize, r: &JobResult| {
+            if let Some(o) = &observer {
+                o(done, total);
+            }
             if lines {
                 progress(done, total, todo[l], r);
             }
@@ -307,6 +334,7 @@ fn pool_options(rt: &RuntimeArgs) -> Result<PoolOptions, BadInput> {
     }
     opts.job_time_limit = std::time::Duration::from_secs_f64(rt.job_timeout);
     opts.max_attempts = rt.max_attempts.max(1);
+    opts.worker_program = rt.host.worker_program.clone();
     Ok(opts)
 }
 
