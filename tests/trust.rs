@@ -25,16 +25,30 @@ fn rooms(dir: &tempfile::TempDir, count: usize) -> String {
 
 /// `smallgain run CASE --method fixed --out OUT ARGS` with its own iceoryx2 prefix.
 fn run(test: &str, case: &str, out: &Path, args: &[&str], env: &[(&str, &str)]) -> Output {
+    run_forms(test, case, out, args, env, "sos")
+}
+
+fn run_forms(
+    test: &str,
+    case: &str,
+    out: &Path,
+    args: &[&str],
+    env: &[(&str, &str)],
+    forms: &str,
+) -> Output {
     let o = out.to_string_lossy().into_owned();
     let mut c = Command::new(env!("CARGO_BIN_EXE_smallgain"));
-    c.args(["run", case, "--method", "fixed", "--out", &o])
-        .args(args)
-        .current_dir(root())
-        .env("OPENBLAS_NUM_THREADS", "1")
-        .env(
-            "SMALLGAIN_IPC_PREFIX",
-            format!("sgt{}{test}_", std::process::id()),
-        );
+    // The paper's SOS form alone: these tests tamper with a barrier's printed coefficients.
+    c.args([
+        "run", case, "--method", "fixed", "--forms", forms, "--out", &o,
+    ])
+    .args(args)
+    .current_dir(root())
+    .env("OPENBLAS_NUM_THREADS", "1")
+    .env(
+        "SMALLGAIN_IPC_PREFIX",
+        format!("sgt{}{test}_", std::process::id()),
+    );
     for (k, v) in env {
         c.env(k, v);
     }
@@ -315,5 +329,51 @@ fn tampered_cache_entries_are_rejected_or_re_proved_never_used() {
     let r = report(&third);
     assert_eq!(r["execution"]["from_cache"], 4, "{}", stderr(&o));
     assert!(rejected(&r).is_empty());
+    assert_eq!(strip(&r), strip(&honest));
+}
+
+#[test]
+fn a_forged_tube_bound_from_a_worker_is_rejected_and_re_solved() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let case = rooms(&dir, 3);
+    let honest_out = dir.path().join("honest");
+    let o = run_forms(
+        "thonest",
+        &case,
+        &honest_out,
+        &["--in-process"],
+        &[],
+        "tube",
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let honest = report(&honest_out);
+    assert_eq!(
+        certificate(&honest, 1)["method"],
+        "tube",
+        "the tube form is tried"
+    );
+    let out = dir.path().join("forged");
+    let o = run_forms(
+        "tforge",
+        &case,
+        &out,
+        &["--workers", "2"],
+        &[("SMALLGAIN_FAULT_FORGE_BOUND_SUBSYSTEM", "1")],
+        "tube",
+    );
+    let log = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{log}");
+    let r = report(&out);
+    let rej = rejected(&r);
+    assert_eq!(rej.len(), 1, "{rej:?}\n{log}");
+    assert_eq!(rej[0]["subsystem"], 1, "{log}");
+    assert!(
+        rej[0]["reason"]
+            .as_str()
+            .expect("reason")
+            .contains("claimed"),
+        "{rej:?}"
+    );
+    assert_eq!(r["lower_bound"], honest["lower_bound"]);
     assert_eq!(strip(&r), strip(&honest));
 }

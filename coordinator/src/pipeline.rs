@@ -28,8 +28,8 @@ use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
 use smallgain_compose::{Class, NetworkBound};
 use smallgain_model::Case;
 use std::io::IsTerminal;
-use std::time::Instant;
 use std::sync::Arc;
+use std::time::Instant;
 
 /// What a host that embeds the library (the Python extension) adds to a run; the command line
 /// leaves it empty.
