@@ -57,7 +57,7 @@ impl CaseInput {
     /// from it a moment ago).
     pub fn source(&self) -> anyhow::Result<String> {
         match &self.path {
-            Some(p) => std::fs::read_to_string(p)
+            Some(p) => smallgain_model::files::read_text(p)
                 .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", p.display())),
             None => Ok(EMBEDDED_ROOM.to_string()),
         }

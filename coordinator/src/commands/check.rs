@@ -76,14 +76,44 @@ pub fn check(path: Option<&Path>) -> anyhow::Result<Outcome> {
         method: case.synthesis.method,
         ..SynthesisSettings::default()
     };
-    for i in 0..case.network.count.min(1000) {
+    // Identical subsystems (one class) build the same problem: build one per class.
+    let classes = smallgain_compose::classes(&case)
+        .map_err(|e| BadInput::new(format!("{}: network: {e}", shown(path))))?;
+    for i in classes.iter().take(1000).map(|c| c.representative) {
         if let Err(e) = SubsystemJob::from_case(&case, i, &st).problem() {
             if let ProblemError::Infeasible(why) = &e {
                 println!("  note:        subsystem {i}: {why}");
                 break;
             }
-            return Err(BadInput::new(format!("subsystem {i}: {e}")).into());
+            return Err(BadInput::new(located(path, &e, i)).into());
         }
     }
     Ok(Outcome::Verified)
+}
+
+/// A problem error (found after parsing, while building subsystem `i`'s problem) located like
+/// the parser's errors: at the key it is about, in the case file.
+fn located(path: Option<&Path>, e: &ProblemError, i: usize) -> String {
+    let key: &[&str] = match e {
+        ProblemError::NotPolynomial { what, .. } if what.contains("output") => {
+            &["subsystem", "outputs"]
+        }
+        ProblemError::NotPolynomial { .. } => &["subsystem", "dynamics"],
+        ProblemError::UnknownRegion(_) => &["safety"],
+        ProblemError::Sets(m) if m.starts_with("initial region") => &["safety", "initial"],
+        ProblemError::Sets(m) if m.contains("unsafe regions") => &["safety", "unsafe"],
+        ProblemError::Sets(m) if m.contains("internal input") => &["subsystem", "internal_inputs"],
+        ProblemError::Sets(_) | ProblemError::Infeasible(_) => &["subsystem", "sets"],
+    };
+    let text = match path {
+        Some(p) => smallgain_model::files::read_text(p).unwrap_or_default(),
+        None => crate::case_input::EMBEDDED_ROOM.to_string(),
+    };
+    let (line, column, k) = smallgain_model::case_file::locate(&text, key);
+    let k = if k.is_empty() {
+        String::new()
+    } else {
+        format!("key `{k}`: ")
+    };
+    format!("{}:{line}:{column}: {k}subsystem {i}: {e}", shown(path))
 }

@@ -7,6 +7,7 @@ pub mod case_file;
 pub mod files;
 mod hash;
 pub mod labels;
+pub mod limits;
 pub mod monolithic;
 pub mod topology;
 mod types;

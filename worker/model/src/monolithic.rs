@@ -69,7 +69,8 @@ fn number(text: &str, line: usize, col: usize) -> Result<f64, CouplingFileError>
         _ => Err(CouplingFileError {
             line,
             column: col + 1,
-            message: format!("`{text}` is not a finite number"),
+            // The file may be anything a case names: its content is never echoed.
+            message: format!("not a finite number ({} character(s))", text.chars().count()),
         }),
     }
 }
@@ -149,7 +150,7 @@ pub fn parse_entries(text: &str, n: usize) -> Result<Entries, CouplingFileError>
                     line: ln + 1,
                     column: at + 1,
                     message: format!(
-                        "`{t}`: expected a node index from 0 to {}",
+                        "expected a node index from 0 to {}",
                         n.saturating_sub(1)
                     ),
                 }),
@@ -293,7 +294,7 @@ mod tests {
         );
         let err = parse_matrix("1 2\n3 x\n", 2).unwrap_err();
         assert_eq!((err.line, err.column), (2, 3));
-        assert!(err.message.contains("`x` is not a finite number"));
+        assert_eq!(err.message, "not a finite number (1 character(s))", "no content echoed");
         let err = parse_matrix("1 2\n3\n", 2).unwrap_err();
         assert_eq!(err.line, 2);
         assert!(err.message.contains("row 2 has 1 entries; expected 2"));

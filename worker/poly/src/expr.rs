@@ -9,6 +9,34 @@ use std::fmt;
 
 /// Largest exponent the parser accepts and largest total degree [`Expr::to_poly`] builds.
 pub const MAX_DEGREE: u32 = 1024;
+/// The most terms a product or power may expand to in [`Expr::to_poly`] (an estimate made
+/// before expanding: the product of the factors' term counts, at most the number of
+/// monomials of that degree in those variables).
+pub const MAX_TERMS: u64 = 1_000_000;
+
+/// An upper bound of the terms of a polynomial of `degree` in `vars` variables,
+/// `C(vars + degree, vars)`, saturating.
+fn monomials_up_to(vars: usize, degree: u64) -> u64 {
+    let k = vars as u64;
+    let mut r: u128 = 1;
+    for i in 0..k {
+        r = r * u128::from(degree + i + 1) / u128::from(i + 1);
+        if r > u128::from(u64::MAX) {
+            return u64::MAX;
+        }
+    }
+    r as u64
+}
+
+/// Refuses a product or power whose expansion would have more than [`MAX_TERMS`] terms:
+/// `naive` is the product of the factors' term counts, `vars` the variables involved.
+fn terms_fit(naive: u64, vars: usize, degree: u64, column: usize) -> Result<(), ToPolyError> {
+    let terms = naive.min(monomials_up_to(vars, degree));
+    if terms > MAX_TERMS {
+        return Err(ToPolyError::TooManyTerms { column, terms });
+    }
+    Ok(())
+}
 
 /// A byte range `start..end` of the source text. Parsed text is ASCII (anything else is a
 /// parse error), so byte offsets are character offsets too. Trees built in code use `0..0`.
@@ -253,6 +281,17 @@ pub enum ToPolyError {
     /// The result has a NaN or infinite coefficient (overflow, or a non-finite number).
     #[error("the polynomial has a non-finite coefficient (overflow or a non-finite number)")]
     NonFinite,
+    /// A product or power that expands to more than [`MAX_TERMS`] terms.
+    #[error(
+        "the product or power at column {column} expands to up to {terms} terms, above the \
+         limit of {MAX_TERMS}; expected a smaller expression"
+    )]
+    TooManyTerms {
+        /// 1-based column of the `*` or `^`.
+        column: usize,
+        /// The estimated number of terms.
+        terms: u64,
+    },
 }
 
 impl ToPolyError {
@@ -264,7 +303,8 @@ impl ToPolyError {
             | ToPolyError::NonFiniteParameter { column, .. }
             | ToPolyError::DivisionByNonConstant { column }
             | ToPolyError::DivisionByZero { column }
-            | ToPolyError::DegreeTooHigh { column, .. } => Some(*column),
+            | ToPolyError::DegreeTooHigh { column, .. }
+            | ToPolyError::TooManyTerms { column, .. } => Some(*column),
             ToPolyError::NonFinite => None,
         }
     }
@@ -586,6 +626,9 @@ impl Expr {
                                     degree,
                                 });
                             }
+                            let vars = acc.vars().union(&q.vars()).count();
+                            let naive = (acc.len() as u64).saturating_mul(q.len() as u64);
+                            terms_fit(naive, vars, degree, span.column())?;
                             acc = &acc * &q;
                         }
                         MulOp::Div => {
@@ -615,6 +658,8 @@ impl Expr {
                         degree,
                     });
                 }
+                let naive = (b.len() as u64).saturating_pow(*exp);
+                terms_fit(naive, b.vars().len(), degree, span.column())?;
                 b.pow(*exp)
             }
             Expr::Call { func, span, .. } => {

@@ -14,6 +14,11 @@ pub type Letter = usize;
 
 /// The implicit letter of a state in no declared region.
 pub const ELSE: &str = "else";
+/// The most states an automaton read from a file (HOA, MONA) or an inline DFA may have.
+pub const MAX_STATES: usize = 100_000;
+/// The name of the rejecting sink that completes a partial transition function (reserved:
+/// user state names may not use it).
+pub const SINK: &str = "⊥";
 
 /// Why a DFA could not be built.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -94,12 +99,25 @@ impl Dfa {
                 _ => delta[q][a] = Some(r),
             }
         }
+        for (k, name) in states.iter().enumerate() {
+            if states[..k].contains(name) {
+                return Err(DfaError::Malformed(format!(
+                    "two states are named `{name}`; state names must be distinct"
+                )));
+            }
+        }
         let mut states = states;
         let mut accepting = accepting;
         let need_sink = delta.iter().any(|row| row.iter().any(Option::is_none));
         let sink = n;
         if need_sink {
-            states.push("⊥".to_string());
+            // The sink's name is reserved; should a state already carry it (input paths reject
+            // it), the sink is renamed apart so that a report names every state once.
+            let mut name = SINK.to_string();
+            while states.contains(&name) {
+                name.push('\'');
+            }
+            states.push(name);
             accepting.push(false);
             delta.push(vec![Some(sink); alphabet.len()]);
         }

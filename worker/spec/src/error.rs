@@ -31,9 +31,41 @@ impl ParseError {
     }
 }
 
+/// A short, sanitized rendering of a token of an input file, for messages: at most 12
+/// characters, letters, digits and `_ . - @ " ! & | ( ) [ ]` kept, anything else shown as
+/// `?`, `…` when cut. Messages never echo more of a file than this: the file may be anything a
+/// case names (`/etc/shadow`), and the output may be seen by the case's author.
+pub fn token(s: &str) -> String {
+    const MAX: usize = 12;
+    let mut out: String = s
+        .chars()
+        .take(MAX)
+        .map(|c| {
+            if c.is_alphanumeric() || "_.-@\"!&|()[]".contains(c) {
+                c
+            } else {
+                '?'
+            }
+        })
+        .collect();
+    if s.chars().count() > MAX {
+        out.push('…');
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tokens_are_short_and_printable() {
+        assert_eq!(token("abc"), "abc");
+        assert_eq!(token("a\u{0}b\n"), "a?b?");
+        assert_eq!(token("root:$y$j9T$abc"), "root??y?j9T?…");
+        let long = "x".repeat(100);
+        assert_eq!(token(&long).chars().count(), 13);
+    }
 
     #[test]
     fn line_and_column() {

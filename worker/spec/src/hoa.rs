@@ -7,8 +7,8 @@
 //! [`crate::ELSE`] is "all false". A label is evaluated at each letter, so conjunctions,
 //! disjunctions and negations resolve to sets of letters exactly as the paper's Remark says.
 
-use crate::dfa::{Dfa, DfaError};
-use crate::error::ParseError;
+use crate::dfa::{Dfa, DfaError, MAX_STATES};
+use crate::error::{token, ParseError};
 use std::collections::BTreeMap;
 
 #[derive(Clone, Debug, PartialEq)]
@@ -73,7 +73,18 @@ fn lex(text: &str) -> Result<Vec<(Tok, usize)>, ParseError> {
             }
             let n = text[s..i]
                 .parse()
-                .map_err(|_| ParseError::at(text, s, "integer too large"))?;
+                .ok()
+                .filter(|&n: &usize| n <= MAX_STATES)
+                .ok_or_else(|| {
+                    ParseError::at(
+                        text,
+                        s,
+                        format!(
+                            "integer above the limit of {MAX_STATES} (states and atomic \
+                             propositions of an automaton)"
+                        ),
+                    )
+                })?;
             out.push((Tok::Int(n), s));
         } else if c.is_ascii_alphabetic() || c == b'_' || c == b'@' {
             let s = i;
@@ -94,7 +105,7 @@ fn lex(text: &str) -> Result<Vec<(Tok, usize)>, ParseError> {
             return Err(ParseError::at(
                 text,
                 i,
-                format!("unexpected character `{ch}`"),
+                format!("unexpected character `{}`", token(&ch.to_string())),
             ));
         }
     }
@@ -129,7 +140,14 @@ struct P<'a> {
     toks: Vec<(Tok, usize)>,
     pos: usize,
     n_ap: usize,
+    /// Nesting (`!`, `(`) and size (operators) of the label being read, capped at
+    /// [`MAX_LABEL`] so that no label recurses deeply.
+    depth: usize,
+    size: usize,
 }
+
+/// The deepest nesting and the most `&`/`|` operators of one edge label.
+const MAX_LABEL: usize = 1000;
 
 impl P<'_> {
     fn peek(&self) -> Option<&(Tok, usize)> {
@@ -175,9 +193,32 @@ impl P<'_> {
         matches!(self.peek(), Some((Tok::Sym(x), _)) if *x == c)
     }
 
+    /// One edge label (`label_or` with fresh nesting and size counters).
+    fn label(&mut self) -> Result<Label, ParseError> {
+        (self.depth, self.size) = (0, 0);
+        self.label_or()
+    }
+
+    /// Counts one more operator, or with `deeper` one more nesting level, of the label.
+    fn bump(&mut self, deeper: bool) -> Result<(), ParseError> {
+        if deeper {
+            self.depth += 1;
+        } else {
+            self.size += 1;
+        }
+        if self.depth > MAX_LABEL || self.size > MAX_LABEL {
+            return Err(self.err(format!(
+                "a label with more than {MAX_LABEL} nested `!`/`(` or `&`/`|` operators; \
+                 expected a smaller label"
+            )));
+        }
+        Ok(())
+    }
+
     fn label_or(&mut self) -> Result<Label, ParseError> {
         let mut a = self.label_and()?;
         while self.is_sym('|') {
+            self.bump(false)?;
             self.pos += 1;
             a = Label::Or(Box::new(a), Box::new(self.label_and()?));
         }
@@ -187,6 +228,7 @@ impl P<'_> {
     fn label_and(&mut self) -> Result<Label, ParseError> {
         let mut a = self.label_not()?;
         while self.is_sym('&') {
+            self.bump(false)?;
             self.pos += 1;
             a = Label::And(Box::new(a), Box::new(self.label_not()?));
         }
@@ -196,8 +238,12 @@ impl P<'_> {
     fn label_not(&mut self) -> Result<Label, ParseError> {
         let at = self.at();
         match self.next() {
-            Some((Tok::Sym('!'), _)) => Ok(Label::Not(Box::new(self.label_not()?))),
+            Some((Tok::Sym('!'), _)) => {
+                self.bump(true)?;
+                Ok(Label::Not(Box::new(self.label_not()?)))
+            }
             Some((Tok::Sym('('), _)) => {
+                self.bump(true)?;
                 let l = self.label_or()?;
                 self.sym(')')?;
                 Ok(l)
@@ -216,7 +262,10 @@ impl P<'_> {
             Some((Tok::Ident(s), _)) if s.starts_with('@') => Err(ParseError::at(
                 self.text,
                 at,
-                format!("alias `{s}` is not supported; expected labels over AP indices"),
+                format!(
+                    "alias `{}` is not supported; expected labels over AP indices",
+                    token(&s)
+                ),
             )),
             _ => Err(ParseError::at(
                 self.text,
@@ -263,6 +312,8 @@ pub fn parse(text: &str, alphabet: &[String]) -> Result<Dfa, HoaError> {
         toks,
         pos: 0,
         n_ap: 0,
+        depth: 0,
+        size: 0,
     };
     match p.next() {
         Some((Tok::Header(h), _)) if h == "HOA" => {}
@@ -343,9 +394,10 @@ fn header(p: &mut P) -> Result<Header, HoaError> {
                                 text,
                                 cond_at,
                                 format!(
-                                    "acceptance `{n} {cond}` is not a finite-word acceptance; \
+                                    "acceptance `{n} {}` is not a finite-word acceptance; \
                                      expected `1 Inf(0)` with state marks `{{0}}` on the final \
-                                     states (as Spot writes DFAs) or `0 t`"
+                                     states (as Spot writes DFAs) or `0 t`",
+                                    token(&cond)
                                 ),
                             )
                             .into())
@@ -396,7 +448,8 @@ fn ap_letters(
                     text,
                     *at,
                     format!(
-                        "AP \"{name}\" is no region; the regions are {}",
+                        "AP \"{}\" is no region; the regions are {}",
+                        token(name),
                         alphabet
                             .iter()
                             .filter(|a| *a != crate::dfa::ELSE)
@@ -432,7 +485,20 @@ fn body(p: &mut P, all_accepting: bool) -> Result<Body, HoaError> {
                         .into());
                 }
                 let s = p.int("a state number")?;
-                if let Some((Tok::Str(n), _)) = p.peek().cloned() {
+                if let Some((Tok::Str(n), name_at)) = p.peek().cloned() {
+                    if n == crate::dfa::SINK || names.values().any(|m| *m == n) {
+                        let why = if n == crate::dfa::SINK {
+                            "is reserved for the rejecting sink the tool adds"
+                        } else {
+                            "is used by another state"
+                        };
+                        return Err(ParseError::at(
+                            text,
+                            name_at,
+                            format!("the state name `{}` {why}; rename the state", token(&n)),
+                        )
+                        .into());
+                    }
                     p.pos += 1;
                     names.insert(s, n);
                 }
@@ -455,7 +521,7 @@ fn body(p: &mut P, all_accepting: bool) -> Result<Body, HoaError> {
             Some((Tok::Sym('['), _)) => {
                 let from = current.ok_or_else(|| p.err("an edge before any `State:`"))?;
                 p.pos += 1;
-                let label = p.label_or()?;
+                let label = p.label()?;
                 p.sym(']')?;
                 let to_at = p.at();
                 let to = p.int("the edge's destination state")?;
@@ -545,8 +611,17 @@ fn build(
             }
         }
     }
+    // Unnamed states are `q<number>`, renamed apart from the names the file gives.
     let state_names = (0..n)
-        .map(|s| names.get(&s).cloned().unwrap_or_else(|| format!("q{s}")))
+        .map(|s| {
+            names.get(&s).cloned().unwrap_or_else(|| {
+                let mut q = format!("q{s}");
+                while names.values().any(|m| *m == q) {
+                    q.push('\'');
+                }
+                q
+            })
+        })
         .collect();
     let acc = (0..n)
         .map(|s| accepting.get(&s).copied().unwrap_or(false))

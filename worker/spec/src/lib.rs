@@ -35,8 +35,8 @@ pub use bound::{
 };
 pub use complement::complement;
 pub use decompose::{elements_of_run, reachability_elements, reachable_elements, Element};
-pub use dfa::{Dfa, DfaError, Letter, ELSE};
-pub use error::ParseError;
+pub use dfa::{Dfa, DfaError, Letter, ELSE, SINK};
+pub use error::{token, ParseError};
 pub use hybrid::{Decision, HybridController};
 pub use partition::{partition_sets, PartitionSet, SwitchState, SwitchingAutomaton};
 pub use runs::{accepting_runs, runs_from_label, Run};

@@ -21,8 +21,8 @@
 //! pre-initial state; the state names `m<i>` keep MONA's numbers). Text before the `DFA for formula` line (MONA's
 //! progress report) and after the transitions (its analysis) is ignored.
 
-use crate::dfa::{Dfa, DfaError, ELSE};
-use crate::error::ParseError;
+use crate::dfa::{Dfa, DfaError, ELSE, MAX_STATES};
+use crate::error::{token, ParseError};
 
 /// Why a MONA automaton could not be read.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -38,12 +38,15 @@ pub enum MonaError {
 fn numbers(text: &str, line_at: usize, rest: &str, what: &str) -> Result<Vec<usize>, ParseError> {
     rest.split_whitespace()
         .map(|t| {
-            t.parse().map_err(|_| {
+            t.parse().ok().filter(|&n: &usize| n < MAX_STATES).ok_or_else(|| {
                 let off = line_at + rest.as_ptr() as usize - rest.as_ptr() as usize;
                 ParseError::at(
                     text,
                     off,
-                    format!("expected {what} as state numbers, found `{t}`"),
+                    format!(
+                        "expected {what} as state numbers, found `{}`",
+                        token(t)
+                    ),
                 )
             })
         })
@@ -73,7 +76,8 @@ fn var_letters(
                     text,
                     at,
                     format!(
-                        "free variable `{v}` is no region; the regions are {}",
+                        "free variable `{}` is no region; the regions are {}",
+                        token(v),
                         alphabet
                             .iter()
                             .filter(|a| *a != ELSE)
@@ -145,14 +149,22 @@ fn transition_line(text: &str, at: usize, l: &str, n_vars: usize) -> Result<Tran
         .trim()
         .parse()
         .map_err(|_| err("expected a state number after `-> state`"))?;
+    if s.max(d) >= MAX_STATES {
+        return Err(err(&format!(
+            "state number {} is above the limit of {MAX_STATES} states of an automaton",
+            s.max(d)
+        ))
+        .into());
+    }
     let bits = bits.trim().to_string();
     if bits.len() != n_vars || !bits.bytes().all(|b| b"01X".contains(&b)) {
         return Err(ParseError::at(
             text,
             at,
             format!(
-                "expected {} characters of 0, 1, X (one per free variable), found `{bits}`",
-                n_vars
+                "expected {} characters of 0, 1, X (one per free variable), found `{}`",
+                n_vars,
+                token(&bits)
             ),
         )
         .into());

@@ -16,6 +16,7 @@ mod expression;
 mod heterogeneity;
 mod network;
 mod regions;
+mod sdp_size;
 mod sets;
 mod spec;
 mod subsystem;
@@ -27,6 +28,7 @@ mod toml;
 mod tests;
 
 use self::toml::{join, Src, Tbl};
+use super::limits::Limits;
 use super::monolithic::{self, Coupling};
 use super::types::{Case, Heterogeneity, Network, SynthesisOptions, Topology};
 use std::path::{Path, PathBuf};
@@ -50,6 +52,9 @@ pub enum CaseError {
         /// What is wrong, and what was expected.
         message: String,
     },
+    /// An environment variable that overrides a limit holds no valid value.
+    #[error("{0}")]
+    Environment(#[from] crate::limits::LimitsEnvError),
     /// The file could not be read.
     #[error("{}: cannot read the case file: {source}", .path.display())]
     Io {
@@ -74,6 +79,7 @@ impl CaseError {
         match self {
             CaseError::Invalid { file, .. } => file.clone(),
             CaseError::Io { path, .. } => path.display().to_string(),
+            CaseError::Environment(e) => e.variable.to_string(),
         }
     }
 
@@ -81,7 +87,7 @@ impl CaseError {
     pub fn line(&self) -> Option<usize> {
         match self {
             CaseError::Invalid { line, .. } => Some(*line),
-            CaseError::Io { .. } => None,
+            CaseError::Io { .. } | CaseError::Environment(_) => None,
         }
     }
 
@@ -89,7 +95,7 @@ impl CaseError {
     pub fn column(&self) -> Option<usize> {
         match self {
             CaseError::Invalid { column, .. } => Some(*column),
-            CaseError::Io { .. } => None,
+            CaseError::Io { .. } | CaseError::Environment(_) => None,
         }
     }
 
@@ -97,7 +103,7 @@ impl CaseError {
     pub fn key(&self) -> Option<&str> {
         match self {
             CaseError::Invalid { key, .. } => Some(key),
-            CaseError::Io { .. } => None,
+            CaseError::Io { .. } | CaseError::Environment(_) => None,
         }
     }
 
@@ -106,6 +112,7 @@ impl CaseError {
         match self {
             CaseError::Invalid { message, .. } => message.clone(),
             CaseError::Io { source, .. } => source.to_string(),
+            CaseError::Environment(e) => e.message.clone(),
         }
     }
 }
@@ -134,8 +141,14 @@ pub fn load(path: &Path) -> Result<Case, CaseError> {
     }
 }
 
-/// Parses and validates case-file `text`; `file_name` is used in error messages only.
+/// Parses and validates case-file `text`; `file_name` is used in error messages only. The
+/// limits are the defaults overridden by the environment ([`Limits::from_env`]).
 pub fn parse(text: &str, file_name: &str) -> Result<Case, CaseError> {
+    parse_with(text, file_name, &Limits::from_env()?)
+}
+
+/// [`parse`] with explicit limits.
+pub fn parse_with(text: &str, file_name: &str, limits: &Limits) -> Result<Case, CaseError> {
     let src = Src::new(file_name, text);
     let doc = Document::parse(text).map_err(|e| {
         let at = e.span().map_or(0, |s| s.start);
@@ -146,12 +159,38 @@ pub fn parse(text: &str, file_name: &str) -> Result<Case, CaseError> {
         key: String::new(),
         at: 0,
     };
-    build_case(&src, &root)
+    build_case(&src, &root, limits)
+}
+
+/// Where the deepest key of `path` present in case-file `text` is: `(line, column, dotted
+/// key)`, 1-based; the top of the file if none is. For errors found after parsing (while
+/// building a subsystem's problem) to be located like the parser's own.
+pub fn locate(text: &str, path: &[&str]) -> (usize, usize, String) {
+    let src = Src::new("", text);
+    let Ok(doc) = Document::parse(text) else {
+        return (1, 1, String::new());
+    };
+    let mut t = Tbl {
+        t: doc.as_table(),
+        key: String::new(),
+        at: 0,
+    };
+    let (mut at, mut key) = (0, String::new());
+    for k in path {
+        let Some(v) = t.get(k) else { break };
+        (at, key) = (v.at, v.key.clone());
+        match v.table(&src, "") {
+            Ok(next) => t = next,
+            Err(_) => break,
+        }
+    }
+    let (line, column) = src.line_col(at);
+    (line, column, key)
 }
 
 type R<T> = Result<T, CaseError>;
 
-fn build_case(src: &Src, root: &Tbl) -> R<Case> {
+fn build_case(src: &Src, root: &Tbl, limits: &Limits) -> R<Case> {
     root.deny_unknown(
         src,
         &[
@@ -179,7 +218,7 @@ fn build_case(src: &Src, root: &Tbl) -> R<Case> {
             },
             None,
         ),
-        Some(v) => network::network(src, &v.table(src, "the `[network]` table")?)?,
+        Some(v) => network::network(src, &v.table(src, "the `[network]` table")?, limits)?,
     };
 
     let sub_v = root.req(src, "subsystem", "the `[subsystem]` table")?;
@@ -247,6 +286,7 @@ fn build_case(src: &Src, root: &Tbl) -> R<Case> {
     if let Some(c) = coupling {
         apply_coupling(src, root, &sub_t, &mut case, &c)?;
     }
+    sdp_size::sdp_fits(src, root, &case, limits)?;
     Ok(case)
 }
 

@@ -4,17 +4,26 @@
 
 use super::toml::{truncated, Node, Src, Tbl, Val};
 use super::{CaseError, R};
+use crate::limits::{self, Limits};
 use crate::monolithic::{self, Coupling};
 use crate::types::{Network, Topology};
 use std::path::Path;
 use toml_edit::Value;
 
-pub(super) fn network(src: &Src, t: &Tbl) -> R<(Network, Option<Coupling>)> {
+pub(super) fn network(
+    src: &Src,
+    t: &Tbl,
+    limits: &Limits,
+) -> R<(Network, Option<Coupling>)> {
     t.deny_unknown(src, &["count", "topology", "coupling"])?;
-    let count = match t.get("count") {
+    let count_v = t.get("count");
+    let count = match &count_v {
         None => 1,
         Some(v) => v.int_in(src, 1, i64::MAX, "a positive integer number of subsystems")? as usize,
     };
+    // Before anything of size `count` is allocated (the coupling's diagonal, say).
+    let at = count_v.as_ref().map_or(t.at, |v| v.at);
+    memory_fits(src, at, count, 0, limits)?;
     if let Some(cv) = t.get("coupling") {
         if let Some(tv) = t.get("topology") {
             return Err(tv.msg(
@@ -23,6 +32,7 @@ pub(super) fn network(src: &Src, t: &Tbl) -> R<(Network, Option<Coupling>)> {
             ));
         }
         let c = coupling(src, &cv, count)?;
+        memory_fits(src, at, count, c.edges.len() as u64, limits)?;
         let network = Network {
             count,
             topology: Topology::Edges(c.edges.iter().map(|e| (e.0, e.1)).collect()),
@@ -33,7 +43,47 @@ pub(super) fn network(src: &Src, t: &Tbl) -> R<(Network, Option<Coupling>)> {
         None => Topology::Ring,
         Some(v) => topology(src, &v, count)?,
     };
+    memory_fits(src, at, count, edge_count(&topology, count), limits)?;
     Ok((Network { count, topology }, None))
+}
+
+/// The number of directed edges of a topology over `n` subsystems (saturating).
+fn edge_count(t: &Topology, n: usize) -> u64 {
+    let n = n as u64;
+    match t {
+        Topology::Ring => n.saturating_mul(2),
+        Topology::Complete => n.saturating_mul(n.saturating_sub(1)),
+        Topology::Star => n.saturating_sub(1).saturating_mul(2),
+        Topology::Grid2d { .. } => n.saturating_mul(4),
+        Topology::Edges(e) => e.len() as u64,
+    }
+}
+
+/// Refuses a network whose estimated memory is above the limit (at `network.count`).
+fn memory_fits(src: &Src, at: usize, count: usize, edges: u64, limits: &Limits) -> R<()> {
+    let need = limits::network_bytes(count as u64, edges);
+    if need <= limits.max_memory {
+        return Ok(());
+    }
+    Err(src.err(
+        at,
+        "network.count",
+        format!(
+            "a network of {count} subsystems{} needs an estimated {} ({} B per subsystem, {} \
+             B per edge), above the limit of {}; expected a smaller network, or raise the \
+             limit with the environment variable {}=<bytes>[K|M|G|T]",
+            if edges > 0 {
+                format!(" and {edges} edges")
+            } else {
+                String::new()
+            },
+            limits::human_bytes(need),
+            limits::BYTES_PER_SUBSYSTEM,
+            limits::BYTES_PER_EDGE,
+            limits::human_bytes(limits.max_memory),
+            limits::MAX_MEMORY_VAR
+        ),
+    ))
 }
 
 /// `coupling = { matrix = "A.txt" | entries = "A.txt" | entries = [[i, j, a], ...], state = "x" }`.

@@ -15,6 +15,17 @@ pub(super) fn regions(
 ) -> R<Vec<Region>> {
     let mut out = Vec::new();
     for e in t.entries() {
+        if e.name == smallgain_spec::ELSE || e.name == smallgain_spec::SINK {
+            return Err(src.err(
+                e.key_at,
+                &e.key,
+                format!(
+                    "the region name `{}` is reserved (`else` labels the states in no region, \
+                     `⊥` is the rejecting sink of an automaton); rename the region",
+                    e.name
+                ),
+            ));
+        }
         let rt = e.table(
             src,
             "a region: a table such as { box = { x = [0, 1] }, quantifier = \"all\" }",
@@ -27,6 +38,7 @@ pub(super) fn regions(
                 if items.is_empty() {
                     return Err(bs.msg(src, "empty union of boxes; expected at least one box"));
                 }
+                super::sets::not_too_many_boxes(src, &bs, items.len())?;
                 items
                     .iter()
                     .map(|b| boxset(src, b, &sub.states, Role::State))

@@ -5,6 +5,7 @@ use super::expression::{expression, ExprRules};
 use super::symbols::{Role, Symbols, STATE_ROLES};
 use super::toml::{list_owned, suggestion, truncated, Node, Src, Val};
 use super::R;
+use crate::limits::MAX_BOXES;
 use crate::types::{BoxSet, SetSpec};
 use smallgain_poly::Distribution;
 use std::collections::BTreeMap;
@@ -125,7 +126,21 @@ pub(super) fn boxes(src: &Src, v: &Val, vars: &[String], role: Role) -> R<Vec<Bo
     if items.is_empty() {
         return Err(v.msg(src, "empty union of boxes; expected at least one box"));
     }
+    not_too_many_boxes(src, v, items.len())?;
     items.iter().map(|b| boxset(src, b, vars, role)).collect()
+}
+
+/// Refuses a union of more than [`MAX_BOXES`] boxes.
+pub(super) fn not_too_many_boxes(src: &Src, v: &Val, n: usize) -> R<()> {
+    if n > MAX_BOXES {
+        return Err(v.msg(
+            src,
+            format!(
+                "a union of {n} boxes, above the limit of {MAX_BOXES} boxes in one set; expected                  fewer boxes (merge adjacent ones, or use an inequality)"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 pub(super) fn inequalities(

@@ -166,6 +166,24 @@ fn dfa_states(src: &Src, dt: &Tbl) -> R<Vec<String>> {
     let mut states: Vec<String> = Vec::new();
     for e in sv_states.array(src, "an array of state names such as [\"q0\", \"q1\"]")? {
         let n = e.str(src, "a state name as a string")?;
+        if n == smallgain_spec::SINK {
+            return Err(e.msg(
+                src,
+                format!(
+                    "the state name `{n}` is reserved for the rejecting sink that completes the \
+                     transitions; rename the state"
+                ),
+            ));
+        }
+        if states.len() >= smallgain_spec::dfa::MAX_STATES {
+            return Err(e.msg(
+                src,
+                format!(
+                    "more than {} states, the limit of an automaton",
+                    smallgain_spec::dfa::MAX_STATES
+                ),
+            ));
+        }
         if states.iter().any(|s| s == n) {
             return Err(e.msg(src, format!("state `{n}` is listed twice")));
         }

@@ -284,9 +284,23 @@ impl<'a> P<'a> {
     }
 }
 
+/// The most tokens of an LTLf formula (this bounds its nesting, so parsing and translation
+/// never recurse deeply).
+pub const MAX_TOKENS: usize = 1000;
+
 /// Parses an LTLf formula.
 pub fn parse(text: &str) -> Result<Formula, ParseError> {
     let toks = lex(text)?;
+    if let Some(&(_, at)) = toks.get(MAX_TOKENS) {
+        return Err(ParseError::at(
+            text,
+            at,
+            format!(
+                "a formula of more than {MAX_TOKENS} tokens (names, operators, parentheses); \
+                 expected a smaller formula"
+            ),
+        ));
+    }
     let mut p = P { text, toks, pos: 0 };
     if matches!(p.peek().0, Tok::End) {
         return Err(ParseError::at(
