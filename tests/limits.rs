@@ -189,10 +189,14 @@ fn errors_found_while_building_the_problem_are_located_too() {
         "p0 = { box = { T = [19.5, 20] }",
         "p0 = { box = { T = [60, 70] }",
     );
-    let (code, err, _) = run(&["check"], &p, &[]);
+    for args in [&["check"][..], &["csbc"], &["run", "--in-process", "--out", "/nonexistent"]] {
+        refused(args, &p, "safety.initial", &["does not meet the state set"]);
+    }
+    // A sin in the dynamics with an SOS method, set on the command line.
+    let p = root().join("examples/kuramoto-sin.toml").to_string_lossy().into_owned();
+    let (code, err, _) = run(&["csbc", "--method", "search"], &p, &[]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("bad.toml:"), "{err}");
-    assert!(err.contains("key `safety.initial`"), "{err}");
+    assert!(err.contains("kuramoto-sin.toml:34:9: key `subsystem.dynamics.theta`"), "{err}");
 }
 
 #[test]

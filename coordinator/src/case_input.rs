@@ -3,7 +3,7 @@
 //! with the `--method` override.
 
 use crate::cli::Method;
-use smallgain_barrier::SynthesisSettings;
+use smallgain_barrier::{ProblemError, SubsystemJob, SynthesisSettings};
 use smallgain_model::{case_file, Case};
 use std::path::Path;
 
@@ -71,6 +71,7 @@ pub fn load_with_settings(
 ) -> Result<CaseInput, BadInput> {
     let case = load(path)?;
     let settings = settings_for(&case, method);
+    validate_problems(&case, &settings, path)?;
     Ok(CaseInput {
         case,
         settings,
@@ -91,4 +92,62 @@ pub fn settings_for(case: &Case, method: Option<Method>) -> SynthesisSettings {
         multiplier_degree: s.multiplier_degree,
         ..Default::default()
     }
+}
+
+/// Builds the problem of each class's representative (at most 1000 classes: identical
+/// subsystems build the same problem), so that what only the problem finds — a
+/// non-polynomial expression for an SOS method, an initial region outside the state set —
+/// is a located input error before anything is solved. `Ok(Some((i, why)))`: subsystem `i`
+/// can have no certificate (an answer, not an input error).
+pub fn validate_problems(
+    case: &Case,
+    settings: &SynthesisSettings,
+    path: Option<&Path>,
+) -> Result<Option<(usize, String)>, BadInput> {
+    let classes = smallgain_compose::classes(case)
+        .map_err(|e| BadInput::new(format!("{}: network: {e}", shown(path))))?;
+    for i in classes.iter().take(1000).map(|c| c.representative) {
+        match SubsystemJob::from_case(case, i, settings).problem() {
+            Ok(_) => {}
+            Err(ProblemError::Infeasible(why)) => return Ok(Some((i, why))),
+            Err(e) => return Err(BadInput::new(located(path, &e, i))),
+        }
+    }
+    Ok(None)
+}
+
+/// A problem error of subsystem `i` located like the parser's errors: at the key it is about.
+fn located(path: Option<&Path>, e: &ProblemError, i: usize) -> String {
+    let state = match e {
+        ProblemError::NotPolynomial { what, .. } => what
+            .strip_prefix("dynamics of `")
+            .and_then(|w| w.strip_suffix('`'))
+            .unwrap_or(""),
+        _ => "",
+    };
+    let key: &[&str] = match e {
+        ProblemError::NotPolynomial { what, .. } if what.contains("output") => {
+            &["subsystem", "outputs"]
+        }
+        ProblemError::NotPolynomial { what, .. } if what.contains("inequality") => {
+            &["subsystem", "sets"]
+        }
+        ProblemError::NotPolynomial { .. } => &["subsystem", "dynamics", state],
+        ProblemError::UnknownRegion(_) => &["safety"],
+        ProblemError::Sets(m) if m.starts_with("initial region") => &["safety", "initial"],
+        ProblemError::Sets(m) if m.contains("unsafe regions") => &["safety", "unsafe"],
+        ProblemError::Sets(m) if m.contains("internal input") => &["subsystem", "internal_inputs"],
+        ProblemError::Sets(_) | ProblemError::Infeasible(_) => &["subsystem", "sets"],
+    };
+    let text = match path {
+        Some(p) => smallgain_model::files::read_text(p).unwrap_or_default(),
+        None => EMBEDDED_ROOM.to_string(),
+    };
+    let (line, column, k) = case_file::locate(&text, key);
+    let k = if k.is_empty() {
+        String::new()
+    } else {
+        format!("key `{k}`: ")
+    };
+    format!("{}:{line}:{column}: {k}subsystem {i}: {e}", shown(path))
 }

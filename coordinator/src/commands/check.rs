@@ -1,8 +1,8 @@
 //! `smallgain check`: validate a case file and print what it describes (nothing is solved).
 
-use crate::case_input::{load, shown, BadInput};
+use crate::case_input::{load, shown, validate_problems};
 use crate::exit::Outcome;
-use smallgain_barrier::{ProblemError, SubsystemJob, SynthesisSettings};
+use smallgain_barrier::SynthesisSettings;
 use std::path::Path;
 
 /// `smallgain check`.
@@ -70,50 +70,14 @@ pub fn check(path: Option<&Path>) -> anyhow::Result<Outcome> {
             case.safety.initial, case.safety.unsafe_regions, case.safety.horizon
         ),
     }
-    // Building every subsystem's problem checks polynomiality (unless the method is CEGIS,
+    // Building every class's problem checks polynomiality (unless the method is CEGIS,
     // which takes sin/cos/exp dynamics) and the sets.
     let st = SynthesisSettings {
         method: case.synthesis.method,
         ..SynthesisSettings::default()
     };
-    // Identical subsystems (one class) build the same problem: build one per class.
-    let classes = smallgain_compose::classes(&case)
-        .map_err(|e| BadInput::new(format!("{}: network: {e}", shown(path))))?;
-    for i in classes.iter().take(1000).map(|c| c.representative) {
-        if let Err(e) = SubsystemJob::from_case(&case, i, &st).problem() {
-            if let ProblemError::Infeasible(why) = &e {
-                println!("  note:        subsystem {i}: {why}");
-                break;
-            }
-            return Err(BadInput::new(located(path, &e, i)).into());
-        }
+    if let Some((i, why)) = validate_problems(&case, &st, path)? {
+        println!("  note:        subsystem {i}: {why}");
     }
     Ok(Outcome::Verified)
-}
-
-/// A problem error (found after parsing, while building subsystem `i`'s problem) located like
-/// the parser's errors: at the key it is about, in the case file.
-fn located(path: Option<&Path>, e: &ProblemError, i: usize) -> String {
-    let key: &[&str] = match e {
-        ProblemError::NotPolynomial { what, .. } if what.contains("output") => {
-            &["subsystem", "outputs"]
-        }
-        ProblemError::NotPolynomial { .. } => &["subsystem", "dynamics"],
-        ProblemError::UnknownRegion(_) => &["safety"],
-        ProblemError::Sets(m) if m.starts_with("initial region") => &["safety", "initial"],
-        ProblemError::Sets(m) if m.contains("unsafe regions") => &["safety", "unsafe"],
-        ProblemError::Sets(m) if m.contains("internal input") => &["subsystem", "internal_inputs"],
-        ProblemError::Sets(_) | ProblemError::Infeasible(_) => &["subsystem", "sets"],
-    };
-    let text = match path {
-        Some(p) => smallgain_model::files::read_text(p).unwrap_or_default(),
-        None => crate::case_input::EMBEDDED_ROOM.to_string(),
-    };
-    let (line, column, k) = smallgain_model::case_file::locate(&text, key);
-    let k = if k.is_empty() {
-        String::new()
-    } else {
-        format!("key `{k}`: ")
-    };
-    format!("{}:{line}:{column}: {k}subsystem {i}: {e}", shown(path))
 }
