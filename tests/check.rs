@@ -89,10 +89,7 @@ fn a_monolithic_matrix_is_partitioned_and_its_errors_are_located() {
     );
     let (code, _, err) = monolithic("0.9 0.05 0\n0.05 0.9 nan\n0 0.05 0.9\n");
     assert_eq!(code, 2);
-    assert!(
-        err.contains("A.csv:2:10: not a finite number"),
-        "{err}"
-    );
+    assert!(err.contains("A.csv:2:10: not a finite number"), "{err}");
 }
 
 #[test]

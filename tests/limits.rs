@@ -13,7 +13,11 @@ use std::time::{Duration, Instant};
 fn case(dir: &tempfile::TempDir, name: &str, replace: &str, with: &str) -> String {
     let text = std::fs::read_to_string(root().join("examples").join(name)).expect("example");
     assert!(text.contains(replace), "`{replace}` not in {name}");
-    std::fs::copy(root().join("examples/room-A.txt"), dir.path().join("room-A.txt")).expect("A");
+    std::fs::copy(
+        root().join("examples/room-A.txt"),
+        dir.path().join("room-A.txt"),
+    )
+    .expect("A");
     write_case(dir, "bad.toml", &text.replacen(replace, with, 1))
 }
 
@@ -36,7 +40,9 @@ fn refused(args: &[&str], path: &str, key: &str, needles: &[&str]) -> String {
     let (code, err, took) = run(args, path, &[]);
     assert_eq!(code, 2, "{err}");
     assert!(took < Duration::from_secs(5), "took {took:?}: {err}");
-    let at = err.find("bad.toml:").unwrap_or_else(|| panic!("no location: {err}"));
+    let at = err
+        .find("bad.toml:")
+        .unwrap_or_else(|| panic!("no location: {err}"));
     let rest = &err[at + "bad.toml:".len()..];
     let mut parts = rest.splitn(3, ':');
     for what in ["line", "column"] {
@@ -60,10 +66,18 @@ fn huge_networks_are_refused_up_front_and_the_limit_can_be_moved() {
         ("room.toml", "1000000000"),
     ] {
         let p = case(&dir, name, "count = 1000\n", &format!("count = {count}\n"));
-        refused(&["check"], &p, "network.count", &["SMALLGAIN_MAX_MEMORY", "limit of 4.0 GiB"]);
+        refused(
+            &["check"],
+            &p,
+            "network.count",
+            &["SMALLGAIN_MAX_MEMORY", "limit of 4.0 GiB"],
+        );
     }
     // The limit is the user's (the environment), not the case's: 1000 rooms need ~640 KiB.
-    let p = root().join("examples/room.toml").to_string_lossy().into_owned();
+    let p = root()
+        .join("examples/room.toml")
+        .to_string_lossy()
+        .into_owned();
     let (code, err, _) = run(&["check"], &p, &[("SMALLGAIN_MAX_MEMORY", "100K")]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("room.toml:12:9: key `network.count`"), "{err}");
@@ -72,25 +86,47 @@ fn huge_networks_are_refused_up_front_and_the_limit_can_be_moved() {
     assert_eq!(code, 0, "{err}");
     let (code, err, _) = run(&["check"], &p, &[("SMALLGAIN_MAX_MEMORY", "lots")]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("SMALLGAIN_MAX_MEMORY: `lots` is not a size"), "{err}");
+    assert!(
+        err.contains("SMALLGAIN_MAX_MEMORY: `lots` is not a size"),
+        "{err}"
+    );
 }
 
 #[test]
 fn degrees_are_capped_by_the_size_of_the_sdp() {
     let dir = tempfile::tempdir().expect("tmp");
     // Passed `check`, then `csbc` ran for minutes.
-    let p = case(&dir, "room.toml", "barrier_degree = 4", "barrier_degree = 1000");
+    let p = case(
+        &dir,
+        "room.toml",
+        "barrier_degree = 4",
+        "barrier_degree = 1000",
+    );
     for cmd in ["check", "csbc"] {
         refused(
             &[cmd],
             &p,
             "synthesis.barrier_degree",
-            &["the barrier of degree 1000", "Gram block of side 501", "SMALLGAIN_MAX_GRAM"],
+            &[
+                "the barrier of degree 1000",
+                "Gram block of side 501",
+                "SMALLGAIN_MAX_GRAM",
+            ],
         );
     }
     // Aborted on a 5.7 GB allocation.
-    let p = case(&dir, "room.toml", "margin = 1e-6", "margin = 1e-6\nmultiplier_degree = 40");
-    refused(&["csbc"], &p, "synthesis.multiplier_degree", &["degree 40", "limit of 200"]);
+    let p = case(
+        &dir,
+        "room.toml",
+        "margin = 1e-6",
+        "margin = 1e-6\nmultiplier_degree = 40",
+    );
+    refused(
+        &["csbc"],
+        &p,
+        "synthesis.multiplier_degree",
+        &["degree 40", "limit of 200"],
+    );
     // The limit is the user's: raised, the same case passes `check`.
     let (code, err, _) = run(&["check"], &p, &[("SMALLGAIN_MAX_GRAM", "5000")]);
     assert_eq!(code, 0, "{err}");
@@ -101,16 +137,32 @@ fn degrees_are_capped_by_the_size_of_the_sdp() {
         "T = \"(1 - 2*eps - iota)*T + mu*u*(TH - T) + eps*(w1 + w2) + iota*TE + 0.1*s\"",
         "T = \"(T+u+w1+w2+s)^20\"",
     );
-    refused(&["check"], &p, "subsystem.dynamics.T", &["degree 80", "Gram block"]);
+    refused(
+        &["check"],
+        &p,
+        "subsystem.dynamics.T",
+        &["degree 80", "Gram block"],
+    );
 }
 
 /// `room.toml` with its state set a union of `n` boxes tiling [1, 50].
 fn boxes(dir: &tempfile::TempDir, n: usize) -> String {
     let w = 49.0 / n as f64;
     let list: Vec<String> = (0..n)
-        .map(|i| format!("{{ T = [{}, {}] }}", 1.0 + i as f64 * w, 1.0 + (i + 1) as f64 * w))
+        .map(|i| {
+            format!(
+                "{{ T = [{}, {}] }}",
+                1.0 + i as f64 * w,
+                1.0 + (i + 1) as f64 * w
+            )
+        })
         .collect();
-    case(dir, "room.toml", "state = { T = [1, 50] }", &format!("state = [{}]", list.join(", ")))
+    case(
+        dir,
+        "room.toml",
+        "state = { T = [1, 50] }",
+        &format!("state = [{}]", list.join(", ")),
+    )
 }
 
 #[test]
@@ -121,7 +173,12 @@ fn a_state_set_of_1000_boxes_is_checked_within_a_second_and_10001_are_refused() 
     assert_eq!(code, 0, "{err}");
     assert!(took <= Duration::from_secs(1), "check took {took:?}");
     let p = boxes(&dir, 10_001);
-    refused(&["check"], &p, "subsystem.sets.state", &["10001 boxes", "limit of 10000"]);
+    refused(
+        &["check"],
+        &p,
+        "subsystem.sets.state",
+        &["10001 boxes", "limit of 10000"],
+    );
 }
 
 #[test]
@@ -137,7 +194,11 @@ fn no_message_echoes_the_content_of_a_file_the_case_names() {
             "entries = \"room-A.txt\"",
             &format!("matrix = \"{target}\""),
         );
-        let (code, err, _) = run(&["check"], &p, &[("SMALLGAIN_TEST_SECRET", "TOPSECRETVALUE")]);
+        let (code, err, _) = run(
+            &["check"],
+            &p,
+            &[("SMALLGAIN_TEST_SECRET", "TOPSECRETVALUE")],
+        );
         assert_eq!(code, 2, "{err}");
         for leak in ["SECRETHASH", "TOPSECRETVALUE", "j9T", "root:", "PATH="] {
             assert!(!err.contains(leak), "{target}: `{leak}` echoed: {err}");
@@ -160,7 +221,12 @@ fn reserved_names_are_refused_where_the_user_writes_them() {
     let dir = tempfile::tempdir().expect("tmp");
     // A DFA state named like the sink the completion adds: the report would list two `⊥`.
     let p = case(&dir, "room-spec.toml", "\"q2\"]", "\"⊥\"]");
-    refused(&["check"], &p, "spec.dfa.states[2]", &["reserved for the rejecting sink"]);
+    refused(
+        &["check"],
+        &p,
+        "spec.dfa.states[2]",
+        &["reserved for the rejecting sink"],
+    );
     // A region named `else` (the label of states in no region), with or without a [spec].
     let p = case(&dir, "room.toml", "p2 = {", "else = {");
     refused(&["check"], &p, "regions.else", &["reserved"]);
@@ -172,7 +238,11 @@ fn reserved_names_are_refused_where_the_user_writes_them() {
     let spec = std::fs::read_to_string(root().join("examples/room-spec.toml")).expect("spec");
     let i = spec.find("dfa = {").expect("inline dfa");
     let j = spec[i..].find("] }").expect("end") + i + 3;
-    let p = write_case(&dir, "bad.toml", &format!("{}hoa = \"named.hoa\"{}", &spec[..i], &spec[j..]));
+    let p = write_case(
+        &dir,
+        "bad.toml",
+        &format!("{}hoa = \"named.hoa\"{}", &spec[..i], &spec[j..]),
+    );
     let (code, err, _) = run(&["check"], &p, &[]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("named.hoa:"), "{err}");
@@ -189,14 +259,24 @@ fn errors_found_while_building_the_problem_are_located_too() {
         "p0 = { box = { T = [19.5, 20] }",
         "p0 = { box = { T = [60, 70] }",
     );
-    for args in [&["check"][..], &["csbc"], &["run", "--in-process", "--out", "/nonexistent"]] {
+    for args in [
+        &["check"][..],
+        &["csbc"],
+        &["run", "--in-process", "--out", "/nonexistent"],
+    ] {
         refused(args, &p, "safety.initial", &["does not meet the state set"]);
     }
     // A sin in the dynamics with an SOS method, set on the command line.
-    let p = root().join("examples/kuramoto-sin.toml").to_string_lossy().into_owned();
+    let p = root()
+        .join("examples/kuramoto-sin.toml")
+        .to_string_lossy()
+        .into_owned();
     let (code, err, _) = run(&["csbc", "--method", "search"], &p, &[]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("kuramoto-sin.toml:34:9: key `subsystem.dynamics.theta`"), "{err}");
+    assert!(
+        err.contains("kuramoto-sin.toml:34:9: key `subsystem.dynamics.theta`"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -206,14 +286,22 @@ fn oversized_formulas_and_automata_are_located_errors() {
     let i = spec.find("dfa = {").expect("inline dfa");
     let j = spec[i..].find("] }").expect("end") + i + 3;
     let deep = format!("{}p0", "!".repeat(100_000));
-    let p = write_case(&dir, "bad.toml", &format!("{}ltlf = \"{deep}\"{}", &spec[..i], &spec[j..]));
+    let p = write_case(
+        &dir,
+        "bad.toml",
+        &format!("{}ltlf = \"{deep}\"{}", &spec[..i], &spec[j..]),
+    );
     let (code, err, _) = run(&["check"], &p, &[]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("bad.toml:"), "{err}");
     assert!(err.contains("more than 1000 tokens"), "{err}");
     let hoa = "HOA: v1\nStates: 99999999999\nStart: 0\nAP: 1 \"p0\"\nAcceptance: 0 t\n--BODY--\n--END--\n";
     std::fs::write(dir.path().join("big.hoa"), hoa).expect("hoa");
-    let p = write_case(&dir, "bad.toml", &format!("{}hoa = \"big.hoa\"{}", &spec[..i], &spec[j..]));
+    let p = write_case(
+        &dir,
+        "bad.toml",
+        &format!("{}hoa = \"big.hoa\"{}", &spec[..i], &spec[j..]),
+    );
     let (code, err, _) = run(&["check"], &p, &[]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("big.hoa:2:9"), "{err}");

@@ -181,7 +181,10 @@ mod tests {
     #[test]
     fn memory_estimates_saturate_and_print() {
         assert_eq!(network_bytes(u64::MAX, 0), u64::MAX);
-        assert_eq!(network_bytes(2, 1), 2 * BYTES_PER_SUBSYSTEM + BYTES_PER_EDGE);
+        assert_eq!(
+            network_bytes(2, 1),
+            2 * BYTES_PER_SUBSYSTEM + BYTES_PER_EDGE
+        );
         assert_eq!(human_bytes(DEFAULT_MAX_MEMORY), "4.0 GiB");
         assert_eq!(human_bytes(10), "10 B");
     }

@@ -70,7 +70,10 @@ fn number(text: &str, line: usize, col: usize) -> Result<f64, CouplingFileError>
             line,
             column: col + 1,
             // The file may be anything a case names: its content is never echoed.
-            message: format!("not a finite number ({} character(s))", text.chars().count()),
+            message: format!(
+                "not a finite number ({} character(s))",
+                text.chars().count()
+            ),
         }),
     }
 }
@@ -149,10 +152,7 @@ pub fn parse_entries(text: &str, n: usize) -> Result<Entries, CouplingFileError>
                 _ => Err(CouplingFileError {
                     line: ln + 1,
                     column: at + 1,
-                    message: format!(
-                        "expected a node index from 0 to {}",
-                        n.saturating_sub(1)
-                    ),
+                    message: format!("expected a node index from 0 to {}", n.saturating_sub(1)),
                 }),
             }
         };
@@ -294,7 +294,10 @@ mod tests {
         );
         let err = parse_matrix("1 2\n3 x\n", 2).unwrap_err();
         assert_eq!((err.line, err.column), (2, 3));
-        assert_eq!(err.message, "not a finite number (1 character(s))", "no content echoed");
+        assert_eq!(
+            err.message, "not a finite number (1 character(s))",
+            "no content echoed"
+        );
         let err = parse_matrix("1 2\n3\n", 2).unwrap_err();
         assert_eq!(err.line, 2);
         assert!(err.message.contains("row 2 has 1 entries; expected 2"));

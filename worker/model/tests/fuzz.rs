@@ -281,15 +281,14 @@ fn check_ltlf(bytes: &[u8], _: &Path) -> Result<(), String> {
 /// deeper recursion than that is a failure too).
 fn run_one(check: Check, input: &[u8], dir: &Path) -> Result<(), String> {
     let start = Instant::now();
-    let r = catch_unwind(AssertUnwindSafe(|| check(input, dir)))
-        .unwrap_or_else(|p| {
-            let m = p
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_default();
-            Err(format!("panic: {m}"))
-        });
+    let r = catch_unwind(AssertUnwindSafe(|| check(input, dir))).unwrap_or_else(|p| {
+        let m = p
+            .downcast_ref::<String>()
+            .cloned()
+            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_default();
+        Err(format!("panic: {m}"))
+    });
     let took = start.elapsed();
     if r.is_ok() && took > SLOW {
         return Err(format!("took {took:?} (more than {SLOW:?})"));
@@ -377,7 +376,14 @@ fn case_parser_never_panics_and_locates_every_error() {
 fn spec_parsers_never_panic_and_locate_every_error() {
     let b = budget().mul_f64(0.15);
     assert!(fuzz("hoa", &[read("examples/spec/room.hoa")], check_hoa, b) > 0);
-    assert!(fuzz("mona", &[read("examples/spec/room.mona.txt")], check_mona, b) > 0);
+    assert!(
+        fuzz(
+            "mona",
+            &[read("examples/spec/room.mona.txt")],
+            check_mona,
+            b
+        ) > 0
+    );
     let formulas = [
         "G !(p1 | p2)",
         "p0 & X (p1 U p2) -> F G else",

@@ -38,17 +38,17 @@ pub enum MonaError {
 fn numbers(text: &str, line_at: usize, rest: &str, what: &str) -> Result<Vec<usize>, ParseError> {
     rest.split_whitespace()
         .map(|t| {
-            t.parse().ok().filter(|&n: &usize| n < MAX_STATES).ok_or_else(|| {
-                let off = line_at + rest.as_ptr() as usize - rest.as_ptr() as usize;
-                ParseError::at(
-                    text,
-                    off,
-                    format!(
-                        "expected {what} as state numbers, found `{}`",
-                        token(t)
-                    ),
-                )
-            })
+            t.parse()
+                .ok()
+                .filter(|&n: &usize| n < MAX_STATES)
+                .ok_or_else(|| {
+                    let off = line_at + rest.as_ptr() as usize - rest.as_ptr() as usize;
+                    ParseError::at(
+                        text,
+                        off,
+                        format!("expected {what} as state numbers, found `{}`", token(t)),
+                    )
+                })
         })
         .collect()
 }

@@ -10,11 +10,7 @@ use crate::types::{Network, Topology};
 use std::path::Path;
 use toml_edit::Value;
 
-pub(super) fn network(
-    src: &Src,
-    t: &Tbl,
-    limits: &Limits,
-) -> R<(Network, Option<Coupling>)> {
+pub(super) fn network(src: &Src, t: &Tbl, limits: &Limits) -> R<(Network, Option<Coupling>)> {
     t.deny_unknown(src, &["count", "topology", "coupling"])?;
     let count_v = t.get("count");
     let count = match &count_v {

@@ -46,7 +46,9 @@ fn weighted_degree(e: &Expr, weight: &dyn Fn(&str) -> u64) -> Option<u64> {
             }
             d
         }
-        Expr::Pow { base, exp, .. } => weighted_degree(base, weight)?.saturating_mul(u64::from(*exp)),
+        Expr::Pow { base, exp, .. } => {
+            weighted_degree(base, weight)?.saturating_mul(u64::from(*exp))
+        }
         Expr::Call { .. } => return None,
     })
 }
@@ -149,7 +151,10 @@ pub(super) fn sdp_fits(src: &Src, root: &Tbl, case: &Case, limits: &Limits) -> R
         ),
         Driver::Multiplier => (
             get(&["synthesis", "multiplier_degree"]),
-            format!("SOS multipliers of degree {} in {vars} variable(s)", degree - 2),
+            format!(
+                "SOS multipliers of degree {} in {vars} variable(s)",
+                degree - 2
+            ),
         ),
         Driver::Outputs => (
             get(&["subsystem", "outputs"]),
