@@ -888,4 +888,22 @@ mod tests {
         let e = x() / (Expr::num(1e-7) * Expr::pow(Expr::pow(x(), 2), 3));
         assert_eq!(e.to_string(), "x/(1e-7*(x^2)^3)");
     }
+
+    #[test]
+    fn expansions_are_bounded_before_they_are_computed() {
+        let e = crate::parse_expr("(a+b+c+d+e+f+g+h)^200").expect("parses");
+        let start = std::time::Instant::now();
+        let err = e
+            .to_poly(&|n| Some(crate::Var::new(n)), &|_| None)
+            .unwrap_err();
+        assert!(matches!(err, ToPolyError::TooManyTerms { .. }), "{err}");
+        assert!(start.elapsed().as_secs_f64() < 1.0);
+        let e = crate::parse_expr("(a+b+c+d+e)^20").expect("parses");
+        assert_eq!(
+            e.to_poly(&|n| Some(crate::Var::new(n)), &|_| None)
+                .expect("fits")
+                .len(),
+            10626
+        );
+    }
 }

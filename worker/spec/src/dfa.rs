@@ -414,4 +414,24 @@ mod tests {
         assert_eq!(m.len(), 2);
         assert!(d.agree_up_to(&m, 6).is_ok());
     }
+
+    #[test]
+    fn the_sink_is_renamed_apart_and_state_names_are_distinct() {
+        let al = vec!["a".to_string(), ELSE.to_string()];
+        let d = Dfa::from_transitions(
+            vec![SINK.into(), "q".into()],
+            al.clone(),
+            0,
+            vec![false, true],
+            &[(0, 0, 1)],
+        )
+        .expect("builds");
+        assert_eq!(
+            d.states,
+            vec![SINK.to_string(), "q".into(), format!("{SINK}'")]
+        );
+        let e = Dfa::from_transitions(vec!["q".into(), "q".into()], al, 0, vec![false, true], &[])
+            .unwrap_err();
+        assert!(e.to_string().contains("two states are named `q`"), "{e}");
+    }
 }

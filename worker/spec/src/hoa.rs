@@ -685,4 +685,31 @@ State: 2
         let e = parse(&ROOM.replace("--END--", ""), &al()).unwrap_err();
         assert!(e.to_string().contains("--END--"), "{e}");
     }
+
+    #[test]
+    fn hostile_input_is_refused_with_its_place() {
+        let e = parse(&ROOM.replace("State: 2", "State: 2 \"⊥\""), &al()).unwrap_err();
+        assert!(
+            e.to_string().contains("reserved for the rejecting sink"),
+            "{e}"
+        );
+        let e = parse(&ROOM.replace("State: 2", "State: 2 \"a\""), &al());
+        assert!(e.is_ok(), "one name is fine");
+        let twice = ROOM
+            .replace("State: 1 {0}", "State: 1 \"a\" {0}")
+            .replace("State: 2", "State: 2 \"a\"");
+        let e = parse(&twice, &al()).unwrap_err();
+        assert!(e.to_string().contains("used by another state"), "{e}");
+        let e = parse(&ROOM.replace("States: 3", "States: 99999999999"), &al()).unwrap_err();
+        assert!(e.to_string().contains("above the limit of 100000"), "{e}");
+        let deep = format!("[{}0] 2", "!".repeat(5000));
+        let e = parse(&ROOM.replace("[t] 2", &deep), &al()).unwrap_err();
+        assert!(e.to_string().contains("more than 1000 nested"), "{e}");
+        let wide = format!("[{}0] 2", "0|".repeat(5000));
+        let e = parse(&ROOM.replace("[t] 2", &wide), &al()).unwrap_err();
+        assert!(e.to_string().contains("operators"), "{e}");
+        // Unnamed states are renamed apart from the given names.
+        let d = parse(&ROOM.replace("State: 2", "State: 2 \"q0\""), &al()).expect("parses");
+        assert_eq!(d.states[0], "q0'");
+    }
 }

@@ -300,4 +300,23 @@ mod tests {
         assert!(e.to_string().contains("non-deterministic"), "{e}");
         assert!(parse("hello", &al()).is_err());
     }
+
+    #[test]
+    fn state_numbers_are_bounded() {
+        let e = parse(
+            &OUT.replace("State 2: XX -> state 2", "State 2: XX -> state 99999999"),
+            &al(),
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string().contains("above the limit of 100000 states"),
+            "{e}"
+        );
+        let e = parse(
+            &OUT.replace("Accepting states: 3", "Accepting states: 99999999"),
+            &al(),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("accepting states"), "{e}");
+    }
 }

@@ -352,4 +352,13 @@ mod tests {
         assert!(parse("").is_err());
         assert!(parse("U p").is_err());
     }
+
+    #[test]
+    fn formulas_are_bounded_in_tokens() {
+        let deep = format!("{}p0", "!".repeat(100_000));
+        let e = parse(&deep).unwrap_err();
+        assert!(e.message.contains("more than 1000 tokens"), "{e}");
+        assert_eq!(e.column, 1001, "{e}");
+        assert!(parse(&format!("{}p0", "!".repeat(998))).is_ok());
+    }
 }
