@@ -166,18 +166,18 @@ fn boxes(dir: &tempfile::TempDir, n: usize) -> String {
 }
 
 #[test]
-fn a_state_set_of_1000_boxes_is_checked_within_a_second_and_10001_are_refused() {
+fn a_state_set_of_1000_boxes_is_checked_within_a_second_and_2001_are_refused() {
     let dir = tempfile::tempdir().expect("tmp");
     let p = boxes(&dir, 1000);
     let (code, err, took) = run(&["check"], &p, &[]);
     assert_eq!(code, 0, "{err}");
     assert!(took <= Duration::from_secs(1), "check took {took:?}");
-    let p = boxes(&dir, 10_001);
+    let p = boxes(&dir, 2001);
     refused(
         &["check"],
         &p,
         "subsystem.sets.state",
-        &["10001 boxes", "limit of 10000"],
+        &["2001 boxes", "limit of 2000"],
     );
 }
 

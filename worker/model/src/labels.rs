@@ -36,6 +36,16 @@ fn intersect(a: &BoxSet, b: &BoxSet) -> Option<BoxSet> {
     Some(out)
 }
 
+/// Whether the closed boxes `a` and `b` have no common point (checked without allocating).
+fn disjoint(a: &BoxSet, b: &BoxSet) -> bool {
+    b.bounds.iter().any(|(v, i)| {
+        a.bounds
+            .iter()
+            .find(|(w, _)| w == v)
+            .is_some_and(|(_, j)| j.lo.max(i.lo) > j.hi.min(i.hi))
+    })
+}
+
 /// `a \ b` as boxes (closed boxes; shared faces are kept on both sides).
 fn subtract(a: &BoxSet, b: &BoxSet) -> Vec<BoxSet> {
     let Some(common) = intersect(a, b) else {
@@ -76,7 +86,13 @@ pub fn label_coverage(case: &Case) -> LabelCoverage {
                 .set
                 .boxes
                 .iter()
-                .flat_map(|x| b.set.boxes.iter().filter_map(move |y| intersect(x, y)))
+                .flat_map(|x| {
+                    b.set
+                        .boxes
+                        .iter()
+                        .filter(move |y| !disjoint(x, y))
+                        .filter_map(move |y| intersect(x, y))
+                })
                 .next()
             {
                 cov.overlaps.push((a.name.clone(), b.name.clone(), common));
@@ -92,7 +108,15 @@ pub fn label_coverage(case: &Case) -> LabelCoverage {
     let mut left: Vec<BoxSet> = case.subsystem.state_set.boxes.clone();
     for r in &case.regions {
         for b in &r.set.boxes {
-            left = left.iter().flat_map(|x| subtract(x, b)).collect();
+            // Most pieces miss most boxes: only those that meet `b` are replaced (in place,
+            // order kept), the others are neither copied nor moved.
+            let hits: Vec<usize> = (0..left.len())
+                .filter(|&k| !disjoint(&left[k], b))
+                .collect();
+            for &k in hits.iter().rev() {
+                let pieces = subtract(&left[k], b);
+                left.splice(k..=k, pieces);
+            }
         }
     }
     left.retain(|b| b.bounds.iter().all(|(_, i)| i.lo < i.hi));

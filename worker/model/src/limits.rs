@@ -15,10 +15,11 @@ pub const MAX_GRAM_VAR: &str = "SMALLGAIN_MAX_GRAM";
 /// Default of [`Limits::max_memory`]: 4 GiB.
 pub const DEFAULT_MAX_MEMORY: u64 = 4 << 30;
 /// Default of [`Limits::max_gram`]: a 200 × 200 Gram block (20 100 unknowns in one PSD cone;
-/// the examples need at most 56).
+/// the examples' estimates are at most 35).
 pub const DEFAULT_MAX_GRAM: u64 = 200;
-/// Most boxes in one set (a state set, a region's `boxes`).
-pub const MAX_BOXES: usize = 10_000;
+/// Most boxes in one set (a state set, a region's `boxes`), and over all regions together
+/// (the problem splits the state set by every region box, which is quadratic).
+pub const MAX_BOXES: usize = 2_000;
 /// Estimated bytes per subsystem of a network (class assignment, report entries, the
 /// neighbour lists; measured ≈ 270 B on a ring of 10⁶ rooms, doubled for headroom).
 pub const BYTES_PER_SUBSYSTEM: u64 = 512;

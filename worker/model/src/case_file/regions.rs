@@ -5,6 +5,7 @@ use super::sets::{boxset, inequalities};
 use super::symbols::{Role, Symbols};
 use super::toml::{join, list, suggestion, truncated, Src, Tbl, Val};
 use super::R;
+use crate::limits::MAX_BOXES;
 use crate::types::{Quantifier, Region, Safety, SetSpec, SubsystemTemplate};
 
 pub(super) fn regions(
@@ -81,6 +82,20 @@ pub(super) fn regions(
                 }
             },
         };
+        let total: usize = out
+            .iter()
+            .map(|r: &Region| r.set.boxes.len())
+            .sum::<usize>()
+            + set.boxes.len();
+        if total > MAX_BOXES {
+            return Err(e.msg(
+                src,
+                format!(
+                    "the regions have {total} boxes in all, above the limit of {MAX_BOXES} boxes \
+                     over all regions; expected fewer boxes"
+                ),
+            ));
+        }
         out.push(Region {
             name: e.name.clone(),
             quantifier,
