@@ -1,8 +1,8 @@
 //! `smallgain check`: validate a case file and print what it describes (nothing is solved).
 
-use crate::case_input::{load, shown, BadInput};
+use crate::case_input::{load, shown, validate_problems};
 use crate::exit::Outcome;
-use smallgain_barrier::{ProblemError, SubsystemJob, SynthesisSettings};
+use smallgain_barrier::SynthesisSettings;
 use std::path::Path;
 
 /// `smallgain check`.
@@ -70,20 +70,14 @@ pub fn check(path: Option<&Path>) -> anyhow::Result<Outcome> {
             case.safety.initial, case.safety.unsafe_regions, case.safety.horizon
         ),
     }
-    // Building every subsystem's problem checks polynomiality (unless the method is CEGIS,
+    // Building every class's problem checks polynomiality (unless the method is CEGIS,
     // which takes sin/cos/exp dynamics) and the sets.
     let st = SynthesisSettings {
         method: case.synthesis.method,
         ..SynthesisSettings::default()
     };
-    for i in 0..case.network.count.min(1000) {
-        if let Err(e) = SubsystemJob::from_case(&case, i, &st).problem() {
-            if let ProblemError::Infeasible(why) = &e {
-                println!("  note:        subsystem {i}: {why}");
-                break;
-            }
-            return Err(BadInput::new(format!("subsystem {i}: {e}")).into());
-        }
+    if let Some((i, why)) = validate_problems(&case, &st, path)? {
+        println!("  note:        subsystem {i}: {why}");
     }
     Ok(Outcome::Verified)
 }

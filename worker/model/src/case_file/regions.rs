@@ -5,6 +5,7 @@ use super::sets::{boxset, inequalities};
 use super::symbols::{Role, Symbols};
 use super::toml::{join, list, suggestion, truncated, Src, Tbl, Val};
 use super::R;
+use crate::limits::MAX_BOXES;
 use crate::types::{Quantifier, Region, Safety, SetSpec, SubsystemTemplate};
 
 pub(super) fn regions(
@@ -15,6 +16,17 @@ pub(super) fn regions(
 ) -> R<Vec<Region>> {
     let mut out = Vec::new();
     for e in t.entries() {
+        if e.name == smallgain_spec::ELSE || e.name == smallgain_spec::SINK {
+            return Err(src.err(
+                e.key_at,
+                &e.key,
+                format!(
+                    "the region name `{}` is reserved (`else` labels the states in no region, \
+                     `⊥` is the rejecting sink of an automaton); rename the region",
+                    e.name
+                ),
+            ));
+        }
         let rt = e.table(
             src,
             "a region: a table such as { box = { x = [0, 1] }, quantifier = \"all\" }",
@@ -27,6 +39,7 @@ pub(super) fn regions(
                 if items.is_empty() {
                     return Err(bs.msg(src, "empty union of boxes; expected at least one box"));
                 }
+                super::sets::not_too_many_boxes(src, &bs, items.len())?;
                 items
                     .iter()
                     .map(|b| boxset(src, b, &sub.states, Role::State))
@@ -69,6 +82,20 @@ pub(super) fn regions(
                 }
             },
         };
+        let total: usize = out
+            .iter()
+            .map(|r: &Region| r.set.boxes.len())
+            .sum::<usize>()
+            + set.boxes.len();
+        if total > MAX_BOXES {
+            return Err(e.msg(
+                src,
+                format!(
+                    "the regions have {total} boxes in all, above the limit of {MAX_BOXES} boxes \
+                     over all regions; expected fewer boxes"
+                ),
+            ));
+        }
         out.push(Region {
             name: e.name.clone(),
             quantifier,

@@ -284,9 +284,23 @@ impl<'a> P<'a> {
     }
 }
 
+/// The most tokens of an LTLf formula (this bounds its nesting, so parsing and translation
+/// never recurse deeply).
+pub const MAX_TOKENS: usize = 1000;
+
 /// Parses an LTLf formula.
 pub fn parse(text: &str) -> Result<Formula, ParseError> {
     let toks = lex(text)?;
+    if let Some(&(_, at)) = toks.get(MAX_TOKENS) {
+        return Err(ParseError::at(
+            text,
+            at,
+            format!(
+                "a formula of more than {MAX_TOKENS} tokens (names, operators, parentheses); \
+                 expected a smaller formula"
+            ),
+        ));
+    }
     let mut p = P { text, toks, pos: 0 };
     if matches!(p.peek().0, Tok::End) {
         return Err(ParseError::at(
@@ -337,5 +351,14 @@ mod tests {
         assert_eq!(e.column, 4, "{e}");
         assert!(parse("").is_err());
         assert!(parse("U p").is_err());
+    }
+
+    #[test]
+    fn formulas_are_bounded_in_tokens() {
+        let deep = format!("{}p0", "!".repeat(100_000));
+        let e = parse(&deep).unwrap_err();
+        assert!(e.message.contains("more than 1000 tokens"), "{e}");
+        assert_eq!(e.column, 1001, "{e}");
+        assert!(parse(&format!("{}p0", "!".repeat(998))).is_ok());
     }
 }
