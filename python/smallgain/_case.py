@@ -122,7 +122,7 @@ class Case:
             raise CaseError(_with_source_line(str(e), self.text)) from None
 
     def run(self, workers=None, cache=None, progress=True, *, out=None, method=None,
-            in_process=False, plots=False, gain_rounds=None, job_timeout=None):
+            in_process=False, plots=False, gain_rounds=None, job_timeout=None, forms=None):
         """Certifies the network: ``smallgain run`` (the same pipeline, cache and worker
         processes). Returns a :class:`Report` (also written to ``out``/report.json; default a
         fresh temporary directory).
@@ -131,6 +131,8 @@ class Case:
         this thread instead. ``cache``: a result-cache directory. ``progress``: a tqdm bar when
         tqdm is installed (else the CLI's progress lines on stderr). ``method``: search, fixed,
         relaxation or cegis. ``plots``: also write the CLI's plots next to the report.
+        ``forms``: the certificate forms to try, e.g. ``"sos"`` for the paper's method alone or
+        ``"tube,sos"`` (default: the case's ``[synthesis] forms``, else all).
         """
         from ._report import Report
 
@@ -157,6 +159,7 @@ class Case:
             "plots": bool(plots),
             "job_timeout": job_timeout,
             "worker_program": worker,
+            "forms": forms,
         }
         bar = _Bar() if progress else None
         # The worker pool's signal handling takes SIGINT while it runs; give it back after.

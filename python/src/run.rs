@@ -37,6 +37,8 @@ struct RunOptions {
     job_timeout: Option<f64>,
     /// The worker program and its leading arguments (the interpreter, `-c`, the entry line).
     worker_program: Option<Vec<String>>,
+    /// `--forms`.
+    forms: Option<String>,
 }
 
 fn run_args(case: &Path, o: RunOptions, progress: Option<Py<PyAny>>) -> PyResult<RunArgs> {
@@ -90,6 +92,7 @@ fn run_args(case: &Path, o: RunOptions, progress: Option<Py<PyAny>>) -> PyResult
         },
         plots: o.plots,
         latex: false,
+        forms: o.forms,
     })
 }
 

@@ -46,14 +46,15 @@ def room_tables(count):
 
 @pytest.fixture(scope="session")
 def room_run(tmp_path_factory):
-    """The room network with 50 rooms, built in Python and run on worker processes."""
+    """The room network with 50 rooms, built in Python and run on worker processes, with the
+    paper's SOS form alone (so the certificate has a polynomial barrier to evaluate)."""
     import smallgain
 
     tables = room_tables(50)
     name = tables.pop("name")
     case = smallgain.Case(name, **tables)
     out = tmp_path_factory.mktemp("room50")
-    report = case.run(workers=2, out=out, progress=True)
+    report = case.run(workers=2, out=out, progress=True, forms="sos")
     return case, report
 
 

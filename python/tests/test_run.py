@@ -31,7 +31,7 @@ def test_room_bound_equals_the_cli(room_run, smallgain_bin, tmp_path):
     path = tmp_path / "room50.toml"
     path.write_text(case.text)
     out = tmp_path / "cli"
-    r = run_cli(smallgain_bin, "run", path, "--out", out, "--workers", "2")
+    r = run_cli(smallgain_bin, "run", path, "--out", out, "--workers", "2", "--forms", "sos")
     assert r.returncode == 0, r.stderr
     cli = json.loads((out / "report.json").read_text())
     assert cli["lower_bound"] == report.lower_bound
