@@ -17,9 +17,30 @@ fn status(v: &Value) -> &str {
 }
 
 #[test]
+fn the_default_portfolio_prints_a_tube_certificate_as_a_box_and_a_tail() {
+    let o = smallgain(&["csbc", "examples/room.toml", "--method", "fixed"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = stdout(&o);
+    for needle in [
+        "VERIFIED",
+        "form:        tube",
+        "box:         T in",
+        "u(x)",
+        "noise:",
+    ] {
+        assert!(out.contains(needle), "missing {needle} in\n{out}");
+    }
+    assert!(
+        !out.contains("B(x)"),
+        "a tube has no barrier polynomial:\n{out}"
+    );
+}
+
+#[test]
 fn room_search_beats_the_papers_fixed_controller() {
-    let (code_f, fixed) = csbc_json(&["examples/room.toml", "--method", "fixed"]);
-    let (code_s, search) = csbc_json(&["examples/room.toml", "--method", "search"]);
+    let (code_f, fixed) = csbc_json(&["examples/room.toml", "--method", "fixed", "--forms", "sos"]);
+    let (code_s, search) =
+        csbc_json(&["examples/room.toml", "--method", "search", "--forms", "sos"]);
     assert_eq!(code_f, 0, "{fixed}");
     assert_eq!(code_s, 0, "{search}");
     let (f, s) = (&fixed[0], &search[0]);
@@ -55,7 +76,14 @@ fn room_search_beats_the_papers_fixed_controller() {
 
 #[test]
 fn text_output_states_the_certificate_and_the_bound() {
-    let o = smallgain(&["csbc", "examples/room.toml", "--method", "fixed"]);
+    let o = smallgain(&[
+        "csbc",
+        "examples/room.toml",
+        "--method",
+        "fixed",
+        "--forms",
+        "sos",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let out = stdout(&o);
     for needle in [
@@ -73,7 +101,12 @@ fn text_output_states_the_certificate_and_the_bound() {
 
 #[test]
 fn hundred_heterogeneous_rooms_are_all_verified() {
-    let (code, v) = csbc_json(&["examples/room-heterogeneous.toml", "--all"]);
+    let (code, v) = csbc_json(&[
+        "examples/room-heterogeneous.toml",
+        "--all",
+        "--forms",
+        "sos",
+    ]);
     let reports = v.as_array().expect("array");
     assert_eq!(reports.len(), 100);
     let verified = reports.iter().filter(|r| status(r) == "verified").count();
@@ -132,8 +165,14 @@ fn kuramoto_subsystem_with_bounded_coupling_is_certified() {
 
 #[test]
 fn the_papers_relaxation_is_available_for_comparison() {
-    let (_, relax) = csbc_json(&["examples/room.toml", "--method", "relaxation"]);
-    let (_, search) = csbc_json(&["examples/room.toml", "--method", "search"]);
+    let (_, relax) = csbc_json(&[
+        "examples/room.toml",
+        "--method",
+        "relaxation",
+        "--forms",
+        "sos",
+    ]);
+    let (_, search) = csbc_json(&["examples/room.toml", "--method", "search", "--forms", "sos"]);
     // Whatever the relaxation returns, it is never reported as verified unless every
     // condition was proved, and it does not beat the default method.
     if status(&relax[0]) == "verified" {

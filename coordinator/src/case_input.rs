@@ -151,3 +151,16 @@ fn located(path: Option<&Path>, e: &ProblemError, i: usize) -> String {
     };
     format!("{}:{line}:{column}: {k}subsystem {i}: {e}", shown(path))
 }
+
+impl CaseInput {
+    /// `--forms LIST`: restricts the certificate forms the jobs try (overrides the case's
+    /// `[synthesis] forms`); `None` leaves the case's choice.
+    pub fn restrict_forms(&mut self, list: Option<&str>) -> Result<(), BadInput> {
+        if let Some(list) = list {
+            let forms = smallgain_barrier::forms::parse_forms(list)
+                .map_err(|e| BadInput::new(format!("--forms: {e}")))?;
+            self.case.synthesis.forms = forms.iter().map(|f| f.name().to_string()).collect();
+        }
+        Ok(())
+    }
+}

@@ -118,6 +118,10 @@ pub enum Command {
         /// Print JSON (schema: docs/csbc-schema.md) instead of text.
         #[arg(long)]
         json: bool,
+        /// Certificate forms to try, comma-separated, cheapest first: tube, sos (`--forms
+        /// sos`: the paper's method alone). Overrides `[synthesis] forms`; default: all.
+        #[arg(long, value_name = "LIST")]
+        forms: Option<String>,
     },
 }
 

@@ -27,7 +27,14 @@ fn dispatch(cli: Cli) -> anyhow::Result<Finished> {
             all,
             method,
             json,
-        } => commands::csbc::csbc(case.as_deref(), subsystem, all, method, json)?,
+            forms,
+        } => commands::csbc::csbc(
+            case.as_deref(),
+            commands::csbc::Which { subsystem, all },
+            method,
+            forms.as_deref(),
+            json,
+        )?,
         Command::Bench {
             what:
                 BenchCommand::Workers {

@@ -4,7 +4,10 @@
 use crate::case_input::{load_with_settings, BadInput};
 use crate::cli::Method;
 use crate::exit::Outcome;
-use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
+use smallgain_barrier::forms::tube::TubeCertificate;
+use smallgain_barrier::{
+    Certificate, CertificateMethod, SubsystemJob, SynthesisOutcome, SynthesisReport,
+};
 use std::path::Path;
 
 fn print_report(r: &SynthesisReport) {
@@ -33,6 +36,14 @@ fn print_report(r: &SynthesisReport) {
             return;
         }
     };
+    if let Some(t) = cert
+        .tube
+        .as_ref()
+        .filter(|_| cert.method == CertificateMethod::Tube)
+    {
+        print_tube(r, cert, t);
+        return;
+    }
     println!("  B(x)        = {}", cert.barrier_text);
     for u in &cert.controller_text {
         println!("  u(x)        = {u}");
@@ -86,15 +97,58 @@ fn print_report(r: &SynthesisReport) {
     );
 }
 
+/// A tube certificate: the invariant box, the noise radius and the tail bound (it has no
+/// barrier polynomial).
+fn print_tube(r: &SynthesisReport, cert: &Certificate, t: &TubeCertificate) {
+    println!("  form:        tube (an invariant box and the Gaussian tail; no barrier polynomial)");
+    for (x, lo, hi) in &t.tube {
+        println!("  box:         {x} in [{lo}, {hi}]");
+    }
+    for u in &cert.controller_text {
+        println!("  u(x)        = {u}");
+    }
+    println!(
+        "  noise:       within {} standard deviations, {} draws over the horizon, P(|s| > r) <= {:.3e}",
+        t.radius, t.draws, t.tail
+    );
+    println!(
+        "  bound ({:?}): P(reach unsafe) <= {:.6e}",
+        cert.bound.case, cert.bound.value
+    );
+    println!("  verification ({:.2} s):", cert.verification.seconds);
+    for c in &cert.verification.conditions {
+        println!(
+            "    {:<14} {}",
+            c.name,
+            if c.proved { "proved " } else { "FAILED " }
+        );
+    }
+    println!(
+        "  time:       synthesis {:.1} ms, verification {:.1} ms",
+        r.synthesis_seconds * 1e3,
+        r.verification_seconds * 1e3
+    );
+}
+
+/// Which subsystems `csbc` solves: `subsystem`, or all of them.
+pub struct Which {
+    /// The subsystem index (without `all`).
+    pub subsystem: usize,
+    /// Every subsystem.
+    pub all: bool,
+}
+
 /// `smallgain csbc`.
 pub fn csbc(
     path: Option<&Path>,
-    subsystem: usize,
-    all: bool,
+    which: Which,
     method: Option<Method>,
+    forms: Option<&str>,
     json: bool,
 ) -> anyhow::Result<Outcome> {
-    let input = load_with_settings(path, method)?;
+    let Which { subsystem, all } = which;
+    let mut input = load_with_settings(path, method)?;
+    input.restrict_forms(forms)?;
     let (case, settings) = (&input.case, &input.settings);
     let indices: Vec<usize> = if all {
         (0..case.network.count).collect()

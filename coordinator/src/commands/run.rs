@@ -24,11 +24,7 @@ use std::time::Instant;
 pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     let t0 = Instant::now();
     let mut input = load_with_settings(a.case.as_deref(), a.method)?;
-    if let Some(list) = &a.forms {
-        let forms = smallgain_barrier::forms::parse_forms(list)
-            .map_err(|e| BadInput::new(format!("--forms: {e}")))?;
-        input.case.synthesis.forms = forms.iter().map(|f| f.name().to_string()).collect();
-    }
+    input.restrict_forms(a.forms.as_deref())?;
     // Before any solving: an unwritable output directory would lose every result.
     crate::output::check_dir(&a.out).map_err(|e| BadInput::new(e.to_string()))?;
     if input.case.spec.is_some() {
