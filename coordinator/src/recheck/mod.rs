@@ -94,6 +94,14 @@ pub fn recheck_report(
                 .map(|k| (b, k))
         });
         let (b, k) = parsed?;
+        if !certificate.centring.is_empty() {
+            // The certificate is the centred text (`barrier_text` is its rounded expansion).
+            certificate.barrier_centred = poly_of(
+                &certificate.barrier_centred_text,
+                &problem.states,
+                "centred barrier",
+            )?;
+        }
         certificate.barrier = b;
         certificate.controller = k;
         let ver = match certificate.method {

@@ -1,6 +1,7 @@
 //! What synthesis hands back for one subsystem: the certificate in user units, the controller,
 //! all constants (sum form as proved, max form as composed), the bound, and how it was checked.
 
+use super::centring::CentredAxis;
 use super::kushner::KushnerBound;
 use super::sum_to_max::{MaxForm, SumForm};
 use serde::{Deserialize, Serialize};
@@ -91,6 +92,23 @@ pub struct CegisEvidence {
     pub boxes: usize,
 }
 
+/// The constants the SOS program returned, beside the proved ones the certificate carries: the
+/// bound is computed from the proved constants only, so the program's margins and rounding
+/// never enter it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SdpConstants {
+    /// `η` of the program (with its margin).
+    pub eta: f64,
+    /// `β` of the program (1).
+    pub beta: f64,
+    /// `α` of the program.
+    pub alpha: f64,
+    /// The program's sum form (its `κ̄`, `ρ̄`, `c̄`).
+    pub sum_form: SumForm,
+    /// Theorem 3.3 from the program's constants (what the bound would be without tightening).
+    pub bound: KushnerBound,
+}
+
 /// A control sub-barrier certificate (Definition 3.2) with its controller.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Certificate {
@@ -99,14 +117,27 @@ pub struct Certificate {
     /// `B(x)` in user units, full precision.
     #[serde(skip)]
     pub barrier: Poly,
-    /// `B(x)` as text (full precision; parses back exactly).
+    /// `B(x)` as text (full precision; parses back exactly). With a [`Certificate::centring`]
+    /// this is the user-unit expansion of [`Certificate::barrier_centred_text`], rounded, for
+    /// reading only; the certificate is the centred text.
     pub barrier_text: String,
+    /// `x_k = c_k + h_k z_k` per state; empty: the barrier is given in user units
+    /// ([`Certificate::barrier_text`]) only.
+    #[serde(default)]
+    pub centring: Vec<CentredAxis>,
+    /// `B` in the centred coordinates `z` (each state's name stands for its `z_k`), exact
+    /// decimals of the `f64` coefficients: what is proved and what `verify` re-proves.
+    #[serde(default)]
+    pub barrier_centred_text: String,
+    /// `B(z)` (parsed from [`Certificate::barrier_centred_text`]).
+    #[serde(skip)]
+    pub barrier_centred: Poly,
     /// `u_j(x)` in user units.
     #[serde(skip)]
     pub controller: Vec<Poly>,
     /// The controller as text, one entry per input.
     pub controller_text: Vec<String>,
-    /// `η` (sos2).
+    /// `η` (sos2): proved (a rigorous upper bound of `B` on `X0`, for SOS certificates).
     pub eta: f64,
     /// `β` (sos3; fixed to 1 by scaling).
     pub beta: f64,
@@ -128,6 +159,10 @@ pub struct Certificate {
     /// How it was found (absent in older reports: `sos`).
     #[serde(default)]
     pub method: CertificateMethod,
+    /// The SOS program's own constants (SOS certificates; `None` for CEGIS and older
+    /// reports). `eta`, `sum_form` and `bound` above are the proved ones.
+    #[serde(default)]
+    pub sdp: Option<SdpConstants>,
     /// CEGIS details, for `method = cegis`. (Always serialised: the worker wire format is
     /// bincode, which is not self-describing, so no field may be skipped.)
     #[serde(default)]
@@ -174,6 +209,9 @@ impl Certificate {
             .iter()
             .map(|t| parse(t, "controller"))
             .collect::<Result<Vec<_>, _>>()?;
+        if !self.centring.is_empty() {
+            self.barrier_centred = parse(&self.barrier_centred_text, "centred barrier")?;
+        }
         self.barrier = barrier;
         self.controller = controller;
         Ok(())

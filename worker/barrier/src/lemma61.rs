@@ -1,8 +1,12 @@
 //! Lemma 6.1 (sos1–sos4): the SOS program whose solution is a control sub-barrier certificate
-//! `B` for one subsystem, with `β = 1` fixed by scaling. Every indeterminate is mapped from its
-//! box to `[−1, 1]` before the program is built (interior-point solvers fail in raw units).
+//! `B` for one subsystem, with `β = 1` fixed by scaling. Every indeterminate is mapped to unit
+//! coordinates before the program is built (interior-point solvers fail in raw units): the
+//! states to the centred coordinates of [`crate::centring`] (`|z| ≤ 1` on the decrease domain,
+//! where sos1 and sos4 live), the other indeterminates from their boxes to `[−1, 1]`. The
+//! unsafe pieces are extended to infinity across the sides of `X`, so sos3 lives on half-lines.
 
 use super::aggregate::aggregate;
+use super::centring::centring_of;
 use super::definition32::{self, required, Family, Kind, Pieces};
 use super::problem::{CsbcProblem, Piece};
 use smallgain_poly::{expectation, AffExpr, BoxScaling, Coefficient, Monomial, Poly, PolyAff, Var};
@@ -59,7 +63,7 @@ pub struct Lemma61Program {
     pub rho_bar: AffExpr,
     /// `λ(x)` in unit coordinates of `u` (relaxation only).
     pub lambda: Vec<PolyAff>,
-    /// Unit ↔ user coordinates.
+    /// Unit ↔ user coordinates (the states centred, [`centred_scaling`]).
     pub scaling: BoxScaling,
 }
 
@@ -74,6 +78,37 @@ pub fn problem_scaling(p: &CsbcProblem) -> BoxScaling {
         }
     }
     s
+}
+
+/// The scaling of Lemma 6.1's program: the states in the centred coordinates of
+/// [`crate::centring`] (`|z| ≤ 1` on the decrease domain), every other bounded indeterminate
+/// from its box to `[−1, 1]`. A barrier read from the solution is in centred coordinates.
+pub fn centred_scaling(p: &CsbcProblem) -> BoxScaling {
+    let mut s = problem_scaling(p);
+    for a in centring_of(p) {
+        if let Some(next) = s.clone().with_centre(Var::new(&a.state), a.centre, a.half_width) {
+            s = next;
+        }
+    }
+    s
+}
+
+/// An unsafe piece for the program: every side that lies on the boundary of `X` is extended to
+/// infinity (`B ≥ β` on a superset of `Xu`, sound, and in centred coordinates a half-line
+/// `z ≥ a` instead of an interval reaching `|z| ≫ 1`, where high-degree terms are huge).
+fn extended_unsafe(piece: &Piece, x_box: &Piece) -> Piece {
+    let mut out = piece.clone();
+    for b in out.bounds.iter_mut() {
+        if let Some(x) = x_box.bounds.iter().find(|x| x.0 == b.0) {
+            if b.1 <= x.1 && b.2 > x.1 {
+                b.1 = f64::NEG_INFINITY;
+            }
+            if b.2 >= x.2 && b.1 < x.2 {
+                b.2 = f64::INFINITY;
+            }
+        }
+    }
+    out
 }
 
 /// A piece as a basic semialgebraic set in unit coordinates: `(x−lo)(hi−x) ≥ 0` per bounded
@@ -99,7 +134,7 @@ fn aff(e: &AffExpr) -> PolyAff {
 
 /// Builds the program.
 pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) -> Lemma61Program {
-    let s = problem_scaling(p);
+    let s = centred_scaling(p);
     let mut prog = SosProgram::new();
     // B: SOS over all monomials of degree ≤ d/2 in the states (unit coordinates).
     let basis = Monomial::all_up_to(&p.states, 0, prm.barrier_degree / 2);
@@ -154,7 +189,10 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
                 poly
             }
         };
-        let piece = piece_set(d.piece(p), &s);
+        let piece = match d.family {
+            Family::Unsafe => piece_set(&extended_unsafe(d.piece(p), &p.x_box), &s),
+            _ => piece_set(d.piece(p), &s),
+        };
         let (set, mult) = match d.family {
             Family::DecreaseDomain if d.with_w_d => {
                 let dom = sos4_dom.get_or_insert_with(|| {

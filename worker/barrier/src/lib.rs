@@ -6,6 +6,7 @@
 
 pub mod aggregate;
 pub mod cegis;
+pub mod centring;
 pub mod certificate;
 pub mod definition32;
 pub mod job;
@@ -15,6 +16,7 @@ pub mod lemma61;
 pub mod problem;
 pub mod sum_to_max;
 pub mod synthesis;
+pub mod tighten;
 pub mod verify;
 
 pub use certificate::{Certificate, CertificateMethod, ConditionCheck, Verification};

@@ -2,7 +2,9 @@
 //! over `κ̄` and the polynomial controller's coefficients, then the sum-to-max conversion,
 //! the Theorem 3.3 bound, and independent verification.
 
-use super::certificate::{Certificate, SolverEvidence, Verification};
+use super::centring::{centring_of, user_poly};
+use super::certificate::{Certificate, SdpConstants, SolverEvidence, Verification};
+use super::tighten::tighten;
 use super::kappa_search::golden_section;
 use super::kushner::{kushner_bound, KushnerBound};
 use super::lemma61::{self, piece_set, ControllerForm, Lemma61Params};
@@ -255,7 +257,8 @@ impl Search<'_> {
         let bound = subsystem_bound(p, eta, &sum);
         let score = bound.value;
 
-        let barrier = lp.scaling.to_user(&sol.poly(&lp.b));
+        // In the centred coordinates of the states (`crate::centring`): what is printed.
+        let barrier = sol.poly(&lp.b);
         let controller = match form {
             ControllerForm::Fixed(k) => k.clone(),
             ControllerForm::Relaxation { .. } => p
@@ -456,7 +459,11 @@ pub fn synthesize(
         solves: 0,
         last_failure: String::new(),
     };
-    let best = search.by_method(start);
+    let best = if st.method == ControllerMethod::Search && st.barrier_degree > SEARCH_DEGREE {
+        search_low_then_high(&mut search, start)
+    } else {
+        search.by_method(start)
+    };
     let Some(best) = best else {
         let reason = if search.last_failure.is_empty() {
             "no feasible certificate found".to_string()
@@ -472,6 +479,38 @@ pub fn synthesize(
         };
     };
     certify_with_retries(&mut search, best, t0)
+}
+
+/// Barrier degree at which the controller search runs when a higher degree is asked for.
+const SEARCH_DEGREE: u32 = 4;
+
+/// The controller search at degree [`SEARCH_DEGREE`] (cheap: sos4's degree is twice `B`'s for
+/// dynamics bilinear in `u` and `x`), then one program at the full degree with the winning
+/// controller and `κ̄` (tightening re-optimises `κ̄` after the solve). The full-degree candidate
+/// wins if it solves and scores better.
+fn search_low_then_high(search: &mut Search, start: Option<Vec<Poly>>) -> Option<Candidate> {
+    let low_settings = SynthesisSettings {
+        barrier_degree: SEARCH_DEGREE,
+        ..search.st.clone()
+    };
+    let mut low = Search {
+        p: search.p,
+        st: &low_settings,
+        margin: search.margin,
+        solves: 0,
+        last_failure: String::new(),
+    };
+    let found = low.by_method(start);
+    search.solves += low.solves;
+    let Some(found) = found else {
+        search.last_failure = low.last_failure;
+        return None;
+    };
+    let form = ControllerForm::Fixed(found.controller.clone());
+    match search.evaluate(&form, found.kappa_bar) {
+        Some(high) if high.score <= found.score => Some(high),
+        _ => Some(found),
+    }
 }
 
 /// Verifies the best candidate; a certificate that misses verification by about the solver's
@@ -543,29 +582,61 @@ fn certify_with_retries(search: &mut Search, mut best: Candidate, t0: Instant) -
     unreachable!("the loop returns on its last attempt")
 }
 
-/// The certificate of a candidate, its independent verification, and the first failure.
+/// The certificate of a candidate (constants tightened after the solve where that succeeds,
+/// [`crate::tighten`]; else the program's), its independent verification, and the first
+/// failure.
 fn certify(
     p: &CsbcProblem,
     st: &SynthesisSettings,
     best: &Candidate,
 ) -> (Certificate, Option<String>) {
-    let gain = gain_of(best.max.rho, best.alpha);
-    let mut cert = Certificate {
-        subsystem: p.index,
-        barrier_text: best.barrier.to_string(),
-        barrier: best.barrier.clone(),
-        controller_text: best.controller.iter().map(|k| k.to_string()).collect(),
-        controller: best.controller.clone(),
+    let centring = centring_of(p);
+    let sdp = SdpConstants {
         eta: best.eta,
         beta: 1.0,
         alpha: best.alpha,
         sum_form: best.sum,
-        max_form: best.max,
-        gain,
         bound: best.bound,
+    };
+    let tight = if st.verify {
+        tighten(
+            p,
+            &centring,
+            &best.barrier,
+            &best.controller,
+            best.alpha,
+            best.sum,
+        )
+        .ok()
+    } else {
+        None
+    };
+    let (barrier, eta, alpha, sum) = match tight {
+        Some(t) => (t.barrier, t.eta, t.alpha, t.sum),
+        None => (best.barrier.clone(), best.eta, best.alpha, best.sum),
+    };
+    let max = max_form_for(p, st.gain_budget, eta, alpha, sum).unwrap_or(best.max);
+    let user = user_poly(&barrier, &centring);
+    let mut cert = Certificate {
+        subsystem: p.index,
+        barrier_text: user.to_string(),
+        barrier: user,
+        centring,
+        barrier_centred_text: barrier.to_string(),
+        barrier_centred: barrier,
+        controller_text: best.controller.iter().map(|k| k.to_string()).collect(),
+        controller: best.controller.clone(),
+        eta,
+        beta: 1.0,
+        alpha,
+        sum_form: sum,
+        max_form: max,
+        gain: gain_of(max.rho, alpha),
+        bound: subsystem_bound(p, eta, &sum),
         solver: best.evidence.clone(),
         verification: Verification::default(),
         method: super::certificate::CertificateMethod::Sos,
+        sdp: Some(sdp),
         cegis: None,
     };
     if !st.verify {

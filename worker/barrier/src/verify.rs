@@ -2,7 +2,12 @@
 //! condition of Definition 3.2 ([`crate::definition32`]) as a polynomial inequality on a box,
 //! checked pointwise (dense sampling plus local refinement) and proved by interval branch and
 //! bound. The expectation `E[B(f(x, u(x), w))]` is computed exactly from the noise moments.
+//!
+//! A certificate with a centring ([`crate::centring`]) is verified in its centred coordinates:
+//! the problem is rewritten there ([`centred`]) and `B(z)` is taken from its printed centred
+//! text, so the high-degree coefficients that proofs see are of order one.
 
+use super::centring::{centred_poly, centred_problem};
 use super::certificate::{Certificate, ConditionCheck, Verification};
 use super::definition32::{self, required, Kind, Pieces};
 use super::problem::{CsbcProblem, Piece};
@@ -70,21 +75,7 @@ impl Pieces for UserPieces<'_> {
     }
     /// `E[B(f(x, K(x), w, d, s))]`.
     fn expected_next(&mut self) -> Result<Poly, Infallible> {
-        let (p, c) = (self.p, self.c);
-        let ksub: HashMap<Var, Poly> = p
-            .inputs
-            .iter()
-            .copied()
-            .zip(c.controller.iter().cloned())
-            .collect();
-        let next: HashMap<Var, Poly> = p
-            .states
-            .iter()
-            .copied()
-            .zip(p.dynamics.iter().map(|f| f.compose(&ksub)))
-            .collect();
-        let bf = c.barrier.compose(&next);
-        Ok(expectation(&bf, &p.noise).unwrap_or(bf))
+        Ok(expected_next(self.p, &self.c.barrier, &self.c.controller))
     }
     fn input(&mut self, j: usize) -> Result<Poly, Infallible> {
         Ok(self.c.controller[j].clone())
@@ -101,6 +92,24 @@ impl Pieces for UserPieces<'_> {
     fn sub(&mut self, a: Poly, b: Poly) -> Poly {
         &a - &b
     }
+}
+
+/// `E[B(f(x, K(x), w, d, s))]`, exactly from the noise moments (in the coordinates of `p`).
+pub fn expected_next(p: &CsbcProblem, barrier: &Poly, controller: &[Poly]) -> Poly {
+    let ksub: HashMap<Var, Poly> = p
+        .inputs
+        .iter()
+        .copied()
+        .zip(controller.iter().cloned())
+        .collect();
+    let next: HashMap<Var, Poly> = p
+        .states
+        .iter()
+        .copied()
+        .zip(p.dynamics.iter().map(|f| f.compose(&ksub)))
+        .collect();
+    let bf = barrier.compose(&next);
+    expectation(&bf, &p.noise).unwrap_or(bf)
 }
 
 /// The conditions a certificate must satisfy ([`definition32::conditions`]: sos1–sos4 and the
@@ -183,10 +192,28 @@ pub fn check(cond: &Condition, time_limit: Duration) -> ConditionCheck {
     }
 }
 
-/// Verifies every condition of a certificate.
+/// The problem and certificate the verification works on: for a certificate with a centring,
+/// the centred problem with `B(z)` and the controller `K(c + h z)`; otherwise both as given.
+pub fn centred(p: &CsbcProblem, c: &Certificate) -> (CsbcProblem, Certificate) {
+    if c.centring.is_empty() {
+        return (p.clone(), c.clone());
+    }
+    let q = centred_problem(p, &c.centring);
+    let mut cc = c.clone();
+    cc.barrier = c.barrier_centred.clone();
+    cc.controller = c
+        .controller
+        .iter()
+        .map(|k| centred_poly(k, &c.centring))
+        .collect();
+    (q, cc)
+}
+
+/// Verifies every condition of a certificate (in its centred coordinates, if it has them).
 pub fn verify(p: &CsbcProblem, c: &Certificate) -> Verification {
     let t0 = Instant::now();
-    let conds = conditions(p, c);
+    let (q, cc) = centred(p, c);
+    let conds = conditions(&q, &cc);
     let checks: Vec<ConditionCheck> = conds
         .iter()
         .map(|k| check(k, Duration::from_secs(20)))

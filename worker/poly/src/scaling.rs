@@ -29,6 +29,17 @@ impl BoxScaling {
         Some(self)
     }
 
+    /// Adds `var = centre + half_width·t` (requires both finite, `half_width > 0`; otherwise
+    /// `None`): the same map as [`BoxScaling::with`] without rounding `lo` and `hi`.
+    pub fn with_centre(mut self, var: Var, centre: f64, half_width: f64) -> Option<Self> {
+        if !(centre.is_finite() && half_width.is_finite() && half_width > 0.0) {
+            return None;
+        }
+        self.map.retain(|e| e.0 != var);
+        self.map.push((var, centre, half_width));
+        Some(self)
+    }
+
     /// `(centre, half-width)` of `var`, when scaled.
     pub fn get(&self, var: Var) -> Option<(f64, f64)> {
         self.map.iter().find(|e| e.0 == var).map(|e| (e.1, e.2))

@@ -1,0 +1,250 @@
+//! Tightening after the solve: for the barrier `B` and controller the SOS program found, the
+//! tightest constants of Definition 3.2 that the independent verifier proves, in centred
+//! coordinates ([`crate::centring`]), and Theorem 3.3's bound from them alone (so neither the
+//! program's margins nor its solver tolerance enter the bound).
+//!
+//! 1. sos1: the proved minimum `m₁` of `B − α‖h‖²` on the decrease domain; if it is below a
+//!    small slack, `B` is shifted up by a constant (which keeps sos4's form: `c̄` absorbs
+//!    `(1 − κ̄)·shift`).
+//! 2. sos3: the proved minimum `β₀` of `B` on `Xu`; `B` is divided by it (times `1 + 10⁻⁸`),
+//!    so that `β = 1` again and the printed, rounded `B` still satisfies `B ≥ 1` on `Xu`.
+//! 3. sos2: `η` = the proved maximum of `B` on `X0` (plus the slack of its proof).
+//! 4. sos4: for each `κ̄`, `c̄(κ̄)` = the maximum of `E[B(x⁺)] − κ̄B − ρ̄‖w‖²/p` over the decrease
+//!    domain × `W` × `D`; `κ̄` is chosen on sampled values of `c̄(κ̄)` to minimise Theorem 3.3,
+//!    then `c̄` at that `κ̄` is proved.
+//!
+//! Every constant is a rigorous bound from interval branch and bound plus a slack `δ` (the
+//! room that re-proving the condition with margin 0 needs): `smallgain verify` re-proves each
+//! condition with exactly these constants. `δ` is `10⁻⁴` of the value, or `10⁻¹³` of the
+//! polynomial's magnitude on its domain if larger, and grows tenfold when a proof does not
+//! close.
+
+use super::centring::{centred_poly, centred_problem, CentredAxis};
+use super::definition32::{self, Kind};
+use super::problem::CsbcProblem;
+use super::sum_to_max::SumForm;
+use super::synthesis::subsystem_bound;
+use super::verify::expected_next;
+use smallgain_poly::{Poly, Var};
+use smallgain_verify::{prove_at_least, sample_min, BnbOptions, BoxDomain, Verdict};
+use std::time::Duration;
+
+/// The proved constants of a barrier (centred coordinates, `β = 1`).
+#[derive(Clone, Debug)]
+pub struct Tightened {
+    /// `B(z)` after the shift and normalisation (exact `f64` coefficients).
+    pub barrier: Poly,
+    /// Proved `η`.
+    pub eta: f64,
+    /// `α` (the program's, scaled with `B`).
+    pub alpha: f64,
+    /// The sum form with the chosen `κ̄` and the proved `c̄` (`ρ̄` scaled with `B`).
+    pub sum: SumForm,
+}
+
+/// Why tightening failed (the caller falls back to the program's constants).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TightenError {
+    /// A minimum could not be proved within the budget.
+    #[error("tightening: no proved bound for {0}")]
+    NotProved(String),
+    /// `B` is not positive on the unsafe set.
+    #[error("tightening: B is not positive on the unsafe set (proved minimum {0:.3e})")]
+    NotSeparating(f64),
+}
+
+/// A proved lower bound of a polynomial on a box, with the slack its proof had.
+#[derive(Clone, Copy, Debug)]
+struct Min {
+    lower: f64,
+    delta: f64,
+}
+
+fn grid_for(dim: usize) -> usize {
+    match dim {
+        0 | 1 => 201,
+        2 => 41,
+        3 => 17,
+        _ => 9,
+    }
+}
+
+/// The sampled minimum of `poly` on `domain` (`None` if it cannot be sampled).
+fn sampled_min(poly: &Poly, domain: &[(Var, f64, f64)]) -> Option<f64> {
+    let dom = BoxDomain::new(domain.to_vec()).ok()?;
+    let s = sample_min(poly, &dom, grid_for(dom.dim()), true).ok()?;
+    s.min_value.is_finite().then_some(s.min_value)
+}
+
+/// A proved lower bound of `poly` on `domain`: `poly ≥ m − δ` proved by branch and bound, `m`
+/// the sampled minimum (see the module documentation for `δ`).
+fn proved_min(poly: &Poly, domain: &[(Var, f64, f64)], seconds: f64) -> Option<Min> {
+    let dom = BoxDomain::new(domain.to_vec()).ok()?;
+    let m = sampled_min(poly, domain)?;
+    let top = -sampled_min(&poly.scale(-1.0), domain)?;
+    let scale = m.abs().max(top.abs());
+    let mut delta = (1e-4 * m.abs()).max(1e-13 * scale).max(1e-300);
+    let opts = BnbOptions {
+        time_limit: Some(Duration::from_secs_f64(seconds)),
+        ..Default::default()
+    };
+    for _ in 0..6 {
+        if let Ok(Verdict::Proved {
+            min_lower_bound, ..
+        }) = prove_at_least(poly, &dom, m - delta, &opts)
+        {
+            return Some(Min {
+                lower: min_lower_bound.min(m),
+                delta,
+            });
+        }
+        delta *= 10.0;
+    }
+    None
+}
+
+/// The conditions of one kind with their product domains.
+fn domains(q: &CsbcProblem, kind: Kind) -> Vec<Vec<(Var, f64, f64)>> {
+    definition32::conditions(q)
+        .into_iter()
+        .filter(|d| d.kind == kind)
+        .map(|d| d.boxes(q).iter().flat_map(|b| b.vars()).collect())
+        .collect()
+}
+
+/// The smallest proved minimum over several domains (`None` if one is not proved).
+fn proved_min_over(poly: &Poly, doms: &[Vec<(Var, f64, f64)>], what: &str) -> Result<Min, TightenError> {
+    let mut out: Option<Min> = None;
+    for d in doms {
+        let m = proved_min(poly, d, 5.0).ok_or_else(|| TightenError::NotProved(what.into()))?;
+        if out.is_none_or(|o| m.lower < o.lower) {
+            out = Some(m);
+        }
+    }
+    out.ok_or_else(|| TightenError::NotProved(format!("{what} (no set)")))
+}
+
+/// `‖h‖²` and `‖w‖²/p` of a problem (centred: `h` is already composed).
+fn norms(q: &CsbcProblem) -> (Poly, Poly) {
+    let hh = q.outputs.iter().fold(Poly::zero(), |a, h| &a + &h.pow(2));
+    let pdim = q.internal.len().max(1) as f64;
+    let ww = q
+        .internal
+        .iter()
+        .fold(Poly::zero(), |a, &w| &a + &Poly::var(w).pow(2))
+        .scale(1.0 / pdim);
+    (hh, ww)
+}
+
+/// The proved constants for `barrier` (centred coordinates) and `controller` (user units):
+/// see the module documentation. `alpha` and `sdp` are the program's.
+pub fn tighten(
+    p: &CsbcProblem,
+    centring: &[CentredAxis],
+    barrier: &Poly,
+    controller: &[Poly],
+    alpha: f64,
+    sdp: SumForm,
+) -> Result<Tightened, TightenError> {
+    let q = centred_problem(p, centring);
+    let k: Vec<Poly> = controller.iter().map(|k| centred_poly(k, centring)).collect();
+    let (hh, ww) = norms(&q);
+    let decrease = domains(&q, Kind::Sos1);
+    // sos1: shift B up where B − α‖h‖² is not comfortably positive.
+    let m1 = proved_min_over(&(barrier - &hh.scale(alpha)), &decrease, "sos1")?;
+    let shift = (m1.delta - m1.lower).max(0.0);
+    let shifted = barrier + &Poly::constant(shift);
+    // sos3: normalise to β = 1.
+    let m3 = proved_min_over(&shifted, &domains(&q, Kind::Sos3), "sos3")?;
+    if m3.lower <= 0.0 {
+        return Err(TightenError::NotSeparating(m3.lower));
+    }
+    let scale = (1.0 + 1e-8) / m3.lower;
+    let b = shifted.scale(scale);
+    let alpha = alpha * scale * (1.0 - 1e-12);
+    let rho_bar = sdp.rho_bar * scale;
+    // sos2: η = max B on X0.
+    let m2 = proved_min_over(&b.scale(-1.0), &domains(&q, Kind::Sos2), "sos2")?;
+    let eta = (-m2.lower + m2.delta).max(0.0);
+    // sos4: R = ρ̄‖w‖²/p − E[B⁺]; c̄(κ̄) = −min(κ̄B + R).
+    let r = &ww.scale(rho_bar) - &expected_next(&q, &b, &k);
+    let sos4 = domains(&q, Kind::Sos4);
+    let sampled_c = |kb: f64| -> f64 {
+        let poly = &b.scale(kb) + &r;
+        sos4.iter()
+            .map(|d| sampled_min(&poly, d).map_or(f64::INFINITY, |m| -m))
+            .fold(0.0, f64::max)
+    };
+    let score = |kb: f64| {
+        let c = sampled_c(kb);
+        if !c.is_finite() {
+            return f64::INFINITY;
+        }
+        let s = SumForm {
+            kappa_bar: kb,
+            rho_bar,
+            c_bar: c,
+        };
+        subsystem_bound(p, eta, &s).value
+    };
+    // The sampled best κ̄ and the program's, each proved; the better proved bound wins.
+    let mut best: Option<(f64, SumForm)> = None;
+    for kappa_bar in [best_kappa(&score, sdp.kappa_bar), sdp.kappa_bar] {
+        let poly = &b.scale(kappa_bar) + &r;
+        let Ok(m4) = proved_min_over(&poly, &sos4, "sos4") else {
+            continue;
+        };
+        let s = SumForm {
+            kappa_bar,
+            rho_bar,
+            c_bar: (-m4.lower + m4.delta).max(0.0),
+        };
+        let v = subsystem_bound(p, eta, &s).value;
+        if best.is_none_or(|b| v < b.0) {
+            best = Some((v, s));
+        }
+    }
+    let (_, sum) = best.ok_or_else(|| TightenError::NotProved("sos4".into()))?;
+    Ok(Tightened {
+        barrier: b,
+        eta,
+        alpha,
+        sum,
+    })
+}
+
+/// `κ̄` minimising `score`: a grid in `l = −log₁₀(1 − κ̄)` over `[0.3, 12]` and the program's
+/// `κ̄`, then golden-section refinement between the best point's neighbours.
+fn best_kappa(score: &dyn Fn(f64) -> f64, sdp_kappa: f64) -> f64 {
+    let to_k = |l: f64| 1.0 - 10f64.powf(-l);
+    let ls: Vec<f64> = (0..=47).map(|i| 0.3 + 0.25 * i as f64).collect();
+    let mut best = (score(sdp_kappa), sdp_kappa);
+    let mut best_i = None;
+    for (i, &l) in ls.iter().enumerate() {
+        let v = score(to_k(l));
+        if v < best.0 {
+            best = (v, to_k(l));
+            best_i = Some(i);
+        }
+    }
+    let Some(i) = best_i else {
+        return best.1;
+    };
+    let (mut a, mut b) = (ls[i.saturating_sub(1)], ls[(i + 1).min(ls.len() - 1)]);
+    let g = 0.618_033_988_749_895;
+    for _ in 0..12 {
+        let (x1, x2) = (b - g * (b - a), a + g * (b - a));
+        let (f1, f2) = (score(to_k(x1)), score(to_k(x2)));
+        for (f, x) in [(f1, x1), (f2, x2)] {
+            if f < best.0 {
+                best = (f, to_k(x));
+            }
+        }
+        if f1 <= f2 {
+            b = x2;
+        } else {
+            a = x1;
+        }
+    }
+    best.1
+}
