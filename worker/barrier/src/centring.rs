@@ -59,7 +59,10 @@ pub fn centring_of(p: &CsbcProblem) -> Vec<CentredAxis> {
 pub fn scaling_of(centring: &[CentredAxis]) -> BoxScaling {
     let mut s = BoxScaling::new();
     for a in centring {
-        if let Some(next) = s.clone().with_centre(Var::new(&a.state), a.centre, a.half_width) {
+        if let Some(next) = s
+            .clone()
+            .with_centre(Var::new(&a.state), a.centre, a.half_width)
+        {
             s = next;
         }
     }
@@ -96,14 +99,16 @@ pub fn centred_piece(piece: &Piece, centring: &[CentredAxis]) -> Piece {
         bounds: piece
             .bounds
             .iter()
-            .map(|(n, lo, hi)| match centring.iter().find(|a| &a.state == n) {
-                Some(a) => (
-                    n.clone(),
-                    to_centred(*lo, a.centre, a.half_width, false),
-                    to_centred(*hi, a.centre, a.half_width, true),
-                ),
-                None => (n.clone(), *lo, *hi),
-            })
+            .map(
+                |(n, lo, hi)| match centring.iter().find(|a| &a.state == n) {
+                    Some(a) => (
+                        n.clone(),
+                        to_centred(*lo, a.centre, a.half_width, false),
+                        to_centred(*hi, a.centre, a.half_width, true),
+                    ),
+                    None => (n.clone(), *lo, *hi),
+                },
+            )
             .collect(),
     }
 }
@@ -124,7 +129,8 @@ pub fn centred_problem(p: &CsbcProblem, centring: &[CentredAxis]) -> CsbcProblem
         .collect();
     q.outputs = p.outputs.iter().map(|h| s.to_unit(h)).collect();
     q.state_ineqs = p.state_ineqs.iter().map(|g| s.to_unit(g)).collect();
-    let map = |v: &[Piece]| -> Vec<Piece> { v.iter().map(|x| centred_piece(x, centring)).collect() };
+    let map =
+        |v: &[Piece]| -> Vec<Piece> { v.iter().map(|x| centred_piece(x, centring)).collect() };
     q.x_box = centred_piece(&p.x_box, centring);
     q.initial = map(&p.initial);
     q.unsafe_pieces = map(&p.unsafe_pieces);

@@ -86,7 +86,10 @@ pub fn problem_scaling(p: &CsbcProblem) -> BoxScaling {
 pub fn centred_scaling(p: &CsbcProblem) -> BoxScaling {
     let mut s = problem_scaling(p);
     for a in centring_of(p) {
-        if let Some(next) = s.clone().with_centre(Var::new(&a.state), a.centre, a.half_width) {
+        if let Some(next) = s
+            .clone()
+            .with_centre(Var::new(&a.state), a.centre, a.half_width)
+        {
             s = next;
         }
     }
@@ -203,7 +206,12 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
             Family::DecreaseDomain => (with_extra(piece), Multipliers::Auto),
             Family::Initial | Family::Unsafe => (piece, Multipliers::Auto),
         };
-        prog.add_nonneg_on(&d.name, &poly, &set, mult, margin);
+        // The margin only on sos3. On sos1 it would floor B (and so η) at the margin on
+        // X0 ⊂ the decrease domain; on sos2 and sos4 it would only shift η and c̄ and make
+        // the program's scores incomparable. Tightening proves every condition for the B
+        // found, with its own constants (shifting B up for sos1 if it must).
+        let m = if d.kind == Kind::Sos3 { margin } else { 0.0 };
+        prog.add_nonneg_on(&d.name, &poly, &set, mult, m);
     }
 
     // Without internal inputs (outputs) ρ̄ (α) means nothing: pin it to 0.

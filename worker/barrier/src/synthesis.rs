@@ -4,12 +4,12 @@
 
 use super::centring::{centring_of, user_poly};
 use super::certificate::{Certificate, SdpConstants, SolverEvidence, Verification};
-use super::tighten::tighten;
 use super::kappa_search::golden_section;
 use super::kushner::{kushner_bound, KushnerBound};
 use super::lemma61::{self, piece_set, ControllerForm, Lemma61Params};
 use super::problem::{poly_range, CsbcProblem};
 use super::sum_to_max::{best_conversion, sum_to_max, Conversion, MaxForm, SumForm};
+use super::tighten::tighten;
 use super::verify;
 use serde::{Deserialize, Serialize};
 use smallgain_model::ControllerMethod;
@@ -483,11 +483,14 @@ pub fn synthesize(
 
 /// Barrier degree at which the controller search runs when a higher degree is asked for.
 const SEARCH_DEGREE: u32 = 4;
+/// Solver tolerance of the full-degree programs after the search.
+const FINE_TOLERANCE: f64 = 1e-10;
 
 /// The controller search at degree [`SEARCH_DEGREE`] (cheap: sos4's degree is twice `B`'s for
 /// dynamics bilinear in `u` and `x`), then one program at the full degree with the winning
-/// controller and `κ̄` (tightening re-optimises `κ̄` after the solve). The full-degree candidate
-/// wins if it solves and scores better.
+/// controller at the search's `κ̄` and at `1 − 10⁻⁴`, `1 − 10⁻⁶` (where the martingale case of
+/// Theorem 3.3 is flat in `κ̄`; tightening re-optimises `κ̄` after the solve). The best solved
+/// full-degree candidate wins; the low-degree one only if none solves.
 fn search_low_then_high(search: &mut Search, start: Option<Vec<Poly>>) -> Option<Candidate> {
     let low_settings = SynthesisSettings {
         barrier_degree: SEARCH_DEGREE,
@@ -507,10 +510,28 @@ fn search_low_then_high(search: &mut Search, start: Option<Vec<Poly>>) -> Option
         return None;
     };
     let form = ControllerForm::Fixed(found.controller.clone());
-    match search.evaluate(&form, found.kappa_bar) {
-        Some(high) if high.score <= found.score => Some(high),
-        _ => Some(found),
+    // The full-degree programs at a tighter tolerance: the barrier's values on X0 and c̄ are
+    // far below 1 (= β), and the program's own accuracy is their floor.
+    let mut fine_settings = search.st.clone();
+    fine_settings.solver.tolerance = fine_settings.solver.tolerance.min(FINE_TOLERANCE);
+    let mut fine = Search {
+        p: search.p,
+        st: &fine_settings,
+        margin: search.margin,
+        solves: 0,
+        last_failure: String::new(),
+    };
+    let mut best = found;
+    for kappa_bar in [best.kappa_bar, 1.0 - 1e-4, 1.0 - 1e-6] {
+        let high = fine.evaluate(&form, kappa_bar);
+        search.solves += std::mem::take(&mut fine.solves);
+        if let Some(high) = high {
+            if high.score <= best.score || best.barrier.degree() < search.st.barrier_degree {
+                best = high;
+            }
+        }
     }
+    Some(best)
 }
 
 /// Verifies the best candidate; a certificate that misses verification by about the solver's

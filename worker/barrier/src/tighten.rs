@@ -80,25 +80,30 @@ fn sampled_min(poly: &Poly, domain: &[(Var, f64, f64)]) -> Option<f64> {
 /// the sampled minimum (see the module documentation for `δ`).
 fn proved_min(poly: &Poly, domain: &[(Var, f64, f64)], seconds: f64) -> Option<Min> {
     let dom = BoxDomain::new(domain.to_vec()).ok()?;
-    let m = sampled_min(poly, domain)?;
+    let mut m = sampled_min(poly, domain)?;
     let top = -sampled_min(&poly.scale(-1.0), domain)?;
     let scale = m.abs().max(top.abs());
-    let mut delta = (1e-4 * m.abs()).max(1e-13 * scale).max(1e-300);
+    let floor = (1e-13 * scale).max(1e-300);
+    let mut rel = 1e-4;
     let opts = BnbOptions {
         time_limit: Some(Duration::from_secs_f64(seconds)),
         ..Default::default()
     };
-    for _ in 0..6 {
-        if let Ok(Verdict::Proved {
-            min_lower_bound, ..
-        }) = prove_at_least(poly, &dom, m - delta, &opts)
-        {
-            return Some(Min {
-                lower: min_lower_bound.min(m),
-                delta,
-            });
+    for _ in 0..8 {
+        let delta = (rel * m.abs()).max(floor);
+        match prove_at_least(poly, &dom, m - delta, &opts) {
+            Ok(Verdict::Proved {
+                min_lower_bound, ..
+            }) => {
+                return Some(Min {
+                    lower: min_lower_bound.min(m),
+                    delta,
+                })
+            }
+            // The sampled minimum was too high: start again from the counterexample.
+            Ok(Verdict::Refuted { value, .. }) if value.is_finite() && value < m => m = value,
+            _ => rel *= 4.0,
         }
-        delta *= 10.0;
     }
     None
 }
@@ -113,7 +118,11 @@ fn domains(q: &CsbcProblem, kind: Kind) -> Vec<Vec<(Var, f64, f64)>> {
 }
 
 /// The smallest proved minimum over several domains (`None` if one is not proved).
-fn proved_min_over(poly: &Poly, doms: &[Vec<(Var, f64, f64)>], what: &str) -> Result<Min, TightenError> {
+fn proved_min_over(
+    poly: &Poly,
+    doms: &[Vec<(Var, f64, f64)>],
+    what: &str,
+) -> Result<Min, TightenError> {
     let mut out: Option<Min> = None;
     for d in doms {
         let m = proved_min(poly, d, 5.0).ok_or_else(|| TightenError::NotProved(what.into()))?;
@@ -147,7 +156,10 @@ pub fn tighten(
     sdp: SumForm,
 ) -> Result<Tightened, TightenError> {
     let q = centred_problem(p, centring);
-    let k: Vec<Poly> = controller.iter().map(|k| centred_poly(k, centring)).collect();
+    let k: Vec<Poly> = controller
+        .iter()
+        .map(|k| centred_poly(k, centring))
+        .collect();
     let (hh, ww) = norms(&q);
     let decrease = domains(&q, Kind::Sos1);
     // sos1: shift B up where B − α‖h‖² is not comfortably positive.
