@@ -206,11 +206,11 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
             Family::DecreaseDomain => (with_extra(piece), Multipliers::Auto),
             Family::Initial | Family::Unsafe => (piece, Multipliers::Auto),
         };
-        // The margin only on sos3. On sos1 it would floor B (and so η) at the margin on
-        // X0 ⊂ the decrease domain; on sos2 and sos4 it would only shift η and c̄ and make
-        // the program's scores incomparable. Tightening proves every condition for the B
-        // found, with its own constants (shifting B up for sos1 if it must).
-        let m = if d.kind == Kind::Sos3 { margin } else { 0.0 };
+        // No margin on sos1: it would floor B (and so η) at the margin on X0 ⊂ the decrease
+        // domain. Tightening proves sos1 for the B found (shifting B up if it must); on sos2–4
+        // the margin only shifts η, β and c̄, which tightening replaces by proved values, and
+        // keeps the program's own constants valid where tightening fails.
+        let m = if d.kind == Kind::Sos1 { 0.0 } else { margin };
         prog.add_nonneg_on(&d.name, &poly, &set, mult, m);
     }
 
