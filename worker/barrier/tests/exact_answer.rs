@@ -45,7 +45,8 @@ fn exit_probability(a: f64, sigma: f64, edge: f64, x0: f64, t: u32) -> f64 {
     let n = 4001;
     let h = 2.0 * edge / (n - 1) as f64;
     let ys: Vec<f64> = (0..n).map(|i| -edge + i as f64 * h).collect();
-    let phi = |z: f64| (-0.5 * (z / sigma).powi(2)).exp() / (sigma * (2.0 * std::f64::consts::PI).sqrt());
+    let phi =
+        |z: f64| (-0.5 * (z / sigma).powi(2)).exp() / (sigma * (2.0 * std::f64::consts::PI).sqrt());
     let step = |v: &[f64], x: f64| -> f64 {
         let mut inside = 0.0;
         for (i, &y) in ys.iter().enumerate() {
@@ -77,7 +78,14 @@ fn certified_bound_is_above_the_true_exit_probability_and_close_to_it() {
     // The worst initial state is an end of X0 (the exit probability grows with |x0|).
     let truth = exit_probability(0.5, 0.1, 0.4, 0.05, 5);
     assert!(truth > 1e-3 && truth < 3e-3, "truth {truth:e}");
-    assert!(bound >= truth, "certified {bound:e} below the true {truth:e}");
-    // Stated factor: a degree-6 polynomial barrier is within 100× of the truth here.
-    assert!(bound <= 100.0 * truth, "certified {bound:e} vs true {truth:e}");
+    assert!(
+        bound >= truth,
+        "certified {bound:e} below the true {truth:e}"
+    );
+    // Stated factor: a degree-6 polynomial barrier is within 20× of the truth here (measured
+    // 2.66e-2 against 1.96e-3).
+    assert!(
+        bound <= 20.0 * truth,
+        "certified {bound:e} vs true {truth:e}"
+    );
 }
