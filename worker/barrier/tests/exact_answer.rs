@@ -89,3 +89,58 @@ fn certified_bound_is_above_the_true_exit_probability_and_close_to_it() {
         "certified {bound:e} vs true {truth:e}"
     );
 }
+
+/// The printed centred coefficient `text` with its last digit changed by one.
+fn bump_last_digit(text: &str) -> String {
+    let pos = text
+        .char_indices()
+        .filter(|(_, c)| c.is_ascii_digit())
+        .map(|(i, _)| i)
+        .take_while(|&i| !text[..i].contains('*'))
+        .last()
+        .expect("a digit before the first monomial");
+    let d = text.as_bytes()[pos] - b'0';
+    let new = if d == 9 { 8 } else { d + 1 };
+    format!("{}{}{}", &text[..pos], new, &text[pos + 1..])
+}
+
+#[test]
+fn a_perturbed_printed_coefficient_is_reproved_with_its_constants_or_rejected() {
+    use smallgain_barrier::{synthesis::subsystem_bound, verify};
+    let case = case_file::parse(CASE, "scalar.toml").expect("parses");
+    let p = CsbcProblem::from_case(&case, 0).expect("problem");
+    let st = SynthesisSettings {
+        method: ControllerMethod::Fixed,
+        barrier_degree: 6,
+        ..SynthesisSettings::default()
+    };
+    let report = synthesize(&p, &st, Some(vec![Poly::zero()]));
+    let cert = report.outcome.certificate().expect("verified certificate");
+    let states = vec!["x".to_string()];
+    // The printed text re-parses to the proved polynomial exactly.
+    let mut back = cert.clone();
+    back.restore(&states).expect("re-parses");
+    assert_eq!(back.barrier_centred, cert.barrier_centred);
+    assert!(verify::verify(&p, &back).verified);
+    // One coefficient changed in its last printed digit: re-proved with the stored constants
+    // (so the bound recomputed from them holds for the changed B) or rejected.
+    let mut bumped = cert.clone();
+    bumped.barrier_centred_text = bump_last_digit(&cert.barrier_centred_text);
+    assert_ne!(bumped.barrier_centred_text, cert.barrier_centred_text);
+    bumped.restore(&states).expect("re-parses");
+    let v = verify::verify(&p, &bumped);
+    if v.verified {
+        let b = subsystem_bound(&p, bumped.eta, &bumped.sum_form);
+        assert_eq!(b.value, cert.bound.value);
+    }
+    // A change that breaks a condition (B scaled by 0.9 misses B ≥ β = 1 on Xu) is rejected.
+    let mut broken = cert.clone();
+    broken.barrier_centred_text = cert.barrier_centred.scale(0.9).to_string();
+    broken.restore(&states).expect("re-parses");
+    let v = verify::verify(&p, &broken);
+    assert!(!v.verified);
+    assert!(v
+        .conditions
+        .iter()
+        .any(|c| c.name.starts_with("sos3") && !c.proved));
+}
