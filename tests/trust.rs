@@ -153,7 +153,7 @@ fn a_forging_worker_is_caught_its_jobs_solved_in_process_and_the_bound_is_the_ho
         "fill",
         &case,
         &dir.path().join("fill"),
-        &["--in-process", "--cache", &c],
+        &["--in-process", "--cache", &c, "--gain-rounds", "0"],
         &[],
     );
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
@@ -228,15 +228,16 @@ fn tampered_cache_entries_are_rejected_or_re_proved_never_used() {
         "cache1",
         &case,
         &first,
-        &["--in-process", "--cache", &c],
+        &["--in-process", "--cache", &c, "--gain-rounds", "0"],
         &[],
     );
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let honest = report(&first);
     assert_eq!(std::fs::read_dir(&cache).expect("cache").count(), 4);
 
-    // Class 0: the barrier's constant term raised (its leading digit counted up).
-    let text = certificate(&honest, 0)["barrier_text"]
+    // Class 0: the barrier's constant term raised (its leading digit counted up), in the
+    // centred text that is the certificate (`barrier_text` is its rounded expansion).
+    let text = certificate(&honest, 0)["barrier_centred_text"]
         .as_str()
         .expect("barrier text")
         .to_string();
@@ -293,7 +294,7 @@ fn tampered_cache_entries_are_rejected_or_re_proved_never_used() {
         "cache2",
         &case,
         &again,
-        &["--in-process", "--cache", &c],
+        &["--in-process", "--cache", &c, "--gain-rounds", "0"],
         &[],
     );
     let log = stderr(&o);
@@ -322,7 +323,7 @@ fn tampered_cache_entries_are_rejected_or_re_proved_never_used() {
         "cache3",
         &case,
         &third,
-        &["--in-process", "--cache", &c],
+        &["--in-process", "--cache", &c, "--gain-rounds", "0"],
         &[],
     );
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));

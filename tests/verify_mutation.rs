@@ -27,7 +27,9 @@ const NON_CLAIMS: &[&str] = &[
     "report.verification_seconds",
     "certificate.solver.",
     "certificate.verification.seconds",
+    "certificate.tube.verification.seconds",
     "certificate.cegis.",
+    "certificate.sdp.",
 ];
 
 fn is_non_claim(path: &str) -> bool {
@@ -184,9 +186,16 @@ fn expect(t: &mut Tally, what: &str, o: &std::process::Output, code: i32, needle
 
 /// The case and its report: `run CASE --in-process --out DIR`.
 fn run_case(case: &Path, out: &Path) -> Value {
+    run_case_with(case, out, &[])
+}
+
+/// `run CASE --in-process --out DIR EXTRA…`.
+fn run_case_with(case: &Path, out: &Path, extra: &[&str]) -> Value {
     let c = case.to_string_lossy().into_owned();
     let d = out.to_string_lossy().into_owned();
-    let o = smallgain(&["run", &c, "--in-process", "--out", &d]);
+    let mut args = vec!["run", &c, "--in-process", "--out", &d];
+    args.extend_from_slice(extra);
+    let o = smallgain(&args);
     assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
     let text = std::fs::read_to_string(out.join("report.json")).expect("report.json");
     serde_json::from_str(&text).expect("JSON")
@@ -350,6 +359,22 @@ fn every_changed_claim_of_a_safety_report_is_rejected() {
         "/classes/0/report/outcome/certificate",
     );
     report_tally("safety report", &t);
+}
+
+#[test]
+fn every_changed_claim_of_an_sos_safety_report_is_rejected() {
+    // The paper's polynomial form (the default portfolio's tube wins on the room).
+    let tmp = tempfile::tempdir().expect("tmp");
+    let case = room10(tmp.path());
+    let out = tmp.path().join("out");
+    let report = run_case_with(&case, &out, &["--forms", "sos"]);
+    assert_eq!(
+        report["classes"][0]["report"]["outcome"]["certificate"]["method"], "sos",
+        "an SOS certificate"
+    );
+    let mut t = Tally::default();
+    mutate_every_field(&report, &tmp.path().join("mutant.json"), &mut t);
+    report_tally("SOS safety report", &t);
 }
 
 #[test]

@@ -13,7 +13,8 @@ pub mod spec;
 
 use crate::exit::Outcome;
 use smallgain_barrier::cegis::{self, CegisSettings};
-use smallgain_barrier::forms::tube::prove_tube;
+use smallgain_barrier::centring::{centring_of, user_poly};
+use smallgain_barrier::forms::tube::{prove_tube, recomputed_tube};
 use smallgain_barrier::forms::{certificate_bound, tube_certificate};
 use smallgain_barrier::sum_to_max::sum_to_max;
 use smallgain_barrier::synthesis::gain_of;
@@ -108,8 +109,24 @@ pub fn recheck_report(
                 .map(|k| (b, k))
         });
         let (b, k) = parsed?;
+        if !certificate.centring.is_empty() {
+            // The certificate is the centred text (`barrier_text` is its rounded expansion).
+            certificate.barrier_centred = poly_of(
+                &certificate.barrier_centred_text,
+                &problem.states,
+                "centred barrier",
+            )?;
+        }
         certificate.barrier = b;
         certificate.controller = k;
+        if !certificate.centring.is_empty() {
+            // The centring is a function of the problem, and the user-unit text its
+            // expansion of the centred barrier: both recomputed (claims like the rest).
+            certificate.centring = centring_of(problem);
+            let user = user_poly(&certificate.barrier_centred, &certificate.centring);
+            certificate.barrier_text = user.to_string();
+            certificate.barrier = user;
+        }
         let ver = match certificate.method {
             CertificateMethod::Cegis => {
                 // A re-check is not a search: a generous budget, so a certificate that was
@@ -173,7 +190,14 @@ pub fn recheck_report(
         if let Some(t) = tube {
             // A tube certificate's barrier fields are placeholders: the canonical ones are
             // claims too (nothing else may be stored there).
-            let canon = tube_certificate(problem, certificate.controller.clone(), t);
+            let canon = tube_certificate(
+                problem,
+                certificate.controller.clone(),
+                recomputed_tube(problem, t, &certificate.controller_text, &ver),
+            );
+            certificate.tube = canon.tube;
+            certificate.centring = canon.centring;
+            certificate.barrier_centred_text = canon.barrier_centred_text;
             certificate.barrier_text = canon.barrier_text;
             certificate.eta = canon.eta;
             certificate.beta = canon.beta;

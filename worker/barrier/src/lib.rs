@@ -7,6 +7,7 @@
 
 pub mod aggregate;
 pub mod cegis;
+pub mod centring;
 pub mod certificate;
 pub mod definition32;
 pub mod forms;
@@ -18,6 +19,7 @@ pub mod problem;
 pub mod reprove;
 pub mod sum_to_max;
 pub mod synthesis;
+pub mod tighten;
 pub mod verify;
 
 pub use certificate::{Certificate, CertificateMethod, ConditionCheck, Verification};

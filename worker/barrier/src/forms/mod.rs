@@ -126,6 +126,9 @@ pub fn tube_certificate(p: &CsbcProblem, controller: Vec<Poly>, t: TubeCertifica
         subsystem: p.index,
         barrier: Poly::zero(),
         barrier_text: "0".into(),
+        centring: Vec::new(),
+        barrier_centred_text: String::new(),
+        barrier_centred: Poly::zero(),
         controller_text: t.controller_text.clone(),
         controller,
         eta: 0.0,
@@ -155,6 +158,7 @@ pub fn tube_certificate(p: &CsbcProblem, controller: Vec<Poly>, t: TubeCertifica
         verification: t.verification.clone(),
         method: CertificateMethod::Tube,
         cegis: None,
+        sdp: None,
         tube: Some(t),
     }
 }

@@ -373,3 +373,25 @@ fn hull_of(pieces: &[Piece], names: &[String]) -> Option<Piece> {
     }
     Some(Piece { bounds: out })
 }
+
+/// (For a re-proof: `verify`, and `run` on a received result.) A tube certificate as the problem and its re-run proof make it: the draws, the tail and
+/// the bound recomputed from the radius, the controller text the certificate's, the
+/// verification the re-run one (its seconds, not a claim, kept).
+pub fn recomputed_tube(
+    problem: &CsbcProblem,
+    mut t: TubeCertificate,
+    controller_text: &[String],
+    ver: &Verification,
+) -> TubeCertificate {
+    if let Ok((draws, tail, bound)) = tube_bound(problem, t.radius) {
+        t.draws = draws;
+        t.tail = tail;
+        t.bound = bound;
+    }
+    t.controller_text = controller_text.to_vec();
+    t.verification = Verification {
+        seconds: t.verification.seconds,
+        ..ver.clone()
+    };
+    t
+}
