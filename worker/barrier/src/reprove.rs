@@ -292,7 +292,9 @@ mod tests {
 
     fn job(i: usize) -> SubsystemJob {
         let text = include_str!("../../../examples/room-heterogeneous.toml");
-        let case = case_file::parse(text, "room-heterogeneous.toml").expect("parses");
+        let mut case = case_file::parse(text, "room-heterogeneous.toml").expect("parses");
+        // The paper's SOS form (these tests forge a barrier's constants).
+        case.synthesis.forms = vec!["sos".into()];
         let st = SynthesisSettings {
             method: ControllerMethod::Fixed,
             ..SynthesisSettings::default()
@@ -336,10 +338,13 @@ mod tests {
             forge(&|c| c.max_form.c *= 0.5),
             Err(Rejection::Mismatch { .. })
         ));
-        assert!(matches!(
-            forge(&|c| c.gain *= 0.5),
-            Err(Rejection::Mismatch { what: "gain", .. })
-        ));
+        // (Tightened constants can give ρ̄ = 0, so gain 0: any other claimed value is forged.)
+        let g = forge(&|c| c.gain = if c.gain > 0.0 { c.gain * 0.5 } else { 0.5 });
+        assert!(
+            matches!(g, Err(Rejection::Mismatch { what: "gain", .. })),
+            "{g:?} (gain {})",
+            cert(&mut honest.clone()).gain
+        );
         // Lowered proved constants no longer satisfy the conditions.
         assert!(matches!(
             forge(&|c| c.eta *= 0.5),
@@ -350,14 +355,55 @@ mod tests {
             Err(Rejection::OutOfRange { what: "beta", .. })
         ));
         // The printed barrier is what is proved, not the parsed polynomial it came with.
+        // (The certificate is the centred text; the user-unit text is recomputed from it.)
         assert!(matches!(
-            forge(&|c| c.barrier_text = format!("({}) + 10", c.barrier_text)),
+            forge(&|c| c.barrier_centred_text = format!("({}) + 10", c.barrier_centred_text)),
             Err(Rejection::NotProved(_))
         ));
         assert!(matches!(
-            forge(&|c| c.barrier_text = "T +".into()),
+            forge(&|c| c.barrier_centred_text = "T +".into()),
             Err(Rejection::Unparsable(_))
         ));
+        let mut shown = honest.clone();
+        cert(&mut shown).barrier_text = "T^2".into();
+        reprove(&j, &mut shown).expect("the user-unit text is only display");
+        assert_eq!(
+            cert(&mut shown).barrier_text,
+            cert(&mut honest.clone()).barrier_text,
+            "recomputed from the centred text"
+        );
+    }
+
+    #[test]
+    fn a_forged_tube_is_rejected_and_an_honest_one_accepted() {
+        let mut j = job(0);
+        j.case.synthesis.forms = vec!["tube".into()];
+        let honest = j.solve().expect("solves");
+        let mut r = honest.clone();
+        reprove(&j, &mut r).expect("honest tube re-proves");
+        assert_eq!(cert(&mut r).method, CertificateMethod::Tube);
+        let forge = |f: &dyn Fn(&mut Certificate)| {
+            let mut r = honest.clone();
+            f(cert(&mut r));
+            reprove(&j, &mut r)
+        };
+        assert!(forge(&|c| c.bound.value *= 1e-3).is_err(), "lowered bound");
+        assert!(
+            forge(&|c| {
+                if let Some(t) = c.tube.as_mut() {
+                    t.radius *= 2.0;
+                }
+            })
+            .is_err(),
+            "widened radius"
+        );
+        // Display fields are recomputed, not trusted.
+        let mut r = honest.clone();
+        if let Some(t) = cert(&mut r).tube.as_mut() {
+            t.tail = 0.0;
+        }
+        reprove(&j, &mut r).expect("the tail is recomputed");
+        assert_eq!(cert(&mut r).tube, cert(&mut honest.clone()).tube);
     }
 
     #[test]
