@@ -241,7 +241,8 @@ class Report:
                                  f"for {task['horizon']} steps"))
         else:
             rows.append(("task", f"{task['source']} over {task['horizon']} steps"))
-        rows.append(("PROVED", f"P(satisfy) ≥ {self.lower_bound:.6f}"))
+        rows.append(("PROVED", _shown_lower(self.lower_bound,
+                                            self.data.get("bound", {}).get("upper_bound"))))
         if self.outcome:
             rows.append(("outcome", self.outcome))
         rows.append(("report", self.path))
@@ -276,3 +277,12 @@ class Report:
     def __repr__(self):
         return (f"<smallgain.Report {self.case['name']!r}: P(satisfy) >= {self.lower_bound:.6f}"
                 f", {len(self._classes)} class(es), {self.path}>")
+
+
+def _shown_lower(lower, upper):
+    """The proved bound without claiming more than is proved (as the CLI prints it): six
+    decimals rounded down, or ``1 - upper`` where six decimals would round to 1."""
+    import math
+    if upper is not None and 0.0 < upper < 1e-6:
+        return f"P(satisfy) ≥ 1 - {upper:.3e}"
+    return f"P(satisfy) ≥ {math.floor(lower * 1e6) / 1e6:.6f}"

@@ -155,8 +155,10 @@ fn print_safety(case: &Case, classes: usize, bound: &NetworkBound) {
         case.safety.initial, case.safety.unsafe_regions, case.safety.horizon
     );
     println!(
-        "  PROVED:       P(satisfy) >= {:.6}   ({})",
-        bound.lower_bound, bound.method
+        "  PROVED:       P(satisfy) >= {}, P(violation) <= {:.3e}   ({})",
+        shown_lower(bound.lower_bound, bound.upper_bound),
+        bound.upper_bound,
+        bound.method
     );
     match &bound.paper_theorem_4_2 {
         Ok(p) => println!(
@@ -322,13 +324,30 @@ fn print_spec(case: &Case, classes: usize, report: &SpecReport) {
     }
     for l in &report.spec.initial_labels {
         println!(
-            "  PROVED:       from {}: P(satisfy) >= {:.6}   (Theorem 5.6 sum {:.6} over {} run(s))",
+            "  PROVED:       from {}: P(satisfy) >= {}   (Theorem 5.6 sum {:.6} over {} run(s))",
             l.label,
-            l.lower_bound,
+            shown_lower(
+                l.lower_bound,
+                if l.lower_bound >= 1.0 {
+                    l.upper_bound_dp
+                } else {
+                    1.0 - l.lower_bound
+                }
+            ),
             l.upper_bound_dp,
             l.runs
                 .map(|n| n.to_string())
                 .unwrap_or_else(|| "many".into())
         );
     }
+}
+
+/// A proved lower bound `1 − upper` printed without claiming more than is proved: six decimals
+/// rounded down, or `1 - upper` where six decimals (or the f64 itself) would round to 1.
+fn shown_lower(lower: f64, upper: f64) -> String {
+    if upper > 0.0 && upper < 1e-6 {
+        return format!("1 - {upper:.3e}");
+    }
+    let floored = (lower * 1e6).floor() / 1e6;
+    format!("{floored:.6}")
 }
