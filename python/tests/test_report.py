@@ -3,6 +3,7 @@ the printed text, simulate's documented shapes, verify (and a tampered report), 
 Jupyter display."""
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -91,7 +92,8 @@ def test_jupyter_display(room_run):
     h = report._repr_html_()
     assert "P(satisfy)" in h and "<svg" in h and "verified" in h
     md = report._repr_markdown_()
-    assert f"{report.lower_bound:.6f}" in md
+    # The proved bound is shown rounded down (never more than is proved).
+    assert f"{math.floor(report.lower_bound * 1e6) / 1e6:.6f}" in md
     assert "<svg" in report.plot_barrier(0)._repr_svg_()
     sympy = pytest.importorskip("sympy")
     exprs = report.to_sympy()
