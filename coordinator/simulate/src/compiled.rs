@@ -17,7 +17,7 @@ enum Node {
     Sum(Vec<(bool, Node)>),
     Product(Vec<(bool, Node)>),
     Pow(Box<Node>, u32),
-    Call(Func, Box<Node>),
+    Call(Func, Vec<Node>),
 }
 
 /// A symbol the slot layout does not know.
@@ -74,7 +74,10 @@ fn node(e: &Expr, slot: &dyn Fn(&str) -> Option<usize>) -> Result<Node, UnknownS
             Node::Product(f)
         }
         Expr::Pow { base, exp, .. } => Node::Pow(Box::new(node(base, slot)?), *exp),
-        Expr::Call { func, arg, .. } => Node::Call(*func, Box::new(node(arg, slot)?)),
+        Expr::Call { func, args, .. } => Node::Call(
+            *func,
+            args.iter().map(|a| node(a, slot)).collect::<Result<_, _>>()?,
+        ),
     })
 }
 
@@ -104,7 +107,11 @@ fn eval(n: &Node, v: &[f64]) -> f64 {
             acc
         }
         Node::Pow(b, e) => eval(b, v).powi(*e as i32),
-        Node::Call(f, a) => f.apply(eval(a, v)),
+        Node::Call(f, a) => match a.as_slice() {
+            [x] => f.apply(&[eval(x, v)]),
+            [x, y, z] => f.apply(&[eval(x, v), eval(y, v), eval(z, v)]),
+            _ => f64::NAN,
+        },
     }
 }
 

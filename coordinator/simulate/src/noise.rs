@@ -22,6 +22,18 @@ pub enum NoiseSampler {
         /// Upper end.
         b: f64,
     },
+    /// Exponential with rate `λ`: `−ln(1 − U)/λ`.
+    Exponential {
+        /// Rate.
+        rate: f64,
+    },
+    /// Laplace: `mean − b·sign(V)·ln(1 − 2|V|)`, `V` uniform on `(−½, ½)`.
+    Laplace {
+        /// Location.
+        mean: f64,
+        /// Scale.
+        scale: f64,
+    },
 }
 
 impl NoiseSampler {
@@ -40,10 +52,15 @@ impl NoiseSampler {
                 std: *std,
             },
             Distribution::Uniform { a, b } => NoiseSampler::Uniform { a: *a, b: *b },
+            Distribution::Exponential { rate } => NoiseSampler::Exponential { rate: *rate },
+            Distribution::Laplace { mean, scale } => NoiseSampler::Laplace {
+                mean: *mean,
+                scale: *scale,
+            },
             Distribution::RawMoments(_) => {
                 return Err(SimulateError::Model(format!(
                     "noise `{name}` is given by raw moments only, which do not determine a \
-                     distribution to sample; use `normal` or `uniform` to simulate"
+                     distribution to sample; use a named distribution (normal, uniform, exponential, laplace) to simulate"
                 )))
             }
         })
@@ -58,6 +75,13 @@ impl NoiseSampler {
                 mean + std * z
             }
             NoiseSampler::Uniform { a, b } => a + (b - a) * rng.gen::<f64>(),
+            // 1 − U ∈ (0, 1]: the logarithm is finite.
+            NoiseSampler::Exponential { rate } => -(1.0 - rng.gen::<f64>()).ln() / rate,
+            NoiseSampler::Laplace { mean, scale } => {
+                let v = rng.gen::<f64>() - 0.5; // [−½, ½)
+                let e = -(1.0 - 2.0 * v.abs()).max(f64::MIN_POSITIVE).ln();
+                mean + scale * e * v.signum()
+            }
         }
     }
 
@@ -66,6 +90,8 @@ impl NoiseSampler {
         match *self {
             NoiseSampler::Normal { mean, std } => (mean, std * std),
             NoiseSampler::Uniform { a, b } => ((a + b) / 2.0, (b - a) * (b - a) / 12.0),
+            NoiseSampler::Exponential { rate } => (1.0 / rate, 1.0 / (rate * rate)),
+            NoiseSampler::Laplace { mean, scale } => (mean, 2.0 * scale * scale),
         }
     }
 }

@@ -134,8 +134,40 @@ fn print_tube(r: &SynthesisReport, cert: &Certificate, t: &TubeCertificate) {
 pub struct Which {
     /// The subsystem index (without `all`).
     pub subsystem: usize,
-    /// Every subsystem.
+    /// Every subsystem: one representative per class of identical subsystems is solved, and
+    /// its certificate covers the class.
     pub all: bool,
+}
+
+/// `0-3, 7, 9-12`: ascending indices as ranges.
+fn ranges(members: &[usize]) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    let mut i = 0;
+    while i < members.len() {
+        let mut j = i;
+        while j + 1 < members.len() && members[j + 1] == members[j] + 1 {
+            j += 1;
+        }
+        parts.push(if j == i {
+            members[i].to_string()
+        } else {
+            format!("{}-{}", members[i], members[j])
+        });
+        i = j + 1;
+    }
+    parts.join(", ")
+}
+
+/// What one certificate covers: `subsystem 4` or `subsystems 0-999 (1000 identical)`.
+fn covers(members: &[usize]) -> String {
+    match members {
+        [one] => format!("subsystem {one}"),
+        _ => format!(
+            "subsystems {} ({} identical)",
+            ranges(members),
+            members.len()
+        ),
+    }
 }
 
 /// `smallgain csbc`.
@@ -150,8 +182,13 @@ pub fn csbc(
     let mut input = load_with_settings(path, method)?;
     input.restrict_forms(forms)?;
     let (case, settings) = (&input.case, &input.settings);
-    let indices: Vec<usize> = if all {
-        (0..case.network.count).collect()
+    // Per index solved: the subsystems its certificate covers.
+    let groups: Vec<(usize, Vec<usize>)> = if all {
+        smallgain_compose::classes(case)
+            .map_err(|e| BadInput::new(format!("network: {e}")))?
+            .into_iter()
+            .map(|c| (c.representative, c.members))
+            .collect()
     } else {
         if subsystem >= case.network.count {
             return Err(BadInput::new(format!(
@@ -161,15 +198,19 @@ pub fn csbc(
             ))
             .into());
         }
-        vec![subsystem]
+        vec![(subsystem, vec![subsystem])]
     };
     let mut reports = Vec::new();
-    for i in indices {
+    for (i, members) in &groups {
+        let i = *i;
         let r = SubsystemJob::from_case(case, i, settings)
             .solve()
             .map_err(|e| BadInput::new(format!("{}: {e}", input.shown)))?;
         if !json {
             print_report(&r);
+            if all {
+                println!("  covers:     {}", covers(members));
+            }
         } else if all {
             // Progress for long --all runs goes to stderr, so stdout stays pure JSON.
             let what = match &r.outcome {
@@ -178,18 +219,19 @@ pub fn csbc(
                 SynthesisOutcome::NoCertificate { .. } => "no certificate",
             };
             eprintln!(
-                "[{}/{}] subsystem {i}: {what}, bound {:.6}, {:.0} ms",
+                "[{}/{}] subsystem {i}: {what}, bound {:.6}, {:.0} ms; covers {}",
                 reports.len() + 1,
-                case.network.count,
+                groups.len(),
                 r.outcome.bound(),
-                (r.synthesis_seconds + r.verification_seconds) * 1e3
+                (r.synthesis_seconds + r.verification_seconds) * 1e3,
+                covers(members)
             );
         }
         reports.push(r);
     }
     if json {
         println!("{}", serde_json::to_string_pretty(&reports)?);
-    } else if reports.len() > 1 {
+    } else if all {
         let v = reports
             .iter()
             .filter(|r| matches!(r.outcome, SynthesisOutcome::Verified { .. }))
@@ -199,8 +241,11 @@ pub fn csbc(
             .map(|r| r.outcome.bound())
             .fold(0.0, f64::max);
         println!(
-            "{v}/{} verified certificates; worst subsystem bound {worst:.6}",
-            reports.len()
+            "{v}/{} verified certificates ({} classes of identical subsystems, {} subsystems); \
+             worst subsystem bound {worst:.6}",
+            reports.len(),
+            groups.len(),
+            case.network.count
         );
     }
     Ok(Outcome::of_reports(&reports))

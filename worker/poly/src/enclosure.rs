@@ -1,4 +1,5 @@
-//! Rigorous interval enclosures of `x^n`, `exp`, `sin` and `cos`.
+//! Rigorous interval enclosures of `x^n`, `exp`, `sin`, `cos`, `tanh`, `sqrt`, `abs` and
+//! `sat(x, lo, hi)`.
 //!
 //! This workspace builds inari without its `gmp` feature (which needs `m4` and minutes of C
 //! build), so inari offers only the basic operations (`+ − × ÷`, `sqr`, …), each correctly
@@ -221,6 +222,89 @@ fn sin_cos_point(a: f64) -> (Interval, Interval) {
     (s.intersection(UNIT), c.intersection(UNIT))
 }
 
+/// Enclosure of `e^r − 1` for `|r| ≤ 1`: the Taylor series without its constant term
+/// (`r·(1 + r/2·(1 + r/3·(…)))`), so there is no cancellation near 0, plus the Lagrange
+/// remainder `e^m·m^{N+1}/(N+1)! ≤ 3·m^{N+1}/(N+1)!`.
+fn expm1_small(r: Interval) -> Interval {
+    const N: u32 = 24;
+    let m = r.mag();
+    let mut t = ONE;
+    for j in (2..=N).rev() {
+        t = ONE + r * t / point(j as f64);
+    }
+    let rem = (point(3.0) * point(taylor_term_bound(m, N + 1))).sup();
+    r * t + hull(-rem, rem)
+}
+
+/// Enclosure of `tanh a` for a finite `a`. For `|a| < 0.5`, `E/(E + 2)` with `E` the enclosure
+/// of `e^{2a} − 1` (no cancellation near 0); beyond, `1 − 2/(e^{2a} + 1)` from the enclosure of
+/// `e^{2a}` (monotone in it, so the interval form is tight up to outward rounding); beyond
+/// `|a| = 20`, `|tanh a| ∈ [1 − 2e^{−40}, 1]`, and `2e^{−40} ≈ 8.5e-18` is below one ulp of 1.
+fn tanh_point(a: f64) -> Interval {
+    if a.is_nan() {
+        return UNIT;
+    }
+    if a.abs() > 20.0 {
+        let one_minus = 1.0 - f64::EPSILON;
+        return if a > 0.0 {
+            hull(one_minus, 1.0)
+        } else {
+            hull(-1.0, -one_minus)
+        };
+    }
+    let t = if a.abs() < 0.5 {
+        let e = expm1_small(point(2.0 * a)); // 2a is exact
+        e / (e + TWO)
+    } else {
+        ONE - TWO / (exp_point(2.0 * a) + ONE)
+    };
+    t.intersection(UNIT)
+}
+
+/// Enclosure of `tanh x` over `x` (increasing: the images of the endpoints).
+pub(crate) fn tanh(x: Interval) -> Interval {
+    if x.is_empty() {
+        return x;
+    }
+    let lo = if x.inf().is_finite() {
+        tanh_point(x.inf()).inf()
+    } else {
+        -1.0
+    };
+    let hi = if x.sup().is_finite() {
+        tanh_point(x.sup()).sup()
+    } else {
+        1.0
+    };
+    hull(lo, hi)
+}
+
+/// Enclosure of `√x` over `x`. Where `x` reaches below 0 the function is undefined for part
+/// of the box, and the enclosure is the whole line (nothing can be proved there); otherwise
+/// inari's correctly rounded square root.
+pub(crate) fn sqrt(x: Interval) -> Interval {
+    if x.is_empty() {
+        return x;
+    }
+    if x.inf() < 0.0 {
+        return Interval::ENTIRE;
+    }
+    x.sqrt()
+}
+
+/// Enclosure of `|x|` (exact: no rounding is involved).
+pub(crate) fn abs(x: Interval) -> Interval {
+    x.abs()
+}
+
+/// Enclosure of `sat(x, lo, hi) = min(max(x, lo), hi)` (exact: only comparisons).
+pub(crate) fn sat(x: Interval, lo: Interval, hi: Interval) -> Interval {
+    if x.is_empty() || lo.is_empty() || hi.is_empty() {
+        return Interval::EMPTY;
+    }
+    x.max(lo).min(hi)
+}
+
 /// Enclosure of `e^x` over `x` (monotone: the images of the endpoints).
 pub(crate) fn exp(x: Interval) -> Interval {
     if x.is_empty() {
@@ -320,6 +404,24 @@ mod tests {
         assert!(exp(point(-800.0)).contains(0.0));
         assert_eq!(exp(point(800.0)).sup(), f64::INFINITY);
         assert_eq!(sin(point(1e12)), UNIT);
+        let mut x: f64 = -25.0;
+        while x <= 25.0 {
+            for a in [x, x * 1e-6, x * 1e-9] {
+                let e = tanh(point(a));
+                assert!(e.contains(a.tanh()), "{a}: {} not in {e:?}", a.tanh());
+                assert!(e.wid() <= 16.0 * f64::EPSILON * a.tanh().abs() + 1e-300, "{a}: {e:?}");
+            }
+            if x >= 0.0 {
+                assert!(sqrt(point(x)).contains(x.sqrt()));
+            }
+            x += 0.0137;
+        }
+        assert_eq!(tanh(Interval::ENTIRE), UNIT);
+        assert_eq!(sqrt(iv(-1e-300, 4.0)), Interval::ENTIRE);
+        assert_eq!(sqrt(iv(4.0, 9.0)), iv(2.0, 3.0));
+        assert_eq!(abs(iv(-2.0, 1.0)), iv(0.0, 2.0));
+        assert_eq!(sat(iv(-3.0, 0.5), point(-1.0), point(1.0)), iv(-1.0, 0.5));
+        assert_eq!(sat(iv(2.0, 3.0), point(-1.0), point(1.0)), iv(1.0, 1.0));
     }
 
     #[test]

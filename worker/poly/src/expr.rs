@@ -1,5 +1,6 @@
-//! Expression trees for dynamics text: numbers, symbols, `+ − × ÷`, integer powers and
-//! `sin`/`cos`/`exp`; evaluation at points and over intervals, and conversion to [`Poly`].
+//! Expression trees for dynamics text: numbers, symbols, `+ − × ÷`, integer powers and the
+//! functions `sin`, `cos`, `exp`, `tanh`, `sqrt`, `abs` and `sat(x, lo, hi)`; evaluation at
+//! points and over intervals, and conversion to [`Poly`].
 
 use crate::enclosure;
 use crate::{Poly, Var};
@@ -69,11 +70,27 @@ pub enum Func {
     Cos,
     /// `exp`.
     Exp,
+    /// `tanh`.
+    Tanh,
+    /// `sqrt` (defined for arguments ≥ 0).
+    Sqrt,
+    /// `abs`.
+    Abs,
+    /// `sat(x, lo, hi) = min(max(x, lo), hi)`: `x` clipped to `[lo, hi]`.
+    Sat,
 }
 
 impl Func {
     /// Every function, in the order error messages list them.
-    pub const ALL: [Func; 3] = [Func::Sin, Func::Cos, Func::Exp];
+    pub const ALL: [Func; 7] = [
+        Func::Sin,
+        Func::Cos,
+        Func::Exp,
+        Func::Tanh,
+        Func::Sqrt,
+        Func::Abs,
+        Func::Sat,
+    ];
 
     /// The name used in text.
     pub fn name(self) -> &'static str {
@@ -81,6 +98,26 @@ impl Func {
             Func::Sin => "sin",
             Func::Cos => "cos",
             Func::Exp => "exp",
+            Func::Tanh => "tanh",
+            Func::Sqrt => "sqrt",
+            Func::Abs => "abs",
+            Func::Sat => "sat",
+        }
+    }
+
+    /// How the arguments are written, for messages (`x` or `x, lo, hi`).
+    pub fn signature(self) -> &'static str {
+        match self {
+            Func::Sat => "x, lo, hi",
+            _ => "x",
+        }
+    }
+
+    /// The number of arguments.
+    pub fn arity(self) -> usize {
+        match self {
+            Func::Sat => 3,
+            _ => 1,
         }
     }
 
@@ -89,21 +126,92 @@ impl Func {
         Func::ALL.into_iter().find(|f| f.name() == name)
     }
 
-    /// Value at a point (the platform's `f64` functions, accurate to within one ulp).
-    pub fn apply(self, x: f64) -> f64 {
+    /// Value at a point (the platform's `f64` functions, accurate to within one ulp); `args`
+    /// has [`Func::arity`] entries (a missing one reads as NaN). `sqrt` of a negative number
+    /// is NaN.
+    pub fn apply(self, args: &[f64]) -> f64 {
+        let a = |i: usize| args.get(i).copied().unwrap_or(f64::NAN);
         match self {
-            Func::Sin => x.sin(),
-            Func::Cos => x.cos(),
-            Func::Exp => x.exp(),
+            Func::Sin => a(0).sin(),
+            Func::Cos => a(0).cos(),
+            Func::Exp => a(0).exp(),
+            Func::Tanh => a(0).tanh(),
+            Func::Sqrt => a(0).sqrt(),
+            Func::Abs => a(0).abs(),
+            Func::Sat => a(0).max(a(1)).min(a(2)),
         }
     }
 
-    /// Rigorous enclosure of the image of `x` (a few ulps wide on narrow arguments).
-    pub fn apply_interval(self, x: Interval) -> Interval {
+    /// Rigorous enclosure of the image of the box `args` (a few ulps wide on narrow
+    /// arguments; `sqrt` of an interval reaching below 0 is the whole line).
+    pub fn apply_interval(self, args: &[Interval]) -> Interval {
+        let a = |i: usize| args.get(i).copied().unwrap_or(Interval::ENTIRE);
         match self {
-            Func::Sin => enclosure::sin(x),
-            Func::Cos => enclosure::cos(x),
-            Func::Exp => enclosure::exp(x),
+            Func::Sin => enclosure::sin(a(0)),
+            Func::Cos => enclosure::cos(a(0)),
+            Func::Exp => enclosure::exp(a(0)),
+            Func::Tanh => enclosure::tanh(a(0)),
+            Func::Sqrt => enclosure::sqrt(a(0)),
+            Func::Abs => enclosure::abs(a(0)),
+            Func::Sat => enclosure::sat(a(0), a(1), a(2)),
+        }
+    }
+
+    /// Enclosures of the partial derivatives over the box `args`, one per argument. Where
+    /// the function is not differentiable (`abs` at 0, `sat` at its corners) it is the hull
+    /// of the one-sided derivatives (Clarke's generalized gradient, for which the mean-value
+    /// inclusion `f(y) − f(x) ∈ ∂f(box)·(y − x)` still holds, these functions being
+    /// Lipschitz); `sqrt`'s is unbounded at 0.
+    pub fn partials_interval(self, args: &[Interval]) -> Vec<Interval> {
+        let a = |i: usize| args.get(i).copied().unwrap_or(Interval::ENTIRE);
+        let one = enclosure::point(1.0);
+        let zero = enclosure::point(0.0);
+        let unit01 = Interval::try_from((0.0, 1.0)).unwrap_or(Interval::ENTIRE);
+        // The derivative of max(x, c) in x: 1 above, 0 below, [0, 1] where they may meet.
+        let step = |x: Interval, c: Interval| {
+            if x.inf() > c.sup() {
+                one
+            } else if x.sup() < c.inf() {
+                zero
+            } else {
+                unit01
+            }
+        };
+        match self {
+            Func::Sin => vec![enclosure::cos(a(0))],
+            Func::Cos => vec![-enclosure::sin(a(0))],
+            Func::Exp => vec![enclosure::exp(a(0))],
+            Func::Tanh => {
+                let t = enclosure::tanh(a(0));
+                vec![(one - t.sqr()).intersection(unit01)]
+            }
+            Func::Sqrt => {
+                let r = enclosure::sqrt(a(0));
+                if r.inf() > 0.0 {
+                    vec![one / (enclosure::point(2.0) * r)]
+                } else {
+                    vec![Interval::ENTIRE]
+                }
+            }
+            Func::Abs => {
+                let x = a(0);
+                vec![if x.inf() > 0.0 {
+                    one
+                } else if x.sup() < 0.0 {
+                    -one
+                } else {
+                    Interval::try_from((-1.0, 1.0)).unwrap_or(Interval::ENTIRE)
+                }]
+            }
+            Func::Sat => {
+                // sat = min(m, hi) with m = max(x, lo): ∂/∂x = s_hi·s_lo, ∂/∂lo = s_hi·(1 − s_lo),
+                // ∂/∂hi = 1 − s_hi, where s_lo = step(x, lo) and s_hi = 1 − step(m, hi).
+                let (x, lo, hi) = (a(0), a(1), a(2));
+                let s_lo = step(x, lo);
+                let m = x.max(lo);
+                let s_hi = one - step(m, hi);
+                vec![s_hi * s_lo, s_hi * (one - s_lo), one - s_hi]
+            }
         }
     }
 }
@@ -171,12 +279,12 @@ pub enum Expr {
         /// Where the `^` is.
         span: Span,
     },
-    /// `func(arg)`.
+    /// `func(args…)`.
     Call {
         /// The function.
         func: Func,
-        /// The argument.
-        arg: Box<Expr>,
+        /// The arguments ([`Func::arity`] of them).
+        args: Vec<Expr>,
         /// Where the function name is.
         span: Span,
     },
@@ -230,7 +338,7 @@ impl EvalError {
 /// Why [`Expr::to_poly`] failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ToPolyError {
-    /// A `sin`, `cos` or `exp` call.
+    /// A call of a function other than a polynomial (`sin`, `tanh`, `abs`, …) on a variable.
     #[error("`{func}` at column {column} is not a polynomial")]
     NotPolynomial {
         /// The function.
@@ -389,11 +497,16 @@ impl Expr {
         }
     }
 
-    /// `func(arg)`.
+    /// `func(arg)` for a function of one argument.
     pub fn call(func: Func, arg: Expr) -> Expr {
+        Expr::call_n(func, vec![arg])
+    }
+
+    /// `func(args…)`.
+    pub fn call_n(func: Func, args: Vec<Expr>) -> Expr {
         Expr::Call {
             func,
-            arg: Box::new(arg),
+            args,
             span: Span::default(),
         }
     }
@@ -436,7 +549,13 @@ impl Expr {
                 acc
             }
             Expr::Pow { base, exp, .. } => enclosure::pow_f64(base.eval(lookup)?, *exp),
-            Expr::Call { func, arg, .. } => func.apply(arg.eval(lookup)?),
+            Expr::Call { func, args, .. } => {
+                let mut v = Vec::with_capacity(args.len());
+                for a in args {
+                    v.push(a.eval(lookup)?);
+                }
+                func.apply(&v)
+            }
         })
     }
 
@@ -492,7 +611,13 @@ impl Expr {
                 acc
             }
             Expr::Pow { base, exp, .. } => enclosure::pow(base.eval_interval(lookup)?, *exp),
-            Expr::Call { func, arg, .. } => func.apply_interval(arg.eval_interval(lookup)?),
+            Expr::Call { func, args, .. } => {
+                let mut v = Vec::with_capacity(args.len());
+                for a in args {
+                    v.push(a.eval_interval(lookup)?);
+                }
+                func.apply_interval(&v)
+            }
         })
     }
 
@@ -527,9 +652,9 @@ impl Expr {
                 exp: *exp,
                 span: *span,
             },
-            Expr::Call { func, arg, span } => Expr::Call {
+            Expr::Call { func, args, span } => Expr::Call {
                 func: *func,
-                arg: Box::new(arg.substitute_params(params)),
+                args: args.iter().map(|a| a.substitute_params(params)).collect(),
                 span: *span,
             },
         }
@@ -558,14 +683,15 @@ impl Expr {
                 rest.iter().for_each(|(_, f, _)| f.collect_symbols(out));
             }
             Expr::Pow { base, .. } => base.collect_symbols(out),
-            Expr::Call { arg, .. } => arg.collect_symbols(out),
+            Expr::Call { args, .. } => args.iter().for_each(|a| a.collect_symbols(out)),
         }
     }
 
     /// The polynomial the expression denotes. Each symbol is a variable when `vars` knows it,
     /// else a parameter when `params` gives it a value, else an error. Division is allowed
-    /// only by an expression whose polynomial is a non-zero constant; `sin`, `cos`, `exp` are
-    /// errors naming the function and its column.
+    /// only by an expression whose polynomial is a non-zero constant; a function call is the
+    /// constant it evaluates to when its arguments are constants, else an error naming the
+    /// function and its column.
     pub fn to_poly(
         &self,
         vars: &dyn Fn(&str) -> Option<Var>,
@@ -662,11 +788,21 @@ impl Expr {
                 terms_fit(naive, b.vars().len(), degree, span.column())?;
                 b.pow(*exp)
             }
-            Expr::Call { func, span, .. } => {
-                return Err(ToPolyError::NotPolynomial {
-                    func: *func,
-                    column: span.column(),
-                })
+            Expr::Call { func, args, span } => {
+                // A call of constants (`sqrt(2)`, `abs(a)` for a parameter `a`) is the constant
+                // it evaluates to; a call of a variable is not a polynomial.
+                let mut v = Vec::with_capacity(args.len());
+                for a in args {
+                    let p = a.poly(vars, params)?;
+                    if !p.vars().is_empty() {
+                        return Err(ToPolyError::NotPolynomial {
+                            func: *func,
+                            column: span.column(),
+                        });
+                    }
+                    v.push(p.coeff(&crate::Monomial::one()));
+                }
+                Poly::constant(func.apply(&v))
             }
         })
     }
@@ -768,7 +904,16 @@ impl fmt::Display for Expr {
                 base.write_child(f, 5, false)?;
                 write!(f, "^{exp}")
             }
-            Expr::Call { func, arg, .. } => write!(f, "{func}({arg})"),
+            Expr::Call { func, args, .. } => {
+                write!(f, "{func}(")?;
+                for (i, a) in args.iter().enumerate() {
+                    if i > 0 {
+                        f.write_str(", ")?;
+                    }
+                    write!(f, "{a}")?;
+                }
+                f.write_str(")")
+            }
         }
     }
 }

@@ -28,7 +28,7 @@ pub use coefficient::Coefficient;
 pub use expr::{AddOp, EvalError, Expr, Func, MulOp, Span, ToPolyError, MAX_DEGREE};
 pub use moments::{expectation, Distribution, MomentError};
 pub use monomial::Monomial;
-pub use parser::{parse_expr, parse_poly, ParseError, PolyTextError, MAX_NESTING};
+pub use parser::{parse_expr, parse_poly, ParseError, PolyTextError, MAX_NESTING, PI_NAME};
 pub use polynomial::{Poly, PolyAff, Polynomial};
 pub use scaling::BoxScaling;
 pub use var::Var;

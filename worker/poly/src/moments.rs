@@ -24,6 +24,39 @@ pub enum Distribution {
     },
     /// User-given raw moments `E[s^1], E[s^2], …` (`E[s^0] = 1` implied).
     RawMoments(Vec<f64>),
+    /// Exponential with rate `λ` (density `λe^{−λs}` on `s ≥ 0`, mean `1/λ`):
+    /// `E[s^k] = k!/λ^k`.
+    Exponential {
+        /// The rate `λ` (> 0).
+        rate: f64,
+    },
+    /// Laplace with location `mean` and scale `b` (density `e^{−|s−mean|/b}/(2b)`, variance
+    /// `2b²`): `E[(mean + bL)^k]` with `E[L^j] = j!` for even `j`, `0` for odd.
+    Laplace {
+        /// Location.
+        mean: f64,
+        /// Scale `b` (> 0).
+        scale: f64,
+    },
+}
+
+impl std::fmt::Display for Distribution {
+    /// The case-file spelling (`normal`, `{ exponential = 2 }`, …).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Distribution::StandardNormal => f.write_str("normal"),
+            Distribution::Normal { mean, std } => write!(f, "{{ normal = [{mean}, {std}] }}"),
+            Distribution::Uniform { a, b } => write!(f, "{{ uniform = [{a}, {b}] }}"),
+            Distribution::RawMoments(m) => {
+                let m: Vec<String> = m.iter().map(f64::to_string).collect();
+                write!(f, "{{ moments = [{}] }}", m.join(", "))
+            }
+            Distribution::Exponential { rate } => write!(f, "{{ exponential = {rate} }}"),
+            Distribution::Laplace { mean, scale } => {
+                write!(f, "{{ laplace = [{mean}, {scale}] }}")
+            }
+        }
+    }
 }
 
 /// A moment that cannot be computed.
@@ -81,6 +114,20 @@ impl Distribution {
                     Ok(())
                 }
             }
+            Distribution::Exponential { rate } => {
+                if !rate.is_finite() || *rate <= 0.0 {
+                    Err(bad("exponential needs a finite rate > 0"))
+                } else {
+                    Ok(())
+                }
+            }
+            Distribution::Laplace { mean, scale } => {
+                if !mean.is_finite() || !scale.is_finite() || *scale <= 0.0 {
+                    Err(bad("laplace needs a finite mean and a finite scale > 0"))
+                } else {
+                    Ok(())
+                }
+            }
         }
     }
 
@@ -92,21 +139,18 @@ impl Distribution {
         }
         Ok(match self {
             Distribution::StandardNormal => std_normal_moment(k),
-            Distribution::Normal { mean, std } => {
-                // E[(m + σZ)^k] = Σ_j C(k,j) m^{k-j} σ^j E[Z^j]
-                let mut s = 0.0;
-                let mut binom = 1.0;
-                for j in 0..=k {
-                    if j > 0 {
-                        binom = binom * (k - j + 1) as f64 / j as f64;
-                    }
-                    s += binom
-                        * mean.powi((k - j) as i32)
-                        * std.powi(j as i32)
-                        * std_normal_moment(j);
-                }
-                s
+            // E[(m + σZ)^k] = Σ_j C(k,j) m^{k-j} σ^j E[Z^j]
+            Distribution::Normal { mean, std } => shifted(k, *mean, *std, std_normal_moment),
+            Distribution::Exponential { rate } => {
+                (1..=k).fold(1.0, |acc, j| acc * j as f64 / rate)
             }
+            Distribution::Laplace { mean, scale } => shifted(k, *mean, *scale, |j| {
+                if j % 2 == 1 {
+                    0.0
+                } else {
+                    (1..=j).fold(1.0, |acc, i| acc * i as f64)
+                }
+            }),
             Distribution::Uniform { a, b } => {
                 (b.powi(k as i32 + 1) - a.powi(k as i32 + 1)) / ((k as f64 + 1.0) * (b - a))
             }
@@ -119,6 +163,19 @@ impl Distribution {
             }
         })
     }
+}
+
+/// `E[(m + σL)^k] = Σ_j C(k,j) m^{k-j} σ^j E[L^j]` for a standardised law with moments `base`.
+fn shifted(k: u32, m: f64, sigma: f64, base: impl Fn(u32) -> f64) -> f64 {
+    let mut s = 0.0;
+    let mut binom = 1.0;
+    for j in 0..=k {
+        if j > 0 {
+            binom = binom * (k - j + 1) as f64 / j as f64;
+        }
+        s += binom * m.powi((k - j) as i32) * sigma.powi(j as i32) * base(j);
+    }
+    s
 }
 
 fn std_normal_moment(k: u32) -> f64 {
@@ -186,6 +243,24 @@ mod tests {
         let e = expectation(&p, &[(s, Distribution::StandardNormal)]).unwrap();
         let want = &Poly::var(x).pow(2) + &Poly::constant(0.01);
         assert!((&e - &want).max_abs_coeff() < 1e-15);
+    }
+
+    #[test]
+    fn exponential_and_laplace_moments() {
+        let s = Var::new("mom_e");
+        let e = Distribution::Exponential { rate: 2.0 };
+        let got: Vec<f64> = (0..5).map(|k| e.moment(k, s).unwrap()).collect();
+        assert_eq!(got, vec![1.0, 0.5, 0.5, 0.75, 1.5]); // k!/2^k
+        let l = Distribution::Laplace {
+            mean: 1.0,
+            scale: 0.5,
+        };
+        // Mean 1, variance 2b² = 0.5: E[s²] = 1.5; E[s³] = m³ + 3m·2b² = 2.5.
+        assert_eq!(l.moment(1, s).unwrap(), 1.0);
+        assert!((l.moment(2, s).unwrap() - 1.5).abs() < 1e-15);
+        assert!((l.moment(3, s).unwrap() - 2.5).abs() < 1e-15);
+        assert!(Distribution::Exponential { rate: 0.0 }.moment(1, s).is_err());
+        assert_eq!(e.to_string(), "{ exponential = 2 }");
     }
 
     #[test]

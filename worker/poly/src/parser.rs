@@ -7,16 +7,22 @@
 //! sum      := product (('+' | '-') product)*
 //! product  := unary (('*' | '/') unary)*
 //! unary    := '-' unary | power
-//! power    := primary ('^' integer)*
-//! primary  := number | name | name '(' sum ')' | '(' sum ')'
+//! power    := primary (('^' | '**') integer)*
+//! primary  := number | 'pi' | name | name '(' sum (',' sum)* ')' | '(' sum ')'
 //! ```
 //!
 //! Numbers are `12`, `0.1`, `.5`, `1e-3`, `2.5E+2`; names are `[A-Za-z_][A-Za-z0-9_]*`;
-//! exponents are integer literals from 0 to [`MAX_DEGREE`] (`2.0` is accepted); the function
-//! names `sin`, `cos`, `exp` are reserved. ASCII whitespace is ignored.
+//! exponents are integer literals from 0 to [`MAX_DEGREE`] (`2.0` is accepted); `**` is the
+//! same as `^`. `pi` is the number π (the nearest `f64`, which every enclosure widens by an
+//! ulp, so the real π is covered); the function names `sin`, `cos`, `exp`, `tanh`, `sqrt`,
+//! `abs` (one argument) and `sat` (three: `sat(x, lo, hi)`) are reserved, as is `pi`. ASCII
+//! whitespace is ignored.
 
 use crate::expr::{AddOp, Expr, Func, MulOp, Span, ToPolyError, MAX_DEGREE};
 use crate::{Poly, Var};
+
+/// The name of the constant π in expressions.
+pub const PI_NAME: &str = "pi";
 
 /// How deeply parentheses, calls and unary minus signs may nest (keeps recursion bounded).
 pub const MAX_NESTING: usize = 256;
@@ -102,6 +108,7 @@ enum Kind {
     Star,
     Slash,
     Caret,
+    Comma,
     LParen,
     RParen,
     Other,
@@ -157,6 +164,10 @@ fn lex(text: &str) -> Vec<Tok> {
                 }
                 Kind::Name
             }
+            b'*' if b.get(i + 1) == Some(&b'*') => {
+                i += 2;
+                Kind::Caret
+            }
             _ => {
                 i += text[i..].chars().next().map_or(1, char::len_utf8);
                 match c {
@@ -165,6 +176,7 @@ fn lex(text: &str) -> Vec<Tok> {
                     b'*' => Kind::Star,
                     b'/' => Kind::Slash,
                     b'^' => Kind::Caret,
+                    b',' => Kind::Comma,
                     b'(' => Kind::LParen,
                     b')' => Kind::RParen,
                     _ => Kind::Other,
@@ -355,6 +367,9 @@ impl Parser<'_> {
                 let name = self.slice(t.span).to_string();
                 let func = Func::from_name(&name);
                 let open = self.peek();
+                if name == PI_NAME && open.kind != Kind::LParen {
+                    return Ok(Expr::Num(std::f64::consts::PI));
+                }
                 if open.kind != Kind::LParen {
                     if func.is_some() {
                         let what = format!("`(` after the function name `{name}`");
@@ -372,11 +387,33 @@ impl Parser<'_> {
                 };
                 self.next();
                 self.enter(open)?;
-                let arg = self.sum()?;
+                let mut args = vec![self.sum()?];
+                while args.len() < func.arity() {
+                    let comma = self.peek();
+                    if comma.kind != Kind::Comma {
+                        let what = format!(
+                            "`,` and argument {} of `{name}({})`",
+                            args.len() + 1,
+                            func.signature()
+                        );
+                        return Err(self.error(comma, &what));
+                    }
+                    self.next();
+                    args.push(self.sum()?);
+                }
+                if self.peek().kind == Kind::Comma {
+                    let what = format!(
+                        "`)`: `{name}({})` takes {} argument{}",
+                        func.signature(),
+                        func.arity(),
+                        if func.arity() == 1 { "" } else { "s" }
+                    );
+                    return Err(self.error(self.peek(), &what));
+                }
                 self.expect_close(open)?;
                 Ok(Expr::Call {
                     func,
-                    arg: Box::new(arg),
+                    args,
                     span: t.span,
                 })
             }

@@ -1,5 +1,6 @@
 //! Straight-line programs ("tapes") over indexed variables with `+ − × ÷`, integer powers,
-//! `sin`, `cos`, `exp` and *interval* constants, evaluated rigorously over boxes (natural
+//! the functions of [`Func`] (`sin`, `cos`, `exp`, `tanh`, `sqrt`, `abs`, `sat`) and *interval*
+//! constants, evaluated rigorously over boxes (natural
 //! interval extension and first-order forward-mode interval derivatives) and in floats at
 //! points. Built from [`Expr`] trees and [`Poly`]nomials, so a condition such as
 //! `κ̄B(x) + c̄ − Q(g(x, w))` — a polynomial of a non-polynomial expression — is one tape.
@@ -25,7 +26,8 @@ enum Op {
     Div(usize, usize),
     Neg(usize),
     Pow(usize, u32),
-    Call(Func, usize),
+    /// A function of up to three arguments (the first `func.arity()` are used).
+    Call(Func, [usize; 3]),
 }
 
 /// Why a tape could not be built from an expression.
@@ -134,9 +136,21 @@ impl TapeBuilder {
         }
     }
 
-    /// `f(a)`.
+    /// `f(a)` for a function of one argument.
     pub fn call(&mut self, f: Func, a: Node) -> Node {
-        self.push(Op::Call(f, a.0))
+        self.push(Op::Call(f, [a.0; 3]))
+    }
+
+    /// `f(args…)`: `args` has `f.arity()` nodes (at most three).
+    pub fn call_n(&mut self, f: Func, args: &[Node]) -> Node {
+        let mut ix = [0; 3];
+        for (k, a) in args.iter().take(3).enumerate() {
+            ix[k] = a.0;
+        }
+        for k in args.len().min(3)..3 {
+            ix[k] = ix[0];
+        }
+        self.push(Op::Call(f, ix))
     }
 
     /// The sum of `nodes` (`0` when empty).
@@ -197,9 +211,12 @@ impl TapeBuilder {
                 let b = self.expr(base, resolve)?;
                 self.pow(b, *exp)
             }
-            Expr::Call { func, arg, .. } => {
-                let a = self.expr(arg, resolve)?;
-                self.call(*func, a)
+            Expr::Call { func, args, .. } => {
+                let mut nodes = Vec::with_capacity(args.len());
+                for a in args {
+                    nodes.push(self.expr(a, resolve)?);
+                }
+                self.call_n(*func, &nodes)
             }
         })
     }
@@ -252,6 +269,11 @@ pub struct Tape {
     dim: usize,
 }
 
+/// The argument enclosures of a call (`f.arity()` of them).
+fn args_of(f: Func, a: [usize; 3], v: &[Interval]) -> Vec<Interval> {
+    a[..f.arity().min(3)].iter().map(|&i| v[i]).collect()
+}
+
 /// `x^n` with the tight even-power rule (`[−1, 2]² = [0, 4]`).
 fn ipow(x: Interval, n: u32) -> Interval {
     let base = if n.is_multiple_of(2) { x.abs() } else { x };
@@ -289,7 +311,7 @@ impl Tape {
                 Op::Div(a, b) => v[a] / v[b],
                 Op::Neg(a) => -v[a],
                 Op::Pow(a, n) => ipow(v[a], n),
-                Op::Call(f, a) => f.apply_interval(v[a]),
+                Op::Call(f, a) => f.apply_interval(&args_of(f, a, &v)),
             };
             v.push(r);
         }
@@ -353,15 +375,15 @@ impl Tape {
                     ipow(v[a], e)
                 }
                 Op::Call(f, a) => {
-                    let slope = match f {
-                        Func::Sin => Func::Cos.apply_interval(v[a]),
-                        Func::Cos => -Func::Sin.apply_interval(v[a]),
-                        Func::Exp => Func::Exp.apply_interval(v[a]),
-                    };
+                    let args = args_of(f, a, &v);
+                    let slopes = f.partials_interval(&args);
                     for (k, g) in row.iter_mut().enumerate() {
-                        *g = slope * da(a)[k];
+                        *g = zero;
+                        for (j, slope) in slopes.iter().enumerate() {
+                            *g += *slope * da(a[j])[k];
+                        }
                     }
-                    f.apply_interval(v[a])
+                    f.apply_interval(&args)
                 }
             };
             v.push(r);
@@ -383,7 +405,10 @@ impl Tape {
                 Op::Div(a, b) => v[a] / v[b],
                 Op::Neg(a) => -v[a],
                 Op::Pow(a, n) => v[a].powi(n as i32),
-                Op::Call(f, a) => f.apply(v[a]),
+                Op::Call(f, a) => {
+                    let args: Vec<f64> = a[..f.arity().min(3)].iter().map(|&i| v[i]).collect();
+                    f.apply(&args)
+                }
             };
             v.push(r);
         }
@@ -432,6 +457,34 @@ mod tests {
                 assert!(g[1].inf() - 1e-6 <= dy && dy <= g[1].sup() + 1e-6);
             }
         }
+    }
+
+    #[test]
+    fn new_functions_enclose_sampled_values_and_generalized_derivatives() {
+        let t = tape(
+            "tanh(x*y) + sqrt(x + 2) - abs(y - 0.1) + sat(3*x, -1, y) + pi*x**2",
+            &["x", "y"],
+        );
+        let bx = [iv(-0.7, 0.9), iv(-0.4, 0.5)];
+        let (v, g) = t.eval_with_gradient(&bx);
+        let v0 = t.eval(&bx);
+        for i in 0..=24 {
+            for j in 0..=24 {
+                let x = -0.7 + 1.6 * i as f64 / 24.0;
+                let y = -0.4 + 0.9 * j as f64 / 24.0;
+                let f = t.eval_f64(&[x, y]);
+                assert!(v.contains(f) && v0.contains(f), "{f} at {x}, {y}");
+                let h = 1e-7;
+                let dx = (t.eval_f64(&[x + h, y]) - t.eval_f64(&[x, y])) / h;
+                let dy = (t.eval_f64(&[x, y + h]) - t.eval_f64(&[x, y])) / h;
+                assert!(g[0].inf() - 1e-5 <= dx && dx <= g[0].sup() + 1e-5, "{dx} {g:?}");
+                assert!(g[1].inf() - 1e-5 <= dy && dy <= g[1].sup() + 1e-5, "{dy} {g:?}");
+            }
+        }
+        // sqrt below 0 is undefined somewhere in the box: nothing is claimed there.
+        let t = tape("sqrt(x)", &["x"]);
+        assert_eq!(t.eval(&[iv(-1.0, 1.0)]), Interval::ENTIRE);
+        assert!(t.eval_f64(&[-1.0]).is_nan());
     }
 
     #[test]

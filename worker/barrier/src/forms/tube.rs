@@ -107,7 +107,8 @@ fn noise_boxes(p: &CsbcProblem, r: f64) -> Result<(u64, Vec<Axis>), TubeError> {
             Distribution::Uniform { a, b } => (a, b),
             ref other => {
                 return Err(TubeError::NotApplicable(format!(
-                    "noise `{}` has distribution {other:?} (normal or uniform only)",
+                    "noise `{}` has distribution {other}: the tube form needs a rigorous tail \
+                     bound and takes normal or uniform noise only",
                     v.name()
                 )))
             }

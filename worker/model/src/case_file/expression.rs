@@ -23,7 +23,7 @@ fn symbols_with_spans(e: &Expr, out: &mut Vec<(String, usize)>) {
             rest.iter().for_each(|(_, f, _)| symbols_with_spans(f, out));
         }
         Expr::Pow { base, .. } => symbols_with_spans(base, out),
-        Expr::Call { arg, .. } => symbols_with_spans(arg, out),
+        Expr::Call { args, .. } => args.iter().for_each(|a| symbols_with_spans(a, out)),
     }
 }
 
@@ -70,8 +70,18 @@ fn poly_degree(
         Expr::Pow { base, exp, .. } => {
             poly_degree(base, is_var, params)?.saturating_mul(u64::from(*exp))
         }
-        Expr::Call { func, span, .. } => {
-            return Err((span.start, format!("`{func}` is not a polynomial")));
+        Expr::Call { func, args, span } => {
+            // A call of constants (`sqrt(2)`) is a constant; a call of a variable is not a
+            // polynomial.
+            for a in args {
+                if poly_degree(a, is_var, params)? > 0 {
+                    return Err((
+                        span.start,
+                        format!("`{func}` is not a polynomial"),
+                    ));
+                }
+            }
+            0
         }
     })
 }
@@ -90,7 +100,34 @@ pub(super) struct Checked {
     pub(super) degree: Option<u64>,
 }
 
+/// Reads and checks one expression string. A wrong expression is recorded (see
+/// `Src::defer`) and replaced by the placeholder `0`, so that the rest of the file is still
+/// read and every bad expression is reported; only a value that is not a string stops reading.
 pub(super) fn expression(
+    src: &Src,
+    v: &Val,
+    syms: &Symbols,
+    params: &BTreeMap<String, f64>,
+    rules: &ExprRules,
+) -> R<Checked> {
+    let text = v.str(
+        src,
+        &format!("{} as a string such as \"2*x + 1\"", rules.what),
+    )?;
+    match checked_expression(src, v, syms, params, rules) {
+        Ok(c) => Ok(c),
+        Err(e) => {
+            src.defer(e);
+            Ok(Checked {
+                expr: Expr::Num(0.0),
+                text: text.to_string(),
+                degree: Some(0),
+            })
+        }
+    }
+}
+
+fn checked_expression(
     src: &Src,
     v: &Val,
     syms: &Symbols,

@@ -37,8 +37,9 @@ use toml_edit::Document;
 /// Why a case file could not be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum CaseError {
-    /// The file is not a valid case: where, at which key, and what is wrong (and expected).
-    #[error("{file}:{line}:{column}: {}{message}", key_prefix(.key))]
+    /// The file is not a valid case: where, at which key, and what is wrong (and expected);
+    /// with the further errors found in the same file, each printed on a line of its own.
+    #[error("{file}:{line}:{column}: {}{message}{}", key_prefix(.key), further(.also))]
     Invalid {
         /// File name as given to [`parse`] (the path for [`load`]).
         file: String,
@@ -51,6 +52,9 @@ pub enum CaseError {
         key: String,
         /// What is wrong, and what was expected.
         message: String,
+        /// The other errors found in the file (in file order; each is an `Invalid` without
+        /// further errors of its own).
+        also: Vec<CaseError>,
     },
     /// An environment variable that overrides a limit holds no valid value.
     #[error("{0}")]
@@ -73,7 +77,49 @@ fn key_prefix(key: &str) -> String {
     }
 }
 
+fn further(also: &[CaseError]) -> String {
+    also.iter().map(|e| format!("\n{e}")).collect()
+}
+
 impl CaseError {
+    /// Adds `more` errors found in the same file after this one (an I/O or environment error
+    /// has no place for them and stays as it is).
+    fn append(&mut self, more: Vec<CaseError>) {
+        if let CaseError::Invalid { also, .. } = self {
+            for e in more {
+                match e {
+                    CaseError::Invalid {
+                        file,
+                        line,
+                        column,
+                        key,
+                        message,
+                        also: nested,
+                    } => {
+                        also.push(CaseError::Invalid {
+                            file,
+                            line,
+                            column,
+                            key,
+                            message,
+                            also: Vec::new(),
+                        });
+                        also.extend(nested);
+                    }
+                    other => also.push(other),
+                }
+            }
+        }
+    }
+
+    /// How many errors this is (1 plus the further ones).
+    pub fn count(&self) -> usize {
+        match self {
+            CaseError::Invalid { also, .. } => 1 + also.len(),
+            _ => 1,
+        }
+    }
+
     /// The file name (the path for an I/O error).
     pub fn file(&self) -> String {
         match self {
@@ -159,7 +205,8 @@ pub fn parse_with(text: &str, file_name: &str, limits: &Limits) -> Result<Case, 
         key: String::new(),
         at: 0,
     };
-    build_case(&src, &root, limits)
+    let result = build_case(&src, &root, limits);
+    src.finish(result)
 }
 
 /// Where the deepest key of `path` present in case-file `text` is: `(line, column, dotted

@@ -155,6 +155,7 @@ fn read_coupling_file(
         column: e.column,
         key: String::new(),
         message: e.message,
+        also: Vec::new(),
     })
 }
 

@@ -49,7 +49,14 @@ fn weighted_degree(e: &Expr, weight: &dyn Fn(&str) -> u64) -> Option<u64> {
         Expr::Pow { base, exp, .. } => {
             weighted_degree(base, weight)?.saturating_mul(u64::from(*exp))
         }
-        Expr::Call { .. } => return None,
+        Expr::Call { args, .. } => {
+            for a in args {
+                if weighted_degree(a, weight)? > 0 {
+                    return None;
+                }
+            }
+            0
+        }
     })
 }
 

@@ -13,7 +13,8 @@ use toml_edit::Value;
 
 pub(super) fn distribution(src: &Src, v: &Val) -> R<Distribution> {
     let expected = "a distribution: \"normal\" (standard), { normal = [mean, std] }, \
-                    { uniform = [a, b] } or { moments = [m1, m2, ...] }";
+                    { uniform = [a, b] }, { exponential = rate }, { laplace = [mean, scale] } \
+                    or { moments = [m1, m2, ...] }";
     if let Node::Value(Value::String(s)) = v.node {
         return match s.value().as_str() {
             "normal" => Ok(Distribution::StandardNormal),
@@ -32,7 +33,7 @@ pub(super) fn distribution(src: &Src, v: &Val) -> R<Distribution> {
     let t = v.table(src, expected)?;
     let inner = t.one_of(
         src,
-        &["normal", "uniform", "moments"],
+        &["normal", "uniform", "exponential", "laplace", "moments"],
         "a distribution table",
     )?;
     match inner.name.as_str() {
@@ -59,6 +60,26 @@ pub(super) fn distribution(src: &Src, v: &Val) -> R<Distribution> {
                 ));
             }
             Ok(Distribution::Uniform { a, b })
+        }
+        "exponential" => {
+            let rate = inner.num(src)?;
+            if !rate.is_finite() || rate <= 0.0 {
+                return Err(inner.msg(
+                    src,
+                    format!("exponential rate {rate}; expected a finite rate > 0 (mean 1/rate)"),
+                ));
+            }
+            Ok(Distribution::Exponential { rate })
+        }
+        "laplace" => {
+            let (mean, scale) = inner.pair(src, "`[mean, scale]` (two finite numbers)")?;
+            if scale <= 0.0 {
+                return Err(inner.msg(
+                    src,
+                    format!("laplace scale {scale}; expected `[mean, scale]` with scale > 0"),
+                ));
+            }
+            Ok(Distribution::Laplace { mean, scale })
         }
         _ => Ok(Distribution::RawMoments(inner.numbers(
             src,

@@ -131,6 +131,7 @@ fn located(file: &str, key: &str, e: &smallgain_spec::ParseError) -> CaseError {
         column: e.column,
         key: key.to_string(),
         message: e.message.clone(),
+        also: Vec::new(),
     }
 }
 

@@ -71,12 +71,18 @@ impl Symbols {
                 ),
             ));
         }
-        if smallgain_poly::Func::from_name(name).is_some() {
+        if smallgain_poly::Func::from_name(name).is_some() || name == smallgain_poly::PI_NAME {
+            let reserved: Vec<String> = smallgain_poly::Func::ALL
+                .iter()
+                .map(|f| format!("`{}`", f.name()))
+                .chain([format!("`{}`", smallgain_poly::PI_NAME)])
+                .collect();
             return Err(src.err(
                 at,
                 &v.key,
                 format!(
-                    "`{name}` is a reserved function name (`sin`, `cos`, `exp`); pick another name"
+                    "`{name}` is a reserved name ({}); pick another name",
+                    reserved.join(", ")
                 ),
             ));
         }

@@ -11,6 +11,9 @@ pub(super) struct Src<'a> {
     pub(super) file: &'a str,
     text: &'a str,
     line_starts: Vec<usize>,
+    /// Errors recorded so that reading can go on and report the next one too (a bad
+    /// expression is replaced by a placeholder and the rest of the file is still checked).
+    deferred: std::cell::RefCell<Vec<CaseError>>,
 }
 
 impl<'a> Src<'a> {
@@ -21,7 +24,33 @@ impl<'a> Src<'a> {
             file,
             text,
             line_starts,
+            deferred: std::cell::RefCell::new(Vec::new()),
         }
+    }
+
+    /// Records an error and lets reading go on.
+    pub(super) fn defer(&self, e: CaseError) {
+        self.deferred.borrow_mut().push(e);
+    }
+
+    /// The outcome of reading: `result`, unless errors were deferred, in which case all of
+    /// them (in file order) and then `result`'s own error as one [`CaseError`].
+    pub(super) fn finish<T>(&self, result: R<T>) -> R<T> {
+        let mut errors = std::mem::take(&mut *self.deferred.borrow_mut());
+        if errors.is_empty() {
+            return result;
+        }
+        errors.sort_by_key(|e| (e.line(), e.column()));
+        if let Err(e) = result {
+            errors.push(e);
+        }
+        let mut it = errors.into_iter();
+        let Some(mut first) = it.next() else {
+            unreachable!("errors is not empty")
+        };
+        let rest: Vec<CaseError> = it.collect();
+        first.append(rest);
+        Err(first)
     }
 
     /// 1-based line and character column of byte offset `at`.
@@ -44,6 +73,7 @@ impl<'a> Src<'a> {
             column,
             key: key.to_string(),
             message: message.into(),
+            also: Vec::new(),
         }
     }
 }

@@ -64,7 +64,7 @@ fn symbol_roles() {
         &edit("states = [\"x\"]", "states = [\"sin\"]"),
         8,
         "subsystem.states[0]",
-        &["reserved function name"],
+        &["reserved name"],
     );
     // Outputs may use only states and parameters.
     check(
