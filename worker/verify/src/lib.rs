@@ -49,6 +49,7 @@ mod compiled;
 mod domain;
 mod enclosure;
 mod error;
+mod exact1d;
 mod linalg;
 mod powers;
 mod quadratic;

@@ -1,5 +1,9 @@
 //! The polynomial back-end: prove `p(x) ≥ margin` on a box, or find a point where it fails.
 //!
+//! [`prove_at_least`] first hands a condition in one variable to the exact univariate proof
+//! ([`crate::exact1d`]) and one in 2–4 variables to the Bernstein back-end
+//! ([`super::bernstein`]); only what they leave open reaches the interval search below.
+//!
 //! Each box is bounded by the natural and mean-value forms and, when those fall short of the
 //! margin, the second-order form. A box that is not proved has its centre checked at once
 //! (rigorously: the enclosure of `p` at the centre must lie entirely below the margin; the
@@ -7,7 +11,9 @@
 //! `width × |∂p/∂x_k|` ("smear"). A box with no axis of non-zero smear that can still be split
 //! is stuck: set aside, and reported as undecided if nothing else decides the search.
 
+use super::bernstein::{self, BernsteinBudget};
 use super::driver::{self, BoxEvaluator, DriverOptions, Enclosure, Outcome, Probe};
+use crate::exact1d::{prove_interval, Exact1d, Exact1dBudget};
 use crate::domain::midpoint;
 use crate::enclosure::Evaluator;
 use crate::powers::{hull, upper};
@@ -28,6 +34,10 @@ pub struct BnbOptions {
     /// Whether to try the second-order form on boxes the first-order forms do not prove
     /// (default `true`; it is what makes tight minima along curves provable).
     pub second_order: bool,
+    /// Whether to try the degree-robust provers first (default `true`): the exact univariate
+    /// proof for conditions in one variable, Bernstein branch and bound for 2–4 variables.
+    /// Where they leave the question open, the interval search runs with its own budget.
+    pub bernstein: bool,
 }
 
 impl Default for BnbOptions {
@@ -36,6 +46,7 @@ impl Default for BnbOptions {
             max_boxes: 200_000,
             time_limit: None,
             second_order: true,
+            bernstein: true,
         }
     }
 }
@@ -51,11 +62,12 @@ pub enum Verdict {
         /// The smallest lower bound over the leaf boxes (`≥ margin`).
         min_lower_bound: f64,
     },
-    /// A point of the domain where `p < margin`, proved by outward-rounded evaluation there.
+    /// A point of the domain where `p < margin`, proved by outward-rounded evaluation there
+    /// (or exactly, for one variable).
     Refuted {
         /// The counterexample, one `(variable, value)` per axis of the domain.
         point: Vec<(String, f64)>,
-        /// `p` at the point in float arithmetic (`< margin`).
+        /// `p` at the point in float arithmetic, or a float below its exact value (`< margin`).
         value: f64,
     },
     /// The budget ran out (or some box could not be split further) before either.
@@ -107,10 +119,107 @@ pub fn prove_at_least(
         return Err(VerifyError::NonFiniteMargin(margin));
     }
     let compiled = CompiledPoly::for_domain(p, domain)?;
+    if opts.bernstein {
+        if let Some(v) = degree_robust(p, &compiled, domain, margin, opts) {
+            return Ok(v);
+        }
+    }
+    Ok(interval_search(&compiled, domain, margin, opts))
+}
+
+/// Conditions in one variable are taken (and decided) by the exact univariate proof, those in
+/// 2–4 variables by Bernstein branch and bound; `None` when the question is still open.
+fn degree_robust(
+    p: &Poly,
+    compiled: &CompiledPoly,
+    domain: &BoxDomain,
+    margin: f64,
+    opts: &BnbOptions,
+) -> Option<Verdict> {
+    let used: Vec<usize> = (0..compiled.dim())
+        .filter(|&k| compiled.uses_axis(k))
+        .collect();
+    let names = || domain.axes().iter().map(|a| a.0.name());
+    match used.len() {
+        1 => {
+            let k = used[0];
+            let (var, lo, hi) = domain.axes()[k];
+            let mut coeffs = vec![0.0; p.degree_in(var) as usize + 1];
+            for (m, &c) in p.terms() {
+                coeffs[m.exponent(var) as usize] = c;
+            }
+            let budget = Exact1dBudget {
+                max_boxes: opts.max_boxes.min(EXACT_BOXES),
+                time_limit: opts.time_limit,
+            };
+            match prove_interval(&coeffs, lo, hi, margin, budget) {
+                Exact1d::Proved { boxes, lower } => Some(Verdict::Proved {
+                    boxes,
+                    min_lower_bound: lower,
+                }),
+                Exact1d::Refuted { x, value } => {
+                    let mut point = domain.midpoint();
+                    point[k] = x;
+                    Some(Verdict::Refuted {
+                        point: names().zip(point).collect(),
+                        value,
+                    })
+                }
+                Exact1d::Undecided { .. } => None,
+            }
+        }
+        2..=4 => {
+            let budget = BernsteinBudget {
+                max_boxes: opts.max_boxes.min(BERNSTEIN_BOXES),
+                time_limit: opts.time_limit,
+            };
+            match bernstein::run(p, compiled, domain, margin, budget)? {
+                Outcome::Proved {
+                    boxes,
+                    min_lower_bound,
+                } => Some(Verdict::Proved {
+                    boxes,
+                    min_lower_bound,
+                }),
+                Outcome::Refuted {
+                    counterexamples, ..
+                } => {
+                    let c = counterexamples.into_iter().next()?;
+                    Some(Verdict::Refuted {
+                        point: names().zip(c.point).collect(),
+                        value: c.value,
+                    })
+                }
+                Outcome::Undecided { .. } => None,
+            }
+        }
+        _ => None,
+    }
+}
+
+/// Most sub-intervals of the exact univariate proof before the interval search takes over.
+const EXACT_BOXES: usize = 4_000;
+/// Most boxes of the Bernstein search before the interval search takes over.
+const BERNSTEIN_BOXES: usize = 20_000;
+
+/// The interval verdict alone (no degree-robust pre-pass), for comparisons in tests.
+#[cfg(test)]
+pub(super) fn interval_verdict(p: &Poly, domain: &BoxDomain, margin: f64) -> Verdict {
+    let compiled = CompiledPoly::for_domain(p, domain).expect("compiles");
+    interval_search(&compiled, domain, margin, &BnbOptions::default())
+}
+
+/// The interval branch and bound of [`prove_at_least`].
+fn interval_search(
+    compiled: &CompiledPoly,
+    domain: &BoxDomain,
+    margin: f64,
+    opts: &BnbOptions,
+) -> Verdict {
     let mut ev = PolyEvaluator {
-        p: &compiled,
+        p: compiled,
         second_order: opts.second_order,
-        ev: Evaluator::new(&compiled),
+        ev: Evaluator::new(compiled),
         at_center: Interval::ENTIRE,
     };
     let root = domain
@@ -128,7 +237,7 @@ pub fn prove_at_least(
         max_counterexamples: 1,
         stop_at_stuck: false,
     };
-    Ok(verdict(domain, driver::run(&mut ev, root, &driver)))
+    verdict(domain, driver::run(&mut ev, root, &driver))
 }
 
 /// The public verdict of a driver outcome, points and boxes named by `domain`'s axes.
@@ -394,9 +503,14 @@ mod tests {
             .is_proved());
         let small = BnbOptions {
             max_boxes: 10,
+            bernstein: false,
             ..opts()
         };
         let hard = (x().pow(2) - Poly::constant(0.25)).pow(2);
+        // The double roots ±½ are split points of the exact univariate proof: decided at once.
+        assert!(prove_at_least(&hard, &dom1(-1.0, 1.0), -1e-300, &opts())
+            .unwrap()
+            .is_proved());
         match prove_at_least(&hard, &dom1(-1.0, 1.0), -1e-300, &small).unwrap() {
             Verdict::Undecided {
                 boxes,
@@ -420,8 +534,15 @@ mod tests {
         // the margin (0.1·0.1 is just below the float 0.1 * 0.1), the search cannot decide and
         // must stop at once rather than split a point forever.
         let pt = BoxDomain::from_names(&[("bx", 0.1, 0.1)]).unwrap();
-        let v = prove_at_least(&(x() * x()), &pt, 0.1 * 0.1, &opts()).unwrap();
+        let interval = BnbOptions {
+            bernstein: false,
+            ..opts()
+        };
+        let v = prove_at_least(&(x() * x()), &pt, 0.1 * 0.1, &interval).unwrap();
         assert!(!v.is_refuted() && v.boxes().unwrap_or(0) <= 1, "{v:?}");
+        // The exact univariate proof decides it: 0.1² is below the rounded product.
+        let v = prove_at_least(&(x() * x()), &pt, 0.1 * 0.1, &opts()).unwrap();
+        assert!(v.is_refuted(), "{v:?}");
         let none = BoxDomain::new(vec![]).unwrap();
         assert!(prove_at_least(&Poly::constant(2.0), &none, 1.0, &opts())
             .unwrap()
