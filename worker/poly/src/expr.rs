@@ -989,7 +989,7 @@ mod tests {
 
         let with_span = |func| Expr::Call {
             func,
-            arg: Box::new(x()),
+            args: vec![x()],
             span: Span::new(11, 14),
         };
         let err = with_span(Func::Sin).to_poly(&vars, &params).unwrap_err();
