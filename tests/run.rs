@@ -46,7 +46,7 @@ fn embedded_room_network_runs_and_reports() {
     // The paper's composition is reported and marked as not proved.
     let paper = &r["bound"]["paper_theorem_4_2"];
     assert!(
-        paper["Ok"]["caveat"]
+        paper["ok"]["caveat"]
             .as_str()
             .expect("caveat")
             .contains("not proved"),
@@ -166,7 +166,7 @@ fn a_failing_cycle_condition_is_reported_with_its_cycle_and_bound_one() {
     // Documented: the exit code follows the proved bound, which does not rely on small gain.
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let r = report(&dir);
-    if r["bound"]["paper_theorem_4_2"]["Err"].is_null() {
+    if r["bound"]["paper_theorem_4_2"]["err"].is_null() {
         // With the constants tightened after the solve the grid's gains now satisfy the cycle
         // condition (max cycle gain ≈ 0.998): the composition is formed and still verifies.
         assert!(stdout(&o).contains("max cycle gain 0.99"), "{}", stdout(&o));
@@ -190,7 +190,7 @@ fn a_failing_cycle_condition_is_reported_with_its_cycle_and_bound_one() {
         Some(3),
         "in-degrees 2, 3, 4"
     );
-    let fail = &r["bound"]["paper_theorem_4_2"]["Err"];
+    let fail = &r["bound"]["paper_theorem_4_2"]["err"];
     assert!(
         fail["max_cycle_mean"].as_f64().expect("mean") >= 1.0,
         "{fail}"
@@ -213,7 +213,7 @@ fn verify_checks_the_stored_scalings_against_the_gain_graph() {
     let (dir, o) = run(&["--gain-rounds", "0", "--forms", "sos"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let mut r = report(&dir);
-    let paper = &r["bound"]["paper_theorem_4_2"]["Ok"];
+    let paper = &r["bound"]["paper_theorem_4_2"]["ok"];
     assert_eq!(paper["varrho"].as_array().map(Vec::len), Some(1000));
     assert_eq!(paper["condition_4_3"], true);
     let e = &r["elements"][0];
@@ -221,7 +221,7 @@ fn verify_checks_the_stored_scalings_against_the_gain_graph() {
     assert_eq!(e["upper_bound"], r["bound"]["upper_bound"]);
     assert_eq!(e["composed"]["kappa"], paper["kappa"]);
     // A scaling must be positive: ϱ_0(s) = −s is no scaling at all.
-    r["bound"]["paper_theorem_4_2"]["Ok"]["varrho"][0] = (-1.0).into();
+    r["bound"]["paper_theorem_4_2"]["ok"]["varrho"][0] = (-1.0).into();
     let t = dir.path().join("tampered-varrho.json");
     std::fs::write(&t, r.to_string()).expect("write");
     let bad = smallgain(&["verify", &t.to_string_lossy()]);

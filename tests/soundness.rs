@@ -111,7 +111,7 @@ fn a_tube_certificate_is_re_proved_and_tampering_is_caught() {
     let r: serde_json::Value = serde_json::from_str(&text).expect("json");
     let cert = &r["classes"][0]["report"]["outcome"]["certificate"];
     assert_eq!(cert["method"], "tube", "{cert}");
-    assert_eq!(cert["bound"]["case"], "Tube");
+    assert_eq!(cert["bound"]["case"], "tube");
     let tube = &cert["tube"];
     let bound = cert["bound"]["value"].as_f64().expect("bound");
     assert!(bound > 0.0 && bound < 1e-4, "{bound}");

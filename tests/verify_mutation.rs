@@ -62,7 +62,7 @@ fn the_non_claim_list_is_precise() {
         "classes[].report.outcome.certificate.bound.case",
         "classes[].report.outcome.certificate.verification.verified",
         "classes[].report.outcome.certificate.verification.conditions[].boxes",
-        "bound.paper_theorem_4_2.Ok.bound.value",
+        "bound.paper_theorem_4_2.ok.bound.value",
     ] {
         assert!(!is_non_claim(p), "{p}");
     }

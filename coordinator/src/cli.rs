@@ -153,6 +153,22 @@ pub struct RunArgs {
     /// Also write DIR/tables.tex (the paper's Tables 1-2 layout, full precision).
     #[arg(long)]
     pub latex: bool,
+    /// Exit 5 when the proved P(satisfy) is below P (overrides the case's `require = P`).
+    #[arg(long, value_name = "P", value_parser = probability)]
+    pub require: Option<f64>,
+    /// After the run, say which condition binds and try a few changes (barrier degree,
+    /// horizon, state set) on one representative class, with the bound each gives (also done,
+    /// briefly, when the bound is trivial).
+    #[arg(long)]
+    pub diagnose: bool,
+}
+
+/// A probability in [0, 1] (`--require`).
+fn probability(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(p) if (0.0..=1.0).contains(&p) => Ok(p),
+        _ => Err(format!("expected a probability in [0, 1], found `{s}`")),
+    }
 }
 
 /// How `run` executes its jobs.

@@ -3,7 +3,8 @@
 //! Every command returns `anyhow::Result<Outcome>`; `main` calls [`Outcome::code`] once (an
 //! `Err` is an internal error, exit 1, unless it is `crate::case_input::BadInput`, exit 2).
 //! The codes are the README's: 0 verified, 1 internal error (or jobs that failed), 2 bad
-//! input, 3 no certificate, 4 a certificate failed verification (or a soundness alarm), 130
+//! input, 3 no certificate, 4 a certificate failed verification (or a soundness alarm), 5 the
+//! proved bound is below the required one (`run --require P`, `require = P`), 130
 //! interrupted. (`verify` and `simulate` still build their exit codes with the same numbers;
 //! the hidden worker process has its own.)
 
@@ -14,6 +15,9 @@ use smallgain_barrier::{SynthesisOutcome, SynthesisReport};
 pub enum Outcome {
     /// Everything printed was verified.
     Verified,
+    /// Everything printed was verified, but the proved lower bound is below the one the user
+    /// required (`run --require P` or the case's `require = P`).
+    BelowRequired,
     /// No certificate was found (an answer: the bound is the trivial one).
     NoCertificate,
     /// A certificate failed verification, or simulation contradicts a certified bound.
@@ -35,6 +39,7 @@ impl Outcome {
             Outcome::BadInput => 2,
             Outcome::NoCertificate => 3,
             Outcome::Unverified => 4,
+            Outcome::BelowRequired => 5,
             Outcome::Interrupted => 130,
         }
     }
@@ -57,8 +62,9 @@ impl Outcome {
     pub const INTERNAL: u8 = 1;
 
     /// The more severe of two outcomes (for commands that combine several answers): the
-    /// declaration order, `Verified` < `NoCertificate` < `Unverified` < `BadInput` < `Failed`
-    /// < `Interrupted`.
+    /// declaration order, `Verified` < `BelowRequired` < `NoCertificate` < `Unverified` <
+    /// `BadInput` < `Failed` < `Interrupted` (a run without a certificate exits 3 even when a
+    /// bound was required: the more specific answer).
     pub fn worst(self, other: Outcome) -> Outcome {
         self.max(other)
     }
@@ -76,6 +82,7 @@ mod tests {
             (Outcome::BadInput, 2),
             (Outcome::NoCertificate, 3),
             (Outcome::Unverified, 4),
+            (Outcome::BelowRequired, 5),
             (Outcome::Interrupted, 130),
         ];
         for (o, c) in all {
@@ -84,6 +91,14 @@ mod tests {
         assert_eq!(
             Outcome::NoCertificate.worst(Outcome::Unverified),
             Outcome::Unverified
+        );
+        assert_eq!(
+            Outcome::BelowRequired.worst(Outcome::NoCertificate),
+            Outcome::NoCertificate
+        );
+        assert_eq!(
+            Outcome::Verified.worst(Outcome::BelowRequired),
+            Outcome::BelowRequired
         );
         assert_eq!(
             Outcome::Verified.worst(Outcome::NoCertificate),

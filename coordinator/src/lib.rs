@@ -13,6 +13,8 @@ pub mod case_input;
 pub mod cli;
 /// One function per subcommand.
 pub mod commands;
+/// `run --diagnose`: which condition binds, and a small sweep of changes with their bounds.
+pub mod diagnose;
 /// Monte Carlo, controllers and plots from a safety report.
 pub mod evidence;
 /// The `Executor` interface and the in-process executor.

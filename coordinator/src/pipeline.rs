@@ -309,7 +309,9 @@ impl Pipeline {
                 ExecutorKind::Workers
             },
             jobs: collected.reports.len(),
-            solved: collected.sent,
+            solved: collected
+                .sent
+                .saturating_sub(collected.failed + collected.interrupted),
             from_cache: collected.from_cache,
             failed: collected.failed,
             interrupted: collected.interrupted,

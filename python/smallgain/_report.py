@@ -11,7 +11,7 @@ from . import _native, _svg
 from ._native import CaseError, NoCertificate, Unverified
 
 OUTCOMES = {0: "verified", 1: "failed", 2: "bad input", 3: "no certificate",
-            4: "unverified", 130: "interrupted"}
+            4: "unverified", 5: "below required", 130: "interrupted"}
 
 
 def _evaluate(text, states, constants, xs, kw):

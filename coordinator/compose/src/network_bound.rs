@@ -76,8 +76,49 @@ pub struct NetworkBound {
     pub lower_bound: f64,
     /// How the proved bound was combined.
     pub method: String,
-    /// The paper's composition, or why it could not be formed.
+    /// The paper's composition, or why it could not be formed (in JSON `{"ok": …}` or
+    /// `{"err": …}`).
+    #[serde(with = "ok_err")]
     pub paper_theorem_4_2: Result<PaperComposition, CompositionFailure>,
+}
+
+/// `Result` as `{"ok": …}` / `{"err": …}` (serde's default spells the Rust names `Ok`/`Err`).
+mod ok_err {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    #[derive(Serialize)]
+    #[serde(rename_all = "lowercase")]
+    enum Ref<'a, T, E> {
+        Ok(&'a T),
+        Err(&'a E),
+    }
+
+    #[derive(Deserialize)]
+    #[serde(rename_all = "lowercase")]
+    enum Owned<T, E> {
+        Ok(T),
+        Err(E),
+    }
+
+    pub fn serialize<S: Serializer, T: Serialize, E: Serialize>(
+        r: &Result<T, E>,
+        s: S,
+    ) -> Result<S::Ok, S::Error> {
+        match r {
+            Ok(t) => Ref::<T, E>::Ok(t),
+            Err(e) => Ref::Err(e),
+        }
+        .serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>, T: Deserialize<'de>, E: Deserialize<'de>>(
+        d: D,
+    ) -> Result<Result<T, E>, D::Error> {
+        Ok(match Owned::<T, E>::deserialize(d)? {
+            Owned::Ok(t) => Ok(t),
+            Owned::Err(e) => Err(e),
+        })
+    }
 }
 
 /// Combines the classes' synthesis reports into the network bound.

@@ -8,6 +8,14 @@ use std::path::Path;
 /// `smallgain check`.
 pub fn check(path: Option<&Path>) -> anyhow::Result<Outcome> {
     let case = load(path)?;
+    // Building every class's problem checks polynomiality (unless the method is CEGIS,
+    // which takes sin/cos/exp dynamics) and the sets: before anything is printed, so that a
+    // rejected case never reads "ok".
+    let st = SynthesisSettings {
+        method: case.synthesis.method,
+        ..SynthesisSettings::default()
+    };
+    let note = validate_problems(&case, &st, path)?;
     println!("{}: ok", shown(path));
     println!("  name:        {}", case.name);
     println!(
@@ -22,9 +30,12 @@ pub fn check(path: Option<&Path>) -> anyhow::Result<Outcome> {
         t.internal_inputs,
         t.noise.iter().map(|n| &n.0).collect::<Vec<_>>()
     );
+    if let Some(p) = case.require {
+        println!("  require:     P(satisfy) >= {p} (`run` exits 5 below it)");
+    }
     for r in &case.regions {
         println!(
-            "  region {:<6} {:?} {} box(es)",
+            "  region {:<6} {} {} box(es)",
             r.name,
             r.quantifier,
             r.set.boxes.len()
@@ -70,13 +81,7 @@ pub fn check(path: Option<&Path>) -> anyhow::Result<Outcome> {
             case.safety.initial, case.safety.unsafe_regions, case.safety.horizon
         ),
     }
-    // Building every class's problem checks polynomiality (unless the method is CEGIS,
-    // which takes sin/cos/exp dynamics) and the sets.
-    let st = SynthesisSettings {
-        method: case.synthesis.method,
-        ..SynthesisSettings::default()
-    };
-    if let Some((i, why)) = validate_problems(&case, &st, path)? {
+    if let Some((i, why)) = note {
         println!("  note:        subsystem {i}: {why}");
     }
     Ok(Outcome::Verified)

@@ -10,7 +10,9 @@ use smallgain_barrier::{
 };
 use std::path::Path;
 
-fn print_report(r: &SynthesisReport) {
+/// One subsystem's result as text. `coupled`: the subsystem has internal inputs (without, the
+/// `|w|` term, the max form and the gain `ρ/α` mean nothing and are not printed).
+fn print_report(r: &SynthesisReport, coupled: bool) {
     println!("subsystem {}:", r.subsystem);
     let cert = match &r.outcome {
         SynthesisOutcome::Verified { certificate } => {
@@ -49,17 +51,40 @@ fn print_report(r: &SynthesisReport) {
         println!("  u(x)        = {u}");
     }
     let s = cert.sum_form;
-    let m = cert.max_form;
     println!(
-        "  eta = {:.6e}  beta = {}  alpha = {:.6e}",
-        cert.eta, cert.beta, cert.alpha
+        "  eta = {:.6e}  beta = {}{}",
+        cert.eta,
+        cert.beta,
+        if coupled {
+            format!("  alpha = {:.6e}", cert.alpha)
+        } else {
+            String::new()
+        }
     );
+    if !coupled {
+        println!(
+            "  sum form:   E[B(x+)] <= {:.6}·B + {:.6e}",
+            s.kappa_bar, s.c_bar
+        );
+    } else {
+        print_coupling(cert);
+    }
+    println!(
+        "  bound (Thm 3.3, {}): P(reach unsafe) <= {:.6}",
+        cert.bound.case, cert.bound.value
+    );
+    print_evidence(r, cert);
+}
+
+/// The sum form with its `|w|` term, the max form and the gain of a coupled subsystem.
+fn print_coupling(cert: &Certificate) {
+    let (s, m) = (cert.sum_form, cert.max_form);
     println!(
         "  sum form:   E[B(x+)] <= {:.6}·B + {:.6e}·|w|^2 + {:.6e}",
         s.kappa_bar, s.rho_bar, s.c_bar
     );
     println!(
-        "  max form:   kappa = {:.6}, rho = {:.6e}, c = {:.6e}  ({:?}, pi = {:.4}, delta = {:.4e}{})",
+        "  max form:   kappa = {:.6}, rho = {:.6e}, c = {:.6e}  ({} conversion, pi = {:.4}, delta = {:.4e}{})",
         m.kappa,
         m.rho,
         m.c,
@@ -69,10 +94,10 @@ fn print_report(r: &SynthesisReport) {
         m.pi_bar.map(|p| format!(", pi_bar = {p:.3}")).unwrap_or_default()
     );
     println!("  gain rho/alpha = {:.6}", cert.gain);
-    println!(
-        "  bound (Thm 3.3, {:?}): P(reach unsafe) <= {:.6}",
-        cert.bound.case, cert.bound.value
-    );
+}
+
+/// The solver's evidence, the verification and the timing.
+fn print_evidence(r: &SynthesisReport, cert: &Certificate) {
     println!(
         "  solver:     {} (min Gram eig {:.2e}, projected residual {:.2e})",
         cert.solver.status, cert.solver.min_gram_eigenvalue, cert.solver.max_projected_residual
@@ -112,7 +137,7 @@ fn print_tube(r: &SynthesisReport, cert: &Certificate, t: &TubeCertificate) {
         t.radius, t.draws, t.tail
     );
     println!(
-        "  bound ({:?}): P(reach unsafe) <= {:.6e}",
+        "  bound ({}): P(reach unsafe) <= {:.6e}",
         cert.bound.case, cert.bound.value
     );
     println!("  verification ({:.2} s):", cert.verification.seconds);
@@ -169,7 +194,7 @@ pub fn csbc(
             .solve()
             .map_err(|e| BadInput::new(format!("{}: {e}", input.shown)))?;
         if !json {
-            print_report(&r);
+            print_report(&r, !case.subsystem.internal_inputs.is_empty());
         } else if all {
             // Progress for long --all runs goes to stderr, so stdout stays pure JSON.
             let what = match &r.outcome {

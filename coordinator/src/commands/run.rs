@@ -103,6 +103,8 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     };
     let file = write_report(&a.out, &report)?;
     print_safety(case, classes.len(), &bound);
+    let required = a.require.or(case.require);
+    let judged = crate::report::flags::print_flags(&report, required);
     println!("  report:       {}", file.display());
     // The proved result is in report.json already; a failure to draw is reported, not fatal.
     match evidence(&file, a.plots, a.latex) {
@@ -110,7 +112,11 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         Err(e) => eprintln!("warning: report.md/plots not written: {e:#}"),
     }
     println!("  time:         {:.2} s", report.seconds);
-    Ok(finish(&collected))
+    let outcome = finish(&collected).worst(judged.outcome);
+    if a.diagnose || judged.trivial {
+        crate::diagnose::diagnose(&mut pipeline, case, &classes, &jobs, &report, a.diagnose);
+    }
+    Ok(outcome)
 }
 
 /// The classes of identical subsystems (an inconsistent network is bad input).
@@ -161,9 +167,11 @@ fn print_safety(case: &Case, classes: usize, bound: &NetworkBound) {
         bound.method
     );
     match &bound.paper_theorem_4_2 {
+        _ if !crate::report::flags::composition_meaningful(case) => {}
         Ok(p) => println!(
-            "  paper Thm 4.2 (NOT proved): P(satisfy) >= {:.6} with eta {:.3e}, beta {:.3}, c {:.3e}, kappa {:.6}; max cycle gain {}",
+            "  paper Thm 4.2 (NOT proved): P(satisfy) >= {:.6}{} with eta {:.3e}, beta {:.3}, c {:.3e}, kappa {:.6}; max cycle gain {}",
             1.0 - p.bound.value,
+            crate::report::flags::paper_trivial_reason(p, case.safety.horizon),
             p.eta,
             p.beta,
             p.c,

@@ -23,7 +23,7 @@ pub fn render(
     specification(&mut s, l);
     certificates(&mut s, l);
     if let Some(r) = l.report.as_safety() {
-        bound(&mut s, r);
+        bound(&mut s, r, &l.case);
     }
     if let Some(m) = sim {
         simulation(&mut s, m);
@@ -52,7 +52,7 @@ fn system(s: &mut String, l: &Loaded) {
     s.push_str("## System\n\n");
     let _ = writeln!(
         s,
-        "- network: {} subsystems, topology {:?}, {} class(es) of identical subsystems",
+        "- network: {} subsystems, topology {}, {} class(es) of identical subsystems",
         c.network.count,
         c.network.topology,
         l.classes.len()
@@ -65,7 +65,7 @@ fn system(s: &mut String, l: &Loaded) {
         t.internal_inputs,
         t.noise
             .iter()
-            .map(|(n, d)| format!("{n} ~ {d:?}"))
+            .map(|(n, d)| format!("{n} ~ {d}"))
             .collect::<Vec<_>>()
             .join(", ")
     );
@@ -102,7 +102,7 @@ fn specification(s: &mut String, l: &Loaded) {
     for r in &c.regions {
         let _ = writeln!(
             s,
-            "| {} | {:?} | {} |",
+            "| {} | {} | {} |",
             r.name,
             r.quantifier,
             fmt_boxes(&r.set.boxes)
@@ -167,25 +167,28 @@ fn certificates(s: &mut String, l: &Loaded) {
             // The tube form: an invariant box and the Gaussian tail (docs/soundness.md §4).
             let _ = writeln!(
                 s,
-                "- form: **tube** — box {:?} invariant for noise within r = {:.4} σ; bound = {} draws × P(|s| > r) = {} × {:.3e} = {:.3e}",
-                tube.tube, tube.radius, tube.draws, tube.draws, tube.tail, tube.bound
+                "- form: **tube** — box {} invariant for noise within r = {:.4} σ; bound = {} draws × P(|s| > r) = {} × {:.3e} = {:.3e}",
+                super::flags::tube_box(&tube.tube), tube.radius, tube.draws, tube.draws, tube.tail, tube.bound
             );
         } else {
             let ratio = cert.eta / cert.beta;
             let _ = writeln!(
                 s,
-                "- form: **{:?}** (polynomial barrier); bound breakdown: η/β = {:.3e}, T·c/β and higher terms = {:.3e}",
+                "- form: **{}** (polynomial barrier); bound breakdown: η/β = {:.3e}, T·c/β and higher terms = {:.3e}",
                 cert.method,
                 ratio,
                 (cert.bound.value - ratio).max(0.0)
             );
         }
-        let _ = writeln!(s, "- B(x) = {}", code(&cert.barrier_text));
+        if cert.tube.is_none() {
+            let _ = writeln!(s, "- B(x) = {}", code(&cert.barrier_text));
+        }
         for (u, txt) in t.inputs.iter().zip(&cert.controller_text) {
             let _ = writeln!(s, "- {u}(x) = {}", code(txt));
         }
         let (sf, mf) = (cert.sum_form, cert.max_form);
         s.push_str("\n| constant | value |\n|---|---|\n");
+        let shown = super::flags::constants_shown(cert, !t.internal_inputs.is_empty());
         for (n, x) in [
             ("η", cert.eta),
             ("β", cert.beta),
@@ -197,12 +200,15 @@ fn certificates(s: &mut String, l: &Loaded) {
             ("ρ (max form)", mf.rho),
             ("c (max form)", mf.c),
             ("gain ρ/α", cert.gain),
-        ] {
+        ]
+        .into_iter()
+        .filter(|(n, _)| shown(n))
+        {
             let _ = writeln!(s, "| {n} | {x:?} |");
         }
         let _ = writeln!(
             s,
-            "| subsystem bound (Thm 3.3, {:?}) | {:?} |\n",
+            "| subsystem bound (Thm 3.3, {}) | {:?} |\n",
             cert.bound.case, cert.bound.value
         );
         let _ = writeln!(
@@ -371,7 +377,7 @@ fn network_size(s: &mut String, r: &SafetyReport) {
 
 /// The `## Bound` section: the proved bound and the paper's Theorem 4.2 composition, with
 /// the report's numbers exactly as stored.
-fn bound(s: &mut String, r: &SafetyReport) {
+fn bound(s: &mut String, r: &SafetyReport, case: &smallgain_model::Case) {
     s.push_str("## Bound\n\n");
     let b = &r.bound;
     let _ = writeln!(
@@ -382,12 +388,17 @@ fn bound(s: &mut String, r: &SafetyReport) {
         b.method
     );
     network_size(s, r);
+    for line in super::flags::md_lines(r, case.require) {
+        let _ = writeln!(s, "- **{line}**");
+    }
     match &b.paper_theorem_4_2 {
+        _ if !super::flags::composition_meaningful(case) => {}
         Ok(p) => {
             let _ = writeln!(
                 s,
-                "- paper Theorem 4.2 (**not proved**): P(satisfy) ≥ {} with η = {}, β = {}, c = {}, κ = {}; {}",
+                "- paper Theorem 4.2 (**not proved**): P(satisfy) ≥ {}{} with η = {}, β = {}, c = {}, κ = {}; {}",
                 1.0 - p.bound.value,
+                super::flags::paper_trivial_reason(p, r.horizon),
                 json_number(p.eta),
                 json_number(p.beta),
                 json_number(p.c),
@@ -395,10 +406,8 @@ fn bound(s: &mut String, r: &SafetyReport) {
                 p.caveat
             );
         }
-        // The reason is not shown (the line has always read "not formed (?)"); the report's
-        // `bound.paper_theorem_4_2.Err.reason` and `smallgain run`'s output give it.
-        Err(_) => {
-            let _ = writeln!(s, "- paper Theorem 4.2: not formed (?)");
+        Err(f) => {
+            let _ = writeln!(s, "- paper Theorem 4.2: not formed (bound 1): {}", f.reason);
         }
     }
     s.push('\n');

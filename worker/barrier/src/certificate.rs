@@ -78,6 +78,17 @@ pub enum CertificateMethod {
     Tube,
 }
 
+impl std::fmt::Display for CertificateMethod {
+    /// The lowercase name (as in JSON).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            CertificateMethod::Sos => "sos",
+            CertificateMethod::Cegis => "cegis",
+            CertificateMethod::Tube => "tube",
+        })
+    }
+}
+
 /// What CEGIS did to find a certificate (paper, Section 6.2).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CegisEvidence {

@@ -89,6 +89,7 @@ impl SubsystemJob {
             }
         }
         one.heterogeneity = Heterogeneity::default();
+        one.require = None;
         one.network = Network {
             count: 1,
             topology: Topology::Ring,

@@ -3,8 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Which case of Theorem 3.3 applied.
+/// Which case of Theorem 3.3 applied (in JSON and on screen: the lowercase name).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum KushnerCase {
     /// `β ≥ c/(1 − κ̂)`: `ϰ = 1 − (1 − η/β)(1 − c/β)^T_d`.
     Martingale,
@@ -17,6 +18,18 @@ pub enum KushnerCase {
     /// Not Theorem 3.3: the tube form's bound, `T_d · m · P(|s| > r)`
     /// ([`crate::forms::tube`]).
     Tube,
+}
+
+impl std::fmt::Display for KushnerCase {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            KushnerCase::Martingale => "martingale",
+            KushnerCase::Contractive => "contractive",
+            KushnerCase::Supermartingale => "supermartingale",
+            KushnerCase::Trivial => "trivial",
+            KushnerCase::Tube => "tube",
+        })
+    }
 }
 
 /// A reachability bound with the case it came from.

@@ -14,13 +14,23 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Which conversion formula.
+/// Which conversion formula (in JSON and on screen: the lowercase name).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Conversion {
     /// Lemma 6.1 as printed (with `π̄`).
     Paper,
     /// The direct linear derivation (no `π̄`).
     Direct,
+}
+
+impl std::fmt::Display for Conversion {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Conversion::Paper => "paper",
+            Conversion::Direct => "direct",
+        })
+    }
 }
 
 /// Sum-form constants (what the SOS program proves).

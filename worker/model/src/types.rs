@@ -269,6 +269,10 @@ pub struct Case {
     pub spec: Option<SpecTask>,
     /// Synthesis options.
     pub synthesis: SynthesisOptions,
+    /// The least acceptable proved lower bound (`[safety] require = P` or `[spec] require =
+    /// P`): `run` exits with its own code when the proved bound is below it.
+    #[serde(default)]
+    pub require: Option<f64>,
 }
 
 /// An expression of a case that crossed a process boundary does not parse back.
@@ -312,6 +316,16 @@ impl Case {
             None => None,
         };
         Ok(())
+    }
+}
+
+impl std::fmt::Display for Quantifier {
+    /// The case file's spelling (`all`, `any`).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Quantifier::All => "all",
+            Quantifier::Any => "any",
+        })
     }
 }
 

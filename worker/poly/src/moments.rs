@@ -26,6 +26,18 @@ pub enum Distribution {
     RawMoments(Vec<f64>),
 }
 
+impl std::fmt::Display for Distribution {
+    /// The case file's spelling (`normal`, `normal(mean, std)`, `uniform(a, b)`, the moments).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Distribution::StandardNormal => write!(f, "normal"),
+            Distribution::Normal { mean, std } => write!(f, "normal(mean {mean}, std {std})"),
+            Distribution::Uniform { a, b } => write!(f, "uniform on [{a}, {b}]"),
+            Distribution::RawMoments(m) => write!(f, "raw moments {m:?}"),
+        }
+    }
+}
+
 /// A moment that cannot be computed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MomentError {

@@ -22,7 +22,7 @@ pub struct SafetyReport {
     /// PROVED lower bound on `P(satisfy the safety task)` (`bound.lower_bound`).
     pub lower_bound: f64,
     /// The proved network bound, how it was combined, and the paper's Theorem 4.2
-    /// composition (`{"Ok": …}` or `{"Err": …}`).
+    /// composition (`{"ok": …}` or `{"err": …}`).
     pub bound: NetworkBound,
     /// The small-gain loop's rounds (empty if the cycle condition held at once).
     pub gain_rounds: Vec<GainRound>,
@@ -185,7 +185,7 @@ pub struct Execution {
     pub executor: Executor,
     /// Jobs (one per class).
     pub jobs: usize,
-    /// Jobs sent to the executor.
+    /// Jobs the executor solved (sent to it, and neither failed nor interrupted).
     pub solved: usize,
     /// Jobs answered from the cache.
     pub from_cache: usize,

@@ -282,12 +282,36 @@ fn build_case(src: &Src, root: &Tbl, limits: &Limits) -> R<Case> {
         safety,
         spec,
         synthesis,
+        require: required(src, root)?,
     };
     if let Some(c) = coupling {
         apply_coupling(src, root, &sub_t, &mut case, &c)?;
     }
     sdp_size::sdp_fits(src, root, &case, limits)?;
     Ok(case)
+}
+
+/// `require = P` in `[safety]` or `[spec]` (both read it; `[spec]`'s wins when both give it): a
+/// probability in [0, 1].
+fn required(src: &Src, root: &Tbl) -> R<Option<f64>> {
+    let mut out = None;
+    for section in ["safety", "spec"] {
+        let Some(t) = root.get(section).filter(|v| v.is_table()) else {
+            continue;
+        };
+        let t = t.table(src, "a table")?;
+        if let Some(v) = t.get("require") {
+            let p = v.num(src)?;
+            if !(0.0..=1.0).contains(&p) {
+                return Err(v.msg(
+                    src,
+                    format!("require = {p}: expected a probability in [0, 1] (the least acceptable proved P(satisfy))"),
+                ));
+            }
+            out = Some(p);
+        }
+    }
+    Ok(out)
 }
 
 /// A monolithic network (`network.coupling`): the template must leave the internal inputs and

@@ -113,7 +113,7 @@ pub(super) fn regions(
 }
 
 pub(super) fn safety(src: &Src, t: &Tbl, regions: &[Region]) -> R<Safety> {
-    t.deny_unknown(src, &["initial", "unsafe", "horizon"])?;
+    t.deny_unknown(src, &["initial", "unsafe", "horizon", "require"])?;
     let names: Vec<&str> = regions.iter().map(|r| r.name.as_str()).collect();
     let region = |v: &Val| -> R<String> {
         let name = v.str(src, "a region name as a string")?;

@@ -10,7 +10,10 @@ use std::path::Path;
 
 /// The `[spec]` section: one of `ltlf`, `hoa`, `mona`, `dfa`; `horizon`; `initial`.
 pub(super) fn spec_section(src: &Src, t: &Tbl, regions: &[Region]) -> R<SpecTask> {
-    t.deny_unknown(src, &["ltlf", "hoa", "mona", "dfa", "horizon", "initial"])?;
+    t.deny_unknown(
+        src,
+        &["ltlf", "hoa", "mona", "dfa", "horizon", "initial", "require"],
+    )?;
     if regions.iter().any(|r| r.name == ELSE) {
         return Err(src.err(
             t.at,

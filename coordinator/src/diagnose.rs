@@ -1,0 +1,302 @@
+//! `run --diagnose` (and, briefly, every run whose bound is trivial): which condition of the
+//! bound binds, and a small sweep on one representative class — the barrier degree raised, the
+//! horizon halved, the state set `X` narrowed towards the initial set (a derived internal-input
+//! set `W` narrows with it) — with the subsystem bound and the network bound each change gives.
+//!
+//! The sweep re-solves only the dominant class (the one contributing most to `P(violate)`),
+//! one job per change, through the run's own pipeline (workers and cache). The network bound of
+//! a change is the run's union bound (or best single subsystem) with that class's bound
+//! replaced; the other classes keep theirs. Nothing here is written to `report.json`: the
+//! diagnosis is advice, not a proof (the variants' certificates are verified like any other,
+//! but they certify another case).
+
+use crate::pipeline::Pipeline;
+use crate::report::schema::SafetyReport;
+use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
+use smallgain_compose::Class;
+use smallgain_model::{Case, Interval};
+
+/// One change of the sweep.
+struct Variant {
+    /// What was changed, for the user (`barrier degree 2 -> 4`).
+    what: String,
+    /// The job of the changed class.
+    job: SubsystemJob,
+}
+
+/// Prints the diagnosis of `report` (the run's classes and jobs) on stdout. `full`: asked for
+/// with `--diagnose` (else it was triggered by a trivial bound and says so).
+pub fn diagnose(
+    pipeline: &mut Pipeline,
+    case: &Case,
+    classes: &[Class],
+    jobs: &[SubsystemJob],
+    report: &SafetyReport,
+    full: bool,
+) {
+    let Some(k) = dominant_class(report) else {
+        return;
+    };
+    let entry = &report.classes[k];
+    println!(
+        "diagnosis{}: class {k} ({} member(s), e.g. subsystem {}) dominates the bound",
+        if full {
+            ""
+        } else {
+            " (the bound is trivial; `--diagnose` asks for this on any run)"
+        },
+        entry.members,
+        entry.representative
+    );
+    println!("  binds:        {}", binding(&entry.report, report.horizon));
+    if let Some(w) = internal_inputs(case, &entry.report) {
+        println!("  W:            {w}");
+    }
+    let variants = variants(case, classes[k].representative, &jobs[k]);
+    if variants.is_empty() {
+        return;
+    }
+    let vjobs: Vec<SubsystemJob> = variants.iter().map(|v| v.job.clone()).collect();
+    let solved = pipeline.solve(&vjobs, &mut |_, _, _, _| {});
+    let collected = match solved.collect(&vjobs, &|i| variants[i].what.clone()) {
+        Ok(c) => c,
+        Err(e) => {
+            println!("  sweep:        not run: {e}");
+            return;
+        }
+    };
+    println!(
+        "  sweep (class {k} alone re-solved; now subsystem bound {:.3e}, network P(satisfy) >= {:.6}):",
+        entry.report.outcome.bound(),
+        report.lower_bound
+    );
+    let mut best: Option<(f64, &str)> = None;
+    for (v, r) in variants.iter().zip(&collected.reports) {
+        let b = r.outcome.bound();
+        let lower = network_lower_with(report, k, b);
+        let same = |why: &str| {
+            matches!(&entry.report.outcome, SynthesisOutcome::NoCertificate { reason } if reason == why)
+        };
+        let how = match &r.outcome {
+            SynthesisOutcome::Verified { .. } => String::new(),
+            SynthesisOutcome::NoCertificate { reason } if same(reason) => {
+                " (no certificate, the same reason)".to_string()
+            }
+            SynthesisOutcome::NoCertificate { reason } => format!(" (no certificate: {reason})"),
+            SynthesisOutcome::Unverified { reason, .. } => format!(" (unverified: {reason})"),
+        };
+        println!(
+            "    {:<52} subsystem bound {b:.3e}, network P(satisfy) >= {lower:.6}{how}",
+            v.what
+        );
+        if lower > report.lower_bound && best.is_none_or(|(l, _)| lower > l) {
+            best = Some((lower, &v.what));
+        }
+    }
+    match best {
+        Some((l, what)) => println!("  suggestion:   {what} (network P(satisfy) >= {l:.6})"),
+        None => println!(
+            "  suggestion:   none of these changes helps; a larger margin between the initial and \
+             unsafe sets, less noise or a stronger input are left"
+        ),
+    }
+}
+
+/// The class contributing most to `P(violate)` (members × bound; ties: the first).
+fn dominant_class(r: &SafetyReport) -> Option<usize> {
+    (0..r.classes.len()).max_by(|&a, &b| {
+        let f = |k: usize| r.classes[k].members as f64 * r.classes[k].report.outcome.bound();
+        f(a).total_cmp(&f(b)).then(b.cmp(&a))
+    })
+}
+
+/// Which condition binds in one class's result.
+fn binding(r: &SynthesisReport, horizon: u32) -> String {
+    let cert = match &r.outcome {
+        SynthesisOutcome::NoCertificate { reason } => {
+            return format!("no certificate: {reason}");
+        }
+        SynthesisOutcome::Unverified { reason, .. } => {
+            return format!("the certificate failed verification: {reason}");
+        }
+        SynthesisOutcome::Verified { certificate } => certificate,
+    };
+    if let Some(t) = &cert.tube {
+        return format!(
+            "the tube form's noise tail: {} draws x P(|s| > {:.3} sigma) = {:.3e}; a wider box between the initial and unsafe sets raises the radius",
+            t.draws, t.radius, t.bound
+        );
+    }
+    let ratio = cert.eta / cert.beta;
+    let rest = (cert.bound.value - ratio).max(0.0);
+    if ratio >= 1.0 {
+        format!(
+            "eta = {:.6} >= beta = {:.6} (condition eta < beta of Definition 3.2 fails): the barrier cannot separate the initial set from the unsafe set",
+            cert.eta, cert.beta
+        )
+    } else if ratio >= rest {
+        format!(
+            "eta/beta = {ratio:.3e} (initial set vs unsafe set) is the larger term of Theorem 3.3"
+        )
+    } else {
+        format!(
+            "the growth term over T = {horizon} steps ({rest:.3e}; c = {:.3e}, beta = {:.3e}) is the larger term of Theorem 3.3: a shorter horizon or a smaller c helps",
+            cert.sum_form.c_bar, cert.beta
+        )
+    }
+}
+
+/// The internal-input set and what it costs in the sum form (`ρ̄·max|w|²` against `c̄`).
+fn internal_inputs(case: &Case, r: &SynthesisReport) -> Option<String> {
+    let t = &case.subsystem;
+    if t.internal_inputs.is_empty() {
+        return None;
+    }
+    let (set, how) = match &t.internal_input_set {
+        Some(b) => (b.clone(), "given"),
+        None => return Some("derived from the outputs over X (narrowing X narrows it)".into()),
+    };
+    let max_sq: f64 = t
+        .internal_inputs
+        .iter()
+        .filter_map(|w| set.get(w))
+        .map(|iv| iv.lo.abs().max(iv.hi.abs()).powi(2))
+        .sum();
+    let text = set
+        .bounds
+        .iter()
+        .map(|(n, i)| format!("{n} in [{}, {}]", i.lo, i.hi))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let cost = r
+        .outcome
+        .certificate()
+        .filter(|c| c.tube.is_none())
+        .map(|c| {
+            let w = c.sum_form.rho_bar * max_sq;
+            format!(
+                "; rho_bar * max|w|^2 = {w:.3e} against c_bar = {:.3e}{}",
+                c.sum_form.c_bar,
+                if w > c.sum_form.c_bar {
+                    " (W too large: it dominates the per-step growth)"
+                } else {
+                    ""
+                }
+            )
+        })
+        .unwrap_or_default();
+    Some(format!("{text} ({how}){cost}"))
+}
+
+/// The sweep's changes of the representative `rep`'s job.
+fn variants(case: &Case, rep: usize, job: &SubsystemJob) -> Vec<Variant> {
+    let mut out = Vec::new();
+    let d = job.settings.barrier_degree;
+    if d + 2 <= 8 {
+        let mut settings = job.settings.clone();
+        settings.barrier_degree = d + 2;
+        out.push(Variant {
+            what: format!("barrier degree {d} -> {}", d + 2),
+            job: SubsystemJob::from_case(case, rep, &settings),
+        });
+    }
+    let t = case.safety.horizon;
+    if t >= 2 {
+        let mut c = case.clone();
+        c.safety.horizon = t / 2;
+        out.push(Variant {
+            what: format!("horizon {t} -> {} (another task)", t / 2),
+            job: SubsystemJob::from_case(&c, rep, &job.settings),
+        });
+    }
+    if let Some((c, what)) = narrowed(case) {
+        out.push(Variant {
+            what,
+            job: SubsystemJob::from_case(&c, rep, &job.settings),
+        });
+    }
+    out
+}
+
+/// The case with its state set `X` (one box) halved on every axis towards the least box that
+/// holds the initial region's box and meets every unsafe box, the regions clipped to it; `None`
+/// when `X` is not one box. (Another model: the certificate then assumes the states stay in the
+/// smaller `X`.)
+fn narrowed(case: &Case) -> Option<(Case, String)> {
+    let t = &case.subsystem;
+    if t.state_set.boxes.len() != 1 {
+        return None;
+    }
+    let init = case
+        .regions
+        .iter()
+        .find(|r| r.name == case.safety.initial)?
+        .set
+        .boxes
+        .first()?
+        .clone();
+    let unsafe_boxes: Vec<_> = case
+        .regions
+        .iter()
+        .filter(|r| case.safety.unsafe_regions.contains(&r.name))
+        .flat_map(|r| r.set.boxes.iter().cloned())
+        .collect();
+    let mut c = case.clone();
+    let x = &mut c.subsystem.state_set.boxes[0];
+    let mut changed = Vec::new();
+    for (name, iv) in &mut x.bounds {
+        let Some(i0) = init.get(name) else { continue };
+        // What must stay: the initial box, and a part of every unsafe box.
+        let (mut keep_lo, mut keep_hi) = (i0.lo, i0.hi);
+        for u in unsafe_boxes.iter().filter_map(|b| b.get(name)) {
+            keep_lo = keep_lo.min(u.hi);
+            keep_hi = keep_hi.max(u.lo);
+        }
+        let new = Interval {
+            lo: iv.lo + (keep_lo - iv.lo).max(0.0) / 2.0,
+            hi: iv.hi - (iv.hi - keep_hi).max(0.0) / 2.0,
+        };
+        if new.hi - new.lo < iv.hi - iv.lo {
+            changed.push(format!("{name} in [{}, {}]", new.lo, new.hi));
+            *iv = new;
+        }
+    }
+    if changed.is_empty() {
+        return None;
+    }
+    let xb = c.subsystem.state_set.boxes[0].clone();
+    for r in &mut c.regions {
+        for b in &mut r.set.boxes {
+            for (name, iv) in &mut b.bounds {
+                if let Some(xi) = xb.get(name) {
+                    iv.lo = iv.lo.max(xi.lo);
+                    iv.hi = iv.hi.min(xi.hi).max(iv.lo);
+                }
+            }
+        }
+    }
+    Some((
+        c,
+        format!("state set X narrowed to {} (another model)", changed.join(", ")),
+    ))
+}
+
+/// The run's network lower bound with class `k`'s subsystem bound replaced by `b`.
+fn network_lower_with(r: &SafetyReport, k: usize, b: f64) -> f64 {
+    let bound = |j: usize| {
+        if j == k {
+            b
+        } else {
+            r.classes[j].report.outcome.bound()
+        }
+    };
+    let upper = if r.bound.method.starts_with("union bound") {
+        (0..r.classes.len())
+            .map(|j| r.classes[j].members as f64 * bound(j))
+            .sum::<f64>()
+            .min(1.0)
+    } else {
+        (0..r.classes.len()).map(bound).fold(1.0, f64::min)
+    };
+    1.0 - upper
+}
