@@ -74,9 +74,7 @@ pub fn diagnose(
     for (v, r) in variants.iter().zip(&collected.reports) {
         let b = r.outcome.bound();
         let lower = network_lower_with(report, k, b);
-        let same = |why: &str| {
-            matches!(&entry.report.outcome, SynthesisOutcome::NoCertificate { reason } if reason == why)
-        };
+        let same = |why: &str| matches!(&entry.report.outcome, SynthesisOutcome::NoCertificate { reason } if reason == why);
         let how = match &r.outcome {
             SynthesisOutcome::Verified { .. } => String::new(),
             SynthesisOutcome::NoCertificate { reason } if same(reason) => {
@@ -277,7 +275,10 @@ fn narrowed(case: &Case) -> Option<(Case, String)> {
     }
     Some((
         c,
-        format!("state set X narrowed to {} (another model)", changed.join(", ")),
+        format!(
+            "state set X narrowed to {} (another model)",
+            changed.join(", ")
+        ),
     ))
 }
 

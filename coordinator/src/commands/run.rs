@@ -301,13 +301,21 @@ fn run_spec(input: &CaseInput, a: &RunArgs, t0: Instant) -> anyhow::Result<Outco
     };
     let file = write_report(&a.out, &report)?;
     print_spec(case, cls.len(), &report);
+    let below =
+        crate::report::flags::below_required(report.lower_bound, a.require.or(case.require));
+    if let Some(line) = &below {
+        println!("  {line}");
+    }
     println!("  report:       {}", file.display());
     match crate::report::spec_md::write(&file, case, &report, a.plots, a.latex) {
         Ok(written) => print_written(&written),
         Err(e) => eprintln!("warning: report.md/plots not written: {e:#}"),
     }
     println!("  time:         {:.2} s", report.seconds);
-    Ok(finish(&collected))
+    Ok(match below {
+        Some(_) => finish(&collected).worst(Outcome::BelowRequired),
+        None => finish(&collected),
+    })
 }
 
 /// The summary of a spec run on stdout (before the report's path).

@@ -24,7 +24,10 @@ impl Weakness {
     /// The one-line flag (`TRIVIAL BOUND: …` / `WEAK BOUND: …`).
     pub fn line(&self) -> String {
         if self.trivial {
-            format!("TRIVIAL BOUND: nothing is proved (P(satisfy) >= 0): {}", self.reason)
+            format!(
+                "TRIVIAL BOUND: nothing is proved (P(satisfy) >= 0): {}",
+                self.reason
+            )
         } else {
             format!(
                 "WEAK BOUND: below {WEAK_BELOW} (at least a 10 % chance of violation is allowed): {}",
@@ -74,10 +77,12 @@ fn dominant_reason(r: &SafetyReport) -> String {
             f(a.1).total_cmp(&f(b.1))
         })
     } else {
-        r.classes
-            .iter()
-            .enumerate()
-            .min_by(|a, b| a.1.report.outcome.bound().total_cmp(&b.1.report.outcome.bound()))
+        r.classes.iter().enumerate().min_by(|a, b| {
+            a.1.report
+                .outcome
+                .bound()
+                .total_cmp(&b.1.report.outcome.bound())
+        })
     };
     let Some((k, c)) = dominant else {
         return "the network has no classes".into();

@@ -46,7 +46,10 @@ impl Verification {
                 c.sampled_min,
                 c.witness
                     .as_ref()
-                    .map(|w| format!(", {witness_label} {w:?}"))
+                    .map(|w| {
+                        let at: Vec<String> = w.iter().map(|(x, v)| format!("{x} = {v}")).collect();
+                        format!(", {witness_label} {}", at.join(", "))
+                    })
                     .unwrap_or_default()
             )
         })

@@ -12,7 +12,9 @@ use std::path::Path;
 pub(super) fn spec_section(src: &Src, t: &Tbl, regions: &[Region]) -> R<SpecTask> {
     t.deny_unknown(
         src,
-        &["ltlf", "hoa", "mona", "dfa", "horizon", "initial", "require"],
+        &[
+            "ltlf", "hoa", "mona", "dfa", "horizon", "initial", "require",
+        ],
     )?;
     if regions.iter().any(|r| r.name == ELSE) {
         return Err(src.err(
