@@ -68,7 +68,12 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         &classes,
         &mut jobs,
         &mut collected.reports,
-        a.gain_rounds,
+        // Without internal inputs there is nothing to compose: no re-solves for small gain.
+        if crate::report::flags::composition_meaningful(case) {
+            a.gain_rounds
+        } else {
+            0
+        },
     );
     let source = input.source()?;
     let report = SafetyReport {
