@@ -306,6 +306,9 @@ fn run_spec(input: &CaseInput, a: &RunArgs, t0: Instant) -> anyhow::Result<Outco
     };
     let file = write_report(&a.out, &report)?;
     print_spec(case, cls.len(), &report);
+    if let Some(flag) = crate::report::flags::spec_flag(&report) {
+        println!("  {flag}");
+    }
     let below =
         crate::report::flags::below_required(report.lower_bound, a.require.or(case.require));
     if let Some(line) = &below {

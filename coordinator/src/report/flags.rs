@@ -234,3 +234,28 @@ pub fn print_flags(r: &SafetyReport, required: Option<f64>) -> Judged {
         trivial: w.is_some_and(|w| w.trivial),
     }
 }
+
+/// The flag of a spec run's bound (stdout): trivial or weak, with the largest element bound
+/// (Theorem 5.6 sums them over the accepting runs of the complement).
+pub fn spec_flag(r: &super::schema::SpecReport) -> Option<String> {
+    if r.lower_bound >= WEAK_BELOW {
+        return None;
+    }
+    let worst = r
+        .spec
+        .elements
+        .iter()
+        .max_by(|a, b| a.bound.total_cmp(&b.bound))
+        .map(|e| {
+            format!(
+                "the largest reachability element bound is ({}, {}, {}, T_h = {}): {:.3e}",
+                e.q, e.q1, e.q2, e.horizon, e.bound
+            )
+        })
+        .unwrap_or_else(|| "no reachability elements".into());
+    Some(if r.lower_bound <= 0.0 {
+        format!("TRIVIAL BOUND: nothing is proved (P(satisfy) >= 0): {worst}")
+    } else {
+        format!("WEAK BOUND: below {WEAK_BELOW}: {worst}")
+    })
+}
