@@ -68,7 +68,12 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         &classes,
         &mut jobs,
         &mut collected.reports,
-        a.gain_rounds,
+        // Without internal inputs there is nothing to compose: no re-solves for small gain.
+        if crate::report::flags::composition_meaningful(case) {
+            a.gain_rounds
+        } else {
+            0
+        },
     );
     let source = input.source()?;
     let report = SafetyReport {
@@ -103,6 +108,8 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     };
     let file = write_report(&a.out, &report)?;
     print_safety(case, classes.len(), &bound);
+    let required = a.require.or(case.require);
+    let judged = crate::report::flags::print_flags(&report, required);
     println!("  report:       {}", file.display());
     // The proved result is in report.json already; a failure to draw is reported, not fatal.
     match evidence(&file, a.plots, a.latex) {
@@ -110,7 +117,11 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         Err(e) => eprintln!("warning: report.md/plots not written: {e:#}"),
     }
     println!("  time:         {:.2} s", report.seconds);
-    Ok(finish(&collected))
+    let outcome = finish(&collected).worst(judged.outcome);
+    if a.diagnose || judged.trivial {
+        crate::diagnose::diagnose(&mut pipeline, case, &classes, &jobs, &report, a.diagnose);
+    }
+    Ok(outcome)
 }
 
 /// The classes of identical subsystems (an inconsistent network is bad input).
@@ -161,9 +172,11 @@ fn print_safety(case: &Case, classes: usize, bound: &NetworkBound) {
         bound.method
     );
     match &bound.paper_theorem_4_2 {
+        _ if !crate::report::flags::composition_meaningful(case) => {}
         Ok(p) => println!(
-            "  paper Thm 4.2 (NOT proved): P(satisfy) >= {:.6} with eta {:.3e}, beta {:.3}, c {:.3e}, kappa {:.6}; max cycle gain {}",
+            "  paper Thm 4.2 (NOT proved): P(satisfy) >= {:.6}{} with eta {:.3e}, beta {:.3}, c {:.3e}, kappa {:.6}; max cycle gain {}",
             1.0 - p.bound.value,
+            crate::report::flags::paper_trivial_reason(p, case.safety.horizon),
             p.eta,
             p.beta,
             p.c,
@@ -293,13 +306,24 @@ fn run_spec(input: &CaseInput, a: &RunArgs, t0: Instant) -> anyhow::Result<Outco
     };
     let file = write_report(&a.out, &report)?;
     print_spec(case, cls.len(), &report);
+    if let Some(flag) = crate::report::flags::spec_flag(&report) {
+        println!("  {flag}");
+    }
+    let below =
+        crate::report::flags::below_required(report.lower_bound, a.require.or(case.require));
+    if let Some(line) = &below {
+        println!("  {line}");
+    }
     println!("  report:       {}", file.display());
     match crate::report::spec_md::write(&file, case, &report, a.plots, a.latex) {
         Ok(written) => print_written(&written),
         Err(e) => eprintln!("warning: report.md/plots not written: {e:#}"),
     }
     println!("  time:         {:.2} s", report.seconds);
-    Ok(finish(&collected))
+    Ok(match below {
+        Some(_) => finish(&collected).worst(Outcome::BelowRequired),
+        None => finish(&collected),
+    })
 }
 
 /// The summary of a spec run on stdout (before the report's path).

@@ -46,7 +46,10 @@ impl Verification {
                 c.sampled_min,
                 c.witness
                     .as_ref()
-                    .map(|w| format!(", {witness_label} {w:?}"))
+                    .map(|w| {
+                        let at: Vec<String> = w.iter().map(|(x, v)| format!("{x} = {v}")).collect();
+                        format!(", {witness_label} {}", at.join(", "))
+                    })
                     .unwrap_or_default()
             )
         })
@@ -76,6 +79,17 @@ pub enum CertificateMethod {
     /// The tube form ([`crate::forms::tube`]): an invariant box and the Gaussian tail; the
     /// barrier fields are placeholders, the proof is in [`Certificate::tube`].
     Tube,
+}
+
+impl std::fmt::Display for CertificateMethod {
+    /// The lowercase name (as in JSON).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            CertificateMethod::Sos => "sos",
+            CertificateMethod::Cegis => "cegis",
+            CertificateMethod::Tube => "tube",
+        })
+    }
 }
 
 /// What CEGIS did to find a certificate (paper, Section 6.2).
