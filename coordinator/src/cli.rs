@@ -85,6 +85,11 @@ pub enum Command {
         /// Also write DIR/tables.tex (the paper's Tables 1-2 layout, full precision).
         #[arg(long)]
         latex: bool,
+        /// Stress test: simulate the certified model with every subsystem's internal inputs
+        /// and uncertain parameters at the corner of W × D worst for its certificate, instead
+        /// of its neighbours' outputs (default: the case's [simulation] model, if any).
+        #[arg(long)]
+        adversarial: bool,
     },
     /// Re-check a report written by `run`: every number and flag is recomputed from the case
     /// and the printed certificates (re-parsed and re-proved) and compared. Trusts no stored

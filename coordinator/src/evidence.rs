@@ -7,13 +7,13 @@ pub use crate::report::load::{class_of, load_report, representative, Loaded};
 use crate::report::plots;
 use crate::report::simulation::{HorizonPoint, SimulationSummary};
 use anyhow::anyhow;
-use smallgain_barrier::SynthesisOutcome;
+use smallgain_barrier::{CertifiedEvent, CsbcProblem, SubsystemJob, SynthesisOutcome};
 use smallgain_compose::lower_bound_by_horizon;
 use smallgain_model::Case;
 use smallgain_poly::parse_expr;
 use smallgain_simulate::{
-    clopper_pearson, monte_carlo, ClassFeedback, ClosedLoop, InitialSampler, Outcome,
-    SafetyMonitor, Settings,
+    clopper_pearson, monte_carlo, Adversary, ClassFeedback, ClosedLoop, InitialSampler, Outcome,
+    SafetyMonitor, Score, Settings,
 };
 use std::path::{Path, PathBuf};
 
@@ -62,16 +62,113 @@ pub fn controllers(l: &Loaded) -> anyhow::Result<(ClassFeedback, Vec<String>)> {
     Ok((fb, notes))
 }
 
-/// Runs the closed-loop Monte Carlo for the report's case.
+/// Which model the Monte Carlo runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum SimModel {
+    /// The case's `[simulation]` model when it has one, else the certified model.
+    #[default]
+    Real,
+    /// The certified model with the internal inputs and uncertain parameters chosen by the
+    /// adversary of `simulate --adversarial` (worst corner of `W × D` for the certificate).
+    Adversarial,
+}
+
+/// The sentence saying which model was simulated.
+pub fn model_note(l: &Loaded, model: SimModel) -> String {
+    match (model, &l.case.simulation) {
+        (SimModel::Adversarial, _) => "model simulated: the CERTIFIED model, adversarial: every \
+            step each subsystem's internal inputs and uncertain parameters take the corner of W × D \
+            that maximises its class barrier at the noise-free successor (a stress test the \
+            certificate covers)"
+            .into(),
+        (SimModel::Real, Some(s)) => format!(
+            "model simulated: the case's [simulation] model (the true closed loop: {}), not the \
+             certified model",
+            s.dynamics_text.join("; ")
+        ),
+        (SimModel::Real, None) => "model simulated: the certified model (the case has no \
+            [simulation] section)"
+            .into(),
+    }
+}
+
+/// Runs the closed-loop Monte Carlo for the report's case (the real model, [`SimModel::Real`]).
 pub fn simulate(
     l: &Loaded,
     runs: u64,
     seed: u64,
     threads: Option<usize>,
 ) -> anyhow::Result<(Outcome, Vec<String>)> {
-    let (ctl, notes) = controllers(l)?;
-    let net = ClosedLoop::from_case(&l.case)?;
-    let mon = SafetyMonitor::from_case(&l.case, &net.parameter_names, net.parameters.clone())?;
+    simulate_model(l, runs, seed, threads, SimModel::Real)
+}
+
+/// The adversary of [`SimModel::Adversarial`]: per class its `W` (from its job's problem; an
+/// input fed by no neighbour sits at its `unconnected` value) and its barrier.
+fn adversary(l: &Loaded) -> anyhow::Result<Adversary> {
+    let case = &l.case;
+    let t = &case.subsystem;
+    let mut w = Vec::new();
+    let mut score = Vec::new();
+    for (k, c) in l.classes.iter().enumerate() {
+        let job = SubsystemJob::from_case(case, c.representative, &Default::default());
+        let p = CsbcProblem::from_case_expr(&job.case, 0).map_err(|e| anyhow!("class {k}: {e}"))?;
+        let fixed = match t.unconnected {
+            Some(smallgain_model::Unconnected::Value(v)) => Some(v),
+            _ => None,
+        };
+        let ranges = t
+            .internal_inputs
+            .iter()
+            .map(|n| match p.w_box.bounds.iter().find(|b| &b.0 == n) {
+                Some(b) => Ok((b.1, b.2)),
+                None => fixed
+                    .map(|v| (v, v))
+                    .ok_or_else(|| anyhow!("class {k}: internal input `{n}` has no range")),
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        w.push(ranges);
+        let barrier = match l.reports.get(k).map(|r| &r.outcome) {
+            Some(SynthesisOutcome::Verified { certificate })
+                if certificate.method != smallgain_barrier::CertificateMethod::Tube =>
+            {
+                Some(parse_expr(&certificate.barrier_text)?)
+            }
+            _ => None,
+        };
+        score.push(match barrier {
+            Some(b) => Score::barrier(&b, &t.states)?,
+            None => Score::Distance(
+                p.x_box
+                    .bounds
+                    .iter()
+                    .map(|b| (0.5 * (b.1 + b.2), 0.5 * (b.2 - b.1)))
+                    .collect(),
+            ),
+        });
+    }
+    Ok(Adversary {
+        class_of: class_of(&l.classes, case.network.count),
+        w,
+        score,
+    })
+}
+
+/// Runs the closed-loop Monte Carlo for the report's case with the chosen model.
+pub fn simulate_model(
+    l: &Loaded,
+    runs: u64,
+    seed: u64,
+    threads: Option<usize>,
+    model: SimModel,
+) -> anyhow::Result<(Outcome, Vec<String>)> {
+    let (ctl, mut notes) = controllers(l)?;
+    notes.insert(0, model_note(l, model));
+    let net = match model {
+        SimModel::Real => ClosedLoop::from_case_real(&l.case)?,
+        SimModel::Adversarial => ClosedLoop::from_case(&l.case)?.with_adversary(adversary(l)?)?,
+    };
+    let mon = SafetyMonitor::from_case(&l.case, &net.parameter_names, net.parameters.clone())?
+        .with_exit_violation(certified_event(l) == CertifiedEvent::ReachUnsafeOrLeaveStateSet);
     let init = InitialSampler::from_case(&l.case, &net.parameter_names, net.parameters.clone())?;
     let settings = Settings {
         runs,
@@ -82,6 +179,14 @@ pub fn simulate(
     };
     let out = monte_carlo(&net, &ctl, &mon, &init, &settings)?;
     Ok((out, notes))
+}
+
+/// The event the report's bound covers at leaving `X` (what the simulation judges).
+pub fn certified_event(l: &Loaded) -> CertifiedEvent {
+    match &l.report {
+        crate::report::schema::Report::Safety(r) => r.bound.certified_event,
+        crate::report::schema::Report::Spec(_) => CertifiedEvent::ReachUnsafeOrLeaveStateSet,
+    }
 }
 
 /// How the simulation draws what the model leaves open.
@@ -109,7 +214,7 @@ pub fn method_notes(l: &Loaded) -> Vec<String> {
         "noise: the model's distributions, independent across subsystems and time".to_string(),
         format!(
             "a run satisfies the task iff no observation x(k), k = 0..{} (the paper's [0, T_d)), \
-             is in an unsafe region ({}) and no subsystem leaves the state set X",
+             is in an unsafe region ({}) {}",
             l.case.safety.horizon.saturating_sub(1),
             l.case
                 .safety
@@ -126,7 +231,18 @@ pub fn method_notes(l: &Loaded) -> Vec<String> {
                     format!("{r}: {q}")
                 })
                 .collect::<Vec<_>>()
-                .join(", ")
+                .join(", "),
+            match certified_event(l) {
+                CertifiedEvent::ReachUnsafeOrLeaveStateSet => {
+                    "and no subsystem leaves the state set X (the certified event: reach the \
+                     unsafe set or leave X)"
+                }
+                _ => {
+                    "before some subsystem leaves the state set X (the certified event: reach \
+                     the unsafe set before leaving X; a run that leaves X first is stopped \
+                     there and is not a violation)"
+                }
+            }
         ),
         "each run draws from its own ChaCha8 stream seeded by (seed, run): results do not \
          depend on the thread count"
@@ -169,6 +285,7 @@ pub fn summarise(l: &Loaded, out: &Outcome, seed: u64, notes: Vec<String>) -> Si
         .collect();
     let mut method = method_notes(l);
     method.extend(notes);
+    let certified_event = certified_event(l);
     SimulationSummary {
         schema: "smallgain-simulation/0".into(),
         runs: out.runs,
@@ -183,6 +300,8 @@ pub fn summarise(l: &Loaded, out: &Outcome, seed: u64, notes: Vec<String>) -> Si
         certified_lower_bound: certified,
         soundness_alarm: ci95.1 < certified,
         outside_state_set: out.outside_state_set,
+        stopped_at_exit: out.stopped_at_exit,
+        certified_event,
         first_violation: out.first_violation.clone(),
         by_horizon,
         method,

@@ -19,6 +19,8 @@ pub mod evidence;
 pub mod executor;
 /// How a command ended, and its exit code.
 pub mod exit;
+/// The warning when the nominal closed loop leaves the state set.
+pub mod exit_warning;
 /// The small-gain re-solve loop.
 pub mod gain_loop;
 /// Output directories checked up front; result files written atomically.

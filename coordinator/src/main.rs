@@ -53,7 +53,8 @@ fn dispatch(cli: Cli) -> anyhow::Result<Finished> {
             seed,
             threads,
             latex,
-        } => commands::simulate::simulate(&report, runs, seed, threads, latex)?,
+            adversarial,
+        } => commands::simulate::simulate(&report, runs, seed, threads, latex, adversarial)?,
         Command::Worker {
             run_id,
             index,

@@ -2,7 +2,9 @@
 
 use super::Class;
 use serde::{Deserialize, Serialize};
-use smallgain_barrier::{kushner_bound, KushnerBound, SynthesisOutcome, SynthesisReport};
+use smallgain_barrier::{
+    kushner_bound, CertifiedEvent, KushnerBound, SynthesisOutcome, SynthesisReport,
+};
 use smallgain_model::{Case, Quantifier};
 use smallgain_network::{small_gain, GainGraph, NetworkError, SubsystemGains};
 
@@ -78,6 +80,11 @@ pub struct NetworkBound {
     pub method: String,
     /// The paper's composition, or why it could not be formed.
     pub paper_theorem_4_2: Result<PaperComposition, CompositionFailure>,
+    /// The event the bound covers at leaving `X`: "reach the unsafe set or leave X" when every
+    /// class certifies it (and one unsafe subsystem is a violation), else "reach the unsafe set
+    /// before leaving X" (docs/soundness.md, §2).
+    #[serde(default)]
+    pub certified_event: CertifiedEvent,
 }
 
 /// Combines the classes' synthesis reports into the network bound.
@@ -112,11 +119,16 @@ pub fn network_bound(case: &Case, classes: &[Class], reports: &[SynthesisReport]
             "best single subsystem (unsafe = every subsystem unsafe at once)".to_string(),
         )
     };
+    let events = reports.iter().map(|r| match &r.outcome {
+        SynthesisOutcome::Verified { certificate } => certificate.certified_event,
+        _ => CertifiedEvent::None,
+    });
     NetworkBound {
         upper_bound: upper,
         lower_bound: 1.0 - upper,
         method,
         paper_theorem_4_2: paper_composition(case, classes, reports, quantifier),
+        certified_event: CertifiedEvent::network(events, quantifier),
     }
 }
 

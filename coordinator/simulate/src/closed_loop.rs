@@ -9,7 +9,7 @@ use super::noise::NoiseSampler;
 use super::SimulateError;
 use rand::Rng;
 use smallgain_model::in_neighbours;
-use smallgain_model::{Case, Interval};
+use smallgain_model::{Case, Interval, Unconnected};
 
 /// The network, compiled for simulation.
 #[derive(Clone, Debug)]
@@ -31,6 +31,23 @@ pub struct ClosedLoop {
     neighbours: Vec<Vec<usize>>,
     noise: Vec<NoiseSampler>,
     uncertain: Vec<Interval>,
+    unfed: Unfed,
+    /// Internal input `k` is the sum over the in-neighbours of output `k` (a `[simulation]`
+    /// model), not one group of outputs per neighbour.
+    sum_inputs: bool,
+    adversary: Option<super::adversary::Adversary>,
+}
+
+/// What the internal inputs that no in-neighbour feeds take (a boundary room's missing
+/// neighbour): the template's `unconnected`, as in the certificate's job.
+#[derive(Clone, Debug)]
+enum Unfed {
+    /// Every subsystem is fully fed.
+    None,
+    /// A fixed value.
+    Value(f64),
+    /// Uniform in `W` (per internal input `(lo, hi)`), drawn at every step.
+    Free(Vec<(f64, f64)>),
 }
 
 /// One state's right-hand side: flat per-subsystem polynomial when the dynamics are
@@ -57,13 +74,47 @@ impl ClosedLoop {
     /// A network the topology cannot build, internal inputs that do not match the
     /// in-neighbours' outputs, a noise distribution that cannot be sampled.
     pub fn from_case(case: &Case) -> Result<ClosedLoop, SimulateError> {
+        Self::build(case, false)
+    }
+
+    /// The true closed loop of the case's `[simulation]` section (its dynamics; its internal
+    /// inputs, when given, each the sum of one output over the in-neighbours), or the
+    /// certified model when the case has none. The controllers and monitors are the same.
+    ///
+    /// # Errors
+    /// As [`ClosedLoop::from_case`].
+    pub fn from_case_real(case: &Case) -> Result<ClosedLoop, SimulateError> {
+        let Some(sim) = &case.simulation else {
+            return Self::build(case, false);
+        };
+        let mut real = case.clone();
+        let t = &mut real.subsystem;
+        t.dynamics = sim.dynamics.clone();
+        t.dynamics_text = sim.dynamics_text.clone();
+        let sum = !sim.internal_inputs.is_empty();
+        if sum {
+            t.internal_inputs = sim.internal_inputs.clone();
+            t.outputs = sim.outputs.clone();
+            t.outputs_text = sim.outputs_text.clone();
+        }
+        Self::build(&real, sum)
+    }
+
+    fn build(case: &Case, sum_inputs: bool) -> Result<ClosedLoop, SimulateError> {
         let t = &case.subsystem;
         let n = case.network.count;
         let neighbours =
             in_neighbours(&case.network).map_err(|e| SimulateError::Model(e.to_string()))?;
         let n_out = t.outputs.len();
+        let unfed = unfed_of(case)?;
         for (i, nb) in neighbours.iter().enumerate() {
-            if nb.len() * n_out != t.internal_inputs.len() {
+            let fed = nb.len() * n_out;
+            let ok = match unfed {
+                _ if sum_inputs => true,
+                Unfed::None => fed == t.internal_inputs.len(),
+                _ => fed <= t.internal_inputs.len(),
+            };
+            if !ok {
                 return Err(SimulateError::Model(format!(
                     "subsystem {i} has {} in-neighbour(s) × {n_out} output(s), but the \
                      subsystem declares {} internal input(s)",
@@ -126,7 +177,66 @@ impl ClosedLoop {
             neighbours,
             noise,
             uncertain: t.uncertain.iter().map(|u| u.1).collect(),
+            unfed: if sum_inputs { Unfed::None } else { unfed },
+            sum_inputs,
+            adversary: None,
         })
+    }
+
+    /// The same network without randomness: every noise variable at its mean, every uncertain
+    /// parameter at its midpoint, unfed internal inputs of `unconnected = "free"` at the
+    /// middle of `W`.
+    pub fn nominal(&self) -> ClosedLoop {
+        let mut n = self.clone();
+        n.noise = self
+            .noise
+            .iter()
+            .map(|s| NoiseSampler::Normal {
+                mean: s.moments().0,
+                std: 0.0,
+            })
+            .collect();
+        for iv in n.uncertain.iter_mut() {
+            let m = 0.5 * (iv.lo + iv.hi);
+            *iv = Interval { lo: m, hi: m };
+        }
+        if let Unfed::Free(w) = &mut n.unfed {
+            for r in w.iter_mut() {
+                let m = 0.5 * (r.0 + r.1);
+                *r = (m, m);
+            }
+        }
+        n
+    }
+
+    /// The adversarial stress test ([`super::adversary`]) in place of the neighbours'
+    /// outputs and the uniform draws of the uncertain parameters.
+    ///
+    /// # Errors
+    /// A class whose `W` has another number of internal inputs than the model.
+    pub fn with_adversary(
+        mut self,
+        adversary: super::adversary::Adversary,
+    ) -> Result<ClosedLoop, SimulateError> {
+        if let Some(w) = adversary.w.iter().find(|w| w.len() != self.n_w) {
+            return Err(SimulateError::Model(format!(
+                "adversary: {} internal input range(s), the model has {}",
+                w.len(),
+                self.n_w
+            )));
+        }
+        self.adversary = Some(adversary);
+        Ok(self)
+    }
+
+    /// Subsystem `i`'s successor from its slot array `s`.
+    fn eval_dynamics(&self, i: usize, s: &[f64], out: &mut [f64]) {
+        for (k, f) in self.dynamics.iter().enumerate() {
+            out[k] = match f {
+                Rhs::Flat(p) => p.eval(i, s),
+                Rhs::Tree(c) => c.eval(s),
+            };
+        }
     }
 
     /// States per subsystem.
@@ -207,7 +317,15 @@ impl ClosedLoop {
                 *a = *b;
             }
             let mut at = d + nu;
-            if q > 0 {
+            if q > 0 && self.sum_inputs {
+                for k in 0..q {
+                    s[at + k] = self.neighbours[i]
+                        .iter()
+                        .map(|&j| scratch.outputs[j * q + k])
+                        .sum();
+                }
+                at += q;
+            } else if q > 0 {
                 for &j in &self.neighbours[i] {
                     for k in 0..q {
                         s[at + k] = scratch.outputs[j * q + k];
@@ -215,7 +333,21 @@ impl ClosedLoop {
                     at += q;
                 }
             }
-            debug_assert_eq!(at, d + nu + nw);
+            match &self.unfed {
+                Unfed::None => {}
+                Unfed::Value(v) => {
+                    for a in s[at..d + nu + nw].iter_mut() {
+                        *a = *v;
+                    }
+                }
+                Unfed::Free(w) => {
+                    for k in at..d + nu + nw {
+                        let (lo, hi) = w[k - d - nu];
+                        s[k] = if hi > lo { rng.gen_range(lo..=hi) } else { lo };
+                    }
+                }
+            }
+            at = d + nu + nw;
             for k in 0..nn {
                 s[at + k] = self.noise[k].sample(rng);
             }
@@ -228,6 +360,23 @@ impl ClosedLoop {
                     iv.lo
                 };
             }
+            if let Some(adv) = &self.adversary {
+                let noise_at = d + nu + nw;
+                let saved: Vec<f64> = s[noise_at..noise_at + nn].to_vec();
+                for k in 0..nn {
+                    s[noise_at + k] = self.noise[k].moments().0;
+                }
+                let d_box: Vec<(f64, f64)> =
+                    self.uncertain.iter().map(|iv| (iv.lo, iv.hi)).collect();
+                let mut buf = vec![0.0; d];
+                let eval = |s: &[f64], out: &mut [f64]| self.eval_dynamics(i, s, out);
+                let at = super::adversary::Slots {
+                    w: d + nu,
+                    d: noise_at + nn,
+                };
+                adv.choose(i, s, at, &d_box, &eval, &mut buf);
+                s[noise_at..noise_at + nn].copy_from_slice(&saved);
+            }
             for (k, f) in self.dynamics.iter().enumerate() {
                 next[i * d + k] = match f {
                     Rhs::Flat(p) => p.eval(i, s),
@@ -236,4 +385,37 @@ impl ClosedLoop {
             }
         }
     }
+}
+
+/// The template's `unconnected` for the simulation (`free` needs the `internal_input` box).
+fn unfed_of(case: &Case) -> Result<Unfed, SimulateError> {
+    let t = &case.subsystem;
+    Ok(match t.unconnected {
+        None => Unfed::None,
+        Some(Unconnected::Value(v)) => Unfed::Value(v),
+        Some(Unconnected::Free) => {
+            let Some(w) = &t.internal_input_set else {
+                return Err(SimulateError::Model(
+                    "`unconnected = \"free\"` without an `internal_input` set: the simulation \
+                     needs the box W to draw the unfed inputs from"
+                        .into(),
+                ));
+            };
+            let range = |name: &String| {
+                w.bounds
+                    .iter()
+                    .find(|(n, _)| n == name)
+                    .map(|(_, iv)| (iv.lo, iv.hi))
+                    .ok_or_else(|| {
+                        SimulateError::Model(format!("internal input `{name}` has no range in W"))
+                    })
+            };
+            Unfed::Free(
+                t.internal_inputs
+                    .iter()
+                    .map(range)
+                    .collect::<Result<_, _>>()?,
+            )
+        }
+    })
 }

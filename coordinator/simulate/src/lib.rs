@@ -11,6 +11,7 @@
 //! - [`clopper_pearson`]: the exact binomial confidence interval for the empirical probability.
 #![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
+pub mod adversary;
 pub mod clopper_pearson;
 pub mod closed_loop;
 pub mod compiled;
@@ -21,8 +22,10 @@ pub mod labels;
 pub mod monitor;
 pub mod monte_carlo;
 pub mod noise;
+pub mod nominal;
 pub mod switching;
 
+pub use adversary::{Adversary, Score};
 pub use clopper_pearson::clopper_pearson;
 pub use closed_loop::{ClosedLoop, Scratch};
 pub use controller::{ClassFeedback, Controller};
@@ -31,6 +34,7 @@ pub use initial::InitialSampler;
 pub use labels::NetworkLabeller;
 pub use monitor::{Monitor, SafetyMonitor, Verdict, Violation};
 pub use monte_carlo::{monte_carlo, Outcome, Settings};
+pub use nominal::{nominal_exit, NominalExit};
 pub use switching::SwitchingFeedback;
 
 /// Why a simulation cannot be set up or run.

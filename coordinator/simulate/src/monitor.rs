@@ -28,6 +28,9 @@ pub enum Verdict {
     Accepted,
     /// Violated; the run stops.
     Violated(Violation),
+    /// A subsystem left the state set `X` where the certified event stops the process there
+    /// ("reach the unsafe set before leaving `X`"): decided, not a violation; the run stops.
+    StoppedAtExit,
 }
 
 /// Monitors one run of the network.
@@ -137,9 +140,18 @@ pub struct SafetyMonitor {
     unsafe_regions: Vec<(Quantifier, CompiledSet)>,
     state_set: CompiledSet,
     parameters: Vec<Vec<f64>>,
+    exit_is_violation: bool,
 }
 
 impl SafetyMonitor {
+    /// Whether leaving `X` is a violation (the certified event "reach the unsafe set or leave
+    /// `X`", the default) or stops the run without one ("reach the unsafe set before leaving
+    /// `X`"). Either way the unsafe set is checked first at every observation.
+    pub fn with_exit_violation(mut self, exit_is_violation: bool) -> SafetyMonitor {
+        self.exit_is_violation = exit_is_violation;
+        self
+    }
+
     /// The monitor of `case.safety`; `parameters[i]` are subsystem `i`'s parameter values in
     /// the order `parameter_names`.
     ///
@@ -180,6 +192,7 @@ impl SafetyMonitor {
                 "state set",
             )?,
             parameters,
+            exit_is_violation: true,
         })
     }
 
@@ -209,7 +222,12 @@ impl Monitor for SafetyMonitor {
             .subsystems(x)
             .any(|(xi, p)| xi.iter().any(|v| !v.is_finite()) || !self.state_set.contains(xi, p));
         if outside {
-            return (state, Verdict::Violated(Violation::OutsideStateSet));
+            let v = if self.exit_is_violation {
+                Verdict::Violated(Violation::OutsideStateSet)
+            } else {
+                Verdict::StoppedAtExit
+            };
+            return (state, v);
         }
         (state, Verdict::Pending)
     }

@@ -40,6 +40,9 @@ pub struct Outcome {
     pub first_violation: Vec<u64>,
     /// Runs (among the violating ones) whose first violation was leaving the state set.
     pub outside_state_set: u64,
+    /// Runs stopped, without a violation, when a subsystem left the state set (the certified
+    /// event "reach the unsafe set before leaving `X`").
+    pub stopped_at_exit: u64,
     /// Recorded trajectories of the chosen subsystem: `[run][k][state]`, `k = 0, …, T_d`
     /// (recorded runs are simulated to the end even after a violation).
     pub trajectories: Vec<Vec<Vec<f64>>>,
@@ -71,6 +74,7 @@ fn run_seed(seed: u64, r: u64) -> u64 {
 
 struct RunResult {
     first_violation: Option<(u32, Violation)>,
+    stopped_at_exit: bool,
     trajectory: Option<Vec<Vec<f64>>>,
 }
 
@@ -98,6 +102,7 @@ fn one_run<C: Controller + ?Sized, M: Monitor + ?Sized>(
     let mut mode = controller.initial_mode(&b.x);
     let mut mstate = monitor.start();
     let mut first = None;
+    let mut stopped = false;
     let mut decided = false;
     let t_d = monitor.horizon();
     for k in 0..=t_d {
@@ -110,6 +115,10 @@ fn one_run<C: Controller + ?Sized, M: Monitor + ?Sized>(
             match v {
                 Verdict::Pending => {}
                 Verdict::Accepted => decided = true,
+                Verdict::StoppedAtExit => {
+                    stopped = true;
+                    decided = true;
+                }
                 Verdict::Violated(why) => {
                     first = Some((k, why));
                     decided = true;
@@ -138,6 +147,7 @@ fn one_run<C: Controller + ?Sized, M: Monitor + ?Sized>(
     }
     Ok(RunResult {
         first_violation: first,
+        stopped_at_exit: stopped,
         trajectory,
     })
 }
@@ -183,6 +193,7 @@ pub fn monte_carlo<C: Controller, M: Monitor>(
         satisfied: 0,
         first_violation: vec![0; t_d as usize + 1],
         outside_state_set: 0,
+        stopped_at_exit: 0,
         trajectories: Vec::new(),
         seconds: 0.0,
         threads: pool.current_num_threads(),
@@ -195,6 +206,7 @@ pub fn monte_carlo<C: Controller, M: Monitor>(
                 out.outside_state_set += 1;
             }
         }
+        out.stopped_at_exit += u64::from(r.stopped_at_exit);
         if let Some(t) = r.trajectory {
             out.trajectories.push(t);
         }

@@ -79,5 +79,8 @@ pub fn check(path: Option<&Path>) -> anyhow::Result<Outcome> {
     if let Some((i, why)) = validate_problems(&case, &st, path)? {
         println!("  note:        subsystem {i}: {why}");
     }
+    if let Some(w) = crate::exit_warning::nominal_exit_warning(&case) {
+        println!("  warning:     {w}");
+    }
     Ok(Outcome::Verified)
 }

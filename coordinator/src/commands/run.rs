@@ -45,6 +45,9 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         .into());
     }
     let classes = network_classes(case)?;
+    if let Some(w) = crate::exit_warning::nominal_exit_warning(case) {
+        eprintln!("warning: {w}");
+    }
     eprintln!(
         "{}: {} subsystems in {} class(es) of identical subsystems",
         case.name,
@@ -160,6 +163,7 @@ fn print_safety(case: &Case, classes: usize, bound: &NetworkBound) {
         bound.upper_bound,
         bound.method
     );
+    println!("  event:        {}", bound.certified_event.describe());
     match &bound.paper_theorem_4_2 {
         Ok(p) => println!(
             "  paper Thm 4.2 (NOT proved): P(satisfy) >= {:.6} with eta {:.3e}, beta {:.3}, c {:.3e}, kappa {:.6}; max cycle gain {}",

@@ -13,6 +13,7 @@ pub fn simulate(
     seed: u64,
     threads: Option<usize>,
     latex: bool,
+    adversarial: bool,
 ) -> anyhow::Result<Outcome> {
     if runs == 0 {
         eprintln!("error: --runs: expected a positive number of runs, found 0");
@@ -36,13 +37,22 @@ pub fn simulate(
         return Ok(Outcome::BadInput);
     }
     if l.case.spec.is_some() {
+        if adversarial {
+            eprintln!("error: --adversarial: only for a [safety] report, not a [spec] one");
+            return Ok(Outcome::BadInput);
+        }
         return simulate_spec(&l, report, dir, runs, seed, threads);
     }
     eprintln!(
         "simulating {} runs of {} subsystems for {} steps …",
         runs, l.case.network.count, l.case.safety.horizon
     );
-    let (out, notes) = match evidence::simulate(&l, runs, seed, threads) {
+    let model = if adversarial {
+        evidence::SimModel::Adversarial
+    } else {
+        evidence::SimModel::Real
+    };
+    let (out, notes) = match evidence::simulate_model(&l, runs, seed, threads, model) {
         Ok(o) => o,
         Err(e) => {
             eprintln!("error: {}: {e}", report.display());
@@ -70,8 +80,18 @@ pub fn simulate(
         "  certified:    P(satisfy) >= {:.6}",
         summary.certified_lower_bound
     );
+    println!(
+        "  event:        {} (the certified event)",
+        summary.certified_event.describe()
+    );
+    if summary.stopped_at_exit > 0 || summary.outside_state_set > 0 {
+        println!(
+            "  left X:       {} run(s) stopped at leaving X (not violations), {} run(s) violated by leaving X",
+            summary.stopped_at_exit, summary.outside_state_set
+        );
+    }
     for n in &summary.method {
-        if n.starts_with("class ") {
+        if n.starts_with("class ") || n.starts_with("model simulated") {
             println!("  note:         {n}");
         }
     }

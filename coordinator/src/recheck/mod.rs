@@ -234,6 +234,12 @@ pub fn recheck_report(
         );
         certificate.bound = b;
         certificate.verification = ver;
+        let event = smallgain_barrier::exit::event_of(problem, certificate);
+        check(
+            event != smallgain_barrier::CertifiedEvent::None,
+            format!("{what}: certified event: {}", event.describe()),
+        );
+        certificate.certified_event = event;
     } else {
         println!("         {what}: no verified certificate: bound 1");
     }

@@ -46,6 +46,13 @@ pub struct SimulationSummary {
     pub soundness_alarm: bool,
     /// Violating runs whose first violation was leaving the state set.
     pub outside_state_set: u64,
+    /// Runs stopped without a violation when a subsystem left `X` (the certified event is
+    /// "reach the unsafe set before leaving `X`").
+    #[serde(default)]
+    pub stopped_at_exit: u64,
+    /// The event judged: the report's certified event.
+    #[serde(default)]
+    pub certified_event: smallgain_barrier::CertifiedEvent,
     /// Runs first violated at `x(k)`, `k = 0..=T_d`.
     pub first_violation: Vec<u64>,
     /// Bound and empirical probability for every horizon.

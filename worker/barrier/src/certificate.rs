@@ -173,6 +173,9 @@ pub struct Certificate {
     /// The tube, for `method = tube` (always serialised, as `cegis`).
     #[serde(default)]
     pub tube: Option<crate::forms::tube::TubeCertificate>,
+    /// The event the bound covers at leaving `X` ([`crate::exit`]), from the verification.
+    #[serde(default)]
+    pub certified_event: crate::exit::CertifiedEvent,
 }
 
 /// Why a certificate's printed polynomials do not parse back.

@@ -89,6 +89,8 @@ impl SubsystemJob {
             }
         }
         one.heterogeneity = Heterogeneity::default();
+        // The simulation model is not what is certified: it never enters a job or its key.
+        one.simulation = None;
         one.network = Network {
             count: 1,
             topology: Topology::Ring,

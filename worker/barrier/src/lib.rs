@@ -10,6 +10,7 @@ pub mod cegis;
 pub mod centring;
 pub mod certificate;
 pub mod definition32;
+pub mod exit;
 pub mod forms;
 pub mod job;
 pub mod kappa_search;
@@ -23,6 +24,7 @@ pub mod tighten;
 pub mod verify;
 
 pub use certificate::{Certificate, CertificateMethod, ConditionCheck, Verification};
+pub use exit::CertifiedEvent;
 pub use job::{key_of, JobError, SubsystemJob};
 pub use kushner::{kushner_bound, KushnerBound, KushnerCase};
 pub use problem::{CsbcProblem, Piece, ProblemError};

@@ -217,6 +217,23 @@ fn reprove_tube(
         seconds: c.verification.seconds,
         ..verification
     };
+    check_event(problem, c)
+}
+
+/// The certified event recomputed from the re-proof's verification: a claim that differs
+/// rejects the result.
+fn check_event(
+    problem: &super::problem::CsbcProblem,
+    c: &mut Certificate,
+) -> Result<(), Rejection> {
+    let event = crate::exit::event_of(problem, c);
+    if event != c.certified_event {
+        return Err(Rejection::NotProved(format!(
+            "the certificate claims the event `{}`, but its proof gives `{}`",
+            c.certified_event.describe(),
+            event.describe()
+        )));
+    }
     Ok(())
 }
 
@@ -281,7 +298,7 @@ fn recompute(
         seconds: c.verification.seconds,
         ..verification
     };
-    Ok(())
+    check_event(problem, c)
 }
 
 #[cfg(test)]

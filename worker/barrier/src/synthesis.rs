@@ -662,12 +662,14 @@ fn certify(
         sdp: Some(sdp),
         cegis: None,
         tube: None,
+        certified_event: Default::default(),
     };
     if !st.verify {
         return (cert, Some("verification was switched off".into()));
     }
     let input_proof = prove_inputs_by_sos(p, &best.controller, &st.solver);
     cert.verification = verify::verify(p, &cert);
+    cert.certified_event = crate::exit::event_of(p, &cert);
     let failed = cert.verification.first_failure("violated at");
     let failure = failed.or(input_proof.err().map(|e| e.to_string()));
     (cert, failure)

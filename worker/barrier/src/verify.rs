@@ -214,10 +214,11 @@ pub fn verify(p: &CsbcProblem, c: &Certificate) -> Verification {
     let t0 = Instant::now();
     let (q, cc) = centred(p, c);
     let conds = conditions(&q, &cc);
-    let checks: Vec<ConditionCheck> = conds
+    let mut checks: Vec<ConditionCheck> = conds
         .iter()
         .map(|k| check(k, Duration::from_secs(20)))
         .collect();
+    checks.extend(crate::exit::exit_checks(&q, &cc.barrier, cc.beta, 20.0));
     Verification {
         verified: checks.iter().all(|c| c.proved),
         conditions: checks,

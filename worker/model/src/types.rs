@@ -269,6 +269,28 @@ pub struct Case {
     pub spec: Option<SpecTask>,
     /// Synthesis options.
     pub synthesis: SynthesisOptions,
+    /// The true closed-loop model `simulate` runs (`[simulation]`; `None`: the certified one).
+    #[serde(default)]
+    pub simulation: Option<SimulationModel>,
+}
+
+/// The true closed loop for simulation (`[simulation]`): its own internal inputs, each the sum
+/// over the in-neighbours of one output, and its own dynamics (one per state).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SimulationModel {
+    /// Internal inputs of the true model (`internal_inputs[k] = Σ_j outputs[k](x_j)` over the
+    /// in-neighbours `j`); empty: the template's are bound as in the certified model.
+    pub internal_inputs: Vec<String>,
+    /// Each neighbour's contribution, one per internal input.
+    #[serde(skip)]
+    pub outputs: Vec<Expr>,
+    /// Their source text.
+    pub outputs_text: Vec<String>,
+    /// `x⁺`, one per state, in the order of the states.
+    #[serde(skip)]
+    pub dynamics: Vec<Expr>,
+    /// Their source text.
+    pub dynamics_text: Vec<String>,
 }
 
 /// An expression of a case that crossed a process boundary does not parse back.
@@ -306,6 +328,10 @@ impl Case {
         t.state_set.ineqs = parse_all(&t.state_set.ineq_text, "state-set inequality")?;
         for r in &mut self.regions {
             r.set.ineqs = parse_all(&r.set.ineq_text, "region inequality")?;
+        }
+        if let Some(s) = &mut self.simulation {
+            s.outputs = parse_all(&s.outputs_text, "simulation output")?;
+            s.dynamics = parse_all(&s.dynamics_text, "simulation dynamics")?;
         }
         self.synthesis.controller = match &self.synthesis.controller_text {
             Some(texts) => Some(parse_all(texts, "controller")?),

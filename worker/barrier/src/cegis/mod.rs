@@ -124,6 +124,13 @@ pub fn verify_certificate(p: &CsbcProblem, cert: &Certificate, st: &CegisSetting
         sum: cert.sum_form,
     };
     let (mut v, _) = verifier::verify(p, &dynamics, &specs, &cand, &st.verifier());
+    v.conditions.extend(crate::exit::exit_checks(
+        p,
+        &cert.barrier,
+        cert.beta,
+        st.condition_seconds.min(60.0),
+    ));
+    v.verified = v.verified && v.conditions.iter().all(|c| c.proved);
     v.seconds = t0.elapsed().as_secs_f64();
     v
 }
@@ -320,12 +327,27 @@ impl Run<'_> {
                 )));
             }
             let t1 = Instant::now();
-            let (ver, points) =
+            let (mut ver, points) =
                 verifier::verify(self.p, self.dynamics, self.specs, &cand, &self.vopts);
-            self.verification_seconds += t1.elapsed().as_secs_f64();
             if ver.verified {
-                return Ok(self.verified(&cand, ver, iteration));
+                // The exit obligation (B outside X) does not depend on the samples: a barrier
+                // that fails it ends the search with its verification.
+                let seconds = cs.condition_seconds.min(60.0);
+                ver.conditions.extend(crate::exit::exit_checks(
+                    self.p,
+                    &cand.barrier,
+                    cand.beta,
+                    seconds,
+                ));
+                ver.verified = ver.conditions.iter().all(|c| c.proved);
+                self.verification_seconds += t1.elapsed().as_secs_f64();
+                if ver.verified {
+                    return Ok(self.verified(&cand, ver, iteration));
+                }
+                let why = ver.first_failure("violated at").unwrap_or_default();
+                return Ok(self.no_cert(format!("round {iteration}: {why}")));
             }
+            self.verification_seconds += t1.elapsed().as_secs_f64();
             let added = self.learn_from(&ver, points);
             if trace {
                 trace_round(iteration, &cand, added, t1, &ver);
@@ -348,7 +370,8 @@ impl Run<'_> {
     fn verified(&self, cand: &Candidate, ver: Verification, iteration: usize) -> SynthesisReport {
         let n_samples = self.samples.iter().map(Vec::len).sum();
         let boxes = ver.conditions.iter().map(|c| c.boxes).sum();
-        let cert = certificate(self.p, self.st, cand, ver, iteration, n_samples, boxes);
+        let mut cert = certificate(self.p, self.st, cand, ver, iteration, n_samples, boxes);
+        cert.certified_event = crate::exit::event_of(self.p, &cert);
         SynthesisReport {
             subsystem: self.p.index,
             outcome: SynthesisOutcome::Verified {
@@ -463,6 +486,7 @@ fn certificate(
             boxes,
         }),
         tube: None,
+        certified_event: Default::default(),
     }
 }
 

@@ -159,6 +159,7 @@ pub fn tube_certificate(p: &CsbcProblem, controller: Vec<Poly>, t: TubeCertifica
         method: CertificateMethod::Tube,
         cegis: None,
         sdp: None,
+        certified_event: crate::exit::event_from(p, CertificateMethod::Tube, &t.verification),
         tube: Some(t),
     }
 }

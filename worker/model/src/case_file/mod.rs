@@ -18,6 +18,7 @@ mod network;
 mod regions;
 mod sdp_size;
 mod sets;
+mod simulation;
 mod spec;
 mod subsystem;
 mod symbols;
@@ -202,6 +203,7 @@ fn build_case(src: &Src, root: &Tbl, limits: &Limits) -> R<Case> {
             "safety",
             "spec",
             "synthesis",
+            "simulation",
         ],
     )?;
     let name_v = root.req(src, "name", "the case name as a string")?;
@@ -223,7 +225,7 @@ fn build_case(src: &Src, root: &Tbl, limits: &Limits) -> R<Case> {
 
     let sub_v = root.req(src, "subsystem", "the `[subsystem]` table")?;
     let sub_t = sub_v.table(src, "the `[subsystem]` table")?;
-    let (subsystem, syms) = subsystem::subsystem(src, &sub_t, &network)?;
+    let (subsystem, mut syms) = subsystem::subsystem(src, &sub_t, &network)?;
 
     let heterogeneity = match root.get("heterogeneity") {
         None => Heterogeneity::default(),
@@ -273,7 +275,17 @@ fn build_case(src: &Src, root: &Tbl, limits: &Limits) -> R<Case> {
             &syms,
         )?,
     };
+    let simulation = match root.get("simulation") {
+        None => None,
+        Some(v) => Some(simulation::simulation(
+            src,
+            &v.table(src, "the `[simulation]` table")?,
+            &mut syms,
+            &subsystem,
+        )?),
+    };
     let mut case = Case {
+        simulation,
         name,
         subsystem,
         network,

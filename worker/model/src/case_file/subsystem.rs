@@ -103,7 +103,7 @@ fn declare_values(src: &Src, t: &Tbl, syms: &mut Symbols, sub: &mut SubsystemTem
 }
 
 /// The outputs `h(x)` (expressions in the states and parameters) and their texts.
-fn outputs(
+pub(super) fn outputs(
     src: &Src,
     t: &Tbl,
     syms: &Symbols,
@@ -188,7 +188,7 @@ fn internal_inputs_fit(src: &Src, t: &Tbl, network: &Network, sub: &SubsystemTem
 }
 
 /// `[subsystem.dynamics]`: one update expression per state, returned in `states` order.
-fn dynamics(
+pub(super) fn dynamics(
     src: &Src,
     t: &Tbl,
     syms: &Symbols,
