@@ -193,7 +193,7 @@ pub fn simulate_spec(
     let p = plan(spec);
     let mut method = method_notes(l, spec);
     let hc = hybrid(l, r, &p, &mut method)?;
-    let net = ClosedLoop::from_case(&l.case)?;
+    let net = ClosedLoop::from_case_real(&l.case)?;
     let labeller = NetworkLabeller::new(
         &l.case,
         &p.complement,

@@ -381,6 +381,7 @@ fn bound(s: &mut String, r: &SafetyReport) {
         json_number(b.upper_bound),
         b.method
     );
+    let _ = writeln!(s, "- **event certified**: {}", b.certified_event.describe());
     network_size(s, r);
     match &b.paper_theorem_4_2 {
         Ok(p) => {

@@ -171,11 +171,31 @@ fn level_checks(
         };
         (((lower + level) / m) * (1.0 + 1e-9)).max(1.0)
     };
-    // Slabs of [−R, R]ⁿ outside X, each reaching δ into X (covers the rounding of the centring).
+    for (v, side, bound, domain) in slabs(&axes, radius) {
+        let cond = Condition {
+            name: format!("{prefix}: {what} where {v} {side} {bound} (R = {radius:.3e})"),
+            poly: b - &Poly::constant(level),
+            domain,
+        };
+        out.push(check(&cond, time));
+    }
+    out
+}
+
+/// One slab of `[−R, R]ⁿ \ X`: the variable, its side (`<=`, `>=`), the bound of `X` and the box.
+type Slab = (Var, &'static str, f64, Vec<(Var, f64, f64)>);
+
+/// The slabs of `[−R, R]ⁿ` outside the box `axes` (`R` at least the box's extent), each
+/// reaching `δ` into the box (covers the outward rounding of the centring).
+fn slabs(axes: &[(Var, f64, f64)], radius: f64) -> Vec<Slab> {
+    let mut out = Vec::new();
+    let r = axes
+        .iter()
+        .fold(radius, |r, a| r.max(a.1.abs()).max(a.2.abs()))
+        * (1.0 + 1e-12);
     for (k, &(v, lo, hi)) in axes.iter().enumerate() {
-        let r = radius.max(lo.abs()).max(hi.abs()) * (1.0 + 1e-12);
         let delta = 1e-9 * (hi - lo).abs().max(1e-300);
-        for (side, a, z) in [("<=", -r, lo + delta), (">=", hi - delta, r)] {
+        for (side, bound, a, z) in [("<=", lo, -r, lo + delta), (">=", hi, hi - delta, r)] {
             if a >= z {
                 continue;
             }
@@ -184,18 +204,38 @@ fn level_checks(
                 .enumerate()
                 .map(|(j, &(w, _, _))| if j == k { (v, a, z) } else { (w, -r, r) })
                 .collect();
-            let cond = Condition {
-                name: format!(
-                    "{prefix}: {what} where {v} {side} {} (R = {radius:.3e})",
-                    if side == "<=" { lo } else { hi }
-                ),
-                poly: b - &Poly::constant(level),
-                domain,
-            };
-            out.push(check(&cond, time));
+            out.push((v, side, bound, domain));
         }
     }
     out
+}
+
+/// The boxes on which `B ≥ 0` must be proved outside `X` for (ii), beyond which the growth
+/// bound of `B` already gives `B ≥ 0` (`None`: `B` does not grow, or `X` is unbounded). What
+/// tightening shifts `B` up on, so that the printed barrier passes (ii) with a little room.
+pub fn outside_boxes(p: &CsbcProblem, b: &Poly) -> Option<Vec<Vec<(Var, f64, f64)>>> {
+    let axes: Vec<(Var, f64, f64)> = p.x_box.vars();
+    if axes.is_empty() || axes.iter().any(|a| !a.1.is_finite() || !a.2.is_finite()) {
+        return None;
+    }
+    let n = b.degree();
+    let radius = if n == 0 {
+        1.0
+    } else {
+        let mut top = Poly::zero();
+        let mut lower = 0.0f64;
+        for (m, c) in b.terms() {
+            if m.degree() == n {
+                top = &top + &Poly::term(m.clone(), *c);
+            } else {
+                lower += c.abs();
+            }
+        }
+        let (m, _) = top_minimum(&top, &axes, n, "", Duration::from_secs(5));
+        // Twice the radius of B itself: a shifted B (larger constant) has a larger one.
+        (2.0 * lower * (1.0 + 1e-9) / m?).max(2.0)
+    };
+    Some(slabs(&axes, radius).into_iter().map(|s| s.3).collect())
 }
 
 /// A proved `m > 0` with `top ≥ m` on the faces of `[−1, 1]ⁿ` (`top` homogeneous of degree

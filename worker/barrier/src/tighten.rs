@@ -164,7 +164,14 @@ pub fn tighten(
     let decrease = domains(&q, Kind::Sos1);
     // sos1: shift B up where B − α‖h‖² is not comfortably positive.
     let m1 = proved_min_over(&(barrier - &hh.scale(alpha)), &decrease, "sos1")?;
-    let shift = (m1.delta - m1.lower).max(0.0);
+    let mut shift = (m1.delta - m1.lower).max(0.0);
+    // Outside X (the exit obligation, crate::exit): B ≥ 0 with the same room. B is SOS by
+    // construction, so this shift is of the order of the solver's rounding.
+    if let Some(doms) = crate::exit::outside_boxes(&q, barrier) {
+        if let Ok(m0) = proved_min_over(barrier, &doms, "B outside X") {
+            shift = shift.max(m0.delta - m0.lower);
+        }
+    }
     let shifted = barrier + &Poly::constant(shift);
     // sos3: normalise to β = 1.
     let m3 = proved_min_over(&shifted, &domains(&q, Kind::Sos3), "sos3")?;
