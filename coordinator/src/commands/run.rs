@@ -45,6 +45,9 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         .into());
     }
     let classes = network_classes(case)?;
+    if let Some(w) = crate::exit_warning::nominal_exit_warning(case) {
+        eprintln!("warning: {w}");
+    }
     eprintln!(
         "{}: {} subsystems in {} class(es) of identical subsystems",
         case.name,
@@ -171,6 +174,7 @@ fn print_safety(case: &Case, classes: usize, bound: &NetworkBound) {
         bound.upper_bound,
         bound.method
     );
+    println!("  event:        {}", bound.certified_event.describe());
     match &bound.paper_theorem_4_2 {
         _ if !crate::report::flags::composition_meaningful(case) => {}
         Ok(p) => println!(

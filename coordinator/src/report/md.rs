@@ -387,6 +387,7 @@ fn bound(s: &mut String, r: &SafetyReport, case: &smallgain_model::Case) {
         json_number(b.upper_bound),
         b.method
     );
+    let _ = writeln!(s, "- **event certified**: {}", b.certified_event.describe());
     network_size(s, r);
     for line in super::flags::md_lines(r, case.require) {
         let _ = writeln!(s, "- **{line}**");
