@@ -44,6 +44,8 @@ pub fn shown(path: Option<&Path>) -> String {
 pub struct CaseInput {
     /// The case.
     pub case: Case,
+    /// The classes of identical subsystems, grouped once here for the whole command.
+    pub classes: Vec<smallgain_compose::Class>,
     /// Synthesis settings (the case's, with the `--method` override).
     pub settings: SynthesisSettings,
     /// The name it is shown under.
@@ -71,9 +73,11 @@ pub fn load_with_settings(
 ) -> Result<CaseInput, BadInput> {
     let case = load(path)?;
     let settings = settings_for(&case, method);
-    validate_problems(&case, &settings, path)?;
+    let classes = network_classes(&case, path)?;
+    validate_classes(&case, &classes, &settings, path)?;
     Ok(CaseInput {
         case,
+        classes,
         settings,
         shown: shown(path),
         path: path.map(Path::to_path_buf),
@@ -104,8 +108,26 @@ pub fn validate_problems(
     settings: &SynthesisSettings,
     path: Option<&Path>,
 ) -> Result<Option<(usize, String)>, BadInput> {
-    let classes = smallgain_compose::classes(case)
-        .map_err(|e| BadInput::new(format!("{}: network: {e}", shown(path))))?;
+    let classes = network_classes(case, path)?;
+    validate_classes(case, &classes, settings, path)
+}
+
+/// The classes of identical subsystems (an inconsistent network is bad input).
+fn network_classes(
+    case: &Case,
+    path: Option<&Path>,
+) -> Result<Vec<smallgain_compose::Class>, BadInput> {
+    smallgain_compose::classes(case)
+        .map_err(|e| BadInput::new(format!("{}: network: {e}", shown(path))))
+}
+
+/// [`validate_problems`] with the classes already grouped.
+fn validate_classes(
+    case: &Case,
+    classes: &[smallgain_compose::Class],
+    settings: &SynthesisSettings,
+    path: Option<&Path>,
+) -> Result<Option<(usize, String)>, BadInput> {
     for i in classes.iter().take(1000).map(|c| c.representative) {
         match SubsystemJob::from_case(case, i, settings).problem() {
             Ok(_) => {}

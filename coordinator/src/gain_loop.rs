@@ -17,6 +17,31 @@ const TARGET_CYCLE_GAIN: f64 = 0.95;
 /// One round of the loop, as the report writes it.
 pub use crate::report::schema::safety::GainRound;
 
+/// Why tightening the budgets of the classes `on` the critical cycle cannot close it, if it
+/// cannot: the loop's only lever is the gain budget `γ` of the SOS program, and a class whose
+/// certificate already has a gain above the budget it was solved with (no max form within it
+/// existed: the gain comes from `α` small, which `γ` does not control) is not moved by a
+/// smaller one. A class without a verified certificate is not moved either. The loop runs
+/// only if some class on the cycle kept its budget.
+fn hopeless(
+    on: &BTreeSet<usize>,
+    jobs: &[SubsystemJob],
+    reports: &[SynthesisReport],
+) -> Option<String> {
+    let movable = on.iter().any(|&k| match &reports[k].outcome {
+        SynthesisOutcome::Verified { certificate } => {
+            certificate.gain <= jobs[k].settings.gain_budget * (1.0 + 1e-9)
+        }
+        _ => false,
+    });
+    (!movable).then(|| {
+        format!(
+            "every class on the critical cycle ({} class(es)) has a gain above the budget it was solved with, or no verified certificate, so a tighter budget cannot lower it",
+            on.len()
+        )
+    })
+}
+
 /// Runs the loop; updates `reports` (and the class budgets in `jobs`) in place and returns the
 /// final bound with the rounds taken. A re-solved class replaces its certificate only when the
 /// new one is verified and its gain is smaller.
@@ -48,6 +73,10 @@ pub fn tighten_gains(
             break;
         };
         let on: BTreeSet<usize> = fail.full_cycle.iter().map(|&i| class_of[i]).collect();
+        if let Some(note) = hopeless(&on, jobs, reports) {
+            eprintln!("note: small-gain loop skipped (cycle gain {mean:.4} >= 1): {note}");
+            break;
+        }
         let factor = TARGET_CYCLE_GAIN / mean;
         let mut idx = Vec::new();
         let mut batch = Vec::new();

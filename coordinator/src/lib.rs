@@ -33,3 +33,5 @@ pub mod report;
 pub mod runtime;
 /// Simulation of a spec report.
 pub mod spec_simulate;
+/// Warm starts of the controller search from leader classes.
+pub mod warm;

@@ -5,17 +5,17 @@
 
 use crate::case_input::{load_with_settings, BadInput, CaseInput};
 use crate::cli::RunArgs;
-use crate::executor::JobResult;
+use crate::executor::{JobFailure, JobResult};
 use crate::exit::Outcome;
-use crate::pipeline::{worker_entries, Collected, Pipeline};
-use crate::report::load::{absolute_case_file, sha256_hex};
+use crate::pipeline::{worker_entries, Collected, Pipeline, Solved};
+use crate::report::load::{absolute_case_file, sha256_hex, Loaded};
 use crate::report::schema::safety::Element;
-use crate::report::schema::{ClassEntry, SafetyReport, SpecReport, SCHEMA};
+use crate::report::schema::{ClassEntry, Report, SafetyReport, SpecReport, SCHEMA};
 use crate::report::spec_report::{assemble, spec_jobs, SpecBound};
 use serde::Serialize;
-use smallgain_barrier::{SubsystemJob, SynthesisOutcome};
+use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport, SynthesisSettings};
 use smallgain_compose::spec_bound::plan;
-use smallgain_compose::{classes, Class, NetworkBound};
+use smallgain_compose::{Class, NetworkBound};
 use smallgain_model::{Case, Quantifier};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -44,7 +44,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         ))
         .into());
     }
-    let classes = network_classes(case)?;
+    let classes = input.classes.clone();
     eprintln!(
         "{}: {} subsystems in {} class(es) of identical subsystems",
         case.name,
@@ -56,9 +56,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         .map(|c| SubsystemJob::from_case(case, c.representative, &input.settings))
         .collect();
     let mut pipeline = Pipeline::open(&a.runtime)?;
-    let solved = pipeline.solve(&jobs, &mut |done, total, k, r| {
-        class_line(done, total, &classes[k], &jobs[k], r)
-    });
+    let solved = solve_classes(&mut pipeline, case, &classes, &mut jobs, &input.settings);
     let workers = solved.workers.clone();
     let mut collected = solved.collect(&jobs, &|k| {
         format!("class {} (subsystem {})", classes[k].key, jobs[k].subsystem)
@@ -104,22 +102,78 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     let file = write_report(&a.out, &report)?;
     print_safety(case, classes.len(), &bound);
     println!("  report:       {}", file.display());
+    let seconds = report.seconds;
+    // report.md from the report in memory (what was just written), not re-read and re-parsed.
+    let loaded = Loaded {
+        report: Report::Safety(Box::new(report)),
+        case: input.case.clone(),
+        classes,
+        reports: std::mem::take(&mut collected.reports),
+    };
     // The proved result is in report.json already; a failure to draw is reported, not fatal.
-    match evidence(&file, a.plots, a.latex) {
+    match evidence(&file, &loaded, a.plots, a.latex) {
         Ok(written) => print_written(&written),
         Err(e) => eprintln!("warning: report.md/plots not written: {e:#}"),
     }
-    println!("  time:         {:.2} s", report.seconds);
+    println!("  time:         {seconds:.2} s");
     Ok(finish(&collected))
 }
 
-/// The classes of identical subsystems (an inconsistent network is bad input).
-fn network_classes(case: &Case) -> Result<Vec<Class>, BadInput> {
-    classes(case).map_err(|e| BadInput::new(format!("network: {e}")))
+/// Solves the classes' jobs; with a warm-start plan (`crate::warm`) the leaders first, then
+/// the others from their nearest leader's controller. Results in job order.
+fn solve_classes(
+    pipeline: &mut Pipeline,
+    case: &Case,
+    classes: &[Class],
+    jobs: &mut [SubsystemJob],
+    settings: &SynthesisSettings,
+) -> Solved {
+    let Some(plan) = crate::warm::plan(case, classes, settings) else {
+        return pipeline.solve(jobs, &mut |done, total, k, r| {
+            class_line(done, total, &classes[k], r)
+        });
+    };
+    let n = jobs.len();
+    let lead: Vec<SubsystemJob> = plan.leaders.iter().map(|&l| jobs[l].clone()).collect();
+    eprintln!(
+        "controller search: {} leader class(es) first, the other {} start from the nearest leader",
+        lead.len(),
+        n - lead.len()
+    );
+    let first = pipeline.solve(&lead, &mut |done, _, k, r| {
+        class_line(done, n, &classes[plan.leaders[k]], r)
+    });
+    let reports: Vec<Option<&SynthesisReport>> =
+        first.results.iter().map(|r| r.as_ref().ok()).collect();
+    crate::warm::apply(case, &plan, jobs, &reports);
+    let rest: Vec<usize> = (0..n)
+        .filter(|k| plan.leaders.binary_search(k).is_err())
+        .collect();
+    let rest_jobs: Vec<SubsystemJob> = rest.iter().map(|&k| jobs[k].clone()).collect();
+    let offset = lead.len();
+    let second = pipeline.solve(&rest_jobs, &mut |done, _, k, r| {
+        class_line(done + offset, n, &classes[rest[k]], r)
+    });
+    let mut results: Vec<Option<JobResult>> = (0..n).map(|_| None).collect();
+    for (&k, r) in plan.leaders.iter().zip(first.results) {
+        results[k] = Some(r);
+    }
+    for (&k, r) in rest.iter().zip(second.results) {
+        results[k] = Some(r);
+    }
+    Solved {
+        results: results
+            .into_iter()
+            .map(|r| r.unwrap_or(Err(JobFailure::Interrupted)))
+            .collect(),
+        from_cache: first.from_cache + second.from_cache,
+        sent: first.sent + second.sent,
+        workers: second.workers.or(first.workers),
+    }
 }
 
 /// A safety class's progress line.
-fn class_line(done: usize, total: usize, class: &Class, job: &SubsystemJob, r: &JobResult) {
+fn class_line(done: usize, total: usize, class: &Class, r: &JobResult) {
     match r {
         Ok(report) => {
             let what = match &report.outcome {
@@ -131,14 +185,14 @@ fn class_line(done: usize, total: usize, class: &Class, job: &SubsystemJob, r: &
                 "[{done}/{total}] class {} ({} member(s), e.g. subsystem {}): {what}, subsystem bound {:.3e}, {:.0} ms",
                 class.key,
                 class.members.len(),
-                job.subsystem,
+                class.representative,
                 report.outcome.bound(),
                 (report.synthesis_seconds + report.verification_seconds) * 1e3
             );
         }
         Err(e) => eprintln!(
             "[{done}/{total}] class {} (subsystem {}): {e}",
-            class.key, job.subsystem
+            class.key, class.representative
         ),
     }
 }
@@ -200,11 +254,10 @@ fn finish(collected: &Collected) -> Outcome {
 
 /// Writes report.md (always), the plots (with `plots`: a 10-run closed-loop simulation for
 /// the trajectory figure) and tables.tex (with `latex`) next to `file`.
-fn evidence(file: &Path, plots: bool, latex: bool) -> anyhow::Result<Vec<String>> {
-    let l = crate::evidence::load_report(file).map_err(anyhow::Error::msg)?;
+fn evidence(file: &Path, l: &Loaded, plots: bool, latex: bool) -> anyhow::Result<Vec<String>> {
     let dir = file.parent().unwrap_or(Path::new("."));
     let outcome = if plots {
-        match crate::evidence::simulate(&l, 10, 0, None) {
+        match crate::evidence::simulate(l, 10, 0, None) {
             Ok((o, _)) => Some(o),
             Err(e) => {
                 eprintln!("note: no plots: the network cannot be simulated: {e}");
@@ -214,7 +267,7 @@ fn evidence(file: &Path, plots: bool, latex: bool) -> anyhow::Result<Vec<String>
     } else {
         None
     };
-    crate::evidence::write_evidence(dir, &l, outcome.as_ref(), None, latex)
+    crate::evidence::write_evidence(dir, l, outcome.as_ref(), None, latex)
 }
 
 /// Writes `DIR/report.json` atomically (creating `DIR`); returns its path.
@@ -234,7 +287,7 @@ fn run_spec(input: &CaseInput, a: &RunArgs, t0: Instant) -> anyhow::Result<Outco
         .as_ref()
         .ok_or_else(|| anyhow::anyhow!("no [spec]"))?;
     let p = plan(spec);
-    let cls = network_classes(case)?;
+    let cls = input.classes.clone();
     eprintln!(
         "{}: spec with {} reachability element(s) in {} partition set(s); {} class(es): {} job(s)",
         case.name,

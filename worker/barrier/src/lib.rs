@@ -27,4 +27,6 @@ pub use job::{key_of, JobError, SubsystemJob};
 pub use kushner::{kushner_bound, KushnerBound, KushnerCase};
 pub use problem::{CsbcProblem, Piece, ProblemError};
 pub use reprove::{reprove, Rejection};
-pub use synthesis::{synthesize, SynthesisOutcome, SynthesisReport, SynthesisSettings};
+pub use synthesis::{
+    synthesize, SynthesisOutcome, SynthesisReport, SynthesisSettings, WarmStart, WARM_SOLVES,
+};

@@ -19,7 +19,10 @@ use std::convert::Infallible;
 use std::time::Instant;
 
 mod heuristic;
+mod kappa;
+mod warm;
 pub use heuristic::heuristic_controller;
+pub use warm::{WarmStart, WARM_SOLVES};
 
 /// Settings of one synthesis.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -45,6 +48,10 @@ pub struct SynthesisSettings {
     pub verify: bool,
     /// SDP solver options.
     pub solver: SolverOptions,
+    /// `method = search`: start from a solved neighbour's controller and `κ̄` (a short local
+    /// search, [`WARM_SOLVES`] SDPs) instead of the cold search.
+    #[serde(default)]
+    pub warm_start: Option<WarmStart>,
 }
 
 impl Default for SynthesisSettings {
@@ -60,6 +67,7 @@ impl Default for SynthesisSettings {
             verify: true,
             solver: SolverOptions::default(),
             cegis: super::cegis::CegisSettings::default(),
+            warm_start: None,
         }
     }
 }
@@ -311,10 +319,9 @@ impl Search<'_> {
                     degree: st.controller_degree,
                 },
                 None,
-                KAPPA_EVALS,
             ),
             ControllerMethod::Fixed => match start {
-                Some(k) => self.best_kappa(&ControllerForm::Fixed(k), None, KAPPA_EVALS),
+                Some(k) => self.best_kappa(&ControllerForm::Fixed(k), None),
                 None => {
                     self.last_failure = "method `fixed` needs a controller".into();
                     None
@@ -326,6 +333,11 @@ impl Search<'_> {
                 None
             }
             ControllerMethod::Search => {
+                if let Some(w) = &st.warm_start {
+                    if let Some(c) = warm::warm_search(self, w) {
+                        return Some(c);
+                    }
+                }
                 let mut starts = vec![heuristic_controller(self.p, st.controller_degree)];
                 starts.extend(start);
                 controller_search(self, starts)
@@ -333,18 +345,48 @@ impl Search<'_> {
         }
     }
 
-    /// Best κ̄ for a controller ([`golden_section`], [`KAPPA_EVALS`] solves), starting from
-    /// `first` (already evaluated at [`KAPPA_START`]); the first strictly best point wins.
-    fn best_kappa(
+    /// Best κ̄ for a controller, starting from `first` (already evaluated) or an SDP at
+    /// [`KAPPA_START`]: the κ̄ its barrier prefers on the sampled `c̄(κ̄)` curve
+    /// ([`kappa::preferred_kappa`], no SDP) is solved, at most [`KAPPA_REFINES`] times while
+    /// it moves by more than [`kappa::MOVE`] and improves the score. Only when the first SDP
+    /// fails does the golden section of [`KAPPA_EVALS`] solves run.
+    fn best_kappa(&mut self, form: &ControllerForm, first: Option<Candidate>) -> Option<Candidate> {
+        let Some(best) = first.or_else(|| self.evaluate(form, KAPPA_START)) else {
+            return self.golden_kappa(form);
+        };
+        Some(self.refine_kappa(form, best, KAPPA_REFINES))
+    }
+
+    /// At most `refines` SDPs at the κ̄ the best barrier so far prefers (see
+    /// [`Search::best_kappa`]).
+    fn refine_kappa(
         &mut self,
         form: &ControllerForm,
-        first: Option<Candidate>,
-        evals: usize,
-    ) -> Option<Candidate> {
-        let mut best = first.or_else(|| self.evaluate(form, KAPPA_START));
+        mut best: Candidate,
+        refines: usize,
+    ) -> Candidate {
+        for _ in 0..refines {
+            let Some(k) = kappa::preferred_kappa(self.p, &best) else {
+                break;
+            };
+            if (kappa::level(k) - kappa::level(best.kappa_bar)).abs() < kappa::MOVE {
+                break;
+            }
+            match self.evaluate(form, k) {
+                Some(c) if c.score < best.score => best = c,
+                _ => break,
+            }
+        }
+        best
+    }
+
+    /// Best κ̄ for a controller by [`golden_section`] ([`KAPPA_EVALS`] solves); the first
+    /// strictly best point wins.
+    fn golden_kappa(&mut self, form: &ControllerForm) -> Option<Candidate> {
+        let mut best: Option<Candidate> = None;
         let score = |c: &Option<Candidate>| c.as_ref().map_or(f64::INFINITY, |c| c.score);
         let Ok(points) = golden_section::<_, Infallible>(
-            evals,
+            KAPPA_EVALS,
             |kappa_bar| Ok(self.evaluate(form, kappa_bar)),
             score,
         );
@@ -431,8 +473,10 @@ enum InputProofError {
 
 /// κ̄ at which controllers are compared during the search.
 const KAPPA_START: f64 = 0.999;
-/// SDP solves spent on κ̄ for one controller.
+/// SDP solves of the golden section on κ̄ (when the first SDP of [`Search::best_kappa`] fails).
 const KAPPA_EVALS: usize = 7;
+/// SDPs [`Search::best_kappa`] spends after the first at most.
+const KAPPA_REFINES: usize = 2;
 
 /// Synthesises (and verifies) a CSBC and controller for one subsystem.
 pub fn synthesize(
@@ -699,7 +743,7 @@ fn controller_search(s: &mut Search, starts: Vec<Vec<Poly>>) -> Option<Candidate
     let mut best: Option<(Candidate, Vec<Vec<f64>>)> = None;
     for k in &starts {
         let th = coeffs(k);
-        if let Some(c) = s.best_kappa(&ControllerForm::Fixed(to_polys(&th)), None, KAPPA_EVALS) {
+        if let Some(c) = s.best_kappa(&ControllerForm::Fixed(to_polys(&th)), None) {
             if best.as_ref().is_none_or(|b| c.score < b.0.score) {
                 best = Some((c, th));
             }
@@ -760,11 +804,7 @@ fn controller_search(s: &mut Search, starts: Vec<Vec<Poly>>) -> Option<Candidate
         }
     }
     // Optimise κ̄ for the final controller; never return worse than the best start.
-    if let Some(c) = s.best_kappa(
-        &ControllerForm::Fixed(to_polys(&theta)),
-        Some(best.clone()),
-        KAPPA_EVALS,
-    ) {
+    if let Some(c) = s.best_kappa(&ControllerForm::Fixed(to_polys(&theta)), Some(best.clone())) {
         if c.score < best.score {
             best = c;
         }

@@ -109,7 +109,7 @@ fn proved_min(poly: &Poly, domain: &[(Var, f64, f64)], seconds: f64) -> Option<M
 }
 
 /// The conditions of one kind with their product domains.
-fn domains(q: &CsbcProblem, kind: Kind) -> Vec<Vec<(Var, f64, f64)>> {
+pub(crate) fn domains(q: &CsbcProblem, kind: Kind) -> Vec<Vec<(Var, f64, f64)>> {
     definition32::conditions(q)
         .into_iter()
         .filter(|d| d.kind == kind)
@@ -134,7 +134,7 @@ fn proved_min_over(
 }
 
 /// `‖h‖²` and `‖w‖²/p` of a problem (centred: `h` is already composed).
-fn norms(q: &CsbcProblem) -> (Poly, Poly) {
+pub(crate) fn norms(q: &CsbcProblem) -> (Poly, Poly) {
     let hh = q.outputs.iter().fold(Poly::zero(), |a, h| &a + &h.pow(2));
     let pdim = q.internal.len().max(1) as f64;
     let ww = q
@@ -227,7 +227,7 @@ pub fn tighten(
 
 /// `κ̄` minimising `score`: a grid in `l = −log₁₀(1 − κ̄)` over `[0.3, 12]` and the program's
 /// `κ̄`, then golden-section refinement between the best point's neighbours.
-fn best_kappa(score: &dyn Fn(f64) -> f64, sdp_kappa: f64) -> f64 {
+pub(crate) fn best_kappa(score: &dyn Fn(f64) -> f64, sdp_kappa: f64) -> f64 {
     let to_k = |l: f64| 1.0 - 10f64.powf(-l);
     let ls: Vec<f64> = (0..=47).map(|i| 0.3 + 0.25 * i as f64).collect();
     let mut best = (score(sdp_kappa), sdp_kappa);

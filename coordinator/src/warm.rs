@@ -1,0 +1,131 @@
+//! Warm starts for `method = search` across the classes of a heterogeneous network: a few
+//! *leader* classes (greedy cover of the parameter space: a class whose parameters are farther
+//! than [`RADIUS`] in relative max-distance from every leader so far becomes one, at most one
+//! leader per [`PER_LEADER`] classes) get the full controller search; every other class then
+//! starts from the controller and `κ̄` of its nearest leader
+//! (`smallgain_barrier::WarmStart`, [`smallgain_barrier::WARM_SOLVES`] SDPs). The start is
+//! part of the job's settings, so a job stays a pure function of its content (cache key,
+//! re-proof); which leader a class gets depends only on the case.
+
+use smallgain_barrier::{CertificateMethod, SubsystemJob, SynthesisOutcome, SynthesisReport};
+use smallgain_barrier::{SynthesisSettings, WarmStart};
+use smallgain_compose::Class;
+use smallgain_model::{Case, ControllerMethod};
+use smallgain_poly::Var;
+
+/// Relative max-distance of parameters within which a leader's controller is a start.
+pub const RADIUS: f64 = 0.1;
+/// Classes per leader at least (more leaders would not pay for their full searches).
+pub const PER_LEADER: usize = 10;
+
+/// Which classes lead, and each class's nearest leader.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// Leader classes (indices into the classes), in class order.
+    pub leaders: Vec<usize>,
+    /// `nearest[k]`: the position in `leaders` of class `k`'s nearest leader.
+    pub nearest: Vec<usize>,
+}
+
+/// `max_k |a_k − b_k| / max(|a_k|, |b_k|)` (0 for equal parameters).
+fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| {
+            let s = x.abs().max(y.abs());
+            if s == 0.0 {
+                0.0
+            } else {
+                (x - y).abs() / s
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The plan for `classes` (`None`: not a search run, or too few classes to share).
+pub fn plan(case: &Case, classes: &[Class], settings: &SynthesisSettings) -> Option<Plan> {
+    if settings.method != ControllerMethod::Search || classes.len() < 2 * PER_LEADER {
+        return None;
+    }
+    let params: Vec<Vec<f64>> = classes
+        .iter()
+        .map(|c| {
+            case.parameters_for(c.representative)
+                .into_values()
+                .collect()
+        })
+        .collect();
+    let cap = (classes.len() / PER_LEADER).max(1);
+    let mut leaders: Vec<usize> = Vec::new();
+    for (k, p) in params.iter().enumerate() {
+        if leaders.len() < cap && leaders.iter().all(|&l| distance(p, &params[l]) > RADIUS) {
+            leaders.push(k);
+        }
+    }
+    let nearest = params
+        .iter()
+        .map(|p| {
+            (0..leaders.len())
+                .min_by(|&a, &b| {
+                    distance(p, &params[leaders[a]]).total_cmp(&distance(p, &params[leaders[b]]))
+                })
+                .unwrap_or(0)
+        })
+        .collect();
+    Some(Plan { leaders, nearest })
+}
+
+/// The warm start a leader's result offers (`None`: no verified SOS certificate).
+fn start_of(case: &Case, settings: &SynthesisSettings, r: &SynthesisReport) -> Option<WarmStart> {
+    let SynthesisOutcome::Verified { certificate } = &r.outcome else {
+        return None;
+    };
+    if certificate.method != CertificateMethod::Sos {
+        return None;
+    }
+    let states: Vec<Var> = case.subsystem.states.iter().map(|s| Var::new(s)).collect();
+    let kappa = certificate
+        .sdp
+        .as_ref()
+        .map_or(certificate.sum_form.kappa_bar, |s| s.sum_form.kappa_bar);
+    WarmStart::of(
+        &certificate.controller,
+        &states,
+        settings.controller_degree,
+        kappa,
+    )
+}
+
+/// Gives every non-leader job the start of its nearest leader (`leader_reports[i]`: the
+/// result of leader `plan.leaders[i]`, if it was solved); a leader without a usable result
+/// gives none.
+pub fn apply(
+    case: &Case,
+    plan: &Plan,
+    jobs: &mut [SubsystemJob],
+    leader_reports: &[Option<&SynthesisReport>],
+) {
+    let starts: Vec<Option<WarmStart>> = leader_reports
+        .iter()
+        .zip(&plan.leaders)
+        .map(|(r, &l)| r.and_then(|r| start_of(case, &jobs[l].settings, r)))
+        .collect();
+    for (k, job) in jobs.iter_mut().enumerate() {
+        if plan.leaders.binary_search(&k).is_ok() {
+            continue;
+        }
+        job.settings.warm_start = starts.get(plan.nearest[k]).cloned().flatten();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::distance;
+
+    #[test]
+    fn relative_max_distance() {
+        assert_eq!(distance(&[1.0, 2.0], &[1.0, 2.0]), 0.0);
+        assert!((distance(&[1.0, 2.0], &[1.1, 2.0]) - 0.1 / 1.1).abs() < 1e-15);
+        assert_eq!(distance(&[0.0], &[0.0]), 0.0);
+    }
+}

@@ -1,0 +1,112 @@
+//! The controller search warm-started from a solved neighbour: the controller and `κ̄` of a
+//! subsystem whose parameters are close (chosen by the coordinator, carried in the job's
+//! settings, so the job stays a pure function of its content) are the start, `κ̄` is refined
+//! on the sampled curve ([`super::kappa`]) and a short pattern search with steps a quarter of
+//! the cold search's runs within [`WARM_SOLVES`] SDPs in total.
+
+use super::{input_violation, Candidate, Search};
+use crate::lemma61::ControllerForm;
+use crate::problem::poly_range;
+use serde::{Deserialize, Serialize};
+use smallgain_poly::{Monomial, Poly};
+
+/// A start for the controller search taken from a solved neighbour.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WarmStart {
+    /// `coefficients[j][m]`: the coefficient of the `m`-th monomial of the states up to the
+    /// controller degree (graded order of `Monomial::all_up_to`) in input `j`'s controller.
+    pub coefficients: Vec<Vec<f64>>,
+    /// The neighbour's `κ̄` (the SDP's, before tightening).
+    pub kappa_bar: f64,
+}
+
+impl WarmStart {
+    /// The warm start of a solved controller (`None` if it has a monomial outside the basis of
+    /// `states` up to `degree`).
+    pub fn of(
+        controller: &[Poly],
+        states: &[smallgain_poly::Var],
+        degree: u32,
+        kappa_bar: f64,
+    ) -> Option<WarmStart> {
+        let basis = Monomial::all_up_to(states, 0, degree);
+        let coefficients: Vec<Vec<f64>> = controller
+            .iter()
+            .map(|k| basis.iter().map(|m| k.coeff(m)).collect())
+            .collect();
+        let back: Vec<Poly> = coefficients.iter().map(|r| to_poly(&basis, r)).collect();
+        let exact = back.iter().zip(controller).all(|(a, b)| a == b);
+        (exact && kappa_bar.is_finite()).then_some(WarmStart {
+            coefficients,
+            kappa_bar,
+        })
+    }
+}
+
+/// SDPs the warm-started search spends at most (the start, `κ̄` refinements, probes).
+pub const WARM_SOLVES: usize = 5;
+
+fn to_poly(basis: &[Monomial], row: &[f64]) -> Poly {
+    let mut k = Poly::zero();
+    for (m, c) in basis.iter().zip(row) {
+        k.add_term(m.clone(), c, 1.0);
+    }
+    k
+}
+
+/// The warm-started search (`None`: the start is unusable here, e.g. it leaves `U` or its
+/// SDP fails; the caller falls back to the cold search).
+pub(super) fn warm_search(s: &mut Search, warm: &WarmStart) -> Option<Candidate> {
+    let p = s.p;
+    let basis = Monomial::all_up_to(&p.states, 0, s.st.controller_degree);
+    if warm.coefficients.len() != p.inputs.len()
+        || warm.coefficients.iter().any(|r| r.len() != basis.len())
+    {
+        return None;
+    }
+    let polys =
+        |th: &Vec<Vec<f64>>| -> Vec<Poly> { th.iter().map(|r| to_poly(&basis, r)).collect() };
+    let mut theta = warm.coefficients.clone();
+    let start = polys(&theta);
+    if input_violation(p, &start).is_some() {
+        return None;
+    }
+    let budget = s.solves + WARM_SOLVES;
+    let first = s.evaluate(&ControllerForm::Fixed(start.clone()), warm.kappa_bar)?;
+    let mut best = s.refine_kappa(&ControllerForm::Fixed(start), first, 1);
+    let kappa = best.kappa_bar;
+    let steps: Vec<Vec<f64>> = p
+        .u_box
+        .bounds
+        .iter()
+        .map(|(_, lo, hi)| {
+            basis
+                .iter()
+                .map(|m| {
+                    let (a, b) = poly_range(&Poly::term(m.clone(), 1.0), &p.x_box);
+                    0.025 * (hi - lo) / a.abs().max(b.abs()).max(1e-9)
+                })
+                .collect()
+        })
+        .collect();
+    // One sweep of coordinate probes, keeping the first improvement per coordinate.
+    'sweep: for j in 0..theta.len() {
+        for m in 0..basis.len() {
+            for dir in [1.0, -1.0] {
+                if s.solves >= budget {
+                    break 'sweep;
+                }
+                let mut th = theta.clone();
+                th[j][m] += dir * steps[j][m];
+                if let Some(c) = s.evaluate(&ControllerForm::Fixed(polys(&th)), kappa) {
+                    if c.score < best.score - 1e-9 {
+                        best = c;
+                        theta = th;
+                        break;
+                    }
+                }
+            }
+        }
+    }
+    Some(best)
+}
