@@ -2,13 +2,13 @@
 //! *leader* classes (greedy cover of the parameter space: a class whose parameters are farther
 //! than [`RADIUS`] in relative max-distance from every leader so far becomes one, at most one
 //! leader per [`PER_LEADER`] classes) get the full controller search; every other class then
-//! starts from the controller and `κ̄` of its nearest leader
-//! (`smallgain_barrier::WarmStart`, [`smallgain_barrier::WARM_SOLVES`] SDPs). The start is
+//! starts from the controllers and `κ̄` of its nearest leaders (`smallgain_barrier::WarmStart`,
+//! [`smallgain_barrier::WARM_SOLVES`] SDPs). The start is
 //! part of the job's settings, so a job stays a pure function of its content (cache key,
 //! re-proof); which leader a class gets depends only on the case.
 
 use smallgain_barrier::{CertificateMethod, SubsystemJob, SynthesisOutcome, SynthesisReport};
-use smallgain_barrier::{SynthesisSettings, WarmStart};
+use smallgain_barrier::{SynthesisSettings, WarmStart, WARM_STARTS};
 use smallgain_compose::Class;
 use smallgain_model::{Case, ControllerMethod};
 use smallgain_poly::Var;
@@ -23,8 +23,9 @@ pub const PER_LEADER: usize = 10;
 pub struct Plan {
     /// Leader classes (indices into the classes), in class order.
     pub leaders: Vec<usize>,
-    /// `nearest[k]`: the position in `leaders` of class `k`'s nearest leader.
-    pub nearest: Vec<usize>,
+    /// `nearest[k]`: the positions in `leaders` of class `k`'s nearest leaders (at most
+    /// [`WARM_STARTS`], nearest first).
+    pub nearest: Vec<Vec<usize>>,
 }
 
 /// `max_k |a_k − b_k| / max(|a_k|, |b_k|)` (0 for equal parameters).
@@ -65,11 +66,13 @@ pub fn plan(case: &Case, classes: &[Class], settings: &SynthesisSettings) -> Opt
     let nearest = params
         .iter()
         .map(|p| {
-            (0..leaders.len())
-                .min_by(|&a, &b| {
-                    distance(p, &params[leaders[a]]).total_cmp(&distance(p, &params[leaders[b]]))
-                })
-                .unwrap_or(0)
+            let mut order: Vec<(f64, usize)> = leaders
+                .iter()
+                .enumerate()
+                .map(|(i, &l)| (distance(p, &params[l]), i))
+                .collect();
+            order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            order.into_iter().take(WARM_STARTS).map(|o| o.1).collect()
         })
         .collect();
     Some(Plan { leaders, nearest })
@@ -114,7 +117,10 @@ pub fn apply(
         if plan.leaders.binary_search(&k).is_ok() {
             continue;
         }
-        job.settings.warm_start = starts.get(plan.nearest[k]).cloned().flatten();
+        job.settings.warm_starts = plan.nearest[k]
+            .iter()
+            .filter_map(|&i| starts.get(i).cloned().flatten())
+            .collect();
     }
 }
 

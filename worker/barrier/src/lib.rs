@@ -29,4 +29,5 @@ pub use problem::{CsbcProblem, Piece, ProblemError};
 pub use reprove::{reprove, Rejection};
 pub use synthesis::{
     synthesize, SynthesisOutcome, SynthesisReport, SynthesisSettings, WarmStart, WARM_SOLVES,
+    WARM_STARTS,
 };

@@ -22,7 +22,7 @@ mod heuristic;
 mod kappa;
 mod warm;
 pub use heuristic::heuristic_controller;
-pub use warm::{WarmStart, WARM_SOLVES};
+pub use warm::{WarmStart, WARM_SOLVES, WARM_STARTS};
 
 /// Settings of one synthesis.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -48,10 +48,11 @@ pub struct SynthesisSettings {
     pub verify: bool,
     /// SDP solver options.
     pub solver: SolverOptions,
-    /// `method = search`: start from a solved neighbour's controller and `κ̄` (a short local
-    /// search, [`WARM_SOLVES`] SDPs) instead of the cold search.
+    /// `method = search`: start from solved neighbours' controllers and `κ̄` (nearest first;
+    /// the best of the first [`WARM_STARTS`], then a short local search, [`WARM_SOLVES`] SDPs
+    /// in all) instead of the cold search. Empty: the cold search.
     #[serde(default)]
-    pub warm_start: Option<WarmStart>,
+    pub warm_starts: Vec<WarmStart>,
 }
 
 impl Default for SynthesisSettings {
@@ -67,7 +68,7 @@ impl Default for SynthesisSettings {
             verify: true,
             solver: SolverOptions::default(),
             cegis: super::cegis::CegisSettings::default(),
-            warm_start: None,
+            warm_starts: Vec::new(),
         }
     }
 }
@@ -333,10 +334,8 @@ impl Search<'_> {
                 None
             }
             ControllerMethod::Search => {
-                if let Some(w) = &st.warm_start {
-                    if let Some(c) = warm::warm_search(self, w) {
-                        return Some(c);
-                    }
+                if let Some(c) = warm::warm_search(self, &st.warm_starts) {
+                    return Some(c);
                 }
                 let mut starts = vec![heuristic_controller(self.p, st.controller_degree)];
                 starts.extend(start);

@@ -43,8 +43,10 @@ impl WarmStart {
     }
 }
 
-/// SDPs the warm-started search spends at most (the start, `κ̄` refinements, probes).
+/// SDPs the warm-started search spends at most (the starts, a `κ̄` refinement, probes).
 pub const WARM_SOLVES: usize = 5;
+/// Starts the warm-started search compares at most.
+pub const WARM_STARTS: usize = 2;
 
 fn to_poly(basis: &[Monomial], row: &[f64]) -> Poly {
     let mut k = Poly::zero();
@@ -54,26 +56,36 @@ fn to_poly(basis: &[Monomial], row: &[f64]) -> Poly {
     k
 }
 
-/// The warm-started search (`None`: the start is unusable here, e.g. it leaves `U` or its
-/// SDP fails; the caller falls back to the cold search).
-pub(super) fn warm_search(s: &mut Search, warm: &WarmStart) -> Option<Candidate> {
+/// The warm-started search (`None`: no start is usable here, e.g. each leaves `U` or its SDP
+/// fails; the caller falls back to the cold search): the best of the first [`WARM_STARTS`]
+/// starts at their own `κ̄` (neighbouring rooms can sit in different basins of the
+/// controller's landscape), one `κ̄` refinement, then coordinate probes.
+pub(super) fn warm_search(s: &mut Search, warm: &[WarmStart]) -> Option<Candidate> {
     let p = s.p;
     let basis = Monomial::all_up_to(&p.states, 0, s.st.controller_degree);
-    if warm.coefficients.len() != p.inputs.len()
-        || warm.coefficients.iter().any(|r| r.len() != basis.len())
-    {
-        return None;
-    }
     let polys =
         |th: &Vec<Vec<f64>>| -> Vec<Poly> { th.iter().map(|r| to_poly(&basis, r)).collect() };
-    let mut theta = warm.coefficients.clone();
-    let start = polys(&theta);
-    if input_violation(p, &start).is_some() {
-        return None;
-    }
     let budget = s.solves + WARM_SOLVES;
-    let first = s.evaluate(&ControllerForm::Fixed(start.clone()), warm.kappa_bar)?;
-    let mut best = s.refine_kappa(&ControllerForm::Fixed(start), first, 1);
+    let mut found: Option<(Candidate, Vec<Vec<f64>>)> = None;
+    for w in warm.iter().take(WARM_STARTS) {
+        let fits = w.coefficients.len() == p.inputs.len()
+            && w.coefficients.iter().all(|r| r.len() == basis.len());
+        if !fits || input_violation(p, &polys(&w.coefficients)).is_some() {
+            continue;
+        }
+        let form = ControllerForm::Fixed(polys(&w.coefficients));
+        if let Some(c) = s.evaluate(&form, w.kappa_bar) {
+            if found.as_ref().is_none_or(|f| c.score < f.0.score) {
+                found = Some((c, w.coefficients.clone()));
+            }
+        }
+    }
+    let (first, mut theta) = found?;
+    let mut best = if s.solves < budget {
+        s.refine_kappa(&ControllerForm::Fixed(polys(&theta)), first, 1)
+    } else {
+        first
+    };
     let kappa = best.kappa_bar;
     let steps: Vec<Vec<f64>> = p
         .u_box
