@@ -8,7 +8,7 @@ use crate::cli::RunArgs;
 use crate::executor::{JobFailure, JobResult};
 use crate::exit::Outcome;
 use crate::pipeline::{worker_entries, Collected, Pipeline, Solved};
-use crate::report::load::{absolute_case_file, sha256_hex, Loaded};
+use crate::report::load::{absolute_case_file, class_of_fields, sha256_hex, Loaded};
 use crate::report::schema::safety::Element;
 use crate::report::schema::{ClassEntry, Report, SafetyReport, SpecReport, SCHEMA};
 use crate::report::spec_report::{assemble, spec_jobs, SpecBound};
@@ -69,6 +69,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         a.gain_rounds,
     );
     let source = input.source()?;
+    let (class_of, class_runs) = class_of_fields(&classes, case.network.count);
     let report = SafetyReport {
         schema: SCHEMA.into(),
         case: input.shown.clone(),
@@ -97,7 +98,8 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         case_sha256: sha256_hex(&source),
         case_file: absolute_case_file(input.path.as_deref()),
         case_source: source,
-        class_of: crate::evidence::class_of(&classes, case.network.count),
+        class_of,
+        class_runs,
     };
     let file = write_report(&a.out, &report)?;
     print_safety(case, classes.len(), &bound);

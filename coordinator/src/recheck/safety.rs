@@ -7,7 +7,7 @@
 use super::case::UsedCase;
 use super::{claims, recheck_report, Checks};
 use crate::exit::Outcome;
-use crate::report::load::class_of;
+use crate::report::load::class_of_fields;
 use crate::report::schema::safety::Element;
 use crate::report::schema::{ClassEntry, SafetyReport, Status, SCHEMA};
 use smallgain_barrier::{CsbcProblem, SubsystemJob, SynthesisOutcome, SynthesisReport};
@@ -44,6 +44,7 @@ pub fn verify_safety(r: &SafetyReport, used: &UsedCase) -> anyhow::Result<Outcom
         );
         check_composition(case, &cls, &reports, &r.bound.paper_theorem_4_2, &mut check);
         check_status(r, &mut check);
+        let (class_of, class_runs) = class_of_fields(&cls, case.network.count);
         let recomputed = SafetyReport {
             schema: SCHEMA.into(),
             case: r.case.clone(),
@@ -72,7 +73,8 @@ pub fn verify_safety(r: &SafetyReport, used: &UsedCase) -> anyhow::Result<Outcom
             case_source: used.text.clone(),
             case_sha256: used.sha256.clone(),
             case_file: r.case_file.clone(),
-            class_of: class_of(&cls, case.network.count),
+            class_of,
+            class_runs,
         };
         claims::compare(r, &recomputed, "report", &mut check);
     }

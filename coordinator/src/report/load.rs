@@ -189,6 +189,39 @@ pub fn load_report(file: &Path) -> Result<Loaded, LoadError> {
     })
 }
 
+/// Networks up to this many subsystems list `class_of` per subsystem in the report; larger
+/// ones write it as runs (`class_runs`), so the report stays bounded by the classes.
+pub const CLASS_OF_LISTED: usize = 100_000;
+
+/// The report's `class_of` and `class_runs` for `classes` of `n` subsystems: the per-subsystem
+/// list up to [`CLASS_OF_LISTED`] (runs empty), else no list and the maximal runs
+/// `[first, count, class]` of consecutive subsystems in one class, by `first`. Built from the
+/// classes' member lists, without a per-subsystem table beyond the listed size.
+pub fn class_of_fields(classes: &[Class], n: usize) -> (Vec<usize>, Vec<[usize; 3]>) {
+    if n <= CLASS_OF_LISTED {
+        return (class_of(classes, n), Vec::new());
+    }
+    let mut runs: Vec<[usize; 3]> = Vec::new();
+    for (k, c) in classes.iter().enumerate() {
+        let mut members = c.members.iter().copied();
+        let Some(first) = members.next() else {
+            continue;
+        };
+        let mut run = [first, 1, k];
+        for i in members {
+            if i == run[0] + run[1] {
+                run[1] += 1;
+            } else {
+                runs.push(run);
+                run = [i, 1, k];
+            }
+        }
+        runs.push(run);
+    }
+    runs.sort_unstable();
+    (Vec::new(), runs)
+}
+
 /// Subsystem `i`'s class, for every subsystem.
 pub fn class_of(classes: &[Class], n: usize) -> Vec<usize> {
     let mut out = vec![0; n];

@@ -26,7 +26,9 @@ use super::sum_to_max::SumForm;
 use super::synthesis::subsystem_bound;
 use super::verify::expected_next;
 use smallgain_poly::{Poly, Var};
-use smallgain_verify::{prove_at_least, sample_min, BnbOptions, BoxDomain, Verdict};
+use smallgain_verify::{
+    prove_at_least, sample_min, BnbOptions, BoxDomain, CompiledPoly, Verdict,
+};
 use std::time::Duration;
 
 /// The proved constants of a barrier (centred coordinates, `β = 1`).
@@ -181,11 +183,11 @@ pub fn tighten(
     // sos4: R = ρ̄‖w‖²/p − E[B⁺]; c̄(κ̄) = −min(κ̄B + R).
     let r = &ww.scale(rho_bar) - &expected_next(&q, &b, &k);
     let sos4 = domains(&q, Kind::Sos4);
+    // c̄(κ̄) = max (−R − κ̄B) over one grid sampling of (B, −R): a maximum of functions
+    // affine in κ̄, so the κ̄ search costs no further polynomial evaluation.
+    let curve = curve_points(&b, &r.scale(-1.0), &sos4);
     let sampled_c = |kb: f64| -> f64 {
-        let poly = &b.scale(kb) + &r;
-        sos4.iter()
-            .map(|d| sampled_min(&poly, d).map_or(f64::INFINITY, |m| -m))
-            .fold(0.0, f64::max)
+        curve.as_ref().map_or(f64::INFINITY, |pts| c_bar_at(pts, kb))
     };
     let score = |kb: f64| {
         let c = sampled_c(kb);
@@ -223,6 +225,51 @@ pub fn tighten(
         alpha,
         sum,
     })
+}
+
+/// `(B, S)` at the grid points ([`grid_for`] per axis) of every domain: the samples of a
+/// curve `c̄(κ̄) = max (S − κ̄B)` ([`c_bar_at`]). `None`: a domain cannot be sampled (too
+/// many points, a variable missing) or a value is not finite.
+pub(crate) fn curve_points(
+    b: &Poly,
+    s: &Poly,
+    doms: &[Vec<(Var, f64, f64)>],
+) -> Option<Vec<(f64, f64)>> {
+    let mut out = Vec::new();
+    for d in doms {
+        let dom = BoxDomain::new(d.clone()).ok()?;
+        let vars = dom.vars();
+        let (cb, cs) = (
+            CompiledPoly::new(b, &vars).ok()?,
+            CompiledPoly::new(s, &vars).ok()?,
+        );
+        let axes = dom.axes();
+        let n = grid_for(axes.len());
+        let total = n.checked_pow(axes.len() as u32)?;
+        if total > 1_000_000 {
+            return None;
+        }
+        let mut x = vec![0.0; axes.len()];
+        for k in 0..total {
+            let mut kk = k;
+            for (a, &(_, lo, hi)) in axes.iter().enumerate() {
+                x[a] = lo + (hi - lo) * (kk % n) as f64 / (n - 1) as f64;
+                kk /= n;
+            }
+            out.push((cb.eval(&x), cs.eval(&x)));
+        }
+    }
+    out.iter()
+        .all(|(b, s)| b.is_finite() && s.is_finite())
+        .then_some(out)
+}
+
+/// `max(0, max_i (S_i − κ̄ B_i))` over the samples of [`curve_points`].
+pub(crate) fn c_bar_at(points: &[(f64, f64)], kappa_bar: f64) -> f64 {
+    points
+        .iter()
+        .map(|&(b, s)| s - kappa_bar * b)
+        .fold(0.0, f64::max)
 }
 
 /// `κ̄` minimising `score`: a grid in `l = −log₁₀(1 − κ̄)` over `[0.3, 12]` and the program's

@@ -45,8 +45,13 @@ pub struct SafetyReport {
     pub case_sha256: String,
     /// The case file's absolute path when the run was made (`null`: the embedded room).
     pub case_file: Option<String>,
-    /// `class_of[i]`: the class (index into `classes`) of subsystem `i`.
+    /// `class_of[i]`: the class (index into `classes`) of subsystem `i`; empty above
+    /// `crate::report::load::CLASS_OF_LISTED` subsystems (then `class_runs`).
     pub class_of: Vec<usize>,
+    /// Above `CLASS_OF_LISTED` subsystems: `class_of` as maximal runs `[first, count, class]`
+    /// of consecutive subsystems, by `first` (empty otherwise, and in older reports).
+    #[serde(default)]
+    pub class_runs: Vec<[usize; 3]>,
 }
 
 /// One round of the small-gain loop: the cycle that failed and the classes re-solved.
