@@ -144,6 +144,14 @@ pub struct RunArgs {
     /// the paper's method alone). Overrides `[synthesis] forms`; default: all.
     #[arg(long, value_name = "LIST")]
     pub forms: Option<String>,
+    /// How subsystems share certificates: robust (default: subsystems whose parameters lie in
+    /// one box share a certificate proved for the whole box, where that is sound for the
+    /// case; exact otherwise, with a note) | exact (identical parameters only).
+    #[arg(long, value_enum, default_value_t = crate::robust::ClassMode::Robust)]
+    pub classes: crate::robust::ClassMode,
+    /// Robust classes: at most this many parameter boxes.
+    #[arg(long, default_value_t = 64)]
+    pub max_boxes: usize,
     #[command(flatten)]
     pub runtime: RuntimeArgs,
     /// Also write plots next to the report (trajectories of 10 closed-loop runs, bound

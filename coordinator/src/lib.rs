@@ -29,6 +29,8 @@ pub mod pipeline;
 pub mod recheck;
 /// `report.json`'s schema and the files made from it.
 pub mod report;
+/// Robust classes: heterogeneous subsystems clustered into parameter boxes.
+pub mod robust;
 /// The worker-pool executor.
 pub mod runtime;
 /// Simulation of a spec report.

@@ -93,6 +93,8 @@ fn run_args(case: &Path, o: RunOptions, progress: Option<Py<PyAny>>) -> PyResult
         plots: o.plots,
         latex: false,
         forms: o.forms,
+        classes: Default::default(),
+        max_boxes: 64,
     })
 }
 

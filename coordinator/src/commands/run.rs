@@ -12,6 +12,8 @@ use crate::report::load::{absolute_case_file, sha256_hex};
 use crate::report::schema::safety::Element;
 use crate::report::schema::{ClassEntry, SafetyReport, SpecReport, SCHEMA};
 use crate::report::spec_report::{assemble, spec_jobs, SpecBound};
+use crate::robust::ClassMode;
+use smallgain_barrier::robust::NotRobust;
 use serde::Serialize;
 use smallgain_barrier::{SubsystemJob, SynthesisOutcome};
 use smallgain_compose::spec_bound::plan;
@@ -44,6 +46,34 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         ))
         .into());
     }
+    let mut pipeline = Pipeline::open(&a.runtime)?;
+    // Robust classes (crate::robust): parameter boxes sharing one certificate, when asked
+    // for and sound for the case; otherwise the exact classes below.
+    let (robust, robust_summary) = match (a.classes, crate::robust::applicable(case)) {
+        (ClassMode::Robust, Ok(names)) => {
+            let rs = crate::robust::RobustSettings {
+                max_boxes: a.max_boxes.max(1),
+                ..Default::default()
+            };
+            let threads = match (a.runtime.in_process, a.runtime.workers) {
+                (true, _) => 1,
+                (false, Some(w)) => w,
+                (false, None) => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            };
+            let g = crate::robust::group(case, &names, &input.settings, &rs, &mut pipeline, threads)?;
+            let s = g.summary.clone();
+            (Some(g), Some(s))
+        }
+        (ClassMode::Robust, Err(NotRobust::Homogeneous)) | (ClassMode::Exact, _) => (None, None),
+        (ClassMode::Robust, Err(why)) => {
+            let s = crate::robust::fallback(&why);
+            eprintln!("note: {}", s.note.as_deref().unwrap_or_default());
+            (None, Some(s))
+        }
+    };
+    let (classes, mut jobs, workers, mut collected, boxes) = match robust {
+        Some(g) => (g.classes, g.jobs, g.workers, g.collected, g.boxes),
+        None => {
     let classes = network_classes(case)?;
     eprintln!(
         "{}: {} subsystems in {} class(es) of identical subsystems",
@@ -51,18 +81,20 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         case.network.count,
         classes.len()
     );
-    let mut jobs: Vec<SubsystemJob> = classes
+    let jobs: Vec<SubsystemJob> = classes
         .iter()
         .map(|c| SubsystemJob::from_case(case, c.representative, &input.settings))
         .collect();
-    let mut pipeline = Pipeline::open(&a.runtime)?;
     let solved = pipeline.solve(&jobs, &mut |done, total, k, r| {
         class_line(done, total, &classes[k], &jobs[k], r)
     });
     let workers = solved.workers.clone();
-    let mut collected = solved.collect(&jobs, &|k| {
+    let collected = solved.collect(&jobs, &|k| {
         format!("class {} (subsystem {})", classes[k].key, jobs[k].subsystem)
     })?;
+            (classes, jobs, workers, collected, Vec::new())
+        }
+    };
     let (bound, gain_rounds) = pipeline.tighten_gains(
         case,
         &classes,
@@ -84,12 +116,14 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
             .iter()
             .zip(&collected.reports)
             .zip(&collected.failures)
-            .map(|((c, r), failure)| ClassEntry {
+            .enumerate()
+            .map(|(k, ((c, r), failure))| ClassEntry {
                 key: c.key.clone(),
                 representative: c.representative,
                 members: c.members.len(),
                 report: r.clone(),
                 failure: failure.clone(),
+                parameter_box: boxes.get(k).cloned(),
             })
             .collect(),
         status: collected.status(),
@@ -100,6 +134,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         case_file: absolute_case_file(input.path.as_deref()),
         case_source: source,
         class_of: crate::evidence::class_of(&classes, case.network.count),
+        robust: robust_summary,
     };
     let file = write_report(&a.out, &report)?;
     print_safety(case, classes.len(), &bound);

@@ -10,6 +10,7 @@ use crate::exit::Outcome;
 use crate::report::load::class_of;
 use crate::report::schema::safety::Element;
 use crate::report::schema::{ClassEntry, SafetyReport, Status, SCHEMA};
+use smallgain_barrier::robust::{box_job, ParameterBox};
 use smallgain_barrier::{CsbcProblem, SubsystemJob, SynthesisOutcome, SynthesisReport};
 use smallgain_compose::{
     classes, gain_graph, network_bound, Class, CompositionFailure, PaperComposition,
@@ -22,8 +23,17 @@ pub fn verify_safety(r: &SafetyReport, used: &UsedCase) -> anyhow::Result<Outcom
     let case = &used.case;
     let mut checks = Checks::default();
     let mut check = |ok: bool, what: String| checks.record(ok, what);
-    let cls = classes(case).map_err(|e| anyhow::anyhow!("network: {e}"))?;
-    let reports = recheck_classes(case, &cls, r, &mut check)?;
+    // Robust classes are the report's, checked (crate::robust::verify); exact ones recomputed.
+    let (cls, boxes) = if crate::robust::verify::is_robust(r) {
+        match crate::robust::verify::stored_classes(case, r, &mut check) {
+            Ok(x) => x,
+            Err(_) => return Ok(checks.verdict()),
+        }
+    } else {
+        let cls = classes(case).map_err(|e| anyhow::anyhow!("network: {e}"))?;
+        (cls, Vec::new())
+    };
+    let reports = recheck_classes(case, &cls, &boxes, r, &mut check)?;
     if reports.len() == cls.len() {
         let nb = network_bound(case, &cls, &reports);
         let stored_upper = r.bound.upper_bound;
@@ -63,6 +73,7 @@ pub fn verify_safety(r: &SafetyReport, used: &UsedCase) -> anyhow::Result<Outcom
                     members: c.members.len(),
                     report,
                     failure: stored.failure.clone(),
+                    parameter_box: stored.parameter_box.clone(),
                 })
                 .collect(),
             status: r.status,
@@ -73,6 +84,7 @@ pub fn verify_safety(r: &SafetyReport, used: &UsedCase) -> anyhow::Result<Outcom
             case_sha256: used.sha256.clone(),
             case_file: r.case_file.clone(),
             class_of: class_of(&cls, case.network.count),
+            robust: r.robust.clone(),
         };
         claims::compare(r, &recomputed, "report", &mut check);
     }
@@ -104,6 +116,7 @@ fn check_status(r: &SafetyReport, check: &mut dyn FnMut(bool, String)) {
 fn recheck_classes(
     case: &Case,
     cls: &[Class],
+    boxes: &[ParameterBox],
     r: &SafetyReport,
     check: &mut dyn FnMut(bool, String),
 ) -> anyhow::Result<Vec<SynthesisReport>> {
@@ -122,7 +135,11 @@ fn recheck_classes(
         let mut report = entry.report.clone();
         // Expression dynamics are accepted here: a CEGIS certificate is re-checked against
         // them; an SOS certificate needs the polynomial dynamics (checked in recheck_report).
-        let job = SubsystemJob::from_case(case, c.representative, &Default::default());
+        // A robust class's certificate is re-proved over its box.
+        let job = match boxes.get(k) {
+            Some(b) => box_job(case, c.representative, b, &Default::default()),
+            None => SubsystemJob::from_case(case, c.representative, &Default::default()),
+        };
         let problem = match CsbcProblem::from_case_expr(&job.case, 0).map(|mut p| {
             p.index = c.representative;
             p

@@ -17,7 +17,7 @@ pub struct Loaded {
     pub report: Report,
     /// The case (parsed from `case_source`).
     pub case: Case,
-    /// Classes, recomputed from the case.
+    /// Classes, recomputed from the case (a robust report's: its own, from `class_of`).
     pub classes: Vec<Class>,
     /// The classes' synthesis reports (empty for a spec report: its certificates live in
     /// `spec.partition_sets[*].classes`).
@@ -154,11 +154,22 @@ pub fn absolute_case_file(path: Option<&Path>) -> Option<String> {
 pub fn load_report(file: &Path) -> Result<Loaded, LoadError> {
     let report = schema::read(file).map_err(LoadError::Read)?;
     let case = case_of(&report).map_err(LoadError::Case)?;
-    let classes = classes(&case).map_err(|e| LoadError::Network(Box::new(e)))?;
+    let mut classes = classes(&case).map_err(|e| LoadError::Network(Box::new(e)))?;
     let mismatch = |what| LoadError::Mismatch {
         file: file.to_path_buf(),
         what,
     };
+    // Robust classes are the report's own (`verify` checks them).
+    if let Report::Safety(r) = &report {
+        if crate::robust::verify::is_robust(r) {
+            classes = crate::robust::verify::loaded_classes(r, case.network.count).ok_or(
+                mismatch(Mismatch::ClassCount {
+                    stored: r.classes.len(),
+                    recomputed: classes.len(),
+                }),
+            )?;
+        }
+    }
     let reports = match (&report, case.spec.is_some()) {
         (Report::Spec(_), true) => Vec::new(),
         (Report::Safety(r), false) => {

@@ -17,6 +17,7 @@ pub mod kushner;
 pub mod lemma61;
 pub mod problem;
 pub mod reprove;
+pub mod robust;
 pub mod sum_to_max;
 pub mod synthesis;
 pub mod tighten;

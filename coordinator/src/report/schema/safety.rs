@@ -47,6 +47,10 @@ pub struct SafetyReport {
     pub case_file: Option<String>,
     /// `class_of[i]`: the class (index into `classes`) of subsystem `i`.
     pub class_of: Vec<usize>,
+    /// How robust classes were formed, or why they were not (absent: exact classes, nothing
+    /// varies or `--classes exact`). Not a claim.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust: Option<crate::robust::RobustSummary>,
 }
 
 /// One round of the small-gain loop: the cycle that failed and the classes re-solved.
@@ -141,6 +145,11 @@ pub struct ClassEntry {
     /// interrupted; the report is then `no_certificate`, bound 1). Absent otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub failure: Option<String>,
+    /// A robust class's parameter box: the certificate holds for every parameter value in it,
+    /// and every member's parameters lie in it (`verify` re-proves both). Absent for exact
+    /// classes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parameter_box: Option<smallgain_barrier::robust::ParameterBox>,
 }
 
 /// Whether every job of the run was solved.

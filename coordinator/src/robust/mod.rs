@@ -1,0 +1,477 @@
+//! Robust classes for `run`: heterogeneous subsystems clustered into parameter boxes, one
+//! certificate per box, valid for every parameter value in it
+//! ([`smallgain_barrier::robust`]; docs/soundness.md, §8).
+//!
+//! The clustering is a k-d split of each in-degree group's parameter hull. Every round solves
+//! a few sampled members' own exact jobs through the pipeline (the estimate of the members'
+//! individual bounds: a box of `n` members is estimated at `n` times its sample's mean bound),
+//! then the boxes not yet solved, in this process on `threads` threads: a tube with the box
+//! parameters as interval axes, starting from each sampled member's tube or controller
+//! ([`smallgain_barrier::robust::solve_box`]). The run stops when the
+//! boxes' total `Σ n·b_box` is within `factor` of the estimated exact total `Σ n·mean(sample)`
+//! (so the proved network bound is within about that factor of the exact classes'), or when
+//! the box budget is spent; otherwise the boxes whose own total exceeds `factor` times their
+//! estimate by the most (within a factor 100 of the largest excess) are split at the median
+//! member along their relatively widest parameter. Only the
+//! boxes' certificates enter the bound; the samples are estimates and nothing else.
+
+pub mod verify;
+
+use crate::case_input::BadInput;
+use crate::executor::{JobFailure, JobResult};
+use crate::pipeline::{Collected, Pipeline, Solved};
+use crate::runtime::stats::WorkerStats;
+use serde::{Deserialize, Serialize};
+use smallgain_barrier::robust::{
+    box_job, robust_parameters, solve_box, NotRobust, ParameterBox, TubeHint,
+};
+use smallgain_barrier::{CertificateMethod, SubsystemJob, SynthesisReport, SynthesisSettings};
+use smallgain_compose::Class;
+use smallgain_model::{fnv1a, Case};
+use std::collections::{BTreeMap, HashMap};
+
+/// How `run` groups subsystems into classes.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ClassMode {
+    /// Subsystems with identical parameters share a certificate.
+    Exact,
+    /// Subsystems whose parameters lie in one box share a certificate valid on the box
+    /// (exact classes where that is not sound for the case).
+    #[default]
+    Robust,
+}
+
+/// The clustering's settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RobustSettings {
+    /// Stop when the boxes' total bound is within this factor of the estimated exact total.
+    pub factor: f64,
+    /// At most this many boxes.
+    pub max_boxes: usize,
+    /// Members per box solved exactly for the estimate.
+    pub samples: usize,
+}
+
+impl Default for RobustSettings {
+    fn default() -> Self {
+        RobustSettings {
+            factor: 2.0,
+            max_boxes: 64,
+            samples: 2,
+        }
+    }
+}
+
+/// The report's `robust` section: how the classes were formed. Not claims (the boxes are, in
+/// `classes[].parameter_box`, and `verify` re-proves them); the estimate is an estimate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobustSummary {
+    /// The classes used: `robust`, or `exact` when robust classes were asked for but are not
+    /// sound for the case (`note` says why).
+    pub mode: ClassMode,
+    /// Why robust classes were not used, if they were not.
+    pub note: Option<String>,
+    /// The parameters the boxes range over.
+    pub parameters: Vec<String>,
+    /// The settings.
+    pub settings: RobustSettings,
+    /// Rounds of the k-d split.
+    pub rounds: usize,
+    /// Members solved exactly for the estimate.
+    pub sampled: usize,
+    /// `Σ n·b_box` over the boxes (before the union bound's cap at 1).
+    pub box_total: f64,
+    /// The estimated exact-classes total `Σ n·mean(sampled member bounds)`.
+    pub estimated_exact_total: f64,
+    /// Seconds spent solving the boxes (in this process).
+    pub box_seconds: f64,
+}
+
+/// What [`group`] hands back to `run`: the classes, their jobs and results.
+pub struct Grouped {
+    /// The classes (boxes), in order of their first member.
+    pub classes: Vec<Class>,
+    /// Each class's job (its box's job).
+    pub jobs: Vec<SubsystemJob>,
+    /// Each class's parameter box.
+    pub boxes: Vec<ParameterBox>,
+    /// The class results.
+    pub collected: Collected,
+    /// The pool's statistics after the last round.
+    pub workers: Option<Vec<WorkerStats>>,
+    /// The report's `robust` section.
+    pub summary: RobustSummary,
+}
+
+/// The key of a box class: FNV-1a 64 (hex) of its in-degree and box bits.
+pub fn box_key(in_degree: usize, b: &ParameterBox) -> String {
+    let mut canon = format!("in-degree={in_degree};box;");
+    for (n, lo, hi) in &b.bounds {
+        canon.push_str(&format!("{n}=[{:016x},{:016x}];", lo.to_bits(), hi.to_bits()));
+    }
+    format!("{:016x}", fnv1a(canon.as_bytes()))
+}
+
+/// Whether robust classes apply to `case` (`Ok`: the varying parameters), with the note for
+/// the report when they were asked for and do not.
+pub fn applicable(case: &Case) -> Result<Vec<String>, NotRobust> {
+    if case.spec.is_some() {
+        return Err(NotRobust::Unsupported(
+            "a [spec] case (robust classes are for safety cases)".into(),
+        ));
+    }
+    robust_parameters(case)
+}
+
+/// A box in the making.
+struct Node {
+    in_degree: usize,
+    members: Vec<usize>,
+    bx: ParameterBox,
+    result: Option<JobResult>,
+}
+
+impl Node {
+    fn bound(&self) -> f64 {
+        match &self.result {
+            Some(Ok(r)) => r.outcome.bound(),
+            _ => 1.0,
+        }
+    }
+
+    /// The `k` members sampled for the estimate: evenly spaced in index order (the draws are
+    /// independent of the index, so this is a sample of the parameters).
+    fn sample(&self, k: usize) -> Vec<usize> {
+        let n = self.members.len();
+        let k = k.min(n).max(1);
+        let mut s: Vec<usize> = (0..k).map(|j| self.members[j * n / k]).collect();
+        s.dedup();
+        s
+    }
+}
+
+/// The parameter point of every subsystem (`names` order), and the in-degree groups.
+fn points(case: &Case, names: &[String]) -> Result<(Vec<Vec<f64>>, Vec<usize>), BadInput> {
+    let nbrs = smallgain_model::in_neighbours(&case.network)
+        .map_err(|e| BadInput::new(format!("network: {e}")))?;
+    let pts = (0..case.network.count)
+        .map(|i| point_of(&case.parameters_for(i), names))
+        .collect();
+    Ok((pts, nbrs.iter().map(Vec::len).collect()))
+}
+
+fn point_of(params: &BTreeMap<String, f64>, names: &[String]) -> Vec<f64> {
+    names
+        .iter()
+        .map(|n| params.get(n).copied().unwrap_or(f64::NAN))
+        .collect()
+}
+
+/// Splits `node` at the median member along its widest axis relative to `scale` (the
+/// group's hull widths); `None` if it has one member or one parameter point.
+fn split(node: &Node, pts: &[Vec<f64>], names: &[String], scale: &[f64]) -> Option<[Node; 2]> {
+    let axis = (0..names.len())
+        .filter(|&a| node.bx.bounds[a].2 > node.bx.bounds[a].1)
+        .max_by(|&a, &b| {
+            let w = |a: usize| (node.bx.bounds[a].2 - node.bx.bounds[a].1) / scale[a];
+            w(a).total_cmp(&w(b))
+        })?;
+    let mut m = node.members.clone();
+    m.sort_by(|&i, &j| pts[i][axis].total_cmp(&pts[j][axis]).then(i.cmp(&j)));
+    let mid = m.len() / 2;
+    let (mut l, mut r) = (m[..mid].to_vec(), m[mid..].to_vec());
+    if l.is_empty() || r.is_empty() {
+        return None;
+    }
+    l.sort_unstable();
+    r.sort_unstable();
+    let child = |members: Vec<usize>| Node {
+        in_degree: node.in_degree,
+        bx: ParameterBox::hull(names, members.iter().map(|&i| pts[i].clone())),
+        members,
+        result: None,
+    };
+    Some([child(l), child(r)])
+}
+
+/// A sampled member's exact bound and its tube (if its certificate is a tube).
+struct Sampled {
+    bound: f64,
+    hint: Option<TubeHint>,
+}
+
+impl Sampled {
+    fn of(r: Option<JobResult>) -> Sampled {
+        let Some(Ok(rep)) = r else {
+            return Sampled {
+                bound: 1.0,
+                hint: None,
+            };
+        };
+        let hint = rep.outcome.certificate().map(|c| TubeHint {
+            tube: c
+                .tube
+                .as_ref()
+                .filter(|_| c.method == CertificateMethod::Tube)
+                .map(|t| (t.tube.clone(), t.radius)),
+            controller: c.controller.clone(),
+        });
+        Sampled {
+            bound: rep.outcome.bound(),
+            hint,
+        }
+    }
+}
+
+/// The hints for `node`'s box: the certificates of its sampled members.
+fn hints_for<'a>(node: &Node, estimate: &'a HashMap<usize, Sampled>) -> Vec<&'a TubeHint> {
+    node.members
+        .iter()
+        .filter_map(|i| estimate.get(i)?.hint.as_ref())
+        .collect()
+}
+
+/// Solves the unsolved boxes on `threads` threads (in this process: trusted, and `verify`
+/// re-proves them).
+fn solve_boxes(
+    case: &Case,
+    nodes: &mut [Node],
+    estimate: &HashMap<usize, Sampled>,
+    settings: &SynthesisSettings,
+    threads: usize,
+) {
+    let todo: Vec<(usize, SubsystemJob, Vec<&TubeHint>)> = nodes
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| n.result.is_none())
+        .map(|(k, n)| {
+            (
+                k,
+                box_job(case, n.members[0], &n.bx, settings),
+                hints_for(n, estimate),
+            )
+        })
+        .collect();
+    let threads = threads.clamp(1, todo.len().max(1));
+    let solved: Vec<(usize, SynthesisReport)> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                let todo = &todo;
+                s.spawn(move || {
+                    todo.iter()
+                        .skip(t)
+                        .step_by(threads)
+                        .map(|(k, job, hints)| (*k, solve_box(job, hints)))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap_or_default())
+            .collect()
+    });
+    for (k, r) in solved {
+        nodes[k].result = Some(Ok(r));
+    }
+}
+
+/// The robust classes of `case` through `pipeline` (the parameters `names` vary).
+pub fn group(
+    case: &Case,
+    names: &[String],
+    settings: &SynthesisSettings,
+    rs: &RobustSettings,
+    pipeline: &mut Pipeline,
+    threads: usize,
+) -> Result<Grouped, BadInput> {
+    let (pts, degree) = points(case, names)?;
+    let mut by_degree: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+    for (i, d) in degree.iter().enumerate() {
+        by_degree.entry(*d).or_default().push(i);
+    }
+    let all = ParameterBox::hull(names, pts.iter().cloned());
+    let scale: Vec<f64> = all
+        .bounds
+        .iter()
+        .map(|(_, lo, hi)| (hi - lo).max(f64::MIN_POSITIVE))
+        .collect();
+    let mut nodes: Vec<Node> = by_degree
+        .into_iter()
+        .map(|(d, members)| Node {
+            in_degree: d,
+            bx: ParameterBox::hull(names, members.iter().map(|&i| pts[i].clone())),
+            members,
+            result: None,
+        })
+        .collect();
+    let mut estimate: HashMap<usize, Sampled> = HashMap::new();
+    let (mut rounds, mut sent, mut from_cache) = (0, 0, 0);
+    let mut workers;
+    let mut interrupted = false;
+    let (mut box_total, mut est_total) = (0.0, 0.0);
+    let mut box_seconds = 0.0;
+    loop {
+        rounds += 1;
+        let samples = new_samples(&nodes, &estimate, rs);
+        let unsolved = nodes.iter().filter(|n| n.result.is_none()).count();
+        eprintln!(
+            "robust classes, round {rounds}: {} sampled member(s), then {unsolved} box(es)",
+            samples.len(),
+        );
+        let jobs: Vec<SubsystemJob> = samples
+            .iter()
+            .map(|&i| SubsystemJob::from_case(case, i, settings))
+            .collect();
+        let solved = pipeline.solve(&jobs, &mut |_, _, _, _| {});
+        sent += solved.sent;
+        from_cache += solved.from_cache;
+        workers = solved.workers;
+        let mut results = solved.results.into_iter();
+        for &i in &samples {
+            let r = results.next();
+            interrupted |= matches!(r, Some(Err(JobFailure::Interrupted)) | None);
+            estimate.insert(i, Sampled::of(r));
+        }
+        if interrupted {
+            break;
+        }
+        let t0 = std::time::Instant::now();
+        solve_boxes(case, &mut nodes, &estimate, settings, threads);
+        box_seconds += t0.elapsed().as_secs_f64();
+        let est = |n: &Node| -> f64 {
+            let s = n.sample(rs.samples);
+            let sum: f64 = s.iter().map(|i| estimate[i].bound).sum();
+            n.members.len() as f64 * sum / s.len() as f64
+        };
+        box_total = nodes.iter().map(|n| n.members.len() as f64 * n.bound()).sum();
+        est_total = nodes.iter().map(est).sum();
+        eprintln!(
+            "robust classes: {} box(es), box total {box_total:.3e}, estimated exact total {est_total:.3e}",
+            nodes.len()
+        );
+        if box_total <= rs.factor * est_total || nodes.len() >= rs.max_boxes {
+            break;
+        }
+        let mut over: Vec<(f64, usize)> = nodes
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| n.members.len() > 1)
+            .map(|(k, n)| (n.members.len() as f64 * n.bound() - rs.factor * est(n), k))
+            .filter(|(excess, _)| *excess > 0.0)
+            .collect();
+        over.sort_by(|a, b| b.0.total_cmp(&a.0));
+        // The bounds are exponential in the parameters (a Gaussian tail): split only the
+        // boxes that matter, those within a factor 100 of the largest excess.
+        let top = over.first().map_or(0.0, |o| o.0);
+        over.retain(|o| o.0 >= 0.01 * top);
+        over.truncate(rs.max_boxes - nodes.len());
+        let mut split_any = false;
+        let mut doomed: Vec<usize> = Vec::new();
+        let mut children: Vec<Node> = Vec::new();
+        for (_, k) in over {
+            if let Some([l, r]) = split(&nodes[k], &pts, names, &scale) {
+                doomed.push(k);
+                children.push(l);
+                children.push(r);
+                split_any = true;
+            }
+        }
+        if !split_any {
+            break;
+        }
+        doomed.sort_unstable();
+        for k in doomed.into_iter().rev() {
+            nodes.swap_remove(k);
+        }
+        nodes.extend(children);
+    }
+    nodes.sort_by_key(|n| n.members[0]);
+    let summary = RobustSummary {
+        mode: ClassMode::Robust,
+        note: None,
+        parameters: names.to_vec(),
+        settings: rs.clone(),
+        rounds,
+        sampled: estimate.len(),
+        box_total,
+        estimated_exact_total: est_total,
+        box_seconds,
+    };
+    finish(case, nodes, settings, summary, (sent, from_cache, workers))
+}
+
+/// The round's sample members not yet estimated.
+fn new_samples(
+    nodes: &[Node],
+    estimate: &HashMap<usize, Sampled>,
+    rs: &RobustSettings,
+) -> Vec<usize> {
+    let mut out = Vec::new();
+    for n in nodes {
+        for i in n.sample(rs.samples) {
+            if !estimate.contains_key(&i) && !out.contains(&i) {
+                out.push(i);
+            }
+        }
+    }
+    out
+}
+
+/// The classes, jobs and collected results of the final boxes.
+fn finish(
+    case: &Case,
+    nodes: Vec<Node>,
+    settings: &SynthesisSettings,
+    summary: RobustSummary,
+    (sent, from_cache, workers): (usize, usize, Option<Vec<WorkerStats>>),
+) -> Result<Grouped, BadInput> {
+    let mut classes = Vec::with_capacity(nodes.len());
+    let mut jobs = Vec::with_capacity(nodes.len());
+    let mut boxes = Vec::with_capacity(nodes.len());
+    let mut results = Vec::with_capacity(nodes.len());
+    for n in nodes {
+        classes.push(Class {
+            key: box_key(n.in_degree, &n.bx),
+            representative: n.members[0],
+            members: n.members.clone(),
+        });
+        jobs.push(box_job(case, n.members[0], &n.bx, settings));
+        boxes.push(n.bx);
+        results.push(n.result.unwrap_or(Err(JobFailure::Interrupted)));
+    }
+    let solved = Solved {
+        results,
+        from_cache,
+        sent,
+        workers: workers.clone(),
+    };
+    let collected = solved.collect(&jobs, &|k| {
+        format!("box class {} (subsystem {})", classes[k].key, jobs[k].subsystem)
+    })?;
+    Ok(Grouped {
+        classes,
+        jobs,
+        boxes,
+        collected,
+        workers,
+        summary,
+    })
+}
+
+/// The note and summary of a run that asked for robust classes and fell back to exact ones.
+pub fn fallback(why: &NotRobust) -> RobustSummary {
+    RobustSummary {
+        mode: ClassMode::Exact,
+        note: Some(format!("robust classes not used: {why}; exact classes instead")),
+        parameters: Vec::new(),
+        settings: RobustSettings::default(),
+        rounds: 0,
+        sampled: 0,
+        box_total: 0.0,
+        estimated_exact_total: 0.0,
+        box_seconds: 0.0,
+    }
+}
