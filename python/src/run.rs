@@ -95,6 +95,8 @@ fn run_args(case: &Path, o: RunOptions, progress: Option<Py<PyAny>>) -> PyResult
         forms: o.forms,
         require: None,
         diagnose: false,
+        classes: Default::default(),
+        max_boxes: 64,
     })
 }
 

@@ -12,6 +12,8 @@ use crate::report::load::{absolute_case_file, class_of_fields, sha256_hex, Loade
 use crate::report::schema::safety::Element;
 use crate::report::schema::{ClassEntry, Report, SafetyReport, SpecReport, SCHEMA};
 use crate::report::spec_report::{assemble, spec_jobs, SpecBound};
+use crate::robust::ClassMode;
+use smallgain_barrier::robust::NotRobust;
 use serde::Serialize;
 use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport, SynthesisSettings};
 use smallgain_compose::spec_bound::plan;
@@ -44,26 +46,18 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         ))
         .into());
     }
-    let classes = input.classes.clone();
     if let Some(w) = crate::exit_warning::nominal_exit_warning(case) {
         eprintln!("warning: {w}");
     }
-    eprintln!(
-        "{}: {} subsystems in {} class(es) of identical subsystems",
-        case.name,
-        case.network.count,
-        classes.len()
-    );
-    let mut jobs: Vec<SubsystemJob> = classes
-        .iter()
-        .map(|c| SubsystemJob::from_case(case, c.representative, &input.settings))
-        .collect();
     let mut pipeline = Pipeline::open(&a.runtime)?;
-    let solved = solve_classes(&mut pipeline, case, &classes, &mut jobs, &input.settings);
-    let workers = solved.workers.clone();
-    let mut collected = solved.collect(&jobs, &|k| {
-        format!("class {} (subsystem {})", classes[k].key, jobs[k].subsystem)
-    })?;
+    let (robust, robust_summary) = robust_grouping(a, &input, &mut pipeline)?;
+    let (classes, mut jobs, workers, mut collected, boxes) = match robust {
+        Some(g) => (g.classes, g.jobs, g.workers, g.collected, g.boxes),
+        None => {
+            let (classes, jobs, workers, collected) = solve_exact(&mut pipeline, &input)?;
+            (classes, jobs, workers, collected, Vec::new())
+        }
+    };
     let (bound, gain_rounds) = pipeline.tighten_gains(
         case,
         &classes,
@@ -91,12 +85,14 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
             .iter()
             .zip(&collected.reports)
             .zip(&collected.failures)
-            .map(|((c, r), failure)| ClassEntry {
+            .enumerate()
+            .map(|(k, ((c, r), failure))| ClassEntry {
                 key: c.key.clone(),
                 representative: c.representative,
                 members: c.members.len(),
                 report: r.clone(),
                 failure: failure.clone(),
+                parameter_box: boxes.get(k).cloned(),
             })
             .collect(),
         status: collected.status(),
@@ -108,6 +104,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         case_source: source,
         class_of,
         class_runs,
+        robust: robust_summary,
     };
     let file = write_report(&a.out, &report)?;
     print_safety(case, classes.len(), &bound);
@@ -142,6 +139,64 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         }
     }
     Ok(outcome)
+}
+
+/// Robust classes (`crate::robust`): parameter boxes sharing one certificate, when asked for
+/// and sound for the case; `None` for the exact classes (with the reason when robust classes
+/// were asked for but are not sound here).
+fn robust_grouping(
+    a: &RunArgs,
+    input: &CaseInput,
+    pipeline: &mut Pipeline,
+) -> anyhow::Result<(Option<crate::robust::Grouped>, Option<crate::robust::RobustSummary>)> {
+    let case = &input.case;
+    Ok(match (a.classes, crate::robust::applicable(case)) {
+        (ClassMode::Robust, Ok(names)) => {
+            let rs = crate::robust::RobustSettings {
+                max_boxes: a.max_boxes.max(1),
+                ..Default::default()
+            };
+            let threads = match (a.runtime.in_process, a.runtime.workers) {
+                (true, _) => 1,
+                (false, Some(w)) => w,
+                (false, None) => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            };
+            let g = crate::robust::group(case, &names, &input.settings, &rs, pipeline, threads)?;
+            let s = g.summary.clone();
+            (Some(g), Some(s))
+        }
+        (ClassMode::Robust, Err(NotRobust::Homogeneous)) | (ClassMode::Exact, _) => (None, None),
+        (ClassMode::Robust, Err(why)) => {
+            let s = crate::robust::fallback(&why);
+            eprintln!("note: {}", s.note.as_deref().unwrap_or_default());
+            (None, Some(s))
+        }
+    })
+}
+
+/// The exact classes of identical subsystems, solved: classes, jobs, workers, results.
+type Exact = (Vec<Class>, Vec<SubsystemJob>, Option<Vec<crate::executor::WorkerStats>>, Collected);
+
+/// Solves the exact classes (one job per class of identical subsystems).
+fn solve_exact(pipeline: &mut Pipeline, input: &CaseInput) -> anyhow::Result<Exact> {
+    let case = &input.case;
+    let classes = input.classes.clone();
+    eprintln!(
+        "{}: {} subsystems in {} class(es) of identical subsystems",
+        case.name,
+        case.network.count,
+        classes.len()
+    );
+    let mut jobs: Vec<SubsystemJob> = classes
+        .iter()
+        .map(|c| SubsystemJob::from_case(case, c.representative, &input.settings))
+        .collect();
+    let solved = solve_classes(pipeline, case, &classes, &mut jobs, &input.settings);
+    let workers = solved.workers.clone();
+    let collected = solved.collect(&jobs, &|k| {
+        format!("class {} (subsystem {})", classes[k].key, jobs[k].subsystem)
+    })?;
+    Ok((classes, jobs, workers, collected))
 }
 
 /// Solves the classes' jobs; with a warm-start plan (`crate::warm`) the leaders first, then
