@@ -6,6 +6,9 @@
 //! job is reported and solved again. A readable entry is no more trusted than a worker's answer:
 //! the pipeline re-proves it before use (`crate::pipeline`).
 
+use crate::cli::RuntimeArgs;
+use crate::runtime::nats::kv::KvCache;
+use crate::runtime::nats::{NatsError, NatsTarget};
 use crate::runtime::payload::{decode_cached_report, encode_cached_report};
 use smallgain_barrier::{SubsystemJob, SynthesisReport};
 use std::path::{Path, PathBuf};
@@ -24,6 +27,12 @@ pub enum CacheError {
     /// The result could not be encoded.
     #[error(transparent)]
     Encode(#[from] smallgain_worker::payload::PayloadError),
+    /// `--cache nats` without `--nats URL`.
+    #[error("`--cache nats` needs `--nats URL` (for a directory named nats, write ./nats)")]
+    NatsWithoutServer,
+    /// The KV bucket could not be opened, read or written.
+    #[error("nats: {0}")]
+    Nats(#[from] NatsError),
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CacheError + '_ {
@@ -33,9 +42,10 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CacheError + '_ {
     }
 }
 
-/// A result cache directory.
+/// A result cache: a directory, or a NATS KV bucket.
 pub struct Cache {
     dir: PathBuf,
+    kv: Option<KvCache>,
 }
 
 impl Cache {
@@ -44,7 +54,25 @@ impl Cache {
         std::fs::create_dir_all(dir).map_err(io(dir))?;
         Ok(Cache {
             dir: dir.to_path_buf(),
+            kv: None,
         })
+    }
+
+    /// The cache the flags ask for: `--cache DIR`, `--cache nats` (the KV bucket of the
+    /// `--nats` server), or none.
+    pub fn from_args(rt: &RuntimeArgs) -> Result<Option<Cache>, CacheError> {
+        let Some(dir) = rt.cache.as_deref() else {
+            return Ok(None);
+        };
+        if dir != Path::new("nats") {
+            return Cache::open(dir).map(Some);
+        }
+        let url = rt.nats.as_deref().ok_or(CacheError::NatsWithoutServer)?;
+        let target = NatsTarget::new(url, &rt.nats_namespace)?;
+        Ok(Some(Cache {
+            dir: PathBuf::from("nats"),
+            kv: Some(KvCache::open(&target)?),
+        }))
     }
 
     fn file(&self, job: &SubsystemJob) -> PathBuf {
@@ -53,12 +81,26 @@ impl Cache {
 
     /// The cached result of `job`, if any (still to be re-proved).
     pub fn get(&self, job: &SubsystemJob) -> Option<SynthesisReport> {
-        let f = self.file(job);
-        let bytes = std::fs::read(&f).ok()?;
+        let (bytes, shown) = match &self.kv {
+            Some(kv) => {
+                let key = job.content_key();
+                match kv.get(&key) {
+                    Ok(b) => (b?, format!("nats:{key}")),
+                    Err(e) => {
+                        eprintln!("warning: cache: {e}");
+                        return None;
+                    }
+                }
+            }
+            None => {
+                let f = self.file(job);
+                (std::fs::read(&f).ok()?, f.display().to_string())
+            }
+        };
         match decode_cached_report(&bytes, job) {
             Ok(r) => Some(r),
             Err(e) => {
-                eprintln!("warning: cache entry {} ignored: {e}", f.display());
+                eprintln!("warning: cache entry {shown} ignored: {e}");
                 None
             }
         }
@@ -66,8 +108,11 @@ impl Cache {
 
     /// Stores `report` as the result of `job`.
     pub fn put(&self, job: &SubsystemJob, report: &SynthesisReport) -> Result<(), CacheError> {
-        let f = self.file(job);
         let bytes = encode_cached_report(job, report)?;
+        if let Some(kv) = &self.kv {
+            return Ok(kv.put(&job.content_key(), bytes)?);
+        }
+        let f = self.file(job);
         let tmp = f.with_extension(format!("tmp{}", std::process::id()));
         std::fs::write(&tmp, bytes).map_err(io(&tmp))?;
         std::fs::rename(&tmp, &f).map_err(io(&f))

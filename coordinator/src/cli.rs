@@ -51,6 +51,9 @@ pub enum Command {
         #[command(subcommand)]
         what: BenchCommand,
     },
+    /// Pull jobs of `run --nats` from a NATS JetStream server and solve them on local worker
+    /// processes (one agent per host; stops cleanly on SIGTERM).
+    Agent(AgentArgs),
     /// A worker process (spawned by `run`; not for direct use).
     #[command(hide = true)]
     Worker {
@@ -164,9 +167,18 @@ pub struct RuntimeArgs {
     /// Solve on this thread instead of worker processes (debugging).
     #[arg(long, conflicts_with = "workers")]
     pub in_process: bool,
-    /// Result cache directory: results keyed by content hash survive runs.
+    /// Result cache directory: results keyed by content hash survive runs (`nats`: the
+    /// JetStream KV bucket of the `--nats` server, shared by every host).
     #[arg(long)]
     pub cache: Option<PathBuf>,
+    /// Solve on agents of other hosts through this NATS JetStream server (`smallgain agent`
+    /// on each host) instead of local worker processes.
+    #[arg(long, value_name = "URL", conflicts_with_all = ["workers", "in_process"])]
+    pub nats: Option<String>,
+    /// The run's namespace on the NATS server (its streams and subjects; agents must use the
+    /// same).
+    #[arg(long, value_name = "NS", default_value = "smallgain")]
+    pub nats_namespace: String,
     /// Wall-clock limit of one job on a worker, seconds (a worker past it is replaced).
     #[arg(long, default_value_t = 600.0)]
     pub job_timeout: f64,
@@ -176,6 +188,31 @@ pub struct RuntimeArgs {
     // What a host embedding the library adds (no flag: empty on the command line).
     #[arg(skip)]
     pub host: crate::pipeline::Host,
+}
+
+/// `smallgain agent`'s arguments.
+#[derive(clap::Args, Debug, Clone)]
+pub struct AgentArgs {
+    /// The NATS server URL(s), comma-separated (`nats://user:password@host:4222`, or the
+    /// credentials in SMALLGAIN_NATS_USER / SMALLGAIN_NATS_PASSWORD).
+    #[arg(long, value_name = "URL")]
+    pub nats: String,
+    /// The run namespace (as given to `run --nats-namespace`).
+    #[arg(long, value_name = "NS", default_value = "smallgain")]
+    pub namespace: String,
+    /// Local worker processes (default: available cores), worker k pinned to core k.
+    #[arg(long)]
+    pub workers: Option<usize>,
+    /// Seconds without an ack or a progress heartbeat before the server redelivers a job
+    /// (applied when the agents' consumer is created).
+    #[arg(long, default_value_t = 30.0)]
+    pub ack_wait: f64,
+    /// Deliveries of a job before it is reported failed (applied likewise).
+    #[arg(long, default_value_t = 3)]
+    pub max_deliver: u32,
+    /// Wall-clock limit of one job on a local worker, seconds.
+    #[arg(long, default_value_t = 600.0)]
+    pub job_timeout: f64,
 }
 
 /// Benchmarks.

@@ -68,6 +68,11 @@ pub struct WorkerStats {
     pub restarts: u32,
     /// Completion times of its jobs, seconds since the run started (for throughput plots).
     pub completions: Vec<f64>,
+    /// The host, for an agent of the NATS executor (one entry per agent; `pids` is the
+    /// agent's); `None` for a local worker.
+    pub host: Option<String>,
+    /// The agent's local worker processes (NATS executor only).
+    pub agent_workers: Option<u32>,
     /// Sum of IPC latencies (for the mean; not written).
     #[serde(skip)]
     pub ipc_seconds_total: f64,

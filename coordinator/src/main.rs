@@ -20,6 +20,7 @@ enum Finished {
 fn dispatch(cli: Cli) -> anyhow::Result<Finished> {
     let outcome = match cli.command {
         Command::Run(a) => commands::run::run(&a)?,
+        Command::Agent(a) => commands::agent::agent(&a)?,
         Command::Check { case } => commands::check::check(case.as_deref())?,
         Command::Csbc {
             case,

@@ -184,14 +184,11 @@ impl Pipeline {
     /// Opens the cache and starts the executor the flags ask for (worker processes unless
     /// `--in-process`). Unusable flags are bad input.
     pub fn open(rt: &RuntimeArgs) -> anyhow::Result<Pipeline> {
-        let cache = rt
-            .cache
-            .as_deref()
-            .map(Cache::open)
-            .transpose()
-            .map_err(|e| BadInput::new(format!("cache directory {e}")))?;
+        let cache = Cache::from_args(rt).map_err(|e| BadInput::new(format!("cache directory {e}")))?;
         let executor: Box<dyn Executor> = if rt.in_process {
             Box::new(InProcess)
+        } else if let Some(nats) = crate::runtime::nats::dispatcher::from_args(rt)? {
+            Box::new(nats)
         } else {
             Box::new(WorkerPool::new(pool_options(rt)?)?)
         };
@@ -431,6 +428,8 @@ pub fn worker_entries(stats: &[WorkerStats]) -> Vec<Worker> {
             mean_ipc_latency_seconds: w.mean_ipc_latency_seconds,
             restarts: w.restarts,
             completions: w.completions.clone(),
+            host: w.host.clone(),
+            agent_workers: w.agent_workers,
         })
         .collect()
 }

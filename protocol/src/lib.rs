@@ -7,7 +7,7 @@
 //!
 //! Every message is self-contained and carries its correlation id, so the two directions can
 //! travel as two publish-subscribe topics (`jobs`, `results`) on a transport without
-//! request-response (e.g. a Zenoh bridge between hosts) as well as over the iceoryx2
+//! request-response (the NATS JetStream transport between hosts, [`nats`]) as well as over the iceoryx2
 //! request-response service used on one host.
 #![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
@@ -15,10 +15,12 @@ pub mod codec;
 pub mod limits;
 pub mod messages;
 pub mod names;
+pub mod nats;
 
 pub use codec::{
     decode, decode_payload, encode_into, encode_payload, encode_to_vec, encoded_len, CodecError,
 };
+pub use nats::{NatsJob, NatsOutcome, NatsResult};
 pub use messages::{
     Envelope, JobRequest, JobResponse, JobStatus, Request, Response, Timings, WorkerHello,
     PROTOCOL_MAGIC, PROTOCOL_VERSION,

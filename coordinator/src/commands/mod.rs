@@ -2,6 +2,7 @@
 //! they share lives in `crate::case_input`, `crate::pipeline`, `crate::exit`, `crate::recheck`,
 //! `crate::evidence` and the report modules.
 
+pub mod agent;
 pub mod bench;
 pub mod check;
 pub mod csbc;

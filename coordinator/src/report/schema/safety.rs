@@ -258,4 +258,11 @@ pub struct Worker {
     pub restarts: u32,
     /// Seconds since the run started of each of its results (the throughput plot).
     pub completions: Vec<f64>,
+    /// `run --nats`: the host of this entry's agent (one entry per agent, `pids` the agent's);
+    /// `null` for a local worker.
+    #[serde(default)]
+    pub host: Option<String>,
+    /// `run --nats`: the agent's local worker processes; `null` for a local worker.
+    #[serde(default)]
+    pub agent_workers: Option<u32>,
 }

@@ -1,0 +1,59 @@
+//! `--cache nats`: the result cache in a JetStream key-value bucket shared by every host,
+//! keyed by the job's content key (SHA-256 of its canonical bytes). The values are the file
+//! cache's entries byte for byte (`crate::cache`: format, key material, result), so the same
+//! rules apply: an entry whose key material is another job's is ignored, and a readable one is
+//! re-proved by the pipeline before use.
+
+use super::{connect, js_err, runtime, NatsError, NatsTarget};
+use async_nats::jetstream::{self, kv};
+use std::time::Duration;
+
+/// The bucket (one for every namespace: an entry is valid for any run whose job has its key).
+pub const BUCKET: &str = "smallgain-cache";
+
+/// An open KV cache.
+pub struct KvCache {
+    rt: tokio::runtime::Runtime,
+    store: kv::Store,
+}
+
+impl KvCache {
+    /// Connects and opens (or creates) the bucket.
+    pub fn open(target: &NatsTarget) -> Result<KvCache, NatsError> {
+        let rt = runtime()?;
+        let store = rt.block_on(async {
+            let client = connect(target, "smallgain cache", Duration::from_secs(10)).await?;
+            let js = jetstream::new(client);
+            match js.get_key_value(BUCKET).await {
+                Ok(s) => Ok(s),
+                Err(_) => js
+                    .create_key_value(kv::Config {
+                        bucket: BUCKET.into(),
+                        description: "smallgain job results by content key".into(),
+                        history: 1,
+                        storage: jetstream::stream::StorageType::File,
+                        ..Default::default()
+                    })
+                    .await
+                    .map_err(|e| js_err("create the cache bucket")(&e)),
+            }
+        })?;
+        Ok(KvCache { rt, store })
+    }
+
+    /// The entry under `key`, if any (`Err`: the server could not be asked).
+    pub fn get(&self, key: &str) -> Result<Option<Vec<u8>>, NatsError> {
+        self.rt
+            .block_on(self.store.get(key))
+            .map(|v| v.map(|b| b.to_vec()))
+            .map_err(|e| js_err("read the cache bucket")(&e))
+    }
+
+    /// Stores `bytes` under `key`.
+    pub fn put(&self, key: &str, bytes: Vec<u8>) -> Result<(), NatsError> {
+        self.rt
+            .block_on(self.store.put(key, bytes.into()))
+            .map(|_| ())
+            .map_err(|e| js_err("write the cache bucket")(&e))
+    }
+}

@@ -1,0 +1,167 @@
+//! The NATS JetStream transport: jobs between hosts, iceoryx2 inside each host. `run --nats URL`
+//! publishes one message per class job on the run's work-queue stream ([`dispatcher`]); an
+//! `agent` on every host pulls them and feeds its local worker processes over the iceoryx2
+//! pool ([`agent`]); results come back on a second stream and are re-proved by the pipeline
+//! like any worker's (the executor is not trusted). `--cache nats` keeps results in a KV bucket
+//! ([`kv`]). The engine's semantics do the fault handling: an unacked job is redelivered after
+//! the ack wait, a job is given up after the max-deliver count, a re-published job is
+//! de-duplicated by its message id (the job's content key), and file storage survives a server
+//! restart. Stream names, subjects and configurations are in [`streams`].
+
+pub mod agent;
+pub mod dispatcher;
+pub mod kv;
+pub mod streams;
+
+use std::time::Duration;
+
+/// Why the NATS transport could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum NatsError {
+    /// The namespace is not a valid subject token / stream name part.
+    #[error("--nats-namespace `{0}`: expected 1-32 characters of A-Z a-z 0-9 _ -")]
+    Namespace(String),
+    /// The tokio runtime could not be built.
+    #[error("cannot start the async runtime: {0}")]
+    Runtime(#[source] std::io::Error),
+    /// Connecting failed.
+    #[error("cannot connect to NATS at {url}: {reason}")]
+    Connect {
+        /// The server URL (credentials removed).
+        url: String,
+        /// The client's reason.
+        reason: String,
+    },
+    /// A JetStream request (stream, consumer, bucket, publish) failed.
+    #[error("JetStream: cannot {action}: {reason}")]
+    JetStream {
+        /// What was being done.
+        action: &'static str,
+        /// The client's or server's reason.
+        reason: String,
+    },
+}
+
+/// A JetStream failure while doing `action`.
+pub(crate) fn js_err(action: &'static str) -> impl Fn(&dyn std::fmt::Display) -> NatsError {
+    move |e| NatsError::JetStream {
+        action,
+        reason: e.to_string(),
+    }
+}
+
+/// Where the server is and which run's subjects to use.
+#[derive(Clone, Debug)]
+pub struct NatsTarget {
+    /// Server URL(s), comma-separated (`nats://host:4222`; `nats://user:pass@host:4222`).
+    pub url: String,
+    /// The run namespace: every subject and stream of the run carries it.
+    pub namespace: String,
+}
+
+impl NatsTarget {
+    /// Checks the namespace.
+    pub fn new(url: &str, namespace: &str) -> Result<NatsTarget, NatsError> {
+        let ok = !namespace.is_empty()
+            && namespace.len() <= 32
+            && namespace
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+        if !ok {
+            return Err(NatsError::Namespace(namespace.to_string()));
+        }
+        Ok(NatsTarget {
+            url: url.to_string(),
+            namespace: namespace.to_string(),
+        })
+    }
+
+    /// The URL without user information (for messages).
+    pub fn shown_url(&self) -> String {
+        self.url
+            .split(',')
+            .map(|u| match (u.find("://"), u.rfind('@')) {
+                (Some(s), Some(a)) if a > s => format!("{}{}", &u[..s + 3], &u[a + 1..]),
+                _ => u.to_string(),
+            })
+            .collect::<Vec<_>>()
+            .join(",")
+    }
+}
+
+/// A tokio runtime for the blocking callers (the pipeline and the agent loop are synchronous):
+/// one worker thread keeps the connection's pings and the agent's ack heartbeats going while
+/// the calling thread is busy.
+pub(crate) fn runtime() -> Result<tokio::runtime::Runtime, NatsError> {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()
+        .map_err(NatsError::Runtime)
+}
+
+/// Connects with the credentials of the URL (`nats://user:password@host:port`) or of
+/// `SMALLGAIN_NATS_USER` / `SMALLGAIN_NATS_PASSWORD` (kept out of the process list), retrying
+/// the first connection for up to `wait`, and reconnecting forever afterwards.
+pub(crate) async fn connect(
+    target: &NatsTarget,
+    name: &str,
+    wait: Duration,
+) -> Result<async_nats::Client, NatsError> {
+    let fail = |reason: String| NatsError::Connect {
+        url: target.shown_url(),
+        reason,
+    };
+    let deadline = tokio::time::Instant::now() + wait;
+    loop {
+        let mut opts = async_nats::ConnectOptions::new()
+            .name(name)
+            .max_reconnects(None)
+            .connection_timeout(Duration::from_secs(2));
+        if let (Ok(u), Ok(p)) = (
+            std::env::var("SMALLGAIN_NATS_USER"),
+            std::env::var("SMALLGAIN_NATS_PASSWORD"),
+        ) {
+            opts = opts.user_and_password(u, p);
+        }
+        match opts.connect(target.url.as_str()).await {
+            Ok(c) => return Ok(c),
+            Err(e) if tokio::time::Instant::now() < deadline => {
+                let _ = e;
+                tokio::time::sleep(Duration::from_millis(200)).await;
+            }
+            Err(e) => return Err(fail(e.to_string())),
+        }
+    }
+}
+
+/// This host's name (`/etc/hostname`, else `HOSTNAME`, else `localhost`).
+pub fn host_name() -> String {
+    let mut buf = [0u8; 256];
+    // SAFETY: gethostname writes at most buf.len() bytes into buf.
+    let rc = unsafe { libc::gethostname(buf.as_mut_ptr().cast(), buf.len()) };
+    if rc == 0 {
+        let end = buf.iter().position(|&b| b == 0).unwrap_or(buf.len());
+        if let Ok(s) = std::str::from_utf8(&buf[..end]) {
+            if !s.is_empty() {
+                return s.to_string();
+            }
+        }
+    }
+    std::env::var("HOSTNAME").unwrap_or_else(|_| "localhost".into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn namespaces_are_checked_and_credentials_hidden() {
+        assert!(NatsTarget::new("nats://h:4222", "run-1_a").is_ok());
+        assert!(NatsTarget::new("nats://h:4222", "a.b").is_err());
+        assert!(NatsTarget::new("nats://h:4222", "").is_err());
+        assert!(NatsTarget::new("nats://h:4222", "a*").is_err());
+        let t = NatsTarget::new("nats://u:secret@h:4222,nats://k:4222", "x").expect("ok");
+        assert_eq!(t.shown_url(), "nats://h:4222,nats://k:4222");
+    }
+}

@@ -1,0 +1,384 @@
+//! Many hosts through NATS JetStream: a real `nats-server -js` on a free loopback port with a
+//! temporary store, agents as separate processes (`smallgain agent`, 1 worker each), and
+//! `run --nats`. The report must equal the in-process report apart from timing and execution
+//! fields, and `verify` must pass — undisturbed, and after each fault: an agent SIGKILLed
+//! mid-run (its jobs are redelivered after the ack wait), the server restarted mid-run (file
+//! storage), an agent whose worker forges a certificate (re-proved, rejected, re-solved,
+//! reported), and the coordinator killed and run again (it resumes; no job is solved twice).
+//! Skipped with a note if `nats-server` cannot be started (deploy/setup.sh installs it).
+#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
+
+mod common;
+
+use common::*;
+use serde_json::Value;
+use std::net::TcpStream;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::{Mutex, OnceLock};
+use std::time::{Duration, Instant};
+
+/// The tests share two cores: one scenario at a time.
+static SERIAL: Mutex<()> = Mutex::new(());
+/// Rooms of the fault scenarios (the undisturbed test runs 200).
+const FAULT_ROOMS: usize = 30;
+
+/// A nats-server with JetStream on a free port and a temporary store.
+struct Server {
+    child: Child,
+    port: u16,
+    store: PathBuf,
+}
+
+impl Server {
+    /// Starts one, or `None` (with a note) if nats-server cannot be started.
+    fn start(dir: &Path) -> Option<Server> {
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .and_then(|l| l.local_addr())
+            .map(|a| a.port())
+            .expect("a free port");
+        let store = dir.join("js");
+        let child = spawn_server(port, &store)?;
+        Some(Server { child, port, store })
+    }
+
+    fn url(&self) -> String {
+        format!("nats://127.0.0.1:{}", self.port)
+    }
+
+    /// Stops the server (SIGTERM) and starts it again on the same port and store.
+    fn restart(&mut self) {
+        signal(&self.child, libc::SIGTERM);
+        let _ = self.child.wait();
+        self.child = spawn_server(self.port, &self.store).expect("nats-server restarts");
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn spawn_server(port: u16, store: &Path) -> Option<Child> {
+    let p = port.to_string();
+    let spawned = Command::new("nats-server")
+        .args(["-js", "-a", "127.0.0.1", "-p", &p, "-sd"])
+        .arg(store)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn();
+    let mut child = match spawned {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("SKIPPED: nats-server cannot be started ({e}); deploy/setup.sh installs it");
+            return None;
+        }
+    };
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(10) {
+        if TcpStream::connect(("127.0.0.1", port)).is_ok() {
+            return Some(child);
+        }
+        if let Ok(Some(st)) = child.try_wait() {
+            eprintln!("SKIPPED: nats-server exited at start ({st})");
+            return None;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let _ = child.kill();
+    eprintln!("SKIPPED: nats-server did not listen on port {port} within 10 s");
+    None
+}
+
+fn signal(c: &Child, sig: i32) {
+    // SAFETY: kill(2) on a child this test spawned.
+    unsafe {
+        libc::kill(c.id() as i32, sig);
+    }
+}
+
+/// An agent process with its stderr in a file.
+struct Agent {
+    child: Child,
+    log: PathBuf,
+}
+
+impl Agent {
+    fn start(server: &Server, ns: &str, log: PathBuf, env: &[(&str, &str)]) -> Agent {
+        let file = std::fs::File::create(&log).expect("agent log");
+        let mut c = Command::new(env!("CARGO_BIN_EXE_smallgain"));
+        c.args(["agent", "--nats", &server.url(), "--namespace", ns])
+            .args(["--workers", "1", "--ack-wait", "2"])
+            .current_dir(root())
+            .env("OPENBLAS_NUM_THREADS", "1")
+            .env(
+                "SMALLGAIN_IPC_PREFIX",
+                format!(
+                    "sgn{}{}_",
+                    std::process::id(),
+                    log.file_stem().unwrap().to_string_lossy()
+                ),
+            )
+            .stdout(Stdio::null())
+            .stderr(file);
+        for (k, v) in env {
+            c.env(k, v);
+        }
+        Agent {
+            child: c.spawn().expect("agent starts"),
+            log,
+        }
+    }
+
+    fn log(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+
+    fn solved(&self) -> usize {
+        self.log().matches("agent: solved job").count()
+    }
+
+    /// SIGTERM, then waits: the agent must drain and exit 0.
+    fn stop(mut self) -> String {
+        signal(&self.child, libc::SIGTERM);
+        let st = self.child.wait().expect("agent exits");
+        let log = self.log();
+        assert!(st.success(), "agent exit {st}:\n{log}");
+        assert!(log.contains("agent: drained"), "{log}");
+        log
+    }
+}
+
+impl Drop for Agent {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// A copy of the heterogeneous room example with `count` rooms (one class each, degree 2).
+fn rooms(dir: &Path, count: usize) -> String {
+    let text =
+        std::fs::read_to_string(root().join("examples/room-heterogeneous.toml")).expect("example");
+    assert!(text.contains("count = 100\n") && text.contains("barrier_degree = 2\n"));
+    let p = dir.join(format!("rooms-{count}.toml"));
+    std::fs::write(&p, text.replace("count = 100\n", &format!("count = {count}\n")))
+        .expect("case written");
+    p.to_string_lossy().into_owned()
+}
+
+fn run_cmd(case: &str, out: &Path, args: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_smallgain"));
+    c.args(["run", case, "--method", "fixed", "--gain-rounds", "0", "--out"])
+        .arg(out)
+        .args(args)
+        .current_dir(root())
+        .env("OPENBLAS_NUM_THREADS", "1");
+    c
+}
+
+fn nats_run(server: &Server, ns: &str, case: &str, out: &Path) -> Command {
+    let url = server.url();
+    run_cmd(case, out, &["--nats", &url, "--nats-namespace", ns])
+}
+
+fn output(mut c: Command) -> Output {
+    c.output().expect("smallgain runs")
+}
+
+fn report(out: &Path) -> Value {
+    let text = std::fs::read_to_string(out.join("report.json")).expect("report.json written");
+    serde_json::from_str(&text).expect("report.json is JSON")
+}
+
+/// The report without what differs between executors and runs.
+fn strip(v: &Value) -> Value {
+    match v {
+        Value::Object(m) => Value::Object(
+            m.iter()
+                .filter(|(k, _)| {
+                    !matches!(
+                        k.as_str(),
+                        "seconds"
+                            | "synthesis_seconds"
+                            | "verification_seconds"
+                            | "execution"
+                            | "workers"
+                            | "case_file"
+                    )
+                })
+                .map(|(k, v)| (k.clone(), strip(v)))
+                .collect(),
+        ),
+        Value::Array(a) => Value::Array(a.iter().map(strip).collect()),
+        other => other.clone(),
+    }
+}
+
+/// The in-process report of `count` rooms (computed once per count).
+fn reference(count: usize) -> &'static Value {
+    static R200: OnceLock<Value> = OnceLock::new();
+    static RF: OnceLock<Value> = OnceLock::new();
+    let cell = if count == 200 { &R200 } else { &RF };
+    cell.get_or_init(|| {
+        let dir = tempfile::tempdir().expect("tmp");
+        let case = rooms(dir.path(), count);
+        let out = dir.path().join("ref");
+        let o = output(run_cmd(&case, &out, &["--in-process"]));
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        strip(&report(&out))
+    })
+}
+
+/// Asserts exit 0, the in-process report and a passing `verify`; returns the report.
+fn check_same(o: &Output, out: &Path, count: usize) -> Value {
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(o));
+    let r = report(out);
+    assert!(
+        strip(&r) == *reference(count),
+        "report differs from the in-process one beyond timings"
+    );
+    let file = out.join("report.json");
+    let v = smallgain(&["verify", &file.to_string_lossy()]);
+    assert_eq!(v.status.code(), Some(0), "verify: {}", stdout(&v));
+    r
+}
+
+fn wait_for(what: &str, limit: Duration, mut cond: impl FnMut() -> bool) {
+    let t0 = Instant::now();
+    while !cond() {
+        assert!(t0.elapsed() < limit, "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+fn setup() -> Option<(tempfile::TempDir, Server)> {
+    let dir = tempfile::tempdir().expect("tmp");
+    let server = Server::start(dir.path())?;
+    Some((dir, server))
+}
+
+#[test]
+fn two_agents_solve_200_rooms_like_in_process() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let Some((dir, server)) = setup() else { return };
+    let d = dir.path();
+    let a = Agent::start(&server, "plain", d.join("a.log"), &[]);
+    let b = Agent::start(&server, "plain", d.join("b.log"), &[]);
+    let case = rooms(d, 200);
+    let out = d.join("out");
+    let o = output(nats_run(&server, "plain", &case, &out));
+    let r = check_same(&o, &out, 200);
+    let workers = r["workers"].as_array().expect("workers");
+    let done: u64 = workers.iter().map(|w| w["jobs_done"].as_u64().unwrap()).sum();
+    assert_eq!(done, 200, "{workers:?}");
+    assert!(workers.iter().all(|w| w["host"].is_string() && w["agent_workers"] == 1));
+    assert_eq!(r["execution"]["rejected"].as_array().map(Vec::len), Some(0));
+    let (la, lb) = (a.stop(), b.stop());
+    assert!(la.contains("1 worker(s)") && la.contains("jobs/s"), "{la}");
+    assert_eq!(
+        la.matches("agent: solved job").count() + lb.matches("agent: solved job").count(),
+        200
+    );
+}
+
+#[test]
+fn a_sigkilled_agent_loses_its_jobs_to_the_other() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let Some((dir, server)) = setup() else { return };
+    let d = dir.path();
+    let slow = [("SMALLGAIN_FAULT_DELAY_MS", "100")];
+    let a = Agent::start(&server, "kill", d.join("a.log"), &slow);
+    let _b = Agent::start(&server, "kill", d.join("b.log"), &slow);
+    let case = rooms(d, FAULT_ROOMS);
+    let out = d.join("out");
+    let mut run = nats_run(&server, "kill", &case, &out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run starts");
+    wait_for("agent a's first results", Duration::from_secs(60), || {
+        a.solved() >= 2
+    });
+    signal(&a.child, libc::SIGKILL);
+    let _ = run.try_wait();
+    let o = run.wait_with_output().expect("run ends");
+    check_same(&o, &out, FAULT_ROOMS);
+}
+
+#[test]
+fn a_server_restart_mid_run_is_survived() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let Some((dir, mut server)) = setup() else { return };
+    let d = dir.path();
+    let slow = [("SMALLGAIN_FAULT_DELAY_MS", "100")];
+    let a = Agent::start(&server, "restart", d.join("a.log"), &slow);
+    let b = Agent::start(&server, "restart", d.join("b.log"), &slow);
+    let case = rooms(d, FAULT_ROOMS);
+    let out = d.join("out");
+    let run = nats_run(&server, "restart", &case, &out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run starts");
+    wait_for("the first results", Duration::from_secs(60), || {
+        a.solved() + b.solved() >= 4
+    });
+    server.restart();
+    let o = run.wait_with_output().expect("run ends");
+    check_same(&o, &out, FAULT_ROOMS);
+    a.stop();
+    b.stop();
+}
+
+#[test]
+fn a_forged_result_is_rejected_re_solved_and_reported() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let Some((dir, server)) = setup() else { return };
+    let d = dir.path();
+    let forge = [("SMALLGAIN_FAULT_FORGE_SUBSYSTEM", "3")];
+    let a = Agent::start(&server, "forge", d.join("a.log"), &forge);
+    let case = rooms(d, FAULT_ROOMS);
+    let out = d.join("out");
+    let o = output(nats_run(&server, "forge", &case, &out));
+    let r = check_same(&o, &out, FAULT_ROOMS);
+    let rejected = r["execution"]["rejected"].as_array().expect("rejected");
+    assert_eq!(rejected.len(), 1, "{rejected:?}");
+    assert_eq!(rejected[0]["subsystem"], 3);
+    assert!(stderr(&o).contains("rejected"), "{}", stderr(&o));
+    assert!(a.stop().contains("SMALLGAIN_FAULT_FORGE_SUBSYSTEM=3"));
+}
+
+#[test]
+fn a_killed_coordinator_is_resumed_without_solving_jobs_twice() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let Some((dir, server)) = setup() else { return };
+    let d = dir.path();
+    let slow = [("SMALLGAIN_FAULT_DELAY_MS", "100")];
+    let a = Agent::start(&server, "resume", d.join("a.log"), &slow);
+    let case = rooms(d, FAULT_ROOMS);
+    let out = d.join("out");
+    let mut first = nats_run(&server, "resume", &case, &out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("run starts");
+    wait_for("the first results", Duration::from_secs(60), || a.solved() >= 5);
+    first.kill().expect("coordinator killed");
+    let _ = first.wait();
+    // The agent drains and stops; the jobs it did not take stay queued in the stream.
+    let before = a.stop().matches("agent: solved job").count();
+    assert!(before < FAULT_ROOMS, "all solved before the kill: {before}");
+    let b = Agent::start(&server, "resume", d.join("b.log"), &[]);
+    let o = output(nats_run(&server, "resume", &case, &out));
+    check_same(&o, &out, FAULT_ROOMS);
+    let after = b.stop().matches("agent: solved job").count();
+    assert_eq!(before + after, FAULT_ROOMS, "a job was solved twice (or never)");
+    let err = stderr(&o);
+    assert!(
+        err.contains(&format!("{before} result(s) already in the stream, 0 published")),
+        "{err}"
+    );
+}
