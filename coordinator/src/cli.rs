@@ -31,6 +31,16 @@ impl From<Method> for ControllerMethod {
     }
 }
 
+/// `export --to`: the file format.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExportTarget {
+    Json,
+    Matlab,
+    Julia,
+    Sympy,
+    C,
+}
+
 /// smallgain — prove that a large network of noisy control systems satisfies a temporal
 /// specification, and hand back the controller that does it.
 #[derive(Parser, Debug)]
@@ -97,6 +107,18 @@ pub enum Command {
         #[arg(long)]
         case: Option<PathBuf>,
     },
+    /// Export a report's certificates and controllers for another tool: JSON, a MATLAB
+    /// function, Julia DynamicPolynomials, sympy, or C (full precision).
+    Export {
+        /// The report (DIR/report.json).
+        report: PathBuf,
+        /// The target: json | matlab | julia | sympy | c.
+        #[arg(long, value_enum)]
+        to: ExportTarget,
+        /// The file to write (default: DIR/certificate.{json,m,jl,py,c}).
+        #[arg(short = 'o', long = "output")]
+        output: Option<PathBuf>,
+    },
     /// Validate a case file and print what it describes (nothing is solved).
     Check {
         /// The case file (TOML, see docs/case-format.md); default: the embedded room example.
@@ -146,10 +168,14 @@ pub struct RunArgs {
     pub forms: Option<String>,
     #[command(flatten)]
     pub runtime: RuntimeArgs,
-    /// Also write plots next to the report (trajectories of 10 closed-loop runs, bound
-    /// versus horizon, per-worker throughput).
+    /// Also write plots next to the report (the certificate B(x), trajectories of the
+    /// network and of one subsystem, P(violation) versus horizon and network size, per-worker
+    /// throughput).
     #[arg(long)]
     pub plots: bool,
+    /// Subsystems drawn in the network trajectory plot (spread over the network).
+    #[arg(long, default_value_t = 20, value_name = "N")]
+    pub plot_subsystems: usize,
     /// Also write DIR/tables.tex (the paper's Tables 1-2 layout, full precision).
     #[arg(long)]
     pub latex: bool,

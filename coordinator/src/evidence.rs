@@ -4,18 +4,16 @@
 //! [`crate::report::load`]; the spec report's simulation is [`crate::spec_simulate`].
 
 pub use crate::report::load::{class_of, load_report, representative, Loaded};
-use crate::report::plots;
 use crate::report::simulation::{HorizonPoint, SimulationSummary};
 use anyhow::anyhow;
 use smallgain_barrier::SynthesisOutcome;
 use smallgain_compose::lower_bound_by_horizon;
-use smallgain_model::Case;
 use smallgain_poly::parse_expr;
 use smallgain_simulate::{
     clopper_pearson, monte_carlo, ClassFeedback, ClosedLoop, InitialSampler, Outcome,
     SafetyMonitor, Settings,
 };
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The synthesised controllers, one per class, plus notes on classes that had to fall back
 /// to the case file's controller.
@@ -189,163 +187,6 @@ pub fn summarise(l: &Loaded, out: &Outcome, seed: u64, notes: Vec<String>) -> Si
     }
 }
 
-/// Writes the plots next to the report: trajectories (from `out`'s recorded runs), bound
-/// versus horizon (with the empirical points of `summary`), per-worker throughput (if the
-/// report has a `workers` section). Returns the files written and notes on skipped plots.
-pub fn write_plots(
-    dir: &Path,
-    l: &Loaded,
-    out: &Outcome,
-    summary: Option<&SimulationSummary>,
-) -> anyhow::Result<(Vec<PathBuf>, Vec<String>)> {
-    let mut files = Vec::new();
-    let mut notes = Vec::new();
-    let case = &l.case;
-    let state = case.subsystem.states[0].clone();
-    let bands = bands(case, &state);
-    let values: Vec<Vec<f64>> = out
-        .trajectories
-        .iter()
-        .map(|t| t.iter().map(|x| x[0]).collect())
-        .collect();
-    let (lo, hi) = y_range(case, &state, &values);
-    files.extend(plots::trajectories(
-        &dir.join("trajectories"),
-        &plots::Trajectories {
-            title: format!(
-                "subsystem {} of {}, {} noise realisations",
-                representative(l),
-                case.network.count,
-                values.len()
-            ),
-            state: state.clone(),
-            values,
-            bands,
-            y_range: (lo, hi),
-        },
-    )?);
-    let certified = lower_bound_by_horizon(case, &l.classes, &l.reports);
-    let empirical = summary
-        .map(|s| {
-            s.by_horizon
-                .iter()
-                .filter_map(|p| Some((p.horizon, p.empirical?, p.ci95?.0, p.ci95?.1)))
-                .collect()
-        })
-        .unwrap_or_default();
-    files.extend(plots::bound_curve(
-        &dir.join("bound"),
-        &plots::BoundCurve {
-            title: format!("P(safe) vs horizon, {} subsystems", case.network.count),
-            certified,
-            empirical,
-        },
-    )?);
-    match workers(l) {
-        Some(w) if !w.is_empty() => files.extend(plots::throughput(
-            &dir.join("throughput"),
-            &plots::Throughput::of_workers(w),
-        )?),
-        _ => notes.push(
-            "per-worker throughput: not plotted — the report has no `workers` section (the run \
-             was in-process)"
-                .to_string(),
-        ),
-    }
-    Ok((files, notes))
-}
-
-/// The intervals of region `name` on the plotted state's axis.
-fn interval_of(case: &Case, state: &str, name: &str) -> Vec<(f64, f64)> {
-    case.regions
-        .iter()
-        .filter(|r| r.name == name)
-        .flat_map(|r| r.set.boxes.iter().filter_map(|b| b.get(state)))
-        .map(|i| (i.lo, i.hi))
-        .collect()
-}
-
-/// The shaded bands of the trajectory plot: the initial region, then the unsafe ones.
-fn bands(case: &Case, state: &str) -> Vec<plots::Band> {
-    let mut bands = Vec::new();
-    for (lo, hi) in interval_of(case, state, &case.safety.initial) {
-        bands.push(plots::Band {
-            lo,
-            hi,
-            label: format!("initial {}", case.safety.initial),
-            unsafe_region: false,
-        });
-    }
-    for u in &case.safety.unsafe_regions {
-        for (lo, hi) in interval_of(case, state, u) {
-            bands.push(plots::Band {
-                lo,
-                hi,
-                label: format!("unsafe {u}"),
-                unsafe_region: true,
-            });
-        }
-    }
-    bands
-}
-
-/// The trajectory plot's vertical range: the state set, zoomed on the safe gap around the
-/// initial region (up to the nearest unsafe boundaries) and the trajectories, padded.
-fn y_range(case: &Case, state: &str, values: &[Vec<f64>]) -> (f64, f64) {
-    let xs: Vec<_> = case
-        .subsystem
-        .state_set
-        .boxes
-        .iter()
-        .filter_map(|b| b.get(state))
-        .collect();
-    let mut lo = xs.iter().map(|i| i.lo).fold(f64::INFINITY, f64::min);
-    let mut hi = xs.iter().map(|i| i.hi).fold(f64::NEG_INFINITY, f64::max);
-    if !lo.is_finite() || !hi.is_finite() {
-        lo = values
-            .iter()
-            .flatten()
-            .copied()
-            .fold(f64::INFINITY, f64::min);
-        hi = values
-            .iter()
-            .flatten()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
-    }
-    let init = interval_of(case, state, &case.safety.initial);
-    if let (Some(ilo), Some(ihi)) = (
-        init.iter().map(|b| b.0).reduce(f64::min),
-        init.iter().map(|b| b.1).reduce(f64::max),
-    ) {
-        let unsafe_ivs: Vec<(f64, f64)> = case
-            .safety
-            .unsafe_regions
-            .iter()
-            .flat_map(|u| interval_of(case, state, u))
-            .collect();
-        let below = unsafe_ivs
-            .iter()
-            .filter(|u| u.1 <= ilo)
-            .map(|u| u.1)
-            .fold(ilo, |a, b| if a == ilo { b } else { a.max(b) });
-        let above = unsafe_ivs
-            .iter()
-            .filter(|u| u.0 >= ihi)
-            .map(|u| u.0)
-            .fold(ihi, |a, b| if a == ihi { b } else { a.min(b) });
-        let tmin = values.iter().flatten().copied().fold(below, f64::min);
-        let tmax = values.iter().flatten().copied().fold(above, f64::max);
-        let pad = 0.15 * (tmax - tmin).max(1e-9);
-        lo = (tmin - pad).max(lo);
-        hi = (tmax + pad).min(hi);
-    }
-    if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
-        hi = lo + 1.0;
-    }
-    (lo, hi)
-}
-
 /// `report.workers[*]`: `(index, completions)`, if the report has a `workers` section.
 pub fn workers(l: &Loaded) -> Option<Vec<(usize, Vec<f64>)>> {
     let ws = l.report.as_safety()?.workers.as_ref()?;
@@ -357,18 +198,19 @@ pub fn workers(l: &Loaded) -> Option<Vec<(usize, Vec<f64>)>> {
 }
 
 /// Writes `report.md` (and `tables.tex` with `latex`) next to the report; with `outcome`,
-/// also the plots.
+/// also the plots (`crate::figures`, as `plots` says).
 pub fn write_evidence(
     dir: &Path,
     l: &Loaded,
     outcome: Option<&smallgain_simulate::Outcome>,
     summary: Option<&SimulationSummary>,
     latex: bool,
+    plots: &crate::figures::PlotOptions,
 ) -> anyhow::Result<Vec<String>> {
     let mut written = Vec::new();
     let mut notes = Vec::new();
     if let Some(out) = outcome {
-        let (files, n) = write_plots(dir, l, out, summary)?;
+        let (files, n) = crate::figures::write_plots(dir, l, out, summary, plots)?;
         written.extend(files.iter().map(|f| f.display().to_string()));
         notes = n;
     }

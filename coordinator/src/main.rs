@@ -20,6 +20,9 @@ enum Finished {
 fn dispatch(cli: Cli) -> anyhow::Result<Finished> {
     let outcome = match cli.command {
         Command::Run(a) => commands::run::run(&a)?,
+        Command::Export { report, to, output } => {
+            commands::export::export(&report, to, output.as_deref())?
+        }
         Command::Check { case } => commands::check::check(case.as_deref())?,
         Command::Csbc {
             case,

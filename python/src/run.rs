@@ -91,6 +91,7 @@ fn run_args(case: &Path, o: RunOptions, progress: Option<Py<PyAny>>) -> PyResult
             },
         },
         plots: o.plots,
+        plot_subsystems: smallgain::figures::DEFAULT_SUBSYSTEMS,
         latex: false,
         forms: o.forms,
     })

@@ -2,7 +2,7 @@
 //! for every `T = 1, …, T_d` from each class's certificate constants, combined exactly as
 //! [`network_bound`] combines them.
 
-use super::{network_bound, Class};
+use super::{network_bound, Class, NetworkBound};
 use smallgain_barrier::forms::certificate_bound;
 use smallgain_barrier::{CsbcProblem, SynthesisOutcome, SynthesisReport};
 use smallgain_model::Case;
@@ -14,6 +14,19 @@ pub fn lower_bound_by_horizon(
     classes: &[Class],
     reports: &[SynthesisReport],
 ) -> Vec<(u32, f64)> {
+    bound_by_horizon(case, classes, reports)
+        .into_iter()
+        .map(|(t, b)| (t, b.lower_bound))
+        .collect()
+}
+
+/// `(T, the proved network bound over [0, T))` for `T = 1, …, case.safety.horizon`: its
+/// `upper_bound` keeps the precision of `P(violation)` that `1 − lower_bound` loses.
+pub fn bound_by_horizon(
+    case: &Case,
+    classes: &[Class],
+    reports: &[SynthesisReport],
+) -> Vec<(u32, NetworkBound)> {
     let problems: Vec<Option<CsbcProblem>> = classes
         .iter()
         .map(|c| CsbcProblem::from_case(case, c.representative).ok())
@@ -43,7 +56,7 @@ pub fn lower_bound_by_horizon(
                     r
                 })
                 .collect();
-            (t, network_bound(&case_t, classes, &reports_t).lower_bound)
+            (t, network_bound(&case_t, classes, &reports_t))
         })
         .collect()
 }

@@ -18,7 +18,7 @@ pub mod network_bound;
 pub mod spec_bound;
 
 pub use classes::{classes, Class};
-pub use horizon_curve::lower_bound_by_horizon;
+pub use horizon_curve::{bound_by_horizon, lower_bound_by_horizon};
 pub use network_bound::{
     gain_graph, network_bound, CompositionFailure, NetworkBound, PaperComposition, VARRHO_LISTED,
 };

@@ -5,6 +5,7 @@
 pub mod bench;
 pub mod check;
 pub mod csbc;
+pub mod export;
 pub mod run;
 pub mod simulate;
 pub mod verify;

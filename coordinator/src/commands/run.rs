@@ -10,7 +10,7 @@ use crate::exit::Outcome;
 use crate::pipeline::{worker_entries, Collected, Pipeline};
 use crate::report::load::{absolute_case_file, sha256_hex};
 use crate::report::schema::safety::Element;
-use crate::report::schema::{ClassEntry, SafetyReport, SpecReport, SCHEMA};
+use crate::report::schema::{Breakdown, ClassEntry, SafetyReport, SpecReport, SCHEMA};
 use crate::report::spec_report::{assemble, spec_jobs, SpecBound};
 use serde::Serialize;
 use smallgain_barrier::{SubsystemJob, SynthesisOutcome};
@@ -90,6 +90,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
                 members: c.members.len(),
                 report: r.clone(),
                 failure: failure.clone(),
+                breakdown: Some(Breakdown::of(r, &case.subsystem.states)),
             })
             .collect(),
         status: collected.status(),
@@ -103,9 +104,12 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     };
     let file = write_report(&a.out, &report)?;
     print_safety(case, classes.len(), &bound);
+    for line in crate::report::figures_md::stdout_lines(&report) {
+        println!("{line}");
+    }
     println!("  report:       {}", file.display());
     // The proved result is in report.json already; a failure to draw is reported, not fatal.
-    match evidence(&file, a.plots, a.latex) {
+    match evidence(&file, a) {
         Ok(written) => print_written(&written),
         Err(e) => eprintln!("warning: report.md/plots not written: {e:#}"),
     }
@@ -198,14 +202,22 @@ fn finish(collected: &Collected) -> Outcome {
     collected.outcome()
 }
 
-/// Writes report.md (always), the plots (with `plots`: a 10-run closed-loop simulation for
-/// the trajectory figure) and tables.tex (with `latex`) next to `file`.
-fn evidence(file: &Path, plots: bool, latex: bool) -> anyhow::Result<Vec<String>> {
+/// Monte Carlo runs behind `run --plots`' simulation (trajectories and the interval of the
+/// bound-versus-horizon plot).
+const PLOT_RUNS: u64 = 1000;
+
+/// Writes report.md (always), the plots (with `plots`: a closed-loop Monte Carlo of
+/// [`PLOT_RUNS`] runs for the trajectory figures and the bound plot's interval) and tables.tex
+/// (with `latex`) next to `file`.
+fn evidence(file: &Path, a: &RunArgs) -> anyhow::Result<Vec<String>> {
     let l = crate::evidence::load_report(file).map_err(anyhow::Error::msg)?;
     let dir = file.parent().unwrap_or(Path::new("."));
-    let outcome = if plots {
-        match crate::evidence::simulate(&l, 10, 0, None) {
-            Ok((o, _)) => Some(o),
+    let simulated = if a.plots {
+        match crate::evidence::simulate(&l, PLOT_RUNS, 0, None) {
+            Ok((o, notes)) => {
+                let summary = crate::evidence::summarise(&l, &o, 0, notes);
+                Some((o, summary))
+            }
             Err(e) => {
                 eprintln!("note: no plots: the network cannot be simulated: {e}");
                 None
@@ -214,7 +226,17 @@ fn evidence(file: &Path, plots: bool, latex: bool) -> anyhow::Result<Vec<String>
     } else {
         None
     };
-    crate::evidence::write_evidence(dir, &l, outcome.as_ref(), None, latex)
+    let plots = crate::figures::PlotOptions {
+        subsystems: a.plot_subsystems,
+    };
+    crate::evidence::write_evidence(
+        dir,
+        &l,
+        simulated.as_ref().map(|s| &s.0),
+        simulated.as_ref().map(|s| &s.1),
+        a.latex,
+        &plots,
+    )
 }
 
 /// Writes `DIR/report.json` atomically (creating `DIR`); returns its path.

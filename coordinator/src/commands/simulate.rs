@@ -55,7 +55,8 @@ pub fn simulate(
         &sim_file,
         serde_json::to_string_pretty(&summary)?.as_bytes(),
     )?;
-    let written = evidence::write_evidence(dir, &l, Some(&out), Some(&summary), latex)?;
+    let plots = crate::figures::PlotOptions::default();
+    let written = evidence::write_evidence(dir, &l, Some(&out), Some(&summary), latex, &plots)?;
 
     println!("{}", l.case.name);
     println!(

@@ -9,7 +9,7 @@ use super::{claims, recheck_report, Checks};
 use crate::exit::Outcome;
 use crate::report::load::class_of;
 use crate::report::schema::safety::Element;
-use crate::report::schema::{ClassEntry, SafetyReport, Status, SCHEMA};
+use crate::report::schema::{Breakdown, ClassEntry, SafetyReport, Status, SCHEMA};
 use smallgain_barrier::{CsbcProblem, SubsystemJob, SynthesisOutcome, SynthesisReport};
 use smallgain_compose::{
     classes, gain_graph, network_bound, Class, CompositionFailure, PaperComposition,
@@ -61,6 +61,7 @@ pub fn verify_safety(r: &SafetyReport, used: &UsedCase) -> anyhow::Result<Outcom
                     key: c.key.clone(),
                     representative: c.representative,
                     members: c.members.len(),
+                    breakdown: Some(Breakdown::of(&report, &case.subsystem.states)),
                     report,
                     failure: stored.failure.clone(),
                 })

@@ -24,6 +24,7 @@ pub fn render(
     certificates(&mut s, l);
     if let Some(r) = l.report.as_safety() {
         bound(&mut s, r);
+        super::figures_md::breakdown_section(&mut s, r);
     }
     if let Some(m) = sim {
         simulation(&mut s, m);
@@ -323,24 +324,7 @@ pub(super) fn rejected(s: &mut String, e: &super::schema::Execution) {
 
 /// `## Plots`: the plot files found in `plots_dir`, and the notes on skipped ones.
 fn plots(s: &mut String, plots_dir: &Path, notes: &[String]) {
-    s.push_str("## Plots\n\n");
-    let mut any = false;
-    for (f, what) in [
-        ("trajectories", "Closed-loop trajectories of a representative subsystem over 10 noise realisations, regions shaded (cf. the paper's Figs. 4 and 6)"),
-        ("bound", "Certified lower bound versus horizon (Theorem 3.3 recomputed for every T), with the empirical probability and its 95 % interval"),
-        ("throughput", "Jobs completed per worker over the run"),
-    ] {
-        if plots_dir.join(format!("{f}.png")).exists() {
-            any = true;
-            let _ = writeln!(s, "{what} ([SVG]({f}.svg)):\n\n![{f}]({f}.png)\n");
-        }
-    }
-    if !any {
-        s.push_str("No plots (run `smallgain run --plots` or `smallgain simulate`).\n\n");
-    }
-    for n in notes {
-        let _ = writeln!(s, "- {n}");
-    }
+    super::figures_md::plots_section(s, plots_dir, notes);
 }
 
 /// How the union bound scales with the network: the same classes in the same proportions at

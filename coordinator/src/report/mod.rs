@@ -1,10 +1,12 @@
 //! `report.json` and what is made from it: the typed schema ([`schema`]), a report read back
 //! with its case ([`load`]), the `simulation.json` types ([`simulation`]), and the files
 //! written next to the report: `report.md` ([`md`]), `tables.tex` ([`latex`]), the plots
-//! ([`plots`]). Nothing here runs a synthesis or a simulation: the commands above do
+//! ([`plots`]; their section of `report.md` and the per-class bound breakdown: [`figures_md`]).
+//! Nothing here runs a synthesis or a simulation: the commands above do
 //! (`crate::evidence`, `crate::spec_simulate`, `crate::commands`). [`spec_report`] assembles a
 //! spec run's report, [`spec_md`] its `report.md`.
 
+pub mod figures_md;
 pub mod latex;
 pub mod load;
 pub mod md;

@@ -262,6 +262,7 @@ fn partition_json(p: &SpecPlan, k: usize, cls: &[Class], g_in: PartitionInput) -
                         members: cl.members.len(),
                         report: r.clone(),
                         failure: failures.get(j).cloned().flatten(),
+                        breakdown: None,
                     })
                     .collect()
             })

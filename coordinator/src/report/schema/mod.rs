@@ -20,9 +20,11 @@
 //! This module names no other module of the binary, so the end-to-end tests can include it
 //! (`#[path]`) to check the round trip on the reports the real binary writes.
 
+pub mod breakdown;
 pub mod safety;
 pub mod spec;
 
+pub use breakdown::Breakdown;
 pub use safety::{ClassEntry, Execution, SafetyReport, Status, Worker};
 pub use spec::SpecReport;
 

@@ -141,6 +141,10 @@ pub struct ClassEntry {
     /// interrupted; the report is then `no_certificate`, bound 1). Absent otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub failure: Option<String>,
+    /// The class's bound broken down (form, degrees, `η/β`, drift and tail terms), derived
+    /// from `report` (`verify` recomputes it). Absent in spec reports' class entries.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub breakdown: Option<super::Breakdown>,
 }
 
 /// Whether every job of the run was solved.

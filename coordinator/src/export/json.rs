@@ -1,0 +1,151 @@
+//! The JSON export (`smallgain-export/0`): every class's certificate as text and as terms
+//! (coefficient and exponents per state), with the centring and the tube box, for tools that
+//! read JSON.
+
+use super::{terms, Export, Form};
+use serde::{Deserialize, Serialize};
+
+/// Schema id of the JSON export.
+pub const SCHEMA: &str = "smallgain-export/0";
+
+/// The JSON export's top level.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExportFile {
+    /// [`SCHEMA`].
+    pub schema: String,
+    /// The case's name.
+    pub name: String,
+    /// The report's case file as shown.
+    pub case: String,
+    /// State names: `x[k]` is `states[k]`.
+    pub states: Vec<String>,
+    /// Input names.
+    pub inputs: Vec<String>,
+    /// One entry per class.
+    pub classes: Vec<ClassExport>,
+}
+
+/// A polynomial: its text and its terms.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PolyExport {
+    /// The text as printed in the report (full precision).
+    pub text: String,
+    /// `(coefficient, exponent of every state)`.
+    pub terms: Vec<(f64, Vec<u32>)>,
+}
+
+/// The affine map of one state into the barrier's coordinates: `z = (x − centre)/half_width`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisExport {
+    /// The state.
+    pub state: String,
+    /// `c`.
+    pub centre: f64,
+    /// `h`.
+    pub half_width: f64,
+}
+
+/// One class.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClassExport {
+    /// The class index.
+    pub class: usize,
+    /// `sos`, `cegis`, `tube`, or `none` (no verified certificate).
+    pub form: String,
+    /// Why there is no certificate (`form = none`).
+    pub missing: Option<String>,
+    /// Members of the class.
+    pub members: usize,
+    /// The barrier's coordinates (empty: user units).
+    pub centring: Vec<AxisExport>,
+    /// The barrier in its coordinates (`null` for a tube).
+    pub barrier: Option<PolyExport>,
+    /// `η` and `β` (`null` for a tube).
+    pub eta_beta: Option<(f64, f64)>,
+    /// The controller per input, in user units.
+    pub controller: Vec<PolyExport>,
+    /// The tube's invariant box `(state, lo, hi)`.
+    pub tube: Option<Vec<(String, f64, f64)>>,
+}
+
+fn poly(p: &smallgain_poly::Poly, text: &str, states: &[String]) -> PolyExport {
+    PolyExport {
+        text: text.to_string(),
+        terms: terms(p, states)
+            .into_iter()
+            .map(|(c, pows)| {
+                let mut e = vec![0; states.len()];
+                for (k, p) in pows {
+                    e[k] = p;
+                }
+                (c, e)
+            })
+            .collect(),
+    }
+}
+
+/// The JSON export's structure.
+pub fn file(e: &Export) -> ExportFile {
+    let classes = e
+        .classes
+        .iter()
+        .enumerate()
+        .map(|(k, c)| match c {
+            Ok(c) => ClassExport {
+                class: k,
+                form: c.form.word().into(),
+                missing: None,
+                members: c.members,
+                centring: c
+                    .centring
+                    .iter()
+                    .map(|a| AxisExport {
+                        state: a.state.clone(),
+                        centre: a.centre,
+                        half_width: a.half_width,
+                    })
+                    .collect(),
+                barrier: match (&c.barrier, &c.barrier_text) {
+                    (Some(p), Some(t)) => Some(poly(p, t, &e.states)),
+                    _ => None,
+                },
+                eta_beta: (c.form != Form::Tube).then_some(c.eta_beta),
+                controller: c
+                    .controller
+                    .iter()
+                    .zip(&c.controller_text)
+                    .map(|(p, t)| poly(p, t, &e.states))
+                    .collect(),
+                tube: c.tube.clone(),
+            },
+            Err((members, why)) => ClassExport {
+                class: k,
+                form: "none".into(),
+                missing: Some(why.clone()),
+                members: *members,
+                centring: Vec::new(),
+                barrier: None,
+                eta_beta: None,
+                controller: Vec::new(),
+                tube: None,
+            },
+        })
+        .collect();
+    ExportFile {
+        schema: SCHEMA.into(),
+        name: e.name.clone(),
+        case: e.case.clone(),
+        states: e.states.clone(),
+        inputs: e.inputs.clone(),
+        classes,
+    }
+}
+
+/// The JSON text.
+pub fn write(e: &Export) -> String {
+    serde_json::to_string_pretty(&file(e)).unwrap_or_else(|_| "{}".into()) + "\n"
+}
