@@ -46,7 +46,11 @@ impl Png {
 
     /// The fraction of pixels that are not white.
     fn ink(&self) -> f64 {
-        let n = self.pixels.iter().filter(|p| **p != [255, 255, 255]).count();
+        let n = self
+            .pixels
+            .iter()
+            .filter(|p| **p != [255, 255, 255])
+            .count();
         n as f64 / self.pixels.len().max(1) as f64
     }
 
@@ -91,7 +95,11 @@ const GREEN: [u8; 3] = [44, 160, 44];
 /// element closed, and the number of `<polyline` elements.
 fn svg_polylines(p: &Path) -> usize {
     let t = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-    assert!(t.contains("<svg") && t.trim_end().ends_with("</svg>"), "{}", p.display());
+    assert!(
+        t.contains("<svg") && t.trim_end().ends_with("</svg>"),
+        "{}",
+        p.display()
+    );
     let opened = t.matches("<text").count();
     assert_eq!(opened, t.matches("</text>").count(), "{}", p.display());
     assert!(!t.contains("NaN"), "{}: a NaN coordinate", p.display());
@@ -118,26 +126,44 @@ fn run_plots(dir: &Path, case: Option<&str>, extra: &[&str]) -> serde_json::Valu
 fn check_common_plots(dir: &Path, subsystems: usize) {
     for f in ["certificate", "network", "trajectories", "bound", "scaling"] {
         let png = decode(&dir.join(format!("{f}.png")));
-        assert!(png.width >= 800 && png.height >= 300, "{f}: {}×{}", png.width, png.height);
+        assert!(
+            png.width >= 800 && png.height >= 300,
+            "{f}: {}×{}",
+            png.width,
+            png.height
+        );
         assert!(png.ink() > 0.02, "{f}.png is blank");
-        assert!(png.distinct() > 20, "{f}.png has {} colours", png.distinct());
+        assert!(
+            png.distinct() > 20,
+            "{f}.png has {} colours",
+            png.distinct()
+        );
         svg_polylines(&dir.join(format!("{f}.svg")));
     }
     // Trajectories: both unsafe regions shaded, each its own colour, and the initial region.
     let t = decode(&dir.join("trajectories.png"));
     for c in [RED, PURPLE, GREEN] {
-        assert!(t.has(over_white(c, 0.35)), "trajectories: legend colour {c:?} missing");
+        assert!(
+            t.has(over_white(c, 0.35)),
+            "trajectories: legend colour {c:?} missing"
+        );
     }
     // Network: one colour per drawn subsystem (the legend lists each), and no black series.
     let n = decode(&dir.join("network.png"));
     let seen = PALETTE.iter().filter(|c| n.has(**c)).count();
-    assert!(seen >= subsystems, "network: {seen} of {subsystems} series colours");
+    assert!(
+        seen >= subsystems,
+        "network: {seen} of {subsystems} series colours"
+    );
     // P(violation) against the horizon: the Monte Carlo interval is drawn (orange).
     let b = decode(&dir.join("bound.png"));
     assert!(b.has([255, 127, 14]), "bound: no Monte Carlo interval");
     let md = std::fs::read_to_string(dir.join("report.md")).expect("report.md");
     for f in ["certificate", "network", "trajectories", "bound", "scaling"] {
-        assert!(md.contains(&format!("![{f}]({f}.png)")), "{f} not in report.md");
+        assert!(
+            md.contains(&format!("![{f}]({f}.png)")),
+            "{f} not in report.md"
+        );
     }
     assert!(md.contains("## Bound breakdown"), "{md}");
     assert!(md.contains("P(satisfy) falls to 0.99, 0.9 and 0"), "{md}");
@@ -152,7 +178,10 @@ fn run_plots_on_the_room_and_kuramoto() {
     assert_eq!(r["classes"][0]["breakdown"]["form"], "tube");
     check_common_plots(&room, 12);
     let cert = decode(&room.join("certificate.png"));
-    assert!(cert.has(over_white([31, 119, 180], 0.45)), "tube box not drawn");
+    assert!(
+        cert.has(over_white([31, 119, 180], 0.45)),
+        "tube box not drawn"
+    );
     // Kuramoto (100 oscillators, 20 drawn).
     let kur = tmp.path().join("kuramoto");
     let k = run_plots(&kur, Some("examples/kuramoto.toml"), &[]);
@@ -230,7 +259,9 @@ fn numbers(text: &str) -> Vec<(f64, f64)> {
     text.lines()
         .filter(|l| !l.trim().is_empty())
         .map(|l| {
-            let mut it = l.split_whitespace().map(|v| v.parse::<f64>().expect("a number"));
+            let mut it = l
+                .split_whitespace()
+                .map(|v| v.parse::<f64>().expect("a number"));
             (it.next().expect("B"), it.next().expect("u"))
         })
         .collect()
@@ -245,7 +276,8 @@ fn exports_of_the_room_certificate_round_trip() {
     assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
     let report_file = dir.join("report.json");
     let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&report_file).expect("report")).expect("JSON");
+        serde_json::from_str(&std::fs::read_to_string(&report_file).expect("report"))
+            .expect("JSON");
     assert_eq!(report["classes"][0]["breakdown"]["form"], "sos");
     assert_eq!(report["classes"][0]["breakdown"]["barrier_degree"], 4);
     let rust = RustCert::of(&report);
@@ -266,9 +298,15 @@ fn exports_of_the_room_certificate_round_trip() {
         report["classes"][0]["report"]["outcome"]["certificate"]["barrier_centred_text"]
     );
     let m = std::fs::read_to_string(export("matlab", "room_cert.m")).expect("m");
-    assert!(m.starts_with("function [B, u, in_box] = room_cert(x, cls)"), "{m}");
+    assert!(
+        m.starts_with("function [B, u, in_box] = room_cert(x, cls)"),
+        "{m}"
+    );
     let jl = std::fs::read_to_string(export("julia", "cert.jl")).expect("jl");
-    assert!(jl.contains("using DynamicPolynomials") && jl.contains("@polyvar T"), "{jl}");
+    assert!(
+        jl.contains("using DynamicPolynomials") && jl.contains("@polyvar T"),
+        "{jl}"
+    );
     let py = export("sympy", "cert.py");
     let c = export("c", "cert.c");
 
@@ -304,7 +342,11 @@ fn exports_of_the_room_certificate_round_trip() {
         .arg(&main)
         .output()
         .expect("cc runs");
-    assert!(cc.status.success(), "cc: {}", String::from_utf8_lossy(&cc.stderr));
+    assert!(
+        cc.status.success(),
+        "cc: {}",
+        String::from_utf8_lossy(&cc.stderr)
+    );
     let got = run_with_stdin(Command::new(&exe), &points);
     check("C", &numbers(&got));
 

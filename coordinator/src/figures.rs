@@ -216,11 +216,19 @@ fn certificate_plot(dir: &Path, l: &Loaded) -> anyhow::Result<Option<Vec<PathBuf
             },
         )?));
     }
-    Ok(Some(barrier::map(&stem, &heat_map(case, c, states, title))?))
+    Ok(Some(barrier::map(
+        &stem,
+        &heat_map(case, c, states, title),
+    )?))
 }
 
 /// `B` on a grid over the first two states (the others at the centre of `X0`'s hull).
-fn heat_map(case: &Case, c: &ClassCertificate, states: &[String], title: String) -> barrier::BarrierMap {
+fn heat_map(
+    case: &Case,
+    c: &ClassCertificate,
+    states: &[String],
+    title: String,
+) -> barrier::BarrierMap {
     const N: usize = 80;
     let rx = y_range(case, &states[0], &[]);
     let ry = y_range(case, &states[1], &[]);
@@ -228,7 +236,10 @@ fn heat_map(case: &Case, c: &ClassCertificate, states: &[String], title: String)
         .iter()
         .map(|s| {
             let iv = interval_of(case, s, &case.safety.initial);
-            match (iv.iter().map(|b| b.0).reduce(f64::min), iv.iter().map(|b| b.1).reduce(f64::max)) {
+            match (
+                iv.iter().map(|b| b.0).reduce(f64::min),
+                iv.iter().map(|b| b.1).reduce(f64::max),
+            ) {
                 (Some(a), Some(b)) if a.is_finite() && b.is_finite() => 0.5 * (a + b),
                 _ => 0.0,
             }
@@ -247,7 +258,9 @@ fn heat_map(case: &Case, c: &ClassCertificate, states: &[String], title: String)
         for r in case.regions.iter().filter(|r| r.name == name) {
             for b in &r.set.boxes {
                 let get = |s: &str, range: (f64, f64)| {
-                    b.get(s).map(|iv| (iv.lo.max(range.0), iv.hi.min(range.1))).unwrap_or(range)
+                    b.get(s)
+                        .map(|iv| (iv.lo.max(range.0), iv.hi.min(range.1)))
+                        .unwrap_or(range)
                 };
                 rects.push(barrier::Rect2 {
                     label: label.clone(),
@@ -305,7 +318,10 @@ fn tube_boxes(case: &Case, c: &ClassCertificate, title: String) -> barrier::Tube
     rows.push((
         format!("initial {}", case.safety.initial),
         Some(BandKind::Initial),
-        states.iter().map(|s| hull(Some(case.safety.initial.as_str()), s)).collect(),
+        states
+            .iter()
+            .map(|s| hull(Some(case.safety.initial.as_str()), s))
+            .collect(),
     ));
     if let Some(t) = &c.tube {
         rows.push((
@@ -339,7 +355,11 @@ fn tube_boxes(case: &Case, c: &ClassCertificate, title: String) -> barrier::Tube
                 Some(BandKind::Unsafe(u)),
                 states
                     .iter()
-                    .map(|s| b.get(s).map(|i| (i.lo, i.hi)).unwrap_or_else(|| hull(None, s)))
+                    .map(|s| {
+                        b.get(s)
+                            .map(|i| (i.lo, i.hi))
+                            .unwrap_or_else(|| hull(None, s))
+                    })
                     .collect(),
             ));
         }
@@ -451,8 +471,16 @@ fn y_range(case: &Case, state: &str, values: &[Vec<f64>]) -> (f64, f64) {
         .collect();
     let mut lo = xs.iter().map(|i| i.lo).fold(f64::INFINITY, f64::min);
     let mut hi = xs.iter().map(|i| i.hi).fold(f64::NEG_INFINITY, f64::max);
-    let vmin = values.iter().flatten().copied().fold(f64::INFINITY, f64::min);
-    let vmax = values.iter().flatten().copied().fold(f64::NEG_INFINITY, f64::max);
+    let vmin = values
+        .iter()
+        .flatten()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    let vmax = values
+        .iter()
+        .flatten()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
     if !lo.is_finite() || !hi.is_finite() {
         lo = vmin;
         hi = vmax;

@@ -17,12 +17,12 @@ pub mod commands;
 pub mod evidence;
 /// The `Executor` interface and the in-process executor.
 pub mod executor;
+/// How a command ended, and its exit code.
+pub mod exit;
 /// Certificates and controllers as files for other tools (`smallgain export`).
 pub mod export;
 /// The data behind the plots of a safety report (`run --plots`, `simulate`).
 pub mod figures;
-/// How a command ended, and its exit code.
-pub mod exit;
 /// The small-gain re-solve loop.
 pub mod gain_loop;
 /// Output directories checked up front; result files written atomically.

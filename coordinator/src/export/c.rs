@@ -44,8 +44,18 @@ pub fn write(e: &Export) -> String {
     let num = |x: f64| super::number(x);
     let xvar = |i: usize| format!("x[{i}]");
     let zvar = |i: usize| format!("z{i}");
-    let xs = Syntax { var: &xvar, pow: &product, mul: "*", num: &num };
-    let zs = Syntax { var: &zvar, pow: &product, mul: "*", num: &num };
+    let xs = Syntax {
+        var: &xvar,
+        pow: &product,
+        mul: "*",
+        num: &num,
+    };
+    let zs = Syntax {
+        var: &zvar,
+        pow: &product,
+        mul: "*",
+        num: &num,
+    };
     let mut barrier = Vec::new();
     let mut controller = Vec::new();
     for (k, c) in e.classes.iter().enumerate() {
@@ -56,7 +66,12 @@ pub fn write(e: &Export) -> String {
                 continue;
             }
         };
-        let _ = writeln!(s, "/* class {k}: form {}, {} member(s) */", c.form.word(), c.members);
+        let _ = writeln!(
+            s,
+            "/* class {k}: form {}, {} member(s) */",
+            c.form.word(),
+            c.members
+        );
         if let Some(p) = &c.barrier {
             let _ = writeln!(s, "double smallgain_barrier_{k}(const double x[]) {{");
             if c.centring.is_empty() {
@@ -74,16 +89,27 @@ pub fn write(e: &Export) -> String {
             }
             barrier.push(k);
         }
-        let _ = writeln!(s, "void smallgain_controller_{k}(const double x[], double u[]) {{");
+        let _ = writeln!(
+            s,
+            "void smallgain_controller_{k}(const double x[], double u[]) {{"
+        );
         for (j, p) in c.controller.iter().enumerate() {
             let _ = writeln!(s, "    u[{j}] = {};", render(p, &e.states, &xs));
         }
         let _ = writeln!(s, "    (void)x;\n}}\n");
         controller.push(k);
         if let Some(t) = &c.tube {
-            let _ = writeln!(s, "int smallgain_in_tube_{k}(const double x[]) {{\n    return 1");
+            let _ = writeln!(
+                s,
+                "int smallgain_in_tube_{k}(const double x[]) {{\n    return 1"
+            );
             for (i, (_, lo, hi)) in t.iter().enumerate() {
-                let _ = writeln!(s, "        && x[{i}] >= {} && x[{i}] <= {}", num(*lo), num(*hi));
+                let _ = writeln!(
+                    s,
+                    "        && x[{i}] >= {} && x[{i}] <= {}",
+                    num(*lo),
+                    num(*hi)
+                );
             }
             let _ = writeln!(s, "        ;\n}}\n");
         }

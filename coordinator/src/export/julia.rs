@@ -19,7 +19,11 @@ pub fn write(e: &Export) -> String {
     let _ = writeln!(
         s,
         "inputs = [{}]\n",
-        e.inputs.iter().map(|i| format!("{i:?}")).collect::<Vec<_>>().join(", ")
+        e.inputs
+            .iter()
+            .map(|i| format!("{i:?}"))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     let num = |x: f64| super::number(x);
     let pow = |v: &str, n: u32| format!("{v}^{n}");
@@ -32,10 +36,25 @@ pub fn write(e: &Export) -> String {
                 continue;
             }
         };
-        let _ = writeln!(s, "# class {k}: form {}, {} member(s)", c.form.word(), c.members);
+        let _ = writeln!(
+            s,
+            "# class {k}: form {}, {} member(s)",
+            c.form.word(),
+            c.members
+        );
         let zvar = |i: usize| format!("z{k}_{i}");
-        let xs = Syntax { var: &xvar, pow: &pow, mul: "*", num: &num };
-        let zs = Syntax { var: &zvar, pow: &pow, mul: "*", num: &num };
+        let xs = Syntax {
+            var: &xvar,
+            pow: &pow,
+            mul: "*",
+            num: &num,
+        };
+        let zs = Syntax {
+            var: &zvar,
+            pow: &pow,
+            mul: "*",
+            num: &num,
+        };
         match &c.barrier {
             Some(p) if c.centring.is_empty() => {
                 let _ = writeln!(s, "B_{k} = {}", render(p, &e.states, &xs));
@@ -56,7 +75,11 @@ pub fn write(e: &Export) -> String {
                 let _ = writeln!(s, "B_{k} = nothing");
             }
         }
-        let u: Vec<String> = c.controller.iter().map(|p| render(p, &e.states, &xs)).collect();
+        let u: Vec<String> = c
+            .controller
+            .iter()
+            .map(|p| render(p, &e.states, &xs))
+            .collect();
         let _ = writeln!(s, "u_{k} = [{}]", u.join(", "));
         if let Some(t) = &c.tube {
             let b: Vec<String> = t

@@ -37,8 +37,18 @@ pub fn write(e: &Export, name: &str) -> String {
     let pow = |v: &str, n: u32| format!("{v}^{n}");
     let xvar = |i: usize| format!("x({})", i + 1);
     let zvar = |i: usize| format!("z{}", i + 1);
-    let xs = Syntax { var: &xvar, pow: &pow, mul: "*", num: &num };
-    let zs = Syntax { var: &zvar, pow: &pow, mul: "*", num: &num };
+    let xs = Syntax {
+        var: &xvar,
+        pow: &pow,
+        mul: "*",
+        num: &num,
+    };
+    let zs = Syntax {
+        var: &zvar,
+        pow: &pow,
+        mul: "*",
+        num: &num,
+    };
     for (k, c) in e.classes.iter().enumerate() {
         let _ = writeln!(s, "    case {k}");
         let c = match c {
@@ -52,7 +62,12 @@ pub fn write(e: &Export, name: &str) -> String {
                 continue;
             }
         };
-        let _ = writeln!(s, "        % form {}, {} member(s)", c.form.word(), c.members);
+        let _ = writeln!(
+            s,
+            "        % form {}, {} member(s)",
+            c.form.word(),
+            c.members
+        );
         if let Some(p) = &c.barrier {
             if c.centring.is_empty() {
                 let _ = writeln!(s, "        B = {};", render(p, &e.states, &xs));
@@ -81,14 +96,18 @@ pub fn write(e: &Export, name: &str) -> String {
                 .iter()
                 .enumerate()
                 .map(|(i, (_, lo, hi))| {
-                    format!("x({}) >= {} && x({}) <= {}", i + 1, num(*lo), i + 1, num(*hi))
+                    format!(
+                        "x({}) >= {} && x({}) <= {}",
+                        i + 1,
+                        num(*lo),
+                        i + 1,
+                        num(*hi)
+                    )
                 })
                 .collect();
             let _ = writeln!(s, "        in_box = {};", cond.join(" && "));
         }
     }
-    s.push_str(
-        "    otherwise\n        error('smallgain:class', 'no class %d', cls);\nend\nend\n",
-    );
+    s.push_str("    otherwise\n        error('smallgain:class', 'no class %d', cls);\nend\nend\n");
     s
 }

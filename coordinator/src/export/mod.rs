@@ -111,13 +111,16 @@ fn parse(
     what: &'static str,
 ) -> Result<Poly, ExportError> {
     let vars: Vec<Var> = states.iter().map(|s| Var::new(s)).collect();
-    parse_poly(text, &|n| vars.iter().copied().find(|v| v.name() == n), &|_| None).map_err(|e| {
-        ExportError::Parse {
-            class,
-            what,
-            text: text.to_string(),
-            reason: e.to_string(),
-        }
+    parse_poly(
+        text,
+        &|n| vars.iter().copied().find(|v| v.name() == n),
+        &|_| None,
+    )
+    .map_err(|e| ExportError::Parse {
+        class,
+        what,
+        text: text.to_string(),
+        reason: e.to_string(),
     })
 }
 
@@ -140,7 +143,10 @@ impl Export {
                     continue;
                 }
                 SynthesisOutcome::NoCertificate { reason } => {
-                    classes.push(Err((cl.members.len(), format!("no certificate ({reason})"))));
+                    classes.push(Err((
+                        cl.members.len(),
+                        format!("no certificate ({reason})"),
+                    )));
                     continue;
                 }
             };
@@ -152,12 +158,20 @@ impl Export {
             let (form, barrier_text, centring) = match (&cert.tube, cert.method) {
                 (Some(_), _) | (None, CertificateMethod::Tube) => (Form::Tube, None, Vec::new()),
                 (None, m) if !cert.centring.is_empty() => (
-                    if m == CertificateMethod::Cegis { Form::Cegis } else { Form::Sos },
+                    if m == CertificateMethod::Cegis {
+                        Form::Cegis
+                    } else {
+                        Form::Sos
+                    },
                     Some(cert.barrier_centred_text.clone()),
                     cert.centring.clone(),
                 ),
                 (None, m) => (
-                    if m == CertificateMethod::Cegis { Form::Cegis } else { Form::Sos },
+                    if m == CertificateMethod::Cegis {
+                        Form::Cegis
+                    } else {
+                        Form::Sos
+                    },
                     Some(cert.barrier_text.clone()),
                     Vec::new(),
                 ),
@@ -167,7 +181,11 @@ impl Export {
                     t,
                     &states,
                     k,
-                    if centring.is_empty() { "barrier" } else { "centred barrier" },
+                    if centring.is_empty() {
+                        "barrier"
+                    } else {
+                        "centred barrier"
+                    },
                 )?),
                 None => None,
             };
@@ -290,6 +308,9 @@ impl ClassCertificate {
 pub fn eval(p: &Poly, states: &[String], x: &[f64]) -> Option<f64> {
     p.eval_with(|v| {
         let n = v.name();
-        states.iter().position(|s| *s == n).and_then(|i| x.get(i).copied())
+        states
+            .iter()
+            .position(|s| *s == n)
+            .and_then(|i| x.get(i).copied())
     })
 }

@@ -34,7 +34,11 @@ pub fn write(e: &Export) -> String {
     let _ = writeln!(
         s,
         "inputs = [{}]\ncertificates = {{}}\n",
-        e.inputs.iter().map(|i| py_str(i)).collect::<Vec<_>>().join(", ")
+        e.inputs
+            .iter()
+            .map(|i| py_str(i))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     let pow = |v: &str, n: u32| format!("{v}**{n}");
     let num = |x: f64| rational(x);
@@ -51,7 +55,12 @@ pub fn write(e: &Export) -> String {
                 continue;
             }
         };
-        let _ = writeln!(s, "# class {k}: form {}, {} member(s)", c.form.word(), c.members);
+        let _ = writeln!(
+            s,
+            "# class {k}: form {}, {} member(s)",
+            c.form.word(),
+            c.members
+        );
         for (i, a) in c.centring.iter().enumerate() {
             let _ = writeln!(
                 s,
@@ -67,8 +76,18 @@ pub fn write(e: &Export) -> String {
                 format!("z{k}_{i}")
             }
         };
-        let zsyntax = Syntax { var: &zvar, pow: &pow, mul: "*", num: &num };
-        let xsyntax = Syntax { var: &xvar, pow: &pow, mul: "*", num: &num };
+        let zsyntax = Syntax {
+            var: &zvar,
+            pow: &pow,
+            mul: "*",
+            num: &num,
+        };
+        let xsyntax = Syntax {
+            var: &xvar,
+            pow: &pow,
+            mul: "*",
+            num: &num,
+        };
         let b = match &c.barrier {
             Some(p) => render(p, &e.states, &zsyntax),
             None => "None".into(),
@@ -82,7 +101,12 @@ pub fn write(e: &Export) -> String {
             Some(t) => format!(
                 "{{{}}}",
                 t.iter()
-                    .map(|(n, lo, hi)| format!("{}: ({}, {})", py_str(n), rational(*lo), rational(*hi)))
+                    .map(|(n, lo, hi)| format!(
+                        "{}: ({}, {})",
+                        py_str(n),
+                        rational(*lo),
+                        rational(*hi)
+                    ))
                     .collect::<Vec<_>>()
                     .join(", ")
             ),
@@ -105,4 +129,3 @@ pub fn write(e: &Export) -> String {
     );
     s
 }
-

@@ -15,7 +15,11 @@ pub fn stdout_lines(r: &SafetyReport) -> Vec<String> {
     let mut out = Vec::new();
     for (k, c) in r.classes.iter().enumerate().take(STDOUT_CLASSES) {
         if let Some(b) = &c.breakdown {
-            out.push(format!("  class {k}:      {} member(s); {}", c.members, b.line()));
+            out.push(format!(
+                "  class {k}:      {} member(s); {}",
+                c.members,
+                b.line()
+            ));
         }
     }
     if r.classes.len() > STDOUT_CLASSES {

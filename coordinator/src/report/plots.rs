@@ -228,6 +228,10 @@ pub(crate) enum Mark {
     Bar(RGBColor),
     /// A dot.
     Dot(RGBColor),
+    /// A cross.
+    Cross(RGBColor),
+    /// Nothing (a note).
+    Note,
 }
 
 /// Splits `text` into lines of at most `width` characters at spaces.
@@ -262,9 +266,10 @@ where
     for (label, mark) in items {
         let (x0, x1, yc) = (8, 30, y + 8);
         match *mark {
-            Mark::Line(c) => {
-                area.draw(&PathElement::new(vec![(x0, yc), (x1, yc)], c.stroke_width(3)))?
-            }
+            Mark::Line(c) => area.draw(&PathElement::new(
+                vec![(x0, yc), (x1, yc)],
+                c.stroke_width(3),
+            ))?,
             Mark::Dashed(c) => {
                 for s in [x0, x0 + 9, x0 + 18] {
                     area.draw(&PathElement::new(
@@ -284,22 +289,29 @@ where
                 ))?;
             }
             Mark::Dot(c) => area.draw(&Circle::new((x0 + 11, yc), 4, c.filled()))?,
+            Mark::Cross(c) => area.draw(&Cross::new((x0 + 11, yc), 5, c.stroke_width(2)))?,
+            Mark::Note => {}
         }
-        for (i, line) in wrap(label, 27).iter().enumerate() {
-            area.draw(&Text::new(line.clone(), (x1 + 8, y + 18 * i as i32), style.clone()))?;
-            if i > 0 {
-                y += 18;
-            }
+        let lines = wrap(label, 27);
+        for (i, line) in lines.iter().enumerate() {
+            area.draw(&Text::new(
+                line.clone(),
+                (x1 + 8, y + 18 * i as i32),
+                style.clone(),
+            ))?;
         }
-        y += 24;
+        y += 18 * lines.len().saturating_sub(1) as i32 + 24;
     }
     Ok(())
 }
 
+/// A plot's data area and its legend strip.
+type Split<DB> = (DrawingArea<DB, Shift>, DrawingArea<DB, Shift>);
+
 /// Splits a plot's root into the data area and the legend strip, after filling it white.
 pub(crate) fn split_legend<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-) -> Result<(DrawingArea<DB, Shift>, DrawingArea<DB, Shift>), Box<dyn std::error::Error>>
+) -> Result<Split<DB>, Box<dyn std::error::Error>>
 where
     DB::ErrorType: 'static,
 {
@@ -343,7 +355,10 @@ fn step_labels(kmax: usize) -> usize {
 
 /// Shades `bands` over the whole width `x0..x1` of a chart with a float y axis.
 fn shade_bands<DB: DrawingBackend>(
-    chart: &mut ChartContext<DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>,
+    chart: &mut ChartContext<
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
     bands: &[Band],
     (x0, x1): (f64, f64),
     (y0, y1): (f64, f64),
@@ -488,15 +503,19 @@ where
                 .map(|(t, p, _, _)| Cross::new((*t as f64, floor(*p)), 5, orange.stroke_width(2))),
         )?;
         items.push((
-            format!(
-                "Monte Carlo ({} runs): frequency and 95% Clopper-Pearson interval",
-                b.runs
-            ),
+            format!("Monte Carlo frequency ({} runs)", b.runs),
+            Mark::Cross(orange),
+        ));
+        items.push((
+            "its 95% Clopper-Pearson interval".to_string(),
             Mark::Bar(orange),
         ));
         items.push((
-            format!("a 0 is drawn at the axis floor {}", log_label(&ylo)),
-            Mark::Dot(RGBColor(90, 90, 90)),
+            format!(
+                "(a frequency of 0 is drawn at the axis floor {})",
+                log_label(&ylo)
+            ),
+            Mark::Note,
         ));
     }
     legend(&side, &items)

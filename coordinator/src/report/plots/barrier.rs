@@ -66,9 +66,12 @@ pub struct TubeBoxes {
     pub title: String,
     /// State names, one panel each.
     pub states: Vec<String>,
-    /// `(label, colour kind or None for the state set, per-state interval)`, drawn top-down.
-    pub rows: Vec<(String, Option<BandKind>, Vec<(f64, f64)>)>,
+    /// The sets, drawn top-down.
+    pub rows: Vec<TubeRow>,
 }
+
+/// `(label, colour kind or None for the state set, per-state interval)`.
+pub type TubeRow = (String, Option<BandKind>, Vec<(f64, f64)>);
 
 const ETA: RGBColor = RGBColor(44, 160, 44);
 const BETA: RGBColor = RGBColor(214, 39, 40);
@@ -135,7 +138,10 @@ where
         CURVE.stroke_width(3),
     ))?;
     let mut items = vec![("B(x), the certificate".to_string(), Mark::Line(CURVE))];
-    items.push((format!("η = {:.3e} (B ≤ η on X0)", c.eta), Mark::Dashed(ETA)));
+    items.push((
+        format!("η = {:.3e} (B ≤ η on X0)", c.eta),
+        Mark::Dashed(ETA),
+    ));
     items.push((format!("β = {} (B ≥ β on Xu)", c.beta), Mark::Dashed(BETA)));
     items.extend(super::band_legend(&c.bands));
     legend(&side, &items)
@@ -185,10 +191,7 @@ where
     chart.draw_series(m.grid.iter().enumerate().flat_map(|(i, col)| {
         col.iter().enumerate().map(move |(j, v)| {
             let (x, y) = (m.x.0 + i as f64 * dx, m.y.0 + j as f64 * dy);
-            Rectangle::new(
-                [(x, y), (x + dx, y + dy)],
-                heat(*v, m.eta, m.beta).filled(),
-            )
+            Rectangle::new([(x, y), (x + dx, y + dy)], heat(*v, m.eta, m.beta).filled())
         })
     }))?;
     for r in &m.rects {
@@ -198,9 +201,18 @@ where
         )))?;
     }
     let mut items = vec![
-        (format!("B ≤ η = {:.3e}", m.eta), Mark::Fill(RGBColor(170, 220, 170), 1.0)),
-        ("η < B < β (log scale, dark = near β)".to_string(), Mark::Fill(RGBColor(8, 48, 107), 0.8)),
-        (format!("B ≥ β = {}", m.beta), Mark::Fill(RGBColor(240, 160, 160), 1.0)),
+        (
+            format!("B ≤ η = {:.3e}", m.eta),
+            Mark::Fill(RGBColor(170, 220, 170), 1.0),
+        ),
+        (
+            "η < B < β (log scale, dark = near β)".to_string(),
+            Mark::Fill(RGBColor(8, 48, 107), 0.8),
+        ),
+        (
+            format!("B ≥ β = {}", m.beta),
+            Mark::Fill(RGBColor(240, 160, 160), 1.0),
+        ),
     ];
     for r in &m.rects {
         if !items.iter().any(|i| i.0 == r.label) {
@@ -277,5 +289,7 @@ where
 /// Writes `stem.svg` and `stem.png` with the tube's box beside the case's sets.
 pub fn tube(stem: &Path, t: &TubeBoxes) -> Result<Vec<PathBuf>, PlotError> {
     let h = (40 * t.rows.len() as u32 + 110) * t.states.len().max(1) as u32 + 50;
-    both(stem, (W, h.max(300)), &|r| draw_tube(r, t), &|r| draw_tube(r, t))
+    both(stem, (W, h.max(300)), &|r| draw_tube(r, t), &|r| {
+        draw_tube(r, t)
+    })
 }

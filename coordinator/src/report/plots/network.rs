@@ -2,8 +2,8 @@
 //! regions shaded on each (the paper's Figs. 4 and 6 show the whole network this way).
 
 use super::{
-    band_legend, both, integer_label, legend, series_color, shade_bands, split_legend,
-    step_labels, Band, DrawResult, Mark, PlotError, W,
+    band_legend, both, integer_label, legend, series_color, shade_bands, split_legend, step_labels,
+    Band, DrawResult, Mark, PlotError, W,
 };
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -35,14 +35,7 @@ where
     let (area, side) = split_legend(root)?;
     let area = area.titled(&n.title, ("sans-serif", 20))?;
     let panels = area.split_evenly((n.states.len().max(1), 1));
-    let kmax = n
-        .values
-        .iter()
-        .map(Vec::len)
-        .max()
-        .unwrap_or(1)
-        .max(2)
-        - 1;
+    let kmax = n.values.iter().map(Vec::len).max().unwrap_or(1).max(2) - 1;
     for (s, (panel, state)) in panels.iter().zip(&n.states).enumerate() {
         let (y0, y1) = n.y_ranges.get(s).copied().unwrap_or((0.0, 1.0));
         let mut chart = ChartBuilder::on(panel)

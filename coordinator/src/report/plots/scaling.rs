@@ -3,7 +3,9 @@
 //! mean subsystem bound), drawn on log scales with the sizes where `P(satisfy)` falls to
 //! 0.99, 0.9 and 0 marked.
 
-use super::{both, decade_below, legend, log_label, split_legend, DrawResult, Mark, PlotError, H, W};
+use super::{
+    both, decade_below, legend, log_label, split_legend, DrawResult, Mark, PlotError, H, W,
+};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -30,6 +32,15 @@ impl Scaling {
     }
 }
 
+/// A network size for the legend: an integer below 10⁷, else `1.234e9`.
+fn size(n: f64) -> String {
+    if n < 1e7 {
+        format!("{:.0}", n)
+    } else {
+        format!("{n:.3e}")
+    }
+}
+
 /// Levels marked: `P(violation) = 0.01, 0.1, 1`, i.e. `P(satisfy) = 0.99, 0.9, 0`.
 const LEVELS: [(f64, &str, RGBColor); 3] = [
     (0.01, "P(satisfy) = 0.99", RGBColor(44, 160, 44)),
@@ -42,7 +53,9 @@ where
     DB::ErrorType: 'static,
 {
     let (area, side) = split_legend(root)?;
-    let n_hi = (10.0 * s.crossing(1.0)).max(10.0 * s.current as f64).min(1e300);
+    let n_hi = (10.0 * s.crossing(1.0))
+        .max(10.0 * s.current as f64)
+        .min(1e300);
     let n_hi = 10f64.powf(n_hi.log10().ceil());
     let y_lo = (decade_below(s.violation(1.0)) / 10.0).min(1e-3);
     let mut chart = ChartBuilder::on(&area)
@@ -83,7 +96,7 @@ where
             )))?;
             chart.draw_series(std::iter::once(Circle::new((n, level), 5, c.filled())))?;
         }
-        items.push((format!("{label} at N = {n:.3e}"), Mark::Dashed(c)));
+        items.push((format!("{label} at N = {}", size(n)), Mark::Dashed(c)));
     }
     let now = s.current as f64;
     chart.draw_series(std::iter::once(Circle::new(
@@ -91,10 +104,7 @@ where
         6,
         BLACK.filled(),
     )))?;
-    items.push((
-        format!("this report: N = {}", s.current),
-        Mark::Dot(BLACK),
-    ));
+    items.push((format!("this report: N = {}", s.current), Mark::Dot(BLACK)));
     legend(&side, &items)
 }
 

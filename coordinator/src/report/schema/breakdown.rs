@@ -31,9 +31,13 @@ pub struct Breakdown {
 /// Total degree of a printed polynomial over `states` (`None` if it does not parse).
 fn degree(text: &str, states: &[String]) -> Option<u32> {
     let vars: Vec<Var> = states.iter().map(|s| Var::new(s)).collect();
-    parse_poly(text, &|n| vars.iter().copied().find(|v| v.name() == n), &|_| None)
-        .ok()
-        .map(|p| p.degree())
+    parse_poly(
+        text,
+        &|n| vars.iter().copied().find(|v| v.name() == n),
+        &|_| None,
+    )
+    .ok()
+    .map(|p| p.degree())
 }
 
 impl Breakdown {
