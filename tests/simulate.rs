@@ -138,7 +138,7 @@ fn room_empirical_probability_is_at_least_the_certified_bound() {
     // The PNGs are valid images with content.
     for f in ["trajectories.png", "bound.png"] {
         let (w, h, colours) = decode_png(&dir.join(f));
-        assert_eq!((w, h), (900, 560), "{f}");
+        assert_eq!((w, h), (1000, 560), "{f}");
         assert!(colours > 5, "{f}: only {colours} colours");
     }
     let md = std::fs::read_to_string(dir.join("report.md")).expect("report.md");
