@@ -23,6 +23,10 @@ pub mod executor;
 pub mod exit;
 /// The warning when the nominal closed loop leaves the state set.
 pub mod exit_warning;
+/// Certificates and controllers as files for other tools (`smallgain export`).
+pub mod export;
+/// The data behind the plots of a safety report (`run --plots`, `simulate`).
+pub mod figures;
 /// The small-gain re-solve loop.
 pub mod gain_loop;
 /// Output directories checked up front; result files written atomically.

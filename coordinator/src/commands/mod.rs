@@ -6,6 +6,7 @@ pub mod agent;
 pub mod bench;
 pub mod check;
 pub mod csbc;
+pub mod export;
 pub mod run;
 pub mod simulate;
 pub mod verify;

@@ -263,6 +263,7 @@ fn partition_json(p: &SpecPlan, k: usize, cls: &[Class], g_in: PartitionInput) -
                         report: r.clone(),
                         failure: failures.get(j).cloned().flatten(),
                         parameter_box: None,
+                        breakdown: None,
                     })
                     .collect()
             })

@@ -155,6 +155,10 @@ pub struct ClassEntry {
     /// classes.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub parameter_box: Option<smallgain_barrier::robust::ParameterBox>,
+    /// The class's bound broken down (form, degrees, `η/β`, drift and tail terms), derived
+    /// from `report` (`verify` recomputes it). Absent in spec reports' class entries.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub breakdown: Option<super::Breakdown>,
 }
 
 /// Whether every job of the run was solved.
