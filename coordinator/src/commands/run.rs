@@ -109,11 +109,11 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     };
     let file = write_report(&a.out, &report)?;
     print_safety(case, classes.len(), &bound);
-    let required = a.require.or(case.require);
-    let judged = crate::report::flags::print_flags(&report, required);
     for line in crate::report::figures_md::stdout_lines(&report) {
         println!("{line}");
     }
+    let required = a.require.or(case.require);
+    let judged = crate::report::flags::print_flags(&report, required);
     println!("  report:       {}", file.display());
     let seconds = report.seconds;
     // report.md from the report in memory (what was just written), not re-read and re-parsed.
