@@ -107,7 +107,7 @@ fn devices_named_as_files_are_located_input_errors_not_reads() {
     let o = smallgain(&["check", &path]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("mono.toml:14:"), "{err}");
+    assert!(err.contains("mono.toml:19:"), "{err}");
     assert!(err.contains("/dev/zero: not a regular file"), "{err}");
     // An automaton file of a [spec].
     let text = std::fs::read_to_string(root().join("examples/room-spec.toml")).expect("example");
