@@ -8,6 +8,13 @@ use std::path::Path;
 /// `smallgain check`.
 pub fn check(path: Option<&Path>) -> anyhow::Result<Outcome> {
     let case = load(path)?;
+    // Building every class's problem checks polynomiality (unless the method is CEGIS,
+    // which takes non-polynomial dynamics) and the sets, before anything is called ok.
+    let st = SynthesisSettings {
+        method: case.synthesis.method,
+        ..SynthesisSettings::default()
+    };
+    let note = validate_problems(&case, &st, path)?;
     println!("{}: ok", shown(path));
     println!("  name:        {}", case.name);
     println!(
@@ -70,13 +77,7 @@ pub fn check(path: Option<&Path>) -> anyhow::Result<Outcome> {
             case.safety.initial, case.safety.unsafe_regions, case.safety.horizon
         ),
     }
-    // Building every class's problem checks polynomiality (unless the method is CEGIS,
-    // which takes sin/cos/exp dynamics) and the sets.
-    let st = SynthesisSettings {
-        method: case.synthesis.method,
-        ..SynthesisSettings::default()
-    };
-    if let Some((i, why)) = validate_problems(&case, &st, path)? {
+    if let Some((i, why)) = note {
         println!("  note:        subsystem {i}: {why}");
     }
     Ok(Outcome::Verified)

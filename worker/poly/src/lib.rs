@@ -16,6 +16,7 @@ mod affine;
 mod coefficient;
 mod enclosure;
 mod expr;
+mod func;
 mod moments;
 mod monomial;
 mod parser;

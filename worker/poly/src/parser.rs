@@ -494,7 +494,10 @@ mod tests {
         );
         let e = err("2 * tan(x)");
         assert_eq!(e.column, 5);
-        assert!(e.to_string().contains("`tan`") && e.to_string().contains("`sin`, `cos`, `exp`"));
+        assert!(
+            e.to_string().contains("`tan`")
+                && e.to_string().contains("`sin`, `cos`, `exp`, `tanh`, `sqrt`, `abs`, `sat`")
+        );
         assert_eq!(err("").found, "end of input");
         assert_eq!(err("x^").found, "end of input");
         assert!(err("sin(").expected.contains("operand"));
@@ -527,6 +530,48 @@ mod tests {
         // A long flat sum is not deep.
         let long = vec!["x"; 100_000].join(" + ");
         assert_eq!(val(&long, 1.0), 100_000.0);
+    }
+
+    #[test]
+    fn double_star_pi_and_the_new_functions() {
+        assert_eq!(val("x**2", 3.0), 9.0);
+        assert_eq!(val("-x**2 + 2**3**2", 3.0), -9.0 + 512.0);
+        assert_eq!(parse_expr("x**2").unwrap().to_string(), "x^2");
+        assert_eq!(val("pi", 0.0), std::f64::consts::PI);
+        assert_eq!(val("sqrt(x) + abs(-x) + tanh(0)", 4.0), 6.0);
+        assert_eq!(val("sat(x, -1, 1)", 3.0), 1.0);
+        assert_eq!(val("sat(x, -1, 1)", -3.0), -1.0);
+        assert_eq!(val("sat(x, -1, 1)", 0.25), 0.25);
+        assert_eq!(val("sat(2*x, -x, x^2 + 1)", 0.5), 1.0);
+        // Printing and parsing again gives the same tree.
+        let e = parse_expr("sat(x**2, -pi, abs(x))").unwrap();
+        assert_eq!(parse_expr(&e.to_string()).unwrap().to_string(), e.to_string());
+        // Arity is checked where the call goes wrong.
+        let e = err("sat(x, 1)");
+        assert_eq!(e.column, 9);
+        assert!(e.expected.contains("argument 3 of `sat(x, lo, hi)`"), "{e}");
+        let e = err("abs(x, 1)");
+        assert_eq!(e.column, 6);
+        assert!(e.expected.contains("`abs(x)` takes 1 argument"), "{e}");
+        assert!(err("pi(x)").expected.contains("known function"));
+        assert!(err("x***2").expected.contains("integer exponent"));
+        // `**` with a non-integer exponent says what an exponent must be.
+        assert!(err("x**0.5").expected.contains("integer exponent"));
+    }
+
+    #[test]
+    fn calls_of_constants_are_polynomial_constants() {
+        let x = Var::new("x");
+        let vars = |n: &str| (n == "x").then_some(x);
+        let p = parse_poly("sqrt(4)*x + abs(a) + sin(pi/2)", &vars, &|n| {
+            (n == "a").then_some(-3.0)
+        })
+        .unwrap();
+        assert_eq!(p.coeff(&Monomial::var(x)), 2.0);
+        assert_eq!(p.coeff(&Monomial::one()), 4.0);
+        let e = parse_poly("tanh(x)", &vars, &|_| None).unwrap_err();
+        assert_eq!(e.to_string(), "`tanh` at column 1 is not a polynomial");
+        assert!(parse_poly("sqrt(-1)", &vars, &|_| None).is_err());
     }
 
     #[test]
@@ -576,7 +621,7 @@ mod tests {
         }
 
         #[test]
-        fn never_panics_on_near_grammatical_text(s in "[-+*/^() .0-9eExyz_sincoxp,é]{0,60}") {
+        fn never_panics_on_near_grammatical_text(s in "[-+*/^() .0-9eExyz_sincoxpatqrbh,é]{0,60}") {
             if let Ok(e) = parse_expr(&s) {
                 // Whatever parses prints back to text that parses to the same tree shape.
                 let again = parse_expr(&e.to_string());
