@@ -117,7 +117,20 @@ impl Executor for InProcess {
     fn solve_all(&mut self, jobs: &[SubsystemJob], progress: &mut Progress) -> Vec<JobResult> {
         let mut out = Vec::with_capacity(jobs.len());
         for (k, job) in jobs.iter().enumerate() {
+            // A long job says how far it is (SDP solves, CEGIS rounds) every few seconds.
+            smallgain_barrier::progress::set_observer(Some(
+                smallgain_barrier::progress::stderr_observer(
+                    format!(
+                        "  job {}/{} (subsystem {})",
+                        k + 1,
+                        jobs.len(),
+                        job.subsystem
+                    ),
+                    std::time::Duration::from_secs(3),
+                ),
+            ));
             let r = job.solve().map_err(|e| JobFailure::Input(e.to_string()));
+            smallgain_barrier::progress::set_observer(None);
             progress(k + 1, jobs.len(), k, &r);
             out.push(r);
         }

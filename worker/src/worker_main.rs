@@ -411,6 +411,9 @@ enum JobAnswer {
     Garbage,
 }
 
+/// How often a running job reports its progress.
+const PROGRESS_EVERY: Duration = Duration::from_secs(3);
+
 fn run_job(job: &JobRequest, faults: &Faults, t0: Instant, timings: &mut Timings) -> JobAnswer {
     let decoded = decode_job(&job.payload);
     timings.decode_seconds = t0.elapsed().as_secs_f64();
@@ -441,6 +444,11 @@ fn run_job(job: &JobRequest, faults: &Faults, t0: Instant, timings: &mut Timings
         return JobAnswer::Garbage;
     }
     let t1 = Instant::now();
+    // A long job says how far it is (SDP solves, CEGIS rounds) on stderr, every few seconds.
+    smallgain_barrier::progress::set_observer(Some(smallgain_barrier::progress::stderr_observer(
+        format!("worker: subsystem {subsystem}"),
+        PROGRESS_EVERY,
+    )));
     let solved = if faults.forge == Some(subsystem) {
         eprintln!(
             "worker: SMALLGAIN_FAULT_FORGE_SUBSYSTEM={subsystem}: solving noise-free dynamics"

@@ -80,7 +80,8 @@ pub fn classes(case: &Case) -> Result<Vec<Class>, NetworkError> {
         match index.get(&(nb.len(), bits)) {
             Some(&c) => out[c].members.push(i),
             None => {
-                let named: Vec<(&str, f64)> = params.iter().map(|(k, v)| (k.as_str(), *v)).collect();
+                let named: Vec<(&str, f64)> =
+                    params.iter().map(|(k, v)| (k.as_str(), *v)).collect();
                 index.insert(
                     (nb.len(), params.values().map(|v| v.to_bits()).collect()),
                     out.len(),

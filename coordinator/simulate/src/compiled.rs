@@ -76,7 +76,9 @@ fn node(e: &Expr, slot: &dyn Fn(&str) -> Option<usize>) -> Result<Node, UnknownS
         Expr::Pow { base, exp, .. } => Node::Pow(Box::new(node(base, slot)?), *exp),
         Expr::Call { func, args, .. } => Node::Call(
             *func,
-            args.iter().map(|a| node(a, slot)).collect::<Result<_, _>>()?,
+            args.iter()
+                .map(|a| node(a, slot))
+                .collect::<Result<_, _>>()?,
         ),
     })
 }

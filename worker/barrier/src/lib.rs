@@ -16,6 +16,7 @@ pub mod kappa_search;
 pub mod kushner;
 pub mod lemma61;
 pub mod problem;
+pub mod progress;
 pub mod reprove;
 pub mod sum_to_max;
 pub mod synthesis;

@@ -229,6 +229,9 @@ impl Search<'_> {
             }
         }
         self.solves += 1;
+        crate::progress::report(crate::progress::Event::Sdp {
+            solves: self.solves,
+        });
         let lp = lemma61::build(self.p, form, &self.params(kappa_bar));
         let sol = match lp.prog.solve(&self.st.solver) {
             Ok(s) => s,

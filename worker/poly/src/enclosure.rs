@@ -409,7 +409,10 @@ mod tests {
             for a in [x, x * 1e-6, x * 1e-9] {
                 let e = tanh(point(a));
                 assert!(e.contains(a.tanh()), "{a}: {} not in {e:?}", a.tanh());
-                assert!(e.wid() <= 16.0 * f64::EPSILON * a.tanh().abs() + 1e-300, "{a}: {e:?}");
+                assert!(
+                    e.wid() <= 16.0 * f64::EPSILON * a.tanh().abs() + 1e-300,
+                    "{a}: {e:?}"
+                );
             }
             if x >= 0.0 {
                 assert!(sqrt(point(x)).contains(x.sqrt()));

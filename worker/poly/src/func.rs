@@ -167,4 +167,3 @@ impl fmt::Display for Func {
         f.write_str(self.name())
     }
 }
-

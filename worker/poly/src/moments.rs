@@ -141,9 +141,7 @@ impl Distribution {
             Distribution::StandardNormal => std_normal_moment(k),
             // E[(m + σZ)^k] = Σ_j C(k,j) m^{k-j} σ^j E[Z^j]
             Distribution::Normal { mean, std } => shifted(k, *mean, *std, std_normal_moment),
-            Distribution::Exponential { rate } => {
-                (1..=k).fold(1.0, |acc, j| acc * j as f64 / rate)
-            }
+            Distribution::Exponential { rate } => (1..=k).fold(1.0, |acc, j| acc * j as f64 / rate),
             Distribution::Laplace { mean, scale } => shifted(k, *mean, *scale, |j| {
                 if j % 2 == 1 {
                     0.0
@@ -259,7 +257,9 @@ mod tests {
         assert_eq!(l.moment(1, s).unwrap(), 1.0);
         assert!((l.moment(2, s).unwrap() - 1.5).abs() < 1e-15);
         assert!((l.moment(3, s).unwrap() - 2.5).abs() < 1e-15);
-        assert!(Distribution::Exponential { rate: 0.0 }.moment(1, s).is_err());
+        assert!(Distribution::Exponential { rate: 0.0 }
+            .moment(1, s)
+            .is_err());
         assert_eq!(e.to_string(), "{ exponential = 2 }");
     }
 

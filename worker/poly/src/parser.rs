@@ -496,7 +496,8 @@ mod tests {
         assert_eq!(e.column, 5);
         assert!(
             e.to_string().contains("`tan`")
-                && e.to_string().contains("`sin`, `cos`, `exp`, `tanh`, `sqrt`, `abs`, `sat`")
+                && e.to_string()
+                    .contains("`sin`, `cos`, `exp`, `tanh`, `sqrt`, `abs`, `sat`")
         );
         assert_eq!(err("").found, "end of input");
         assert_eq!(err("x^").found, "end of input");
@@ -545,7 +546,10 @@ mod tests {
         assert_eq!(val("sat(2*x, -x, x^2 + 1)", 0.5), 1.0);
         // Printing and parsing again gives the same tree.
         let e = parse_expr("sat(x**2, -pi, abs(x))").unwrap();
-        assert_eq!(parse_expr(&e.to_string()).unwrap().to_string(), e.to_string());
+        assert_eq!(
+            parse_expr(&e.to_string()).unwrap().to_string(),
+            e.to_string()
+        );
         // Arity is checked where the call goes wrong.
         let e = err("sat(x, 1)");
         assert_eq!(e.column, 9);

@@ -225,7 +225,12 @@ fn expr_tree() -> impl Strategy<Value = Expr> {
             (inner.clone(), inner.clone()).prop_map(|(a, b)| a * b),
             (inner.clone(), inner.clone()).prop_map(|(a, b)| a / b),
             (inner.clone(), 0u32..5).prop_map(|(a, n)| Expr::pow(a, n)),
-            (prop::sample::select(Func::ALL.to_vec()), inner.clone(), inner.clone(), inner)
+            (
+                prop::sample::select(Func::ALL.to_vec()),
+                inner.clone(),
+                inner.clone(),
+                inner
+            )
                 .prop_map(|(f, a, b, c)| if f.arity() == 3 {
                     Expr::call_n(f, vec![a, b, c])
                 } else {

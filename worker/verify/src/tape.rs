@@ -477,8 +477,14 @@ mod tests {
                 let h = 1e-7;
                 let dx = (t.eval_f64(&[x + h, y]) - t.eval_f64(&[x, y])) / h;
                 let dy = (t.eval_f64(&[x, y + h]) - t.eval_f64(&[x, y])) / h;
-                assert!(g[0].inf() - 1e-5 <= dx && dx <= g[0].sup() + 1e-5, "{dx} {g:?}");
-                assert!(g[1].inf() - 1e-5 <= dy && dy <= g[1].sup() + 1e-5, "{dy} {g:?}");
+                assert!(
+                    g[0].inf() - 1e-5 <= dx && dx <= g[0].sup() + 1e-5,
+                    "{dx} {g:?}"
+                );
+                assert!(
+                    g[1].inf() - 1e-5 <= dy && dy <= g[1].sup() + 1e-5,
+                    "{dy} {g:?}"
+                );
             }
         }
         // sqrt below 0 is undefined somewhere in the box: nothing is claimed there.

@@ -327,6 +327,11 @@ impl Run<'_> {
                 return Ok(self.verified(&cand, ver, iteration));
             }
             let added = self.learn_from(&ver, points);
+            crate::progress::report(crate::progress::Event::CegisRound {
+                round: iteration,
+                solves: self.solves,
+                boxes: ver.conditions.iter().map(|c| c.boxes).sum(),
+            });
             if trace {
                 trace_round(iteration, &cand, added, t1, &ver);
             }

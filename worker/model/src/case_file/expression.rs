@@ -75,10 +75,7 @@ fn poly_degree(
             // polynomial.
             for a in args {
                 if poly_degree(a, is_var, params)? > 0 {
-                    return Err((
-                        span.start,
-                        format!("`{func}` is not a polynomial"),
-                    ));
+                    return Err((span.start, format!("`{func}` is not a polynomial")));
                 }
             }
             0
