@@ -71,7 +71,8 @@ fn new_functions_and_double_star_are_certified_by_cegis_and_csbc_all_covers_the_
         out.contains("1/1 verified certificates (1 classes of identical subsystems, 3 subsystems)"),
         "{out}"
     );
-    assert!(out.contains("u(x)        = -0.5*x**1 + 0*sin(pi)"), "{out}");
+    // The controller `-0.5*x**1 + 0*sin(pi)` is the polynomial it denotes.
+    assert!(out.contains("u(x)        = -0.5*x\n"), "{out}");
 }
 
 #[test]
