@@ -349,6 +349,11 @@ impl Run<'_> {
             }
             self.verification_seconds += t1.elapsed().as_secs_f64();
             let added = self.learn_from(&ver, points);
+            crate::progress::report(crate::progress::Event::CegisRound {
+                round: iteration,
+                solves: self.solves,
+                boxes: ver.conditions.iter().map(|c| c.boxes).sum(),
+            });
             if trace {
                 trace_round(iteration, &cand, added, t1, &ver);
             }
