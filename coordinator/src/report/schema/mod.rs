@@ -21,6 +21,7 @@
 //! (`#[path]`) to check the round trip on the reports the real binary writes.
 
 pub mod breakdown;
+pub mod robust;
 pub mod safety;
 pub mod spec;
 
