@@ -26,7 +26,7 @@ use super::sum_to_max::SumForm;
 use super::synthesis::subsystem_bound;
 use super::verify::expected_next;
 use smallgain_poly::{Poly, Var};
-use smallgain_verify::{prove_at_least, sample_min, BnbOptions, BoxDomain, Verdict};
+use smallgain_verify::{grid_values, prove_at_least, sample_min, BnbOptions, BoxDomain, Verdict};
 use std::time::Duration;
 
 /// The proved constants of a barrier (centred coordinates, `β = 1`).
@@ -181,10 +181,26 @@ pub fn tighten(
     // sos4: R = ρ̄‖w‖²/p − E[B⁺]; c̄(κ̄) = −min(κ̄B + R).
     let r = &ww.scale(rho_bar) - &expected_next(&q, &b, &k);
     let sos4 = domains(&q, Kind::Sos4);
+    // B and R on each sos4 grid once; c̄(κ̄) on the grid is then a pointwise maximum.
+    let grids: Vec<Option<(Vec<f64>, Vec<f64>)>> = sos4
+        .iter()
+        .map(|d| {
+            let dom = BoxDomain::new(d.clone()).ok()?;
+            let n = grid_for(dom.dim());
+            Some((grid_values(&b, &dom, n).ok()?, grid_values(&r, &dom, n).ok()?))
+        })
+        .collect();
     let sampled_c = |kb: f64| -> f64 {
-        let poly = &b.scale(kb) + &r;
-        sos4.iter()
-            .map(|d| sampled_min(&poly, d).map_or(f64::INFINITY, |m| -m))
+        grids
+            .iter()
+            .map(|g| match g {
+                Some((vb, vr)) => vb
+                    .iter()
+                    .zip(vr)
+                    .map(|(vb, vr)| -(kb * vb + vr))
+                    .fold(f64::NEG_INFINITY, |a, v| if v.is_nan() { f64::INFINITY } else { a.max(v) }),
+                None => f64::INFINITY,
+            })
             .fold(0.0, f64::max)
     };
     let score = |kb: f64| {

@@ -64,5 +64,5 @@ pub use compiled::{CompiledPoly, MAX_EXPONENT};
 pub use domain::BoxDomain;
 pub use enclosure::{enclose, enclose_second_order};
 pub use error::VerifyError;
-pub use sampling::{sample_min, SampleResult, MAX_GRID_POINTS};
+pub use sampling::{grid_values, sample_min, SampleResult, MAX_GRID_POINTS};
 pub use tape::{Node, Tape, TapeBuilder, TapeError};

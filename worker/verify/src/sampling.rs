@@ -146,6 +146,58 @@ pub fn sample_min(
 }
 
 /// `count` equally spaced points of `[lo, hi]` with both ends exact (one point if `lo == hi`).
+/// The values of `p` (float arithmetic) on the full grid of `domain` with `n_grid_per_axis`
+/// equally spaced points on every axis (both ends included; fewer than 2 counts as 2), the
+/// first axis fastest. Two polynomials sampled on the same domain with the same count are
+/// sampled at the same points in the same order, so their values can be combined pointwise
+/// (as for `κ̄·B + R` over many `κ̄`, without re-evaluating either). Not a proof.
+///
+/// Errors as for [`sample_min`].
+pub fn grid_values(
+    p: &Poly,
+    domain: &BoxDomain,
+    n_grid_per_axis: usize,
+) -> Result<Vec<f64>, VerifyError> {
+    let c = CompiledPoly::for_domain(p, domain)?;
+    let per_axis = n_grid_per_axis.max(2);
+    let coords: Vec<Vec<f64>> = domain
+        .axes()
+        .iter()
+        .map(|&(_, lo, hi)| axis_points(lo, hi, per_axis))
+        .collect();
+    let total = coords
+        .iter()
+        .try_fold(1usize, |acc, c| acc.checked_mul(c.len()))
+        .unwrap_or(usize::MAX);
+    if total > MAX_GRID_POINTS {
+        return Err(VerifyError::GridTooLarge {
+            points: total,
+            max: MAX_GRID_POINTS,
+        });
+    }
+    let n = coords.len();
+    let mut out = Vec::with_capacity(total);
+    let mut idx = vec![0usize; n];
+    let mut x: Vec<f64> = coords.iter().map(|c| c[0]).collect();
+    loop {
+        out.push(c.eval(&x));
+        let mut k = 0;
+        while k < n {
+            idx[k] += 1;
+            if idx[k] < coords[k].len() {
+                x[k] = coords[k][idx[k]];
+                break;
+            }
+            idx[k] = 0;
+            x[k] = coords[k][0];
+            k += 1;
+        }
+        if k == n {
+            return Ok(out);
+        }
+    }
+}
+
 fn axis_points(lo: f64, hi: f64, count: usize) -> Vec<f64> {
     if lo >= hi {
         return vec![lo];
