@@ -487,10 +487,6 @@ pub fn synthesize(
 const SEARCH_DEGREE: u32 = 4;
 /// Solver tolerance of the full-degree programs after the search.
 const FINE_TOLERANCE: f64 = 1e-10;
-/// SOS margin of the full-degree programs after the search: the proved constants are
-/// recomputed after the solve, so the margin need not be larger than the solver's accuracy,
-/// and a margin of `10⁻⁶` would hide improvements of `η` and `c̄` below it.
-const FINE_MARGIN: f64 = 1e-9;
 
 /// The controller search at degree [`SEARCH_DEGREE`] (cheap: sos4's degree is twice `B`'s for
 /// dynamics bilinear in `u` and `x`), then one program at the full degree with the winning
@@ -523,7 +519,7 @@ fn search_low_then_high(search: &mut Search, start: Option<Vec<Poly>>) -> Option
     let mut fine = Search {
         p: search.p,
         st: &fine_settings,
-        margin: search.margin.min(FINE_MARGIN),
+        margin: search.margin,
         solves: 0,
         last_failure: String::new(),
     };

@@ -187,18 +187,20 @@ pub fn tighten(
         .map(|d| {
             let dom = BoxDomain::new(d.clone()).ok()?;
             let n = grid_for(dom.dim());
-            Some((grid_values(&b, &dom, n).ok()?, grid_values(&r, &dom, n).ok()?))
+            Some((
+                grid_values(&b, &dom, n).ok()?,
+                grid_values(&r, &dom, n).ok()?,
+            ))
         })
         .collect();
     let sampled_c = |kb: f64| -> f64 {
         grids
             .iter()
             .map(|g| match g {
-                Some((vb, vr)) => vb
-                    .iter()
-                    .zip(vr)
-                    .map(|(vb, vr)| -(kb * vb + vr))
-                    .fold(f64::NEG_INFINITY, |a, v| if v.is_nan() { f64::INFINITY } else { a.max(v) }),
+                Some((vb, vr)) => vb.iter().zip(vr).map(|(vb, vr)| -(kb * vb + vr)).fold(
+                    f64::NEG_INFINITY,
+                    |a, v| if v.is_nan() { f64::INFINITY } else { a.max(v) },
+                ),
                 None => f64::INFINITY,
             })
             .fold(0.0, f64::max)

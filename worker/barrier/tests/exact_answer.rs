@@ -90,6 +90,44 @@ fn certified_bound_is_above_the_true_exit_probability_and_close_to_it() {
     );
 }
 
+/// The certified bound of the SOS form at `degree` (method `fixed`, controller 0).
+fn certified_at(degree: u32) -> f64 {
+    let case = case_file::parse(CASE, "scalar.toml").expect("parses");
+    let p = CsbcProblem::from_case(&case, 0).expect("problem");
+    let st = SynthesisSettings {
+        method: ControllerMethod::Fixed,
+        barrier_degree: degree,
+        ..SynthesisSettings::default()
+    };
+    let report = synthesize(&p, &st, Some(vec![Poly::zero()]));
+    let cert = report.outcome.certificate().expect("verified certificate");
+    assert_eq!(cert.barrier_centred.degree(), degree);
+    cert.bound.value
+}
+
+#[test]
+fn higher_degrees_are_proved_above_the_truth_and_closer_to_it() {
+    let truth = exit_probability(0.5, 0.1, 0.4, 0.05, 5);
+    // Stated factor: degree 10 and 12 barriers (whose conditions are all univariate here, so
+    // the exact univariate proof settles them) are within 10× of the truth (measured 6.9×:
+    // 1.356e-2 against 1.963e-3, both degrees).
+    for (degree, factor) in [(10, 10.0), (12, 10.0)] {
+        let bound = certified_at(degree);
+        eprintln!(
+            "degree {degree}: certified {bound:e}, true {truth:e}, ratio {:.2}",
+            bound / truth
+        );
+        assert!(
+            bound >= truth,
+            "degree {degree}: {bound:e} below the true {truth:e}"
+        );
+        assert!(
+            bound <= factor * truth,
+            "degree {degree}: certified {bound:e} vs true {truth:e}"
+        );
+    }
+}
+
 /// The printed centred coefficient `text` with its last digit changed by one.
 fn bump_last_digit(text: &str) -> String {
     let pos = text

@@ -69,7 +69,10 @@ impl Dyadic {
         let e = self.exp.min(o.exp);
         let a = &self.mant << ((self.exp - e) as usize);
         let b = &o.mant << ((o.exp - e) as usize);
-        Dyadic { mant: a + b, exp: e }
+        Dyadic {
+            mant: a + b,
+            exp: e,
+        }
     }
 
     fn neg(&self) -> Dyadic {
@@ -195,7 +198,11 @@ pub(crate) fn prove_interval(
     while let Some((a, b)) = stack.pop() {
         let over_time = budget.time_limit.is_some_and(|t| start.elapsed() >= t);
         if boxes >= budget.max_boxes.max(1) || over_time {
-            return Exact1d::Undecided { boxes, lo: a, hi: b };
+            return Exact1d::Undecided {
+                boxes,
+                lo: a,
+                hi: b,
+            };
         }
         boxes += 1;
         let bern = weights.bernstein(&shifted(&q, a, b));
@@ -217,7 +224,11 @@ pub(crate) fn prove_interval(
         }
         let m = crate::domain::midpoint(a, b);
         if !(a < m && m < b) {
-            return Exact1d::Undecided { boxes, lo: a, hi: b };
+            return Exact1d::Undecided {
+                boxes,
+                lo: a,
+                hi: b,
+            };
         }
         stack.push((m, b));
         stack.push((a, m));
@@ -389,12 +400,22 @@ mod tests {
     fn degree_twelve_centred_barrier_is_fast() {
         // A degree-12 polynomial tight to 1e-12 of its minimum on a narrow interval.
         let c: Vec<f64> = (0..=12)
-            .map(|k| if k % 2 == 0 { 1.0 / (k + 1) as f64 } else { 0.0 })
+            .map(|k| {
+                if k % 2 == 0 {
+                    1.0 / (k + 1) as f64
+                } else {
+                    0.0
+                }
+            })
             .collect();
         let t = Instant::now();
         let v = prove_interval(&c, -0.75, 0.75, 1.0 - 1e-12, budget());
         assert!(matches!(v, Exact1d::Proved { .. }), "{v:?}");
-        assert!(t.elapsed() < Duration::from_millis(200), "{:?}", t.elapsed());
+        assert!(
+            t.elapsed() < Duration::from_millis(200),
+            "{:?}",
+            t.elapsed()
+        );
         let v = prove_interval(&c, -0.75, 0.75, 1.0 + 1e-12, budget());
         assert!(matches!(v, Exact1d::Refuted { .. }), "{v:?}");
     }

@@ -98,7 +98,7 @@ fn root_tensor(p: &Poly, domain: &BoxDomain, shape: &Shape) -> Option<Tensor> {
             let k = vars.iter().position(|a| *a == v)?;
             idx += e as usize * shape.stride[k];
         }
-        c[idx] = c[idx] + point(coef);
+        c[idx] += point(coef);
     }
     for (k, &(_, lo, hi)) in domain.axes().iter().enumerate() {
         let d = shape.deg[k];
@@ -122,8 +122,8 @@ fn root_tensor(p: &Poly, domain: &BoxDomain, shape: &Shape) -> Option<Tensor> {
             }
             let mut wp = point(1.0);
             for fj in f.iter_mut() {
-                *fj = *fj * wp;
-                wp = wp * w;
+                *fj *= wp;
+                wp *= w;
             }
             for (i, row) in conv.iter().enumerate() {
                 c[base + i * s] = row
@@ -260,11 +260,10 @@ impl BoxEvaluator for BernsteinEvaluator<'_> {
         // The vertex with the lowest coefficient (its coefficient is the value there).
         let live = self.live.borrow();
         let t = live.get(&key(x))?;
-        let (imin, _) = t
-            .c
-            .iter()
-            .enumerate()
-            .min_by(|a, b| lower(*a.1).total_cmp(&lower(*b.1)))?;
+        let (imin, _) =
+            t.c.iter()
+                .enumerate()
+                .min_by(|a, b| lower(*a.1).total_cmp(&lower(*b.1)))?;
         let mut vertex = Vec::with_capacity(x.len());
         for (k, xk) in x.iter().enumerate() {
             let i = (imin / self.shape.stride[k]) % (self.shape.deg[k] + 1);
@@ -397,7 +396,10 @@ mod tests {
             (11, [0.5, 2.0]),
         ] {
             let v = c.eval(&x);
-            assert!(t.c[idx].contains(v) || (t.c[idx].mid() - v).abs() < 1e-14, "{idx}");
+            assert!(
+                t.c[idx].contains(v) || (t.c[idx].mid() - v).abs() < 1e-14,
+                "{idx}"
+            );
         }
         // The halves along axis 0 equal the root tensors of the half domains.
         let [l, _] = halves(&t, &shape, 0);
@@ -466,8 +468,9 @@ mod tests {
         let s = &(&a + &b.scale(0.01)) + &c.scale(0.01);
         let q = &(&a.pow(2) + &b.pow(2)) + &c.pow(2);
         let p = &(&s.pow(12) + &q.scale(0.5)) + &Poly::constant(1.0);
-        let dom = BoxDomain::from_names(&[("ba", -0.75, 0.75), ("bb", -1.0, 1.0), ("bc", -1.0, 1.0)])
-            .unwrap();
+        let dom =
+            BoxDomain::from_names(&[("ba", -0.75, 0.75), ("bb", -1.0, 1.0), ("bc", -1.0, 1.0)])
+                .unwrap();
         let compiled = CompiledPoly::for_domain(&p, &dom).unwrap();
         let t = std::time::Instant::now();
         match run(&p, &compiled, &dom, 1.0 - 1e-9, budget()).unwrap() {

@@ -13,9 +13,9 @@
 
 use super::bernstein::{self, BernsteinBudget};
 use super::driver::{self, BoxEvaluator, DriverOptions, Enclosure, Outcome, Probe};
-use crate::exact1d::{prove_interval, Exact1d, Exact1dBudget};
 use crate::domain::midpoint;
 use crate::enclosure::Evaluator;
+use crate::exact1d::{prove_interval, Exact1d, Exact1dBudget};
 use crate::powers::{hull, upper};
 use crate::{BoxDomain, CompiledPoly, VerifyError};
 use inari::Interval;
