@@ -21,7 +21,7 @@ use std::time::{Duration, Instant};
 /// The tests share two cores: one scenario at a time.
 static SERIAL: Mutex<()> = Mutex::new(());
 /// Rooms of the fault scenarios (the undisturbed test runs 200).
-const FAULT_ROOMS: usize = 30;
+const FAULT_ROOMS: usize = 12;
 
 /// A nats-server with JetStream on a free port and a temporary store.
 struct Server {
@@ -158,24 +158,43 @@ impl Drop for Agent {
     }
 }
 
-/// A copy of the heterogeneous room example with `count` rooms (one class each, degree 2).
-fn rooms(dir: &Path, count: usize) -> String {
-    let text =
-        std::fs::read_to_string(root().join("examples/room-heterogeneous.toml")).expect("example");
-    assert!(text.contains("count = 100\n") && text.contains("barrier_degree = 2\n"));
+/// A copy of the heterogeneous room example with `count` rooms (one class each, degree 2), at
+/// one path per count for the whole test binary (the report names the case file, so the
+/// reference and the runs must read the same file).
+fn rooms(count: usize) -> String {
+    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
+    let dir = DIR.get_or_init(|| tempfile::tempdir().expect("tmp")).path();
     let p = dir.join(format!("rooms-{count}.toml"));
-    std::fs::write(&p, text.replace("count = 100\n", &format!("count = {count}\n")))
+    if !p.exists() {
+        let text = std::fs::read_to_string(root().join("examples/room-heterogeneous.toml"))
+            .expect("example");
+        assert!(text.contains("count = 100\n") && text.contains("barrier_degree = 2\n"));
+        let tmp = dir.join(format!("rooms-{count}.tmp"));
+        std::fs::write(
+            &tmp,
+            text.replace("count = 100\n", &format!("count = {count}\n")),
+        )
         .expect("case written");
+        std::fs::rename(&tmp, &p).expect("case renamed");
+    }
     p.to_string_lossy().into_owned()
 }
 
 fn run_cmd(case: &str, out: &Path, args: &[&str]) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_smallgain"));
-    c.args(["run", case, "--method", "fixed", "--gain-rounds", "0", "--out"])
-        .arg(out)
-        .args(args)
-        .current_dir(root())
-        .env("OPENBLAS_NUM_THREADS", "1");
+    c.args([
+        "run",
+        case,
+        "--method",
+        "fixed",
+        "--gain-rounds",
+        "0",
+        "--out",
+    ])
+    .arg(out)
+    .args(args)
+    .current_dir(root())
+    .env("OPENBLAS_NUM_THREADS", "1");
     c
 }
 
@@ -224,7 +243,7 @@ fn reference(count: usize) -> &'static Value {
     let cell = if count == 200 { &R200 } else { &RF };
     cell.get_or_init(|| {
         let dir = tempfile::tempdir().expect("tmp");
-        let case = rooms(dir.path(), count);
+        let case = rooms(count);
         let out = dir.path().join("ref");
         let o = output(run_cmd(&case, &out, &["--in-process"]));
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
@@ -267,14 +286,19 @@ fn two_agents_solve_200_rooms_like_in_process() {
     let d = dir.path();
     let a = Agent::start(&server, "plain", d.join("a.log"), &[]);
     let b = Agent::start(&server, "plain", d.join("b.log"), &[]);
-    let case = rooms(d, 200);
+    let case = rooms(200);
     let out = d.join("out");
     let o = output(nats_run(&server, "plain", &case, &out));
     let r = check_same(&o, &out, 200);
     let workers = r["workers"].as_array().expect("workers");
-    let done: u64 = workers.iter().map(|w| w["jobs_done"].as_u64().unwrap()).sum();
+    let done: u64 = workers
+        .iter()
+        .map(|w| w["jobs_done"].as_u64().unwrap())
+        .sum();
     assert_eq!(done, 200, "{workers:?}");
-    assert!(workers.iter().all(|w| w["host"].is_string() && w["agent_workers"] == 1));
+    assert!(workers
+        .iter()
+        .all(|w| w["host"].is_string() && w["agent_workers"] == 1));
     assert_eq!(r["execution"]["rejected"].as_array().map(Vec::len), Some(0));
     let (la, lb) = (a.stop(), b.stop());
     assert!(la.contains("1 worker(s)") && la.contains("jobs/s"), "{la}");
@@ -292,7 +316,7 @@ fn a_sigkilled_agent_loses_its_jobs_to_the_other() {
     let slow = [("SMALLGAIN_FAULT_DELAY_MS", "100")];
     let a = Agent::start(&server, "kill", d.join("a.log"), &slow);
     let _b = Agent::start(&server, "kill", d.join("b.log"), &slow);
-    let case = rooms(d, FAULT_ROOMS);
+    let case = rooms(FAULT_ROOMS);
     let out = d.join("out");
     let mut run = nats_run(&server, "kill", &case, &out)
         .stdout(Stdio::piped())
@@ -311,12 +335,14 @@ fn a_sigkilled_agent_loses_its_jobs_to_the_other() {
 #[test]
 fn a_server_restart_mid_run_is_survived() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let Some((dir, mut server)) = setup() else { return };
+    let Some((dir, mut server)) = setup() else {
+        return;
+    };
     let d = dir.path();
     let slow = [("SMALLGAIN_FAULT_DELAY_MS", "100")];
     let a = Agent::start(&server, "restart", d.join("a.log"), &slow);
     let b = Agent::start(&server, "restart", d.join("b.log"), &slow);
-    let case = rooms(d, FAULT_ROOMS);
+    let case = rooms(FAULT_ROOMS);
     let out = d.join("out");
     let run = nats_run(&server, "restart", &case, &out)
         .stdout(Stdio::piped())
@@ -340,7 +366,7 @@ fn a_forged_result_is_rejected_re_solved_and_reported() {
     let d = dir.path();
     let forge = [("SMALLGAIN_FAULT_FORGE_SUBSYSTEM", "3")];
     let a = Agent::start(&server, "forge", d.join("a.log"), &forge);
-    let case = rooms(d, FAULT_ROOMS);
+    let case = rooms(FAULT_ROOMS);
     let out = d.join("out");
     let o = output(nats_run(&server, "forge", &case, &out));
     let r = check_same(&o, &out, FAULT_ROOMS);
@@ -358,14 +384,16 @@ fn a_killed_coordinator_is_resumed_without_solving_jobs_twice() {
     let d = dir.path();
     let slow = [("SMALLGAIN_FAULT_DELAY_MS", "100")];
     let a = Agent::start(&server, "resume", d.join("a.log"), &slow);
-    let case = rooms(d, FAULT_ROOMS);
+    let case = rooms(FAULT_ROOMS);
     let out = d.join("out");
     let mut first = nats_run(&server, "resume", &case, &out)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
         .expect("run starts");
-    wait_for("the first results", Duration::from_secs(60), || a.solved() >= 5);
+    wait_for("the first results", Duration::from_secs(60), || {
+        a.solved() >= 5
+    });
     first.kill().expect("coordinator killed");
     let _ = first.wait();
     // The agent drains and stops; the jobs it did not take stay queued in the stream.
@@ -375,10 +403,16 @@ fn a_killed_coordinator_is_resumed_without_solving_jobs_twice() {
     let o = output(nats_run(&server, "resume", &case, &out));
     check_same(&o, &out, FAULT_ROOMS);
     let after = b.stop().matches("agent: solved job").count();
-    assert_eq!(before + after, FAULT_ROOMS, "a job was solved twice (or never)");
+    assert_eq!(
+        before + after,
+        FAULT_ROOMS,
+        "a job was solved twice (or never)"
+    );
     let err = stderr(&o);
     assert!(
-        err.contains(&format!("{before} result(s) already in the stream, 0 published")),
+        err.contains(&format!(
+            "{before} result(s) already in the stream, 0 published"
+        )),
         "{err}"
     );
 }

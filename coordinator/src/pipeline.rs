@@ -184,7 +184,8 @@ impl Pipeline {
     /// Opens the cache and starts the executor the flags ask for (worker processes unless
     /// `--in-process`). Unusable flags are bad input.
     pub fn open(rt: &RuntimeArgs) -> anyhow::Result<Pipeline> {
-        let cache = Cache::from_args(rt).map_err(|e| BadInput::new(format!("cache directory {e}")))?;
+        let cache =
+            Cache::from_args(rt).map_err(|e| BadInput::new(format!("cache directory {e}")))?;
         let executor: Box<dyn Executor> = if rt.in_process {
             Box::new(InProcess)
         } else if let Some(nats) = crate::runtime::nats::dispatcher::from_args(rt)? {

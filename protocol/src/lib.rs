@@ -20,8 +20,8 @@ pub mod nats;
 pub use codec::{
     decode, decode_payload, encode_into, encode_payload, encode_to_vec, encoded_len, CodecError,
 };
-pub use nats::{NatsJob, NatsOutcome, NatsResult};
 pub use messages::{
     Envelope, JobRequest, JobResponse, JobStatus, Request, Response, Timings, WorkerHello,
     PROTOCOL_MAGIC, PROTOCOL_VERSION,
 };
+pub use nats::{NatsJob, NatsOutcome, NatsResult};

@@ -4,9 +4,9 @@
 use crate::case_input::BadInput;
 use crate::cli::AgentArgs;
 use crate::exit::Outcome;
+use crate::runtime::default_workers;
 use crate::runtime::nats::agent::{run_agent, AgentOptions};
 use crate::runtime::nats::NatsTarget;
-use crate::runtime::default_workers;
 use std::time::Duration;
 
 /// Runs the agent until SIGTERM / SIGINT; exit 0 after a clean drain.

@@ -1,5 +1,6 @@
 //! `smallgain agent --nats URL`: one per host. Pulls jobs from the run's work-queue stream
-//! (the shared durable consumer, [`super::streams::AGENT_CONSUMER`]) and feeds them to N local
+//! (the shared durable consumer, [`super::streams::AGENT_CONSUMER`]), up to 8 per worker at a
+//! time, and feeds them to N local
 //! worker processes over the iceoryx2 pool ([`crate::runtime::WorkerPool`]), so NATS is between
 //! hosts and shared memory inside one.
 //!
@@ -25,6 +26,11 @@ use smallgain_protocol::{decode, encode_to_vec, NatsJob, NatsOutcome, NatsResult
 use smallgain_worker::payload::{decode_job, encode_report};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+
+/// Jobs fetched per local worker at a time. Each batch is one `solve_all` of the local pool,
+/// which starts its workers afresh, so a batch must be long against a worker's start; the
+/// price is coarser sharing between agents at the end of a run.
+const BATCH_PER_WORKER: usize = 8;
 
 /// Agent settings.
 #[derive(Clone, Debug)]
@@ -93,7 +99,10 @@ pub fn run_agent(opts: AgentOptions) -> Result<AgentSummary, NatsError> {
         &format!("smallgain agent {host}:{pid}"),
         Duration::from_secs(30),
     ))?;
-    let js = jetstream::new(client);
+    let js = {
+        let _in = rt.enter();
+        jetstream::new(client)
+    };
     let consumer = rt.block_on(async {
         let (jobs, _) = ensure_streams(&js, &opts.target).await?;
         agent_consumer(&jobs, opts.ack_wait, opts.max_deliver).await
@@ -124,7 +133,7 @@ pub fn run_agent(opts: AgentOptions) -> Result<AgentSummary, NatsError> {
         totals: Vec::new(),
         t0: Instant::now(),
     };
-    let batch = agent.opts.workers.max(1) * 2;
+    let batch = agent.opts.workers.max(1) * BATCH_PER_WORKER;
     loop {
         if SignalHandler::termination_requested() {
             break;
@@ -214,7 +223,9 @@ impl Agent {
             return false;
         }
         let held = Arc::new(Mutex::new(held));
-        let heartbeat = self.rt.spawn(heartbeat(held.clone(), self.opts.ack_wait / 3));
+        let heartbeat = self
+            .rt
+            .spawn(heartbeat(held.clone(), self.opts.ack_wait / 3));
         let n = jobs.len();
         let _ = pool.solve_all(&jobs, &mut |_, _, k, r: &JobResult| {
             let tk = held.lock().ok().and_then(|mut h| h[k].take());

@@ -13,9 +13,9 @@
 //! can waste time but not forge a bound. Statistics are per agent (host and pid).
 
 use super::streams::{ensure_streams, job_subject, key_of_subject, result_subject};
-use crate::runtime::pool::new_run_id;
 use super::{connect, js_err, runtime, NatsError, NatsTarget};
 use crate::executor::{Executor, JobFailure, JobResult, Progress, WorkerStats};
+use crate::runtime::pool::new_run_id;
 use async_nats::jetstream::{self, consumer, message::PublishMessage};
 use futures_util::StreamExt;
 use smallgain_barrier::SubsystemJob;
@@ -47,10 +47,15 @@ impl NatsExecutor {
     pub fn connect(target: NatsTarget) -> Result<NatsExecutor, NatsError> {
         let rt = runtime()?;
         let client = rt.block_on(connect(&target, "smallgain run", Duration::from_secs(10)))?;
+        // The context spawns its ack task on the runtime.
+        let js = {
+            let _in = rt.enter();
+            jetstream::new(client)
+        };
         Ok(NatsExecutor {
             target,
             rt,
-            js: jetstream::new(client),
+            js,
             stats: Vec::new(),
             from_stream: 0,
             published: 0,
@@ -196,7 +201,9 @@ impl NatsExecutor {
                 .js
                 .send_publish(
                     job_subject(&self.target, key),
-                    PublishMessage::build().payload(body.clone().into()).message_id(id),
+                    PublishMessage::build()
+                        .payload(body.clone().into())
+                        .message_id(id),
                 )
                 .await;
             let acked = match sent {
@@ -215,6 +222,63 @@ impl NatsExecutor {
                 Err(e) => return Err(js_err("publish a job")(&e)),
             }
         }
+    }
+
+    /// Takes results until every job has one (a garbage answer re-queues its job) or the
+    /// process is told to stop.
+    async fn wait<S>(
+        &self,
+        c: &mut Collect<'_, '_, '_>,
+        messages: &mut std::pin::Pin<Box<S>>,
+        payloads: &HashMap<String, Vec<u8>>,
+    ) -> Result<(), NatsError>
+    where
+        S: futures_util::Stream<Item = Result<jetstream::Message, consumer::pull::OrderedError>>,
+    {
+        let jobs = c.jobs;
+        let stop = interrupted();
+        tokio::pin!(stop);
+        let mut last_note = Instant::now();
+        while !c.done() {
+            tokio::select! {
+                _ = &mut stop => {
+                    eprintln!("nats: interrupted: {} job(s) stay in the stream for a later run", jobs.len() - c.resolved);
+                    break;
+                }
+                m = messages.next() => match m {
+                    Some(Ok(m)) => {
+                        if let Taken::Garbage(key) = c.take(m.subject.as_str(), &m.payload, false) {
+                            let n = c.garbage.entry(key.clone()).or_insert(0);
+                            *n += 1;
+                            if *n >= MAX_GARBAGE {
+                                for k in c.by_key[&key].clone() {
+                                    c.resolve(k, Err(JobFailure::Failed { attempts: MAX_GARBAGE, reason: "agents answered garbage".into() }));
+                                }
+                            } else {
+                                let id = format!("{key}-{}", new_run_id());
+                                self.publish(&key, &payloads[&key], &id).await?;
+                            }
+                        }
+                    }
+                    Some(Err(e)) => {
+                        eprintln!("note: nats: results: {e}; resubscribing");
+                        tokio::time::sleep(Duration::from_millis(200)).await;
+                    }
+                    None => return Err(js_err("read the results")(&"the subscription ended")),
+                },
+                _ = tokio::time::sleep(WAITING_NOTE) => {}
+            }
+            if last_note.elapsed() >= WAITING_NOTE {
+                last_note = Instant::now();
+                eprintln!(
+                    "nats {}: waiting for agents: {} of {} job(s) have results",
+                    self.target.namespace,
+                    c.resolved,
+                    jobs.len()
+                );
+            }
+        }
+        Ok(())
     }
 
     async fn solve(
@@ -304,48 +368,7 @@ impl NatsExecutor {
             self.published,
             queued
         );
-        let stop = interrupted();
-        tokio::pin!(stop);
-        let mut last_note = Instant::now();
-        while !c.done() {
-            tokio::select! {
-                _ = &mut stop => {
-                    eprintln!("nats: interrupted: {} job(s) stay in the stream for a later run", jobs.len() - c.resolved);
-                    break;
-                }
-                m = messages.next() => match m {
-                    Some(Ok(m)) => {
-                        if let Taken::Garbage(key) = c.take(m.subject.as_str(), &m.payload, false) {
-                            let n = c.garbage.entry(key.clone()).or_insert(0);
-                            *n += 1;
-                            if *n >= MAX_GARBAGE {
-                                for k in c.by_key[&key].clone() {
-                                    c.resolve(k, Err(JobFailure::Failed { attempts: MAX_GARBAGE, reason: "agents answered garbage".into() }));
-                                }
-                            } else {
-                                let id = format!("{key}-{}", new_run_id());
-                                self.publish(&key, &payloads[&key], &id).await?;
-                            }
-                        }
-                    }
-                    Some(Err(e)) => {
-                        eprintln!("note: nats: results: {e}; resubscribing");
-                        tokio::time::sleep(Duration::from_millis(200)).await;
-                    }
-                    None => return Err(js_err("read the results")(&"the subscription ended")),
-                },
-                _ = tokio::time::sleep(WAITING_NOTE) => {}
-            }
-            if last_note.elapsed() >= WAITING_NOTE {
-                last_note = Instant::now();
-                eprintln!(
-                    "nats {}: waiting for agents: {} of {} job(s) have results",
-                    self.target.namespace,
-                    c.resolved,
-                    jobs.len()
-                );
-            }
-        }
+        self.wait(&mut c, &mut messages, &payloads).await?;
         self.stats = std::mem::take(&mut c.stats);
         Ok(c.results
             .into_iter()
@@ -381,9 +404,7 @@ impl Executor for NatsExecutor {
 
 /// The NATS executor `run --nats URL` asks for (connected), or `None` without `--nats`. A bad
 /// namespace is bad input.
-pub fn from_args(
-    rt: &crate::cli::RuntimeArgs,
-) -> anyhow::Result<Option<NatsExecutor>> {
+pub fn from_args(rt: &crate::cli::RuntimeArgs) -> anyhow::Result<Option<NatsExecutor>> {
     let Some(url) = rt.nats.as_deref() else {
         return Ok(None);
     };
