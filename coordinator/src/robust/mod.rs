@@ -21,7 +21,6 @@ use crate::case_input::BadInput;
 use crate::executor::{JobFailure, JobResult};
 use crate::pipeline::{Collected, Pipeline, Solved};
 use crate::runtime::stats::WorkerStats;
-use serde::{Deserialize, Serialize};
 use smallgain_barrier::robust::{
     box_job, robust_parameters, solve_box, NotRobust, ParameterBox, TubeHint,
 };
