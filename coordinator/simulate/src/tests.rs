@@ -120,6 +120,15 @@ fn results_do_not_depend_on_threads_and_monitor_follows_quantifiers() {
         mon.observe(0, &x).1,
         Verdict::Violated(Violation::OutsideStateSet)
     );
+    // The event "reach Xu before leaving X": leaving X stops the run, but the unsafe set
+    // reached at the same step still counts.
+    let stopped = mon.clone().with_exit_violation(false);
+    assert_eq!(stopped.observe(0, &x).1, Verdict::StoppedAtExit);
+    x[8] = 24.0;
+    assert_eq!(
+        stopped.observe(0, &x).1,
+        Verdict::Violated(Violation::Unsafe)
+    );
     // `all`: with p1 as a product set, one cold room is not enough.
     let all = ROOM.replace("count = 1000", "count = 20").replace(
         "T = [1, 17] }, quantifier = \"any\"",
@@ -132,4 +141,35 @@ fn results_do_not_depend_on_threads_and_monitor_follows_quantifiers() {
     assert_eq!(m2.observe(0, &y).1, Verdict::Pending);
     let y = vec![10.0; 20];
     assert_eq!(m2.observe(0, &y).1, Verdict::Violated(Violation::Unsafe));
+}
+
+/// A chain given by a coupling matrix: the end rooms have one neighbour, and their second
+/// internal input takes the `unconnected` value (0, weight 0), as in the certificate's job.
+#[test]
+fn unfed_internal_inputs_take_the_unconnected_value() {
+    let text = include_str!("../../../examples/room-chain-3.toml");
+    let case = case_file::parse(text, "room-chain-3.toml").unwrap();
+    let net = ClosedLoop::from_case(&case).unwrap();
+    let nominal = net.nominal();
+    let ctl = ClassFeedback::new(
+        &case.subsystem.states,
+        vec![0; 3],
+        &[vec![smallgain_poly::parse_expr("0.5").unwrap()]],
+    )
+    .unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let mut scratch = nominal.scratch();
+    let x = vec![20.0, 21.0, 22.0];
+    let mut next = vec![0.0; 3];
+    nominal.step(&x, 0, &ctl, &mut rng, &mut scratch, &mut next);
+    // T⁺ = 0.93 T + 0.005 (neighbours) + mu u (TH − T) + iota TE.
+    let local = |t: f64| 0.145 * 0.5 * (45.0 - t) + 0.06 * -15.0;
+    let want = [
+        0.93 * 20.0 + 0.005 * 21.0 + local(20.0),
+        0.93 * 21.0 + 0.005 * (20.0 + 22.0) + local(21.0),
+        0.93 * 22.0 + 0.005 * 21.0 + local(22.0),
+    ];
+    for (a, b) in next.iter().zip(want) {
+        assert!((a - b).abs() < 1e-12, "{next:?} vs {want:?}");
+    }
 }
