@@ -224,26 +224,38 @@ pub fn recheck_report(
         }
             certificate.gain = gain_of(certificate.max_form.rho, certificate.alpha);
         }
-        let b = certificate_bound(problem, certificate);
-        check(
-            certificate.bound.value >= b.value - 1e-12,
-            format!(
-                "{what}: bound {:.6e} (recomputed {:.6e}, Theorem 3.3 {:?})",
-                certificate.bound.value, b.value, b.case
-            ),
-        );
-        certificate.bound = b;
-        certificate.verification = ver;
-        let event = smallgain_barrier::exit::event_of(problem, certificate);
-        check(
-            event != smallgain_barrier::CertifiedEvent::None,
-            format!("{what}: certified event: {}", event.describe()),
-        );
-        certificate.certified_event = event;
+        finish(problem, certificate, ver, what, check);
     } else {
         println!("         {what}: no verified certificate: bound 1");
     }
     Ok(())
+}
+
+/// The bound and the certified event recomputed from the re-run verification `ver` (which
+/// replaces the stored one).
+fn finish(
+    problem: &CsbcProblem,
+    certificate: &mut smallgain_barrier::Certificate,
+    ver: Verification,
+    what: &str,
+    check: &mut dyn FnMut(bool, String),
+) {
+    let b = certificate_bound(problem, certificate);
+    check(
+        certificate.bound.value >= b.value - 1e-12,
+        format!(
+            "{what}: bound {:.6e} (recomputed {:.6e}, Theorem 3.3 {:?})",
+            certificate.bound.value, b.value, b.case
+        ),
+    );
+    certificate.bound = b;
+    certificate.verification = ver;
+    let event = smallgain_barrier::exit::event_of(problem, certificate);
+    check(
+        event != smallgain_barrier::CertifiedEvent::None,
+        format!("{what}: certified event: {}", event.describe()),
+    );
+    certificate.certified_event = event;
 }
 
 /// The re-run verification with what is not a claim taken from the stored one: its seconds,
