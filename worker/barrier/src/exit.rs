@@ -312,8 +312,9 @@ mod tests {
     fn growth_and_slabs_decide_the_event() {
         let x = Poly::var(Var::new("T"));
         let p = problem_1d(-1.0, 1.0);
-        // x²: ≥ 1 outside [−1, 1], so (i) with β = 1.
-        let c = exit_checks(&p, &x.pow(2), 1.0, 5.0);
+        // 1.01 x²: ≥ 1 outside [−1, 1] and a little inside (the slabs reach 10⁻⁹ into X), so
+        // (i) with β = 1.
+        let c = exit_checks(&p, &x.pow(2).scale(1.01), 1.0, 5.0);
         assert!(c.iter().all(|c| c.proved), "{c:?}");
         assert!(c[0].name.starts_with(PREFIX_I));
         // x² − 0.5 x⁴ + … is not bounded below: neither.
