@@ -321,8 +321,8 @@ mod tests {
         let bad = &x.pow(2) - &x.pow(4).scale(0.5);
         let c = exit_checks(&p, &bad, 1.0, 5.0);
         assert!(!c.iter().all(|c| c.proved));
-        // (x − 3)²·0.01: ≥ 0 everywhere but < 1 near 3: (ii).
-        let dip = (&x - &Poly::constant(3.0)).pow(2).scale(0.01);
+        // 0.01 (x − 3)² + 10⁻³: > 0 everywhere but < 1 near 3: (ii).
+        let dip = &(&x - &Poly::constant(3.0)).pow(2).scale(0.01) + &Poly::constant(1e-3);
         let c = exit_checks(&p, &dip, 1.0, 5.0);
         assert!(c.iter().all(|c| c.proved), "{c:?}");
         assert!(c[0].name.starts_with(PREFIX_II));
