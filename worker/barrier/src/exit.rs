@@ -312,16 +312,17 @@ mod tests {
     fn growth_and_slabs_decide_the_event() {
         let x = Poly::var(Var::new("T"));
         let p = problem_1d(-1.0, 1.0);
-        // x²: ≥ 1 outside [−1, 1], so (i) with β = 1.
-        let c = exit_checks(&p, &x.pow(2), 1.0, 5.0);
+        // 1.01 x²: ≥ 1 outside [−1, 1] and a little inside (the slabs reach 10⁻⁹ into X), so
+        // (i) with β = 1.
+        let c = exit_checks(&p, &x.pow(2).scale(1.01), 1.0, 5.0);
         assert!(c.iter().all(|c| c.proved), "{c:?}");
         assert!(c[0].name.starts_with(PREFIX_I));
         // x² − 0.5 x⁴ + … is not bounded below: neither.
         let bad = &x.pow(2) - &x.pow(4).scale(0.5);
         let c = exit_checks(&p, &bad, 1.0, 5.0);
         assert!(!c.iter().all(|c| c.proved));
-        // (x − 3)²·0.01: ≥ 0 everywhere but < 1 near 3: (ii).
-        let dip = (&x - &Poly::constant(3.0)).pow(2).scale(0.01);
+        // 0.01 (x − 3)² + 10⁻³: > 0 everywhere but < 1 near 3: (ii).
+        let dip = &(&x - &Poly::constant(3.0)).pow(2).scale(0.01) + &Poly::constant(1e-3);
         let c = exit_checks(&p, &dip, 1.0, 5.0);
         assert!(c.iter().all(|c| c.proved), "{c:?}");
         assert!(c[0].name.starts_with(PREFIX_II));
