@@ -54,7 +54,10 @@ fn box_certificates_are_reproved_and_members_must_lie_in_their_boxes() {
         .position(|c| c["members"].as_u64().unwrap() > 1)
         .expect("a box with several rooms");
     let b = &classes[wide]["parameter_box"]["bounds"];
-    assert!(b[0][1].as_f64() < b[0][2].as_f64(), "a box, not a point: {b}");
+    assert!(
+        b[0][1].as_f64() < b[0][2].as_f64(),
+        "a box, not a point: {b}"
+    );
     assert_eq!(
         classes[wide]["report"]["outcome"]["certificate"]["method"], "tube",
         "{}",
@@ -147,10 +150,9 @@ fn exact_classes_on_request_and_with_a_note_where_robust_is_not_sound() {
     assert!(r.get("robust").is_none());
     // A varying parameter in the outputs (what the neighbours' internal-input box is
     // derived from): robust classes are not sound, exact ones are used, with a note.
-    let text = std::fs::read_to_string(&case).unwrap().replace(
-        "outputs = [\"T\"]",
-        "outputs = [\"T + 0*eps\"]",
-    );
+    let text = std::fs::read_to_string(&case)
+        .unwrap()
+        .replace("outputs = [\"T\"]", "outputs = [\"T + 0*eps\"]");
     let case2 = write_case(&dir, "eps-out.toml", &text);
     let out2 = dir.path().join("note");
     let o = smallgain(&[
@@ -164,7 +166,8 @@ fn exact_classes_on_request_and_with_a_note_where_robust_is_not_sound() {
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("robust classes not used: parameter `eps` varies and enters the outputs"),
+        stderr(&o)
+            .contains("robust classes not used: parameter `eps` varies and enters the outputs"),
         "{}",
         stderr(&o)
     );

@@ -30,6 +30,7 @@ const NON_CLAIMS: &[&str] = &[
     "certificate.tube.verification.seconds",
     "certificate.cegis.",
     "certificate.sdp.",
+    "robust.",
 ];
 
 fn is_non_claim(path: &str) -> bool {

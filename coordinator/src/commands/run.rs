@@ -13,8 +13,8 @@ use crate::report::schema::safety::Element;
 use crate::report::schema::{ClassEntry, SafetyReport, SpecReport, SCHEMA};
 use crate::report::spec_report::{assemble, spec_jobs, SpecBound};
 use crate::robust::ClassMode;
-use smallgain_barrier::robust::NotRobust;
 use serde::Serialize;
+use smallgain_barrier::robust::NotRobust;
 use smallgain_barrier::{SubsystemJob, SynthesisOutcome};
 use smallgain_compose::spec_bound::plan;
 use smallgain_compose::{classes, Class, NetworkBound};
@@ -60,7 +60,8 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
                 (false, Some(w)) => w,
                 (false, None) => std::thread::available_parallelism().map_or(1, |n| n.get()),
             };
-            let g = crate::robust::group(case, &names, &input.settings, &rs, &mut pipeline, threads)?;
+            let g =
+                crate::robust::group(case, &names, &input.settings, &rs, &mut pipeline, threads)?;
             let s = g.summary.clone();
             (Some(g), Some(s))
         }
@@ -74,24 +75,24 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     let (classes, mut jobs, workers, mut collected, boxes) = match robust {
         Some(g) => (g.classes, g.jobs, g.workers, g.collected, g.boxes),
         None => {
-    let classes = network_classes(case)?;
-    eprintln!(
-        "{}: {} subsystems in {} class(es) of identical subsystems",
-        case.name,
-        case.network.count,
-        classes.len()
-    );
-    let jobs: Vec<SubsystemJob> = classes
-        .iter()
-        .map(|c| SubsystemJob::from_case(case, c.representative, &input.settings))
-        .collect();
-    let solved = pipeline.solve(&jobs, &mut |done, total, k, r| {
-        class_line(done, total, &classes[k], &jobs[k], r)
-    });
-    let workers = solved.workers.clone();
-    let collected = solved.collect(&jobs, &|k| {
-        format!("class {} (subsystem {})", classes[k].key, jobs[k].subsystem)
-    })?;
+            let classes = network_classes(case)?;
+            eprintln!(
+                "{}: {} subsystems in {} class(es) of identical subsystems",
+                case.name,
+                case.network.count,
+                classes.len()
+            );
+            let jobs: Vec<SubsystemJob> = classes
+                .iter()
+                .map(|c| SubsystemJob::from_case(case, c.representative, &input.settings))
+                .collect();
+            let solved = pipeline.solve(&jobs, &mut |done, total, k, r| {
+                class_line(done, total, &classes[k], &jobs[k], r)
+            });
+            let workers = solved.workers.clone();
+            let collected = solved.collect(&jobs, &|k| {
+                format!("class {} (subsystem {})", classes[k].key, jobs[k].subsystem)
+            })?;
             (classes, jobs, workers, collected, Vec::new())
         }
     };
@@ -138,6 +139,9 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     };
     let file = write_report(&a.out, &report)?;
     print_safety(case, classes.len(), &bound);
+    if let Some(s) = &report.robust {
+        print_robust(s);
+    }
     println!("  report:       {}", file.display());
     // The proved result is in report.json already; a failure to draw is reported, not fatal.
     match evidence(&file, a.plots, a.latex) {
@@ -208,6 +212,17 @@ fn print_safety(case: &Case, classes: usize, bound: &NetworkBound) {
                 .unwrap_or_else(|| "none (no cycles)".into())
         ),
         Err(why) => println!("  paper Thm 4.2: not formed, bound 1: {}", why.reason),
+    }
+}
+
+/// The robust classes' line (or the note why exact classes were used).
+fn print_robust(s: &crate::robust::RobustSummary) {
+    match &s.note {
+        Some(note) => println!("  classes:      exact ({note})"),
+        None => println!(
+            "  classes:      robust: parameter boxes over {:?}, one tube certificate each (box total {:.3e}; estimated exact classes {:.3e}, from {} sampled member(s))",
+            s.parameters, s.box_total, s.estimated_exact_total, s.sampled
+        ),
     }
 }
 

@@ -109,7 +109,11 @@ pub struct Grouped {
 pub fn box_key(in_degree: usize, b: &ParameterBox) -> String {
     let mut canon = format!("in-degree={in_degree};box;");
     for (n, lo, hi) in &b.bounds {
-        canon.push_str(&format!("{n}=[{:016x},{:016x}];", lo.to_bits(), hi.to_bits()));
+        canon.push_str(&format!(
+            "{n}=[{:016x},{:016x}];",
+            lo.to_bits(),
+            hi.to_bits()
+        ));
     }
     format!("{:016x}", fnv1a(canon.as_bytes()))
 }
@@ -346,7 +350,10 @@ pub fn group(
             let sum: f64 = s.iter().map(|i| estimate[i].bound).sum();
             n.members.len() as f64 * sum / s.len() as f64
         };
-        box_total = nodes.iter().map(|n| n.members.len() as f64 * n.bound()).sum();
+        box_total = nodes
+            .iter()
+            .map(|n| n.members.len() as f64 * n.bound())
+            .sum();
         est_total = nodes.iter().map(est).sum();
         eprintln!(
             "robust classes: {} box(es), box total {box_total:.3e}, estimated exact total {est_total:.3e}",
@@ -449,7 +456,10 @@ fn finish(
         workers: workers.clone(),
     };
     let collected = solved.collect(&jobs, &|k| {
-        format!("box class {} (subsystem {})", classes[k].key, jobs[k].subsystem)
+        format!(
+            "box class {} (subsystem {})",
+            classes[k].key, jobs[k].subsystem
+        )
     })?;
     Ok(Grouped {
         classes,
@@ -465,7 +475,9 @@ fn finish(
 pub fn fallback(why: &NotRobust) -> RobustSummary {
     RobustSummary {
         mode: ClassMode::Exact,
-        note: Some(format!("robust classes not used: {why}; exact classes instead")),
+        note: Some(format!(
+            "robust classes not used: {why}; exact classes instead"
+        )),
         parameters: Vec::new(),
         settings: RobustSettings::default(),
         rounds: 0,

@@ -34,8 +34,7 @@ pub fn stored_classes(
             return Err(why);
         }
     };
-    let shape_ok =
-        r.class_of.len() == n && r.class_of.iter().all(|&k| k < r.classes.len());
+    let shape_ok = r.class_of.len() == n && r.class_of.iter().all(|&k| k < r.classes.len());
     check(
         shape_ok,
         format!(
@@ -51,7 +50,10 @@ pub fn stored_classes(
         match &e.parameter_box {
             Some(b) => boxes.push(b.clone()),
             None => {
-                check(false, format!("class {k}: a robust report's class without a box"));
+                check(
+                    false,
+                    format!("class {k}: a robust report's class without a box"),
+                );
                 return Err(format!("class {k} has no parameter_box"));
             }
         }
@@ -69,13 +71,15 @@ pub fn stored_classes(
     for (k, (e, b)) in r.classes.iter().zip(&boxes).enumerate() {
         let axes: Vec<&String> = b.bounds.iter().map(|a| &a.0).collect();
         check(
-            axes.iter().copied().eq(names.iter())
-                && b.bounds.iter().all(|(_, lo, hi)| lo <= hi),
+            axes.iter().copied().eq(names.iter()) && b.bounds.iter().all(|(_, lo, hi)| lo <= hi),
             format!("class {k}: the box ranges over the varying parameters {names:?}"),
         );
         let rep = e.representative;
         if rep >= n {
-            check(false, format!("class {k}: representative {rep} is not a subsystem"));
+            check(
+                false,
+                format!("class {k}: representative {rep} is not a subsystem"),
+            );
             return Err(format!("class {k}: representative {rep} out of range"));
         }
         let m = &members[k];
@@ -99,11 +103,7 @@ pub fn stored_classes(
                 if outside.is_empty() {
                     String::new()
                 } else {
-                    format!(
-                        " ({} do not, e.g. subsystem {})",
-                        outside.len(),
-                        outside[0]
-                    )
+                    format!(" ({} do not, e.g. subsystem {})", outside.len(), outside[0])
                 }
             ),
         );

@@ -17,9 +17,7 @@
 //!   convex in `d` for every `(x, w, ς)`, so is its expectation, and the rest does not depend on
 //!   `d`. For the tube's conditions `lo ≤ f_k ≤ hi` affinity of `f` alone suffices.
 
-use crate::forms::tube::{
-    prove_tube, synthesize_tube, tube_bound, TubeCertificate, TubeSettings,
-};
+use crate::forms::tube::{prove_tube, synthesize_tube, tube_bound, TubeCertificate, TubeSettings};
 use crate::forms::tube_certificate;
 use crate::job::SubsystemJob;
 use crate::problem::CsbcProblem;
@@ -173,13 +171,8 @@ pub fn box_job(
     let t = &mut job.case.subsystem;
     for (name, lo, hi) in &b.bounds {
         t.parameters.remove(name);
-        t.uncertain.push((
-            name.clone(),
-            Interval {
-                lo: *lo,
-                hi: *hi,
-            },
-        ));
+        t.uncertain
+            .push((name.clone(), Interval { lo: *lo, hi: *hi }));
     }
     job.case.synthesis.forms = vec![crate::forms::Form::Tube.name().to_string()];
     job
@@ -372,7 +365,8 @@ mod tests {
     use super::*;
     use smallgain_poly::parse_poly;
 
-    const ROOM: &str = "(1 - 2*eps - iota)*T + mu*(-0.012*T + 0.8)*(45 - T) + eps*(w1 + w2) + iota*(-15)";
+    const ROOM: &str =
+        "(1 - 2*eps - iota)*T + mu*(-0.012*T + 0.8)*(45 - T) + eps*(w1 + w2) + iota*(-15)";
 
     fn poly(text: &str) -> Poly {
         parse_poly(text, &|n| Some(Var::new(n)), &|_| None).unwrap()
@@ -474,7 +468,10 @@ mod tests {
         let ps = vars(&["eps", "iota", "mu"]);
         assert_eq!(
             affine_in(&[f.clone()], &ps),
-            Err(NotConvex::NotAffine { state: 0, degree: 2 })
+            Err(NotConvex::NotAffine {
+                state: 0,
+                degree: 2
+            })
         );
         let barrier = poly("T^2");
         assert!(vertex_argument(&[f], &barrier, &vars(&["T"]), &ps).is_err());
@@ -488,9 +485,16 @@ mod tests {
     fn box_hull_vertices_and_membership() {
         let names = vec!["a".to_string(), "b".to_string()];
         let b = ParameterBox::hull(&names, [vec![1.0, 5.0], vec![2.0, 5.0]]);
-        assert_eq!(b.bounds, vec![("a".into(), 1.0, 2.0), ("b".into(), 5.0, 5.0)]);
+        assert_eq!(
+            b.bounds,
+            vec![("a".into(), 1.0, 2.0), ("b".into(), 5.0, 5.0)]
+        );
         assert_eq!(b.vertices(), vec![vec![1.0, 5.0], vec![2.0, 5.0]]);
-        let at = |a: f64| [("a".to_string(), a), ("b".to_string(), 5.0)].into_iter().collect();
+        let at = |a: f64| {
+            [("a".to_string(), a), ("b".to_string(), 5.0)]
+                .into_iter()
+                .collect()
+        };
         assert!(b.contains(&at(1.5)));
         assert!(!b.contains(&at(2.0 + 1e-12)));
         assert!(!b.is_point());
