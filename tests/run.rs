@@ -56,7 +56,13 @@ fn embedded_room_network_runs_and_reports() {
 
 #[test]
 fn heterogeneous_rooms_form_one_class_each() {
-    let (dir, o) = run(&["examples/room-heterogeneous.toml", "--method", "fixed"]);
+    let (dir, o) = run(&[
+        "examples/room-heterogeneous.toml",
+        "--method",
+        "fixed",
+        "--classes",
+        "exact",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let r = report(&dir);
     let classes = r["classes"].as_array().expect("classes");

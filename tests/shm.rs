@@ -204,6 +204,8 @@ fn two_users_run_at_once_with_private_shared_memory_and_leave_nothing() {
             case.display().to_string(),
             "--method".into(),
             "fixed".into(),
+            "--classes".into(),
+            "exact".into(),
             "--workers".into(),
             "2".into(),
             "--out".into(),
@@ -286,6 +288,8 @@ fn a_worker_killed_right_after_spawn_leaves_nothing_behind() {
             &c,
             "--method",
             "fixed",
+            "--classes",
+            "exact",
             "--workers",
             "2",
             "--out",
@@ -360,7 +364,7 @@ fn an_unwritable_output_directory_fails_before_solving() {
         bin,
         None,
         &prefix,
-        &["run", &c, "--method", "fixed", "--out", &bad],
+        &["run", &c, "--method", "fixed", "--classes", "exact", "--out", &bad],
     ));
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let err = stderr(&o);
@@ -375,7 +379,7 @@ fn an_unwritable_output_directory_fails_before_solving() {
         bin,
         None,
         &prefix,
-        &["run", &c, "--method", "fixed", "--out", &good],
+        &["run", &c, "--method", "fixed", "--classes", "exact", "--out", &good],
     ));
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(
@@ -398,7 +402,7 @@ fn an_unwritable_output_directory_fails_before_solving() {
         &sbin,
         Some("nobody"),
         &prefix,
-        &["run", &c, "--method", "fixed", "--out", &r],
+        &["run", &c, "--method", "fixed", "--classes", "exact", "--out", &r],
     ));
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let err = stderr(&o);
