@@ -33,7 +33,16 @@ fn command(prefix: &str, args: &[&str], env: &[(&str, &str)]) -> Command {
 /// `smallgain run CASE --out DIR ARGS` with the test's prefix; waits for it.
 fn run(prefix: &str, case: &str, out: &Path, args: &[&str], env: &[(&str, &str)]) -> Output {
     let o = out.to_string_lossy().into_owned();
-    let mut a = vec!["run", case, "--method", "fixed", "--classes", "exact", "--out", &o];
+    let mut a = vec![
+        "run",
+        case,
+        "--method",
+        "fixed",
+        "--classes",
+        "exact",
+        "--out",
+        &o,
+    ];
     a.extend_from_slice(args);
     command(prefix, &a, env).output().expect("smallgain runs")
 }
@@ -139,7 +148,16 @@ struct Live {
 impl Live {
     fn start(prefix: &str, case: &str, out: &Path, args: &[&str]) -> Live {
         let o = out.to_string_lossy().into_owned();
-        let mut a = vec!["run", case, "--method", "fixed", "--classes", "exact", "--out", &o];
+        let mut a = vec![
+            "run",
+            case,
+            "--method",
+            "fixed",
+            "--classes",
+            "exact",
+            "--out",
+            &o,
+        ];
         a.extend_from_slice(args);
         let mut child = command(prefix, &a, &[])
             .stdout(Stdio::null())

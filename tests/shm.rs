@@ -364,7 +364,16 @@ fn an_unwritable_output_directory_fails_before_solving() {
         bin,
         None,
         &prefix,
-        &["run", &c, "--method", "fixed", "--classes", "exact", "--out", &bad],
+        &[
+            "run",
+            &c,
+            "--method",
+            "fixed",
+            "--classes",
+            "exact",
+            "--out",
+            &bad,
+        ],
     ));
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let err = stderr(&o);
@@ -379,7 +388,16 @@ fn an_unwritable_output_directory_fails_before_solving() {
         bin,
         None,
         &prefix,
-        &["run", &c, "--method", "fixed", "--classes", "exact", "--out", &good],
+        &[
+            "run",
+            &c,
+            "--method",
+            "fixed",
+            "--classes",
+            "exact",
+            "--out",
+            &good,
+        ],
     ));
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(
@@ -402,7 +420,16 @@ fn an_unwritable_output_directory_fails_before_solving() {
         &sbin,
         Some("nobody"),
         &prefix,
-        &["run", &c, "--method", "fixed", "--classes", "exact", "--out", &r],
+        &[
+            "run",
+            &c,
+            "--method",
+            "fixed",
+            "--classes",
+            "exact",
+            "--out",
+            &r,
+        ],
     ));
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let err = stderr(&o);

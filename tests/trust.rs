@@ -40,7 +40,16 @@ fn run_forms(
     let mut c = Command::new(env!("CARGO_BIN_EXE_smallgain"));
     // The paper's SOS form alone: these tests tamper with a barrier's printed coefficients.
     c.args([
-        "run", case, "--method", "fixed", "--classes", "exact", "--forms", forms, "--out", &o,
+        "run",
+        case,
+        "--method",
+        "fixed",
+        "--classes",
+        "exact",
+        "--forms",
+        forms,
+        "--out",
+        &o,
     ])
     .args(args)
     .current_dir(root())

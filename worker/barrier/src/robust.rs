@@ -178,12 +178,15 @@ pub fn box_job(
     job
 }
 
+/// A box's axes: `(name, lo, hi)`.
+pub type Axes = Vec<(String, f64, f64)>;
+
 /// A member's certificate, a starting point for its box's: the controller, and for a tube its
 /// invariant box and radius (an upper end for the box's bisection).
 #[derive(Clone, Debug, PartialEq)]
 pub struct TubeHint {
     /// The member's invariant box `R` and radius, if its certificate is a tube.
-    pub tube: Option<(Vec<(String, f64, f64)>, f64)>,
+    pub tube: Option<(Axes, f64)>,
     /// The member's controller.
     pub controller: Vec<Poly>,
 }
@@ -351,9 +354,11 @@ pub fn vertex_argument(
             continue;
         }
         for i in k + 1..n {
-            let l = h[i][k] / p;
-            for j in k + 1..n {
-                h[i][j] -= l * h[k][j];
+            let (top, bottom) = h.split_at_mut(i);
+            let (row_k, row_i) = (&top[k], &mut bottom[0]);
+            let l = row_i[k] / p;
+            for (x, y) in row_i[k + 1..].iter_mut().zip(&row_k[k + 1..]) {
+                *x -= l * y;
             }
         }
     }
@@ -438,7 +443,10 @@ mod tests {
         let (st, ps) = (vars(&["T"]), vars(&["eps", "iota", "mu"]));
         let b = (0.02, -0.8, 8.5);
         let barrier = poly("0.02*T^2 - 0.8*T + 8.5");
-        assert_eq!(vertex_argument(&[f.clone()], &barrier, &st, &ps), Ok(()));
+        assert_eq!(
+            vertex_argument(std::slice::from_ref(&f), &barrier, &st, &ps),
+            Ok(())
+        );
         for t in [17.5, 19.0, 20.0, 21.5, 22.9] {
             for w in [17.0, 20.0, 23.0] {
                 let (vertex, dense) = vertex_and_dense(b, &f, t, w);
@@ -454,7 +462,7 @@ mod tests {
         let (st, ps) = (vars(&["T"]), vars(&["eps", "iota", "mu"]));
         let barrier = poly("-(T - 20)^2");
         assert!(matches!(
-            vertex_argument(&[f.clone()], &barrier, &st, &ps),
+            vertex_argument(std::slice::from_ref(&f), &barrier, &st, &ps),
             Err(NotConvex::NotConvex(_))
         ));
         // And it had to: inside the box the condition is lower than at every vertex.
@@ -467,7 +475,7 @@ mod tests {
         let f = poly("(1 - 2*eps - iota)*T + eps*mu*T");
         let ps = vars(&["eps", "iota", "mu"]);
         assert_eq!(
-            affine_in(&[f.clone()], &ps),
+            affine_in(std::slice::from_ref(&f), &ps),
             Err(NotConvex::NotAffine {
                 state: 0,
                 degree: 2
