@@ -82,7 +82,7 @@ fn box_certificates_are_reproved_and_members_must_lie_in_their_boxes() {
     let inc = |x: &Value| Value::from(x.as_u64().unwrap() + 1);
     t["classes"][wide]["members"] = dec(&t["classes"][wide]["members"]);
     t["classes"][other]["members"] = inc(&t["classes"][other]["members"]);
-    if t["classes"][wide]["representative"] == Value::from(i) {
+    if t["classes"][wide]["representative"] == i {
         let next = class_of
             .iter()
             .enumerate()

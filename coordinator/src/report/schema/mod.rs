@@ -20,6 +20,7 @@
 //! This module names no other module of the binary, so the end-to-end tests can include it
 //! (`#[path]`) to check the round trip on the reports the real binary writes.
 
+pub mod robust;
 pub mod safety;
 pub mod spec;
 

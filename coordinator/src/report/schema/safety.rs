@@ -50,7 +50,7 @@ pub struct SafetyReport {
     /// How robust classes were formed, or why they were not (absent: exact classes, nothing
     /// varies or `--classes exact`). Not a claim.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub robust: Option<crate::robust::RobustSummary>,
+    pub robust: Option<super::robust::RobustSummary>,
 }
 
 /// One round of the small-gain loop: the cycle that failed and the classes re-solved.
