@@ -13,8 +13,8 @@ use crate::report::schema::safety::Element;
 use crate::report::schema::{Breakdown, ClassEntry, Report, SafetyReport, SpecReport, SCHEMA};
 use crate::report::spec_report::{assemble, spec_jobs, SpecBound};
 use crate::robust::ClassMode;
-use smallgain_barrier::robust::NotRobust;
 use serde::Serialize;
+use smallgain_barrier::robust::NotRobust;
 use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport, SynthesisSettings};
 use smallgain_compose::spec_bound::plan;
 use smallgain_compose::{Class, NetworkBound};
@@ -114,6 +114,9 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     }
     let required = a.require.or(case.require);
     let judged = crate::report::flags::print_flags(&report, required);
+    if let Some(s) = &report.robust {
+        print_robust(s);
+    }
     println!("  report:       {}", file.display());
     let seconds = report.seconds;
     // report.md from the report in memory (what was just written), not re-read and re-parsed.
@@ -314,6 +317,17 @@ fn print_safety(case: &Case, classes: usize, bound: &NetworkBound) {
                 .unwrap_or_else(|| "none (no cycles)".into())
         ),
         Err(why) => println!("  paper Thm 4.2: not formed, bound 1: {}", why.reason),
+    }
+}
+
+/// The robust classes' line (or the note why exact classes were used).
+fn print_robust(s: &crate::robust::RobustSummary) {
+    match &s.note {
+        Some(note) => println!("  classes:      exact ({note})"),
+        None => println!(
+            "  classes:      robust: parameter boxes over {}, one tube certificate each (box total {:.3e}; estimated exact classes {:.3e}, from {} sampled member(s))",
+            s.parameters.join(", "), s.box_total, s.estimated_exact_total, s.sampled
+        ),
     }
 }
 

@@ -20,6 +20,7 @@ pub mod verify;
 use crate::case_input::BadInput;
 use crate::executor::{JobFailure, JobResult};
 use crate::pipeline::{Collected, Pipeline, Solved};
+pub use crate::report::schema::robust::{ClassMode, RobustSettings, RobustSummary};
 use crate::runtime::stats::WorkerStats;
 use smallgain_barrier::robust::{
     box_job, robust_parameters, solve_box, NotRobust, ParameterBox, TubeHint,
@@ -28,8 +29,6 @@ use smallgain_barrier::{CertificateMethod, SubsystemJob, SynthesisReport, Synthe
 use smallgain_compose::Class;
 use smallgain_model::{fnv1a, Case};
 use std::collections::{BTreeMap, HashMap};
-
-pub use crate::report::schema::robust::{ClassMode, RobustSettings, RobustSummary};
 
 /// What [`group`] hands back to `run`: the classes, their jobs and results.
 pub struct Grouped {
@@ -51,7 +50,11 @@ pub struct Grouped {
 pub fn box_key(in_degree: usize, b: &ParameterBox) -> String {
     let mut canon = format!("in-degree={in_degree};box;");
     for (n, lo, hi) in &b.bounds {
-        canon.push_str(&format!("{n}=[{:016x},{:016x}];", lo.to_bits(), hi.to_bits()));
+        canon.push_str(&format!(
+            "{n}=[{:016x},{:016x}];",
+            lo.to_bits(),
+            hi.to_bits()
+        ));
     }
     format!("{:016x}", fnv1a(canon.as_bytes()))
 }
@@ -288,7 +291,10 @@ pub fn group(
             let sum: f64 = s.iter().map(|i| estimate[i].bound).sum();
             n.members.len() as f64 * sum / s.len() as f64
         };
-        box_total = nodes.iter().map(|n| n.members.len() as f64 * n.bound()).sum();
+        box_total = nodes
+            .iter()
+            .map(|n| n.members.len() as f64 * n.bound())
+            .sum();
         est_total = nodes.iter().map(est).sum();
         eprintln!(
             "robust classes: {} box(es), box total {box_total:.3e}, estimated exact total {est_total:.3e}",
@@ -391,7 +397,10 @@ fn finish(
         workers: workers.clone(),
     };
     let collected = solved.collect(&jobs, &|k| {
-        format!("box class {} (subsystem {})", classes[k].key, jobs[k].subsystem)
+        format!(
+            "box class {} (subsystem {})",
+            classes[k].key, jobs[k].subsystem
+        )
     })?;
     Ok(Grouped {
         classes,
@@ -407,7 +416,9 @@ fn finish(
 pub fn fallback(why: &NotRobust) -> RobustSummary {
     RobustSummary {
         mode: ClassMode::Exact,
-        note: Some(format!("robust classes not used: {why}; exact classes instead")),
+        note: Some(format!(
+            "robust classes not used: {why}; exact classes instead"
+        )),
         parameters: Vec::new(),
         settings: RobustSettings::default(),
         rounds: 0,

@@ -17,9 +17,7 @@
 //!   convex in `d` for every `(x, w, ς)`, so is its expectation, and the rest does not depend on
 //!   `d`. For the tube's conditions `lo ≤ f_k ≤ hi` affinity of `f` alone suffices.
 
-use crate::forms::tube::{
-    prove_tube, synthesize_tube, tube_bound, TubeCertificate, TubeSettings,
-};
+use crate::forms::tube::{prove_tube, synthesize_tube, tube_bound, TubeCertificate, TubeSettings};
 use crate::forms::tube_certificate;
 use crate::job::SubsystemJob;
 use crate::problem::CsbcProblem;
@@ -173,24 +171,22 @@ pub fn box_job(
     let t = &mut job.case.subsystem;
     for (name, lo, hi) in &b.bounds {
         t.parameters.remove(name);
-        t.uncertain.push((
-            name.clone(),
-            Interval {
-                lo: *lo,
-                hi: *hi,
-            },
-        ));
+        t.uncertain
+            .push((name.clone(), Interval { lo: *lo, hi: *hi }));
     }
     job.case.synthesis.forms = vec![crate::forms::Form::Tube.name().to_string()];
     job
 }
+
+/// A box's axes: `(name, lo, hi)`.
+pub type Axes = Vec<(String, f64, f64)>;
 
 /// A member's certificate, a starting point for its box's: the controller, and for a tube its
 /// invariant box and radius (an upper end for the box's bisection).
 #[derive(Clone, Debug, PartialEq)]
 pub struct TubeHint {
     /// The member's invariant box `R` and radius, if its certificate is a tube.
-    pub tube: Option<(Vec<(String, f64, f64)>, f64)>,
+    pub tube: Option<(Axes, f64)>,
     /// The member's controller.
     pub controller: Vec<Poly>,
 }
@@ -358,9 +354,11 @@ pub fn vertex_argument(
             continue;
         }
         for i in k + 1..n {
-            let l = h[i][k] / p;
-            for j in k + 1..n {
-                h[i][j] -= l * h[k][j];
+            let (top, bottom) = h.split_at_mut(i);
+            let (row_k, row_i) = (&top[k], &mut bottom[0]);
+            let l = row_i[k] / p;
+            for (x, y) in row_i[k + 1..].iter_mut().zip(&row_k[k + 1..]) {
+                *x -= l * y;
             }
         }
     }
@@ -372,7 +370,8 @@ mod tests {
     use super::*;
     use smallgain_poly::parse_poly;
 
-    const ROOM: &str = "(1 - 2*eps - iota)*T + mu*(-0.012*T + 0.8)*(45 - T) + eps*(w1 + w2) + iota*(-15)";
+    const ROOM: &str =
+        "(1 - 2*eps - iota)*T + mu*(-0.012*T + 0.8)*(45 - T) + eps*(w1 + w2) + iota*(-15)";
 
     fn poly(text: &str) -> Poly {
         parse_poly(text, &|n| Some(Var::new(n)), &|_| None).unwrap()
@@ -444,7 +443,10 @@ mod tests {
         let (st, ps) = (vars(&["T"]), vars(&["eps", "iota", "mu"]));
         let b = (0.02, -0.8, 8.5);
         let barrier = poly("0.02*T^2 - 0.8*T + 8.5");
-        assert_eq!(vertex_argument(&[f.clone()], &barrier, &st, &ps), Ok(()));
+        assert_eq!(
+            vertex_argument(std::slice::from_ref(&f), &barrier, &st, &ps),
+            Ok(())
+        );
         for t in [17.5, 19.0, 20.0, 21.5, 22.9] {
             for w in [17.0, 20.0, 23.0] {
                 let (vertex, dense) = vertex_and_dense(b, &f, t, w);
@@ -460,7 +462,7 @@ mod tests {
         let (st, ps) = (vars(&["T"]), vars(&["eps", "iota", "mu"]));
         let barrier = poly("-(T - 20)^2");
         assert!(matches!(
-            vertex_argument(&[f.clone()], &barrier, &st, &ps),
+            vertex_argument(std::slice::from_ref(&f), &barrier, &st, &ps),
             Err(NotConvex::NotConvex(_))
         ));
         // And it had to: inside the box the condition is lower than at every vertex.
@@ -473,8 +475,11 @@ mod tests {
         let f = poly("(1 - 2*eps - iota)*T + eps*mu*T");
         let ps = vars(&["eps", "iota", "mu"]);
         assert_eq!(
-            affine_in(&[f.clone()], &ps),
-            Err(NotConvex::NotAffine { state: 0, degree: 2 })
+            affine_in(std::slice::from_ref(&f), &ps),
+            Err(NotConvex::NotAffine {
+                state: 0,
+                degree: 2
+            })
         );
         let barrier = poly("T^2");
         assert!(vertex_argument(&[f], &barrier, &vars(&["T"]), &ps).is_err());
@@ -488,9 +493,16 @@ mod tests {
     fn box_hull_vertices_and_membership() {
         let names = vec!["a".to_string(), "b".to_string()];
         let b = ParameterBox::hull(&names, [vec![1.0, 5.0], vec![2.0, 5.0]]);
-        assert_eq!(b.bounds, vec![("a".into(), 1.0, 2.0), ("b".into(), 5.0, 5.0)]);
+        assert_eq!(
+            b.bounds,
+            vec![("a".into(), 1.0, 2.0), ("b".into(), 5.0, 5.0)]
+        );
         assert_eq!(b.vertices(), vec![vec![1.0, 5.0], vec![2.0, 5.0]]);
-        let at = |a: f64| [("a".to_string(), a), ("b".to_string(), 5.0)].into_iter().collect();
+        let at = |a: f64| {
+            [("a".to_string(), a), ("b".to_string(), 5.0)]
+                .into_iter()
+                .collect()
+        };
         assert!(b.contains(&at(1.5)));
         assert!(!b.contains(&at(2.0 + 1e-12)));
         assert!(!b.is_point());

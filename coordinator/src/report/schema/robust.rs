@@ -1,5 +1,4 @@
-//! The `robust` section of a safety report and the class mode behind it (typed, with
-//! Serialize and Deserialize; the clustering itself is `crate::robust`).
+//! The report's `robust` section: how robust classes were formed (`crate::robust`).
 
 use serde::{Deserialize, Serialize};
 
