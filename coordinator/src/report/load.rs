@@ -243,6 +243,33 @@ pub fn representative(l: &Loaded) -> usize {
 
 #[cfg(test)]
 mod tests {
+    use smallgain_compose::Class;
+
+    #[test]
+    fn class_of_is_listed_up_to_the_limit_and_run_length_coded_beyond() {
+        let class = |k: usize, members: Vec<usize>| Class {
+            key: format!("{k}"),
+            representative: members[0],
+            members,
+        };
+        let small = [class(0, vec![0, 2]), class(1, vec![1])];
+        assert_eq!(super::class_of_fields(&small, 3), (vec![0, 1, 0], vec![]));
+        let n = super::CLASS_OF_LISTED + 10;
+        let odd: Vec<usize> = (5..n).collect();
+        let big = [class(0, (0..5).collect()), class(1, odd)];
+        assert_eq!(
+            super::class_of_fields(&big, n),
+            (vec![], vec![[0, 5, 0], [5, n - 5, 1]])
+        );
+        let split = [
+            class(0, vec![0, 1, 4]),
+            class(1, (2..4).chain(5..n).collect()),
+        ];
+        let (list, runs) = super::class_of_fields(&split, n);
+        assert!(list.is_empty());
+        assert_eq!(runs, vec![[0, 2, 0], [2, 2, 1], [4, 1, 0], [5, n - 5, 1]]);
+    }
+
     #[test]
     fn sha256_of_known_texts() {
         assert_eq!(

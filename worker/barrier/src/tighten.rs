@@ -26,9 +26,7 @@ use super::sum_to_max::SumForm;
 use super::synthesis::subsystem_bound;
 use super::verify::expected_next;
 use smallgain_poly::{Poly, Var};
-use smallgain_verify::{
-    prove_at_least, sample_min, BnbOptions, BoxDomain, CompiledPoly, Verdict,
-};
+use smallgain_verify::{prove_at_least, sample_min, BnbOptions, BoxDomain, CompiledPoly, Verdict};
 use std::time::Duration;
 
 /// The proved constants of a barrier (centred coordinates, `β = 1`).
@@ -71,11 +69,17 @@ fn grid_for(dim: usize) -> usize {
     }
 }
 
-/// The sampled minimum of `poly` on `domain` (`None` if it cannot be sampled).
-fn sampled_min(poly: &Poly, domain: &[(Var, f64, f64)]) -> Option<f64> {
+/// The sampled minimum of `poly` on `domain` (`None` if it cannot be sampled), the grid's
+/// lowest points polished with `refine`.
+fn sampled_min_with(poly: &Poly, domain: &[(Var, f64, f64)], refine: bool) -> Option<f64> {
     let dom = BoxDomain::new(domain.to_vec()).ok()?;
-    let s = sample_min(poly, &dom, grid_for(dom.dim()), true).ok()?;
+    let s = sample_min(poly, &dom, grid_for(dom.dim()), refine).ok()?;
     s.min_value.is_finite().then_some(s.min_value)
+}
+
+/// The sampled (and polished) minimum of `poly` on `domain`.
+fn sampled_min(poly: &Poly, domain: &[(Var, f64, f64)]) -> Option<f64> {
+    sampled_min_with(poly, domain, true)
 }
 
 /// A proved lower bound of `poly` on `domain`: `poly ≥ m − δ` proved by branch and bound, `m`
@@ -83,7 +87,8 @@ fn sampled_min(poly: &Poly, domain: &[(Var, f64, f64)]) -> Option<f64> {
 fn proved_min(poly: &Poly, domain: &[(Var, f64, f64)], seconds: f64) -> Option<Min> {
     let dom = BoxDomain::new(domain.to_vec()).ok()?;
     let mut m = sampled_min(poly, domain)?;
-    let top = -sampled_min(&poly.scale(-1.0), domain)?;
+    // Only a magnitude for the slack's floor: the grid's maximum, unpolished.
+    let top = -sampled_min_with(&poly.scale(-1.0), domain, false)?;
     let scale = m.abs().max(top.abs());
     let floor = (1e-13 * scale).max(1e-300);
     let mut rel = 1e-4;
@@ -185,9 +190,11 @@ pub fn tighten(
     let sos4 = domains(&q, Kind::Sos4);
     // c̄(κ̄) = max (−R − κ̄B) over one grid sampling of (B, −R): a maximum of functions
     // affine in κ̄, so the κ̄ search costs no further polynomial evaluation.
-    let curve = curve_points(&b, &r.scale(-1.0), &sos4);
+    let curve = curve_points(&b, &r.scale(-1.0), &sos4, false);
     let sampled_c = |kb: f64| -> f64 {
-        curve.as_ref().map_or(f64::INFINITY, |pts| c_bar_at(pts, kb))
+        curve
+            .as_ref()
+            .map_or(f64::INFINITY, |pts| c_bar_at(pts, kb))
     };
     let score = |kb: f64| {
         let c = sampled_c(kb);
@@ -227,13 +234,15 @@ pub fn tighten(
     })
 }
 
-/// `(B, S)` at the grid points ([`grid_for`] per axis) of every domain: the samples of a
+/// `(B, S)` at the grid points ([`grid_for`] per axis, about half as many with `coarse`) of
+/// every domain: the samples of a
 /// curve `c̄(κ̄) = max (S − κ̄B)` ([`c_bar_at`]). `None`: a domain cannot be sampled (too
 /// many points, a variable missing) or a value is not finite.
 pub(crate) fn curve_points(
     b: &Poly,
     s: &Poly,
     doms: &[Vec<(Var, f64, f64)>],
+    coarse: bool,
 ) -> Option<Vec<(f64, f64)>> {
     let mut out = Vec::new();
     for d in doms {
@@ -244,7 +253,11 @@ pub(crate) fn curve_points(
             CompiledPoly::new(s, &vars).ok()?,
         );
         let axes = dom.axes();
-        let n = grid_for(axes.len());
+        let n = if coarse {
+            (grid_for(axes.len()) + 1) / 2
+        } else {
+            grid_for(axes.len())
+        };
         let total = n.checked_pow(axes.len() as u32)?;
         if total > 1_000_000 {
             return None;

@@ -34,7 +34,8 @@ pub(super) fn preferred_kappa(p: &CsbcProblem, cand: &Candidate) -> Option<f64> 
     let (_, ww) = norms(&q);
     // −(ρ̄‖w‖²/p − E[B⁺]) = E[B⁺] − ρ̄‖w‖²/p.
     let r = &expected_next(&q, &cand.barrier, &k) - &ww.scale(cand.sum.rho_bar);
-    let pts = curve_points(&cand.barrier, &r, &domains(&q, Kind::Sos4))?;
+    // A coarse grid: this only picks the κ̄ of the next SDP.
+    let pts = curve_points(&cand.barrier, &r, &domains(&q, Kind::Sos4), true)?;
     if pts.is_empty() {
         return None;
     }

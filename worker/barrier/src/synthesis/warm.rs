@@ -122,3 +122,44 @@ pub(super) fn warm_search(s: &mut Search, warm: &[WarmStart]) -> Option<Candidat
     }
     Some(best)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{WarmStart, WARM_SOLVES};
+    use crate::{synthesize, SubsystemJob, SynthesisSettings};
+    use smallgain_model::{case_file, ControllerMethod};
+
+    /// Room 0 of the heterogeneous example under `fixed` (the κ̄ curve: at most three SDPs),
+    /// then room 1 searched from room 0's controller (at most [`WARM_SOLVES`] SDPs). Two more
+    /// are allowed for the margin retries of verification.
+    #[test]
+    fn fixed_and_warm_started_searches_stay_within_their_sdp_budgets() {
+        let text = include_str!("../../../../examples/room-heterogeneous.toml");
+        let case = case_file::parse(text, "room-heterogeneous.toml").expect("parses");
+        let fixed = SynthesisSettings {
+            method: ControllerMethod::Fixed,
+            ..Default::default()
+        };
+        let job = SubsystemJob::from_case(&case, 0, &fixed);
+        let p = job.problem().expect("problem");
+        let k = job.start_controller().expect("controller");
+        let r = synthesize(&p, &fixed, k);
+        let cert = r.outcome.certificate().expect("room 0 verified");
+        assert!(r.solves <= 3 + 2, "fixed spent {} SDPs", r.solves);
+        let kappa = cert.sdp.as_ref().expect("SOS constants").sum_form.kappa_bar;
+        let warm = WarmStart::of(&cert.controller, &p.states, 1, kappa).expect("in the basis");
+        let st = SynthesisSettings {
+            warm_starts: vec![warm],
+            ..Default::default()
+        };
+        let job1 = SubsystemJob::from_case(&case, 1, &st);
+        let r1 = synthesize(&job1.problem().expect("problem"), &st, None);
+        assert!(r1.outcome.certificate().is_some(), "{:?}", r1.outcome);
+        assert!(
+            r1.solves <= WARM_SOLVES + 2,
+            "warm search spent {} SDPs",
+            r1.solves
+        );
+        assert!(r1.outcome.bound() < 0.5, "bound {}", r1.outcome.bound());
+    }
+}
