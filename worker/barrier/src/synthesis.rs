@@ -255,10 +255,26 @@ impl Search<'_> {
         }
         let eta = sol.value(&lp.eta).max(0.0);
         let alpha = sol.value(&lp.alpha).max(0.0);
-        let sum = SumForm {
-            kappa_bar,
-            rho_bar: sol.value(&lp.rho_bar).max(0.0),
-            c_bar: sol.value(&lp.c_bar).max(0.0),
+        let (rho_bar, c_bar) = (
+            sol.value(&lp.rho_bar).max(0.0),
+            sol.value(&lp.c_bar).max(0.0),
+        );
+        // `ρ̄ ≤ γ(1 − κ̄)α/4`: with `α = 0` the solver's `ρ̄` is round-off, and kept it would
+        // make the gain `ρ/α` infinite (and the report's JSON unreadable). It moves into `c̄`
+        // (`ρ̄‖w‖²/p ≤ ρ̄ sup_W ‖w‖²/p`, so sos4 still holds): sos4 then does not depend on the
+        // neighbours (gain 0). `c̄` is proved again after the solve (`crate::tighten`).
+        let sum = if alpha > 0.0 {
+            SumForm {
+                kappa_bar,
+                rho_bar,
+                c_bar,
+            }
+        } else {
+            SumForm {
+                kappa_bar,
+                rho_bar: 0.0,
+                c_bar: c_bar + rho_bar * w_term_max(self.p),
+            }
         };
         let p = self.p;
         let Some(max) = max_form_for(p, self.st.gain_budget, eta, alpha, sum) else {
