@@ -110,7 +110,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         report: Report::Safety(Box::new(report)),
         case: input.case.clone(),
         classes,
-        reports: std::mem::take(&mut collected.reports),
+        reports: collected.reports.clone(),
     };
     // The proved result is in report.json already; a failure to draw is reported, not fatal.
     match evidence(&file, &loaded, a.plots, a.latex) {
