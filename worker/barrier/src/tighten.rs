@@ -254,7 +254,7 @@ pub(crate) fn curve_points(
         );
         let axes = dom.axes();
         let n = if coarse {
-            (grid_for(axes.len()) + 1) / 2
+            grid_for(axes.len()).div_ceil(2)
         } else {
             grid_for(axes.len())
         };
