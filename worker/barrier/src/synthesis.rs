@@ -387,8 +387,10 @@ impl Search<'_> {
             if (kappa::level(k) - kappa::level(best.kappa_bar)).abs() < kappa::MOVE {
                 break;
             }
+            // A better bound is not taken at the price of leaving the gain budget.
+            let within = |c: &Candidate| gain_of(c.max.rho, c.alpha) <= self.st.gain_budget;
             match self.evaluate(form, k) {
-                Some(c) if c.score < best.score => best = c,
+                Some(c) if c.score < best.score && (within(&c) || !within(&best)) => best = c,
                 _ => break,
             }
         }
