@@ -85,6 +85,8 @@ fn run_args(case: &Path, o: RunOptions, progress: Option<Py<PyAny>>) -> PyResult
             cache: o.cache,
             job_timeout: o.job_timeout.unwrap_or(600.0),
             max_attempts: 3,
+            nats: None,
+            nats_namespace: "smallgain".into(),
             host: Host {
                 worker_program,
                 progress,

@@ -155,7 +155,10 @@ fn robust_grouping(
     a: &RunArgs,
     input: &CaseInput,
     pipeline: &mut Pipeline,
-) -> anyhow::Result<(Option<crate::robust::Grouped>, Option<crate::robust::RobustSummary>)> {
+) -> anyhow::Result<(
+    Option<crate::robust::Grouped>,
+    Option<crate::robust::RobustSummary>,
+)> {
     let case = &input.case;
     Ok(match (a.classes, crate::robust::applicable(case)) {
         (ClassMode::Robust, Ok(names)) => {
@@ -182,7 +185,12 @@ fn robust_grouping(
 }
 
 /// The exact classes of identical subsystems, solved: classes, jobs, workers, results.
-type Exact = (Vec<Class>, Vec<SubsystemJob>, Option<Vec<crate::executor::WorkerStats>>, Collected);
+type Exact = (
+    Vec<Class>,
+    Vec<SubsystemJob>,
+    Option<Vec<crate::executor::WorkerStats>>,
+    Collected,
+);
 
 /// Solves the exact classes (one job per class of identical subsystems).
 fn solve_exact(pipeline: &mut Pipeline, input: &CaseInput) -> anyhow::Result<Exact> {

@@ -6,8 +6,8 @@
 //! (`crate::evidence`, `crate::spec_simulate`, `crate::commands`). [`spec_report`] assembles a
 //! spec run's report, [`spec_md`] its `report.md`.
 
-pub mod flags;
 pub mod figures_md;
+pub mod flags;
 pub mod latex;
 pub mod load;
 pub mod md;
