@@ -189,6 +189,15 @@ fn run_cmd(case: &str, out: &Path, args: &[&str]) -> Command {
         "fixed",
         "--gain-rounds",
         "0",
+        // One job per room through the stream (robust classes would solve boxes in the
+        // coordinator), in the paper's SOS form (the quick one at degree 2).
+        "--classes",
+        "exact",
+        "--forms",
+        "sos",
+        // The bound of 200 degree-2 rooms is trivial: no automatic diagnosis, whose extra
+        // solves would go through the agents too and spoil the job counts.
+        "--no-diagnose",
         "--out",
     ])
     .arg(out)
@@ -226,6 +235,7 @@ fn strip(v: &Value) -> Value {
                             | "execution"
                             | "workers"
                             | "case_file"
+                            | "box_seconds"
                     )
                 })
                 .map(|(k, v)| (k.clone(), strip(v)))

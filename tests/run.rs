@@ -216,7 +216,8 @@ fn a_failing_cycle_condition_is_reported_with_its_cycle_and_bound_one() {
 
 #[test]
 fn verify_checks_the_stored_scalings_against_the_gain_graph() {
-    let (dir, o) = run(&["--gain-rounds", "0", "--forms", "sos"]);
+    // The default gain rounds: the first solve's gain can exceed 1, the loop closes the cycle.
+    let (dir, o) = run(&["--forms", "sos"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let mut r = report(&dir);
     let paper = &r["bound"]["paper_theorem_4_2"]["ok"];

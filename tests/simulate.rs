@@ -228,6 +228,17 @@ fn a_contradicted_bound_raises_the_soundness_alarm() {
         .replace("0.1*s", "2*s");
     r["case_source"] = serde_json::Value::String(src);
     std::fs::write(&file, serde_json::to_string(&r).expect("json")).expect("write");
+    // The class key covers the noise: the tampered report names the key recomputed from its
+    // (tampered) case, so the check that remains is the Monte Carlo one.
+    let o = simulate(&dir, "500", "2");
+    let err = stderr(&o);
+    let key = err
+        .split("expected ")
+        .nth(1)
+        .and_then(|t| t.split_whitespace().next())
+        .expect("the recomputed key in the error");
+    r["classes"][0]["key"] = serde_json::Value::String(key.to_string());
+    std::fs::write(&file, serde_json::to_string(&r).expect("json")).expect("write");
     let o = simulate(&dir, "500", "2");
     assert_eq!(o.status.code(), Some(4), "{}\n{}", stdout(&o), stderr(&o));
     assert!(stdout(&o).contains("SOUNDNESS ALARM"), "{}", stdout(&o));

@@ -201,8 +201,11 @@ pub struct RunArgs {
     /// After the run, say which condition binds and try a few changes (barrier degree,
     /// horizon, state set) on one representative class, with the bound each gives (also done,
     /// briefly, when the bound is trivial).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "no_diagnose")]
     pub diagnose: bool,
+    /// Never diagnose, not even when the bound is trivial (no extra solves).
+    #[arg(long)]
+    pub no_diagnose: bool,
 }
 
 /// A probability in [0, 1] (`--require`).

@@ -17,26 +17,18 @@ const TARGET_CYCLE_GAIN: f64 = 0.95;
 /// One round of the loop, as the report writes it.
 pub use crate::report::schema::safety::GainRound;
 
-/// Why tightening the budgets of the classes `on` the critical cycle cannot close it, if it
-/// cannot: the loop's only lever is the gain budget `γ` of the SOS program, and a class whose
-/// certificate already has a gain above the budget it was solved with (no max form within it
-/// existed: the gain comes from `α` small, which `γ` does not control) is not moved by a
-/// smaller one. A class without a verified certificate is not moved either. The loop runs
-/// only if some class on the cycle kept its budget.
-fn hopeless(
-    on: &BTreeSet<usize>,
-    jobs: &[SubsystemJob],
-    reports: &[SynthesisReport],
-) -> Option<String> {
-    let movable = on.iter().any(|&k| match &reports[k].outcome {
-        SynthesisOutcome::Verified { certificate } => {
-            certificate.gain <= jobs[k].settings.gain_budget * (1.0 + 1e-9)
-        }
-        _ => false,
-    });
+/// Why re-solving the classes `on` the critical cycle at a tighter gain budget cannot close
+/// it, if it cannot: no class on it has a verified certificate.
+fn hopeless(on: &BTreeSet<usize>, reports: &[SynthesisReport]) -> Option<String> {
+    // A gain above the budget a class was solved with is still lowered by a re-solve at a
+    // tighter budget (the room's cycle gain 1.8e5 goes to 0.99999 in one round), so only a
+    // cycle without any verified certificate is skipped.
+    let movable = on
+        .iter()
+        .any(|&k| matches!(&reports[k].outcome, SynthesisOutcome::Verified { .. }));
     (!movable).then(|| {
         format!(
-            "every class on the critical cycle ({} class(es)) has a gain above the budget it was solved with, or no verified certificate, so a tighter budget cannot lower it",
+            "no class on the critical cycle ({} class(es)) has a verified certificate, so re-solving at a tighter budget cannot help",
             on.len()
         )
     })
@@ -73,7 +65,7 @@ pub fn tighten_gains(
             break;
         };
         let on: BTreeSet<usize> = fail.full_cycle.iter().map(|&i| class_of[i]).collect();
-        if let Some(note) = hopeless(&on, jobs, reports) {
+        if let Some(note) = hopeless(&on, reports) {
             eprintln!("note: small-gain loop skipped (cycle gain {mean:.4} >= 1): {note}");
             break;
         }

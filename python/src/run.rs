@@ -98,6 +98,7 @@ fn run_args(case: &Path, o: RunOptions, progress: Option<Py<PyAny>>) -> PyResult
         forms: o.forms,
         require: None,
         diagnose: false,
+        no_diagnose: false,
         classes: Default::default(),
         max_boxes: 64,
     })

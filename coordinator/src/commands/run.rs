@@ -133,7 +133,9 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     }
     println!("  time:         {seconds:.2} s");
     let outcome = finish(&collected).worst(judged.outcome);
-    if a.diagnose || judged.trivial {
+    // Automatically only for a complete run: a failed or interrupted class is its own reason.
+    let complete = collected.failed == 0 && collected.interrupted == 0;
+    if a.diagnose || (judged.trivial && complete && !a.no_diagnose) {
         if let Report::Safety(report) = &loaded.report {
             crate::diagnose::diagnose(
                 &mut pipeline,
