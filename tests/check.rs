@@ -80,7 +80,11 @@ fn a_monolithic_matrix_is_partitioned_and_its_errors_are_located() {
     let (code, out, err) = monolithic("0.9 0.05 0\n0.05 0.9 0.05\n0 0.05 0.9\n");
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("4 explicit edges"), "{out}");
-    assert!(out.contains("internal inputs [\"w_1\", \"w_2\"]"), "{out}");
+    assert!(out.contains("internal inputs w_1, w_2;"), "{out}");
+    assert!(
+        !out.contains("[\""),
+        "a name list printed as a Rust list: {out}"
+    );
     let (code, _, err) = monolithic("0.9 0.05 0\n0.05 0.9\n0 0.05 0.9\n");
     assert_eq!(code, 2);
     assert!(

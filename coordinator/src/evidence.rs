@@ -195,7 +195,7 @@ pub fn method_notes(l: &Loaded) -> Vec<String> {
             .to_string()
     } else {
         format!(
-            "internal inputs bound to the in-neighbours' outputs ({:?} topology)",
+            "internal inputs bound to the in-neighbours' outputs ({} topology)",
             l.case.network.topology
         )
     };

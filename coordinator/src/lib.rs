@@ -29,6 +29,8 @@ pub mod export;
 pub mod figures;
 /// The small-gain re-solve loop.
 pub mod gain_loop;
+/// Name lists as a user reads them (`p1, p2`).
+pub mod names;
 /// Output directories checked up front; result files written atomically.
 pub mod output;
 /// Case → classes → jobs → cache → executor → results.

@@ -44,7 +44,7 @@ pub fn workers(
     let n = jobs.len();
     let max = max_workers.unwrap_or_else(default_workers).max(1);
     println!(
-        "{}: {} subsystems, {n} job(s) (classes), method {:?}",
+        "{}: {} subsystems, {n} job(s) (classes), method {}",
         case.name, case.network.count, settings.method
     );
     println!(

@@ -2,6 +2,7 @@
 
 use crate::case_input::{load, shown, validate_problems};
 use crate::exit::Outcome;
+use crate::names;
 use smallgain_barrier::SynthesisSettings;
 use std::path::Path;
 
@@ -24,11 +25,11 @@ pub fn check(path: Option<&Path>) -> anyhow::Result<Outcome> {
     );
     let t = &case.subsystem;
     println!(
-        "  subsystem:   states {:?}, inputs {:?}, internal inputs {:?}, noise {:?}",
-        t.states,
-        t.inputs,
-        t.internal_inputs,
-        t.noise.iter().map(|n| &n.0).collect::<Vec<_>>()
+        "  subsystem:   states {}; inputs {}; internal inputs {}; noise {}",
+        names::list(&t.states),
+        names::list(&t.inputs),
+        names::list(&t.internal_inputs),
+        names::list(&t.noise.iter().map(|n| &n.0).collect::<Vec<_>>())
     );
     if let Some(p) = case.require {
         println!("  require:     P(satisfy) >= {p} (`run` exits 5 below it)");
@@ -67,18 +68,20 @@ pub fn check(path: Option<&Path>) -> anyhow::Result<Outcome> {
         Some(sp) => {
             let plan = smallgain_compose::spec_bound::plan(sp);
             println!(
-                "  spec:        {}: DFA of {} states, M = {}, from {:?}: {} reachability element(s) in {} partition set(s)",
+                "  spec:        {}: DFA of {} states, M = {}, from {}: {} reachability element(s) in {} partition set(s)",
                 sp.source,
                 sp.dfa.len(),
                 sp.horizon,
-                sp.initial,
+                names::list(&sp.initial),
                 plan.elements.len(),
                 plan.partitions.len()
             );
         }
         None => println!(
-            "  safety:      from {} avoid {:?} for {} steps",
-            case.safety.initial, case.safety.unsafe_regions, case.safety.horizon
+            "  safety:      from {} avoid {} for {} steps",
+            case.safety.initial,
+            names::list(&case.safety.unsafe_regions),
+            case.safety.horizon
         ),
     }
     if let Some((i, why)) = note {

@@ -302,8 +302,10 @@ fn print_safety(case: &Case, classes: usize, bound: &NetworkBound) {
         case.network.count, case.network.topology, classes
     );
     println!(
-        "  safety:       from {} avoid {:?} for {} steps",
-        case.safety.initial, case.safety.unsafe_regions, case.safety.horizon
+        "  safety:       from {} avoid {} for {} steps",
+        case.safety.initial,
+        crate::names::list(&case.safety.unsafe_regions),
+        case.safety.horizon
     );
     println!(
         "  PROVED:       P(satisfy) >= {}, P(violation) <= {:.3e}   ({})",

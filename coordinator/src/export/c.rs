@@ -50,12 +50,7 @@ pub fn write(e: &Export) -> String {
         mul: "*",
         num: &num,
     };
-    let zs = Syntax {
-        var: &zvar,
-        pow: &product,
-        mul: "*",
-        num: &num,
-    };
+    let zs = xs.with_var(&zvar);
     let mut barrier = Vec::new();
     let mut controller = Vec::new();
     for (k, c) in e.classes.iter().enumerate() {

@@ -49,12 +49,7 @@ pub fn write(e: &Export) -> String {
             mul: "*",
             num: &num,
         };
-        let zs = Syntax {
-            var: &zvar,
-            pow: &pow,
-            mul: "*",
-            num: &num,
-        };
+        let zs = xs.with_var(&zvar);
         match &c.barrier {
             Some(p) if c.centring.is_empty() => {
                 let _ = writeln!(s, "B_{k} = {}", render(p, &e.states, &xs));
@@ -75,11 +70,7 @@ pub fn write(e: &Export) -> String {
                 let _ = writeln!(s, "B_{k} = nothing");
             }
         }
-        let u: Vec<String> = c
-            .controller
-            .iter()
-            .map(|p| render(p, &e.states, &xs))
-            .collect();
+        let u = c.controller_text_in(&e.states, &xs);
         let _ = writeln!(s, "u_{k} = [{}]", u.join(", "));
         if let Some(t) = &c.tube {
             let b: Vec<String> = t

@@ -43,12 +43,7 @@ pub fn write(e: &Export, name: &str) -> String {
         mul: "*",
         num: &num,
     };
-    let zs = Syntax {
-        var: &zvar,
-        pow: &pow,
-        mul: "*",
-        num: &num,
-    };
+    let zs = xs.with_var(&zvar);
     for (k, c) in e.classes.iter().enumerate() {
         let _ = writeln!(s, "    case {k}");
         let c = match c {
@@ -85,11 +80,7 @@ pub fn write(e: &Export, name: &str) -> String {
                 let _ = writeln!(s, "        B = {};", render(p, &e.states, &zs));
             }
         }
-        let u: Vec<String> = c
-            .controller
-            .iter()
-            .map(|p| render(p, &e.states, &xs))
-            .collect();
+        let u = c.controller_text_in(&e.states, &xs);
         let _ = writeln!(s, "        u = [{}];", u.join("; "));
         if let Some(t) = &c.tube {
             let cond: Vec<String> = t

@@ -251,6 +251,13 @@ pub struct Syntax<'a> {
     pub num: &'a dyn Fn(f64) -> String,
 }
 
+impl<'a> Syntax<'a> {
+    /// The same syntax for other variables (the centred `z` beside the state `x`).
+    pub fn with_var(self, var: &'a dyn Fn(usize) -> String) -> Self {
+        Syntax { var, ..self }
+    }
+}
+
 /// A polynomial as text in a target's syntax: `var(k)` names state `k`'s variable, `pow(v, e)`
 /// writes a power (`e ≥ 2`), `mul` joins factors, `num` writes a coefficient. Negative
 /// coefficients are parenthesised.
@@ -293,6 +300,14 @@ impl ClassCertificate {
     pub fn barrier_at(&self, states: &[String], x: &[f64]) -> Option<f64> {
         let z = self.coordinates(x);
         eval(self.barrier.as_ref()?, states, &z)
+    }
+
+    /// The controller, one polynomial per input, as text in a target's syntax.
+    pub fn controller_text_in(&self, states: &[String], syntax: &Syntax) -> Vec<String> {
+        self.controller
+            .iter()
+            .map(|p| render(p, states, syntax))
+            .collect()
     }
 
     /// `u(x)` per input.

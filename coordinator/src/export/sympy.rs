@@ -82,21 +82,12 @@ pub fn write(e: &Export) -> String {
             mul: "*",
             num: &num,
         };
-        let xsyntax = Syntax {
-            var: &xvar,
-            pow: &pow,
-            mul: "*",
-            num: &num,
-        };
+        let xsyntax = zsyntax.with_var(&xvar);
         let b = match &c.barrier {
             Some(p) => render(p, &e.states, &zsyntax),
             None => "None".into(),
         };
-        let u: Vec<String> = c
-            .controller
-            .iter()
-            .map(|p| render(p, &e.states, &xsyntax))
-            .collect();
+        let u = c.controller_text_in(&e.states, &xsyntax);
         let bx = match &c.tube {
             Some(t) => format!(
                 "{{{}}}",

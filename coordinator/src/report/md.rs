@@ -60,10 +60,10 @@ fn system(s: &mut String, l: &Loaded) {
     );
     let _ = writeln!(
         s,
-        "- subsystem: states {:?}, inputs {:?}, internal inputs {:?}, noise {}",
-        t.states,
-        t.inputs,
-        t.internal_inputs,
+        "- subsystem: states {}; inputs {}; internal inputs {}; noise {}",
+        crate::names::list(&t.states),
+        crate::names::list(&t.inputs),
+        crate::names::list(&t.internal_inputs),
         t.noise
             .iter()
             .map(|(n, d)| format!("{n} ~ {d}"))

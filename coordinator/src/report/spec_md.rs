@@ -70,9 +70,13 @@ pub fn render(case: &Case, r: &SpecReport, plots_dir: &Path, notes: &[String]) -
     let t = &case.subsystem;
     let _ = writeln!(
         s,
-        "- network: {} subsystems, topology {:?}\n- subsystem: states {:?}, inputs {:?}, \
-         internal inputs {:?}",
-        case.network.count, case.network.topology, t.states, t.inputs, t.internal_inputs
+        "- network: {} subsystems, topology {}\n- subsystem: states {}; inputs {}; \
+         internal inputs {}",
+        case.network.count,
+        case.network.topology,
+        crate::names::list(&t.states),
+        crate::names::list(&t.inputs),
+        crate::names::list(&t.internal_inputs)
     );
     for (x, f) in t.states.iter().zip(&t.dynamics_text) {
         let _ = writeln!(s, "- dynamics: {}", code(&format!("{x}⁺ = {f}")));

@@ -126,6 +126,24 @@ pub enum ControllerMethod {
     Cegis,
 }
 
+impl ControllerMethod {
+    /// The method's name as the case file and `--method` spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerMethod::Fixed => "fixed",
+            ControllerMethod::Search => "search",
+            ControllerMethod::Relaxation => "relaxation",
+            ControllerMethod::Cegis => "cegis",
+        }
+    }
+}
+
+impl std::fmt::Display for ControllerMethod {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Synthesis options for one subsystem.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SynthesisOptions {
