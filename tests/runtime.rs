@@ -474,6 +474,20 @@ fn ctrl_c_stops_workers_cleans_shared_memory_and_keeps_partial_results() {
         .count();
     assert!(done >= 6, "finished results are kept ({done})");
     assert!(open > 0 && done + open == 200, "{done} + {open}");
+    // The counts add up: what was solved is what was sent and neither failed nor interrupted.
+    let x = &r["execution"];
+    let n = |k: &str| {
+        x[k].as_u64()
+            .unwrap_or_else(|| panic!("execution.{k}: {x}"))
+    };
+    assert_eq!(n("jobs"), 200, "{x}");
+    assert_eq!(n("solved"), done as u64, "{x}");
+    assert_eq!(n("interrupted"), open as u64, "{x}");
+    assert_eq!(
+        n("solved") + n("failed") + n("interrupted") + n("from_cache"),
+        n("jobs"),
+        "{x}"
+    );
     for w in workers(&r) {
         for pid in w["pids"].as_array().expect("pids") {
             assert_no_process(pid.as_u64().expect("pid"));
