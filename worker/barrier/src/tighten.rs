@@ -26,8 +26,10 @@ use super::sum_to_max::SumForm;
 use super::synthesis::subsystem_bound;
 use super::verify::expected_next;
 use smallgain_poly::{Poly, Var};
-use smallgain_verify::{prove_at_least, sample_min, BnbOptions, BoxDomain, CompiledPoly, Verdict};
+use smallgain_verify::{prove_at_least, sample_min, BnbOptions, BoxDomain, Verdict};
 use std::time::Duration;
+
+mod sample;
 
 /// The proved constants of a barrier (centred coordinates, `β = 1`).
 #[derive(Clone, Debug)]
@@ -83,13 +85,25 @@ fn sampled_min(poly: &Poly, domain: &[(Var, f64, f64)]) -> Option<f64> {
 }
 
 /// A proved lower bound of `poly` on `domain`: `poly ≥ m − δ` proved by branch and bound, `m`
-/// the sampled minimum (see the module documentation for `δ`).
+/// the sampled minimum (see the module documentation for `δ`). The candidate `m` comes from
+/// the fast sampler ([`sample::lowest`]: a grid over the axes `poly` uses, polished by Newton
+/// steps); if no proof closes from it, from the verifier's refined sampling, as before. Either
+/// way only the branch-and-bound proof makes the constant.
 fn proved_min(poly: &Poly, domain: &[(Var, f64, f64)], seconds: f64) -> Option<Min> {
     let dom = BoxDomain::new(domain.to_vec()).ok()?;
-    let mut m = sampled_min(poly, domain)?;
+    if let Some((m, scale)) = sample::lowest(poly, domain, grid_for) {
+        if let Some(out) = prove_from(poly, &dom, m, scale, seconds) {
+            return Some(out);
+        }
+    }
+    let m = sampled_min(poly, domain)?;
     // Only a magnitude for the slack's floor: the grid's maximum, unpolished.
     let top = -sampled_min_with(&poly.scale(-1.0), domain, false)?;
-    let scale = m.abs().max(top.abs());
+    prove_from(poly, &dom, m, m.abs().max(top.abs()), seconds)
+}
+
+/// [`proved_min`] from the candidate minimum `m` (`scale`: a magnitude of `poly` on the box).
+fn prove_from(poly: &Poly, dom: &BoxDomain, mut m: f64, scale: f64, seconds: f64) -> Option<Min> {
     let floor = (1e-13 * scale).max(1e-300);
     let mut rel = 1e-4;
     let opts = BnbOptions {
@@ -98,7 +112,7 @@ fn proved_min(poly: &Poly, domain: &[(Var, f64, f64)], seconds: f64) -> Option<M
     };
     for _ in 0..8 {
         let delta = (rel * m.abs()).max(floor);
-        match prove_at_least(poly, &dom, m - delta, &opts) {
+        match prove_at_least(poly, dom, m - delta, &opts) {
             Ok(Verdict::Proved {
                 min_lower_bound, ..
             }) => {
@@ -215,9 +229,15 @@ pub fn tighten(
         };
         subsystem_bound(p, eta, &s).value
     };
-    // The sampled best κ̄ and the program's, each proved; the better proved bound wins.
+    // The sampled best κ̄ and the program's, each proved; the better proved bound wins. The
+    // grid's c̄ is a lower bound of the proved one (grid points lie in the domain), so the
+    // program's κ̄ is not proved when its sampled bound already does not beat the proved one.
     let mut best: Option<(f64, SumForm)> = None;
-    for kappa_bar in [best_kappa(&score, sdp.kappa_bar), sdp.kappa_bar] {
+    let chosen = best_kappa(&score, sdp.kappa_bar);
+    for kappa_bar in [chosen, sdp.kappa_bar] {
+        if best.is_some_and(|(v, s)| kappa_bar == s.kappa_bar || score(kappa_bar) >= v) {
+            continue;
+        }
         let poly = &b.scale(kappa_bar) + &r;
         let Ok(m4) = proved_min_over(&poly, &sos4, "sos4") else {
             continue;
@@ -255,10 +275,7 @@ pub(crate) fn curve_points(
     for d in doms {
         let dom = BoxDomain::new(d.clone()).ok()?;
         let vars = dom.vars();
-        let (cb, cs) = (
-            CompiledPoly::new(b, &vars).ok()?,
-            CompiledPoly::new(s, &vars).ok()?,
-        );
+        let (tb, ts) = (sample::Terms::new(b, &vars)?, sample::Terms::new(s, &vars)?);
         let axes = dom.axes();
         let n = if coarse {
             grid_for(axes.len()).div_ceil(2)
@@ -269,15 +286,16 @@ pub(crate) fn curve_points(
         if total > 1_000_000 {
             return None;
         }
-        let mut x = vec![0.0; axes.len()];
-        for k in 0..total {
-            let mut kk = k;
-            for (a, &(_, lo, hi)) in axes.iter().enumerate() {
-                x[a] = lo + (hi - lo) * (kk % n) as f64 / (n - 1) as f64;
-                kk /= n;
-            }
-            out.push((cb.eval(&x), cs.eval(&x)));
-        }
+        let coords: Vec<Vec<f64>> = axes
+            .iter()
+            .map(|&(_, lo, hi)| {
+                (0..n)
+                    .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+                    .collect()
+            })
+            .collect();
+        let (vb, vs) = (tb.eval_grid(&coords), ts.eval_grid(&coords));
+        out.extend(vb.into_iter().zip(vs));
     }
     out.iter()
         .all(|(b, s)| b.is_finite() && s.is_finite())
