@@ -5,7 +5,7 @@
 //! where sos1 and sos4 live), the other indeterminates from their boxes to `[−1, 1]`. The
 //! unsafe pieces are extended to infinity across the sides of `X`, so sos3 lives on half-lines.
 
-use super::aggregate::aggregate;
+use super::aggregate::{aggregate, Aggregation};
 use super::centring::centring_of;
 use super::definition32::{self, required, Family, Kind, Pieces};
 use super::problem::{CsbcProblem, Piece};
@@ -66,6 +66,9 @@ pub struct Lemma61Program {
     /// Unit ↔ user coordinates (the states centred, [`centred_scaling`]).
     pub scaling: BoxScaling,
 }
+
+/// `ε` of `B = σ + ε Σ_k z_k^d` (centred coordinates, `β = 1`).
+pub const TOP_DEGREE_FLOOR: f64 = 1e-6;
 
 /// Unit ↔ user scaling of every bounded indeterminate of the problem.
 pub fn problem_scaling(p: &CsbcProblem) -> BoxScaling {
@@ -141,7 +144,18 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
     let mut prog = SosProgram::new();
     // B: SOS over all monomials of degree ≤ d/2 in the states (unit coordinates).
     let basis = Monomial::all_up_to(&p.states, 0, prm.barrier_degree / 2);
-    let (b, _) = prog.new_sos(&basis);
+    let (sigma, _) = prog.new_sos(&basis);
+    // B = σ + ε Σ_k z_k^d: a top-degree part bounded away from zero, so that B's growth outside
+    // X is provable with a moderate radius (crate::exit) and the solver's round-off in σ's
+    // Gram matrix cannot make B negative far out. On the decrease domain (|z| ≤ 1) it adds at
+    // most ε per state.
+    let mut b = sigma;
+    if prm.barrier_degree >= 2 {
+        for &x in &p.states {
+            let top = Monomial::from_pairs([(x, prm.barrier_degree)]);
+            b = &b + &PolyAff::term(top, AffExpr::constant(TOP_DEGREE_FLOOR));
+        }
+    }
     let eta = prog.new_nonneg();
     let c_bar = prog.new_nonneg();
     // α and ρ̄ multiply ‖h‖² and ‖w‖² in user units (≈ 10³ for temperatures): their decision
@@ -313,6 +327,11 @@ fn next_state(p: &CsbcProblem, controller: &ControllerForm, s: &BoxScaling) -> N
     };
     match agg {
         Some(a) => {
+            if p.d_box.bounds.is_empty() && matches!(controller, ControllerForm::Fixed(_)) {
+                if let Some(lifted) = lift_next_state(p, &a) {
+                    return lifted;
+                }
+            }
             let v = Poly::var(a.v);
             NextState {
                 subs: a.next,
@@ -326,6 +345,59 @@ fn next_state(p: &CsbcProblem, controller: &ControllerForm, s: &BoxScaling) -> N
             w_dom: piece_set(&p.w_box, s),
         },
     }
+}
+
+/// The lifted next state's name (not a valid case-file identifier, so it cannot clash).
+pub const LIFTED: &str = "y#next";
+
+/// sos4 over the noise-free next state instead of the aggregate. For one state whose unit
+/// next state is `A(z) + m·v + Σ_k σ_k s_k` (`A` a polynomial in the state only, `m ≠ 0` and
+/// `σ_k` constants), the triangular change of variables `y = A(z) + m·v` maps
+/// `{z ∈ piece, v ∈ [−1, 1]}` one-to-one onto `{z ∈ piece, m² − (y − A(z))² ≥ 0}`, and sos4
+/// becomes `κ̄B(z) + ρ̄L((y − A(z))/m) + c̄ − E[B(y + Σ σ_k s_k)] ≥ 0` there: the same
+/// statement, but of degree `deg B` in `(z, y)` instead of `deg A · deg B` in `(z, v)`, so the
+/// Gram blocks of a closed loop quadratic in the state (a controller linear in the state times
+/// an input-affine term) stay small at barrier degrees 8–12. `None` when the next state has
+/// another shape. (The independent verification checks sos4 in the original `(z, w)`.)
+fn lift_next_state(p: &CsbcProblem, a: &Aggregation) -> Option<NextState> {
+    let [x] = p.states[..] else { return None };
+    let next = a.next.get(&x)?;
+    let noise: Vec<Var> = p.noise.iter().map(|(s, _)| *s).collect();
+    let (mut base, mut noisy) = (Poly::zero(), Poly::zero());
+    let mut m = 0.0;
+    for (mono, &c) in next.terms() {
+        if *mono == Monomial::var(a.v) {
+            m += c;
+        } else if noise.iter().any(|&s| *mono == Monomial::var(s)) {
+            noisy.add_term(mono.clone(), &c, 1.0);
+        } else if mono.pairs().iter().all(|(v, _)| *v == x) {
+            base.add_term(mono.clone(), &c, 1.0);
+        } else {
+            return None;
+        }
+    }
+    if m == 0.0 || !m.is_finite() || base.degree() < 2 {
+        return None;
+    }
+    let y = Var::new(LIFTED);
+    // v = (y − A(z))/m.
+    let v_of = (&Poly::var(y) - &base).scale(1.0 / m);
+    let ww = a.ww.compose(&HashMap::from([(a.v, v_of)]));
+    let gap = &Poly::constant(m * m) - &(&Poly::var(y) - &base).pow(2);
+    // The range of y on |z| ≤ 1 (which holds on the decrease domain, crate::centring), a
+    // redundant constraint that lets the certificate's multipliers control large |y| at
+    // degree deg B (in `gap`, y enters only to the second power against A(z)²).
+    let unit = Piece {
+        bounds: vec![(x.name(), -1.0, 1.0)],
+    };
+    let (lo, hi) = super::problem::poly_range(&base, &unit);
+    let (lo, hi) = (lo - m.abs(), hi + m.abs());
+    let range = &(&Poly::var(y) - &Poly::constant(lo)) * &(&Poly::constant(hi) - &Poly::var(y));
+    Some(NextState {
+        subs: HashMap::from([(x, &Poly::var(y) + &noisy)]),
+        ww: Some(ww),
+        w_dom: BasicSet::new(vec![gap, range]),
+    })
 }
 
 /// The factors of sos4's set besides the decrease-domain piece: `U` (relaxation), `W` (or the

@@ -285,7 +285,6 @@ impl Search<'_> {
             return None;
         };
         let bound = subsystem_bound(p, eta, &sum);
-        let score = bound.value;
 
         // In the centred coordinates of the states (`crate::centring`): what is printed.
         let barrier = sol.poly(&lp.b);
@@ -316,8 +315,8 @@ impl Search<'_> {
                 .map(|c| c.projected_residual)
                 .fold(0.0, f64::max),
         };
-        Some(Candidate {
-            score,
+        let mut cand = Candidate {
+            score: bound.value,
             kappa_bar,
             controller,
             eta,
@@ -327,7 +326,21 @@ impl Search<'_> {
             bound,
             barrier,
             evidence,
-        })
+        };
+        // The SDP's constants are not what decides (see `kappa`): the barrier's sampled ones.
+        // One that does not separate on the samples is no candidate.
+        match kappa::sampled_score(p, &cand) {
+            Some(s) if s.is_finite() => cand.score = s,
+            Some(_) => {
+                self.last_failure = format!(
+                    "SOS program (κ̄ = {kappa_bar}): its barrier does not separate the initial \
+                     and unsafe sets on samples"
+                );
+                return None;
+            }
+            None => {}
+        }
+        Some(cand)
     }
 
     /// The best candidate of the settings' controller method (`start`: the case's controller).

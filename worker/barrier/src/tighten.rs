@@ -115,6 +115,20 @@ fn proved_min(poly: &Poly, domain: &[(Var, f64, f64)], seconds: f64) -> Option<M
     None
 }
 
+/// Whether `poly ≥ 0` is proved on `domain` (branch and bound, 5 s).
+fn proved_nonneg(poly: &Poly, domain: &[(Var, f64, f64)]) -> bool {
+    let opts = BnbOptions {
+        time_limit: Some(Duration::from_secs(5)),
+        ..Default::default()
+    };
+    BoxDomain::new(domain.to_vec()).is_ok_and(|dom| {
+        matches!(
+            prove_at_least(poly, &dom, 0.0, &opts),
+            Ok(Verdict::Proved { .. })
+        )
+    })
+}
+
 /// The conditions of one kind with their product domains.
 pub(crate) fn domains(q: &CsbcProblem, kind: Kind) -> Vec<Vec<(Var, f64, f64)>> {
     definition32::conditions(q)
@@ -175,8 +189,12 @@ pub fn tighten(
     // Outside X (the exit obligation, crate::exit): B ≥ 0 with the same room. B is SOS by
     // construction, so this shift is of the order of the solver's rounding.
     if let Some(doms) = crate::exit::outside_boxes(&q, barrier) {
-        if let Ok(m0) = proved_min_over(barrier, &doms, "B outside X") {
-            shift = shift.max(m0.delta - m0.lower);
+        // Proved non-negative as it is: no shift (the slack δ below is relative to B's size on
+        // the far slabs, which at degree 12 is astronomically larger than B near X).
+        if !doms.iter().all(|d| proved_nonneg(barrier, d)) {
+            if let Ok(m0) = proved_min_over(barrier, &doms, "B outside X") {
+                shift = shift.max(m0.delta - m0.lower);
+            }
         }
     }
     let shifted = barrier + &Poly::constant(shift);

@@ -116,9 +116,7 @@ fn higher_degrees_are_proved_above_the_truth_and_closer_to_it() {
     // Stated factor: degree 10 and 12 barriers (whose conditions are all univariate here, so
     // the exact univariate proof settles them) are within 10× of the truth (measured 6.9×:
     // 1.356e-2 against 1.963e-3, both degrees).
-    // Degree 12 solved and verified at 1.356e-2 before the single-SDP κ̄ choice; with it the
-    // SDP's barrier is ≈ 1 (unverified). Until that is fixed only degree 10 is asserted.
-    const CASES: &[(u32, f64)] = &[(10, 10.0)];
+    const CASES: &[(u32, f64)] = &[(10, 10.0), (12, 10.0)];
     for &(degree, factor) in CASES {
         let bound = certified_at(degree);
         eprintln!(
