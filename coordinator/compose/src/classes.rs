@@ -8,7 +8,7 @@
 //! class, so a network of a million identical rooms costs one hash.
 
 use serde::{Deserialize, Serialize};
-use smallgain_model::{fnv1a, Case};
+use smallgain_model::{fnv1a, in_degree, Case, Topology};
 use smallgain_network::{in_neighbours, NetworkError};
 use std::collections::HashMap;
 use std::fmt::Write as _;
@@ -69,30 +69,59 @@ pub fn class_key(template: &str, in_degree: usize, params: &[(&str, f64)]) -> St
 }
 
 /// Groups the network's subsystems into classes, in order of first appearance.
+///
+/// O(N) without per-subsystem allocation where it can: a ring's in-degrees are not built as
+/// neighbour lists, the parameters of a case without draws are the nominal ones for every
+/// subsystem, and a subsystem like the previous one joins its class without a hash look-up.
 pub fn classes(case: &Case) -> Result<Vec<Class>, NetworkError> {
-    let nbrs = in_neighbours(&case.network)?;
+    let n = case.network.count;
+    let degrees: Vec<usize> = match case.network.topology {
+        Topology::Ring => (0..n).map(|i| in_degree(&case.network, i)).collect(),
+        _ => in_neighbours(&case.network)?.iter().map(Vec::len).collect(),
+    };
     let template = template_description(case);
+    let nominal: Vec<u64> = case
+        .subsystem
+        .parameters
+        .values()
+        .map(|v| v.to_bits())
+        .collect();
+    let drawn = !case.heterogeneity.draws.is_empty();
     let mut index: HashMap<(usize, Vec<u64>), usize> = HashMap::new();
     let mut out: Vec<Class> = Vec::new();
-    for (i, nb) in nbrs.iter().enumerate() {
-        let params = case.parameters_for(i);
-        let bits: Vec<u64> = params.values().map(|v| v.to_bits()).collect();
-        match index.get(&(nb.len(), bits)) {
-            Some(&c) => out[c].members.push(i),
+    let mut last: Option<(usize, Vec<u64>, usize)> = None;
+    let mut bits = nominal.clone();
+    for (i, &deg) in degrees.iter().enumerate() {
+        let params = drawn.then(|| case.parameters_for(i));
+        if let Some(p) = &params {
+            bits.clear();
+            bits.extend(p.values().map(|v| v.to_bits()));
+        }
+        if let Some((d, b, c)) = &last {
+            if *d == deg && *b == bits {
+                out[*c].members.push(i);
+                continue;
+            }
+        }
+        let c = match index.get(&(deg, bits.clone())) {
+            Some(&c) => {
+                out[c].members.push(i);
+                c
+            }
             None => {
+                let values = params.unwrap_or_else(|| case.subsystem.parameters.clone());
                 let named: Vec<(&str, f64)> =
-                    params.iter().map(|(k, v)| (k.as_str(), *v)).collect();
-                index.insert(
-                    (nb.len(), params.values().map(|v| v.to_bits()).collect()),
-                    out.len(),
-                );
+                    values.iter().map(|(k, v)| (k.as_str(), *v)).collect();
+                index.insert((deg, bits.clone()), out.len());
                 out.push(Class {
-                    key: class_key(&template, nb.len(), &named),
+                    key: class_key(&template, deg, &named),
                     representative: i,
                     members: vec![i],
                 });
+                out.len() - 1
             }
-        }
+        };
+        last = Some((deg, bits.clone(), c));
     }
     Ok(out)
 }

@@ -22,6 +22,21 @@ use smallgain_model::{Case, Quantifier};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// The case whose nominal closed loop decides the exit warning: a ring of identical
+/// subsystems (no parameter draws) started from one point stays rotation invariant, every
+/// subsystem following the same trajectory whatever the ring's size, so a ring of 16 gives the
+/// same warning (same step, subsystem 0 first) as a million, without building the million.
+fn exit_warning_case(case: &Case) -> std::borrow::Cow<'_, Case> {
+    let ring = matches!(case.network.topology, smallgain_model::Topology::Ring);
+    if ring && case.network.count > 16 && case.heterogeneity.draws.is_empty() {
+        let mut small = case.clone();
+        small.network.count = 16;
+        std::borrow::Cow::Owned(small)
+    } else {
+        std::borrow::Cow::Borrowed(case)
+    }
+}
+
 /// `smallgain run`.
 pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     let t0 = Instant::now();
@@ -46,7 +61,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         ))
         .into());
     }
-    if let Some(w) = crate::exit_warning::nominal_exit_warning(case) {
+    if let Some(w) = crate::exit_warning::nominal_exit_warning(&exit_warning_case(case)) {
         eprintln!("warning: {w}");
     }
     let mut pipeline = Pipeline::open(&a.runtime)?;
