@@ -20,11 +20,14 @@ pub const DEFAULT_MAX_GRAM: u64 = 200;
 /// Most boxes in one set (a state set, a region's `boxes`), and over all regions together
 /// (the problem splits the state set by every region box, which is quadratic).
 pub const MAX_BOXES: usize = 2_000;
-/// Estimated bytes per subsystem of a network (class assignment, report entries, the
-/// neighbour lists; measured ≈ 270 B on a ring of 10⁶ rooms, doubled for headroom).
-pub const BYTES_PER_SUBSYSTEM: u64 = 512;
-/// Estimated bytes per edge of the network graph (neighbour lists, gain graph, coupling entry).
-pub const BYTES_PER_EDGE: u64 = 64;
+/// Estimated bytes per subsystem of a network (in-degrees, class assignment, report entries).
+/// Measured: `run` on a ring of 10⁷ identical rooms peaks at 249 MB RSS (≈ 25 B per subsystem
+/// with its 2 edges and the process itself); with [`BYTES_PER_EDGE`] the estimate of that ring
+/// is 160 B per subsystem, ≈ 6× the measurement.
+pub const BYTES_PER_SUBSYSTEM: u64 = 96;
+/// Estimated bytes per edge of the network graph (a neighbour-list entry and a gain-graph edge
+/// `(from, to, gain)`).
+pub const BYTES_PER_EDGE: u64 = 32;
 
 /// The limits that can be overridden from the environment.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
