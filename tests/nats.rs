@@ -420,9 +420,8 @@ fn a_killed_coordinator_is_resumed_without_solving_jobs_twice() {
     );
     let err = stderr(&o);
     assert!(
-        err.contains(&format!(
-            "{before} result(s) already in the stream, 0 published"
-        )),
+        err.contains(&format!("{before} result(s) already in the stream"))
+            && err.contains(" 0 published, "),
         "{err}"
     );
 }

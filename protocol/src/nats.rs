@@ -47,6 +47,9 @@ pub struct NatsResult {
     /// Seconds from the agent receiving the job to the result being ready (solve plus local
     /// iceoryx2 round trip and any wait for a free worker).
     pub agent_seconds: f64,
+    /// Of `agent_seconds`, the seconds the worker spent on the job (decode, solve, encode); the
+    /// rest is the agent's and the local round trip's overhead, and queueing.
+    pub worker_seconds: f64,
     /// JetStream's delivery count of the job when this agent solved it.
     pub delivered: u32,
     /// The outcome.
@@ -67,6 +70,7 @@ mod tests {
             agent_pid: 7,
             workers: 2,
             agent_seconds: 0.5,
+            worker_seconds: 0.25,
             delivered: 1,
             outcome: NatsOutcome::Failed {
                 attempts: 3,

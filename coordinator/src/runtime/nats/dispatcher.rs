@@ -9,6 +9,11 @@
 //! 3. collects results until every job has one, or Ctrl-C / SIGTERM (the jobs stay in the
 //!    stream: a later run picks their results up).
 //!
+//! It logs the median per-job overhead of the transport: publish → result received, minus the
+//! worker's time on the job as the agent reports it. With all jobs published at once this
+//! includes the wait in the queue; `SMALLGAIN_NATS_WINDOW=N` keeps at most N jobs outstanding
+//! (N = 1: one job at a time, the overhead in isolation — the benchmark's setting).
+//!
 //! It is not [`Executor::trusted`]: the pipeline re-proves every result before use, so an agent
 //! can waste time but not forge a bound. Statistics are per agent (host and pid).
 
@@ -29,6 +34,8 @@ use std::time::{Duration, Instant};
 const MAX_GARBAGE: u32 = 3;
 /// How often a note on the jobs still outstanding is printed.
 const WAITING_NOTE: Duration = Duration::from_secs(30);
+/// Caps the jobs outstanding at a time (benchmarks; default: all at once).
+pub const WINDOW_ENV: &str = "SMALLGAIN_NATS_WINDOW";
 
 /// The NATS executor.
 pub struct NatsExecutor {
@@ -74,6 +81,10 @@ struct Collect<'j, 'p, 'q> {
     stats: Vec<WorkerStats>,
     progress: &'p mut Progress<'q>,
     t0: Instant,
+    /// When each key of this run was published (until its result came).
+    open: HashMap<String, Instant>,
+    /// Publish → result minus worker seconds, per job of this run.
+    overheads: Vec<f64>,
 }
 
 /// What a result message did.
@@ -146,6 +157,12 @@ impl Collect<'_, '_, '_> {
         if r.is_ok() && !old {
             self.record(&msg);
         }
+        if let Some(t) = self.open.remove(&key) {
+            if !old && r.is_ok() {
+                self.overheads
+                    .push((t.elapsed().as_secs_f64() - msg.worker_seconds).max(0.0));
+            }
+        }
         for &k in &ks {
             self.resolve(k, r.clone());
         }
@@ -171,6 +188,34 @@ impl Collect<'_, '_, '_> {
         let at = self.t0.elapsed().as_secs_f64();
         self.stats[slot].record(msg.agent_seconds, 0.0, at);
     }
+}
+
+/// The jobs of a `solve_all` not yet published.
+struct Pending {
+    /// Key and message id, in publishing order.
+    todo: std::collections::VecDeque<(String, String)>,
+    /// Jobs outstanding at most.
+    window: usize,
+    /// Publishes that were duplicates (the job was still queued from an earlier run).
+    queued: usize,
+}
+
+/// Logs the median per-job overhead of this run's results.
+fn overhead_note(namespace: &str, o: &mut [f64]) {
+    if o.is_empty() {
+        return;
+    }
+    o.sort_by(f64::total_cmp);
+    let median = if o.len() % 2 == 1 {
+        o[o.len() / 2]
+    } else {
+        (o[o.len() / 2 - 1] + o[o.len() / 2]) / 2.0
+    };
+    eprintln!(
+        "nats {namespace}: per-job overhead (publish to result, minus the worker's time): median {:.3} ms over {} job(s)",
+        median * 1e3,
+        o.len()
+    );
 }
 
 /// Waits for the first of SIGINT / SIGTERM.
@@ -227,10 +272,11 @@ impl NatsExecutor {
     /// Takes results until every job has one (a garbage answer re-queues its job) or the
     /// process is told to stop.
     async fn wait<S>(
-        &self,
+        &mut self,
         c: &mut Collect<'_, '_, '_>,
         messages: &mut std::pin::Pin<Box<S>>,
         payloads: &HashMap<String, Vec<u8>>,
+        pending: &mut Pending,
     ) -> Result<(), NatsError>
     where
         S: futures_util::Stream<Item = Result<jetstream::Message, consumer::pull::OrderedError>>,
@@ -239,6 +285,7 @@ impl NatsExecutor {
         let stop = interrupted();
         tokio::pin!(stop);
         let mut last_note = Instant::now();
+        self.top_up(c, payloads, pending).await?;
         while !c.done() {
             tokio::select! {
                 _ = &mut stop => {
@@ -268,6 +315,7 @@ impl NatsExecutor {
                 },
                 _ = tokio::time::sleep(WAITING_NOTE) => {}
             }
+            self.top_up(c, payloads, pending).await?;
             if last_note.elapsed() >= WAITING_NOTE {
                 last_note = Instant::now();
                 eprintln!(
@@ -276,6 +324,27 @@ impl NatsExecutor {
                     c.resolved,
                     jobs.len()
                 );
+            }
+        }
+        Ok(())
+    }
+
+    /// Publishes queued jobs while fewer than the window are outstanding.
+    async fn top_up(
+        &mut self,
+        c: &mut Collect<'_, '_, '_>,
+        payloads: &HashMap<String, Vec<u8>>,
+        pending: &mut Pending,
+    ) -> Result<(), NatsError> {
+        while c.open.len() < pending.window {
+            let Some((key, id)) = pending.todo.pop_front() else {
+                break;
+            };
+            c.open.insert(key.clone(), Instant::now());
+            if self.publish(&key, &payloads[&key], &id).await? {
+                pending.queued += 1;
+            } else {
+                self.published += 1;
             }
         }
         Ok(())
@@ -297,6 +366,8 @@ impl NatsExecutor {
             stats: Vec::new(),
             progress,
             t0: Instant::now(),
+            open: HashMap::new(),
+            overheads: Vec::new(),
         };
         let mut payloads: HashMap<String, Vec<u8>> = HashMap::new();
         for (k, job) in jobs.iter().enumerate() {
@@ -353,22 +424,38 @@ impl NatsExecutor {
             .collect();
         todo.extend(requeue);
         todo.sort();
-        let mut queued = 0;
-        for (key, id) in &todo {
-            if self.publish(key, &payloads[key], id).await? {
-                queued += 1;
-            }
-        }
-        self.published = todo.len() - queued;
+        let window = std::env::var(WINDOW_ENV)
+            .ok()
+            .and_then(|w| w.parse::<usize>().ok())
+            .filter(|&w| w > 0)
+            .unwrap_or(usize::MAX);
+        let mut pending = Pending {
+            todo: todo.into(),
+            window,
+            queued: 0,
+        };
+        self.published = 0;
+        let total = pending.todo.len();
+        self.top_up(&mut c, &payloads, &mut pending).await?;
         eprintln!(
-            "nats {}: {} job(s): {} result(s) already in the stream, {} published, {} still queued from an earlier run",
+            "nats {}: {} job(s): {} result(s) already in the stream, {} to publish{}",
             self.target.namespace,
             jobs.len(),
             self.from_stream,
-            self.published,
-            queued
+            total,
+            if window < usize::MAX {
+                format!(" ({window} at a time)")
+            } else {
+                String::new()
+            }
         );
-        self.wait(&mut c, &mut messages, &payloads).await?;
+        self.wait(&mut c, &mut messages, &payloads, &mut pending)
+            .await?;
+        eprintln!(
+            "nats {}: {} published, {} still queued from an earlier run",
+            self.target.namespace, self.published, pending.queued
+        );
+        overhead_note(&self.target.namespace, &mut c.overheads);
         self.stats = std::mem::take(&mut c.stats);
         Ok(c.results
             .into_iter()

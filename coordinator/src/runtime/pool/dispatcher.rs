@@ -2,7 +2,9 @@
 //! workers in [`Schedule`] order (a few in flight per worker), counts attempts, re-queues the
 //! jobs of a failed worker (charging an attempt only to the one that was running), and fails a
 //! job that used up its attempts. Results are idempotent by job id: a job's first valid result
-//! counts, later ones are ignored.
+//! counts, later ones are ignored. A dispatcher is made for one batch ([`Dispatcher::new`]) or
+//! fed job by job ([`Dispatcher::streaming`], [`Dispatcher::push`]); a fed one hands each result
+//! out as it arrives ([`Dispatcher::take_resolved`]) and forgets the job.
 
 use super::events::{Event, Reporter};
 use super::handle::{Completed, JobSent, WorkerFault, WorkerHandle};
@@ -15,9 +17,21 @@ use smallgain_worker::ipc;
 use smallgain_worker::payload::{check_key, decode_report, encode_job};
 use std::time::{Duration, Instant};
 
-/// The jobs of one `solve_all` and their state.
-pub struct Dispatcher<'j> {
-    jobs: &'j [SubsystemJob],
+/// A job resolved since the last [`Dispatcher::take_resolved`].
+pub struct Resolved {
+    /// The job's index (the order it was pushed in, from 0).
+    pub index: usize,
+    /// The job.
+    pub job: SubsystemJob,
+    /// Its result.
+    pub result: JobResult,
+    /// Seconds the worker spent on it (decode, solve, encode); 0 if no worker answered.
+    pub worker_seconds: f64,
+}
+
+/// The jobs of one `solve_all` (or of a fed stream) and their state.
+pub struct Dispatcher {
+    jobs: Vec<Option<SubsystemJob>>,
     payloads: Vec<Option<Vec<u8>>>,
     keys: Vec<String>,
     results: Vec<Option<JobResult>>,
@@ -29,14 +43,19 @@ pub struct Dispatcher<'j> {
     max_attempts: u32,
     job_time_limit: Duration,
     in_flight: usize,
+    /// Worker seconds of each job's accepted answer.
+    worker_seconds: Vec<f64>,
+    /// Jobs resolved and not yet taken (fed dispatchers only).
+    fresh: Option<Vec<usize>>,
     /// Results that arrived for a job already resolved (ignored).
     pub duplicates: usize,
 }
 
-impl<'j> Dispatcher<'j> {
+impl Dispatcher {
     /// Encodes `jobs` (a job that does not encode is the input's fault and resolved at once)
-    /// and splits the rest over `opts.workers` slots (fewer if there are fewer jobs).
-    pub fn new(jobs: &'j [SubsystemJob], opts: &PoolOptions) -> Dispatcher<'j> {
+    /// and splits the rest over `opts.workers` slots (fewer if there are fewer jobs), or over
+    /// `at_least` slots if that is more (workers already running).
+    pub fn new(jobs: &[SubsystemJob], opts: &PoolOptions, at_least: usize) -> Dispatcher {
         let n = jobs.len();
         let mut results: Vec<Option<JobResult>> = vec![None; n];
         let mut resolved = 0;
@@ -61,9 +80,9 @@ impl<'j> Dispatcher<'j> {
                 size: jobs[j].size_hint(),
             })
             .collect();
-        let workers = opts.workers.clamp(1, slots.len().max(1));
+        let workers = opts.workers.clamp(1, slots.len().max(1)).max(at_least);
         Dispatcher {
-            jobs,
+            jobs: jobs.iter().cloned().map(Some).collect(),
             payloads,
             keys,
             results,
@@ -75,8 +94,64 @@ impl<'j> Dispatcher<'j> {
             max_attempts: opts.max_attempts,
             job_time_limit: opts.job_time_limit,
             in_flight: opts.in_flight,
+            worker_seconds: vec![0.0; n],
+            fresh: None,
             duplicates: 0,
         }
+    }
+
+    /// An empty dispatcher for `opts.workers` slots, fed with [`Self::push`].
+    pub fn streaming(opts: &PoolOptions) -> Dispatcher {
+        let mut d = Dispatcher::new(&[], opts, opts.workers.max(1));
+        d.fresh = Some(Vec::new());
+        d
+    }
+
+    /// Adds a job (queued after the others); returns its index.
+    pub fn push(&mut self, job: SubsystemJob) -> usize {
+        let j = self.results.len();
+        self.keys.push(job.content_key());
+        self.attempts.push(0);
+        self.worker_seconds.push(0.0);
+        self.results.push(None);
+        match encode_job(&job) {
+            Ok(p) => {
+                self.payloads.push(Some(p));
+                self.schedule.requeue(j, usize::MAX);
+                self.jobs.push(Some(job));
+            }
+            Err(e) => {
+                self.payloads.push(None);
+                self.jobs.push(Some(job));
+                self.resolve(j, Err(JobFailure::Input(e.to_string())));
+            }
+        }
+        j
+    }
+
+    /// The jobs resolved since the last call, each handed out once and then forgotten (fed
+    /// dispatchers; empty otherwise).
+    pub fn take_resolved(&mut self) -> Vec<Resolved> {
+        let Some(fresh) = self.fresh.as_mut() else {
+            return Vec::new();
+        };
+        let fresh = std::mem::take(fresh);
+        fresh
+            .into_iter()
+            .filter_map(|j| {
+                let job = self.jobs[j].take()?;
+                let result = self.results[j].take()?;
+                // Marks it resolved for good (a late duplicate is still recognised).
+                self.results[j] = Some(Err(JobFailure::Interrupted));
+                self.keys[j] = String::new();
+                Some(Resolved {
+                    index: j,
+                    job,
+                    result,
+                    worker_seconds: self.worker_seconds[j],
+                })
+            })
+            .collect()
     }
 
     /// Worker slots to use.
@@ -99,13 +174,23 @@ impl<'j> Dispatcher<'j> {
         self.resolved == self.results.len()
     }
 
+    /// Whether no more work can come: every job resolved and the dispatcher not fed (a fed
+    /// one may get more jobs at any time).
+    pub fn finished(&self) -> bool {
+        self.done() && self.fresh.is_none()
+    }
+
     /// Records `r` as job `j`'s result unless it has one; whether it was recorded.
     fn resolve(&mut self, j: usize, r: JobResult) -> bool {
         if self.results[j].is_some() {
             return false;
         }
         self.results[j] = Some(r);
+        self.payloads[j] = None;
         self.resolved += 1;
+        if let Some(f) = self.fresh.as_mut() {
+            f.push(j);
+        }
         true
     }
 
@@ -185,8 +270,11 @@ impl<'j> Dispatcher<'j> {
         check_key(&r.content_key, &self.keys[j])
             .map_err(|source| WorkerFault::GarbageResult { job: j, source })?;
         let result = match r.status {
-            JobStatus::Solved => Ok(decode_report(&r.payload, &self.jobs[j])
-                .map_err(|source| WorkerFault::GarbageResult { job: j, source })?),
+            JobStatus::Solved => {
+                let job = self.jobs[j].as_ref().expect("an unresolved job is kept");
+                Ok(decode_report(&r.payload, job)
+                    .map_err(|source| WorkerFault::GarbageResult { job: j, source })?)
+            }
             JobStatus::Rejected { reason } => Err(JobFailure::Input(reason)),
         };
         let t = &r.timings;
@@ -197,6 +285,7 @@ impl<'j> Dispatcher<'j> {
         let back = c.received_ns.saturating_sub(t.responded_ns);
         let ipc_s = (delivery + back) as f64 * 1e-9;
         stats.record(busy, ipc_s, t_start.elapsed().as_secs_f64());
+        self.worker_seconds[j] = busy;
         self.resolve_and_report(j, result, rep);
         Ok(true)
     }

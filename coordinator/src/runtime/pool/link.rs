@@ -87,6 +87,11 @@ impl Link {
         self.run_dir.prefix()
     }
 
+    /// The run's iceoryx2 configuration (prefix and root).
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
     /// The run's iceoryx2 root directory (the workers get it too).
     pub fn root(&self) -> &std::path::Path {
         self.run_dir.root()

@@ -20,6 +20,7 @@ pub mod handle;
 pub mod link;
 mod ping;
 pub mod rundir;
+pub mod serve;
 pub mod unix;
 
 use crate::executor::{Executor, JobFailure, JobResult, Progress, WorkerStats};
@@ -153,15 +154,47 @@ pub enum PoolError {
     BadAnswer(#[source] CodecError),
 }
 
-/// The executor.
+/// The executor. Its worker processes are started at the first `solve_all` (or
+/// [`WorkerPool::serve`]) and kept across calls — a command that solves several batches (the
+/// small-gain rounds, an agent's stream of jobs) starts each worker once; they are stopped when
+/// the pool is dropped, or at once on Ctrl-C / SIGTERM.
 pub struct WorkerPool {
     opts: PoolOptions,
     spawner: Spawner,
     stats: Vec<WorkerStats>,
+    live: Option<Live>,
     /// Results that arrived for a job already resolved (ignored).
     pub duplicates_ignored: usize,
     /// Whether the last run was interrupted.
     pub interrupted: bool,
+}
+
+/// The running workers and the coordinator's endpoint (fields drop in order: the workers'
+/// ports, the waker's node, then the link).
+struct Live {
+    workers: Vec<WorkerHandle>,
+    waker: Option<serve::WakerThread>,
+    link: Link,
+}
+
+impl Live {
+    /// Stops the workers and the waker, frees their shared memory.
+    fn stop(mut self) {
+        handle::shutdown(&mut self.workers);
+        drop(std::mem::take(&mut self.workers));
+        if let Some(w) = self.waker.take() {
+            w.stop();
+        }
+        unix::cleanup_dead_nodes_within(&self.link.node, Duration::from_secs(1));
+    }
+}
+
+impl Drop for WorkerPool {
+    fn drop(&mut self) {
+        if let Some(live) = self.live.take() {
+            live.stop();
+        }
+    }
 }
 
 impl WorkerPool {
@@ -185,6 +218,7 @@ impl WorkerPool {
                 cores: unix::allowed_cores(),
             },
             stats: Vec::new(),
+            live: None,
             duplicates_ignored: 0,
             interrupted: false,
         })
@@ -197,25 +231,68 @@ impl WorkerPool {
         }
     }
 
-    fn run(
-        &mut self,
-        jobs: &[SubsystemJob],
-        progress: &mut Progress,
-    ) -> Result<Vec<JobResult>, PoolError> {
-        let t_start = Instant::now();
-        let mut reporter = Reporter::new(progress);
-        let dispatcher = Dispatcher::new(jobs, &self.opts);
-        let n_workers = dispatcher.workers();
-        self.stats = (0..n_workers)
-            .map(|index| WorkerStats {
+    /// Worker processes running now.
+    fn live_workers(&self) -> usize {
+        self.live.as_ref().map_or(0, |l| l.workers.len())
+    }
+
+    /// Opens the link if needed and makes sure slots `0..n` have a worker that is not given up
+    /// (spawning the missing ones); starts this call's statistics.
+    fn ensure_live(&mut self, n: usize, reporter: &mut Reporter) -> Result<(), PoolError> {
+        if self.live.is_none() {
+            let link = Link::open(&self.spawner.prefix, &self.spawner.run_id, Purpose::Run)?;
+            self.live = Some(Live {
+                workers: Vec::new(),
+                waker: None,
+                link,
+            });
+        }
+        let live = self.live.as_mut().expect("just opened");
+        for k in 0..n.max(live.workers.len()) {
+            let generation = match live.workers.get(k) {
+                Some(w) if !w.retired => continue,
+                Some(w) => w.generation + 1,
+                None => 0,
+            };
+            let w = self.spawner.spawn(&live.link, k, generation)?;
+            reporter.event(Event::Started {
+                slot: k,
+                pid: w.pid,
+                run_id: &self.spawner.run_id,
+            });
+            if k < live.workers.len() {
+                live.workers[k] = w;
+            } else {
+                live.workers.push(w);
+            }
+        }
+        let old = std::mem::take(&mut self.stats);
+        self.stats = live
+            .workers
+            .iter()
+            .enumerate()
+            .map(|(index, w)| WorkerStats {
                 index,
+                core: old.get(index).and_then(|s| s.core),
+                pids: vec![w.pid],
                 ..WorkerStats::default()
             })
             .collect();
-        if dispatcher.done() {
-            return Ok(dispatcher.finish());
-        }
-        let link = Link::open(&self.spawner.prefix, &self.spawner.run_id, Purpose::Run)?;
+        Ok(())
+    }
+
+    /// Runs `dispatcher` on the live workers: `body` drives the session; the workers are kept
+    /// for the next call unless it was interrupted (or failed), when they are stopped.
+    fn with_session<T>(
+        &mut self,
+        dispatcher: Dispatcher,
+        reporter: &mut Reporter,
+        body: impl FnOnce(&mut Session, &WaitSet<Svc>) -> Result<(bool, T), PoolError>,
+    ) -> Result<T, PoolError> {
+        let t_start = Instant::now();
+        self.ensure_live(dispatcher.workers(), reporter)?;
+        let limits = self.limits();
+        let live = self.live.as_mut().expect("ensured");
         let setup = |action| {
             move |e: &dyn std::fmt::Debug| PoolError::Setup {
                 action,
@@ -225,89 +302,146 @@ impl WorkerPool {
         let waitset = WaitSetBuilder::new()
             .create::<Svc>()
             .map_err(|e| setup("create the wait set")(&e))?;
-        let _guard = waitset
-            .attach_notification(&link.done)
+        let guard = waitset
+            .attach_notification(&live.link.done)
             .map_err(|e| setup("attach the done listener")(&e))?;
         let mut session = Session {
-            limits: self.limits(),
+            limits,
             spawner: &self.spawner,
             stats: &mut self.stats,
-            link: &link,
-            workers: Vec::with_capacity(n_workers),
+            link: &live.link,
+            workers: std::mem::take(&mut live.workers),
+            waker: live.waker.as_ref().map(serve::WakerThread::waker),
             dispatcher,
-            reporter: &mut reporter,
+            reporter,
             t_start,
+            last_dead_check: Instant::now(),
         };
-        for k in 0..n_workers {
-            let w = session.spawner.spawn(&link, k, 0)?;
-            session.stats[k].pids.push(w.pid);
-            session.reporter.event(Event::Started {
-                slot: k,
-                pid: w.pid,
-                run_id: &session.spawner.run_id,
-            });
-            session.workers.push(w);
+        let outcome = body(&mut session, &waitset);
+        let interrupted = matches!(outcome, Ok((true, _)));
+        if interrupted {
+            session.reporter.event(Event::Interrupted);
         }
-        let interrupted = session.drive(&waitset)?;
-        let (results, duplicates) = session.finish(interrupted);
+        self.duplicates_ignored = session.dispatcher.duplicates;
+        let (done, total) = (session.dispatcher.resolved(), session.dispatcher.total());
+        let workers = std::mem::take(&mut session.workers);
+        drop(session);
+        drop(guard);
+        live.workers = workers;
         self.interrupted = interrupted;
-        self.duplicates_ignored = duplicates;
-        Ok(results)
+        if interrupted || outcome.is_err() {
+            if let Some(live) = self.live.take() {
+                live.stop();
+            }
+        }
+        reporter.update(done, total, &self.stats);
+        outcome.map(|(_, t)| t)
+    }
+
+    fn run(
+        &mut self,
+        jobs: &[SubsystemJob],
+        progress: &mut Progress,
+    ) -> Result<Vec<JobResult>, PoolError> {
+        let mut reporter = Reporter::new(progress);
+        let dispatcher = Dispatcher::new(jobs, &self.opts, self.live_workers());
+        if dispatcher.done() {
+            self.stats.iter_mut().for_each(|s| *s = WorkerStats {
+                index: s.index,
+                core: s.core,
+                pids: s.pids.clone(),
+                ..WorkerStats::default()
+            });
+            return Ok(dispatcher.finish());
+        }
+        self.with_session(dispatcher, &mut reporter, |session, waitset| {
+            let interrupted = session.drive(waitset)?;
+            if interrupted {
+                session.dispatcher.interrupt();
+            }
+            let (done, total) = (session.dispatcher.resolved(), session.dispatcher.total());
+            session.reporter.update(done, total, session.stats);
+            let dispatcher = std::mem::replace(
+                &mut session.dispatcher,
+                Dispatcher::new(&[], &PoolOptions::default(), 0),
+            );
+            Ok((interrupted, dispatcher.finish()))
+        })
     }
 }
 
-/// One `solve_all` in progress.
-struct Session<'a, 'j, 'r, 'p> {
+/// One `solve_all` (or one [`WorkerPool::serve`]) in progress.
+struct Session<'a, 'r, 'p> {
     limits: Limits,
     spawner: &'a Spawner,
     stats: &'a mut Vec<WorkerStats>,
     link: &'a Link,
     workers: Vec<WorkerHandle>,
-    dispatcher: Dispatcher<'j>,
+    waker: Option<serve::Waker>,
+    dispatcher: Dispatcher,
     reporter: &'a mut Reporter<'r, 'p>,
     t_start: Instant,
+    last_dead_check: Instant,
 }
 
-impl Session<'_, '_, '_, '_> {
+impl Session<'_, '_, '_> {
     /// Runs until every job is resolved or the run is interrupted; whether it was.
     fn drive(&mut self, waitset: &WaitSet<Svc>) -> Result<bool, PoolError> {
-        let mut last_dead_check = Instant::now();
         while !self.dispatcher.done() {
-            if self.workers.iter().all(|w| w.retired) {
-                self.dispatcher
-                    .fail_queued("no worker process could be started", self.reporter);
+            if self.all_retired() {
                 break;
             }
-            match waitset
-                .wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, TICK)
-            {
-                Ok(WaitSetRunResult::TerminationRequest) | Ok(WaitSetRunResult::Interrupt) => {
-                    return Ok(true)
-                }
-                Ok(_) => {}
-                Err(e) => {
-                    return Err(PoolError::Wait {
-                        reason: format!("{e:?}"),
-                    })
-                }
-            }
-            let _ = self.link.done.try_wait(|_| {});
-            // Dead iceoryx2 nodes of this run's workers.
-            let mut dead_nodes = Vec::new();
-            if last_dead_check.elapsed() >= DEAD_NODE_CHECK {
-                last_dead_check = Instant::now();
-                dead_nodes = self.link.dead_nodes();
-            }
-            for k in 0..self.workers.len() {
-                self.check(k, &dead_nodes);
-            }
-            for (k, w) in self.workers.iter_mut().enumerate() {
-                self.dispatcher.fill(k, w, self.reporter);
+            if self.step(waitset)? {
+                return Ok(true);
             }
         }
         Ok(false)
     }
 
+    /// Whether every slot is given up (its queued jobs are failed then).
+    fn all_retired(&mut self) -> bool {
+        if self.workers.iter().all(|w| w.retired) {
+            self.dispatcher
+                .fail_queued("no worker process could be started", self.reporter);
+            return true;
+        }
+        false
+    }
+
+    /// Hands queued jobs to ready workers.
+    fn fill(&mut self) {
+        for (k, w) in self.workers.iter_mut().enumerate() {
+            self.dispatcher.fill(k, w, self.reporter);
+        }
+    }
+
+    /// One round: waits for an answer (or the tick), takes the answers, replaces failed
+    /// workers, hands out jobs; whether the run was interrupted.
+    fn step(&mut self, waitset: &WaitSet<Svc>) -> Result<bool, PoolError> {
+        match waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, TICK) {
+            Ok(WaitSetRunResult::TerminationRequest) | Ok(WaitSetRunResult::Interrupt) => {
+                return Ok(true)
+            }
+            Ok(_) => {}
+            Err(e) => {
+                return Err(PoolError::Wait {
+                    reason: format!("{e:?}"),
+                })
+            }
+        }
+        let _ = self.link.done.try_wait(|_| {});
+        // Dead iceoryx2 nodes of this run's workers.
+        let mut dead_nodes = Vec::new();
+        if self.last_dead_check.elapsed() >= DEAD_NODE_CHECK {
+            self.last_dead_check = Instant::now();
+            dead_nodes = self.link.dead_nodes();
+        }
+        for k in 0..self.workers.len() {
+            self.check(k, &dead_nodes);
+        }
+        self.fill();
+        Ok(false)
+    }
     /// Takes worker `k`'s answers; replaces it if it failed.
     fn check(&mut self, k: usize, dead_nodes: &[String]) {
         if self.workers[k].retired {
@@ -364,7 +498,7 @@ impl Session<'_, '_, '_, '_> {
         let generation = w.generation + 1;
         // Free the dead worker's shared memory before its replacement opens new services.
         unix::cleanup_dead_nodes(&self.link.node);
-        if start_failures >= MAX_START_FAILURES || self.dispatcher.done() {
+        if start_failures >= MAX_START_FAILURES || self.dispatcher.finished() {
             w.retired = true;
             if start_failures >= MAX_START_FAILURES {
                 self.reporter.event(Event::GivenUp {
@@ -394,22 +528,6 @@ impl Session<'_, '_, '_, '_> {
                 self.workers[k].retired = true;
             }
         }
-    }
-
-    /// Stops the workers, frees their shared memory; returns one result per job and the
-    /// number of duplicate results ignored.
-    fn finish(mut self, interrupted: bool) -> (Vec<JobResult>, usize) {
-        if interrupted {
-            self.reporter.event(Event::Interrupted);
-            self.dispatcher.interrupt();
-        }
-        handle::shutdown(&mut self.workers);
-        drop(std::mem::take(&mut self.workers));
-        unix::cleanup_dead_nodes_within(&self.link.node, Duration::from_secs(1));
-        let (done, total) = (self.dispatcher.resolved(), self.dispatcher.total());
-        self.reporter.update(done, total, self.stats);
-        let duplicates = self.dispatcher.duplicates;
-        (self.dispatcher.finish(), duplicates)
     }
 }
 
