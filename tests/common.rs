@@ -60,3 +60,59 @@ pub fn smallgain_in(dir: &std::path::Path, args: &[&str]) -> Output {
         .output()
         .expect("the smallgain binary runs")
 }
+
+/// The heterogeneous room example with `count` rooms instead of 100 (one class per room).
+pub fn rooms_text(count: usize) -> String {
+    let text =
+        std::fs::read_to_string(root().join("examples/room-heterogeneous.toml")).expect("example");
+    assert!(text.contains("count = 100\n"), "fixture changed");
+    text.replace("count = 100\n", &format!("count = {count}\n"))
+}
+
+/// [`rooms_text`] written to `dir` as `rooms-COUNT.toml`; its path.
+pub fn rooms(dir: &tempfile::TempDir, count: usize) -> String {
+    write_case(dir, &format!("rooms-{count}.toml"), &rooms_text(count))
+}
+
+/// `OUT/report.json`, parsed.
+pub fn report(out: &std::path::Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(out.join("report.json")).expect("report.json written");
+    serde_json::from_str(&text).expect("report.json is JSON")
+}
+
+/// The report fields that legitimately differ between executors and runs: timings, the
+/// execution summary and the per-worker section.
+pub const RUN_FIELDS: &[&str] = &[
+    "seconds",
+    "synthesis_seconds",
+    "verification_seconds",
+    "execution",
+    "workers",
+];
+
+/// `v` without the object fields named in `fields`, at any depth.
+pub fn strip_fields(v: &serde_json::Value, fields: &[&str]) -> serde_json::Value {
+    use serde_json::Value;
+    match v {
+        Value::Object(m) => Value::Object(
+            m.iter()
+                .filter(|(k, _)| !fields.contains(&k.as_str()))
+                .map(|(k, v)| (k.clone(), strip_fields(v, fields)))
+                .collect(),
+        ),
+        Value::Array(a) => Value::Array(a.iter().map(|x| strip_fields(x, fields)).collect()),
+        other => other.clone(),
+    }
+}
+
+/// The report without [`RUN_FIELDS`].
+pub fn strip(v: &serde_json::Value) -> serde_json::Value {
+    strip_fields(v, RUN_FIELDS)
+}
+
+/// Sends `sig` to process `pid` (a process the test started, or read from its output).
+pub fn signal(pid: i32, sig: libc::c_int) {
+    // SAFETY: kill(2) has no memory preconditions.
+    let rc = unsafe { libc::kill(pid, sig) };
+    assert_eq!(rc, 0, "kill({pid}, {sig})");
+}

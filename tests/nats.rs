@@ -48,7 +48,7 @@ impl Server {
 
     /// Stops the server (SIGTERM) and starts it again on the same port and store.
     fn restart(&mut self) {
-        signal(&self.child, libc::SIGTERM);
+        signal(self.child.id() as i32, libc::SIGTERM);
         let _ = self.child.wait();
         self.child = spawn_server(self.port, &self.store).expect("nats-server restarts");
     }
@@ -90,13 +90,6 @@ fn spawn_server(port: u16, store: &Path) -> Option<Child> {
     let _ = child.kill();
     eprintln!("SKIPPED: nats-server did not listen on port {port} within 10 s");
     None
-}
-
-fn signal(c: &Child, sig: i32) {
-    // SAFETY: kill(2) on a child this test spawned.
-    unsafe {
-        libc::kill(c.id() as i32, sig);
-    }
 }
 
 /// An agent process with its stderr in a file.
@@ -142,7 +135,7 @@ impl Agent {
 
     /// SIGTERM, then waits: the agent must drain and exit 0.
     fn stop(mut self) -> String {
-        signal(&self.child, libc::SIGTERM);
+        signal(self.child.id() as i32, libc::SIGTERM);
         let st = self.child.wait().expect("agent exits");
         let log = self.log();
         assert!(st.success(), "agent exit {st}:\n{log}");
@@ -166,15 +159,10 @@ fn rooms(count: usize) -> String {
     let dir = DIR.get_or_init(|| tempfile::tempdir().expect("tmp")).path();
     let p = dir.join(format!("rooms-{count}.toml"));
     if !p.exists() {
-        let text = std::fs::read_to_string(root().join("examples/room-heterogeneous.toml"))
-            .expect("example");
-        assert!(text.contains("count = 100\n") && text.contains("barrier_degree = 2\n"));
+        let text = rooms_text(count);
+        assert!(text.contains("barrier_degree = 2\n"), "fixture changed");
         let tmp = dir.join(format!("rooms-{count}.tmp"));
-        std::fs::write(
-            &tmp,
-            text.replace("count = 100\n", &format!("count = {count}\n")),
-        )
-        .expect("case written");
+        std::fs::write(&tmp, text).expect("case written");
         std::fs::rename(&tmp, &p).expect("case renamed");
     }
     p.to_string_lossy().into_owned()
@@ -216,34 +204,12 @@ fn output(mut c: Command) -> Output {
     c.output().expect("smallgain runs")
 }
 
-fn report(out: &Path) -> Value {
-    let text = std::fs::read_to_string(out.join("report.json")).expect("report.json written");
-    serde_json::from_str(&text).expect("report.json is JSON")
-}
-
-/// The report without what differs between executors and runs.
+/// The report without what differs between executors and runs (and the case file's path and
+/// the robust classes' box timings).
 fn strip(v: &Value) -> Value {
-    match v {
-        Value::Object(m) => Value::Object(
-            m.iter()
-                .filter(|(k, _)| {
-                    !matches!(
-                        k.as_str(),
-                        "seconds"
-                            | "synthesis_seconds"
-                            | "verification_seconds"
-                            | "execution"
-                            | "workers"
-                            | "case_file"
-                            | "box_seconds"
-                    )
-                })
-                .map(|(k, v)| (k.clone(), strip(v)))
-                .collect(),
-        ),
-        Value::Array(a) => Value::Array(a.iter().map(strip).collect()),
-        other => other.clone(),
-    }
+    let mut fields = RUN_FIELDS.to_vec();
+    fields.extend(["case_file", "box_seconds"]);
+    strip_fields(v, &fields)
 }
 
 /// The in-process report of `count` rooms (computed once per count).
@@ -336,7 +302,7 @@ fn a_sigkilled_agent_loses_its_jobs_to_the_other() {
     wait_for("agent a's first results", Duration::from_secs(60), || {
         a.solved() >= 2
     });
-    signal(&a.child, libc::SIGKILL);
+    signal(a.child.id() as i32, libc::SIGKILL);
     let _ = run.try_wait();
     let o = run.wait_with_output().expect("run ends");
     check_same(&o, &out, FAULT_ROOMS);
@@ -423,5 +389,175 @@ fn a_killed_coordinator_is_resumed_without_solving_jobs_twice() {
         err.contains(&format!("{before} result(s) already in the stream"))
             && err.contains(" 0 published, "),
         "{err}"
+    );
+}
+
+/// Rewrites every entry of the `--cache nats` bucket that `edit` changes; returns how many.
+fn kv_edit(url: &str, edit: impl Fn(&[u8]) -> Option<Vec<u8>>) -> usize {
+    use futures_util::StreamExt;
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .expect("runtime");
+    rt.block_on(async {
+        let client = async_nats::connect(url).await.expect("connects");
+        let js = async_nats::jetstream::new(client);
+        let kv = js.get_key_value("smallgain-cache").await.expect("bucket");
+        let mut keys = kv.keys().await.expect("keys");
+        let mut edited = 0;
+        while let Some(k) = keys.next().await {
+            let k = k.expect("key");
+            let v = kv.get(&k).await.expect("get").expect("value");
+            if let Some(new) = edit(&v) {
+                kv.put(&k, new.into()).await.expect("put");
+                edited += 1;
+            }
+        }
+        edited
+    })
+}
+
+#[test]
+fn the_nats_cache_answers_a_rerun_and_a_tampered_entry_is_re_solved() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let Some((dir, server)) = setup() else { return };
+    let d = dir.path();
+    let case = rooms(FAULT_ROOMS);
+    let cached = |ns: &str, out: &Path| {
+        let mut c = nats_run(&server, ns, &case, out);
+        c.args(["--cache", "nats"]);
+        output(c)
+    };
+    let a = Agent::start(&server, "cache1", d.join("a.log"), &[]);
+    let first = d.join("first");
+    let o = cached("cache1", &first);
+    let honest = check_same(&o, &first, FAULT_ROOMS);
+    assert_eq!(a.stop().matches("agent: solved job").count(), FAULT_ROOMS);
+    // Another namespace and no agent at all: every result must come from the bucket.
+    let second = d.join("second");
+    let o = cached("cache2", &second);
+    let r = check_same(&o, &second, FAULT_ROOMS);
+    let err = stderr(&o);
+    assert!(
+        err.contains(&format!("0 sent to the executor, {FAULT_ROOMS} from cache")),
+        "{err}"
+    );
+    assert_eq!(r["execution"]["from_cache"], FAULT_ROOMS as u64);
+    assert_eq!(r["execution"]["solved"], 0);
+    // Class 1's cached bound lowered to 1e-30 (the f64's bytes, allowing one ulp of JSON).
+    let v = honest["classes"][1]["report"]["outcome"]["certificate"]["bound"]["value"]
+        .as_f64()
+        .expect("bound");
+    let candidates: Vec<[u8; 8]> = [
+        v,
+        f64::from_bits(v.to_bits() + 1),
+        f64::from_bits(v.to_bits() - 1),
+    ]
+    .into_iter()
+    .map(f64::to_le_bytes)
+    .collect();
+    let edited = kv_edit(&server.url(), |entry| {
+        candidates.iter().find_map(|b| {
+            let at = entry.windows(8).position(|w| w == b)?;
+            let mut e = entry.to_vec();
+            e[at..at + 8].copy_from_slice(&1e-30f64.to_le_bytes());
+            Some(e)
+        })
+    });
+    assert_eq!(edited, 1, "one entry holds class 1's bound");
+    let b = Agent::start(&server, "cache3", d.join("b.log"), &[]);
+    let third = d.join("third");
+    let o = cached("cache3", &third);
+    let r = check_same(&o, &third, FAULT_ROOMS);
+    let rejected = r["execution"]["rejected"].as_array().expect("rejected");
+    assert_eq!(rejected.len(), 1, "{rejected:?}");
+    assert_eq!(rejected[0]["source"], "cache", "{rejected:?}");
+    assert_eq!(r["execution"]["from_cache"], FAULT_ROOMS as u64 - 1);
+    assert_eq!(
+        b.stop().matches("agent: solved job").count(),
+        1,
+        "only the tampered job is solved again"
+    );
+}
+
+#[test]
+fn a_job_that_always_fails_is_given_up_after_max_deliver_and_the_rest_completes() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let Some((dir, server)) = setup() else { return };
+    let d = dir.path();
+    const ROOMS: usize = 6;
+    let crash = [("SMALLGAIN_FAULT_CRASH_SUBSYSTEM", "2")];
+    let mut c = Command::new(env!("CARGO_BIN_EXE_smallgain"));
+    c.args(["agent", "--nats", &server.url(), "--namespace", "crash"])
+        .args(["--workers", "1", "--ack-wait", "2", "--max-deliver", "3"])
+        .current_dir(root())
+        .env("OPENBLAS_NUM_THREADS", "1")
+        .env(
+            "SMALLGAIN_IPC_PREFIX",
+            format!("sgn{}crash_", std::process::id()),
+        )
+        .envs(crash)
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(d.join("a.log")).expect("log"));
+    let a = Agent {
+        child: c.spawn().expect("agent starts"),
+        log: d.join("a.log"),
+    };
+    let case = rooms(ROOMS);
+    let out = d.join("out");
+    let o = output(nats_run(&server, "crash", &case, &out));
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let r = report(&out);
+    assert_eq!(r["execution"]["failed"], 1, "{}", stderr(&o));
+    assert_eq!(r["execution"]["solved"], ROOMS as u64 - 1);
+    for (k, class) in r["classes"].as_array().expect("classes").iter().enumerate() {
+        let verified = class["report"]["outcome"]["status"] == "verified";
+        assert_eq!(verified, k != 2, "class {k}: {class}");
+    }
+    let log = a.stop();
+    // Three deliveries, each crashing a worker the pool replaces; the last one is reported.
+    assert_eq!(log.matches("handing it back").count(), 2, "{log}");
+    assert!(log.contains("failed on its last delivery (3)"), "{log}");
+    assert!(log.contains("replaced"), "{log}");
+}
+
+#[test]
+fn ctrl_c_leaves_a_partial_report_and_the_next_run_resumes() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let Some((dir, server)) = setup() else { return };
+    let d = dir.path();
+    let slow = [("SMALLGAIN_FAULT_DELAY_MS", "100")];
+    let a = Agent::start(&server, "sigint", d.join("a.log"), &slow);
+    let case = rooms(FAULT_ROOMS);
+    let out = d.join("out");
+    let first = nats_run(&server, "sigint", &case, &out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run starts");
+    wait_for("the first results", Duration::from_secs(60), || {
+        a.solved() >= 3
+    });
+    signal(first.id() as i32, libc::SIGINT);
+    let o = first.wait_with_output().expect("run ends");
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    let r = report(&out);
+    assert_eq!(r["status"], "partial");
+    let e = &r["execution"];
+    let n = |f: &str| e[f].as_u64().unwrap_or_else(|| panic!("{f}: {e}"));
+    assert!(n("interrupted") > 0, "{e}");
+    assert_eq!(
+        n("solved"),
+        n("jobs") - n("from_cache") - n("failed") - n("interrupted"),
+        "{e}"
+    );
+    assert!(n("solved") >= 3, "{e}");
+    let o = output(nats_run(&server, "sigint", &case, &out));
+    check_same(&o, &out, FAULT_ROOMS);
+    let log = a.stop();
+    assert_eq!(
+        log.matches("agent: solved job").count(),
+        FAULT_ROOMS,
+        "every job solved once over both runs:\n{log}"
     );
 }

@@ -47,35 +47,6 @@ fn run(prefix: &str, case: &str, out: &Path, args: &[&str], env: &[(&str, &str)]
     command(prefix, &a, env).output().expect("smallgain runs")
 }
 
-fn report(out: &Path) -> Value {
-    let text = std::fs::read_to_string(out.join("report.json")).expect("report.json written");
-    serde_json::from_str(&text).expect("report.json is JSON")
-}
-
-/// The report without what legitimately differs between executors and runs: timings, the
-/// execution summary and the per-worker section.
-fn strip(v: &Value) -> Value {
-    match v {
-        Value::Object(m) => Value::Object(
-            m.iter()
-                .filter(|(k, _)| {
-                    !matches!(
-                        k.as_str(),
-                        "seconds"
-                            | "synthesis_seconds"
-                            | "verification_seconds"
-                            | "execution"
-                            | "workers"
-                    )
-                })
-                .map(|(k, v)| (k.clone(), strip(v)))
-                .collect(),
-        ),
-        Value::Array(a) => Value::Array(a.iter().map(strip).collect()),
-        other => other.clone(),
-    }
-}
-
 /// Files of this prefix left in /dev/shm or under /tmp/iceoryx2. iceoryx2 keeps one 16-byte
 /// global segment per prefix on purpose (a node counter shared by all runs of that prefix);
 /// it is not a run's file and is removed here after the check.
@@ -101,18 +72,6 @@ fn leftovers(prefix: &str) -> Vec<String> {
         }
     }
     out
-}
-
-/// A copy of the heterogeneous room example with `count` rooms.
-fn rooms(dir: &tempfile::TempDir, count: usize) -> String {
-    let text =
-        std::fs::read_to_string(root().join("examples/room-heterogeneous.toml")).expect("example");
-    assert!(text.contains("count = 100\n"), "fixture changed");
-    write_case(
-        dir,
-        &format!("rooms-{count}.toml"),
-        &text.replace("count = 100\n", &format!("count = {count}\n")),
-    )
 }
 
 fn classes(r: &Value) -> &Vec<Value> {
@@ -217,12 +176,6 @@ fn ready_pid(line: &str) -> i32 {
         .and_then(|s| s.split_whitespace().next())
         .and_then(|s| s.parse().ok())
         .unwrap_or_else(|| panic!("no pid in {line}"))
-}
-
-fn signal(pid: i32, sig: libc::c_int) {
-    // SAFETY: kill(2) on a pid this test read from its own child's output.
-    let rc = unsafe { libc::kill(pid, sig) };
-    assert_eq!(rc, 0, "kill({pid}, {sig})");
 }
 
 fn sigkill(pid: i32) {

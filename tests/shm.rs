@@ -17,16 +17,9 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 /// A copy of the heterogeneous room example with `count` rooms (one class per room).
-fn rooms(dir: &Path, count: usize) -> PathBuf {
-    let text =
-        std::fs::read_to_string(root().join("examples/room-heterogeneous.toml")).expect("example");
-    assert!(text.contains("count = 100\n"), "fixture changed");
+fn rooms_in(dir: &Path, count: usize) -> PathBuf {
     let f = dir.join(format!("rooms-{count}.toml"));
-    std::fs::write(
-        &f,
-        text.replace("count = 100\n", &format!("count = {count}\n")),
-    )
-    .expect("case");
+    std::fs::write(&f, rooms_text(count)).expect("case");
     std::fs::set_permissions(&f, std::fs::Permissions::from_mode(0o644)).expect("chmod");
     f
 }
@@ -188,7 +181,7 @@ fn two_users_run_at_once_with_private_shared_memory_and_leave_nothing() {
         return;
     };
     let (d, bin) = shared_dir();
-    let case = rooms(d.path(), 12);
+    let case = rooms_in(d.path(), 12);
     let out_root = d.path().join("out-root");
     let out_nobody = d.path().join("out-nobody");
     std::fs::create_dir(&out_nobody).expect("mkdir");
@@ -274,7 +267,7 @@ fn two_users_run_at_once_with_private_shared_memory_and_leave_nothing() {
 #[test]
 fn a_worker_killed_right_after_spawn_leaves_nothing_behind() {
     let d = tempfile::tempdir().expect("tmp");
-    let case = rooms(d.path(), 6);
+    let case = rooms_in(d.path(), 6);
     let prefix = format!("sgshmk{}_", std::process::id());
     let out = d.path().join("out");
     let c = case.display().to_string();
@@ -352,7 +345,7 @@ fn timed(c: &mut Command) -> (Output, Duration) {
 #[test]
 fn an_unwritable_output_directory_fails_before_solving() {
     let d = tempfile::tempdir().expect("tmp");
-    let case = rooms(d.path(), 16);
+    let case = rooms_in(d.path(), 16);
     let c = case.display().to_string();
     let bin = Path::new(env!("CARGO_BIN_EXE_smallgain"));
     let prefix = format!("sgshmo{}_", std::process::id());
@@ -410,7 +403,7 @@ fn an_unwritable_output_directory_fails_before_solving() {
         return;
     };
     let (sd, sbin) = shared_dir();
-    let case = rooms(sd.path(), 16);
+    let case = rooms_in(sd.path(), 16);
     let ro = sd.path().join("ro");
     std::fs::create_dir(&ro).expect("mkdir");
     chown(&ro, nobody);

@@ -11,18 +11,6 @@ use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-/// A copy of the heterogeneous room example with `count` rooms (one class each).
-fn rooms(dir: &tempfile::TempDir, count: usize) -> String {
-    let text =
-        std::fs::read_to_string(root().join("examples/room-heterogeneous.toml")).expect("example");
-    assert!(text.contains("count = 100\n"), "fixture changed");
-    write_case(
-        dir,
-        &format!("rooms-{count}.toml"),
-        &text.replace("count = 100\n", &format!("count = {count}\n")),
-    )
-}
-
 /// `smallgain run CASE --method fixed --out OUT ARGS` with its own iceoryx2 prefix.
 fn run(test: &str, case: &str, out: &Path, args: &[&str], env: &[(&str, &str)]) -> Output {
     run_forms(test, case, out, args, env, "sos")
@@ -62,34 +50,6 @@ fn run_forms(
         c.env(k, v);
     }
     c.output().expect("smallgain runs")
-}
-
-fn report(out: &Path) -> Value {
-    let text = std::fs::read_to_string(out.join("report.json")).expect("report.json written");
-    serde_json::from_str(&text).expect("report.json is JSON")
-}
-
-/// The report without what differs between executors and runs (timings, execution, workers).
-fn strip(v: &Value) -> Value {
-    match v {
-        Value::Object(m) => Value::Object(
-            m.iter()
-                .filter(|(k, _)| {
-                    !matches!(
-                        k.as_str(),
-                        "seconds"
-                            | "synthesis_seconds"
-                            | "verification_seconds"
-                            | "execution"
-                            | "workers"
-                    )
-                })
-                .map(|(k, v)| (k.clone(), strip(v)))
-                .collect(),
-        ),
-        Value::Array(a) => Value::Array(a.iter().map(strip).collect()),
-        other => other.clone(),
-    }
 }
 
 fn rejected(r: &Value) -> Vec<Value> {

@@ -211,7 +211,12 @@ impl Feed for AgentFeed {
     }
 
     fn finished(&mut self, tag: u64, done: Resolved) {
-        let tk = self.shared.held.lock().ok().and_then(|mut h| h.remove(&tag));
+        let tk = self
+            .shared
+            .held
+            .lock()
+            .ok()
+            .and_then(|mut h| h.remove(&tag));
         let Some(tk) = tk else { return };
         let shared = self.shared.clone();
         self.rt.spawn(async move {
@@ -273,7 +278,8 @@ async fn fetch_loop(
 
 /// The job in `tk`, if it decodes and is the job its subject names.
 fn check_job(tk: &Taken) -> Result<SubsystemJob, String> {
-    let j = decode::<NatsJob>(&tk.msg.payload, MAX_REQUEST_BYTES + 4096).map_err(|e| e.to_string())?;
+    let j =
+        decode::<NatsJob>(&tk.msg.payload, MAX_REQUEST_BYTES + 4096).map_err(|e| e.to_string())?;
     let job = decode_job(&j.payload).map_err(|e| e.to_string())?;
     if j.key != tk.key || job.content_key() != tk.key {
         return Err(format!("job on {} is not job {}", tk.msg.subject, tk.key));
@@ -398,7 +404,11 @@ async fn finish(shared: &Shared, tk: Taken, outcome: NatsOutcome, ack: AckKind, 
     let subject = result_subject(&shared.target, &tk.key);
     let mut noted = false;
     loop {
-        let sent = match shared.js.publish(subject.clone(), body.clone().into()).await {
+        let sent = match shared
+            .js
+            .publish(subject.clone(), body.clone().into())
+            .await
+        {
             Ok(f) => f.await.map(|_| ()).map_err(|e| e.to_string()),
             Err(e) => Err(e.to_string()),
         };

@@ -6,6 +6,7 @@
 
 use super::{connect, js_err, runtime, NatsError, NatsTarget};
 use async_nats::jetstream::{self, kv};
+
 use std::time::Duration;
 
 /// The bucket (one for every namespace: an entry is valid for any run whose job has its key).
@@ -24,19 +25,30 @@ impl KvCache {
         let store = rt.block_on(async {
             let client = connect(target, "smallgain cache", Duration::from_secs(10)).await?;
             let js = jetstream::new(client);
-            match js.get_key_value(BUCKET).await {
-                Ok(s) => Ok(s),
-                Err(_) => js
-                    .create_key_value(kv::Config {
-                        bucket: BUCKET.into(),
-                        description: "smallgain job results by content key".into(),
-                        history: 1,
-                        storage: jetstream::stream::StorageType::File,
-                        ..Default::default()
-                    })
-                    .await
-                    .map_err(|e| js_err("create the cache bucket")(&e)),
+            if let Ok(s) = js.get_key_value(BUCKET).await {
+                return Ok(s);
             }
+            // The bucket's stream, made here: the client's `create_key_value` first reads the
+            // account's information, whose reply from a 2.9 server this client version does
+            // not decode. The settings are the client's own for a KV bucket of history 1.
+            js.get_or_create_stream(jetstream::stream::Config {
+                name: format!("KV_{BUCKET}"),
+                description: Some("smallgain job results by content key".into()),
+                subjects: vec![format!("$KV.{BUCKET}.>")],
+                max_messages_per_subject: 1,
+                storage: jetstream::stream::StorageType::File,
+                allow_rollup: true,
+                deny_delete: true,
+                allow_direct: true,
+                discard: jetstream::stream::DiscardPolicy::New,
+                num_replicas: 1,
+                ..Default::default()
+            })
+            .await
+            .map_err(|e| js_err("create the cache bucket")(&e))?;
+            js.get_key_value(BUCKET)
+                .await
+                .map_err(|e| js_err("open the cache bucket")(&e))
         })?;
         Ok(KvCache { rt, store })
     }

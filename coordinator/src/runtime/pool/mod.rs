@@ -346,11 +346,13 @@ impl WorkerPool {
         let mut reporter = Reporter::new(progress);
         let dispatcher = Dispatcher::new(jobs, &self.opts, self.live_workers());
         if dispatcher.done() {
-            self.stats.iter_mut().for_each(|s| *s = WorkerStats {
-                index: s.index,
-                core: s.core,
-                pids: s.pids.clone(),
-                ..WorkerStats::default()
+            self.stats.iter_mut().for_each(|s| {
+                *s = WorkerStats {
+                    index: s.index,
+                    core: s.core,
+                    pids: s.pids.clone(),
+                    ..WorkerStats::default()
+                }
             });
             return Ok(dispatcher.finish());
         }
