@@ -27,7 +27,7 @@ use crate::certificate::{Certificate, CertificateMethod, ConditionCheck, Verific
 use crate::problem::CsbcProblem;
 use crate::verify::{check, Condition};
 use serde::{Deserialize, Serialize};
-use smallgain_poly::{Poly, Var};
+use smallgain_poly::{point, IntervalPoly, Poly, Var};
 use std::time::Duration;
 
 /// The event a certificate's bound covers.
@@ -174,7 +174,7 @@ fn level_checks(
     for (v, side, bound, domain) in slabs(&axes, radius) {
         let cond = Condition {
             name: format!("{prefix}: {what} where {v} {side} {bound} (R = {radius:.3e})"),
-            poly: b - &Poly::constant(level),
+            poly: IntervalPoly::from_poly(b).sub(&IntervalPoly::constant(point(level))),
             domain,
         };
         out.push(check(&cond, time));
@@ -274,7 +274,6 @@ fn top_minimum(
         return (None, Vec::new());
     }
     let m = 0.5 * sampled;
-    let shifted = top - &Poly::constant(m);
     let checks: Vec<ConditionCheck> = faces
         .into_iter()
         .enumerate()
@@ -283,7 +282,7 @@ fn top_minimum(
                 name: format!(
                     "{prefix}: top-degree part of B >= {m:.6e} on face {i} of the unit cube"
                 ),
-                poly: shifted.clone(),
+                poly: IntervalPoly::from_poly(top).sub(&IntervalPoly::constant(point(m))),
                 domain,
             };
             check(&cond, time)

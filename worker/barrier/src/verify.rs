@@ -11,18 +11,20 @@ use super::centring::{centred_poly, centred_problem};
 use super::certificate::{Certificate, ConditionCheck, Verification};
 use super::definition32::{self, required, Kind, Pieces};
 use super::problem::{CsbcProblem, Piece};
-use smallgain_poly::{expectation, Poly, Var};
-use smallgain_verify::{prove_at_least, sample_min, BnbOptions, BoxDomain, Verdict};
+use smallgain_poly::{expectation, point, IntervalPoly, Poly, Var};
+use smallgain_verify::{prove_enclosed_at_least, sample_min, BnbOptions, BoxDomain, Verdict};
 use std::collections::HashMap;
 use std::convert::Infallible;
 use std::time::{Duration, Instant};
 
-/// One condition `poly ≥ 0` on a box.
+/// One condition `poly ≥ 0` on a box, for every polynomial in the coefficient box of `poly`
+/// (the condition as formed in outward-rounded interval arithmetic: it contains the exact
+/// real-arithmetic condition polynomial).
 pub struct Condition {
     /// Name.
     pub name: String,
-    /// The polynomial that must be non-negative.
-    pub poly: Poly,
+    /// The polynomial that must be non-negative, enclosed coefficient by coefficient.
+    pub poly: IntervalPoly,
     /// The box.
     pub domain: Vec<(Var, f64, f64)>,
 }
@@ -31,66 +33,132 @@ fn product(pieces: &[&Piece]) -> Vec<(Var, f64, f64)> {
     pieces.iter().flat_map(|p| p.vars()).collect()
 }
 
-/// The pieces of a certificate as polynomials in user units (the controller substituted).
-struct UserPieces<'a> {
+/// The pieces of a certificate as interval polynomials in the certificate's coordinates (the
+/// centred ones `z`, if it has a centring), formed from the **user-unit** problem and the
+/// printed polynomials by outward-rounded arithmetic: the states `x = c + h z`, the controller
+/// `K(c + h z)`, the dynamics `z⁺ = (f(c + h z, K, w, d, s) − c)/h`, `B(z⁺)`, the noise moments
+/// and the constants all enclosed. The printed `B(z)` and `K(x)` (their `f64` coefficients)
+/// and the parsed dynamics are the exact objects the certificate speaks of.
+struct EnclosedPieces<'a> {
     p: &'a CsbcProblem,
     c: &'a Certificate,
+    /// `B` in the certificate's coordinates.
+    barrier: IntervalPoly,
+    /// `K_j(c + h z)`.
+    controller: Vec<IntervalPoly>,
+    /// `x_k ↦ c_k + h_k z_k` (empty without a centring).
+    to_user: HashMap<Var, IntervalPoly>,
 }
 
-impl Pieces for UserPieces<'_> {
-    type Expr = Poly;
-    type Error = Infallible;
-    fn barrier(&mut self) -> Result<Poly, Infallible> {
-        Ok(self.c.barrier.clone())
-    }
-    fn eta(&mut self) -> Result<Poly, Infallible> {
-        Ok(Poly::constant(self.c.eta))
-    }
-    fn beta(&mut self) -> Result<Poly, Infallible> {
-        Ok(Poly::constant(self.c.beta))
-    }
-    fn alpha_hh(&mut self) -> Result<Poly, Infallible> {
-        let hh = self
-            .p
-            .outputs
+impl<'a> EnclosedPieces<'a> {
+    fn new(p: &'a CsbcProblem, c: &'a Certificate) -> Self {
+        let to_user: HashMap<Var, IntervalPoly> = c
+            .centring
             .iter()
-            .fold(Poly::zero(), |a, h| &a + &h.pow(2));
-        Ok(hh.scale(self.c.alpha))
+            .map(|a| {
+                let z = Var::new(&a.state);
+                let x = IntervalPoly::var(z)
+                    .scale(point(a.half_width))
+                    .add(&IntervalPoly::constant(point(a.centre)));
+                (z, x)
+            })
+            .collect();
+        let barrier = if c.centring.is_empty() {
+            &c.barrier
+        } else {
+            &c.barrier_centred
+        };
+        let controller = c
+            .controller
+            .iter()
+            .map(|k| IntervalPoly::from_poly(k).compose(&to_user))
+            .collect();
+        EnclosedPieces {
+            p,
+            c,
+            barrier: IntervalPoly::from_poly(barrier),
+            controller,
+            to_user,
+        }
     }
-    fn kappa_b(&mut self) -> Result<Poly, Infallible> {
-        Ok(self.c.barrier.scale(self.c.sum_form.kappa_bar))
+
+    /// `E[B(z⁺)]` with `z⁺_k = (f_k(c + h z, K(z), w, d, s) − c_k)/h_k`.
+    fn expected_next(&self) -> IntervalPoly {
+        let mut subs = self.to_user.clone();
+        for (&u, k) in self.p.inputs.iter().zip(&self.controller) {
+            subs.insert(u, k.clone());
+        }
+        let next: HashMap<Var, IntervalPoly> = self
+            .p
+            .states
+            .iter()
+            .zip(&self.p.dynamics)
+            .map(|(&x, f)| {
+                let fx = IntervalPoly::from_poly(f).compose(&subs);
+                let z = match self.c.centring.iter().find(|a| a.state == x.name()) {
+                    Some(a) => fx
+                        .sub(&IntervalPoly::constant(point(a.centre)))
+                        .scale(point(1.0) / point(a.half_width)),
+                    None => fx,
+                };
+                (x, z)
+            })
+            .collect();
+        let bf = self.barrier.compose(&next);
+        bf.expectation(&self.p.noise).unwrap_or(bf)
     }
-    fn rho_ww(&mut self) -> Result<Poly, Infallible> {
+}
+
+impl Pieces for EnclosedPieces<'_> {
+    type Expr = IntervalPoly;
+    type Error = Infallible;
+    fn barrier(&mut self) -> Result<IntervalPoly, Infallible> {
+        Ok(self.barrier.clone())
+    }
+    fn eta(&mut self) -> Result<IntervalPoly, Infallible> {
+        Ok(IntervalPoly::constant(point(self.c.eta)))
+    }
+    fn beta(&mut self) -> Result<IntervalPoly, Infallible> {
+        Ok(IntervalPoly::constant(point(self.c.beta)))
+    }
+    fn alpha_hh(&mut self) -> Result<IntervalPoly, Infallible> {
+        let hh = self.p.outputs.iter().fold(IntervalPoly::zero(), |a, h| {
+            a.add(&IntervalPoly::from_poly(h).compose(&self.to_user).pow(2))
+        });
+        Ok(hh.scale(point(self.c.alpha)))
+    }
+    fn kappa_b(&mut self) -> Result<IntervalPoly, Infallible> {
+        Ok(self.barrier.scale(point(self.c.sum_form.kappa_bar)))
+    }
+    fn rho_ww(&mut self) -> Result<IntervalPoly, Infallible> {
         let p = self.p;
         let pdim = p.internal.len().max(1) as f64;
-        let ww = p
-            .internal
-            .iter()
-            .fold(Poly::zero(), |a, &w| &a + &Poly::var(w).pow(2))
-            .scale(1.0 / pdim);
-        Ok(ww.scale(self.c.sum_form.rho_bar))
+        let ww = p.internal.iter().fold(IntervalPoly::zero(), |a, &w| {
+            a.add(&IntervalPoly::var(w).pow(2))
+        });
+        Ok(ww.scale(point(self.c.sum_form.rho_bar) / point(pdim)))
     }
-    fn c_bar(&mut self) -> Result<Poly, Infallible> {
-        Ok(Poly::constant(self.c.sum_form.c_bar))
+    fn c_bar(&mut self) -> Result<IntervalPoly, Infallible> {
+        Ok(IntervalPoly::constant(point(self.c.sum_form.c_bar)))
     }
     /// `E[B(f(x, K(x), w, d, s))]`.
-    fn expected_next(&mut self) -> Result<Poly, Infallible> {
-        Ok(expected_next(self.p, &self.c.barrier, &self.c.controller))
+    fn expected_next(&mut self) -> Result<IntervalPoly, Infallible> {
+        Ok(EnclosedPieces::expected_next(self))
     }
-    fn input(&mut self, j: usize) -> Result<Poly, Infallible> {
-        Ok(self.c.controller[j].clone())
+    fn input(&mut self, j: usize) -> Result<IntervalPoly, Infallible> {
+        Ok(self.controller[j].clone())
     }
-    fn input_low(&mut self, j: usize) -> Result<Poly, Infallible> {
-        Ok(Poly::constant(self.p.u_box.bounds[j].1))
+    fn input_low(&mut self, j: usize) -> Result<IntervalPoly, Infallible> {
+        Ok(IntervalPoly::constant(point(self.p.u_box.bounds[j].1)))
     }
-    fn input_high(&mut self, j: usize) -> Result<Poly, Infallible> {
-        Ok(Poly::constant(self.p.u_box.bounds[j].2))
+    fn input_high(&mut self, j: usize) -> Result<IntervalPoly, Infallible> {
+        Ok(IntervalPoly::constant(point(self.p.u_box.bounds[j].2)))
     }
-    fn add(&mut self, a: Poly, b: Poly) -> Poly {
-        &a + &b
+    fn add(&mut self, a: IntervalPoly, b: IntervalPoly) -> IntervalPoly {
+        a.add(&b)
     }
-    fn sub(&mut self, a: Poly, b: Poly) -> Poly {
-        &a - &b
+    fn sub(&mut self, a: IntervalPoly, b: IntervalPoly) -> IntervalPoly {
+        a.sub(&b)
     }
 }
 
@@ -113,12 +181,14 @@ pub fn expected_next(p: &CsbcProblem, barrier: &Poly, controller: &[Poly]) -> Po
 }
 
 /// The conditions a certificate must satisfy ([`definition32::conditions`]: sos1–sos4 and the
-/// input set, for the inputs the certificate has a controller for).
-pub fn conditions(p: &CsbcProblem, c: &Certificate) -> Vec<Condition> {
-    let mut pieces = UserPieces { p, c };
-    let mut polys: Vec<(Kind, Poly)> = Vec::new();
+/// input set, for the inputs the certificate has a controller for), formed rigorously
+/// ([`EnclosedPieces`]) from the user-unit problem `p` and the certificate `c`, on the boxes of
+/// `q` (`p` in the certificate's coordinates, [`centred`]; the boxes there are outward rounded).
+pub fn conditions(p: &CsbcProblem, q: &CsbcProblem, c: &Certificate) -> Vec<Condition> {
+    let mut pieces = EnclosedPieces::new(p, c);
+    let mut polys: Vec<(Kind, IntervalPoly)> = Vec::new();
     let mut out = Vec::new();
-    for d in definition32::conditions(p) {
+    for d in definition32::conditions(q) {
         if let Kind::InputLow(j) | Kind::InputHigh(j) = d.kind {
             if j >= c.controller.len() {
                 continue;
@@ -135,7 +205,7 @@ pub fn conditions(p: &CsbcProblem, c: &Certificate) -> Vec<Condition> {
         out.push(Condition {
             name: d.name.clone(),
             poly,
-            domain: product(&d.boxes(p)),
+            domain: product(&d.boxes(q)),
         });
     }
     out
@@ -161,7 +231,8 @@ pub fn check(cond: &Condition, time_limit: Duration) -> ConditionCheck {
         3 => 17,
         _ => 9,
     };
-    let sampled = match sample_min(&cond.poly, &domain, grid, true) {
+    let (mid, _) = cond.poly.split();
+    let sampled = match sample_min(&mid, &domain, grid, true) {
         Ok(s) => s,
         Err(e) => return fail(e.to_string()),
     };
@@ -169,7 +240,7 @@ pub fn check(cond: &Condition, time_limit: Duration) -> ConditionCheck {
         time_limit: Some(time_limit),
         ..Default::default()
     };
-    let verdict = match prove_at_least(&cond.poly, &domain, 0.0, &opts) {
+    let verdict = match prove_enclosed_at_least(&cond.poly, &domain, 0.0, &opts) {
         Ok(v) => v,
         Err(e) => return fail(e.to_string()),
     };
@@ -213,7 +284,7 @@ pub fn centred(p: &CsbcProblem, c: &Certificate) -> (CsbcProblem, Certificate) {
 pub fn verify(p: &CsbcProblem, c: &Certificate) -> Verification {
     let t0 = Instant::now();
     let (q, cc) = centred(p, c);
-    let conds = conditions(&q, &cc);
+    let conds = conditions(p, &q, c);
     let mut checks: Vec<ConditionCheck> = conds
         .iter()
         .map(|k| check(k, Duration::from_secs(20)))

@@ -5,6 +5,8 @@
 //!
 //! - [`Var`], [`Monomial`], [`Polynomial`] (with [`Poly`] = real coefficients and [`PolyAff`] =
 //!   coefficients affine in decision variables, the type SOS constraints are written in);
+//! - [`IntervalPoly`]: interval coefficients with outward rounding, the rigorous twin of
+//!   [`Poly`] arithmetic (what the verifier forms its conditions in);
 //! - [`expectation`] over independent noise variables from exact moments ([`Distribution`]);
 //! - [`BoxScaling`]: affine maps of every indeterminate from a box to `[-1, 1]` and back;
 //! - [`Expr`] and [`parse_expr`]/[`parse_poly`]: text such as
@@ -17,6 +19,7 @@ mod coefficient;
 mod enclosure;
 mod expr;
 mod func;
+mod interval_poly;
 mod moments;
 mod monomial;
 mod parser;
@@ -27,6 +30,7 @@ mod var;
 pub use affine::{AffExpr, DecisionVar};
 pub use coefficient::Coefficient;
 pub use expr::{AddOp, EvalError, Expr, Func, MulOp, Span, ToPolyError, MAX_DEGREE};
+pub use interval_poly::{ipow, point, IntervalPoly};
 pub use moments::{expectation, Distribution, MomentError};
 pub use monomial::Monomial;
 pub use parser::{parse_expr, parse_poly, ParseError, PolyTextError, MAX_NESTING, PI_NAME};

@@ -15,6 +15,11 @@
 //!   bound at least the margin. [`Verdict::Refuted`] gives a point where the rigorous
 //!   enclosure of `p` lies entirely below the margin. When neither is reached within the
 //!   budget the answer is [`Verdict::Undecided`], never a guess.
+//! - **Rigorous for a coefficient box** ([`prove_enclosed_at_least`]): the same for every
+//!   polynomial whose coefficients lie in the intervals of a
+//!   [`smallgain_poly::IntervalPoly`] (the condition polynomials of a certificate, formed with
+//!   outward rounding), by proving the midpoint polynomial above the margin plus the
+//!   coefficients' radii times the largest monomial values on the box.
 //! - **Pointwise** ([`sample_min`]): the smallest value on a grid, polished by local descent,
 //!   in float arithmetic. Cheap and good at finding counterexamples, but it proves nothing —
 //!   a violation between grid points goes unseen.
@@ -47,6 +52,7 @@ mod arith;
 mod bnb;
 mod compiled;
 mod domain;
+mod enclosed;
 mod enclosure;
 mod error;
 mod exact1d;
@@ -62,6 +68,7 @@ pub use bnb::{
 };
 pub use compiled::{CompiledPoly, MAX_EXPONENT};
 pub use domain::BoxDomain;
+pub use enclosed::{coefficient_slack, prove_enclosed_at_least};
 pub use enclosure::{enclose, enclose_second_order};
 pub use error::VerifyError;
 pub use sampling::{grid_values, sample_min, SampleResult, MAX_GRID_POINTS};
