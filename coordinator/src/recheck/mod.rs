@@ -13,9 +13,9 @@ pub mod spec;
 
 use crate::exit::Outcome;
 use smallgain_barrier::cegis::{self, CegisSettings};
-use smallgain_barrier::centring::{centring_of, user_poly};
-use smallgain_barrier::forms::tube::{prove_tube, recomputed_tube};
-use smallgain_barrier::forms::{certificate_bound, tube_certificate};
+use smallgain_barrier::centring::recompute_centring;
+use smallgain_barrier::forms::certificate_bound;
+use smallgain_barrier::forms::tube::{adopt_placeholders, canonical_tube, prove_tube};
 use smallgain_barrier::sum_to_max::sum_to_max;
 use smallgain_barrier::synthesis::gain_of;
 use smallgain_barrier::{
@@ -119,14 +119,9 @@ pub fn recheck_report(
         }
         certificate.barrier = b;
         certificate.controller = k;
-        if !certificate.centring.is_empty() {
-            // The centring is a function of the problem, and the user-unit text its
-            // expansion of the centred barrier: both recomputed (claims like the rest).
-            certificate.centring = centring_of(problem);
-            let user = user_poly(&certificate.barrier_centred, &certificate.centring);
-            certificate.barrier_text = user.to_string();
-            certificate.barrier = user;
-        }
+        // The centring and the user-unit barrier are recomputed (claims like the rest; a
+        // changed centring shows as a changed claim).
+        recompute_centring(problem, certificate);
         let ver = match certificate.method {
             CertificateMethod::Cegis => {
                 // A re-check is not a search: a generous budget, so a certificate that was
@@ -190,21 +185,8 @@ pub fn recheck_report(
         if let Some(t) = tube {
             // A tube certificate's barrier fields are placeholders: the canonical ones are
             // claims too (nothing else may be stored there).
-            let canon = tube_certificate(
-                problem,
-                certificate.controller.clone(),
-                recomputed_tube(problem, t, &certificate.controller_text, &ver),
-            );
-            certificate.tube = canon.tube;
-            certificate.centring = canon.centring;
-            certificate.barrier_centred_text = canon.barrier_centred_text;
-            certificate.barrier_text = canon.barrier_text;
-            certificate.eta = canon.eta;
-            certificate.beta = canon.beta;
-            certificate.alpha = canon.alpha;
-            certificate.sum_form = canon.sum_form;
-            certificate.max_form = canon.max_form;
-            certificate.gain = canon.gain;
+            let canon = canonical_tube(problem, certificate, t, &ver);
+            adopt_placeholders(certificate, canon);
         } else {
             match sum_to_max(
             certificate.sum_form,
@@ -242,7 +224,10 @@ fn finish(
 ) {
     let b = certificate_bound(problem, certificate);
     check(
-        certificate.bound.value >= b.value - 1e-12,
+        // One-sided: a printed bound below its recomputation is not proved (the recomputed
+        // bound is rounded up by a few units in the last place, which absorbs a JSON round
+        // trip of an honest value).
+        certificate.bound.value >= b.value * (1.0 - f64::EPSILON),
         format!(
             "{what}: bound {:.6e} (recomputed {:.6e}, Theorem 3.3 {:?})",
             certificate.bound.value, b.value, b.case

@@ -11,6 +11,7 @@
 //! and controller `h(c + h z)`, `g(c + h z)`, `K(c + h z)`, and the boxes are mapped. The SOS
 //! program is solved, the certificate printed, and the independent verification run in them.
 
+use super::certificate::Certificate;
 use super::problem::{CsbcProblem, Piece};
 use serde::{Deserialize, Serialize};
 use smallgain_poly::{BoxScaling, Poly, Var};
@@ -141,6 +142,25 @@ pub fn centred_problem(p: &CsbcProblem, centring: &[CentredAxis]) -> CsbcProblem
 /// A user-unit polynomial in the states (a controller) in centred coordinates.
 pub fn centred_poly(k: &Poly, centring: &[CentredAxis]) -> Poly {
     scaling_of(centring).to_unit(k)
+}
+
+/// Recomputes a received certificate's centring from the problem (it is a function of the
+/// problem) and its user-unit barrier from the printed centred one (the user-unit text is only
+/// its rounded expansion; the centred text is what is proved). Returns whether the stored
+/// centring was the problem's. A certificate without a centring is left as it is (`true`).
+/// What `run`'s re-proof (which rejects on `false`) and `verify` (which reports the
+/// difference as a changed claim) both do.
+pub fn recompute_centring(p: &CsbcProblem, c: &mut Certificate) -> bool {
+    if c.centring.is_empty() {
+        return true;
+    }
+    let centring = centring_of(p);
+    let same = c.centring == centring;
+    let user = user_poly(&c.barrier_centred, &centring);
+    c.barrier_text = user.to_string();
+    c.barrier = user;
+    c.centring = centring;
+    same
 }
 
 /// A centred polynomial (a barrier) expanded in user units (rounded: for display only).

@@ -1,7 +1,9 @@
 //! Theorem 3.3 (eq. 3.7) and Corollary 3.4: from CBC constants to a bound on the probability of
 //! reaching the unsafe set.
 
+use inari::Interval;
 use serde::{Deserialize, Serialize};
+use smallgain_poly::{ipow, point};
 
 /// Which case of Theorem 3.3 applied (in JSON and on screen: the lowercase name).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -42,7 +44,9 @@ pub struct KushnerBound {
 }
 
 /// Theorem 3.3 for horizon `horizon` (`None`: infinite horizon, which needs `c = 0`).
-/// `kappa_hat` is the slope of the linear `κ(s) ≤ κ̂ s`.
+/// `kappa_hat` is the slope of the linear `κ(s) ≤ κ̂ s`. The value is rigorous: at least the
+/// formula's exact real value for the given `f64` constants (outward-rounded arithmetic, then
+/// four units in the last place up, so a printed bound parsed back is still above it).
 pub fn kushner_bound(
     eta: f64,
     beta: f64,
@@ -74,26 +78,55 @@ pub fn kushner_bound(
             trivial
         }
     };
+    let (e, b, c, k) = (point(eta), point(beta), point(c), point(kappa_hat));
     let Some(t) = horizon else {
-        return if c == 0.0 {
-            clamp(eta / beta, KushnerCase::Supermartingale)
+        return if c == point(0.0) {
+            clamp(up(e / b), KushnerCase::Supermartingale)
         } else {
             trivial
         };
     };
-    let t = t as i32;
-    if beta >= c / (1.0 - kappa_hat) {
-        clamp(
-            1.0 - (1.0 - eta / beta) * (1.0 - c / beta).powi(t),
-            KushnerCase::Martingale,
-        )
+    // Both formulas in outward-rounded arithmetic, written as sums of non-negative terms (no
+    // cancellation, so tiny bounds keep their relative accuracy):
+    // 1 − (1 − η/β)(1 − c/β)^T = η/β + (1 − η/β)·(c/β)·Σ_{j<T} (1 − c/β)^j, and
+    // (η/β)κ̂^T + c/((1 − κ̂)β)·(1 − κ̂^T) = (η/β)κ̂^T + (c/β)·Σ_{j<T} κ̂^j.
+    let one = point(1.0);
+    let (eb, cb) = (e / b, c / b);
+    let martingale = || eb + (one - eb) * cb * geometric(one - cb, t);
+    let contractive = || eb * ipow(k, t) + cb * geometric(k, t);
+    let threshold = c / (one - k);
+    if b.inf() >= threshold.sup() {
+        clamp(up(martingale()), KushnerCase::Martingale)
+    } else if b.sup() < threshold.inf() {
+        clamp(up(contractive()), KushnerCase::Contractive)
     } else {
-        let kt = kappa_hat.powi(t);
-        clamp(
-            eta / beta * kt + c / ((1.0 - kappa_hat) * beta) * (1.0 - kt),
-            KushnerCase::Contractive,
-        )
+        // Too close to tell in floating point: the formulas agree at the boundary, and the
+        // larger of the two is an upper bound whichever case holds.
+        let (m, q) = (up(martingale()), up(contractive()));
+        if m >= q {
+            clamp(m, KushnerCase::Martingale)
+        } else {
+            clamp(q, KushnerCase::Contractive)
+        }
     }
+}
+
+/// `Σ_{j<n} r^j` (Horner, outward rounded).
+fn geometric(r: Interval, n: u32) -> Interval {
+    (0..n).fold(point(0.0), |acc, _| acc * r + point(1.0))
+}
+
+/// The upper end of an enclosure, moved up by four units in the last place: a bound that is
+/// still above the exact value after a decimal round trip of the printed number.
+fn up(x: Interval) -> f64 {
+    let mut v = x.sup();
+    if v.is_nan() {
+        return f64::INFINITY;
+    }
+    for _ in 0..4 {
+        v = v.next_up();
+    }
+    v
 }
 
 #[cfg(test)]
@@ -117,6 +150,16 @@ mod tests {
         assert_eq!(b.case, KushnerCase::Contractive);
         let kt = 0.9_f64.powi(5);
         assert!((b.value - (0.1 * kt + 0.15 / 0.1 * (1.0 - kt))).abs() < 1e-12);
+    }
+
+    #[test]
+    fn tiny_bounds_are_rounded_up_and_keep_their_relative_accuracy() {
+        // η/β = 1e-12, c/β = 1e-13, T = 10: 1e-12 + (1 − 1e-12)·(1 − (1 − 1e-13)^10) ≈ 2e-12,
+        // where the f64 formula 1 − (1 − a)(1 − b)^T loses all but a few digits.
+        let b = kushner_bound(1e-12, 1.0, 1e-13, 0.99, Some(10));
+        assert_eq!(b.case, KushnerCase::Martingale);
+        let exact = 1e-12 + (1.0 - 1e-12) * 1e-13 * (0..10).map(|j| (1.0 - 1e-13f64).powi(j)).sum::<f64>();
+        assert!(b.value >= exact && b.value <= exact * (1.0 + 1e-14), "{} vs {exact}", b.value);
         // The same case with a value above 1 is reported as the trivial bound.
         assert_eq!(
             kushner_bound(0.1, 1.0, 0.5, 0.9, Some(5)).case,
@@ -126,7 +169,8 @@ mod tests {
             kushner_bound(1.0, 1.0, 0.0, 0.5, Some(3)).case,
             KushnerCase::Trivial
         );
-        assert_eq!(kushner_bound(0.2, 1.0, 0.0, 0.5, None).value, 0.2);
+        let v = kushner_bound(0.2, 1.0, 0.0, 0.5, None).value;
+        assert!(v >= 0.2 && v < 0.2 + 1e-15);
         assert_eq!(
             kushner_bound(0.2, 1.0, 0.01, 0.5, None).case,
             KushnerCase::Trivial

@@ -13,10 +13,10 @@
 //! bound 1 and are accepted as they are.
 
 use super::cegis::{self, CegisSettings};
-use super::centring::{centring_of, user_poly};
+use super::centring::recompute_centring;
 use super::certificate::{Certificate, CertificateMethod, RestoreError, Verification};
-use super::forms::tube::{prove_tube, recomputed_tube};
-use super::forms::{certificate_bound, tube_certificate};
+use super::forms::certificate_bound;
+use super::forms::tube::{adopt_placeholders, canonical_tube, prove_tube};
 use super::job::SubsystemJob;
 use super::problem::ProblemError;
 use super::sum_to_max::sum_to_max;
@@ -125,18 +125,10 @@ pub fn reprove(job: &SubsystemJob, report: &mut SynthesisReport) -> Result<(), R
     }
     c.restore(&job.case.subsystem.states)?;
     let problem = job.problem()?;
-    if !c.centring.is_empty() {
-        // The centring is a function of the problem; the user-unit text is only the centred
-        // barrier's expansion (what is proved is the centred text): both recomputed here.
-        let centring = centring_of(&problem);
-        if c.centring != centring {
-            return Err(Rejection::NotProved(
-                "the certificate's centring is not the problem's".into(),
-            ));
-        }
-        let user = user_poly(&c.barrier_centred, &centring);
-        c.barrier_text = user.to_string();
-        c.barrier = user;
+    if !recompute_centring(&problem, c) {
+        return Err(Rejection::NotProved(
+            "the certificate's centring is not the problem's".into(),
+        ));
     }
     if c.controller.len() != problem.inputs.len() {
         return Err(Rejection::Controller {
@@ -191,11 +183,7 @@ fn reprove_tube(
             .unwrap_or_else(|| "no condition was checked".into());
         return Err(Rejection::NotProved(why));
     }
-    let canon = tube_certificate(
-        problem,
-        c.controller.clone(),
-        recomputed_tube(problem, t, &c.controller_text, &verification),
-    );
+    let canon = canonical_tube(problem, c, t, &verification);
     let bound = certificate_bound(problem, &canon);
     check_same("bound", c.bound.value, bound.value)?;
     check_same("eta", c.eta, canon.eta)?;
@@ -205,13 +193,7 @@ fn reprove_tube(
     check_same("kappa_bar", c.sum_form.kappa_bar, canon.sum_form.kappa_bar)?;
     check_same("rho_bar", c.sum_form.rho_bar, canon.sum_form.rho_bar)?;
     check_same("c_bar", c.sum_form.c_bar, canon.sum_form.c_bar)?;
-    c.tube = canon.tube;
-    c.centring = canon.centring;
-    c.barrier_centred_text = canon.barrier_centred_text;
-    c.barrier_text = canon.barrier_text;
-    c.barrier = canon.barrier;
-    c.sum_form = canon.sum_form;
-    c.max_form = canon.max_form;
+    adopt_placeholders(c, canon);
     c.bound = bound;
     c.verification = Verification {
         seconds: c.verification.seconds,

@@ -13,12 +13,12 @@
 //! `X`"); with neighbours stopped at their first violation, the union bound over subsystems
 //! (docs/soundness.md, §2 and §4) applies as for the SOS form.
 
-use crate::certificate::{ConditionCheck, Verification};
+use crate::certificate::{Certificate, ConditionCheck, Verification};
 use crate::problem::{CsbcProblem, Piece};
 use serde::{Deserialize, Serialize};
 use smallgain_model::Quantifier;
-use smallgain_poly::{Distribution, Poly, Var};
-use smallgain_verify::{prove_at_least, BnbOptions, BoxDomain, Verdict};
+use smallgain_poly::{point, Distribution, IntervalPoly, Poly, Var};
+use smallgain_verify::{prove_enclosed_at_least, BnbOptions, BoxDomain, Verdict};
 use std::collections::HashMap;
 use std::time::Instant;
 
@@ -102,7 +102,9 @@ fn noise_boxes(p: &CsbcProblem, r: f64) -> Result<(u64, Vec<Axis>), TubeError> {
             }
             Distribution::Normal { mean, std } => {
                 gaussian += 1;
-                (mean - r * std, mean + r * std)
+                // Rounded outward: the box contains every value within r·std of the mean.
+                let w = point(r) * point(std);
+                ((point(mean) - w).inf(), (point(mean) + w).sup())
             }
             Distribution::Uniform { a, b } => (a, b),
             ref other => {
@@ -176,8 +178,10 @@ pub fn prove_tube(
         max_boxes,
         ..BnbOptions::default()
     };
-    let mut prove = |name: String, q: Poly, dom: &BoxDomain| -> Result<(), TubeError> {
-        let v = prove_at_least(&q, dom, 0.0, &opts)
+    // Every condition is formed in outward-rounded interval arithmetic and proved for every
+    // polynomial in its coefficient box (the closed loop's composition is not exact in f64).
+    let mut prove = |name: String, q: IntervalPoly, dom: &BoxDomain| -> Result<(), TubeError> {
+        let v = prove_enclosed_at_least(&q, dom, 0.0, &opts)
             .map_err(|e| TubeError::NotApplicable(format!("{name}: {e}")))?;
         conditions.push(ConditionCheck {
             name,
@@ -205,29 +209,15 @@ pub fn prove_tube(
         });
         Ok(())
     };
+    let constant = |c: f64| IntervalPoly::constant(point(c));
     for ((name, lo, hi), f) in tube.iter().zip(&closed) {
-        prove(
-            format!("{name}⁺ ≥ {lo}"),
-            f.clone() - Poly::constant(*lo),
-            &domain,
-        )?;
-        prove(
-            format!("{name}⁺ ≤ {hi}"),
-            Poly::constant(*hi) - f.clone(),
-            &domain,
-        )?;
+        prove(format!("{name}⁺ ≥ {lo}"), f.sub(&constant(*lo)), &domain)?;
+        prove(format!("{name}⁺ ≤ {hi}"), constant(*hi).sub(f), &domain)?;
     }
     for ((name, lo, hi), u) in p.u_box.bounds.iter().zip(controller) {
-        prove(
-            format!("{name} ≥ {lo}"),
-            u.clone() - Poly::constant(*lo),
-            &state_domain,
-        )?;
-        prove(
-            format!("{name} ≤ {hi}"),
-            Poly::constant(*hi) - u.clone(),
-            &state_domain,
-        )?;
+        let u = IntervalPoly::from_poly(u);
+        prove(format!("{name} ≥ {lo}"), u.sub(&constant(*lo)), &state_domain)?;
+        prove(format!("{name} ≤ {hi}"), constant(*hi).sub(&u), &state_domain)?;
     }
     let verified = conditions.iter().all(|c| c.proved);
     Ok(Verification {
@@ -237,8 +227,8 @@ pub fn prove_tube(
     })
 }
 
-/// `f(x, u(x), w, d, s)` per state, in the order of the states.
-fn closed_loop(p: &CsbcProblem, controller: &[Poly]) -> Result<Vec<Poly>, TubeError> {
+/// `f(x, u(x), w, d, s)` per state, in the order of the states (enclosed).
+fn closed_loop(p: &CsbcProblem, controller: &[Poly]) -> Result<Vec<IntervalPoly>, TubeError> {
     if p.dynamics.len() != p.states.len() {
         return Err(TubeError::NotApplicable(
             "the dynamics are not polynomial".into(),
@@ -251,13 +241,17 @@ fn closed_loop(p: &CsbcProblem, controller: &[Poly]) -> Result<Vec<Poly>, TubeEr
             p.inputs.len()
         )));
     }
-    let subs: HashMap<Var, Poly> = p
+    let subs: HashMap<Var, IntervalPoly> = p
         .inputs
         .iter()
         .copied()
-        .zip(controller.iter().cloned())
+        .zip(controller.iter().map(IntervalPoly::from_poly))
         .collect();
-    Ok(p.dynamics.iter().map(|f| f.compose(&subs)).collect())
+    Ok(p
+        .dynamics
+        .iter()
+        .map(|f| IntervalPoly::from_poly(f).compose(&subs))
+        .collect())
 }
 
 fn side<'a>(p: &'a Piece, name: &str) -> Option<&'a (String, f64, f64)> {
@@ -395,4 +389,38 @@ pub fn recomputed_tube(
         ..ver.clone()
     };
     t
+}
+
+/// The canonical certificate of a re-proved tube (`verify`, and `run` on a received result):
+/// [`super::tube_certificate`] of [`recomputed_tube`] with the certificate's own controller.
+/// Its barrier fields and constants are the placeholders every tube certificate carries.
+pub fn canonical_tube(
+    problem: &CsbcProblem,
+    c: &Certificate,
+    t: TubeCertificate,
+    ver: &Verification,
+) -> Certificate {
+    super::tube_certificate(
+        problem,
+        c.controller.clone(),
+        recomputed_tube(problem, t, &c.controller_text, ver),
+    )
+}
+
+/// Writes the canonical tube's placeholders into a received certificate `c` (nothing else may
+/// be stored there): the tube, the barrier fields, the constants, the sum and max forms and the
+/// gain. The bound and the verification are the caller's to set.
+pub fn adopt_placeholders(c: &mut Certificate, canon: Certificate) {
+    c.tube = canon.tube;
+    c.centring = canon.centring;
+    c.barrier_centred_text = canon.barrier_centred_text;
+    c.barrier_centred = canon.barrier_centred;
+    c.barrier_text = canon.barrier_text;
+    c.barrier = canon.barrier;
+    c.eta = canon.eta;
+    c.beta = canon.beta;
+    c.alpha = canon.alpha;
+    c.sum_form = canon.sum_form;
+    c.max_form = canon.max_form;
+    c.gain = canon.gain;
 }
