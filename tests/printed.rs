@@ -3,7 +3,10 @@
 //! re-proved, the printed bound at least the recomputation), or rejects it (exit 4). It is
 //! never accepted with a bound its proof does not give. For the polynomial SOS form (every
 //! number of the printed centred barrier and controller, the constants, the bound) and the tube
-//! form (the radius, the box, the controller, the bound), on the embedded room.
+//! form (the radius, the box, the controller, the bound), on the embedded room. A printed
+//! number's last decimal digit can be below one unit in the last place of its `f64` (then it
+//! parses to the same number, or the next); the checks that must reject therefore move the
+//! `f64` itself: a bound 4 units lower, a tube radius 1 unit lower with the old bound kept.
 #![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 mod common;
@@ -119,6 +122,20 @@ fn perturb_text(report: &Value, field: &str, dir: &Path) -> (usize, usize) {
     (accepted, rejected)
 }
 
+/// Moves the number at `ptr` (under the certificate) `k` units in the last place of its `f64`
+/// down (`k < 0`) or up; returns whether the result was accepted.
+fn perturb_ulps(report: &Value, ptr: &str, k: i32, dir: &Path) -> bool {
+    let ptr = format!("{CERT}{ptr}");
+    let v = report.pointer(&ptr).and_then(Value::as_f64).expect("number");
+    let mut x = v;
+    for _ in 0..k.unsigned_abs() {
+        x = if k < 0 { x.next_down() } else { x.next_up() };
+    }
+    let mut r = report.clone();
+    *r.pointer_mut(&ptr).expect("number") = Value::from(x);
+    judge(&r, dir, &format!("{ptr} = {x:e} (was {v:e}, {k} ulp)"))
+}
+
 /// Perturbs the number at `ptr` (under the certificate) one way; returns whether accepted.
 fn perturb_number(report: &Value, ptr: &str, up: bool, dir: &Path) -> Option<bool> {
     let ptr = format!("{CERT}{ptr}");
@@ -145,8 +162,12 @@ fn a_perturbed_sos_certificate_is_re_proved_with_its_own_bound_or_rejected() {
             perturb_number(&report, c, up, dir.path());
         }
     }
-    // A printed bound one digit below its recomputation is not proved: rejected.
-    assert_eq!(perturb_number(&report, "/bound/value", false, dir.path()), Some(false));
+    for up in [true, false] {
+        perturb_number(&report, "/bound/value", up, dir.path());
+    }
+    // A printed bound a few units in the last place below its recomputation is not proved
+    // (the recomputation is already rounded up; a JSON round trip moves at most one unit).
+    assert!(!perturb_ulps(&report, "/bound/value", -4, dir.path()));
 }
 
 #[test]
@@ -157,8 +178,10 @@ fn a_perturbed_tube_certificate_is_re_proved_with_its_own_bound_or_rejected() {
     assert!(judge(&report, dir.path(), "the honest report"));
     // A smaller radius is still an invariant tube, but its tail (the bound) is larger: a report
     // keeping the old bound is rejected, never accepted.
-    assert_eq!(perturb_number(&report, "/tube/radius", false, dir.path()), Some(false));
-    perturb_number(&report, "/tube/radius", true, dir.path());
+    assert!(!perturb_ulps(&report, "/tube/radius", -1, dir.path()));
+    for up in [true, false] {
+        perturb_number(&report, "/tube/radius", up, dir.path());
+    }
     let sides = report
         .pointer(&format!("{CERT}/tube/tube"))
         .and_then(Value::as_array)
@@ -173,5 +196,8 @@ fn a_perturbed_tube_certificate_is_re_proved_with_its_own_bound_or_rejected() {
     }
     let (a, r) = perturb_text(&report, "controller_text/0", dir.path());
     assert!(a + r > 0, "the controller has numbers to perturb");
-    assert_eq!(perturb_number(&report, "/bound/value", false, dir.path()), Some(false));
+    for up in [true, false] {
+        perturb_number(&report, "/bound/value", up, dir.path());
+    }
+    assert!(!perturb_ulps(&report, "/bound/value", -4, dir.path()));
 }

@@ -22,11 +22,11 @@ topology = "ring"
 [subsystem]
 states = ["x"]
 inputs = ["u"]
-internal_inputs = ["w"]
+internal_inputs = ["w1", "w2"]
 outputs = ["x"]
 noise = { s = { normal = [0.1, 0.3] } }
 [subsystem.dynamics]
-x = "0.5*x + 0.1*u + 0.1*w + s"
+x = "0.5*x + 0.1*u + 0.1*w1 + 0.1*w2 + s"
 [subsystem.sets]
 state = { x = [1.3, 50.7] }
 input = { u = [-3, 3] }
@@ -174,18 +174,18 @@ fn problem() -> CsbcProblem {
 fn the_enclosed_conditions_contain_the_exact_rational_ones() {
     let base = problem();
     let (x, u) = (base.states[0], base.inputs[0]);
-    let (w, s) = (base.internal[0], base.noise[0].0);
+    let (w, w2, s) = (base.internal[0], base.internal[1], base.noise[0].0);
     let Distribution::Normal { mean, std } = base.noise[0].1 else {
         panic!("normal noise");
     };
     let mut g = Lcg(0x5eed);
     for case in 0..24 {
         let mut p = base.clone();
-        // f = a x + b u + c w + d x u + s, the controller K = k0 + k1 x + k2 x².
+        // f = a x + b u + c w1 + e w2 + d x u + s, the controller K = k0 + k1 x + k2 x².
         let mono = |v: &[(Var, u32)]| Poly::term(Monomial::from_pairs(v.iter().copied()), 1.0);
         let f = &(&(&mono(&[(x, 1)]).scale(0.5 + g.coeff(0.4)) + &mono(&[(u, 1)]).scale(g.coeff(1.0)))
             + &(&mono(&[(w, 1)]).scale(g.coeff(0.2)) + &mono(&[(x, 1), (u, 1)]).scale(g.coeff(0.01))))
-            + &mono(&[(s, 1)]);
+            + &(&mono(&[(s, 1)]) + &mono(&[(w2, 1)]).scale(g.coeff(0.2)));
         p.dynamics = vec![f];
         let k = &(&Poly::constant(g.coeff(1.0)) + &mono(&[(x, 1)]).scale(g.coeff(0.1)))
             + &mono(&[(x, 2)]).scale(g.coeff(0.001));
@@ -237,8 +237,11 @@ fn the_enclosed_conditions_contain_the_exact_rational_ones() {
         let b = exact(&barrier);
         let eb = expectation(&compose(&b, &[(x, next)]), s, mean, std);
         let mut sos4 = add(&constant(q(c.sum_form.c_bar)), &b, &q(c.sum_form.kappa_bar));
-        let ww = RPoly::from([(Monomial::from_pairs([(w, 2)]), int(1))]);
-        sos4 = add(&sos4, &ww, &q(c.sum_form.rho_bar));
+        let ww = RPoly::from([
+            (Monomial::from_pairs([(w, 2)]), int(1)),
+            (Monomial::from_pairs([(w2, 2)]), int(1)),
+        ]);
+        sos4 = add(&sos4, &ww, &(q(c.sum_form.rho_bar) / int(2)));
         sos4 = add(&sos4, &eb, &int(-1));
         let hh = mul(&z_to_x, &z_to_x);
         let sos1 = add(&b, &hh, &(-q(c.alpha)));
