@@ -148,7 +148,7 @@ pub enum Command {
         /// Print JSON (schema: docs/csbc-schema.md) instead of text.
         #[arg(long)]
         json: bool,
-        /// Certificate forms to try, comma-separated, cheapest first: tube, sos (`--forms
+        /// Certificate forms to try, comma-separated, cheapest first: tube, exp, sos (`--forms
         /// sos`: the paper's method alone). Overrides `[synthesis] forms`; default: all.
         #[arg(long, value_name = "LIST")]
         forms: Option<String>,
@@ -170,7 +170,7 @@ pub struct RunArgs {
     /// on the critical cycle with a tighter gain budget (0: never).
     #[arg(long, default_value_t = crate::gain_loop::DEFAULT_ROUNDS)]
     pub gain_rounds: usize,
-    /// Certificate forms to try, comma-separated, cheapest first: tube, sos (`--forms sos`:
+    /// Certificate forms to try, comma-separated, cheapest first: tube, exp, sos (`--forms sos`:
     /// the paper's method alone). Overrides `[synthesis] forms`; default: all.
     #[arg(long, value_name = "LIST")]
     pub forms: Option<String>,

@@ -158,6 +158,23 @@ pub fn recheck_report(
                     Verification::default()
                 }
             },
+            CertificateMethod::Exp => match smallgain_barrier::forms::exp::prove_exp(
+                problem,
+                &certificate.barrier,
+                &certificate.controller,
+                certificate.sum_form.kappa_bar,
+                certificate.sum_form.c_bar,
+            ) {
+                // η is a function of the printed exponent: recomputed (a claim).
+                Ok((v, eta)) => {
+                    certificate.eta = eta;
+                    v
+                }
+                Err(e) => {
+                    check(false, format!("{what}: exp: {e}"));
+                    Verification::default()
+                }
+            },
             CertificateMethod::Sos if problem.is_polynomial() => {
                 verify::verify(problem, certificate)
             }

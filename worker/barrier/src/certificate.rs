@@ -79,6 +79,9 @@ pub enum CertificateMethod {
     /// The tube form ([`crate::forms::tube`]): an invariant box and the Gaussian tail; the
     /// barrier fields are placeholders, the proof is in [`Certificate::tube`].
     Tube,
+    /// The exponential barrier ([`crate::forms::exp`]): `B = exp(q)` with `q` the
+    /// barrier text, `β = 1`, the decrease proved with the closed-form Gaussian MGF.
+    Exp,
 }
 
 impl std::fmt::Display for CertificateMethod {
@@ -88,6 +91,7 @@ impl std::fmt::Display for CertificateMethod {
             CertificateMethod::Sos => "sos",
             CertificateMethod::Cegis => "cegis",
             CertificateMethod::Tube => "tube",
+            CertificateMethod::Exp => "exp",
         })
     }
 }

@@ -147,7 +147,7 @@ pub struct SynthesisOptions {
     pub margin: f64,
     /// Degree of the SOS multipliers of sos4 (`None`: automatic).
     pub multiplier_degree: Option<u32>,
-    /// Certificate forms to try (`tube`, `sos`; empty: all).
+    /// Certificate forms to try (`tube`, `exp`, `sos`; empty: all).
     #[serde(default)]
     pub forms: Vec<String>,
 }

@@ -11,7 +11,7 @@ use smallgain_poly::{parse_poly, Var};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Breakdown {
-    /// `sos`, `cegis`, `tube`, or `none` (no verified certificate: bound 1).
+    /// `sos`, `cegis`, `tube`, `exp`, or `none` (no verified certificate: bound 1).
     pub form: String,
     /// Total degree of `B` (polynomial forms; `null` for a tube or no certificate).
     pub barrier_degree: Option<u32>,
@@ -79,6 +79,7 @@ impl Breakdown {
             form: match c.method {
                 CertificateMethod::Cegis => "cegis",
                 CertificateMethod::Tube => "tube",
+                CertificateMethod::Exp => "exp",
                 CertificateMethod::Sos => "sos",
             }
             .into(),

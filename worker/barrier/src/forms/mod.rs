@@ -7,10 +7,14 @@
 //! - `sos`: the paper's Lemma 6.1 polynomial barrier ([`crate::synthesis`]).
 //! - `tube`: an interval-proved invariant box plus the Gaussian tail over the noise draws
 //!   ([`tube`]).
+//! - `exp`: the exponential barrier `B = exp(q)` with the closed-form Gaussian moment
+//!   generating function ([`exp`], searched by [`exp_search`]).
 //!
-//! The portfolio tries the forms cheapest first (`tube`, then `sos`) and keeps the smallest
-//! verified bound.
+//! The portfolio tries the forms cheapest first (`tube`, `exp`, then `sos`) and keeps the
+//! smallest verified bound.
 
+pub mod exp;
+pub mod exp_search;
 pub mod tube;
 
 use crate::certificate::{Certificate, CertificateMethod, SolverEvidence};
@@ -31,18 +35,21 @@ use tube::{synthesize_tube, tube_bound, TubeCertificate, TubeSettings};
 pub enum Form {
     /// An invariant box proved by interval arithmetic, plus the Gaussian tail.
     Tube,
+    /// The exponential barrier `exp(q)` with the closed-form Gaussian MGF.
+    Exp,
     /// The paper's polynomial SOS barrier (Lemma 6.1).
     Sos,
 }
 
 impl Form {
     /// Every form, cheapest first (the order the portfolio tries them).
-    pub const ALL: [Form; 2] = [Form::Tube, Form::Sos];
+    pub const ALL: [Form; 3] = [Form::Tube, Form::Exp, Form::Sos];
 
     /// The form's name as `--forms` and `[synthesis] forms` spell it.
     pub fn name(self) -> &'static str {
         match self {
             Form::Tube => "tube",
+            Form::Exp => "exp",
             Form::Sos => "sos",
         }
     }
@@ -56,7 +63,7 @@ impl fmt::Display for Form {
 
 /// A form name that is not one of [`Form::ALL`].
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown certificate form `{0}`; expected one of: tube, sos")]
+#[error("unknown certificate form `{0}`; expected one of: tube, exp, sos")]
 pub struct UnknownForm(pub String);
 
 impl FromStr for Form {
@@ -168,10 +175,11 @@ pub fn tube_certificate(p: &CsbcProblem, controller: Vec<Poly>, t: TubeCertifica
 /// for any network a case file can describe.
 pub const NEGLIGIBLE: f64 = 1e-30;
 
-/// The portfolio: the tube (cheapest) with the case's controller, then `sos` (the paper's
-/// method, run by `sos`), then the tube again with the controller `sos` found; the smallest
-/// verified bound wins. `forms` restricts which run; a bound ≤ [`NEGLIGIBLE`] from the tube
-/// skips `sos`.
+/// The portfolio: the tube (cheapest) and the exponential barrier with the case's controller,
+/// then `sos` (the paper's method, run by `sos`), then the tube and the exponential barrier
+/// again with the controller `sos` found; the smallest
+/// verified bound wins. `forms` restricts which run; a bound ≤ [`NEGLIGIBLE`] from an
+/// earlier form skips the later ones.
 pub fn solve_portfolio<E>(
     p: &CsbcProblem,
     forms: &[Form],
@@ -179,6 +187,21 @@ pub fn solve_portfolio<E>(
     sos: impl FnOnce(Option<Vec<Poly>>) -> Result<SynthesisReport, E>,
 ) -> Result<SynthesisReport, E> {
     let tube_on = forms.contains(&Form::Tube);
+    let exp_on = forms.contains(&Form::Exp);
+    let try_exp = |controller: Vec<Poly>| -> Result<SynthesisReport, String> {
+        let t0 = Instant::now();
+        let c = exp_search::synthesize_exp(p, &controller, &exp_search::ExpSettings::default())
+            .map_err(|e| e.to_string())?;
+        Ok(SynthesisReport {
+            subsystem: p.index,
+            outcome: SynthesisOutcome::Verified {
+                certificate: Box::new(c),
+            },
+            solves: 0,
+            synthesis_seconds: t0.elapsed().as_secs_f64(),
+            verification_seconds: 0.0,
+        })
+    };
     let try_tube = |controller: Vec<Poly>| -> Result<SynthesisReport, String> {
         let t0 = Instant::now();
         let t =
@@ -219,14 +242,30 @@ pub fn solve_portfolio<E>(
             None => why = "tube form: no controller given to start from".into(),
         }
     }
-    let negligible = best
-        .as_ref()
-        .is_some_and(|b| b.outcome.certificate().is_some() && b.outcome.bound() <= NEGLIGIBLE);
-    if forms.contains(&Form::Sos) && !negligible {
+    let negligible = |best: &Option<SynthesisReport>| {
+        best.as_ref()
+            .is_some_and(|b| b.outcome.certificate().is_some() && b.outcome.bound() <= NEGLIGIBLE)
+    };
+    if exp_on && !negligible(&best) {
+        let controller = start.clone().or_else(|| p.inputs.is_empty().then(Vec::new));
+        match controller.map(try_exp) {
+            Some(Ok(r)) => keep(r, &mut best),
+            Some(Err(e)) if best.is_none() => why = e,
+            Some(Err(_)) => {}
+            None if best.is_none() => why = "exp form: no controller given to start from".into(),
+            None => {}
+        }
+    }
+    if forms.contains(&Form::Sos) && !negligible(&best) {
         let r = sos(start)?;
-        if tube_on {
-            if let Some(c) = r.outcome.certificate() {
+        if let Some(c) = r.outcome.certificate() {
+            if tube_on {
                 if let Ok(t) = try_tube(c.controller.clone()) {
+                    keep(t, &mut best);
+                }
+            }
+            if exp_on {
+                if let Ok(t) = try_exp(c.controller.clone()) {
                     keep(t, &mut best);
                 }
             }
@@ -254,7 +293,11 @@ mod tests {
             vec![Form::Tube, Form::Sos]
         );
         assert_eq!(parse_forms("tube,tube").unwrap(), vec![Form::Tube]);
-        assert!(parse_forms("exp").is_err());
+        assert_eq!(
+            parse_forms("sos,exp,tube").unwrap(),
+            vec![Form::Tube, Form::Exp, Form::Sos]
+        );
+        assert!(parse_forms("expo").is_err());
         assert!(parse_forms("").is_err());
     }
 }

@@ -38,14 +38,14 @@ pub(super) fn synthesis(
     Ok(o)
 }
 
-/// The certificate forms the run may use (`forms = ["tube", "sos"]`; absent: all).
-pub const FORMS: [&str; 2] = ["tube", "sos"];
+/// The certificate forms the run may use (`forms = ["tube", "exp", "sos"]`; absent: all).
+pub const FORMS: [&str; 3] = ["tube", "exp", "sos"];
 
 fn forms(src: &Src, t: &Tbl) -> R<Vec<String>> {
     let Some(v) = t.get("forms") else {
         return Ok(Vec::new());
     };
-    let expected = "a non-empty list of certificate forms from \"tube\", \"sos\"";
+    let expected = "a non-empty list of certificate forms from \"tube\", \"exp\", \"sos\"";
     let items = v.array(src, expected)?;
     if items.is_empty() {
         return Err(v.bad(src, expected));
@@ -56,7 +56,7 @@ fn forms(src: &Src, t: &Tbl) -> R<Vec<String>> {
         if !FORMS.contains(&name) {
             return Err(it.msg(
                 src,
-                format!("unknown certificate form `{name}`; expected one of \"tube\", \"sos\""),
+                format!("unknown certificate form `{name}`; expected one of \"tube\", \"exp\", \"sos\""),
             ));
         }
         if !out.iter().any(|f| f == name) {

@@ -1,0 +1,64 @@
+//! The exponential barrier form end to end: `run --forms exp` on the embedded room proves a
+//! certificate `B = exp(q)`, the report says the form won, `verify` re-proves it from the
+//! printed exponent, and a tampered exponent or bound is re-proved with its own recomputed
+//! bound or rejected, never accepted with the old bound.
+#![allow(unused_crate_dependencies)] // a test target uses only some of the package's dependencies
+
+mod common;
+
+use common::*;
+
+/// The printed exponent with the last digit of its first coefficient changed.
+fn bump_last_digit(text: &str) -> String {
+    let pos = text
+        .char_indices()
+        .filter(|(_, c)| c.is_ascii_digit())
+        .map(|(i, _)| i)
+        .take_while(|&i| !text[..i].contains('*'))
+        .last()
+        .expect("a digit before the first monomial");
+    let d = text.as_bytes()[pos] - b'0';
+    // Five units of the last printed digit: one unit may round to the same `f64`.
+    let new = (d + 5) % 10;
+    format!("{}{}{}", &text[..pos], new, &text[pos + 1..])
+}
+
+#[test]
+fn an_exp_certificate_is_re_proved_and_tampering_is_caught() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = dir.path().to_string_lossy().into_owned();
+    let o = smallgain(&["run", "--forms", "exp", "--in-process", "--out", &out]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).contains("exp form"), "{}", stdout(&o));
+    let file = dir.path().join("report.json");
+    let text = std::fs::read_to_string(&file).expect("report");
+    let r: serde_json::Value = serde_json::from_str(&text).expect("json");
+    assert_eq!(r["classes"][0]["breakdown"]["form"], "exp");
+    let cert = &r["classes"][0]["report"]["outcome"]["certificate"];
+    assert_eq!(cert["method"], "exp", "{cert}");
+    let bound = cert["bound"]["value"].as_f64().expect("bound");
+    assert!(bound > 0.0 && bound < 1e-9, "{bound}");
+    let ok = smallgain(&["verify", &file.to_string_lossy()]);
+    assert_eq!(ok.status.code(), Some(0), "{}", stdout(&ok));
+    let verify_with = |what: &str, edit: &dyn Fn(&mut serde_json::Value)| -> i32 {
+        let mut t = r.clone();
+        edit(&mut t["classes"][0]["report"]["outcome"]["certificate"]);
+        let path = dir.path().join(format!("tampered-{what}.json"));
+        std::fs::write(&path, t.to_string()).expect("write");
+        let v = smallgain(&["verify", &path.to_string_lossy()]);
+        v.status.code().unwrap_or(-1)
+    };
+    let q = cert["barrier_text"].as_str().expect("exponent").to_string();
+    // The last printed digit of a coefficient: η is recomputed from the printed exponent, so
+    // either the recomputation equals every stored claim (re-proved with its own bound) or a
+    // claim differs (rejected).
+    let code = verify_with("digit", &|c| c["barrier_text"] = bump_last_digit(&q).into());
+    assert!(code == 0 || code == 4, "exit {code}");
+    // B scaled by e (q + 1): η changes, the stored η and bound are not reproduced.
+    let shifted = format!("{q} + 1");
+    assert_eq!(verify_with("shift", &|c| c["barrier_text"] = shifted.clone().into()), 4);
+    // A smaller stored bound, and a smaller c̄, than the certificate supports.
+    assert_eq!(verify_with("bound", &|c| c["bound"]["value"] = (bound / 10.0).into()), 4);
+    let c_bar = cert["sum_form"]["c_bar"].as_f64().expect("c_bar");
+    assert_eq!(verify_with("c_bar", &|c| c["sum_form"]["c_bar"] = (c_bar / 1e6).into()), 4);
+}

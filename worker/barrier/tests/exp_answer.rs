@@ -1,0 +1,146 @@
+//! Exact-answer test of the exponential barrier form (`B = exp(q)`, closed-form Gaussian MGF):
+//! the scalar linear-Gaussian system `x⁺ = a·x + σ·s` of the SOS form's exact-answer test,
+//! whose band-exit probability is computed by a fine dynamic program over the stopped chain.
+//! The certified bound must be at least the true probability, and within a stated factor of it.
+#![allow(unused_crate_dependencies)]
+
+use smallgain_barrier::forms::exp::{exp_bound, prove_exp};
+use smallgain_barrier::forms::exp_search::{synthesize_exp, ExpSettings};
+use smallgain_barrier::{CertificateMethod, CsbcProblem};
+use smallgain_model::case_file;
+use smallgain_poly::{parse_poly, Poly, Var};
+
+const CASE: &str = r#"
+name = "scalar linear-Gaussian"
+[network]
+count = 1
+topology = "ring"
+[subsystem]
+states = ["x"]
+inputs = ["u"]
+internal_inputs = []
+outputs = []
+noise = { s = "normal" }
+[subsystem.dynamics]
+x = "0.5*x + 0*u + 0.1*s"
+[subsystem.sets]
+state = { x = [-1, 1] }
+input = { u = [-1, 1] }
+[regions]
+p0 = { box = { x = [-0.05, 0.05] }, quantifier = "any" }
+p1 = { box = { x = [-1, -0.4] }, quantifier = "any" }
+p2 = { box = { x = [0.4, 1] }, quantifier = "any" }
+[safety]
+initial = "p0"
+unsafe = ["p1", "p2"]
+horizon = 5
+[synthesis]
+barrier_degree = 2
+method = "fixed"
+controller = { u = "0" }
+"#;
+
+/// P(the chain started at `x0` reaches |x| ≥ `edge` within `t` transitions), by the dynamic
+/// program `V_k(x) = 1 − ∫_{|y|<edge} (1 − V_{k−1}(y)) φ_σ(y − a x) dy` on a fine grid.
+fn exit_probability(a: f64, sigma: f64, edge: f64, x0: f64, t: u32) -> f64 {
+    let n = 2001;
+    let h = 2.0 * edge / (n - 1) as f64;
+    let ys: Vec<f64> = (0..n).map(|i| -edge + i as f64 * h).collect();
+    let phi =
+        |z: f64| (-0.5 * (z / sigma).powi(2)).exp() / (sigma * (2.0 * std::f64::consts::PI).sqrt());
+    let step = |v: &[f64], x: f64| -> f64 {
+        let mut inside = 0.0;
+        for (i, &y) in ys.iter().enumerate() {
+            let w = if i == 0 || i == n - 1 { 0.5 } else { 1.0 };
+            inside += w * (1.0 - v[i]) * phi(y - a * x);
+        }
+        1.0 - inside * h
+    };
+    let mut v = vec![0.0; n];
+    for _ in 1..t {
+        v = ys.iter().map(|&x| step(&v, x)).collect();
+    }
+    step(&v, x0)
+}
+
+fn problem() -> CsbcProblem {
+    let case = case_file::parse(CASE, "scalar.toml").expect("parses");
+    CsbcProblem::from_case(&case, 0).expect("problem")
+}
+
+#[test]
+fn certified_exp_bound_is_above_the_true_exit_probability_and_close_to_it() {
+    let p = problem();
+    let cert = synthesize_exp(&p, &[Poly::zero()], &ExpSettings::default()).expect("proved");
+    assert_eq!(cert.method, CertificateMethod::Exp);
+    assert!(cert.verification.verified);
+    let bound = cert.bound.value;
+    let truth = exit_probability(0.5, 0.1, 0.4, 0.05, 5);
+    eprintln!("exp form: certified {bound:e}, true {truth:e}, ratio {:.2}", bound / truth);
+    assert!(truth > 1e-3 && truth < 3e-3, "truth {truth:e}");
+    assert!(bound >= truth, "certified {bound:e} below the true {truth:e}");
+    // Stated factor: the exponential barrier is within 20× of the truth here (measured 14.6×:
+    // 2.86e-2 against 1.96e-3; the SOS form's degree 6 gives 2.66e-2). A convex quadratic
+    // exponent needs 2aσ² < 1 − 0.5² for the decrease far out, which caps β/η near e^5.9.
+    assert!(bound <= 20.0 * truth, "certified {bound:e} vs true {truth:e}");
+}
+
+/// The printed exponent with the last digit of its first coefficient changed.
+fn bump_last_digit(text: &str) -> String {
+    let pos = text
+        .char_indices()
+        .filter(|(_, c)| c.is_ascii_digit())
+        .map(|(i, _)| i)
+        .take_while(|&i| !text[..i].contains('*'))
+        .last()
+        .expect("a digit before the first monomial");
+    let d = text.as_bytes()[pos] - b'0';
+    // Five units of the last printed digit: one unit may round to the same `f64`.
+    let new = (d + 5) % 10;
+    format!("{}{}{}", &text[..pos], new, &text[pos + 1..])
+}
+
+#[test]
+fn a_perturbed_printed_exponent_is_reproved_with_its_own_bound_or_rejected() {
+    let p = problem();
+    let cert = synthesize_exp(&p, &[Poly::zero()], &ExpSettings::default()).expect("proved");
+    let x = Var::new("x");
+    let parse = |t: &str| parse_poly(t, &|n| (n == "x").then_some(x), &|_| None).expect("parses");
+    // The printed text re-parses to the proved exponent exactly, and re-proves the same η.
+    let q = parse(&cert.barrier_text);
+    assert_eq!(q, cert.barrier);
+    let (kb, cb) = (cert.sum_form.kappa_bar, cert.sum_form.c_bar);
+    let (v, eta) = prove_exp(&p, &q, &[Poly::zero()], kb, cb).expect("applies");
+    assert!(v.verified);
+    assert_eq!(eta, cert.eta);
+    // A last-digit change: re-proved, with η and the bound recomputed from the changed text.
+    let bumped = parse(&bump_last_digit(&cert.barrier_text));
+    assert_ne!(bumped, q);
+    let (v, eta) = prove_exp(&p, &bumped, &[Poly::zero()], kb, cb).expect("applies");
+    if v.verified {
+        let b = exp_bound(&p, eta, &cert.sum_form);
+        assert!(b.value < 1.0);
+    }
+    // A shifted exponent (q + 1: B scaled by e, so η exceeds the stored one) is re-proved
+    // only with its own, larger η: the old bound is not reproduced.
+    let (v, eta) = prove_exp(&p, &(&q + &Poly::constant(1.0)), &[Poly::zero()], kb, cb)
+        .expect("applies");
+    assert!(eta > cert.eta);
+    if v.verified {
+        assert!(exp_bound(&p, eta, &cert.sum_form).value > cert.bound.value);
+    }
+    // q − 1 misses B ≥ β = 1 on Xu: rejected.
+    let (v, _) = prove_exp(&p, &(&q - &Poly::constant(1.0)), &[Poly::zero()], kb, cb)
+        .expect("applies");
+    assert!(!v.verified);
+    assert!(v.conditions.iter().any(|c| c.name.starts_with("unsafe") && !c.proved));
+}
+
+#[test]
+fn uniform_noise_is_refused_with_a_note() {
+    let text = CASE.replace(r#"noise = { s = "normal" }"#, r#"noise = { s = { uniform = [-1, 1] } }"#);
+    let case = case_file::parse(&text, "scalar.toml").expect("parses");
+    let p = CsbcProblem::from_case(&case, 0).expect("problem");
+    let e = synthesize_exp(&p, &[Poly::zero()], &ExpSettings::default()).unwrap_err();
+    assert!(e.to_string().contains("Gaussian"), "{e}");
+}
