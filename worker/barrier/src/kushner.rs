@@ -83,10 +83,10 @@ pub fn kushner_bound(
     };
     let t = t as i32;
     if beta >= c / (1.0 - kappa_hat) {
-        clamp(
-            1.0 - (1.0 - eta / beta) * (1.0 - c / beta).powi(t),
-            KushnerCase::Martingale,
-        )
+        // 1 − (1 − η/β)(1 − c/β)^T through log1p/expm1: the plain product rounds to 1 (and
+        // the bound to 0) once η/β and T·c/β are below the f64 resolution near 1.
+        let log_keep = (-eta / beta).ln_1p() + f64::from(t) * (-c / beta).ln_1p();
+        clamp(-log_keep.exp_m1(), KushnerCase::Martingale)
     } else {
         let kt = kappa_hat.powi(t);
         clamp(

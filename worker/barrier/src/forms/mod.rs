@@ -178,8 +178,8 @@ pub const NEGLIGIBLE: f64 = 1e-30;
 /// The portfolio: the tube (cheapest) and the exponential barrier with the case's controller,
 /// then `sos` (the paper's method, run by `sos`), then the tube and the exponential barrier
 /// again with the controller `sos` found; the smallest
-/// verified bound wins. `forms` restricts which run; a bound ≤ [`NEGLIGIBLE`] from an
-/// earlier form skips the later ones.
+/// verified bound wins. `forms` restricts which run; a bound ≤ [`NEGLIGIBLE`] from the tube
+/// skips the others.
 pub fn solve_portfolio<E>(
     p: &CsbcProblem,
     forms: &[Form],
@@ -242,11 +242,12 @@ pub fn solve_portfolio<E>(
             None => why = "tube form: no controller given to start from".into(),
         }
     }
-    let negligible = |best: &Option<SynthesisReport>| {
-        best.as_ref()
-            .is_some_and(|b| b.outcome.certificate().is_some() && b.outcome.bound() <= NEGLIGIBLE)
-    };
-    if exp_on && !negligible(&best) {
+    // Decided on the tube alone: the tube with `sos`'s controller is often far better than
+    // either, so a good exponential barrier does not skip `sos`.
+    let negligible = best
+        .as_ref()
+        .is_some_and(|b| b.outcome.certificate().is_some() && b.outcome.bound() <= NEGLIGIBLE);
+    if exp_on && !negligible {
         let controller = start.clone().or_else(|| p.inputs.is_empty().then(Vec::new));
         match controller.map(try_exp) {
             Some(Ok(r)) => keep(r, &mut best),
@@ -256,7 +257,7 @@ pub fn solve_portfolio<E>(
             None => {}
         }
     }
-    if forms.contains(&Form::Sos) && !negligible(&best) {
+    if forms.contains(&Form::Sos) && !negligible {
         let r = sos(start)?;
         if let Some(c) = r.outcome.certificate() {
             if tube_on {
