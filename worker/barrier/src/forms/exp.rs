@@ -44,7 +44,7 @@ use crate::problem::{CsbcProblem, Piece};
 use crate::sum_to_max::{sum_to_max, Conversion, MaxForm, SumForm};
 use crate::synthesis::gain_of;
 use crate::verify::{check, Condition};
-use smallgain_poly::{Distribution, Func, Monomial, Poly, Var};
+use smallgain_poly::{point, Distribution, Func, IntervalPoly, Monomial, Poly, Var};
 use smallgain_verify::{prove_tape_at_least, Node, Tape, TapeBnbOptions, TapeBuilder, TapeVerdict};
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
@@ -489,7 +489,7 @@ pub fn prove_exp(
         conditions.push(check(
             &Condition {
                 name: format!("unsafe[{i}]: q ≥ 0 (B ≥ β = 1)"),
-                poly: q.clone(),
+                poly: IntervalPoly::from_poly(q),
                 domain: piece.vars(),
             },
             limit,
@@ -497,9 +497,11 @@ pub fn prove_exp(
     }
     for piece in &p.decrease_domain {
         for (j, ((name, lo, hi), u)) in p.u_box.bounds.iter().zip(controller).enumerate() {
+            // Formed in outward-rounded interval arithmetic, like every verifier condition.
+            let ui = IntervalPoly::from_poly(u);
             for (side, poly) in [
-                ("≥", u.clone() - Poly::constant(*lo)),
-                ("≤", Poly::constant(*hi) - u.clone()),
+                ("≥", ui.sub(&IntervalPoly::constant(point(*lo)))),
+                ("≤", IntervalPoly::constant(point(*hi)).sub(&ui)),
             ] {
                 conditions.push(check(
                     &Condition {
