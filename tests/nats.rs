@@ -278,6 +278,10 @@ fn two_agents_solve_200_rooms_like_in_process() {
     assert_eq!(r["execution"]["rejected"].as_array().map(Vec::len), Some(0));
     let (la, lb) = (a.stop(), b.stop());
     assert!(la.contains("1 worker(s)") && la.contains("jobs/s"), "{la}");
+    // Each agent starts its worker once for all its jobs (the pool stays up across jobs).
+    for log in [&la, &lb] {
+        assert_eq!(log.matches("worker 0 started").count(), 1, "{log}");
+    }
     assert_eq!(
         la.matches("agent: solved job").count() + lb.matches("agent: solved job").count(),
         200
