@@ -101,7 +101,8 @@ pub(crate) fn runtime() -> Result<tokio::runtime::Runtime, NatsError> {
 }
 
 /// Connects with the credentials of the URL (`nats://user:password@host:port`) or of
-/// `SMALLGAIN_NATS_USER` / `SMALLGAIN_NATS_PASSWORD` (kept out of the process list), retrying
+/// `SMALLGAIN_NATS_USER` / `SMALLGAIN_NATS_PASSWORD` (kept out of the process list), with TLS
+/// as [`tls_options`] asks, retrying
 /// the first connection for up to `wait`, and reconnecting forever afterwards.
 pub(crate) async fn connect(
     target: &NatsTarget,
@@ -124,6 +125,7 @@ pub(crate) async fn connect(
         ) {
             opts = opts.user_and_password(u, p);
         }
+        opts = tls_options(opts);
         match opts.connect(target.url.as_str()).await {
             Ok(c) => return Ok(c),
             Err(e) if tokio::time::Instant::now() < deadline => {
@@ -133,6 +135,26 @@ pub(crate) async fn connect(
             Err(e) => return Err(fail(e.to_string())),
         }
     }
+}
+
+/// TLS from the environment: `SMALLGAIN_NATS_CA` (PEM file of the CA that signed the server's
+/// certificate; TLS is then required even on a `nats://` URL), `SMALLGAIN_NATS_CERT` and
+/// `SMALLGAIN_NATS_KEY` (PEM client certificate and key, for a server that verifies clients).
+/// A `tls://` URL asks for TLS by itself (the server's certificate then checked against the
+/// system's roots unless a CA is given).
+fn tls_options(mut opts: async_nats::ConnectOptions) -> async_nats::ConnectOptions {
+    if let Ok(ca) = std::env::var("SMALLGAIN_NATS_CA") {
+        opts = opts.require_tls(true).add_root_certificates(ca.into());
+    }
+    if let (Ok(cert), Ok(key)) = (
+        std::env::var("SMALLGAIN_NATS_CERT"),
+        std::env::var("SMALLGAIN_NATS_KEY"),
+    ) {
+        opts = opts
+            .require_tls(true)
+            .add_client_certificate(cert.into(), key.into());
+    }
+    opts
 }
 
 /// This host's name (`/etc/hostname`, else `HOSTNAME`, else `localhost`).
