@@ -38,6 +38,9 @@ fn an_exp_certificate_is_re_proved_and_tampering_is_caught() {
     assert_eq!(cert["method"], "exp", "{cert}");
     let bound = cert["bound"]["value"].as_f64().expect("bound");
     assert!(bound > 0.0 && bound < 1e-9, "{bound}");
+    assert!(std::fs::read_to_string(dir.path().join("report.md"))
+        .expect("report.md")
+        .contains("form: **exp**"));
     let ok = smallgain(&["verify", &file.to_string_lossy()]);
     assert_eq!(ok.status.code(), Some(0), "{}", stdout(&ok));
     let verify_with = |what: &str, edit: &dyn Fn(&mut serde_json::Value)| -> i32 {
@@ -56,9 +59,18 @@ fn an_exp_certificate_is_re_proved_and_tampering_is_caught() {
     assert!(code == 0 || code == 4, "exit {code}");
     // B scaled by e (q + 1): η changes, the stored η and bound are not reproduced.
     let shifted = format!("{q} + 1");
-    assert_eq!(verify_with("shift", &|c| c["barrier_text"] = shifted.clone().into()), 4);
+    assert_eq!(
+        verify_with("shift", &|c| c["barrier_text"] = shifted.clone().into()),
+        4
+    );
     // A smaller stored bound, and a smaller c̄, than the certificate supports.
-    assert_eq!(verify_with("bound", &|c| c["bound"]["value"] = (bound / 10.0).into()), 4);
+    assert_eq!(
+        verify_with("bound", &|c| c["bound"]["value"] = (bound / 10.0).into()),
+        4
+    );
     let c_bar = cert["sum_form"]["c_bar"].as_f64().expect("c_bar");
-    assert_eq!(verify_with("c_bar", &|c| c["sum_form"]["c_bar"] = (c_bar / 1e6).into()), 4);
+    assert_eq!(
+        verify_with("c_bar", &|c| c["sum_form"]["c_bar"] = (c_bar / 1e6).into()),
+        4
+    );
 }

@@ -46,7 +46,12 @@ fn print_report(r: &SynthesisReport, coupled: bool) {
         print_tube(r, cert, t);
         return;
     }
-    println!("  B(x)        = {}", cert.barrier_text);
+    if cert.method == CertificateMethod::Exp {
+        println!("  form:        exp (B(x) = exp(q(x)), closed-form Gaussian MGF)");
+        println!("  q(x)        = {}", cert.barrier_text);
+    } else {
+        println!("  B(x)        = {}", cert.barrier_text);
+    }
     for u in &cert.controller_text {
         println!("  u(x)        = {u}");
     }

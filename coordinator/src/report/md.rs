@@ -181,7 +181,14 @@ fn certificates(s: &mut String, l: &Loaded) {
                 (cert.bound.value - ratio).max(0.0)
             );
         }
-        if cert.tube.is_none() {
+        if cert.method == smallgain_barrier::CertificateMethod::Exp {
+            // The exponential form: the printed polynomial is the exponent.
+            let _ = writeln!(
+                s,
+                "- form: **exp** — B(x) = exp(q(x)), q(x) = {}",
+                code(&cert.barrier_text)
+            );
+        } else if cert.tube.is_none() {
             let _ = writeln!(s, "- B(x) = {}", code(&cert.barrier_text));
         }
         for (u, txt) in t.inputs.iter().zip(&cert.controller_text) {

@@ -76,13 +76,22 @@ fn certified_exp_bound_is_above_the_true_exit_probability_and_close_to_it() {
     assert!(cert.verification.verified);
     let bound = cert.bound.value;
     let truth = exit_probability(0.5, 0.1, 0.4, 0.05, 5);
-    eprintln!("exp form: certified {bound:e}, true {truth:e}, ratio {:.2}", bound / truth);
+    eprintln!(
+        "exp form: certified {bound:e}, true {truth:e}, ratio {:.2}",
+        bound / truth
+    );
     assert!(truth > 1e-3 && truth < 3e-3, "truth {truth:e}");
-    assert!(bound >= truth, "certified {bound:e} below the true {truth:e}");
+    assert!(
+        bound >= truth,
+        "certified {bound:e} below the true {truth:e}"
+    );
     // Stated factor: the exponential barrier is within 20× of the truth here (measured 14.6×:
     // 2.86e-2 against 1.96e-3; the SOS form's degree 6 gives 2.66e-2). A convex quadratic
     // exponent needs 2aσ² < 1 − 0.5² for the decrease far out, which caps β/η near e^5.9.
-    assert!(bound <= 20.0 * truth, "certified {bound:e} vs true {truth:e}");
+    assert!(
+        bound <= 20.0 * truth,
+        "certified {bound:e} vs true {truth:e}"
+    );
 }
 
 /// The printed exponent with the last digit of its first coefficient changed.
@@ -123,22 +132,28 @@ fn a_perturbed_printed_exponent_is_reproved_with_its_own_bound_or_rejected() {
     }
     // A shifted exponent (q + 1: B scaled by e, so η exceeds the stored one) is re-proved
     // only with its own, larger η: the old bound is not reproduced.
-    let (v, eta) = prove_exp(&p, &(&q + &Poly::constant(1.0)), &[Poly::zero()], kb, cb)
-        .expect("applies");
+    let (v, eta) =
+        prove_exp(&p, &(&q + &Poly::constant(1.0)), &[Poly::zero()], kb, cb).expect("applies");
     assert!(eta > cert.eta);
     if v.verified {
         assert!(exp_bound(&p, eta, &cert.sum_form).value > cert.bound.value);
     }
     // q − 1 misses B ≥ β = 1 on Xu: rejected.
-    let (v, _) = prove_exp(&p, &(&q - &Poly::constant(1.0)), &[Poly::zero()], kb, cb)
-        .expect("applies");
+    let (v, _) =
+        prove_exp(&p, &(&q - &Poly::constant(1.0)), &[Poly::zero()], kb, cb).expect("applies");
     assert!(!v.verified);
-    assert!(v.conditions.iter().any(|c| c.name.starts_with("unsafe") && !c.proved));
+    assert!(v
+        .conditions
+        .iter()
+        .any(|c| c.name.starts_with("unsafe") && !c.proved));
 }
 
 #[test]
 fn uniform_noise_is_refused_with_a_note() {
-    let text = CASE.replace(r#"noise = { s = "normal" }"#, r#"noise = { s = { uniform = [-1, 1] } }"#);
+    let text = CASE.replace(
+        r#"noise = { s = "normal" }"#,
+        r#"noise = { s = { uniform = [-1, 1] } }"#,
+    );
     let case = case_file::parse(&text, "scalar.toml").expect("parses");
     let p = CsbcProblem::from_case(&case, 0).expect("problem");
     let e = synthesize_exp(&p, &[Poly::zero()], &ExpSettings::default()).unwrap_err();

@@ -38,7 +38,9 @@
 //! states, non-polynomial dynamics and state sets with inequalities are refused
 //! ([`ExpError::NotApplicable`]); the portfolio then uses the other forms.
 
-use crate::certificate::{Certificate, CertificateMethod, ConditionCheck, SolverEvidence, Verification};
+use crate::certificate::{
+    Certificate, CertificateMethod, ConditionCheck, SolverEvidence, Verification,
+};
 use crate::kushner::{kushner_bound, KushnerBound};
 use crate::problem::{CsbcProblem, Piece};
 use crate::sum_to_max::{sum_to_max, Conversion, MaxForm, SumForm};
@@ -92,10 +94,7 @@ pub struct GaussianLoop {
 impl GaussianLoop {
     /// `V_k = Σ σ² τ²` in floats (for the search; the proof recomputes it on intervals).
     pub fn variance(&self, k: usize) -> f64 {
-        self.noise[k]
-            .iter()
-            .map(|t| (t.coef * t.std).powi(2))
-            .sum()
+        self.noise[k].iter().map(|t| (t.coef * t.std).powi(2)).sum()
     }
 
     /// `m_k = M_k + Σ σ μ` at a point, in floats.
@@ -121,7 +120,12 @@ pub fn gaussian_loop(p: &CsbcProblem, controller: &[Poly]) -> Result<GaussianLoo
     if !p.state_ineqs.is_empty() {
         return Err(na("the state set has inequalities (boxes only)"));
     }
-    let subs: HashMap<Var, Poly> = p.inputs.iter().copied().zip(controller.iter().cloned()).collect();
+    let subs: HashMap<Var, Poly> = p
+        .inputs
+        .iter()
+        .copied()
+        .zip(controller.iter().cloned())
+        .collect();
     let mut used: HashMap<Var, usize> = HashMap::new();
     let mut drift = Vec::new();
     let mut noise = Vec::new();
@@ -208,7 +212,7 @@ impl Quadratic {
                 }
             }
         }
-        if let Some(k) = alpha.iter().position(|a| !(*a > 0.0)) {
+        if let Some(k) = alpha.iter().position(|a| a.is_nan() || *a <= 0.0) {
             return Err(na(format!(
                 "q's coefficient of {}² is {} (the form needs it > 0)",
                 states[k].name(),
@@ -363,7 +367,12 @@ fn tape_check(name: String, v: &TapeVerdict, vars: &[Var]) -> ConditionCheck {
             (
                 c.map_or(f64::NEG_INFINITY, |c| c.upper_bound),
                 None,
-                c.map(|c| vars.iter().map(|v| v.name()).zip(c.point.iter().copied()).collect()),
+                c.map(|c| {
+                    vars.iter()
+                        .map(|v| v.name())
+                        .zip(c.point.iter().copied())
+                        .collect()
+                }),
                 *boxes,
             )
         }
@@ -396,9 +405,18 @@ pub fn eta_of(p: &CsbcProblem, q: &Poly) -> Option<f64> {
     for piece in &p.initial {
         let sides: Vec<(f64, f64)> = states
             .iter()
-            .map(|v| piece.bounds.iter().find(|x| x.0 == v.name()).map(|x| (x.1, x.2)))
+            .map(|v| {
+                piece
+                    .bounds
+                    .iter()
+                    .find(|x| x.0 == v.name())
+                    .map(|x| (x.1, x.2))
+            })
             .collect::<Option<_>>()?;
-        if sides.iter().any(|(lo, hi)| !(lo.is_finite() && hi.is_finite())) {
+        if sides
+            .iter()
+            .any(|(lo, hi)| !(lo.is_finite() && hi.is_finite()))
+        {
             return None;
         }
         for corner in 0..(1u64 << sides.len()) {
@@ -426,13 +444,14 @@ pub fn prove_decrease(
     p: &CsbcProblem,
     q: &Quadratic,
     lp: &GaussianLoop,
-    kappa_bar: f64,
-    c_bar: f64,
+    (kappa_bar, c_bar): (f64, f64),
+    time_limit: Option<Duration>,
 ) -> Result<Vec<ConditionCheck>, ExpError> {
     let vars = tape_vars(p);
     let tape = decrease_tape(p, q, lp, kappa_bar, c_bar)?;
     let opts = TapeBnbOptions {
         max_boxes: EXP_MAX_BOXES,
+        time_limit,
         ..TapeBnbOptions::default()
     };
     let mut out = Vec::new();
@@ -457,6 +476,18 @@ pub fn prove_exp(
     controller: &[Poly],
     kappa_bar: f64,
     c_bar: f64,
+) -> Result<(Verification, f64), ExpError> {
+    prove_exp_within(p, q, controller, (kappa_bar, c_bar), None)
+}
+
+/// [`prove_exp`] with a wall-clock limit on each decrease proof (the search's; the box budget
+/// is the same, so what the search proves, `verify` proves with the same boxes).
+pub fn prove_exp_within(
+    p: &CsbcProblem,
+    q: &Poly,
+    controller: &[Poly],
+    (kappa_bar, c_bar): (f64, f64),
+    time_limit: Option<Duration>,
 ) -> Result<(Verification, f64), ExpError> {
     let t0 = Instant::now();
     let lp = gaussian_loop(p, controller)?;
@@ -483,7 +514,13 @@ pub fn prove_exp(
         boxes: 0,
     });
     if ok_d && range_ok {
-        conditions.extend(prove_decrease(p, &quad, &lp, kappa_bar, c_bar)?);
+        conditions.extend(prove_decrease(
+            p,
+            &quad,
+            &lp,
+            (kappa_bar, c_bar),
+            time_limit,
+        )?);
     }
     for (i, piece) in p.unsafe_pieces.iter().enumerate() {
         conditions.push(check(
@@ -609,8 +646,14 @@ pub fn exp_certificate(
 /// controller, `κ̄` and `c̄`, and replaces every other field by its recomputation; an error if a
 /// condition fails or the stored bound is below the recomputed one.
 pub fn reprove_exp(p: &CsbcProblem, c: &mut Certificate) -> Result<(), String> {
-    let (ver, eta) = prove_exp(p, &c.barrier, &c.controller, c.sum_form.kappa_bar, c.sum_form.c_bar)
-        .map_err(|e| e.to_string())?;
+    let (ver, eta) = prove_exp(
+        p,
+        &c.barrier,
+        &c.controller,
+        c.sum_form.kappa_bar,
+        c.sum_form.c_bar,
+    )
+    .map_err(|e| e.to_string())?;
     if !ver.verified {
         return Err(ver
             .first_failure("violated at")
@@ -624,7 +667,11 @@ pub fn reprove_exp(p: &CsbcProblem, c: &mut Certificate) -> Result<(), String> {
         ver,
         eta,
     );
-    if !(c.bound.value >= canon.bound.value) || c.eta != canon.eta || c.beta != 1.0 {
+    if c.bound.value.is_nan()
+        || c.bound.value < canon.bound.value
+        || c.eta != canon.eta
+        || c.beta != 1.0
+    {
         return Err(format!(
             "exp form: stored bound {:e} / η {:e} / β {} are not the recomputed {:e} / {:e} / 1",
             c.bound.value, c.eta, c.beta, canon.bound.value, canon.eta

@@ -10,7 +10,7 @@
 //! candidates are then proved ([`super::exp::prove_exp`]) with `c̄` inflated until the proof
 //! goes through. Only proved constants enter the bound.
 
-use super::exp::{exp_certificate, gaussian_loop, prove_exp, ExpError, GaussianLoop};
+use super::exp::{exp_certificate, gaussian_loop, prove_exp_within, ExpError, GaussianLoop};
 use crate::certificate::Certificate;
 use crate::kushner::kushner_bound;
 use crate::problem::{CsbcProblem, Piece};
@@ -30,6 +30,10 @@ pub struct ExpSettings {
     pub grid: usize,
     /// Candidates proved at most.
     pub proofs: usize,
+    /// Wall-clock limit of one decrease proof, seconds.
+    pub proof_seconds: f64,
+    /// Wall-clock limit of the whole search, seconds (checked between proofs).
+    pub total_seconds: f64,
 }
 
 impl Default for ExpSettings {
@@ -40,8 +44,10 @@ impl Default for ExpSettings {
             rates: 64,
             kappas,
             max_exponent: 600.0,
-            grid: 81,
+            grid: 401,
             proofs: 4,
+            proof_seconds: 1.0,
+            total_seconds: 3.0,
         }
     }
 }
@@ -58,7 +64,8 @@ struct Candidate {
     bound: f64,
 }
 
-/// The grid points of `piece × W × D` as maps (states `grid` points, others 5).
+/// The grid points of `piece × W × D` as maps (up to `per_state` points per state, 5 on the
+/// other axes).
 fn grid_points(p: &CsbcProblem, piece: &Piece, per_state: usize) -> Vec<HashMap<Var, f64>> {
     let mut axes: Vec<(Var, Vec<f64>)> = Vec::new();
     let lin = |lo: f64, hi: f64, n: usize| -> Vec<f64> {
@@ -175,19 +182,24 @@ fn candidates(
     st: &ExpSettings,
 ) -> Result<Vec<Candidate>, ExpError> {
     let names: Vec<String> = p.states.iter().map(|v| v.name()).collect();
-    let hull = hull_of(&p.initial, &names).ok_or_else(|| {
-        ExpError::NotApplicable("no bounded initial set".into())
-    })?;
+    let hull = hull_of(&p.initial, &names)
+        .ok_or_else(|| ExpError::NotApplicable("no bounded initial set".into()))?;
     let piece = p
         .decrease_domain
         .iter()
-        .find(|d| names.iter().all(|n| {
+        .find(|d| {
+            names.iter().all(|n| {
             matches!((side(&hull, n), side(d, n)), (Some((a, b)), Some((c, e))) if c <= a && b <= e)
-        }))
+        })
+        })
         .ok_or_else(|| ExpError::NotApplicable("X0 is not inside one decrease piece".into()))?;
     let h: Vec<f64> = names
         .iter()
-        .map(|n| side(piece, n).map_or(1.0, |(lo, hi)| 0.5 * (hi - lo)).max(1e-9))
+        .map(|n| {
+            side(piece, n)
+                .map_or(1.0, |(lo, hi)| 0.5 * (hi - lo))
+                .max(1e-9)
+        })
         .collect();
     let n_states = p.states.len().max(1) as u32;
     let per_state = ((20_000f64).powf(1.0 / n_states as f64) as usize).clamp(5, st.grid);
@@ -222,7 +234,7 @@ fn candidates(
                 .map(|x0| box_max(&a, &c, &names, x0))
                 .fold(0.0, f64::max);
             let eta = (x0_max - l).exp() * (1.0 + 1e-9);
-            if !(eta < 1.0) {
+            if eta.is_nan() || eta >= 1.0 {
                 continue;
             }
             let sup = sampled_excess(p, lp, &a, &c, l, &grid, &st.kappas);
@@ -312,6 +324,8 @@ pub fn synthesize_exp(
             "no candidate has a bound below 1 on the sampled grid".into(),
         ));
     }
+    let t0 = std::time::Instant::now();
+    let limit = Some(std::time::Duration::from_secs_f64(st.proof_seconds));
     let mut last = String::from("no candidate proved");
     let mut tried: Vec<String> = Vec::new();
     for cand in cands.iter() {
@@ -319,14 +333,18 @@ pub fn synthesize_exp(
         if tried.contains(&text) {
             continue;
         }
-        if tried.len() >= st.proofs {
+        if tried.len() >= st.proofs || t0.elapsed().as_secs_f64() > st.total_seconds {
             break;
         }
         tried.push(text);
         // c̄ inflated: the grid may miss the supremum between its points.
         for factor in [1.02, 1.2, 2.0, 8.0] {
+            if t0.elapsed().as_secs_f64() > st.total_seconds {
+                break;
+            }
             let c_bar = cand.c_bar * factor + f64::MIN_POSITIVE;
-            let (ver, eta) = prove_exp(p, &cand.q, controller, cand.kappa_bar, c_bar)?;
+            let (ver, eta) =
+                prove_exp_within(p, &cand.q, controller, (cand.kappa_bar, c_bar), limit)?;
             if ver.verified {
                 return Ok(exp_certificate(
                     p,

@@ -56,7 +56,9 @@ fn forms(src: &Src, t: &Tbl) -> R<Vec<String>> {
         if !FORMS.contains(&name) {
             return Err(it.msg(
                 src,
-                format!("unknown certificate form `{name}`; expected one of \"tube\", \"exp\", \"sos\""),
+                format!(
+                    "unknown certificate form `{name}`; expected one of \"tube\", \"exp\", \"sos\""
+                ),
             ));
         }
         if !out.iter().any(|f| f == name) {
