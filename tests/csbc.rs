@@ -18,7 +18,16 @@ fn status(v: &Value) -> &str {
 
 #[test]
 fn the_default_portfolio_prints_a_tube_certificate_as_a_box_and_a_tail() {
-    let o = smallgain(&["csbc", "examples/room.toml", "--method", "fixed"]);
+    // With the paper's fixed controller the exponential barrier (1.2e-39) beats the tube
+    // (6.0e-6): the tube and the paper's form only, here.
+    let o = smallgain(&[
+        "csbc",
+        "examples/room.toml",
+        "--method",
+        "fixed",
+        "--forms",
+        "tube,sos",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let out = stdout(&o);
     for needle in [

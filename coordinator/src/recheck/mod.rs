@@ -158,23 +158,7 @@ pub fn recheck_report(
                     Verification::default()
                 }
             },
-            CertificateMethod::Exp => match smallgain_barrier::forms::exp::prove_exp(
-                problem,
-                &certificate.barrier,
-                &certificate.controller,
-                certificate.sum_form.kappa_bar,
-                certificate.sum_form.c_bar,
-            ) {
-                // η is a function of the printed exponent: recomputed (a claim).
-                Ok((v, eta)) => {
-                    certificate.eta = eta;
-                    v
-                }
-                Err(e) => {
-                    check(false, format!("{what}: exp: {e}"));
-                    Verification::default()
-                }
-            },
+            CertificateMethod::Exp => exp_verification(problem, certificate, what, check),
             CertificateMethod::Sos if problem.is_polynomial() => {
                 verify::verify(problem, certificate)
             }
@@ -246,6 +230,32 @@ pub fn recheck_report(
         println!("         {what}: no verified certificate: bound 1");
     }
     Ok(())
+}
+
+/// An exponential certificate re-proved from its printed exponent, controller, `κ̄` and `c̄`;
+/// `η` is a function of the printed exponent and is recomputed (a claim).
+fn exp_verification(
+    problem: &CsbcProblem,
+    certificate: &mut smallgain_barrier::Certificate,
+    what: &str,
+    check: &mut dyn FnMut(bool, String),
+) -> Verification {
+    match smallgain_barrier::forms::exp::prove_exp(
+        problem,
+        &certificate.barrier,
+        &certificate.controller,
+        certificate.sum_form.kappa_bar,
+        certificate.sum_form.c_bar,
+    ) {
+        Ok((v, eta)) => {
+            certificate.eta = eta;
+            v
+        }
+        Err(e) => {
+            check(false, format!("{what}: exp: {e}"));
+            Verification::default()
+        }
+    }
 }
 
 /// The bound and the certified event recomputed from the re-run verification `ver` (which
