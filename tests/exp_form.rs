@@ -43,6 +43,7 @@ fn an_exp_certificate_is_re_proved_and_tampering_is_caught() {
         .contains("form: **exp**"));
     let ok = smallgain(&["verify", &file.to_string_lossy()]);
     assert_eq!(ok.status.code(), Some(0), "{}", stdout(&ok));
+    exports_write_exp_of_the_exponent(dir.path(), cert);
     let verify_with = |what: &str, edit: &dyn Fn(&mut serde_json::Value)| -> i32 {
         let mut t = r.clone();
         edit(&mut t["classes"][0]["report"]["outcome"]["certificate"]);
@@ -73,4 +74,58 @@ fn an_exp_certificate_is_re_proved_and_tampering_is_caught() {
         verify_with("c_bar", &|c| c["sum_form"]["c_bar"] = (c_bar / 1e6).into()),
         4
     );
+}
+
+/// `export` writes `B = exp(q)`, not the exponent `q` as if it were `B`: the JSON names the
+/// form, and the C export (compiled with `cc -lm`) evaluates `exp(q(T))`.
+fn exports_write_exp_of_the_exponent(dir: &std::path::Path, cert: &serde_json::Value) {
+    let report = dir.join("report.json").to_string_lossy().into_owned();
+    let json = dir.join("cert.json");
+    let o = smallgain(&["export", &report, "--to", "json", "-o", &json.to_string_lossy()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("parse");
+    assert_eq!(j["classes"][0]["form"], "exp", "{j}");
+    let c = dir.join("cert.h");
+    let o = smallgain(&["export", &report, "--to", "c", "-o", &c.to_string_lossy()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let header = std::fs::read_to_string(&c).expect("c");
+    assert!(header.contains("return exp("), "{header}");
+    let t = smallgain_poly::Var::new("T");
+    let q = smallgain_poly::parse_poly(
+        cert["barrier_text"].as_str().expect("exponent"),
+        &|n| (n == "T").then_some(t),
+        &|_| None,
+    )
+    .expect("the exponent parses");
+    let main = dir.join("main.c");
+    std::fs::write(
+        &main,
+        format!(
+            "#include <stdio.h>\n#include \"{}\"\nint main(void) {{\n    const double xs[3] = {{18.0, 19.5, 21.0}};\n    for (int i = 0; i < 3; i++) {{ double x[1] = {{xs[i]}}; printf(\"%.17g\\n\", smallgain_barrier(0, x)); }}\n    return 0;\n}}\n",
+            c.display()
+        ),
+    )
+    .expect("main.c");
+    let exe = dir.join("cert");
+    let cc = std::process::Command::new("cc")
+        .args(["-std=c99", "-O0", "-Wall", "-Werror", "-o"])
+        .arg(&exe)
+        .arg(&main)
+        .arg("-lm")
+        .output()
+        .expect("cc runs");
+    assert!(cc.status.success(), "cc: {}", String::from_utf8_lossy(&cc.stderr));
+    let run = std::process::Command::new(&exe).output().expect("runs");
+    let got: Vec<f64> = String::from_utf8_lossy(&run.stdout)
+        .lines()
+        .map(|l| l.trim().parse().expect("a number"))
+        .collect();
+    for (x, b) in [18.0, 19.5, 21.0].iter().zip(&got) {
+        let want = q.eval_with(|_| Some(*x)).expect("one variable").exp();
+        assert!(
+            (b - want).abs() <= 1e-9 * want.abs().max(1.0),
+            "B({x}) = {b}, exp(q({x})) = {want}"
+        );
+    }
 }

@@ -188,9 +188,14 @@ fn certificate_plot(dir: &Path, l: &Loaded) -> anyhow::Result<Option<Vec<PathBuf
     let case = &l.case;
     let stem = dir.join("certificate");
     let title = format!(
-        "class {k} certificate ({} form, {} member(s))",
+        "class {k} certificate ({} form, {} member(s)){}",
         c.form.word(),
-        c.members
+        c.members,
+        if c.form == Form::Exp {
+            ": q = ln B, with ln η and ln β"
+        } else {
+            ""
+        }
     );
     if c.form == Form::Tube {
         return Ok(Some(barrier::tube(&stem, &tube_boxes(case, c, title))?));
@@ -201,7 +206,7 @@ fn certificate_plot(dir: &Path, l: &Loaded) -> anyhow::Result<Option<Vec<PathBuf
         let points = (0..=400)
             .filter_map(|i| {
                 let x = lo + (hi - lo) * i as f64 / 400.0;
-                Some((x, c.barrier_at(states, &[x])?))
+                Some((x, plotted(c, states, &[x])?))
             })
             .collect();
         return Ok(Some(barrier::curve(
@@ -210,8 +215,8 @@ fn certificate_plot(dir: &Path, l: &Loaded) -> anyhow::Result<Option<Vec<PathBuf
                 title,
                 state: states[0].clone(),
                 points,
-                eta: c.eta_beta.0,
-                beta: c.eta_beta.1,
+                eta: plotted_level(c, c.eta_beta.0),
+                beta: plotted_level(c, c.eta_beta.1),
                 bands: bands(case, &states[0]),
             },
         )?));
@@ -220,6 +225,25 @@ fn certificate_plot(dir: &Path, l: &Loaded) -> anyhow::Result<Option<Vec<PathBuf
         &stem,
         &heat_map(case, c, states, title),
     )?))
+}
+
+/// The value drawn for the barrier at `x`: `B(x)`, or its exponent `q = ln B` for the
+/// exponential form (whose `B` spans hundreds of orders of magnitude).
+fn plotted(c: &ClassCertificate, states: &[String], x: &[f64]) -> Option<f64> {
+    if c.form == Form::Exp {
+        // The exponent itself: exp(q) would overflow where q > 709.
+        return crate::export::eval(c.barrier.as_ref()?, states, &c.coordinates(x));
+    }
+    c.barrier_at(states, x)
+}
+
+/// A level (`η`, `β`) on the plotted scale of [`plotted`].
+fn plotted_level(c: &ClassCertificate, level: f64) -> f64 {
+    if c.form == Form::Exp {
+        level.ln()
+    } else {
+        level
+    }
 }
 
 /// `B` on a grid over the first two states (the others at the centre of `X0`'s hull).
@@ -250,7 +274,7 @@ fn heat_map(
         for (j, v) in col.iter_mut().enumerate() {
             x[0] = rx.0 + (rx.1 - rx.0) * (i as f64 + 0.5) / N as f64;
             x[1] = ry.0 + (ry.1 - ry.0) * (j as f64 + 0.5) / N as f64;
-            *v = c.barrier_at(states, &x).unwrap_or(f64::NAN);
+            *v = plotted(c, states, &x).unwrap_or(f64::NAN);
         }
     }
     let mut rects = Vec::new();
@@ -285,8 +309,8 @@ fn heat_map(
         x: rx,
         y: ry,
         grid,
-        eta: c.eta_beta.0,
-        beta: c.eta_beta.1,
+        eta: plotted_level(c, c.eta_beta.0),
+        beta: plotted_level(c, c.eta_beta.1),
         rects,
     }
 }

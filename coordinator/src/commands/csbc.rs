@@ -75,7 +75,7 @@ fn print_report(r: &SynthesisReport, coupled: bool) {
         print_coupling(cert);
     }
     println!(
-        "  bound (Thm 3.3, {}): P(reach unsafe) <= {:.6}",
+        "  bound (Thm 3.3, {}): P(reach unsafe) <= {:.6e}",
         cert.bound.case, cert.bound.value
     );
     print_evidence(r, cert);
@@ -249,7 +249,7 @@ pub fn csbc(
                 SynthesisOutcome::NoCertificate { .. } => "no certificate",
             };
             eprintln!(
-                "[{}/{}] subsystem {i}: {what}, bound {:.6}, {:.0} ms; covers {}",
+                "[{}/{}] subsystem {i}: {what}, bound {:.3e}, {:.0} ms; covers {}",
                 reports.len() + 1,
                 groups.len(),
                 r.outcome.bound(),
@@ -272,7 +272,7 @@ pub fn csbc(
             .fold(0.0, f64::max);
         println!(
             "{v}/{} verified certificates ({} classes of identical subsystems, {} subsystems); \
-             worst subsystem bound {worst:.6}",
+             worst subsystem bound {worst:.3e}",
             reports.len(),
             groups.len(),
             case.network.count

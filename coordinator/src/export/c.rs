@@ -4,7 +4,8 @@
 //! and, for a tube certificate, `int smallgain_in_tube_k(const double x[])`; plus dispatchers
 //! `smallgain_barrier(int cls, …)` and `smallgain_controller(int cls, …)`. `x[i]` is the case's
 //! `i`-th state. Coefficients are the shortest decimals that read back as the same `double`;
-//! powers are repeated products (no `pow`, no libm).
+//! powers are repeated products (no `pow`; libm only for an exponential barrier's `exp`, then
+//! `<math.h>` is included: link with `-lm`).
 
 use super::{render, Export, Syntax};
 use std::fmt::Write as _;
@@ -34,6 +35,13 @@ pub fn write(e: &Export) -> String {
             .collect::<Vec<_>>()
             .join(", ")
     );
+    if e
+        .classes
+        .iter()
+        .any(|c| c.as_ref().is_ok_and(|c| c.form == super::Form::Exp))
+    {
+        s.push_str("#include <math.h> /* exp: link with -lm */\n\n");
+    }
     let _ = writeln!(
         s,
         "#define SMALLGAIN_STATES {}\n#define SMALLGAIN_INPUTS {}\n#define SMALLGAIN_CLASSES {}\n",
@@ -70,7 +78,11 @@ pub fn write(e: &Export) -> String {
         if let Some(p) = &c.barrier {
             let _ = writeln!(s, "double smallgain_barrier_{k}(const double x[]) {{");
             if c.centring.is_empty() {
-                let _ = writeln!(s, "    return {};\n}}\n", render(p, &e.states, &xs));
+                let _ = writeln!(
+                    s,
+                    "    return {};\n}}\n",
+                    c.barrier_expr(render(p, &e.states, &xs), "exp")
+                );
             } else {
                 for (i, a) in c.centring.iter().enumerate() {
                     let _ = writeln!(
@@ -80,7 +92,11 @@ pub fn write(e: &Export) -> String {
                         num(a.half_width)
                     );
                 }
-                let _ = writeln!(s, "    return {};\n}}\n", render(p, &e.states, &zs));
+                let _ = writeln!(
+                    s,
+                    "    return {};\n}}\n",
+                    c.barrier_expr(render(p, &e.states, &zs), "exp")
+                );
             }
             barrier.push(k);
         }

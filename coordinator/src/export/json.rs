@@ -54,7 +54,8 @@ pub struct AxisExport {
 pub struct ClassExport {
     /// The class index.
     pub class: usize,
-    /// `sos`, `cegis`, `tube`, or `none` (no verified certificate).
+    /// `sos`, `cegis`, `tube`, `exp` (then `barrier` is the exponent `q` of `B = exp(q)`), or
+    /// `none` (no verified certificate).
     pub form: String,
     /// Why there is no certificate (`form = none`).
     pub missing: Option<String>,

@@ -65,7 +65,11 @@ pub fn write(e: &Export, name: &str) -> String {
         );
         if let Some(p) = &c.barrier {
             if c.centring.is_empty() {
-                let _ = writeln!(s, "        B = {};", render(p, &e.states, &xs));
+                let _ = writeln!(
+                    s,
+                    "        B = {};",
+                    c.barrier_expr(render(p, &e.states, &xs), "exp")
+                );
             } else {
                 for (i, a) in c.centring.iter().enumerate() {
                     let _ = writeln!(
@@ -77,7 +81,11 @@ pub fn write(e: &Export, name: &str) -> String {
                         num(a.half_width)
                     );
                 }
-                let _ = writeln!(s, "        B = {};", render(p, &e.states, &zs));
+                let _ = writeln!(
+                    s,
+                    "        B = {};",
+                    c.barrier_expr(render(p, &e.states, &zs), "exp")
+                );
             }
         }
         let u = c.controller_text_in(&e.states, &xs);

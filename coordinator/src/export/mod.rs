@@ -51,6 +51,8 @@ pub enum Form {
     Cegis,
     /// An invariant box and a Gaussian tail.
     Tube,
+    /// An exponential barrier `B = exp(q)`: the exported polynomial is the exponent `q`.
+    Exp,
 }
 
 impl Form {
@@ -60,6 +62,7 @@ impl Form {
             Form::Sos => "sos",
             Form::Cegis => "cegis",
             Form::Tube => "tube",
+            Form::Exp => "exp",
         }
     }
 }
@@ -157,6 +160,15 @@ impl Export {
                 .collect::<Result<Vec<_>, _>>()?;
             let (form, barrier_text, centring) = match (&cert.tube, cert.method) {
                 (Some(_), _) | (None, CertificateMethod::Tube) => (Form::Tube, None, Vec::new()),
+                (None, CertificateMethod::Exp) => (
+                    Form::Exp,
+                    Some(if cert.centring.is_empty() {
+                        cert.barrier_text.clone()
+                    } else {
+                        cert.barrier_centred_text.clone()
+                    }),
+                    cert.centring.clone(),
+                ),
                 (None, m) if !cert.centring.is_empty() => (
                     if m == CertificateMethod::Cegis {
                         Form::Cegis
@@ -299,7 +311,18 @@ impl ClassCertificate {
     /// `B(x)` in user units (`None` for a tube).
     pub fn barrier_at(&self, states: &[String], x: &[f64]) -> Option<f64> {
         let z = self.coordinates(x);
-        eval(self.barrier.as_ref()?, states, &z)
+        let v = eval(self.barrier.as_ref()?, states, &z)?;
+        Some(if self.form == Form::Exp { v.exp() } else { v })
+    }
+
+    /// The barrier's expression from its rendered polynomial: `exp(q)` for the exponential
+    /// form (`exp` names the target's exponential), the polynomial itself otherwise.
+    pub fn barrier_expr(&self, rendered: String, exp: &str) -> String {
+        if self.form == Form::Exp {
+            format!("{exp}({rendered})")
+        } else {
+            rendered
+        }
     }
 
     /// The controller, one polynomial per input, as text in a target's syntax.

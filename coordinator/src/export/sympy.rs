@@ -84,7 +84,7 @@ pub fn write(e: &Export) -> String {
         };
         let xsyntax = zsyntax.with_var(&xvar);
         let b = match &c.barrier {
-            Some(p) => render(p, &e.states, &zsyntax),
+            Some(p) => c.barrier_expr(render(p, &e.states, &zsyntax), "sympy.exp"),
             None => "None".into(),
         };
         let u = c.controller_text_in(&e.states, &xsyntax);
