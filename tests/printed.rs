@@ -19,14 +19,16 @@ use std::path::Path;
 fn run(forms: &str, out: &Path) -> Value {
     let o = out.to_string_lossy().into_owned();
     let r = smallgain(&[
-        "run", "--method", "fixed", "--forms", forms, "--in-process", "--out", &o,
+        "run",
+        "--method",
+        "fixed",
+        "--forms",
+        forms,
+        "--in-process",
+        "--out",
+        &o,
     ]);
-    assert!(
-        r.status.success(),
-        "{}\n{}",
-        stdout(&r),
-        stderr(&r)
-    );
+    assert!(r.status.success(), "{}\n{}", stdout(&r), stderr(&r));
     let text = std::fs::read_to_string(out.join("report.json")).expect("report");
     serde_json::from_str(&text).expect("JSON")
 }
@@ -38,7 +40,8 @@ fn numbers(text: &str) -> Vec<(usize, usize)> {
     let mut out = Vec::new();
     let mut i = 0;
     while i < b.len() {
-        if b[i].is_ascii_digit() && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'^'))
+        if b[i].is_ascii_digit()
+            && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'^'))
         {
             let s = i;
             while i < b.len() && (b[i].is_ascii_digit() || b[i] == b'.') {
@@ -83,15 +86,24 @@ fn judge(report: &Value, dir: &Path, what: &str) -> bool {
     let out = stdout(&o);
     match o.status.code() {
         Some(0) => {
-            assert!(!out.contains("FAILED"), "{what}: accepted with a failed check\n{out}");
+            assert!(
+                !out.contains("FAILED"),
+                "{what}: accepted with a failed check\n{out}"
+            );
             assert!(out.contains("all checks hold"), "{what}\n{out}");
-            for line in out.lines().filter(|l| l.contains(": bound ") && l.contains("recomputed")) {
+            for line in out
+                .lines()
+                .filter(|l| l.contains(": bound ") && l.contains("recomputed"))
+            {
                 assert!(line.trim_start().starts_with("ok"), "{what}: {line}");
             }
             true
         }
         Some(4) => {
-            assert!(out.contains("FAILED"), "{what}: exit 4 without a failed check\n{out}");
+            assert!(
+                out.contains("FAILED"),
+                "{what}: exit 4 without a failed check\n{out}"
+            );
             false
         }
         c => panic!("{what}: verify exited {c:?}\n{out}\n{}", stderr(&o)),
@@ -103,7 +115,11 @@ const CERT: &str = "/classes/0/report/outcome/certificate";
 /// Perturbs every number of the string field `field` of the certificate, both ways.
 fn perturb_text(report: &Value, field: &str, dir: &Path) -> (usize, usize) {
     let ptr = format!("{CERT}/{field}");
-    let text = report.pointer(&ptr).and_then(Value::as_str).expect(field).to_string();
+    let text = report
+        .pointer(&ptr)
+        .and_then(Value::as_str)
+        .expect(field)
+        .to_string();
     let (mut accepted, mut rejected) = (0, 0);
     for range in numbers(&text) {
         for up in [true, false] {
@@ -126,7 +142,10 @@ fn perturb_text(report: &Value, field: &str, dir: &Path) -> (usize, usize) {
 /// down (`k < 0`) or up; returns whether the result was accepted.
 fn perturb_ulps(report: &Value, ptr: &str, k: i32, dir: &Path) -> bool {
     let ptr = format!("{CERT}{ptr}");
-    let v = report.pointer(&ptr).and_then(Value::as_f64).expect("number");
+    let v = report
+        .pointer(&ptr)
+        .and_then(Value::as_f64)
+        .expect("number");
     let mut x = v;
     for _ in 0..k.unsigned_abs() {
         x = if k < 0 { x.next_down() } else { x.next_up() };
@@ -150,11 +169,18 @@ fn perturb_number(report: &Value, ptr: &str, up: bool, dir: &Path) -> Option<boo
 fn a_perturbed_sos_certificate_is_re_proved_with_its_own_bound_or_rejected() {
     let dir = tempfile::tempdir().expect("tempdir");
     let report = run("sos", &dir.path().join("out"));
-    assert_eq!(report.pointer(&format!("{CERT}/method")), Some(&Value::from("sos")));
+    assert_eq!(
+        report.pointer(&format!("{CERT}/method")),
+        Some(&Value::from("sos"))
+    );
     assert!(judge(&report, dir.path(), "the honest report"));
     let (a1, r1) = perturb_text(&report, "barrier_centred_text", dir.path());
     assert!(a1 + r1 >= 8, "the barrier has numbers to perturb");
-    for k in 0..report.pointer(&format!("{CERT}/controller_text")).and_then(Value::as_array).map_or(0, Vec::len) {
+    for k in 0..report
+        .pointer(&format!("{CERT}/controller_text"))
+        .and_then(Value::as_array)
+        .map_or(0, Vec::len)
+    {
         perturb_text(&report, &format!("controller_text/{k}"), dir.path());
     }
     for c in ["/eta", "/alpha", "/sum_form/kappa_bar", "/sum_form/c_bar"] {
@@ -174,7 +200,10 @@ fn a_perturbed_sos_certificate_is_re_proved_with_its_own_bound_or_rejected() {
 fn a_perturbed_tube_certificate_is_re_proved_with_its_own_bound_or_rejected() {
     let dir = tempfile::tempdir().expect("tempdir");
     let report = run("tube", &dir.path().join("out"));
-    assert_eq!(report.pointer(&format!("{CERT}/method")), Some(&Value::from("tube")));
+    assert_eq!(
+        report.pointer(&format!("{CERT}/method")),
+        Some(&Value::from("tube"))
+    );
     assert!(judge(&report, dir.path(), "the honest report"));
     // A smaller radius is still an invariant tube, but its tail (the bound) is larger: a report
     // keeping the old bound is rejected, never accepted.

@@ -1,9 +1,7 @@
 //! Theorem 3.3 (eq. 3.7) and Corollary 3.4: from CBC constants to a bound on the probability of
 //! reaching the unsafe set.
 
-use inari::Interval;
 use serde::{Deserialize, Serialize};
-use smallgain_poly::{ipow, point};
 
 /// Which case of Theorem 3.3 applied (in JSON and on screen: the lowercase name).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -45,7 +43,7 @@ pub struct KushnerBound {
 
 /// Theorem 3.3 for horizon `horizon` (`None`: infinite horizon, which needs `c = 0`).
 /// `kappa_hat` is the slope of the linear `κ(s) ≤ κ̂ s`. The value is rigorous: at least the
-/// formula's exact real value for the given `f64` constants (outward-rounded arithmetic, then
+/// formula's exact real value for the given `f64` constants (directed rounding, then
 /// four units in the last place up, so a printed bound parsed back is still above it).
 pub fn kushner_bound(
     eta: f64,
@@ -78,26 +76,40 @@ pub fn kushner_bound(
             trivial
         }
     };
-    let (e, b, c, k) = (point(eta), point(beta), point(c), point(kappa_hat));
+    // Directed rounding by hand: every operation in round-to-nearest, then moved one unit in
+    // the last place outward (`hi`/`lo`), so each `_hi` is at least and each `_lo` at most the
+    // exact real value. All quantities are non-negative.
+    let hi = |v: f64| v.next_up();
+    let lo = |v: f64| v.next_down().max(0.0);
+    let (eb_lo, eb_hi) = (lo(eta / beta), hi(eta / beta));
+    let (cb_lo, cb_hi) = (lo(c / beta), hi(c / beta));
     let Some(t) = horizon else {
-        return if c == point(0.0) {
-            clamp(up(e / b), KushnerCase::Supermartingale)
+        return if c == 0.0 {
+            clamp(up(eb_hi), KushnerCase::Supermartingale)
         } else {
             trivial
         };
     };
-    // Both formulas in outward-rounded arithmetic, written as sums of non-negative terms (no
-    // cancellation, so tiny bounds keep their relative accuracy):
+    // Both formulas as sums of non-negative terms (no cancellation, so tiny bounds keep their
+    // relative accuracy):
     // 1 − (1 − η/β)(1 − c/β)^T = η/β + (1 − η/β)·(c/β)·Σ_{j<T} (1 − c/β)^j, and
     // (η/β)κ̂^T + c/((1 − κ̂)β)·(1 − κ̂^T) = (η/β)κ̂^T + (c/β)·Σ_{j<T} κ̂^j.
-    let one = point(1.0);
-    let (eb, cb) = (e / b, c / b);
-    let martingale = || eb + (one - eb) * cb * geometric(one - cb, t);
-    let contractive = || eb * ipow(k, t) + cb * geometric(k, t);
-    let threshold = c / (one - k);
-    if b.inf() >= threshold.sup() {
+    let martingale = || {
+        let s = geometric_hi(hi(1.0 - cb_lo), t);
+        hi(eb_hi + hi(hi(hi(1.0 - eb_lo) * cb_hi) * s))
+    };
+    let contractive = || {
+        // `powi` is square and multiply: at most 2·⌈log₂ T⌉ roundings of non-negative numbers.
+        let roundings = 2.0 * (32 - t.leading_zeros()) as f64 + 2.0;
+        let kt = hi(kappa_hat.powi(t as i32) * (1.0 + roundings * f64::EPSILON));
+        hi(hi(eb_hi * kt) + hi(cb_hi * geometric_hi(kappa_hat, t)))
+    };
+    let (one_minus_k_lo, one_minus_k_hi) = (lo(1.0 - kappa_hat), hi(1.0 - kappa_hat));
+    let threshold_hi = hi(c / one_minus_k_lo);
+    let threshold_lo = lo(c / one_minus_k_hi);
+    if beta >= threshold_hi {
         clamp(up(martingale()), KushnerCase::Martingale)
-    } else if b.sup() < threshold.inf() {
+    } else if beta < threshold_lo {
         clamp(up(contractive()), KushnerCase::Contractive)
     } else {
         // Too close to tell in floating point: the formulas agree at the boundary, and the
@@ -111,22 +123,21 @@ pub fn kushner_bound(
     }
 }
 
-/// `Σ_{j<n} r^j` (Horner, outward rounded).
-fn geometric(r: Interval, n: u32) -> Interval {
-    (0..n).fold(point(0.0), |acc, _| acc * r + point(1.0))
+/// An upper bound of `Σ_{j<n} r^j` for `r ≥ 0`: Horner in round-to-nearest, `2n` roundings of
+/// non-negative numbers, each a relative `2⁻⁵³` at most, covered by the factor
+/// `1 + (2n + 2)·2⁻⁵²` (valid far beyond any horizon, `n·2⁻⁵² ≪ 1`).
+fn geometric_hi(r: f64, n: u32) -> f64 {
+    let s = (0..n).fold(0.0, |acc: f64, _| acc * r + 1.0);
+    (s * (1.0 + (2.0 * n as f64 + 2.0) * f64::EPSILON)).next_up()
 }
 
-/// The upper end of an enclosure, moved up by four units in the last place: a bound that is
-/// still above the exact value after a decimal round trip of the printed number.
-fn up(x: Interval) -> f64 {
-    let mut v = x.sup();
-    if v.is_nan() {
+/// `x` moved up by four units in the last place: a bound that is still above the exact value
+/// after a decimal round trip of the printed number.
+fn up(x: f64) -> f64 {
+    if x.is_nan() {
         return f64::INFINITY;
     }
-    for _ in 0..4 {
-        v = v.next_up();
-    }
-    v
+    (0..4).fold(x, |v, _| v.next_up())
 }
 
 #[cfg(test)]
@@ -158,8 +169,13 @@ mod tests {
         // where the f64 formula 1 − (1 − a)(1 − b)^T loses all but a few digits.
         let b = kushner_bound(1e-12, 1.0, 1e-13, 0.99, Some(10));
         assert_eq!(b.case, KushnerCase::Martingale);
-        let exact = 1e-12 + (1.0 - 1e-12) * 1e-13 * (0..10).map(|j| (1.0 - 1e-13f64).powi(j)).sum::<f64>();
-        assert!(b.value >= exact && b.value <= exact * (1.0 + 1e-14), "{} vs {exact}", b.value);
+        let exact =
+            1e-12 + (1.0 - 1e-12) * 1e-13 * (0..10).map(|j| (1.0 - 1e-13f64).powi(j)).sum::<f64>();
+        assert!(
+            (exact..=exact * (1.0 + 1e-14)).contains(&b.value),
+            "{} vs {exact}",
+            b.value
+        );
         // The same case with a value above 1 is reported as the trivial bound.
         assert_eq!(
             kushner_bound(0.1, 1.0, 0.5, 0.9, Some(5)).case,
@@ -170,7 +186,7 @@ mod tests {
             KushnerCase::Trivial
         );
         let v = kushner_bound(0.2, 1.0, 0.0, 0.5, None).value;
-        assert!(v >= 0.2 && v < 0.2 + 1e-15);
+        assert!((0.2..0.2 + 1e-15).contains(&v));
         assert_eq!(
             kushner_bound(0.2, 1.0, 0.01, 0.5, None).case,
             KushnerCase::Trivial

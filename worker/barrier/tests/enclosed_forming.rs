@@ -140,12 +140,20 @@ fn contains(ip: &IntervalPoly, exact: &RPoly) -> Result<(), String> {
     for (m, c) in exact {
         let iv = ip.coeff(m);
         if !(q(iv.inf()) <= *c && *c <= q(iv.sup())) {
-            return Err(format!("{m:?}: exact {c} outside [{:e}, {:e}]", iv.inf(), iv.sup()));
+            return Err(format!(
+                "{m:?}: exact {c} outside [{:e}, {:e}]",
+                iv.inf(),
+                iv.sup()
+            ));
         }
     }
     for (m, iv) in ip.terms() {
         if !exact.contains_key(m) && !iv.contains(0.0) {
-            return Err(format!("{m:?}: exact 0 outside [{:e}, {:e}]", iv.inf(), iv.sup()));
+            return Err(format!(
+                "{m:?}: exact 0 outside [{:e}, {:e}]",
+                iv.inf(),
+                iv.sup()
+            ));
         }
     }
     Ok(())
@@ -156,7 +164,10 @@ struct Lcg(u64);
 
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     }
     /// A coefficient that is not a short dyadic (so every product rounds in f64).
@@ -183,8 +194,10 @@ fn the_enclosed_conditions_contain_the_exact_rational_ones() {
         let mut p = base.clone();
         // f = a x + b u + c w1 + e w2 + d x u + s, the controller K = k0 + k1 x + k2 x².
         let mono = |v: &[(Var, u32)]| Poly::term(Monomial::from_pairs(v.iter().copied()), 1.0);
-        let f = &(&(&mono(&[(x, 1)]).scale(0.5 + g.coeff(0.4)) + &mono(&[(u, 1)]).scale(g.coeff(1.0)))
-            + &(&mono(&[(w, 1)]).scale(g.coeff(0.2)) + &mono(&[(x, 1), (u, 1)]).scale(g.coeff(0.01))))
+        let f = &(&(&mono(&[(x, 1)]).scale(0.5 + g.coeff(0.4))
+            + &mono(&[(u, 1)]).scale(g.coeff(1.0)))
+            + &(&mono(&[(w, 1)]).scale(g.coeff(0.2))
+                + &mono(&[(x, 1), (u, 1)]).scale(g.coeff(0.01))))
             + &(&mono(&[(s, 1)]) + &mono(&[(w2, 1)]).scale(g.coeff(0.2)));
         p.dynamics = vec![f];
         let k = &(&Poly::constant(g.coeff(1.0)) + &mono(&[(x, 1)]).scale(g.coeff(0.1)))
@@ -231,7 +244,10 @@ fn the_enclosed_conditions_contain_the_exact_rational_ones() {
         };
         let z_to_x = add(&constant(q(cx)), &exact(&Poly::var(x)), &q(hx));
         let kz = compose(&exact(&k), &[(x, z_to_x.clone())]);
-        let fz = compose(&exact(&p.dynamics[0]), &[(x, z_to_x.clone()), (u, kz.clone())]);
+        let fz = compose(
+            &exact(&p.dynamics[0]),
+            &[(x, z_to_x.clone()), (u, kz.clone())],
+        );
         let next = add(&fz, &constant(q(cx)), &int(-1));
         let next: RPoly = next.into_iter().map(|(m, v)| (m, v / q(hx))).collect();
         let b = exact(&barrier);
@@ -247,7 +263,12 @@ fn the_enclosed_conditions_contain_the_exact_rational_ones() {
         let sos1 = add(&b, &hh, &(-q(c.alpha)));
         let u_lo = add(&kz, &constant(int(3)), &int(1));
         let u_hi = add(&constant(int(3)), &kz, &int(-1));
-        let twin = [("sos1", sos1), ("sos4", sos4), ("u >= -3", u_lo), ("u <= 3", u_hi)];
+        let twin = [
+            ("sos1", sos1),
+            ("sos4", sos4),
+            ("u >= -3", u_lo),
+            ("u <= 3", u_hi),
+        ];
         for (name, want) in twin {
             let got = conds
                 .iter()

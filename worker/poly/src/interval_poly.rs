@@ -167,7 +167,11 @@ impl IntervalPoly {
                     None => {
                         let mono = Monomial::from_pairs([(v, e)]);
                         prod = IntervalPoly {
-                            terms: prod.terms.into_iter().map(|(k, c)| (k.mul(&mono), c)).collect(),
+                            terms: prod
+                                .terms
+                                .into_iter()
+                                .map(|(k, c)| (k.mul(&mono), c))
+                                .collect(),
                         };
                     }
                 }
@@ -188,7 +192,7 @@ impl IntervalPoly {
             let mut rest: Vec<(Var, u32)> = Vec::with_capacity(m.pairs().len());
             for &(v, e) in m.pairs() {
                 match noise.iter().find(|(nv, _)| *nv == v) {
-                    Some((_, d)) => factor = factor * d.moment_enclosure(e, v)?,
+                    Some((_, d)) => factor *= d.moment_enclosure(e, v)?,
                     None => rest.push((v, e)),
                 }
             }
@@ -217,8 +221,14 @@ impl IntervalPoly {
             };
             mid.add_term(m.clone(), &md, 1.0);
             // |c − md| ≤ max(md − lo, hi − md), each difference rounded up.
-            let r = (point(md) - point(lo)).sup().max((point(hi) - point(md)).sup());
-            let r = if r.is_nan() { f64::INFINITY } else { r.max(0.0) };
+            let r = (point(md) - point(lo))
+                .sup()
+                .max((point(hi) - point(md)).sup());
+            let r = if r.is_nan() {
+                f64::INFINITY
+            } else {
+                r.max(0.0)
+            };
             if r > 0.0 {
                 rad.push((m.clone(), r));
             }
@@ -229,8 +239,7 @@ impl IntervalPoly {
     /// Whether every coefficient interval contains the matching coefficient of `p` (as an
     /// exact number), and `p` has no term outside them.
     pub fn contains(&self, p: &Poly) -> bool {
-        p.terms()
-            .all(|(m, &c)| self.coeff(m).contains(c))
+        p.terms().all(|(m, &c)| self.coeff(m).contains(c))
             && self
                 .terms
                 .iter()
@@ -256,7 +265,7 @@ impl Distribution {
         Ok(match self {
             Distribution::StandardNormal => std_normal_moment(k),
             Distribution::Normal { mean, std } => shifted(k, *mean, *std, std_normal_moment),
-            Distribution::Exponential { rate } => fact(k) / ipow(point(*rate), k as u32),
+            Distribution::Exponential { rate } => fact(k) / ipow(point(*rate), k),
             Distribution::Laplace { mean, scale } => shifted(k, *mean, *scale, |j| {
                 if j % 2 == 1 {
                     point(0.0)
@@ -288,8 +297,8 @@ fn shifted(k: u32, m: f64, sigma: f64, base: impl Fn(u32) -> Interval) -> Interv
         if j > 0 {
             binom = binom * point((k - j + 1) as f64) / point(j as f64);
         }
-        let term = binom * ipow(point(m), (k - j) as u32) * ipow(point(sigma), j as u32) * base(j);
-        s = s + term;
+        let term = binom * ipow(point(m), k - j) * ipow(point(sigma), j) * base(j);
+        s += term;
     }
     s
 }
@@ -301,7 +310,7 @@ fn std_normal_moment(k: u32) -> Interval {
     let mut r = point(1.0);
     let mut j = k as i64 - 1;
     while j > 1 {
-        r = r * point(j as f64);
+        r *= point(j as f64);
         j -= 2;
     }
     r

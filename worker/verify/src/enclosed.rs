@@ -27,11 +27,13 @@ pub fn coefficient_slack(rad: &[(Monomial, f64)], domain: &BoxDomain) -> f64 {
             let Some(k) = domain.index_of(v) else {
                 return f64::INFINITY;
             };
-            let (lo, hi) = domain.bounds(k).unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+            let (lo, hi) = domain
+                .bounds(k)
+                .unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
             let mag = lo.abs().max(hi.abs());
-            term = term * ipow(point(mag), e);
+            term *= ipow(point(mag), e);
         }
-        total = total + term;
+        total += term;
     }
     let s = total.sup();
     if s.is_nan() {
@@ -117,7 +119,7 @@ mod tests {
             (Monomial::from_pairs([(x, 1), (y, 1)]), 1e-4),
         ];
         let s = coefficient_slack(&rad, &d);
-        assert!(s >= 4e-3 + 6e-4 && s <= (4e-3 + 6e-4) * (1.0 + 1e-12));
+        assert!((4e-3 + 6e-4..=(4e-3 + 6e-4) * (1.0 + 1e-12)).contains(&s));
     }
 
     #[test]

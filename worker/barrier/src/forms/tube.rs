@@ -216,8 +216,16 @@ pub fn prove_tube(
     }
     for ((name, lo, hi), u) in p.u_box.bounds.iter().zip(controller) {
         let u = IntervalPoly::from_poly(u);
-        prove(format!("{name} ≥ {lo}"), u.sub(&constant(*lo)), &state_domain)?;
-        prove(format!("{name} ≤ {hi}"), constant(*hi).sub(&u), &state_domain)?;
+        prove(
+            format!("{name} ≥ {lo}"),
+            u.sub(&constant(*lo)),
+            &state_domain,
+        )?;
+        prove(
+            format!("{name} ≤ {hi}"),
+            constant(*hi).sub(&u),
+            &state_domain,
+        )?;
     }
     let verified = conditions.iter().all(|c| c.proved);
     Ok(Verification {
@@ -247,8 +255,7 @@ fn closed_loop(p: &CsbcProblem, controller: &[Poly]) -> Result<Vec<IntervalPoly>
         .copied()
         .zip(controller.iter().map(IntervalPoly::from_poly))
         .collect();
-    Ok(p
-        .dynamics
+    Ok(p.dynamics
         .iter()
         .map(|f| IntervalPoly::from_poly(f).compose(&subs))
         .collect())
