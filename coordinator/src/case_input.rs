@@ -94,6 +94,8 @@ pub fn settings_for(case: &Case, method: Option<Method>) -> SynthesisSettings {
         gain_budget: s.gain_budget,
         margin: s.margin,
         multiplier_degree: s.multiplier_degree,
+        // The SOS form's degree ladder aims at P(violation) ≤ 1e-4 for the whole network.
+        ladder_target: Some(1e-4 / case.network.count.max(1) as f64),
         ..Default::default()
     }
 }

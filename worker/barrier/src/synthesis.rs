@@ -20,8 +20,10 @@ use std::time::Instant;
 
 mod heuristic;
 mod kappa;
+mod ladder;
 mod warm;
 pub use heuristic::heuristic_controller;
+pub use ladder::{LADDER_GAIN, LADDER_MAX_DEGREE, LADDER_MAX_GRAM, LADDER_SLACK};
 pub use warm::{WarmStart, WARM_SOLVES, WARM_STARTS};
 
 /// Settings of one synthesis.
@@ -53,6 +55,12 @@ pub struct SynthesisSettings {
     /// in all) instead of the cold search. Empty: the cold search.
     #[serde(default)]
     pub warm_starts: Vec<WarmStart>,
+    /// The per-subsystem bound the class needs (the coordinator sets it from the network's
+    /// size): while the SOS form's bound is above it, the barrier degree climbs above
+    /// `barrier_degree` ([`LADDER_MAX_DEGREE`] at most; the degree ladder). `None`: the
+    /// configured degree only.
+    #[serde(default)]
+    pub ladder_target: Option<f64>,
 }
 
 impl Default for SynthesisSettings {
@@ -69,6 +77,7 @@ impl Default for SynthesisSettings {
             solver: SolverOptions::default(),
             cegis: super::cegis::CegisSettings::default(),
             warm_starts: Vec::new(),
+            ladder_target: None,
         }
     }
 }
@@ -538,12 +547,8 @@ pub fn synthesize(
         solves: 0,
         last_failure: String::new(),
     };
-    let best = if st.method == ControllerMethod::Search && st.barrier_degree > SEARCH_DEGREE {
-        search_low_then_high(&mut search, start)
-    } else {
-        search.by_method(start)
-    };
-    let Some(best) = best else {
+    let mut rungs = candidates(&mut search, start);
+    let Some(best) = rungs.pop() else {
         let reason = if search.last_failure.is_empty() {
             "no feasible certificate found".to_string()
         } else {
@@ -557,23 +562,37 @@ pub fn synthesize(
             verification_seconds: 0.0,
         };
     };
-    certify_with_retries(&mut search, best, t0)
+    // The highest rung is certified; if it fails verification, the next lower one.
+    let mut report = certify_with_retries(&mut search, best, t0);
+    while report.outcome.certificate().is_none() {
+        let Some(lower) = rungs.pop() else { break };
+        let failed = std::mem::replace(&mut report, certify_with_retries(&mut search, lower, t0));
+        if report.outcome.certificate().is_none() {
+            report = failed;
+        }
+    }
+    report
 }
 
 /// Barrier degree at which the controller search runs when a higher degree is asked for.
 const SEARCH_DEGREE: u32 = 4;
-/// Solver tolerance of the full-degree programs after the search.
-const FINE_TOLERANCE: f64 = 1e-10;
 
-/// The controller search at degree [`SEARCH_DEGREE`] (cheap: sos4's degree is twice `B`'s for
-/// dynamics bilinear in `u` and `x`), then one program at the full degree with the winning
-/// controller at the search's `κ̄` and at `1 − 10⁻⁴`, `1 − 10⁻⁶` (where the martingale case of
-/// Theorem 3.3 is flat in `κ̄`; tightening re-optimises `κ̄` after the solve). The best solved
-/// full-degree candidate wins; the low-degree one only if none solves.
-fn search_low_then_high(search: &mut Search, start: Option<Vec<Poly>>) -> Option<Candidate> {
+/// The candidates of `method = search` or `fixed`, lowest barrier degree first: the search at
+/// `min(configured degree, SEARCH_DEGREE)` (cheap: sos4's degree is twice `B`'s for dynamics
+/// bilinear in `u` and `x`), then the degree ladder ([`ladder::climb`]) with the winning
+/// controller. Other methods: their one candidate.
+fn candidates(search: &mut Search, start: Option<Vec<Poly>>) -> Vec<Candidate> {
+    let st = search.st;
+    let laddered = matches!(
+        st.method,
+        ControllerMethod::Search | ControllerMethod::Fixed
+    );
+    if !laddered {
+        return search.by_method(start).into_iter().collect();
+    }
     let low_settings = SynthesisSettings {
-        barrier_degree: SEARCH_DEGREE,
-        ..search.st.clone()
+        barrier_degree: st.barrier_degree.min(SEARCH_DEGREE),
+        ..st.clone()
     };
     let mut low = Search {
         p: search.p,
@@ -586,31 +605,9 @@ fn search_low_then_high(search: &mut Search, start: Option<Vec<Poly>>) -> Option
     search.solves += low.solves;
     let Some(found) = found else {
         search.last_failure = low.last_failure;
-        return None;
+        return Vec::new();
     };
-    let form = ControllerForm::Fixed(found.controller.clone());
-    // The full-degree programs at a tighter tolerance: the barrier's values on X0 and c̄ are
-    // far below 1 (= β), and the program's own accuracy is their floor.
-    let mut fine_settings = search.st.clone();
-    fine_settings.solver.tolerance = fine_settings.solver.tolerance.min(FINE_TOLERANCE);
-    let mut fine = Search {
-        p: search.p,
-        st: &fine_settings,
-        margin: search.margin,
-        solves: 0,
-        last_failure: String::new(),
-    };
-    let mut best = found;
-    for kappa_bar in [best.kappa_bar, 1.0 - 1e-4, 1.0 - 1e-6] {
-        let high = fine.evaluate(&form, kappa_bar);
-        search.solves += std::mem::take(&mut fine.solves);
-        if let Some(high) = high {
-            if high.score <= best.score || best.barrier.degree() < search.st.barrier_degree {
-                best = high;
-            }
-        }
-    }
-    Some(best)
+    ladder::climb(search, found, st.barrier_degree, st.ladder_target)
 }
 
 /// Verifies the best candidate; a certificate that misses verification by about the solver's
@@ -650,7 +647,23 @@ fn certify_with_retries(search: &mut Search, mut best: Candidate, t0: Instant) -
         let retry = attempt < 2 && st.verify && {
             search.margin *= 10.0;
             let form = ControllerForm::Fixed(best.controller.clone());
-            match search.evaluate(&form, best.kappa_bar) {
+            // At the candidate's own degree (a rung of the ladder may be above the settings').
+            let mut at = st.clone();
+            if best.barrier.degree() > st.barrier_degree {
+                at.barrier_degree = best.barrier.degree();
+                at.solver.tolerance = at.solver.tolerance.min(ladder::FINE_TOLERANCE);
+            }
+            let mut again = Search {
+                p,
+                st: &at,
+                margin: search.margin,
+                solves: 0,
+                last_failure: String::new(),
+            };
+            let c = again.evaluate(&form, best.kappa_bar);
+            search.solves += again.solves;
+            search.last_failure = again.last_failure;
+            match c {
                 Some(c) => {
                     best = c;
                     true
@@ -763,17 +776,7 @@ fn controller_search(s: &mut Search, starts: Vec<Vec<Poly>>) -> Option<Candidate
             .map(|k| basis.iter().map(|m| k.coeff(m)).collect())
             .collect()
     };
-    let to_polys = |th: &Vec<Vec<f64>>| -> Vec<Poly> {
-        th.iter()
-            .map(|row| {
-                let mut k = Poly::zero();
-                for (m, c) in basis.iter().zip(row) {
-                    k.add_term(m.clone(), c, 1.0);
-                }
-                k
-            })
-            .collect()
-    };
+    let to_polys = |th: &Vec<Vec<f64>>| -> Vec<Poly> { warm::to_polys(&basis, th) };
     // Every start gets its own κ̄; the best one is where the pattern search begins.
     let mut best: Option<(Candidate, Vec<Vec<f64>>)> = None;
     for k in &starts {
@@ -804,27 +807,14 @@ fn controller_search(s: &mut Search, starts: Vec<Vec<Poly>>) -> Option<Candidate
         })
         .collect();
     let budget = s.st.max_solves;
-    'outer: while s.solves < budget {
-        let mut improved = false;
-        for j in 0..theta.len() {
-            for m in 0..basis.len() {
-                for dir in [1.0, -1.0] {
-                    if s.solves >= budget {
-                        break 'outer;
-                    }
-                    let mut th = theta.clone();
-                    th[j][m] += dir * steps[j][m];
-                    if let Some(c) = s.evaluate(&ControllerForm::Fixed(to_polys(&th)), kappa) {
-                        if c.score < best.score - 1e-9 {
-                            best = c;
-                            theta = th;
-                            improved = true;
-                            break;
-                        }
-                    }
-                }
-            }
-        }
+    while s.solves < budget {
+        let probe = warm::Probe {
+            basis: &basis,
+            steps: &steps,
+            kappa,
+            budget,
+        };
+        let improved = probe.sweep(s, &mut theta, &mut best);
         if !improved {
             let mut tiny = true;
             for row in steps.iter_mut() {

@@ -92,11 +92,15 @@ fn proved_min(poly: &Poly, domain: &[(Var, f64, f64)], seconds: f64) -> Option<M
     let scale = m.abs().max(top.abs());
     let floor = (1e-13 * scale).max(1e-300);
     let mut rel = 1e-4;
-    let opts = BnbOptions {
-        time_limit: Some(Duration::from_secs_f64(seconds)),
-        ..Default::default()
-    };
+    // A slack too tight to prove costs its whole time limit: the first attempts get a short
+    // one (doubling up to `seconds`), so a proof that needs a wider slack is reached fast.
+    let mut limit = seconds.min(0.125);
     for _ in 0..8 {
+        let opts = BnbOptions {
+            time_limit: Some(Duration::from_secs_f64(limit)),
+            ..Default::default()
+        };
+        limit = (2.0 * limit).min(seconds);
         let delta = (rel * m.abs()).max(floor);
         match prove_at_least(poly, &dom, m - delta, &opts) {
             Ok(Verdict::Proved {

@@ -69,7 +69,8 @@ impl Sampled {
         let (_, ww) = norms(&q);
         // −(ρ̄‖w‖²/p − E[B⁺]) = E[B⁺] − ρ̄‖w‖²/p.
         let r = &expected_next(&q, b, &k) - &ww.scale(cand.sum.rho_bar);
-        let points = curve_points(b, &r, &domains(&q, Kind::Sos4), true)?;
+        // The full grid: the score decides between rungs of the degree ladder.
+        let points = curve_points(b, &r, &domains(&q, Kind::Sos4), false)?;
         if points.is_empty() {
             return None;
         }

@@ -56,6 +56,58 @@ fn to_poly(basis: &[Monomial], row: &[f64]) -> Poly {
     k
 }
 
+/// The controllers of coefficients `theta[j][m]` (input `j`, `basis[m]`).
+pub(super) fn to_polys(basis: &[Monomial], theta: &[Vec<f64>]) -> Vec<Poly> {
+    theta.iter().map(|r| to_poly(basis, r)).collect()
+}
+
+/// The coordinate probes of the controller searches around `theta`.
+pub(super) struct Probe<'a> {
+    /// The controller's monomials.
+    pub basis: &'a [Monomial],
+    /// The step of each coefficient.
+    pub steps: &'a [Vec<f64>],
+    /// `κ̄` of the probes' SDPs.
+    pub kappa: f64,
+    /// The search's total SDP budget (`s.solves` never passes it).
+    pub budget: usize,
+}
+
+impl Probe<'_> {
+    /// One sweep of coordinate probes: for each coefficient, `+step` then `−step`, keeping the
+    /// first that improves the score by more than `10⁻⁹` (it moves `theta` and `best`).
+    /// Stops when the budget is spent. Returns whether some probe improved.
+    pub(super) fn sweep(
+        &self,
+        s: &mut Search,
+        theta: &mut Vec<Vec<f64>>,
+        best: &mut Candidate,
+    ) -> bool {
+        let mut improved = false;
+        for j in 0..theta.len() {
+            for m in 0..self.basis.len() {
+                for dir in [1.0, -1.0] {
+                    if s.solves >= self.budget {
+                        return improved;
+                    }
+                    let mut th = theta.clone();
+                    th[j][m] += dir * self.steps[j][m];
+                    let form = ControllerForm::Fixed(to_polys(self.basis, &th));
+                    if let Some(c) = s.evaluate(&form, self.kappa) {
+                        if c.score < best.score - 1e-9 {
+                            *best = c;
+                            *theta = th;
+                            improved = true;
+                            break;
+                        }
+                    }
+                }
+            }
+        }
+        improved
+    }
+}
+
 /// The warm-started search (`None`: no start is usable here, e.g. each leaves `U` or its SDP
 /// fails; the caller falls back to the cold search): the best of the first [`WARM_STARTS`]
 /// starts at their own `κ̄` (neighbouring rooms can sit in different basins of the
@@ -63,8 +115,7 @@ fn to_poly(basis: &[Monomial], row: &[f64]) -> Poly {
 pub(super) fn warm_search(s: &mut Search, warm: &[WarmStart]) -> Option<Candidate> {
     let p = s.p;
     let basis = Monomial::all_up_to(&p.states, 0, s.st.controller_degree);
-    let polys =
-        |th: &Vec<Vec<f64>>| -> Vec<Poly> { th.iter().map(|r| to_poly(&basis, r)).collect() };
+    let polys = |th: &Vec<Vec<f64>>| -> Vec<Poly> { to_polys(&basis, th) };
     let budget = s.solves + WARM_SOLVES;
     let mut found: Option<(Candidate, Vec<Vec<f64>>)> = None;
     for w in warm.iter().take(WARM_STARTS) {
@@ -102,24 +153,13 @@ pub(super) fn warm_search(s: &mut Search, warm: &[WarmStart]) -> Option<Candidat
         })
         .collect();
     // One sweep of coordinate probes, keeping the first improvement per coordinate.
-    'sweep: for j in 0..theta.len() {
-        for m in 0..basis.len() {
-            for dir in [1.0, -1.0] {
-                if s.solves >= budget {
-                    break 'sweep;
-                }
-                let mut th = theta.clone();
-                th[j][m] += dir * steps[j][m];
-                if let Some(c) = s.evaluate(&ControllerForm::Fixed(polys(&th)), kappa) {
-                    if c.score < best.score - 1e-9 {
-                        best = c;
-                        theta = th;
-                        break;
-                    }
-                }
-            }
-        }
-    }
+    let probe = Probe {
+        basis: &basis,
+        steps: &steps,
+        kappa,
+        budget,
+    };
+    probe.sweep(s, &mut theta, &mut best);
     Some(best)
 }
 
