@@ -81,7 +81,14 @@ fn an_exp_certificate_is_re_proved_and_tampering_is_caught() {
 fn exports_write_exp_of_the_exponent(dir: &std::path::Path, cert: &serde_json::Value) {
     let report = dir.join("report.json").to_string_lossy().into_owned();
     let json = dir.join("cert.json");
-    let o = smallgain(&["export", &report, "--to", "json", "-o", &json.to_string_lossy()]);
+    let o = smallgain(&[
+        "export",
+        &report,
+        "--to",
+        "json",
+        "-o",
+        &json.to_string_lossy(),
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let j: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("parse");
@@ -115,7 +122,11 @@ fn exports_write_exp_of_the_exponent(dir: &std::path::Path, cert: &serde_json::V
         .arg("-lm")
         .output()
         .expect("cc runs");
-    assert!(cc.status.success(), "cc: {}", String::from_utf8_lossy(&cc.stderr));
+    assert!(
+        cc.status.success(),
+        "cc: {}",
+        String::from_utf8_lossy(&cc.stderr)
+    );
     let run = std::process::Command::new(&exe).output().expect("runs");
     let got: Vec<f64> = String::from_utf8_lossy(&run.stdout)
         .lines()

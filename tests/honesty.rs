@@ -87,7 +87,19 @@ fn a_bound_below_require_exits_5_is_flagged_and_diagnosed() {
     let out = dir.path().join("out");
     let cache = dir.path().join("cache");
     let (o_s, c_s) = (out.to_string_lossy(), cache.to_string_lossy());
-    let args = ["run", &case, "--out", &o_s, "--cache", &c_s, "--in-process"];
+    // The paper's SOS form: its bound on this drifting system is weak (the exponential
+    // barrier proves it near 1), which is what the flags and the diagnosis are about.
+    let args = [
+        "run",
+        &case,
+        "--out",
+        &o_s,
+        "--cache",
+        &c_s,
+        "--in-process",
+        "--forms",
+        "sos",
+    ];
     let mut with_diag = args.to_vec();
     with_diag.push("--diagnose");
     let o = smallgain(&with_diag);

@@ -100,6 +100,22 @@ pub fn settings_for(case: &Case, method: Option<Method>) -> SynthesisSettings {
     }
 }
 
+/// Classes with fewer members than this solve at their configured degree only: the SOS form's
+/// degree ladder costs SDP and proof time per class (a degree-10 rung ≈ 1–2 s), which pays
+/// off where a class's bound counts many times in the union bound (the embedded room's one
+/// class of 1000), not for a network of distinct rooms (one member each).
+pub const LADDER_MIN_MEMBERS: usize = 10;
+
+/// The settings of a class's job: the case's, with the degree ladder only for a class of at
+/// least [`LADDER_MIN_MEMBERS`] members.
+pub fn class_settings(settings: &SynthesisSettings, members: usize) -> SynthesisSettings {
+    let mut s = settings.clone();
+    if members < LADDER_MIN_MEMBERS {
+        s.ladder_target = None;
+    }
+    s
+}
+
 /// Builds the problem of each class's representative (at most 1000 classes: identical
 /// subsystems build the same problem), so that what only the problem finds — a
 /// non-polynomial expression for an SOS method, an initial region outside the state set —

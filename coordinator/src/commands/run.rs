@@ -221,7 +221,10 @@ fn solve_exact(pipeline: &mut Pipeline, input: &CaseInput) -> anyhow::Result<Exa
     );
     let mut jobs: Vec<SubsystemJob> = classes
         .iter()
-        .map(|c| SubsystemJob::from_case(case, c.representative, &input.settings))
+        .map(|c| {
+            let settings = crate::case_input::class_settings(&input.settings, c.members.len());
+            SubsystemJob::from_case(case, c.representative, &settings)
+        })
         .collect();
     let solved = solve_classes(pipeline, case, &classes, &mut jobs, &input.settings);
     let workers = solved.workers.clone();

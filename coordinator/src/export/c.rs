@@ -35,8 +35,7 @@ pub fn write(e: &Export) -> String {
             .collect::<Vec<_>>()
             .join(", ")
     );
-    if e
-        .classes
+    if e.classes
         .iter()
         .any(|c| c.as_ref().is_ok_and(|c| c.form == super::Form::Exp))
     {

@@ -52,7 +52,11 @@ pub fn write(e: &Export) -> String {
         let zs = xs.with_var(&zvar);
         match &c.barrier {
             Some(p) if c.centring.is_empty() => {
-                let _ = writeln!(s, "B_{k} = {}", c.barrier_expr(render(p, &e.states, &xs), "exp"));
+                let _ = writeln!(
+                    s,
+                    "B_{k} = {}",
+                    c.barrier_expr(render(p, &e.states, &xs), "exp")
+                );
             }
             Some(p) => {
                 for (i, a) in c.centring.iter().enumerate() {
@@ -64,7 +68,11 @@ pub fn write(e: &Export) -> String {
                         num(a.half_width)
                     );
                 }
-                let _ = writeln!(s, "B_{k} = {}", c.barrier_expr(render(p, &e.states, &zs), "exp"));
+                let _ = writeln!(
+                    s,
+                    "B_{k} = {}",
+                    c.barrier_expr(render(p, &e.states, &zs), "exp")
+                );
             }
             None => {
                 let _ = writeln!(s, "B_{k} = nothing");

@@ -268,7 +268,10 @@ pub fn group(
         );
         let jobs: Vec<SubsystemJob> = samples
             .iter()
-            .map(|&i| SubsystemJob::from_case(case, i, settings))
+            // A sample stands for one room: solved at the configured degree (no ladder).
+            .map(|&i| {
+                SubsystemJob::from_case(case, i, &crate::case_input::class_settings(settings, 1))
+            })
             .collect();
         let solved = pipeline.solve(&jobs, &mut |_, _, _, _| {});
         sent += solved.sent;

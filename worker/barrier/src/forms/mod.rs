@@ -175,11 +175,11 @@ pub fn tube_certificate(p: &CsbcProblem, controller: Vec<Poly>, t: TubeCertifica
 /// for any network a case file can describe.
 pub const NEGLIGIBLE: f64 = 1e-30;
 
-/// The portfolio: the tube (cheapest) and the exponential barrier with the case's controller,
-/// then `sos` (the paper's method, run by `sos`), then the tube and the exponential barrier
-/// again with the controller `sos` found; the smallest
-/// verified bound wins. `forms` restricts which run; a bound ≤ [`NEGLIGIBLE`] from the tube
-/// skips the others.
+/// The portfolio: the tube (cheapest) with the case's controller, then `sos` (the paper's
+/// method, run by `sos`), then the tube with the controller `sos` found, then the exponential
+/// barrier once (with `sos`'s controller, or the case's when `sos` does not run or finds
+/// none); the smallest verified bound wins. `forms` restricts which run; a bound ≤
+/// [`NEGLIGIBLE`] skips the forms after it.
 pub fn solve_portfolio<E>(
     p: &CsbcProblem,
     forms: &[Form],
@@ -244,34 +244,39 @@ pub fn solve_portfolio<E>(
     }
     // Decided on the tube alone: the tube with `sos`'s controller is often far better than
     // either, so a good exponential barrier does not skip `sos`.
-    let negligible = best
-        .as_ref()
-        .is_some_and(|b| b.outcome.certificate().is_some() && b.outcome.bound() <= NEGLIGIBLE);
-    if exp_on && !negligible {
-        let controller = start.clone().or_else(|| p.inputs.is_empty().then(Vec::new));
-        match controller.map(try_exp) {
-            Some(Ok(r)) => keep(r, &mut best),
+    let negligible = |best: &Option<SynthesisReport>| {
+        best.as_ref()
+            .is_some_and(|b| b.outcome.certificate().is_some() && b.outcome.bound() <= NEGLIGIBLE)
+    };
+    let case_controller = start.clone().or_else(|| p.inputs.is_empty().then(Vec::new));
+    let sos_on = forms.contains(&Form::Sos);
+    // The exponential barrier's search (up to a few seconds) runs once per class: with the
+    // controller `sos` found when `sos` runs and gives one, else with the case's controller;
+    // and not at all once a form has proved a negligible bound.
+    let mut exp_with =
+        |controller: Option<Vec<Poly>>, best: &mut Option<SynthesisReport>| match controller
+            .map(try_exp)
+        {
+            Some(Ok(r)) => keep(r, best),
             Some(Err(e)) if best.is_none() => why = e,
             Some(Err(_)) => {}
             None if best.is_none() => why = "exp form: no controller given to start from".into(),
             None => {}
-        }
-    }
-    if forms.contains(&Form::Sos) && !negligible {
+        };
+    if sos_on && !negligible(&best) {
         let r = sos(start)?;
-        if let Some(c) = r.outcome.certificate() {
-            if tube_on {
-                if let Ok(t) = try_tube(c.controller.clone()) {
-                    keep(t, &mut best);
-                }
-            }
-            if exp_on {
-                if let Ok(t) = try_exp(c.controller.clone()) {
-                    keep(t, &mut best);
-                }
+        let found = r.outcome.certificate().map(|c| c.controller.clone());
+        keep(r, &mut best);
+        if let (Some(c), true) = (&found, tube_on) {
+            if let Ok(t) = try_tube(c.clone()) {
+                keep(t, &mut best);
             }
         }
-        keep(r, &mut best);
+        if exp_on && !negligible(&best) {
+            exp_with(found.or(case_controller), &mut best);
+        }
+    } else if exp_on && !negligible(&best) {
+        exp_with(case_controller, &mut best);
     }
     Ok(best.unwrap_or(SynthesisReport {
         subsystem: p.index,
