@@ -18,15 +18,15 @@ fn status(v: &Value) -> &str {
 
 #[test]
 fn the_default_portfolio_prints_a_tube_certificate_as_a_box_and_a_tail() {
-    // With the paper's fixed controller the exponential barrier (1.2e-39) beats the tube
-    // (6.0e-6): the tube and the paper's form only, here.
+    // With the paper's fixed controller the exponential barrier (1.2e-39) and the SOS form's
+    // degree ladder (degree 12, 2.3e-7) beat the tube (6.0e-6): the tube alone, here.
     let o = smallgain(&[
         "csbc",
         "examples/room.toml",
         "--method",
         "fixed",
         "--forms",
-        "tube,sos",
+        "tube",
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let out = stdout(&o);

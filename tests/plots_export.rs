@@ -279,7 +279,12 @@ fn exports_of_the_room_certificate_round_trip() {
         serde_json::from_str(&std::fs::read_to_string(&report_file).expect("report"))
             .expect("JSON");
     assert_eq!(report["classes"][0]["breakdown"]["form"], "sos");
-    assert_eq!(report["classes"][0]["breakdown"]["barrier_degree"], 4);
+    // The configured degree 4, raised by the SOS form's degree ladder (the class has 1000
+    // members) in even steps up to 12.
+    let degree = report["classes"][0]["breakdown"]["barrier_degree"]
+        .as_u64()
+        .expect("degree");
+    assert!((4..=12).contains(&degree) && degree % 2 == 0, "{degree}");
     let rust = RustCert::of(&report);
     let rf = report_file.to_string_lossy().into_owned();
     let export = |to: &str, file: &str| {
