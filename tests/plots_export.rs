@@ -284,7 +284,10 @@ fn exports_of_the_room_certificate_round_trip() {
     let degree = report["classes"][0]["breakdown"]["barrier_degree"]
         .as_u64()
         .expect("degree");
-    assert!((4..=12).contains(&degree) && degree % 2 == 0, "{degree}");
+    assert!(
+        (4..=12).contains(&degree) && degree.is_multiple_of(2),
+        "{degree}"
+    );
     let rust = RustCert::of(&report);
     let rf = report_file.to_string_lossy().into_owned();
     let export = |to: &str, file: &str| {
