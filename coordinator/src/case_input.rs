@@ -116,6 +116,29 @@ pub fn class_settings(settings: &SynthesisSettings, members: usize) -> Synthesis
     s
 }
 
+/// The job of a class of `members` subsystems represented by `representative`: its settings by
+/// [`class_settings`], and — when the case leaves the forms to the default portfolio — the
+/// exponential barrier only for a class of at least [`LADDER_MIN_MEMBERS`] members. Its search
+/// costs up to seconds per class, which pays off where the bound counts many times, not per
+/// distinct room of a heterogeneous network (the tube and the SOS form still run there; list
+/// `exp` in `--forms` or `[synthesis] forms` to have it for every class).
+pub fn class_job(
+    case: &Case,
+    representative: usize,
+    members: usize,
+    settings: &SynthesisSettings,
+) -> SubsystemJob {
+    let mut job = SubsystemJob::from_case(case, representative, &class_settings(settings, members));
+    if members < LADDER_MIN_MEMBERS && case.synthesis.forms.is_empty() {
+        job.case.synthesis.forms = smallgain_barrier::forms::Form::ALL
+            .iter()
+            .filter(|f| **f != smallgain_barrier::forms::Form::Exp)
+            .map(|f| f.name().to_string())
+            .collect();
+    }
+    job
+}
+
 /// Builds the problem of each class's representative (at most 1000 classes: identical
 /// subsystems build the same problem), so that what only the problem finds — a
 /// non-polynomial expression for an SOS method, an initial region outside the state set —

@@ -222,8 +222,7 @@ fn solve_exact(pipeline: &mut Pipeline, input: &CaseInput) -> anyhow::Result<Exa
     let mut jobs: Vec<SubsystemJob> = classes
         .iter()
         .map(|c| {
-            let settings = crate::case_input::class_settings(&input.settings, c.members.len());
-            SubsystemJob::from_case(case, c.representative, &settings)
+            crate::case_input::class_job(case, c.representative, c.members.len(), &input.settings)
         })
         .collect();
     let solved = solve_classes(pipeline, case, &classes, &mut jobs, &input.settings);

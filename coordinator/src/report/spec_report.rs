@@ -81,9 +81,12 @@ pub fn spec_jobs(
         match task_case(case, p, k) {
             Ok(tc) => {
                 for c in cls {
-                    let settings = crate::case_input::class_settings(settings, c.members.len());
-                    out.jobs
-                        .push(SubsystemJob::from_case(&tc, c.representative, &settings));
+                    out.jobs.push(crate::case_input::class_job(
+                        &tc,
+                        c.representative,
+                        c.members.len(),
+                        settings,
+                    ));
                     out.owner.push(k);
                 }
                 out.not_posed.push(None);

@@ -223,6 +223,26 @@ fn solve_boxes(
     }
 }
 
+/// The case the sampled members are solved in: the case's forms without the exponential
+/// barrier. A sample serves two things — its controller starts the box's tube proof, and its
+/// bound is the estimate the k-d split stops on (within a factor of the box's). A box is
+/// proved by the tube form only, so an estimate from the exp form (often 10⁻³⁰ and below)
+/// cannot be approached by any split: the clustering would run to its box budget, solving
+/// more samples each round.
+fn sample_case(case: &Case) -> Case {
+    let mut c = case.clone();
+    let forms = smallgain_barrier::forms::selected(&c.synthesis.forms).unwrap_or_default();
+    let kept: Vec<String> = forms
+        .iter()
+        .filter(|f| **f != smallgain_barrier::forms::Form::Exp)
+        .map(|f| f.name().to_string())
+        .collect();
+    if !kept.is_empty() {
+        c.synthesis.forms = kept;
+    }
+    c
+}
+
 /// The robust classes of `case` through `pipeline` (the parameters `names` vary).
 pub fn group(
     case: &Case,
@@ -233,6 +253,7 @@ pub fn group(
     threads: usize,
 ) -> Result<Grouped, BadInput> {
     let (pts, degree) = points(case, names)?;
+    let samples_case = sample_case(case);
     let mut by_degree: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
     for (i, d) in degree.iter().enumerate() {
         by_degree.entry(*d).or_default().push(i);
@@ -268,9 +289,11 @@ pub fn group(
         );
         let jobs: Vec<SubsystemJob> = samples
             .iter()
-            // A sample stands for one room: solved at the configured degree (no ladder).
+            // A sample stands for one room: solved at the configured degree (no ladder), in
+            // the forms a box can match (`sample_case`).
             .map(|&i| {
-                SubsystemJob::from_case(case, i, &crate::case_input::class_settings(settings, 1))
+                let st = crate::case_input::class_settings(settings, 1);
+                SubsystemJob::from_case(&samples_case, i, &st)
             })
             .collect();
         let solved = pipeline.solve(&jobs, &mut |_, _, _, _| {});
