@@ -291,7 +291,9 @@ fn spec_runs_use_the_worker_pool_the_cache_and_write_the_evidence() {
     let (_, o, again) = run_into("second", &[]);
     assert_eq!(again["execution"]["from_cache"], 1, "{}", stderr(&o));
     assert_eq!(again["execution"]["solved"], 0);
-    assert_eq!(again["spec"], r["spec"]);
+    // Equal apart from timing: a cached result is re-proved on read, and the exponential
+    // barrier's re-proof records its own verification time.
+    assert_eq!(strip(&again["spec"]), strip(&r["spec"]));
     // `verify` needs nothing but the report: run it from somewhere else.
     let elsewhere = tempfile::tempdir().expect("tmp");
     let f = first.join("report.json");
