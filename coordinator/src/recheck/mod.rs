@@ -231,6 +231,13 @@ fn exp_verification(
     ) {
         Ok((v, eta)) => {
             certificate.eta = eta;
+            // The form's fixed fields are claims too: `B = exp(q)` in user units with β = 1,
+            // no internal-input gain and no centred text (nothing else may be stored there).
+            certificate.beta = 1.0;
+            certificate.alpha = 0.0;
+            certificate.sum_form.rho_bar = 0.0;
+            certificate.barrier_centred_text = String::new();
+            certificate.barrier_centred = Poly::zero();
             v
         }
         Err(e) => {
