@@ -188,9 +188,16 @@ fn robust_grouping(
                 (false, Some(w)) => w,
                 (false, None) => std::thread::available_parallelism().map_or(1, |n| n.get()),
             };
-            let g = crate::robust::group(case, &names, &input.settings, &rs, pipeline, threads)?;
-            let s = g.summary.clone();
-            (Some(g), Some(s))
+            match crate::robust::group(case, &names, &input.settings, &rs, pipeline, threads)? {
+                crate::robust::Grouping::Boxes(g) => {
+                    let s = g.summary.clone();
+                    (Some(*g), Some(s))
+                }
+                crate::robust::Grouping::Exact(s) => {
+                    eprintln!("note: {}", s.note.as_deref().unwrap_or_default());
+                    (None, Some(s))
+                }
+            }
         }
         (ClassMode::Robust, Err(NotRobust::Homogeneous)) | (ClassMode::Exact, _) => (None, None),
         (ClassMode::Robust, Err(why)) => {

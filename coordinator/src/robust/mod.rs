@@ -76,6 +76,11 @@ struct Node {
     members: Vec<usize>,
     bx: ParameterBox,
     result: Option<JobResult>,
+    /// The parent box's bound (`None` for a group's first box).
+    parent_bound: Option<f64>,
+    /// Splits in this box's line that did not pay (see [`Node::judge`]), the parent's count
+    /// until this box is solved.
+    strikes: u32,
 }
 
 impl Node {
@@ -84,6 +89,15 @@ impl Node {
             Some(Ok(r)) => r.outcome.bound(),
             _ => 1.0,
         }
+    }
+
+    /// Counts a strike once the box is solved: its certificate is trivial (bound ≥ 1: the tube
+    /// does not close over the box) or did not at least halve its parent's bound. A box that
+    /// paid resets the count; a line of [`MAX_STRIKES`] strikes is not split further.
+    fn judge(&mut self) {
+        let b = self.bound();
+        let paid = b < 1.0 && self.parent_bound.is_none_or(|p| b <= 0.5 * p);
+        self.strikes = if paid { 0 } else { self.strikes + 1 };
     }
 
     /// The `k` members sampled for the estimate: evenly spaced in index order (the draws are
@@ -137,6 +151,8 @@ fn split(node: &Node, pts: &[Vec<f64>], names: &[String], scale: &[f64]) -> Opti
         bx: ParameterBox::hull(names, members.iter().map(|&i| pts[i].clone())),
         members,
         result: None,
+        parent_bound: Some(node.bound()),
+        strikes: node.strikes,
     };
     Some([child(l), child(r)])
 }
@@ -220,6 +236,7 @@ fn solve_boxes(
     });
     for (k, r) in solved {
         nodes[k].result = Some(Ok(r));
+        nodes[k].judge();
     }
 }
 
@@ -243,48 +260,120 @@ fn sample_case(case: &Case) -> Case {
     c
 }
 
-/// The robust classes of `case` through `pipeline` (the parameters `names` vary).
-pub fn group(
-    case: &Case,
-    names: &[String],
-    settings: &SynthesisSettings,
-    rs: &RobustSettings,
-    pipeline: &mut Pipeline,
-    threads: usize,
-) -> Result<Grouped, BadInput> {
-    let (pts, degree) = points(case, names)?;
-    let samples_case = sample_case(case);
-    let mut by_degree: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
-    for (i, d) in degree.iter().enumerate() {
-        by_degree.entry(*d).or_default().push(i);
-    }
-    let all = ParameterBox::hull(names, pts.iter().cloned());
-    let scale: Vec<f64> = all
-        .bounds
-        .iter()
-        .map(|(_, lo, hi)| (hi - lo).max(f64::MIN_POSITIVE))
-        .collect();
-    let mut nodes: Vec<Node> = by_degree
-        .into_iter()
-        .map(|(d, members)| Node {
-            in_degree: d,
-            bx: ParameterBox::hull(names, members.iter().map(|&i| pts[i].clone())),
-            members,
-            result: None,
+/// A line of boxes whose certificates did not pay for this many splits in a row is not split
+/// further ([`Node::judge`]).
+pub const MAX_STRIKES: u32 = 2;
+
+/// What [`group`] hands back: the boxes, or — when they cannot win what they cost — the
+/// summary of the attempt, whose note says why exact classes are used instead.
+pub enum Grouping {
+    /// The boxes' classes, solved.
+    Boxes(Box<Grouped>),
+    /// Exact classes instead (`mode: exact`, the note saying why).
+    Exact(RobustSummary),
+}
+
+/// How the k-d clustering ended.
+enum Ending {
+    /// The boxes' total is within the factor of the estimated exact total.
+    Met,
+    /// Interrupted: the boxes as they are, unsolved ones counted as interrupted.
+    Interrupted,
+    /// The sampled members' own bounds already sum to ≥ 1: the exact classes' network bound
+    /// is trivial (estimated), so no box can prove more; nothing is gained by splitting.
+    Trivial,
+    /// The boxes that can still be split cannot bring the total within the factor: the rest
+    /// (single members, lines that did not pay for [`MAX_STRIKES`] splits) is above it alone.
+    Futile,
+    /// The box budget is spent.
+    Budget,
+}
+
+/// The k-d clustering in progress.
+struct Kd<'a> {
+    case: &'a Case,
+    names: &'a [String],
+    settings: &'a SynthesisSettings,
+    rs: &'a RobustSettings,
+    pts: Vec<Vec<f64>>,
+    scale: Vec<f64>,
+    samples_case: Case,
+    nodes: Vec<Node>,
+    estimate: HashMap<usize, Sampled>,
+    rounds: usize,
+    sent: usize,
+    from_cache: usize,
+    workers: Option<Vec<WorkerStats>>,
+    box_total: f64,
+    est_total: f64,
+    box_seconds: f64,
+    boxes_solved: usize,
+}
+
+impl<'a> Kd<'a> {
+    fn new(
+        case: &'a Case,
+        names: &'a [String],
+        settings: &'a SynthesisSettings,
+        rs: &'a RobustSettings,
+    ) -> Result<Kd<'a>, BadInput> {
+        let (pts, degree) = points(case, names)?;
+        let mut by_degree: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+        for (i, d) in degree.iter().enumerate() {
+            by_degree.entry(*d).or_default().push(i);
+        }
+        let all = ParameterBox::hull(names, pts.iter().cloned());
+        let scale: Vec<f64> = all
+            .bounds
+            .iter()
+            .map(|(_, lo, hi)| (hi - lo).max(f64::MIN_POSITIVE))
+            .collect();
+        let nodes: Vec<Node> = by_degree
+            .into_iter()
+            .map(|(d, members)| Node {
+                in_degree: d,
+                bx: ParameterBox::hull(names, members.iter().map(|&i| pts[i].clone())),
+                members,
+                result: None,
+                parent_bound: None,
+                strikes: 0,
+            })
+            .collect();
+        Ok(Kd {
+            case,
+            names,
+            settings,
+            rs,
+            pts,
+            scale,
+            samples_case: sample_case(case),
+            nodes,
+            estimate: HashMap::new(),
+            rounds: 0,
+            sent: 0,
+            from_cache: 0,
+            workers: None,
+            box_total: 0.0,
+            est_total: 0.0,
+            box_seconds: 0.0,
+            boxes_solved: 0,
         })
-        .collect();
-    let mut estimate: HashMap<usize, Sampled> = HashMap::new();
-    let (mut rounds, mut sent, mut from_cache) = (0, 0, 0);
-    let mut workers;
-    let mut interrupted = false;
-    let (mut box_total, mut est_total) = (0.0, 0.0);
-    let mut box_seconds = 0.0;
-    loop {
-        rounds += 1;
-        let samples = new_samples(&nodes, &estimate, rs);
-        let unsolved = nodes.iter().filter(|n| n.result.is_none()).count();
+    }
+
+    /// The estimated exact total of `n`'s members: `n` times its sample's mean bound.
+    fn est(&self, n: &Node) -> f64 {
+        let s = n.sample(self.rs.samples);
+        let sum: f64 = s.iter().map(|i| self.estimate[i].bound).sum();
+        n.members.len() as f64 * sum / s.len() as f64
+    }
+
+    /// Solves the round's new samples through the pipeline; `false` if interrupted.
+    fn sample(&mut self, pipeline: &mut Pipeline) -> bool {
+        let samples = new_samples(&self.nodes, &self.estimate, self.rs);
+        let unsolved = self.nodes.iter().filter(|n| n.result.is_none()).count();
         eprintln!(
-            "robust classes, round {rounds}: {} sampled member(s), then {unsolved} box(es)",
+            "robust classes, round {}: {} sampled member(s), then up to {unsolved} box(es)",
+            self.rounds,
             samples.len(),
         );
         let jobs: Vec<SubsystemJob> = samples
@@ -292,48 +381,95 @@ pub fn group(
             // A sample stands for one room: solved at the configured degree (no ladder), in
             // the forms a box can match (`sample_case`).
             .map(|&i| {
-                let st = crate::case_input::class_settings(settings, 1);
-                SubsystemJob::from_case(&samples_case, i, &st)
+                let st = crate::case_input::class_settings(self.settings, 1);
+                SubsystemJob::from_case(&self.samples_case, i, &st)
             })
             .collect();
         let solved = pipeline.solve(&jobs, &mut |_, _, _, _| {});
-        sent += solved.sent;
-        from_cache += solved.from_cache;
-        workers = solved.workers;
+        self.sent += solved.sent;
+        self.from_cache += solved.from_cache;
+        self.workers = solved.workers;
         let mut results = solved.results.into_iter();
+        let mut interrupted = false;
         for &i in &samples {
             let r = results.next();
             interrupted |= matches!(r, Some(Err(JobFailure::Interrupted)) | None);
-            estimate.insert(i, Sampled::of(r));
+            self.estimate.insert(i, Sampled::of(r));
         }
-        if interrupted {
-            break;
+        !interrupted
+    }
+
+    /// One round: samples, then (unless the estimate already says nothing can be won) the
+    /// unsolved boxes, then the stopping rule and the splits. `Some` when the clustering ends.
+    fn round(&mut self, pipeline: &mut Pipeline, threads: usize) -> Option<Ending> {
+        self.rounds += 1;
+        if !self.sample(pipeline) {
+            return Some(Ending::Interrupted);
+        }
+        self.est_total = self.nodes.iter().map(|n| self.est(n)).sum();
+        if self.est_total >= 1.0 {
+            eprintln!(
+                "robust classes: estimated exact total {:.3e} >= 1: no box can win it back",
+                self.est_total
+            );
+            return Some(Ending::Trivial);
         }
         let t0 = std::time::Instant::now();
-        solve_boxes(case, &mut nodes, &estimate, settings, threads);
-        box_seconds += t0.elapsed().as_secs_f64();
-        let est = |n: &Node| -> f64 {
-            let s = n.sample(rs.samples);
-            let sum: f64 = s.iter().map(|i| estimate[i].bound).sum();
-            n.members.len() as f64 * sum / s.len() as f64
-        };
-        box_total = nodes
+        self.boxes_solved += self.nodes.iter().filter(|n| n.result.is_none()).count();
+        solve_boxes(
+            self.case,
+            &mut self.nodes,
+            &self.estimate,
+            self.settings,
+            threads,
+        );
+        self.box_seconds += t0.elapsed().as_secs_f64();
+        self.box_total = self
+            .nodes
             .iter()
             .map(|n| n.members.len() as f64 * n.bound())
             .sum();
-        est_total = nodes.iter().map(est).sum();
         eprintln!(
-            "robust classes: {} box(es), box total {box_total:.3e}, estimated exact total {est_total:.3e}",
-            nodes.len()
+            "robust classes: {} box(es), box total {:.3e}, estimated exact total {:.3e}",
+            self.nodes.len(),
+            self.box_total,
+            self.est_total
         );
-        if box_total <= rs.factor * est_total || nodes.len() >= rs.max_boxes {
-            break;
+        if self.box_total <= self.rs.factor * self.est_total {
+            return Some(Ending::Met);
         }
-        let mut over: Vec<(f64, usize)> = nodes
+        if self.nodes.len() >= self.rs.max_boxes {
+            return Some(Ending::Budget);
+        }
+        self.split_round()
+    }
+
+    /// Whether `n` may be split: several members, and a line that still pays.
+    fn splittable(n: &Node) -> bool {
+        n.members.len() > 1 && n.strikes < MAX_STRIKES
+    }
+
+    /// Splits the boxes whose own total exceeds the factor times their estimate by the most;
+    /// `Some(Futile)` if none can be split, or if what cannot be split already keeps the total
+    /// above the target (a box is taken to reach at best its members' estimated total).
+    fn split_round(&mut self) -> Option<Ending> {
+        let fixed: f64 = self
+            .nodes
+            .iter()
+            .map(|n| match Self::splittable(n) {
+                true => self.est(n),
+                false => n.members.len() as f64 * n.bound(),
+            })
+            .sum();
+        if fixed > self.rs.factor * self.est_total {
+            return Some(Ending::Futile);
+        }
+        let mut over: Vec<(f64, usize)> = self
+            .nodes
             .iter()
             .enumerate()
-            .filter(|(_, n)| n.members.len() > 1)
-            .map(|(k, n)| (n.members.len() as f64 * n.bound() - rs.factor * est(n), k))
+            .filter(|(_, n)| Self::splittable(n))
+            .map(|(k, n)| (n.members.len() as f64 * n.bound() - self.rs.factor * self.est(n), k))
             .filter(|(excess, _)| *excess > 0.0)
             .collect();
         over.sort_by(|a, b| b.0.total_cmp(&a.0));
@@ -341,40 +477,93 @@ pub fn group(
         // boxes that matter, those within a factor 100 of the largest excess.
         let top = over.first().map_or(0.0, |o| o.0);
         over.retain(|o| o.0 >= 0.01 * top);
-        over.truncate(rs.max_boxes - nodes.len());
-        let mut split_any = false;
+        over.truncate(self.rs.max_boxes - self.nodes.len());
         let mut doomed: Vec<usize> = Vec::new();
         let mut children: Vec<Node> = Vec::new();
         for (_, k) in over {
-            if let Some([l, r]) = split(&nodes[k], &pts, names, &scale) {
+            if let Some([l, r]) = split(&self.nodes[k], &self.pts, self.names, &self.scale) {
                 doomed.push(k);
                 children.push(l);
                 children.push(r);
-                split_any = true;
             }
         }
-        if !split_any {
-            break;
+        if doomed.is_empty() {
+            return Some(Ending::Futile);
         }
         doomed.sort_unstable();
         for k in doomed.into_iter().rev() {
-            nodes.swap_remove(k);
+            self.nodes.swap_remove(k);
         }
-        nodes.extend(children);
+        self.nodes.extend(children);
+        None
     }
-    nodes.sort_by_key(|n| n.members[0]);
-    let summary = RobustSummary {
-        mode: ClassMode::Robust,
-        note: None,
-        parameters: names.to_vec(),
-        settings: rs.clone(),
-        rounds,
-        sampled: estimate.len(),
-        box_total,
-        estimated_exact_total: est_total,
-        box_seconds,
+
+    /// The report's `robust` section for how the clustering ended.
+    fn summary(&self, ending: &Ending) -> RobustSummary {
+        let (b, e, f) = (self.box_total, self.est_total, self.rs.factor);
+        let note = match ending {
+            Ending::Met | Ending::Interrupted => None,
+            Ending::Trivial => Some(format!(
+                "the sampled members' own bounds already sum to about {e:.3e} >= 1 (from {} \
+                 sampled member(s)): the exact classes' bound is trivial too and no box \
+                 certificate can prove more, so the boxes were not split further",
+                self.estimate.len()
+            )),
+            Ending::Futile => Some(format!(
+                "the {} box(es) total {b:.3e}, above {f} x the estimated exact total {e:.3e}, \
+                 and the boxes left to split cannot close the gap (the others are single \
+                 members or did not pay for {MAX_STRIKES} splits)",
+                self.nodes.len()
+            )),
+            Ending::Budget => Some(format!(
+                "the box budget of {} is spent with the boxes' total {b:.3e} above {f} x the \
+                 estimated exact total {e:.3e}",
+                self.rs.max_boxes
+            )),
+        };
+        RobustSummary {
+            mode: match note {
+                None => ClassMode::Robust,
+                Some(_) => ClassMode::Exact,
+            },
+            note: note.map(|n| format!("robust classes not used: {n}; exact classes instead")),
+            parameters: self.names.to_vec(),
+            settings: self.rs.clone(),
+            rounds: self.rounds,
+            sampled: self.estimate.len(),
+            box_total: b,
+            estimated_exact_total: e,
+            box_seconds: self.box_seconds,
+            boxes_solved: self.boxes_solved,
+        }
+    }
+}
+
+/// The robust classes of `case` through `pipeline` (the parameters `names` vary), or exact
+/// classes when the boxes cannot win what they cost ([`Grouping::Exact`]: the caller solves
+/// them).
+pub fn group(
+    case: &Case,
+    names: &[String],
+    settings: &SynthesisSettings,
+    rs: &RobustSettings,
+    pipeline: &mut Pipeline,
+    threads: usize,
+) -> Result<Grouping, BadInput> {
+    let mut kd = Kd::new(case, names, settings, rs)?;
+    let ending = loop {
+        if let Some(end) = kd.round(pipeline, threads) {
+            break end;
+        }
     };
-    finish(case, nodes, settings, summary, (sent, from_cache, workers))
+    let summary = kd.summary(&ending);
+    if summary.mode == ClassMode::Exact {
+        return Ok(Grouping::Exact(summary));
+    }
+    let mut nodes = kd.nodes;
+    nodes.sort_by_key(|n| n.members[0]);
+    let counts = (kd.sent, kd.from_cache, kd.workers);
+    finish(case, nodes, settings, summary, counts).map(|g| Grouping::Boxes(Box::new(g)))
 }
 
 /// The round's sample members not yet estimated.
@@ -452,5 +641,6 @@ pub fn fallback(why: &NotRobust) -> RobustSummary {
         box_total: 0.0,
         estimated_exact_total: 0.0,
         box_seconds: 0.0,
+        boxes_solved: 0,
     }
 }

@@ -59,4 +59,8 @@ pub struct RobustSummary {
     pub estimated_exact_total: f64,
     /// Seconds spent solving the boxes (in this process).
     pub box_seconds: f64,
+    /// Box certificates solved over all rounds (each a tube search over its box); absent in
+    /// reports written before it was recorded.
+    #[serde(default)]
+    pub boxes_solved: usize,
 }
