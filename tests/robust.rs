@@ -177,3 +177,61 @@ fn exact_classes_on_request_and_with_a_note_where_robust_is_not_sound() {
     let v = smallgain(&["verify", &out2.join("report.json").to_string_lossy()]);
     assert_eq!(v.status.code(), Some(0), "{}", stdout(&v));
 }
+
+/// The fixed controller of the heterogeneous rooms cannot make a box certificate work (a box's
+/// tube bound is 1, or far above its members' own): the k-d clustering gives up after a split
+/// or two instead of splitting to its box budget, and the run falls back to exact classes
+/// with a note, at their bound, and `verify` passes.
+#[test]
+fn boxes_that_cannot_pay_fall_back_to_exact_classes_after_few_solves() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = rooms(&dir, 24);
+    let run = |out: &str, classes: &str| {
+        let out = dir.path().join(out);
+        let o = smallgain(&[
+            "run",
+            &case,
+            "--in-process",
+            "--method",
+            "fixed",
+            "--no-diagnose",
+            "--classes",
+            classes,
+            "--out",
+            &out.to_string_lossy(),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+        (out.join("report.json"), o)
+    };
+    let (file, o) = run("robust", "robust");
+    let r = read(&file);
+    let s = &r["robust"];
+    assert_eq!(s["mode"], "exact", "{s}");
+    let note = s["note"].as_str().unwrap();
+    assert!(
+        note.starts_with("robust classes not used: ") && note.ends_with("exact classes instead"),
+        "{note}"
+    );
+    assert!(stderr(&o).contains(note), "{}", stderr(&o));
+    // Before the fix this case split to its budget of 64 boxes, sampling most rooms.
+    let boxes = s["boxes_solved"].as_u64().unwrap();
+    assert!((1..=4).contains(&boxes), "{boxes} boxes solved: {s}");
+    assert!(s["rounds"].as_u64().unwrap() <= 2, "{s}");
+    assert!(s["sampled"].as_u64().unwrap() <= 6, "{s}");
+    assert_eq!(r["classes"].as_array().unwrap().len(), 24);
+    assert!(r["classes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|c| c.get("parameter_box").is_none_or(Value::is_null)));
+
+    let (exact, _) = run("exact", "exact");
+    let e = read(&exact);
+    let (lb, lbe) = (
+        r["lower_bound"].as_f64().unwrap(),
+        e["lower_bound"].as_f64().unwrap(),
+    );
+    assert!(lb >= lbe, "robust fallback {lb} < exact {lbe}");
+    let v = smallgain(&["verify", &file.to_string_lossy()]);
+    assert_eq!(v.status.code(), Some(0), "{}\n{}", stdout(&v), stderr(&v));
+}

@@ -469,7 +469,12 @@ impl<'a> Kd<'a> {
             .iter()
             .enumerate()
             .filter(|(_, n)| Self::splittable(n))
-            .map(|(k, n)| (n.members.len() as f64 * n.bound() - self.rs.factor * self.est(n), k))
+            .map(|(k, n)| {
+                (
+                    n.members.len() as f64 * n.bound() - self.rs.factor * self.est(n),
+                    k,
+                )
+            })
             .filter(|(excess, _)| *excess > 0.0)
             .collect();
         over.sort_by(|a, b| b.0.total_cmp(&a.0));

@@ -262,7 +262,19 @@ fn hinted_tube(p: &CsbcProblem, h: &TubeHint) -> Option<TubeCertificate> {
     if let Some(v) = proved(hi) {
         (lo, ver) = (hi, v);
     } else {
+        // Every radius up to `r1` has the trivial bound 1 (the closed-form tail, no proof):
+        // prove `r1` first, and if it fails, nothing below it is worth a proof.
+        let r1 = trivial_radius(p, hi);
+        if r1 > 0.0 {
+            match proved(r1) {
+                Some(v) => (lo, ver) = (r1, v),
+                None => hi = r1,
+            }
+        }
         for _ in 0..BOX_BISECTIONS {
+            if hi <= r1 {
+                break;
+            }
             let mid = 0.5 * (lo + hi);
             match proved(mid) {
                 Some(v) => (lo, ver) = (mid, v),
@@ -280,6 +292,24 @@ fn hinted_tube(p: &CsbcProblem, h: &TubeHint) -> Option<TubeCertificate> {
         controller_text: h.controller.iter().map(|u| u.to_string()).collect(),
         verification: ver,
     })
+}
+
+/// The largest radius in `[0, hi]` (to the bisection's resolution) whose tube bound is still
+/// the trivial 1: below it no radius is worth proving. 0 when even `hi/2^k` is non-trivial.
+fn trivial_radius(p: &CsbcProblem, hi: f64) -> f64 {
+    let trivial = |r: f64| tube_bound(p, r).map_or(true, |(_, _, b)| b >= 1.0);
+    let (mut lo, mut up) = (0.0, hi);
+    if !trivial(lo) {
+        return 0.0;
+    }
+    for _ in 0..2 * BOX_BISECTIONS {
+        let mid = 0.5 * (lo + up);
+        match trivial(mid) {
+            true => lo = mid,
+            false => up = mid,
+        }
+    }
+    lo
 }
 
 /// Why the vertex argument does not apply.
