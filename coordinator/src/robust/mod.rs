@@ -14,6 +14,13 @@
 //! estimate by the most (within a factor 100 of the largest excess) are split at the median
 //! member along their relatively widest parameter. Only the
 //! boxes' certificates enter the bound; the samples are estimates and nothing else.
+//!
+//! The clustering gives up, and `run` solves exact classes instead (with a note saying why),
+//! when boxes cannot win back what they cost: the estimated exact total is ≥ 1 (checked before
+//! the round's boxes are solved: the exact classes' bound is trivial too), or what cannot be
+//! split — single members, and lines of boxes that did not pay for [`MAX_STRIKES`] splits (a
+//! box pays when its certificate is non-trivial and at most half its parent's bound) — already
+//! keeps the total above the target, or no box can be split, or the box budget is spent.
 
 pub mod verify;
 
