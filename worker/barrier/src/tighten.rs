@@ -29,7 +29,7 @@ use smallgain_poly::{Poly, Var};
 use smallgain_verify::{prove_at_least, sample_min, BnbOptions, BoxDomain, Verdict};
 use std::time::Duration;
 
-mod sample;
+pub(crate) mod sample;
 
 /// The proved constants of a barrier (centred coordinates, `β = 1`).
 #[derive(Clone, Debug)]
@@ -62,7 +62,8 @@ struct Min {
     delta: f64,
 }
 
-fn grid_for(dim: usize) -> usize {
+/// Grid points per axis for sampling a condition on a box of `dim` used axes.
+pub(crate) fn grid_for(dim: usize) -> usize {
     match dim {
         0 | 1 => 201,
         2 => 41,

@@ -11,6 +11,7 @@ use super::centring::{centred_poly, centred_problem};
 use super::certificate::{Certificate, ConditionCheck, Verification};
 use super::definition32::{self, required, Kind, Pieces};
 use super::problem::{CsbcProblem, Piece};
+use super::tighten::grid_for;
 use smallgain_poly::{expectation, point, IntervalPoly, Poly, Var};
 use smallgain_verify::{prove_enclosed_at_least, sample_min, BnbOptions, BoxDomain, Verdict};
 use std::collections::HashMap;
@@ -211,7 +212,33 @@ pub fn conditions(p: &CsbcProblem, q: &CsbcProblem, c: &Certificate) -> Vec<Cond
     out
 }
 
-/// Checks one condition: sampling, then branch and bound.
+/// How many of the sampling grid's lowest local minima are polished (one basin's grid points
+/// would all polish to the same point).
+const SAMPLE_STARTS: usize = 5;
+
+/// The lowest value of `poly` found on `domain` and where (float arithmetic, **not** a proof):
+/// the tensor-grid sampler with Newton polish from the grid's lowest local minima
+/// ([`crate::tighten::sample::lowest_point`]), or
+/// the verifier's refined sampling ([`sample_min`]) where that sampler cannot run (a grid too
+/// large, a value that is not finite).
+fn sampled_lowest(poly: &Poly, domain: &BoxDomain) -> Result<(f64, Vec<(String, f64)>), String> {
+    if let Some(l) =
+        crate::tighten::sample::lowest_point(poly, domain.axes(), grid_for, SAMPLE_STARTS)
+    {
+        let at = domain
+            .axes()
+            .iter()
+            .zip(&l.point)
+            .map(|(a, &v)| (a.0.name(), v))
+            .collect();
+        return Ok((l.value, at));
+    }
+    let s = sample_min(poly, domain, grid_for(domain.dim()), true).map_err(|e| e.to_string())?;
+    Ok((s.min_value, s.argmin))
+}
+
+/// Checks one condition: sampling (candidates and the reported sampled minimum), then branch
+/// and bound (the proof).
 pub fn check(cond: &Condition, time_limit: Duration) -> ConditionCheck {
     let fail = |why: String| ConditionCheck {
         name: format!("{} ({why})", cond.name),
@@ -225,16 +252,10 @@ pub fn check(cond: &Condition, time_limit: Duration) -> ConditionCheck {
         Ok(d) => d,
         Err(e) => return fail(e.to_string()),
     };
-    let grid = match domain.dim() {
-        0 | 1 => 201,
-        2 => 41,
-        3 => 17,
-        _ => 9,
-    };
     let (mid, _) = cond.poly.split();
-    let sampled = match sample_min(&mid, &domain, grid, true) {
+    let (sampled_min, argmin) = match sampled_lowest(&mid, &domain) {
         Ok(s) => s,
-        Err(e) => return fail(e.to_string()),
+        Err(e) => return fail(e),
     };
     let opts = BnbOptions {
         time_limit: Some(time_limit),
@@ -252,12 +273,12 @@ pub fn check(cond: &Condition, time_limit: Duration) -> ConditionCheck {
         Verdict::Refuted { point, .. } => (false, None, Some(point), 0),
         Verdict::Undecided { boxes, .. } => (false, None, None, boxes),
     };
-    let witness = witness.or_else(|| (sampled.min_value < 0.0).then(|| sampled.argmin.clone()));
+    let witness = witness.or_else(|| (sampled_min < 0.0).then_some(argmin));
     ConditionCheck {
         name: cond.name.clone(),
-        sampled_min: sampled.min_value,
+        sampled_min,
         proved_lower_bound: lb,
-        proved: proved && sampled.min_value >= 0.0,
+        proved: proved && sampled_min >= 0.0,
         witness,
         boxes,
     }

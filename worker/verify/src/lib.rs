@@ -71,5 +71,5 @@ pub use domain::BoxDomain;
 pub use enclosed::{coefficient_slack, prove_enclosed_at_least};
 pub use enclosure::{enclose, enclose_second_order};
 pub use error::VerifyError;
-pub use sampling::{grid_values, sample_min, SampleResult, MAX_GRID_POINTS};
+pub use sampling::{grid_values, odometer_step, sample_min, SampleResult, MAX_GRID_POINTS};
 pub use tape::{Node, Tape, TapeBuilder, TapeError};

@@ -90,19 +90,7 @@ pub fn sample_min(
             worst.insert(pos, (v, x.clone()));
             worst.truncate(REFINE_STARTS);
         }
-        // Odometer step.
-        let mut k = 0;
-        while k < n {
-            idx[k] += 1;
-            if idx[k] < coords[k].len() {
-                x[k] = coords[k][idx[k]];
-                break;
-            }
-            idx[k] = 0;
-            x[k] = coords[k][0];
-            k += 1;
-        }
-        if k == n {
+        if !odometer_step(&mut idx, &mut x, &coords) {
             break;
         }
     }
@@ -145,7 +133,22 @@ pub fn sample_min(
     })
 }
 
-/// `count` equally spaced points of `[lo, hi]` with both ends exact (one point if `lo == hi`).
+/// One step of a tensor grid's odometer, the first axis fastest: advances the grid index
+/// `idx` and its point `x` (`x[k] = coords[k][idx[k]]`) to the next grid point and returns
+/// `true`, or, after the last point, resets both to the first point and returns `false`.
+pub fn odometer_step(idx: &mut [usize], x: &mut [f64], coords: &[Vec<f64>]) -> bool {
+    for k in 0..idx.len() {
+        idx[k] += 1;
+        if idx[k] < coords[k].len() {
+            x[k] = coords[k][idx[k]];
+            return true;
+        }
+        idx[k] = 0;
+        x[k] = coords[k][0];
+    }
+    false
+}
+
 /// The values of `p` (float arithmetic) on the full grid of `domain` with `n_grid_per_axis`
 /// equally spaced points on every axis (both ends included; fewer than 2 counts as 2), the
 /// first axis fastest. Two polynomials sampled on the same domain with the same count are
@@ -181,23 +184,13 @@ pub fn grid_values(
     let mut x: Vec<f64> = coords.iter().map(|c| c[0]).collect();
     loop {
         out.push(c.eval(&x));
-        let mut k = 0;
-        while k < n {
-            idx[k] += 1;
-            if idx[k] < coords[k].len() {
-                x[k] = coords[k][idx[k]];
-                break;
-            }
-            idx[k] = 0;
-            x[k] = coords[k][0];
-            k += 1;
-        }
-        if k == n {
+        if !odometer_step(&mut idx, &mut x, &coords) {
             return Ok(out);
         }
     }
 }
 
+/// `count` equally spaced points of `[lo, hi]` with both ends exact (one point if `lo == hi`).
 fn axis_points(lo: f64, hi: f64, count: usize) -> Vec<f64> {
     if lo >= hi {
         return vec![lo];

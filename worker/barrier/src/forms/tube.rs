@@ -142,6 +142,20 @@ pub fn prove_tube(
     r: f64,
     max_boxes: usize,
 ) -> Result<Verification, TubeError> {
+    let closed = closed_loop(p, controller)?;
+    prove_tube_with(p, controller, &closed, tube, r, max_boxes)
+}
+
+/// [`prove_tube`] with the closed loop `closed` ([`closed_loop`] of `p` and `controller`)
+/// formed by the caller: a search tries many boxes and radii on one controller.
+fn prove_tube_with(
+    p: &CsbcProblem,
+    controller: &[Poly],
+    closed: &[IntervalPoly],
+    tube: &[(String, f64, f64)],
+    r: f64,
+    max_boxes: usize,
+) -> Result<Verification, TubeError> {
     let t0 = Instant::now();
     let mut conditions = Vec::new();
     let set_check = |name: &str, ok: bool| ConditionCheck {
@@ -164,7 +178,6 @@ pub fn prove_tube(
         "tube ∩ Xu = ∅",
         p.unsafe_pieces.iter().all(|u| disjoint(&r_box, u)),
     ));
-    let closed = closed_loop(p, controller)?;
     let (_, noise) = noise_boxes(p, r)?;
     let mut axes: Vec<Axis> = r_box.vars();
     axes.extend(p.w_box.vars());
@@ -210,7 +223,7 @@ pub fn prove_tube(
         Ok(())
     };
     let constant = |c: f64| IntervalPoly::constant(point(c));
-    for ((name, lo, hi), f) in tube.iter().zip(&closed) {
+    for ((name, lo, hi), f) in tube.iter().zip(closed) {
         prove(format!("{name}⁺ ≥ {lo}"), f.sub(&constant(*lo)), &domain)?;
         prove(format!("{name}⁺ ≤ {hi}"), constant(*hi).sub(f), &domain)?;
     }
@@ -308,6 +321,7 @@ pub fn synthesize_tube(
         .iter()
         .find(|d| inside(&hull, d))
         .ok_or_else(|| TubeError::NotApplicable("X0 is not inside one piece of X \\ Xu".into()))?;
+    let closed = closed_loop(p, controller)?;
     let mut best: Option<TubeCertificate> = None;
     let mut last_reason = String::from("no box tried");
     for &theta in &st.shrink {
@@ -320,19 +334,26 @@ pub fn synthesize_tube(
             })
             .collect();
         let proved = |r: f64| -> Result<Option<Verification>, TubeError> {
-            let v = prove_tube(p, controller, &tube, r, st.max_boxes)?;
+            let v = prove_tube_with(p, controller, &closed, &tube, r, st.max_boxes)?;
             Ok(v.verified.then_some(v))
         };
-        let Some(mut ver) = proved(0.0)? else {
+        // The bound depends on `r` alone and invariance is monotone in `r`: a box not proved at
+        // the best radius so far cannot beat it, so it costs one proof (at `r = 0` for the
+        // first box proved).
+        let start = best.as_ref().map_or(0.0, |b| b.radius);
+        let Some(mut ver) = proved(start)? else {
             last_reason = format!("θ = {theta}: not invariant even without noise");
             continue;
         };
-        let (mut lo, mut hi) = (0.0, st.radius_max);
+        let (mut lo, mut hi) = (start, st.radius_max);
         if let Some(v) = proved(hi)? {
             lo = hi;
             ver = v;
         } else {
             for _ in 0..st.bisections {
+                if settled(p, lo, hi)? {
+                    break;
+                }
                 let mid = 0.5 * (lo + hi);
                 match proved(mid)? {
                     Some(v) => {
@@ -357,6 +378,18 @@ pub fn synthesize_tube(
         }
     }
     best.ok_or(TubeError::NotFound(last_reason))
+}
+
+/// Relative gap at which the bisection on `r` stops: the bound at the proved `lo` is within
+/// this factor of the bound at the refuted `hi`, so of the bound at the largest provable `r`.
+const BOUND_GAP: f64 = 1e-2;
+
+/// Whether the bisection on `r ∈ [lo, hi)` can stop: the bounds at `lo` and `hi` differ by at
+/// most [`BOUND_GAP`] (relative).
+fn settled(p: &CsbcProblem, lo: f64, hi: f64) -> Result<bool, TubeError> {
+    let (_, _, at_lo) = tube_bound(p, lo)?;
+    let (_, _, at_hi) = tube_bound(p, hi)?;
+    Ok(at_lo <= at_hi * (1.0 + BOUND_GAP))
 }
 
 fn hull_of(pieces: &[Piece], names: &[String]) -> Option<Piece> {

@@ -8,6 +8,7 @@
 //! Newton steps with backtracking, then a coordinate pattern search, both inside the box.
 
 use smallgain_poly::{Poly, Var};
+use smallgain_verify::odometer_step;
 
 /// A polynomial as dense terms over fixed axes: `Σ_t c_t Π_a x_a^{e_{t,a}}`.
 pub(crate) struct Terms {
@@ -138,6 +139,8 @@ impl Terms {
         let d0 = self.deg[0] as usize;
         let mut out = Vec::with_capacity(total);
         let mut idx = vec![0usize; dim];
+        // The point of the axes after the first (only the index is read here).
+        let mut rest: Vec<f64> = coords.iter().map(|c| c[0]).collect();
         let mut uni = vec![0.0; d0 + 1];
         for _ in 0..total / coords[0].len() {
             uni.iter_mut().for_each(|v| *v = 0.0);
@@ -154,13 +157,7 @@ impl Terms {
             for &x in &coords[0] {
                 out.push(uni.iter().rev().fold(0.0, |s, &c| s * x + c));
             }
-            for (a, i) in idx.iter_mut().enumerate().skip(1) {
-                *i += 1;
-                if *i < coords[a].len() {
-                    break;
-                }
-                *i = 0;
-            }
+            odometer_step(&mut idx[1..], &mut rest[1..], &coords[1..]);
         }
         out
     }
@@ -216,15 +213,38 @@ impl Terms {
     }
 }
 
+/// The lowest point found for a polynomial on a box ([`lowest_point`]). Not a proof.
+pub(crate) struct Lowest {
+    /// The lowest value found (float arithmetic).
+    pub(crate) value: f64,
+    /// Where it was found, one coordinate per axis of the box.
+    pub(crate) point: Vec<f64>,
+    /// The largest magnitude seen on the grid (at least `|value|`).
+    pub(crate) scale: f64,
+}
+
 /// The lowest value found for `poly` on the box `axes` and the largest magnitude seen on its
-/// grid (for the proof's slack floor): `None` if `poly` cannot be expanded over the axes, the
-/// grid would be too large, or a value is not finite. `per_axis(d)`: grid points per axis for
-/// `d` axes that `poly` uses (the others stay at their midpoint).
+/// grid (for the proof's slack floor): [`lowest_point`] without the point.
 pub(crate) fn lowest(
     poly: &Poly,
     axes: &[(Var, f64, f64)],
     per_axis: fn(usize) -> usize,
 ) -> Option<(f64, f64)> {
+    lowest_point(poly, axes, per_axis, 1).map(|l| (l.value, l.scale))
+}
+
+/// The lowest point found for `poly` on the box `axes`: the tensor grid's `starts` lowest local
+/// minima (grid points no higher than their neighbours along every axis; the grid's lowest
+/// point first) each polished by projected Newton steps and a pattern search. `None` if `poly` cannot be
+/// expanded over the axes, the grid would be too large, or a value is not finite.
+/// `per_axis(d)`: grid points per axis for `d` axes that `poly` uses (the others stay at their
+/// midpoint).
+pub(crate) fn lowest_point(
+    poly: &Poly,
+    axes: &[(Var, f64, f64)],
+    per_axis: fn(usize) -> usize,
+    starts: usize,
+) -> Option<Lowest> {
     let vars: Vec<Var> = axes.iter().map(|a| a.0).collect();
     let terms = Terms::new(poly, &vars)?;
     let used = (0..axes.len()).filter(|&a| terms.uses(a)).count();
@@ -256,21 +276,7 @@ pub(crate) fn lowest(
     if values.iter().any(|v| !v.is_finite()) {
         return None;
     }
-    let (best, &v0) = values
-        .iter()
-        .enumerate()
-        .min_by(|a, b| a.1.total_cmp(b.1))?;
     let scale = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    // The grid point of index `best` (first axis fastest).
-    let mut k = best;
-    let x0: Vec<f64> = coords
-        .iter()
-        .map(|c| {
-            let v = c[k % c.len()];
-            k /= c.len();
-            v
-        })
-        .collect();
     let bounds: Vec<(f64, f64)> = axes.iter().map(|&(_, lo, hi)| (lo, hi)).collect();
     let spacing: Vec<f64> = bounds
         .iter()
@@ -283,9 +289,69 @@ pub(crate) fn lowest(
             }
         })
         .collect();
-    let (x, v) = newton(&terms, &bounds, x0, v0);
-    let v = pattern(&terms, &bounds, &spacing, x, v);
-    Some((v.min(v0), scale.max(v.abs())))
+    let mut found: Option<(Vec<f64>, f64)> = None;
+    for start in grid_minima(&values, &coords, starts.max(1)) {
+        // The grid point of index `start` (first axis fastest).
+        let mut k = start;
+        let x0: Vec<f64> = coords
+            .iter()
+            .map(|c| {
+                let v = c[k % c.len()];
+                k /= c.len();
+                v
+            })
+            .collect();
+        let (x, v) = newton(&terms, &bounds, x0, values[start]);
+        // Both polishers only ever accept a lower value, so `v` is at most the start's value.
+        let (x, v) = pattern(&terms, &bounds, &spacing, x, v);
+        if found.as_ref().is_none_or(|f| v < f.1) {
+            found = Some((x, v));
+        }
+    }
+    let (point, value) = found?;
+    Some(Lowest {
+        value,
+        point,
+        scale: scale.max(value.abs()),
+    })
+}
+
+/// Indices of the grid's local minima (no higher than the neighbours along every axis), the
+/// lowest first, at most `k` of them; the grid's lowest point is always the first. `values`
+/// on the tensor grid `coords`, the first axis fastest.
+fn grid_minima(values: &[f64], coords: &[Vec<f64>], k: usize) -> Vec<usize> {
+    let best = values
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(i, _)| i);
+    let Some(best) = best else {
+        return Vec::new();
+    };
+    if k <= 1 {
+        return vec![best];
+    }
+    let mut minima: Vec<usize> = Vec::new();
+    let mut idx = vec![0usize; coords.len()];
+    let mut x = vec![0.0; coords.len()];
+    for (i, &v) in values.iter().enumerate() {
+        let mut stride = 1;
+        let local = coords.iter().enumerate().all(|(a, c)| {
+            let (at, len) = (idx[a], c.len());
+            let ok =
+                (at == 0 || values[i - stride] >= v) && (at + 1 == len || values[i + stride] >= v);
+            stride *= len;
+            ok
+        });
+        if local && i != best {
+            minima.push(i);
+        }
+        odometer_step(&mut idx, &mut x, coords);
+    }
+    minima.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
+    minima.truncate(k - 1);
+    minima.insert(0, best);
+    minima
 }
 
 /// Projected Newton steps with backtracking from `(x, v)` inside `bounds`.
@@ -361,7 +427,7 @@ fn pattern(
     spacing: &[f64],
     mut x: Vec<f64>,
     mut v: f64,
-) -> f64 {
+) -> (Vec<f64>, f64) {
     let mut step: Vec<f64> = spacing.iter().map(|s| 0.25 * s).collect();
     let mut trial = x.clone();
     for _ in 0..200 {
@@ -395,7 +461,7 @@ fn pattern(
             }
         }
     }
-    v
+    (x, v)
 }
 
 /// The solution of the symmetric system `a x = b` (row-major `a`), by Gaussian elimination with
@@ -475,6 +541,28 @@ mod tests {
             let pt = [coords[0][k % 3], coords[1][k / 3]];
             assert!((v - t.eval(&pt)).abs() < 1e-13, "{k}");
         }
+    }
+
+    #[test]
+    fn more_starts_find_a_deeper_basin_the_grid_misses() {
+        let x = Var::new("x");
+        let px = Poly::var(x);
+        // 5(x + 0.5)²(x − 0.7)² − 0.1x on [−1, 1] with 5 grid points: the lowest grid point is
+        // −0.5 (0.05), in the shallow basin; the deeper one (≈ −0.07 near 0.7) is seen on the
+        // grid only as the local minimum 0.15 at 0.5.
+        let p = &(&(&px + &Poly::constant(0.5)).pow(2))
+            .mul_poly(&(&px - &Poly::constant(0.7)).pow(2))
+            .scale(5.0)
+            - &px.scale(0.1);
+        let axes = [(x, -1.0, 1.0)];
+        let one = lowest_point(&p, &axes, |_| 5, 1).unwrap();
+        let five = lowest_point(&p, &axes, |_| 5, 5).unwrap();
+        assert!(one.value > 0.04, "{}", one.value);
+        assert!(five.value < -0.069, "{}", five.value);
+        assert!((five.point[0] - 0.7).abs() < 0.02, "{:?}", five.point);
+        // The point is where the value is.
+        let at = p.eval_with(|_| Some(five.point[0])).unwrap();
+        assert!((at - five.value).abs() < 1e-15);
     }
 
     #[test]
