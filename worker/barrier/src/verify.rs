@@ -1,7 +1,9 @@
 //! Independent verification of a certificate, in user units, without the SDP solver: every
 //! condition of Definition 3.2 ([`crate::definition32`]) as a polynomial inequality on a box,
-//! checked pointwise (dense sampling plus local refinement) and proved by interval branch and
-//! bound. The expectation `E[B(f(x, u(x), w))]` is computed exactly from the noise moments.
+//! checked pointwise (a tensor grid whose lowest local minima are polished by Newton steps,
+//! `tighten/sample.rs`; only a candidate and the reported sampled minimum) and proved by
+//! interval branch and bound (the proof). The expectation `E[B(f(x, u(x), w))]` is computed
+//! exactly from the noise moments.
 //!
 //! A certificate with a centring ([`crate::centring`]) is verified in its centred coordinates:
 //! the problem is rewritten there ([`centred`]) and `B(z)` is taken from its printed centred

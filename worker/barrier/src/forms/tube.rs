@@ -59,7 +59,8 @@ pub struct TubeSettings {
     pub shrink: Vec<f64>,
     /// Largest `r` tried.
     pub radius_max: f64,
-    /// Bisection steps on `r`.
+    /// Steps of the search on `r` per box: at most twice this many proofs (secant steps with
+    /// bisections as the fallback).
     pub bisections: u32,
     /// Branch-and-bound budget per condition.
     pub max_boxes: usize,
@@ -333,37 +334,24 @@ pub fn synthesize_tube(
                 (n.clone(), lo - theta * (lo - plo), hi + theta * (phi - hi))
             })
             .collect();
-        let proved = |r: f64| -> Result<Option<Verification>, TubeError> {
+        let states = tube.len();
+        let attempt = |r: f64| -> Result<Attempt, TubeError> {
             let v = prove_tube_with(p, controller, &closed, &tube, r, st.max_boxes)?;
-            Ok(v.verified.then_some(v))
+            Ok(Attempt {
+                margin: invariance_margin(&v, states),
+                verification: v,
+                r,
+            })
         };
         // The bound depends on `r` alone and invariance is monotone in `r`: a box not proved at
         // the best radius so far cannot beat it, so it costs one proof (at `r = 0` for the
         // first box proved).
-        let start = best.as_ref().map_or(0.0, |b| b.radius);
-        let Some(mut ver) = proved(start)? else {
+        let first = attempt(best.as_ref().map_or(0.0, |b| b.radius))?;
+        if !first.verification.verified {
             last_reason = format!("θ = {theta}: not invariant even without noise");
             continue;
-        };
-        let (mut lo, mut hi) = (start, st.radius_max);
-        if let Some(v) = proved(hi)? {
-            lo = hi;
-            ver = v;
-        } else {
-            for _ in 0..st.bisections {
-                if settled(p, lo, hi)? {
-                    break;
-                }
-                let mid = 0.5 * (lo + hi);
-                match proved(mid)? {
-                    Some(v) => {
-                        lo = mid;
-                        ver = v;
-                    }
-                    None => hi = mid,
-                }
-            }
         }
+        let (lo, ver) = largest_radius(p, &attempt, first, st)?;
         let (draws, tail, bound) = tube_bound(p, lo)?;
         if best.as_ref().is_none_or(|b| bound < b.bound) {
             best = Some(TubeCertificate {
@@ -378,6 +366,83 @@ pub fn synthesize_tube(
         }
     }
     best.ok_or(TubeError::NotFound(last_reason))
+}
+
+/// One proof of a tube at radius `r`, with its invariance margin.
+struct Attempt {
+    /// The radius tried.
+    r: f64,
+    /// The smallest lower bound (or refuting value) of the invariance conditions: a guide for
+    /// the next radius, not a proof.
+    margin: f64,
+    /// The proof.
+    verification: Verification,
+}
+
+/// The smallest lower bound, refuting value or undecided worst bound among the invariance
+/// conditions of a tube's verification (they follow the three set checks, two per state).
+fn invariance_margin(v: &Verification, states: usize) -> f64 {
+    v.conditions
+        .iter()
+        .skip(3)
+        .take(2 * states)
+        .map(|c| c.sampled_min)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The largest radius in `[first.r, radius_max]` proved for one box (`first`: proved), and its
+/// verification. A bracket `[lo, hi)` (proved, not proved) shrinks until the bounds at its ends
+/// are [`settled`]: the next radius is where the invariance margin, interpolated linearly
+/// between the ends, reaches zero, shifted a little to the side not tried last (the margin is
+/// close to affine in `r` when the noise enters additively, so two proofs usually settle it);
+/// a bisection instead whenever two steps did not halve the bracket. Only proofs move `lo`.
+fn largest_radius(
+    p: &CsbcProblem,
+    attempt: &dyn Fn(f64) -> Result<Attempt, TubeError>,
+    first: Attempt,
+    st: &TubeSettings,
+) -> Result<(f64, Verification), TubeError> {
+    let top = attempt(st.radius_max)?;
+    if top.verification.verified {
+        return Ok((top.r, top.verification));
+    }
+    let (mut lo, mut hi) = (first, top);
+    let mut widths = vec![hi.r - lo.r];
+    let mut below = true;
+    for _ in 0..2 * st.bisections {
+        if settled(p, lo.r, hi.r)? {
+            break;
+        }
+        let w = hi.r - lo.r;
+        let stalled = widths.len() >= 3 && w > 0.5 * widths[widths.len() - 3];
+        let slope = lo.margin - hi.margin;
+        let secant = lo.r + w * lo.margin / slope;
+        let next = if stalled || !(slope > 0.0 && lo.margin.is_finite() && secant.is_finite()) {
+            0.5 * (lo.r + hi.r)
+        } else {
+            // A step small against the bound's sensitivity (d ln tail / dr ≈ r + 1/r).
+            let r0 = secant.max(1e-3);
+            let shift = 0.1 * BOUND_GAP / (r0 + 1.0 / r0);
+            let t = if below {
+                secant - shift
+            } else {
+                secant + shift
+            };
+            below = !below;
+            t.clamp(lo.r + 1e-3 * w, hi.r - 1e-3 * w)
+        };
+        if !(next > lo.r && next < hi.r) {
+            break;
+        }
+        let a = attempt(next)?;
+        if a.verification.verified {
+            lo = a;
+        } else {
+            hi = a;
+        }
+        widths.push(hi.r - lo.r);
+    }
+    Ok((lo.r, lo.verification))
 }
 
 /// Relative gap at which the bisection on `r` stops: the bound at the proved `lo` is within
@@ -463,4 +528,64 @@ pub fn adopt_placeholders(c: &mut Certificate, canon: Certificate) {
     c.sum_form = canon.sum_form;
     c.max_form = canon.max_form;
     c.gain = canon.gain;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::cell::Cell;
+
+    fn room() -> CsbcProblem {
+        let text = include_str!("../../../../examples/room.toml");
+        let c = smallgain_model::case_file::parse(text, "room.toml").expect("parses");
+        CsbcProblem::from_case(&c, 0).expect("problem")
+    }
+
+    /// A fake proof at `r`: proved iff `r ≤ edge`, with the margin `margin(r)`.
+    fn fake(r: f64, edge: f64, margin: f64) -> Attempt {
+        Attempt {
+            r,
+            margin,
+            verification: Verification {
+                conditions: Vec::new(),
+                verified: r <= edge,
+                seconds: 0.0,
+            },
+        }
+    }
+
+    #[test]
+    fn the_radius_search_settles_in_few_proofs_and_never_past_the_edge() {
+        let p = room();
+        let st = TubeSettings::default();
+        // An affine margin (the additive-noise case): a handful of proofs. A margin that says
+        // nothing (a step): the bisection fallback, still settled within the cap.
+        let cases: [(&str, fn(f64, f64) -> f64, usize); 2] = [
+            ("affine", |r, edge| 0.3 * (edge - r), 6),
+            ("step", |r, edge| if r <= edge { 1.0 } else { -1.0 }, 48),
+        ];
+        for edge in [0.7, 4.3, 21.2] {
+            for (what, margin, most) in cases {
+                let calls = Cell::new(0usize);
+                let attempt = |r: f64| -> Result<Attempt, TubeError> {
+                    calls.set(calls.get() + 1);
+                    Ok(fake(r, edge, margin(r, edge)))
+                };
+                let first = fake(0.0, edge, margin(0.0, edge));
+                let (r, ver) = largest_radius(&p, &attempt, first, &st).unwrap();
+                assert!(ver.verified && r <= edge, "{what}, edge {edge}: r = {r}");
+                let (_, _, at_r) = tube_bound(&p, r).unwrap();
+                let (_, _, at_edge) = tube_bound(&p, edge).unwrap();
+                assert!(
+                    at_r <= at_edge * (1.0 + 1.5 * BOUND_GAP),
+                    "{what}, edge {edge}: bound {at_r} against {at_edge} at the edge"
+                );
+                assert!(
+                    calls.get() <= most,
+                    "{what}, edge {edge}: {} proofs",
+                    calls.get()
+                );
+            }
+        }
+    }
 }
