@@ -560,7 +560,8 @@ mod tests {
         let st = TubeSettings::default();
         // An affine margin (the additive-noise case): a handful of proofs. A margin that says
         // nothing (a step): the bisection fallback, still settled within the cap.
-        let cases: [(&str, fn(f64, f64) -> f64, usize); 2] = [
+        type Margin = fn(f64, f64) -> f64;
+        let cases: [(&str, Margin, usize); 2] = [
             ("affine", |r, edge| 0.3 * (edge - r), 6),
             ("step", |r, edge| if r <= edge { 1.0 } else { -1.0 }, 48),
         ];

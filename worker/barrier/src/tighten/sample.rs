@@ -550,7 +550,8 @@ mod tests {
         // 5(x + 0.5)²(x − 0.7)² − 0.1x on [−1, 1] with 5 grid points: the lowest grid point is
         // −0.5 (0.05), in the shallow basin; the deeper one (≈ −0.07 near 0.7) is seen on the
         // grid only as the local minimum 0.15 at 0.5.
-        let p = &(&(&px + &Poly::constant(0.5)).pow(2))
+        let p = &(&px + &Poly::constant(0.5))
+            .pow(2)
             .mul_poly(&(&px - &Poly::constant(0.7)).pow(2))
             .scale(5.0)
             - &px.scale(0.1);
