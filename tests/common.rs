@@ -5,6 +5,10 @@
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
+#[path = "../worker/barrier/tests/common/digits.rs"]
+mod digits;
+pub use digits::bump_last_digit;
+
 /// The repository root.
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

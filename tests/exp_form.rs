@@ -8,21 +8,6 @@ mod common;
 
 use common::*;
 
-/// The printed exponent with the last digit of its first coefficient changed.
-fn bump_last_digit(text: &str) -> String {
-    let pos = text
-        .char_indices()
-        .filter(|(_, c)| c.is_ascii_digit())
-        .map(|(i, _)| i)
-        .take_while(|&i| !text[..i].contains('*'))
-        .last()
-        .expect("a digit before the first monomial");
-    let d = text.as_bytes()[pos] - b'0';
-    // Five units of the last printed digit: one unit may round to the same `f64`.
-    let new = (d + 5) % 10;
-    format!("{}{}{}", &text[..pos], new, &text[pos + 1..])
-}
-
 #[test]
 fn an_exp_certificate_is_re_proved_and_tampering_is_caught() {
     let dir = tempfile::tempdir().expect("tmp");

@@ -4,67 +4,18 @@
 //! stated factor of it.
 #![allow(unused_crate_dependencies)]
 
+mod common;
+
+use common::digits::bump_last_digit;
+use common::{case_text, exit_probability, CASE_CHAIN};
+
 use smallgain_barrier::{synthesize, CsbcProblem, SynthesisSettings};
 use smallgain_model::{case_file, ControllerMethod};
 use smallgain_poly::Poly;
 
-const CASE: &str = r#"
-name = "scalar linear-Gaussian"
-[network]
-count = 1
-topology = "ring"
-[subsystem]
-states = ["x"]
-inputs = ["u"]
-internal_inputs = []
-outputs = []
-noise = { s = "normal" }
-[subsystem.dynamics]
-x = "0.5*x + 0*u + 0.1*s"
-[subsystem.sets]
-state = { x = [-1, 1] }
-input = { u = [-1, 1] }
-[regions]
-p0 = { box = { x = [-0.05, 0.05] }, quantifier = "any" }
-p1 = { box = { x = [-1, -0.4] }, quantifier = "any" }
-p2 = { box = { x = [0.4, 1] }, quantifier = "any" }
-[safety]
-initial = "p0"
-unsafe = ["p1", "p2"]
-horizon = 5
-[synthesis]
-barrier_degree = 6
-method = "fixed"
-controller = { u = "0" }
-"#;
-
-/// P(the chain started at `x0` reaches |x| ≥ 0.4 within `t` transitions), by the dynamic
-/// program `V_k(x) = 1 − ∫_{|y|<0.4} (1 − V_{k−1}(y)) φ_σ(y − a x) dy` on a fine grid
-/// (trapezoid rule; the integrand is smooth and tiny at the ends).
-fn exit_probability(a: f64, sigma: f64, edge: f64, x0: f64, t: u32) -> f64 {
-    let n = 4001;
-    let h = 2.0 * edge / (n - 1) as f64;
-    let ys: Vec<f64> = (0..n).map(|i| -edge + i as f64 * h).collect();
-    let phi =
-        |z: f64| (-0.5 * (z / sigma).powi(2)).exp() / (sigma * (2.0 * std::f64::consts::PI).sqrt());
-    let step = |v: &[f64], x: f64| -> f64 {
-        let mut inside = 0.0;
-        for (i, &y) in ys.iter().enumerate() {
-            let w = if i == 0 || i == n - 1 { 0.5 } else { 1.0 };
-            inside += w * (1.0 - v[i]) * phi(y - a * x);
-        }
-        1.0 - inside * h
-    };
-    let mut v = vec![0.0; n];
-    for _ in 1..t {
-        v = ys.iter().map(|&x| step(&v, x)).collect();
-    }
-    step(&v, x0)
-}
-
 #[test]
 fn certified_bound_is_above_the_true_exit_probability_and_close_to_it() {
-    let case = case_file::parse(CASE, "scalar.toml").expect("parses");
+    let case = case_file::parse(&case_text(6), "scalar.toml").expect("parses");
     let p = CsbcProblem::from_case(&case, 0).expect("problem");
     let st = SynthesisSettings {
         method: ControllerMethod::Fixed,
@@ -76,7 +27,7 @@ fn certified_bound_is_above_the_true_exit_probability_and_close_to_it() {
     assert!(cert.sdp.is_some() && !cert.centring.is_empty());
     let bound = cert.bound.value;
     // The worst initial state is an end of X0 (the exit probability grows with |x0|).
-    let truth = exit_probability(0.5, 0.1, 0.4, 0.05, 5);
+    let truth = exit_probability(&CASE_CHAIN, 5, 4001);
     assert!(truth > 1e-3 && truth < 3e-3, "truth {truth:e}");
     assert!(
         bound >= truth,
@@ -92,7 +43,7 @@ fn certified_bound_is_above_the_true_exit_probability_and_close_to_it() {
 
 /// The certified bound of the SOS form at `degree` (method `fixed`, controller 0).
 fn certified_at(degree: u32) -> f64 {
-    let case = case_file::parse(CASE, "scalar.toml").expect("parses");
+    let case = case_file::parse(&case_text(6), "scalar.toml").expect("parses");
     let p = CsbcProblem::from_case(&case, 0).expect("problem");
     let st = SynthesisSettings {
         method: ControllerMethod::Fixed,
@@ -112,7 +63,7 @@ fn certified_at(degree: u32) -> f64 {
 
 #[test]
 fn higher_degrees_are_proved_above_the_truth_and_closer_to_it() {
-    let truth = exit_probability(0.5, 0.1, 0.4, 0.05, 5);
+    let truth = exit_probability(&CASE_CHAIN, 5, 4001);
     // Stated factor: degree 10 and 12 barriers (whose conditions are all univariate here, so
     // the exact univariate proof settles them) are within 10× of the truth (measured 6.9×:
     // 1.356e-2 against 1.963e-3, both degrees).
@@ -134,24 +85,10 @@ fn higher_degrees_are_proved_above_the_truth_and_closer_to_it() {
     }
 }
 
-/// The printed centred coefficient `text` with its last digit changed by one.
-fn bump_last_digit(text: &str) -> String {
-    let pos = text
-        .char_indices()
-        .filter(|(_, c)| c.is_ascii_digit())
-        .map(|(i, _)| i)
-        .take_while(|&i| !text[..i].contains('*'))
-        .last()
-        .expect("a digit before the first monomial");
-    let d = text.as_bytes()[pos] - b'0';
-    let new = if d == 9 { 8 } else { d + 1 };
-    format!("{}{}{}", &text[..pos], new, &text[pos + 1..])
-}
-
 #[test]
 fn a_perturbed_printed_coefficient_is_reproved_with_its_constants_or_rejected() {
     use smallgain_barrier::{synthesis::subsystem_bound, verify};
-    let case = case_file::parse(CASE, "scalar.toml").expect("parses");
+    let case = case_file::parse(&case_text(6), "scalar.toml").expect("parses");
     let p = CsbcProblem::from_case(&case, 0).expect("problem");
     let st = SynthesisSettings {
         method: ControllerMethod::Fixed,

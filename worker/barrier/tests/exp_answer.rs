@@ -4,67 +4,19 @@
 //! The certified bound must be at least the true probability, and within a stated factor of it.
 #![allow(unused_crate_dependencies)]
 
+mod common;
+
+use common::digits::bump_last_digit;
+use common::{case_text, exit_probability, CASE_CHAIN};
+
 use smallgain_barrier::forms::exp::{exp_bound, prove_exp};
 use smallgain_barrier::forms::exp_search::{synthesize_exp, ExpSettings};
 use smallgain_barrier::{CertificateMethod, CsbcProblem};
 use smallgain_model::case_file;
 use smallgain_poly::{parse_poly, Poly, Var};
 
-const CASE: &str = r#"
-name = "scalar linear-Gaussian"
-[network]
-count = 1
-topology = "ring"
-[subsystem]
-states = ["x"]
-inputs = ["u"]
-internal_inputs = []
-outputs = []
-noise = { s = "normal" }
-[subsystem.dynamics]
-x = "0.5*x + 0*u + 0.1*s"
-[subsystem.sets]
-state = { x = [-1, 1] }
-input = { u = [-1, 1] }
-[regions]
-p0 = { box = { x = [-0.05, 0.05] }, quantifier = "any" }
-p1 = { box = { x = [-1, -0.4] }, quantifier = "any" }
-p2 = { box = { x = [0.4, 1] }, quantifier = "any" }
-[safety]
-initial = "p0"
-unsafe = ["p1", "p2"]
-horizon = 5
-[synthesis]
-barrier_degree = 2
-method = "fixed"
-controller = { u = "0" }
-"#;
-
-/// P(the chain started at `x0` reaches |x| ≥ `edge` within `t` transitions), by the dynamic
-/// program `V_k(x) = 1 − ∫_{|y|<edge} (1 − V_{k−1}(y)) φ_σ(y − a x) dy` on a fine grid.
-fn exit_probability(a: f64, sigma: f64, edge: f64, x0: f64, t: u32) -> f64 {
-    let n = 2001;
-    let h = 2.0 * edge / (n - 1) as f64;
-    let ys: Vec<f64> = (0..n).map(|i| -edge + i as f64 * h).collect();
-    let phi =
-        |z: f64| (-0.5 * (z / sigma).powi(2)).exp() / (sigma * (2.0 * std::f64::consts::PI).sqrt());
-    let step = |v: &[f64], x: f64| -> f64 {
-        let mut inside = 0.0;
-        for (i, &y) in ys.iter().enumerate() {
-            let w = if i == 0 || i == n - 1 { 0.5 } else { 1.0 };
-            inside += w * (1.0 - v[i]) * phi(y - a * x);
-        }
-        1.0 - inside * h
-    };
-    let mut v = vec![0.0; n];
-    for _ in 1..t {
-        v = ys.iter().map(|&x| step(&v, x)).collect();
-    }
-    step(&v, x0)
-}
-
 fn problem() -> CsbcProblem {
-    let case = case_file::parse(CASE, "scalar.toml").expect("parses");
+    let case = case_file::parse(&case_text(2), "scalar.toml").expect("parses");
     CsbcProblem::from_case(&case, 0).expect("problem")
 }
 
@@ -75,7 +27,7 @@ fn certified_exp_bound_is_above_the_true_exit_probability_and_close_to_it() {
     assert_eq!(cert.method, CertificateMethod::Exp);
     assert!(cert.verification.verified);
     let bound = cert.bound.value;
-    let truth = exit_probability(0.5, 0.1, 0.4, 0.05, 5);
+    let truth = exit_probability(&CASE_CHAIN, 5, 2001);
     eprintln!(
         "exp form: certified {bound:e}, true {truth:e}, ratio {:.2}",
         bound / truth
@@ -92,21 +44,6 @@ fn certified_exp_bound_is_above_the_true_exit_probability_and_close_to_it() {
         bound <= 20.0 * truth,
         "certified {bound:e} vs true {truth:e}"
     );
-}
-
-/// The printed exponent with the last digit of its first coefficient changed.
-fn bump_last_digit(text: &str) -> String {
-    let pos = text
-        .char_indices()
-        .filter(|(_, c)| c.is_ascii_digit())
-        .map(|(i, _)| i)
-        .take_while(|&i| !text[..i].contains('*'))
-        .last()
-        .expect("a digit before the first monomial");
-    let d = text.as_bytes()[pos] - b'0';
-    // Five units of the last printed digit: one unit may round to the same `f64`.
-    let new = (d + 5) % 10;
-    format!("{}{}{}", &text[..pos], new, &text[pos + 1..])
 }
 
 #[test]
@@ -150,7 +87,7 @@ fn a_perturbed_printed_exponent_is_reproved_with_its_own_bound_or_rejected() {
 
 #[test]
 fn uniform_noise_is_refused_with_a_note() {
-    let text = CASE.replace(
+    let text = case_text(2).replace(
         r#"noise = { s = "normal" }"#,
         r#"noise = { s = { uniform = [-1, 1] } }"#,
     );
