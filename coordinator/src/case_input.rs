@@ -3,6 +3,7 @@
 //! with the `--method` override.
 
 use crate::cli::Method;
+use smallgain_barrier::synthesis::Effort;
 use smallgain_barrier::{ProblemError, SubsystemJob, SynthesisSettings};
 use smallgain_model::{case_file, Case};
 use std::path::Path;
@@ -100,43 +101,26 @@ pub fn settings_for(case: &Case, method: Option<Method>) -> SynthesisSettings {
     }
 }
 
-/// Classes with fewer members than this solve at their configured degree only: the SOS form's
-/// degree ladder costs SDP and proof time per class (a degree-10 rung ≈ 1–2 s), which pays
-/// off where a class's bound counts many times in the union bound (the embedded room's one
-/// class of 1000), not for a network of distinct rooms (one member each).
-pub const LADDER_MIN_MEMBERS: usize = 10;
-
-/// The settings of a class's job: the case's, with the degree ladder only for a class of at
-/// least [`LADDER_MIN_MEMBERS`] members.
+/// The settings of a class's job: the case's, with the effort of a class of `members`
+/// subsystems ([`Effort::for_class`]: the worker decides from it whether the degree ladder
+/// climbs and whether the default portfolio runs the exponential barrier).
 pub fn class_settings(settings: &SynthesisSettings, members: usize) -> SynthesisSettings {
-    let mut s = settings.clone();
-    if members < LADDER_MIN_MEMBERS {
-        s.ladder_target = None;
+    SynthesisSettings {
+        effort: Effort::for_class(members),
+        ..settings.clone()
     }
-    s
 }
 
-/// The job of a class of `members` subsystems represented by `representative`: its settings by
-/// [`class_settings`], and — when the case leaves the forms to the default portfolio — the
-/// exponential barrier only for a class of at least [`LADDER_MIN_MEMBERS`] members. Its search
-/// costs up to seconds per class, which pays off where the bound counts many times, not per
-/// distinct room of a heterogeneous network (the tube and the SOS form still run there; list
-/// `exp` in `--forms` or `[synthesis] forms` to have it for every class).
+/// The job of a class of `members` subsystems represented by `representative`, with its
+/// settings by [`class_settings`]. A form the case lists (`--forms`, `[synthesis] forms`)
+/// runs at every effort.
 pub fn class_job(
     case: &Case,
     representative: usize,
     members: usize,
     settings: &SynthesisSettings,
 ) -> SubsystemJob {
-    let mut job = SubsystemJob::from_case(case, representative, &class_settings(settings, members));
-    if members < LADDER_MIN_MEMBERS && case.synthesis.forms.is_empty() {
-        job.case.synthesis.forms = smallgain_barrier::forms::Form::ALL
-            .iter()
-            .filter(|f| **f != smallgain_barrier::forms::Form::Exp)
-            .map(|f| f.name().to_string())
-            .collect();
-    }
-    job
+    SubsystemJob::from_case(case, representative, &class_settings(settings, members))
 }
 
 /// Builds the problem of each class's representative (at most 1000 classes: identical

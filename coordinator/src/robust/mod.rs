@@ -231,12 +231,8 @@ fn solve_boxes(
 /// more samples each round.
 fn sample_case(case: &Case) -> Case {
     let mut c = case.clone();
-    let forms = smallgain_barrier::forms::selected(&c.synthesis.forms).unwrap_or_default();
-    let kept: Vec<String> = forms
-        .iter()
-        .filter(|f| **f != smallgain_barrier::forms::Form::Exp)
-        .map(|f| f.name().to_string())
-        .collect();
+    use smallgain_barrier::forms::{names, selected, without, Form};
+    let kept = names(&without(&selected(&c.synthesis.forms).unwrap_or_default(), Form::Exp));
     if !kept.is_empty() {
         c.synthesis.forms = kept;
     }

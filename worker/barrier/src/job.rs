@@ -196,9 +196,7 @@ impl SubsystemJob {
             }
         };
         let start = self.start_controller()?;
-        // The case file rejects unknown names; `selected` of an empty list is every form.
-        let forms = super::forms::selected(&self.case.synthesis.forms)
-            .unwrap_or_else(|_| super::forms::Form::ALL.to_vec());
+        let forms = super::forms::for_job(&self.case.synthesis.forms, self.settings.effort);
         super::forms::solve_portfolio(&problem, &forms, start, |start| {
             if self.settings.method == ControllerMethod::Cegis {
                 return super::cegis::synthesize(&problem, &self.settings, start).map_err(

@@ -18,10 +18,12 @@ use smallgain_sos::{Multipliers, Outcome, SolverOptions, SosProgram, Tolerances}
 use std::convert::Infallible;
 use std::time::Instant;
 
+pub mod effort;
 mod heuristic;
 mod kappa;
 mod ladder;
 mod warm;
+pub use effort::{Effort, FULL_EFFORT_MIN_MEMBERS, LADDER_MAX_VARIABLES};
 pub use heuristic::heuristic_controller;
 pub use ladder::{LADDER_GAIN, LADDER_MAX_DEGREE, LADDER_MAX_GRAM, LADDER_SLACK};
 pub use warm::{WarmStart, WARM_SOLVES, WARM_STARTS};
@@ -61,6 +63,11 @@ pub struct SynthesisSettings {
     /// configured degree only.
     #[serde(default)]
     pub ladder_target: Option<f64>,
+    /// How much the job may spend beyond the configured certificate (the coordinator sets it
+    /// from the class's size, [`Effort::for_class`]): whether the degree ladder climbs and
+    /// whether the default portfolio runs the exponential barrier.
+    #[serde(default)]
+    pub effort: Effort,
 }
 
 impl Default for SynthesisSettings {
@@ -78,6 +85,7 @@ impl Default for SynthesisSettings {
             cegis: super::cegis::CegisSettings::default(),
             warm_starts: Vec::new(),
             ladder_target: None,
+            effort: Effort::Full,
         }
     }
 }

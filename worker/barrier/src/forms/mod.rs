@@ -21,7 +21,7 @@ use crate::certificate::{Certificate, CertificateMethod, SolverEvidence};
 use crate::kushner::{KushnerBound, KushnerCase};
 use crate::problem::CsbcProblem;
 use crate::sum_to_max::{Conversion, MaxForm, SumForm};
-use crate::synthesis::{subsystem_bound, SynthesisOutcome, SynthesisReport};
+use crate::synthesis::{subsystem_bound, Effort, SynthesisOutcome, SynthesisReport};
 use serde::{Deserialize, Serialize};
 use smallgain_poly::Poly;
 use std::fmt;
@@ -98,6 +98,28 @@ pub fn selected(names: &[String]) -> Result<Vec<Form>, UnknownForm> {
         return Ok(Form::ALL.to_vec());
     }
     parse_forms(&names.join(","))
+}
+
+/// `forms` without `drop`, in the same order.
+pub fn without(forms: &[Form], drop: Form) -> Vec<Form> {
+    forms.iter().copied().filter(|f| *f != drop).collect()
+}
+
+/// The names of `forms`, as `[synthesis] forms` lists them.
+pub fn names(forms: &[Form]) -> Vec<String> {
+    forms.iter().map(|f| f.name().to_string()).collect()
+}
+
+/// The forms a job runs: the ones its case lists, or — when it lists none — the default
+/// portfolio for the job's effort (every form; without the exponential barrier unless
+/// [`Effort::runs_exp`]). A list that does not parse (the case file rejects unknown names)
+/// counts as none listed.
+pub fn for_job(names: &[String], effort: Effort) -> Vec<Form> {
+    match selected(names) {
+        Ok(forms) if !names.is_empty() => forms,
+        _ if effort.runs_exp() => Form::ALL.to_vec(),
+        _ => without(&Form::ALL, Form::Exp),
+    }
 }
 
 /// A certificate's subsystem bound at the problem's horizon: the tube's tail bound for a tube,
@@ -305,5 +327,15 @@ mod tests {
         );
         assert!(parse_forms("expo").is_err());
         assert!(parse_forms("").is_err());
+    }
+
+    #[test]
+    fn the_default_portfolio_follows_the_effort_and_a_list_overrides_it() {
+        let all = Form::ALL.to_vec();
+        assert_eq!(for_job(&[], Effort::Full), all);
+        assert_eq!(for_job(&[], Effort::Configured), vec![Form::Tube, Form::Sos]);
+        let exp = vec!["exp".to_string()];
+        assert_eq!(for_job(&exp, Effort::Configured), vec![Form::Exp]);
+        assert_eq!(names(&without(&all, Form::Tube)), vec!["exp", "sos"]);
     }
 }

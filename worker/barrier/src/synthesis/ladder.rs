@@ -23,11 +23,6 @@ pub const LADDER_GAIN: f64 = 0.9;
 /// The ladder climbs while the score is above this fraction of the target: the sampled score
 /// is about what tightening proves, not a bound.
 pub const LADDER_SLACK: f64 = 0.5;
-/// The ladder climbs above the configured degree only where the decrease condition's
-/// verification has at most this many variables (states, internal inputs, uncertain
-/// parameters): its proof (branch and bound over the original variables) grows steeply with
-/// degree × dimension — a grid room (1 state, 4 neighbours) at degree 8 took minutes.
-pub const LADDER_MAX_VARIABLES: usize = 3;
 /// Solver tolerance of the programs of the rungs: `η` and `c̄` are far below `β = 1`, and the
 /// program's own accuracy is their floor.
 pub(super) const FINE_TOLERANCE: f64 = 1e-10;
@@ -57,7 +52,7 @@ pub(super) fn climb(
                 Some(t)
                     if top.score > LADDER_SLACK * t
                         && degree + 2 <= LADDER_MAX_DEGREE
-                        && verification_variables(search) <= LADDER_MAX_VARIABLES =>
+                        && search.st.effort.climbs_ladder(verification_variables(search)) =>
                 {
                     (degree + 2, false)
                 }
