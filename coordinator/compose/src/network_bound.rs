@@ -7,6 +7,7 @@ use smallgain_barrier::{
 };
 use smallgain_model::{Case, Quantifier};
 use smallgain_network::{small_gain, GainGraph, NetworkError, SubsystemGains};
+use smallgain_spec::upward::{mul_up, sub_down, sum_up};
 
 /// The paper's Theorem 4.2 composition (max-type small gain), reported but **not proved**.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -74,7 +75,8 @@ impl CompositionFailure {
 pub struct NetworkBound {
     /// Proved upper bound on the probability of violating the safety task.
     pub upper_bound: f64,
-    /// Proved lower bound on the probability of satisfying it (`1 − upper_bound`).
+    /// Proved lower bound on the probability of satisfying it (`1 − upper_bound`, rounded
+    /// down).
     pub lower_bound: f64,
     /// How the proved bound was combined.
     pub method: String,
@@ -138,11 +140,13 @@ pub fn network_bound(case: &Case, classes: &[Class], reports: &[SynthesisReport]
         .filter_map(|r| case.regions.iter().find(|x| &x.name == r))
         .any(|r| r.quantifier == Quantifier::Any);
     let (upper, method) = if quantifier {
-        let s: f64 = classes
-            .iter()
-            .zip(reports)
-            .map(|(c, r)| c.members.len() as f64 * r.outcome.bound())
-            .sum();
+        // Rounded upward term by term, so the printed bound is at or above the exact sum.
+        let s = sum_up(
+            classes
+                .iter()
+                .zip(reports)
+                .map(|(c, r)| mul_up(c.members.len() as f64, r.outcome.bound())),
+        );
         (
             s.min(1.0),
             format!(
@@ -166,7 +170,7 @@ pub fn network_bound(case: &Case, classes: &[Class], reports: &[SynthesisReport]
     });
     NetworkBound {
         upper_bound: upper,
-        lower_bound: 1.0 - upper,
+        lower_bound: sub_down(1.0, upper),
         method,
         paper_theorem_4_2: paper_composition(case, classes, reports, quantifier),
         certified_event: CertifiedEvent::network(events, quantifier),

@@ -35,10 +35,13 @@ pub fn verify_safety(r: &SafetyReport, used: &UsedCase) -> anyhow::Result<Outcom
     };
     let reports = recheck_classes(case, &cls, &boxes, r, &mut check)?;
     if reports.len() == cls.len() {
+        // Recomputed by the same upward-rounded sum as the run's; the stored number may
+        // differ from it only by a JSON round trip.
         let nb = network_bound(case, &cls, &reports);
+        let slack = super::claims::RELATIVE_TOLERANCE;
         let stored_upper = r.bound.upper_bound;
         check(
-            stored_upper >= nb.upper_bound - 1e-12,
+            stored_upper >= nb.upper_bound * (1.0 - slack),
             format!(
                 "network: P(violation) <= {stored_upper:.6} (recomputed {:.6}; {})",
                 nb.upper_bound, nb.method
@@ -46,7 +49,7 @@ pub fn verify_safety(r: &SafetyReport, used: &UsedCase) -> anyhow::Result<Outcom
         );
         let stored_lower = r.lower_bound;
         check(
-            stored_lower <= nb.lower_bound + 1e-12,
+            stored_lower <= nb.lower_bound * (1.0 + slack),
             format!(
                 "network: P(satisfy) >= {stored_lower:.6} (recomputed {:.6})",
                 nb.lower_bound

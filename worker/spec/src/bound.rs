@@ -9,11 +9,13 @@
 //! a forward pass over the transitions `(q, q')` of the self-loop-free graph accumulates the
 //! sum of products of all run prefixes ending with that transition. Exact up to a work budget
 //! (or up to the longest run), then an upper bound for the longer runs in one more pass:
-//! `O(M · Σ_q indeg(q)·outdeg(q))` in all.
+//! `O(M · Σ_q indeg(q)·outdeg(q))` in all. Every sum and product is rounded upward
+//! ([`crate::upward`]), so the printed sum is at or above the exact one.
 
 use crate::decompose::{elements_of_run, horizon, Element};
 use crate::dfa::{Dfa, Letter};
 use crate::runs::{initial_self_loop, Run};
+use crate::upward::{add_up, mul_up, product_up, sum_up};
 
 /// Remark 5.7: no certificate → the trivial factor 1.
 pub fn trivial_if_none(bound: Option<f64>) -> f64 {
@@ -26,7 +28,7 @@ pub fn satisfaction_lower_bound(upper: f64) -> f64 {
     if upper.is_nan() {
         return 0.0;
     }
-    1.0 - upper.clamp(0.0, 1.0)
+    crate::upward::sub_down(1.0, upper.clamp(0.0, 1.0))
 }
 
 /// Theorem 5.6 by enumeration over `R^p_M` (`runs_p`).
@@ -36,15 +38,11 @@ pub fn sum_product_enumerated(
     m: usize,
     kappa: &dyn ElementKappa,
 ) -> f64 {
-    runs_p
-        .iter()
-        .map(|r| {
-            elements_of_run(dfa_c, r, m)
-                .iter()
-                .map(|e| kappa.at(e))
-                .product::<f64>()
-        })
-        .sum()
+    sum_up(
+        runs_p
+            .iter()
+            .map(|r| product_up(elements_of_run(dfa_c, r, m).iter().map(|e| kappa.at(e)))),
+    )
 }
 
 /// The `ϰ` of Theorem 5.6 per element, and an upper bound over a range of horizons (the
@@ -116,7 +114,7 @@ fn sum_product_exact_up_to(
     let budget = exact_up_to.unwrap_or(((2.0 * EXACT_WORK / work).sqrt() as usize).max(64));
     let n_x = n_hi.min(budget.max(2));
     if n_hi >= 2 {
-        total += g.completed(&g.start);
+        total = add_up(total, g.completed(&g.start));
     }
     for n in 3..=n_x {
         let f = g.factors(|a, b, c| {
@@ -131,7 +129,7 @@ fn sum_product_exact_up_to(
         for _ in 0..n - 2 {
             v = g.step(&v, &f);
         }
-        total += g.completed(&v);
+        total = add_up(total, g.completed(&v));
     }
     if n_x < n_hi {
         // Lengths n_x < n ≤ n_hi: horizons M + 2 − n ∈ [M + 2 − n_hi, M + 1 − n_x].
@@ -152,7 +150,7 @@ fn sum_product_exact_up_to(
         for n in 3..=n_hi {
             v = g.step(&v, &f);
             if n > n_x {
-                total += g.completed(&v);
+                total = add_up(total, g.completed(&v));
             }
         }
     }
@@ -292,7 +290,7 @@ impl CutGraph<'_> {
                 continue;
             }
             for (k, &e2) in ps.iter().enumerate() {
-                w[e2] += x * f[e][k];
+                w[e2] = add_up(w[e2], mul_up(x, f[e][k]));
             }
         }
         w
@@ -304,8 +302,8 @@ impl CutGraph<'_> {
             .iter()
             .zip(v)
             .filter(|((_, b), _)| self.dfa_c.accepting[*b])
-            .map(|(_, w)| w)
-            .sum()
+            .map(|(_, w)| *w)
+            .fold(0.0, add_up)
     }
 }
 

@@ -13,6 +13,7 @@
 //! - [`bound`]: Theorem 5.6 (sum-product, by enumeration and by dynamic programming),
 //!   Corollary 5.8, Remark 5.7.
 //! - [`hybrid`]: the switching controller as an executable object.
+//! - [`upward`]: sums and products rounded upward, for the bounds.
 #![cfg_attr(test, allow(unused_crate_dependencies))]
 // dev-dependencies serve only some tests
 
@@ -30,6 +31,7 @@ pub mod ltlf;
 pub mod mona;
 pub mod partition;
 pub mod runs;
+pub mod upward;
 
 pub use bound::{
     satisfaction_lower_bound, sum_product, sum_product_dp, sum_product_enumerated, trivial_if_none,
