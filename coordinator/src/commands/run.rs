@@ -22,21 +22,6 @@ use smallgain_model::{Case, Quantifier};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// The case whose nominal closed loop decides the exit warning: a ring of identical
-/// subsystems (no parameter draws) started from one point stays rotation invariant, every
-/// subsystem following the same trajectory whatever the ring's size, so a ring of 16 gives the
-/// same warning (same step, subsystem 0 first) as a million, without building the million.
-fn exit_warning_case(case: &Case) -> std::borrow::Cow<'_, Case> {
-    let ring = matches!(case.network.topology, smallgain_model::Topology::Ring);
-    if ring && case.network.count > 16 && case.heterogeneity.draws.is_empty() {
-        let mut small = case.clone();
-        small.network.count = 16;
-        std::borrow::Cow::Owned(small)
-    } else {
-        std::borrow::Cow::Borrowed(case)
-    }
-}
-
 /// `smallgain run`.
 pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     let t0 = Instant::now();
@@ -61,7 +46,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         ))
         .into());
     }
-    if let Some(w) = crate::exit_warning::nominal_exit_warning(&exit_warning_case(case)) {
+    if let Some(w) = crate::exit_warning::nominal_exit_warning(case) {
         eprintln!("warning: {w}");
     }
     let mut pipeline = Pipeline::open(&a.runtime)?;
@@ -562,40 +547,4 @@ fn shown_lower(lower: f64, upper: f64) -> String {
     }
     let floored = (lower * 1e6).floor() / 1e6;
     format!("{floored:.6}")
-}
-
-#[cfg(test)]
-mod tests {
-    use super::exit_warning_case;
-    use crate::exit_warning::nominal_exit_warning;
-    use smallgain_model::case_file;
-
-    const ROOM: &str = include_str!("../../../examples/room.toml");
-
-    #[test]
-    fn the_exit_warning_of_a_big_ring_comes_from_a_small_one_and_is_the_same() {
-        // No heating: the rooms cool towards TE = -15 and leave X = [1, 50] after ~20 steps.
-        let text = ROOM
-            .replace("count = 1000", "count = 300")
-            .replace("horizon = 10", "horizon = 40")
-            .replace(
-                "controller = { u = \"-0.012*T + 0.8\" }",
-                "controller = { u = \"0\" }",
-            );
-        let case = case_file::parse(&text, "room.toml").expect("parses");
-        let small = exit_warning_case(&case);
-        assert_eq!(small.network.count, 16);
-        let full = nominal_exit_warning(&case).expect("the loop leaves X");
-        assert_eq!(nominal_exit_warning(&small).as_deref(), Some(full.as_str()));
-        // Drawn parameters break the symmetry: the whole network is simulated.
-        let het = case_file::parse(
-            &text.replace(
-                "[synthesis]",
-                "[heterogeneity]\nseed = 1\neps = { scale_uniform = [0.9, 1.1] }\n\n[synthesis]",
-            ),
-            "room.toml",
-        )
-        .expect("parses");
-        assert_eq!(exit_warning_case(&het).network.count, 300);
-    }
 }
