@@ -120,3 +120,62 @@ pub fn signal(pid: i32, sig: libc::c_int) {
     let rc = unsafe { libc::kill(pid, sig) };
     assert_eq!(rc, 0, "kill({pid}, {sig})");
 }
+
+/// A unique iceoryx2 file prefix (`SMALLGAIN_IPC_PREFIX`) for one test of this process, so
+/// that the test can check that none of its files is left behind.
+pub fn ipc_prefix(test: &str) -> String {
+    format!("sgt{}{}_", std::process::id(), test)
+}
+
+/// The arguments of `smallgain run CASE --method fixed --classes exact EXTRA --out OUT`.
+pub fn fixed_run_args(case: &str, out: &str, extra: &[&str]) -> Vec<String> {
+    let mut a: Vec<String> = ["run", case, "--method", "fixed", "--classes", "exact"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    a.extend(extra.iter().map(|s| s.to_string()));
+    a.extend(["--out".to_string(), out.to_string()]);
+    a
+}
+
+/// Every entry under `dir` (depth first, directories after their contents, links not
+/// followed), with its metadata.
+pub fn entries_under(dir: &std::path::Path) -> Vec<(PathBuf, std::fs::Metadata)> {
+    let mut out = Vec::new();
+    let mut walk = vec![dir.to_path_buf()];
+    while let Some(d) = walk.pop() {
+        let Ok(rd) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in rd.flatten() {
+            let Ok(m) = std::fs::symlink_metadata(e.path()) else {
+                continue;
+            };
+            if m.is_dir() {
+                walk.push(e.path());
+            }
+            out.push((e.path(), m));
+        }
+    }
+    out
+}
+
+/// The files and directories of the iceoryx2 prefix `prefix` left in /dev/shm or under
+/// /tmp/iceoryx2 (a run removes every one of them at its end).
+pub fn ipc_leftovers(prefix: &str) -> Vec<String> {
+    ["/dev/shm", "/tmp/iceoryx2"]
+        .iter()
+        .flat_map(|d| entries_under(std::path::Path::new(d)))
+        .filter(|(p, _)| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with(prefix))
+        })
+        .map(|(p, _)| p.display().to_string())
+        .collect()
+}
+
+/// Asserts that no file of the iceoryx2 prefix `prefix` is left ([`ipc_leftovers`]).
+pub fn assert_no_ipc_leftovers(prefix: &str) {
+    let left = ipc_leftovers(prefix);
+    assert!(left.is_empty(), "left behind: {left:?}");
+}

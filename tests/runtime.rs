@@ -13,11 +13,6 @@ use std::process::{Child, Command, Output, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-/// A unique iceoryx2 file prefix for one test.
-fn prefix(test: &str) -> String {
-    format!("sgt{}{}_", std::process::id(), test)
-}
-
 fn command(prefix: &str, args: &[&str], env: &[(&str, &str)]) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_smallgain"));
     c.args(args)
@@ -32,46 +27,11 @@ fn command(prefix: &str, args: &[&str], env: &[(&str, &str)]) -> Command {
 
 /// `smallgain run CASE --out DIR ARGS` with the test's prefix; waits for it.
 fn run(prefix: &str, case: &str, out: &Path, args: &[&str], env: &[(&str, &str)]) -> Output {
-    let o = out.to_string_lossy().into_owned();
-    let mut a = vec![
-        "run",
-        case,
-        "--method",
-        "fixed",
-        "--classes",
-        "exact",
-        "--out",
-        &o,
-    ];
-    a.extend_from_slice(args);
-    command(prefix, &a, env).output().expect("smallgain runs")
-}
-
-/// Files of this prefix left in /dev/shm or under /tmp/iceoryx2. iceoryx2 keeps one 16-byte
-/// global segment per prefix on purpose (a node counter shared by all runs of that prefix);
-/// it is not a run's file and is removed here after the check.
-fn leftovers(prefix: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut walk = vec![std::path::PathBuf::from("/dev/shm"), "/tmp/iceoryx2".into()];
-    while let Some(d) = walk.pop() {
-        let Ok(rd) = std::fs::read_dir(&d) else {
-            continue;
-        };
-        for e in rd.flatten() {
-            let p = e.path();
-            let name = e.file_name().to_string_lossy().into_owned();
-            if p.is_dir() {
-                walk.push(p);
-            } else if name.starts_with(prefix) {
-                if name.ends_with(".global_mgmt") {
-                    let _ = std::fs::remove_file(&p);
-                } else {
-                    out.push(p.display().to_string());
-                }
-            }
-        }
-    }
-    out
+    let a = fixed_run_args(case, &out.to_string_lossy(), args);
+    command(prefix, &[], env)
+        .args(a)
+        .output()
+        .expect("smallgain runs")
 }
 
 fn classes(r: &Value) -> &Vec<Value> {
@@ -106,19 +66,9 @@ struct Live {
 
 impl Live {
     fn start(prefix: &str, case: &str, out: &Path, args: &[&str]) -> Live {
-        let o = out.to_string_lossy().into_owned();
-        let mut a = vec![
-            "run",
-            case,
-            "--method",
-            "fixed",
-            "--classes",
-            "exact",
-            "--out",
-            &o,
-        ];
-        a.extend_from_slice(args);
-        let mut child = command(prefix, &a, &[])
+        let a = fixed_run_args(case, &out.to_string_lossy(), args);
+        let mut child = command(prefix, &[], &[])
+            .args(a)
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
@@ -194,7 +144,7 @@ fn assert_no_process(pid: u64) {
 
 #[test]
 fn thousand_heterogeneous_rooms_through_two_workers_match_the_in_process_run() {
-    let p = prefix("thousand");
+    let p = ipc_prefix("thousand");
     let dir = tempfile::tempdir().expect("tmp");
     let case = rooms(&dir, 1000);
     let (a, b) = (dir.path().join("workers"), dir.path().join("in-process"));
@@ -209,12 +159,12 @@ fn thousand_heterogeneous_rooms_through_two_workers_match_the_in_process_run() {
     assert_eq!(workers(&ra).len(), 2);
     assert_eq!(ra["execution"]["executor"], "workers");
     assert!(strip(&ra) == strip(&rb), "reports differ beyond timings");
-    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+    assert_no_ipc_leftovers(&p);
 }
 
 #[test]
 fn a_worker_killed_mid_run_loses_and_duplicates_no_job() {
-    let p = prefix("kill");
+    let p = ipc_prefix("kill");
     let dir = tempfile::tempdir().expect("tmp");
     let case = rooms(&dir, 60);
     let out = dir.path().join("out");
@@ -232,12 +182,12 @@ fn a_worker_killed_mid_run_loses_and_duplicates_no_job() {
     assert_eq!(sum(&r, "jobs_done"), 60, "no job lost, none counted twice");
     assert_eq!(sum(&r, "restarts"), 1);
     assert_eq!(workers(&r)[0]["pids"].as_array().expect("pids").len(), 2);
-    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+    assert_no_ipc_leftovers(&p);
 }
 
 #[test]
 fn a_worker_killed_again_and_again_still_completes_the_run() {
-    let p = prefix("rekill");
+    let p = ipc_prefix("rekill");
     let dir = tempfile::tempdir().expect("tmp");
     let case = rooms(&dir, 60);
     let out = dir.path().join("out");
@@ -264,12 +214,12 @@ fn a_worker_killed_again_and_again_still_completes_the_run() {
             assert_no_process(pid.as_u64().expect("pid"));
         }
     }
-    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+    assert_no_ipc_leftovers(&p);
 }
 
 #[test]
 fn two_runs_at_the_same_time_on_different_cases_are_both_correct() {
-    let p = prefix("concurrent");
+    let p = ipc_prefix("concurrent");
     let dir = tempfile::tempdir().expect("tmp");
     let rooms = rooms(&dir, 24);
     let kuramoto = root()
@@ -279,20 +229,7 @@ fn two_runs_at_the_same_time_on_different_cases_are_both_correct() {
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
     let oa = a.to_string_lossy().into_owned();
     let ob = b.to_string_lossy().into_owned();
-    let args = |case: &str, out: &str| {
-        vec![
-            "run".to_string(),
-            case.to_string(),
-            "--method".into(),
-            "fixed".into(),
-            "--classes".into(),
-            "exact".into(),
-            "--workers".into(),
-            "2".into(),
-            "--out".into(),
-            out.to_string(),
-        ]
-    };
+    let args = |case: &str, out: &str| fixed_run_args(case, out, &["--workers", "2"]);
     // Start both, then wait for both.
     let mut first = command(&p, &[], &[])
         .args(args(&rooms, &oa))
@@ -317,12 +254,12 @@ fn two_runs_at_the_same_time_on_different_cases_are_both_correct() {
             "{case}: concurrent run differs from the in-process run"
         );
     }
-    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+    assert_no_ipc_leftovers(&p);
 }
 
 #[test]
 fn a_job_that_always_crashes_its_worker_fails_after_k_tries_and_the_rest_completes() {
-    let p = prefix("crash");
+    let p = ipc_prefix("crash");
     let dir = tempfile::tempdir().expect("tmp");
     let case = rooms(&dir, 12);
     let out = dir.path().join("out");
@@ -359,12 +296,12 @@ fn a_job_that_always_crashes_its_worker_fails_after_k_tries_and_the_rest_complet
         r["bound"]["upper_bound"], 1.0,
         "a failed class counts as bound 1"
     );
-    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+    assert_no_ipc_leftovers(&p);
 }
 
 #[test]
 fn a_hanging_worker_and_a_garbage_answer_are_detected() {
-    let p = prefix("hang");
+    let p = ipc_prefix("hang");
     let dir = tempfile::tempdir().expect("tmp");
     let case = rooms(&dir, 8);
     let out = dir.path().join("out");
@@ -396,12 +333,12 @@ fn a_hanging_worker_and_a_garbage_answer_are_detected() {
         }
     }
     assert_eq!(sum(&r, "jobs_done"), 6);
-    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+    assert_no_ipc_leftovers(&p);
 }
 
 #[test]
 fn ctrl_c_stops_workers_cleans_shared_memory_and_keeps_partial_results() {
-    let p = prefix("sigint");
+    let p = ipc_prefix("sigint");
     let dir = tempfile::tempdir().expect("tmp");
     let case = rooms(&dir, 200);
     let out = dir.path().join("out");
@@ -446,12 +383,12 @@ fn ctrl_c_stops_workers_cleans_shared_memory_and_keeps_partial_results() {
             assert_no_process(pid.as_u64().expect("pid"));
         }
     }
-    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+    assert_no_ipc_leftovers(&p);
 }
 
 #[test]
 fn a_rerun_with_a_cache_solves_nothing_and_reports_the_same() {
-    let p = prefix("cache");
+    let p = ipc_prefix("cache");
     let dir = tempfile::tempdir().expect("tmp");
     let case = rooms(&dir, 10);
     let cache = dir.path().join("cache").to_string_lossy().into_owned();
@@ -475,7 +412,7 @@ fn a_rerun_with_a_cache_solves_nothing_and_reports_the_same() {
         .output()
         .expect("verify runs");
     assert_eq!(v.status.code(), Some(0), "{}", stdout(&v));
-    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+    assert_no_ipc_leftovers(&p);
 }
 
 #[test]
@@ -503,7 +440,7 @@ fn the_worker_subcommand_refuses_a_bad_run_id() {
 
 #[test]
 fn workers_exit_when_the_coordinator_dies_and_the_next_run_cleans_up() {
-    let p = prefix("orphan");
+    let p = ipc_prefix("orphan");
     let dir = tempfile::tempdir().expect("tmp");
     let case = rooms(&dir, 200);
     let out = dir.path().join("out");
@@ -532,7 +469,7 @@ fn workers_exit_when_the_coordinator_dies_and_the_next_run_cleans_up() {
     }
     assert!(gone(w0) && gone(w1), "orphaned workers {w0} {w1}");
     assert!(
-        !leftovers(&p).is_empty(),
+        !ipc_leftovers(&p).is_empty(),
         "a killed coordinator leaves its files"
     );
     // The next run (any case, same prefix) removes the crashed run's leftovers.
@@ -545,5 +482,5 @@ fn workers_exit_when_the_coordinator_dies_and_the_next_run_cleans_up() {
         &[],
     );
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(leftovers(&p).is_empty(), "{:?}", leftovers(&p));
+    assert_no_ipc_leftovers(&p);
 }

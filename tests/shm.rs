@@ -100,26 +100,10 @@ struct Seen {
     tags: std::collections::BTreeSet<(PathBuf, String)>,
 }
 
-fn walk(dir: &Path, out: &mut Vec<(PathBuf, std::fs::Metadata)>) {
-    let Ok(rd) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for e in rd.flatten() {
-        let Ok(m) = std::fs::symlink_metadata(e.path()) else {
-            continue;
-        };
-        if m.is_dir() {
-            walk(&e.path(), out);
-        }
-        out.push((e.path(), m));
-    }
-}
-
 /// Looks at /dev/shm (files of `prefix`) and everything under the per-user directories
 /// `bases`.
 fn look(prefix: &str, bases: &[PathBuf], seen: &mut Seen) {
-    let mut shm = Vec::new();
-    walk(Path::new("/dev/shm"), &mut shm);
+    let shm = entries_under(Path::new("/dev/shm"));
     for (p, m) in &shm {
         let name = p.file_name().unwrap_or_default().to_string_lossy();
         if name.starts_with(prefix) {
@@ -131,8 +115,7 @@ fn look(prefix: &str, bases: &[PathBuf], seen: &mut Seen) {
         }
     }
     for base in bases {
-        let mut all = Vec::new();
-        walk(base, &mut all);
+        let all = entries_under(base);
         for (p, m) in &all {
             if m.mode() & 0o002 != 0 && !m.file_type().is_symlink() {
                 seen.world_writable
@@ -149,21 +132,10 @@ fn look(prefix: &str, bases: &[PathBuf], seen: &mut Seen) {
     }
 }
 
-/// What of the runs of `prefix` is left: /dev/shm files of the prefix, their tags' directories
-/// and locks, anything of the prefix under /tmp/iceoryx2.
+/// What of the runs of `prefix` is left: /dev/shm files of the prefix, anything of the prefix
+/// under /tmp/iceoryx2 ([`ipc_leftovers`]), and their tags' directories and locks.
 fn leftovers(prefix: &str, tags: &std::collections::BTreeSet<(PathBuf, String)>) -> Vec<String> {
-    let mut left = Vec::new();
-    for dir in ["/dev/shm", "/tmp/iceoryx2"] {
-        let mut all = Vec::new();
-        walk(Path::new(dir), &mut all);
-        for (p, _) in all {
-            if p.file_name()
-                .is_some_and(|n| n.to_string_lossy().starts_with(prefix))
-            {
-                left.push(p.display().to_string());
-            }
-        }
-    }
+    let mut left = ipc_leftovers(prefix);
     for (base, tag) in tags {
         for p in [base.join(tag), base.join(format!("{tag}.lock"))] {
             if p.exists() {
@@ -186,25 +158,13 @@ fn two_users_run_at_once_with_private_shared_memory_and_leave_nothing() {
     let out_nobody = d.path().join("out-nobody");
     std::fs::create_dir(&out_nobody).expect("mkdir");
     chown(&out_nobody, nobody);
-    let prefix = format!("sgshm{}_", std::process::id());
+    let prefix = ipc_prefix("shm");
     let bases = vec![
         PathBuf::from("/tmp/smallgain-0"),
         PathBuf::from(format!("/tmp/smallgain-{nobody}")),
     ];
-    let args = |out: &Path| {
-        vec![
-            "run".to_string(),
-            case.display().to_string(),
-            "--method".into(),
-            "fixed".into(),
-            "--classes".into(),
-            "exact".into(),
-            "--workers".into(),
-            "2".into(),
-            "--out".into(),
-            out.display().to_string(),
-        ]
-    };
+    let case = case.display().to_string();
+    let args = |out: &Path| fixed_run_args(&case, &out.display().to_string(), &["--workers", "2"]);
     let spawn = |user: Option<&str>, out: &Path| {
         let a = args(out);
         let a: Vec<&str> = a.iter().map(String::as_str).collect();
@@ -268,27 +228,13 @@ fn two_users_run_at_once_with_private_shared_memory_and_leave_nothing() {
 fn a_worker_killed_right_after_spawn_leaves_nothing_behind() {
     let d = tempfile::tempdir().expect("tmp");
     let case = rooms_in(d.path(), 6);
-    let prefix = format!("sgshmk{}_", std::process::id());
+    let prefix = ipc_prefix("shmk");
     let out = d.path().join("out");
     let c = case.display().to_string();
     let o = out.display().to_string();
-    let mut child = command(
-        Path::new(env!("CARGO_BIN_EXE_smallgain")),
-        None,
-        &prefix,
-        &[
-            "run",
-            &c,
-            "--method",
-            "fixed",
-            "--classes",
-            "exact",
-            "--workers",
-            "2",
-            "--out",
-            &o,
-        ],
-    )
+    let a = fixed_run_args(&c, &o, &["--workers", "2"]);
+    let a: Vec<&str> = a.iter().map(String::as_str).collect();
+    let mut child = command(Path::new(env!("CARGO_BIN_EXE_smallgain")), None, &prefix, &a)
     .stdout(Stdio::piped())
     .stderr(Stdio::piped())
     .spawn()
@@ -336,6 +282,19 @@ fn a_worker_killed_right_after_spawn_leaves_nothing_behind() {
     assert!(left.is_empty(), "left behind: {left:?}");
 }
 
+/// `smallgain run CASE --method fixed --classes exact --out OUT` as `user`, timed.
+fn timed_run(
+    bin: &Path,
+    user: Option<&str>,
+    prefix: &str,
+    case: &str,
+    out: &str,
+) -> (Output, Duration) {
+    let a = fixed_run_args(case, out, &[]);
+    let a: Vec<&str> = a.iter().map(String::as_str).collect();
+    timed(&mut command(bin, user, prefix, &a))
+}
+
 fn timed(c: &mut Command) -> (Output, Duration) {
     let t = Instant::now();
     let o = c.output().expect("runs");
@@ -348,26 +307,12 @@ fn an_unwritable_output_directory_fails_before_solving() {
     let case = rooms_in(d.path(), 16);
     let c = case.display().to_string();
     let bin = Path::new(env!("CARGO_BIN_EXE_smallgain"));
-    let prefix = format!("sgshmo{}_", std::process::id());
+    let prefix = ipc_prefix("shmo");
     // A path under a regular file.
     let plain = d.path().join("plain");
     std::fs::write(&plain, "x").expect("write");
     let bad = plain.join("out").display().to_string();
-    let (o, t_bad) = timed(&mut command(
-        bin,
-        None,
-        &prefix,
-        &[
-            "run",
-            &c,
-            "--method",
-            "fixed",
-            "--classes",
-            "exact",
-            "--out",
-            &bad,
-        ],
-    ));
+    let (o, t_bad) = timed_run(bin, None, &prefix, &c, &bad);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let err = stderr(&o);
     assert!(
@@ -377,21 +322,7 @@ fn an_unwritable_output_directory_fails_before_solving() {
     assert!(!err.contains("[1/"), "nothing was solved: {err}");
     // The same case with a writable directory solves (and takes far longer).
     let good = d.path().join("good").display().to_string();
-    let (o, t_good) = timed(&mut command(
-        bin,
-        None,
-        &prefix,
-        &[
-            "run",
-            &c,
-            "--method",
-            "fixed",
-            "--classes",
-            "exact",
-            "--out",
-            &good,
-        ],
-    ));
+    let (o, t_good) = timed_run(bin, None, &prefix, &c, &good);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(
         t_bad * 5 < t_good,
@@ -409,21 +340,7 @@ fn an_unwritable_output_directory_fails_before_solving() {
     chown(&ro, nobody);
     std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o500)).expect("chmod");
     let (c, r) = (case.display().to_string(), ro.display().to_string());
-    let (o, t_ro) = timed(&mut command(
-        &sbin,
-        Some("nobody"),
-        &prefix,
-        &[
-            "run",
-            &c,
-            "--method",
-            "fixed",
-            "--classes",
-            "exact",
-            "--out",
-            &r,
-        ],
-    ));
+    let (o, t_ro) = timed_run(&sbin, Some("nobody"), &prefix, &c, &r);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let err = stderr(&o);
     assert!(
