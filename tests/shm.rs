@@ -234,7 +234,12 @@ fn a_worker_killed_right_after_spawn_leaves_nothing_behind() {
     let o = out.display().to_string();
     let a = fixed_run_args(&c, &o, &["--workers", "2"]);
     let a: Vec<&str> = a.iter().map(String::as_str).collect();
-    let mut child = command(Path::new(env!("CARGO_BIN_EXE_smallgain")), None, &prefix, &a)
+    let mut child = command(
+        Path::new(env!("CARGO_BIN_EXE_smallgain")),
+        None,
+        &prefix,
+        &a,
+    )
     .stdout(Stdio::piped())
     .stderr(Stdio::piped())
     .spawn()

@@ -232,7 +232,10 @@ fn solve_boxes(
 fn sample_case(case: &Case) -> Case {
     let mut c = case.clone();
     use smallgain_barrier::forms::{names, selected, without, Form};
-    let kept = names(&without(&selected(&c.synthesis.forms).unwrap_or_default(), Form::Exp));
+    let kept = names(&without(
+        &selected(&c.synthesis.forms).unwrap_or_default(),
+        Form::Exp,
+    ));
     if !kept.is_empty() {
         c.synthesis.forms = kept;
     }

@@ -333,7 +333,10 @@ mod tests {
     fn the_default_portfolio_follows_the_effort_and_a_list_overrides_it() {
         let all = Form::ALL.to_vec();
         assert_eq!(for_job(&[], Effort::Full), all);
-        assert_eq!(for_job(&[], Effort::Configured), vec![Form::Tube, Form::Sos]);
+        assert_eq!(
+            for_job(&[], Effort::Configured),
+            vec![Form::Tube, Form::Sos]
+        );
         let exp = vec!["exp".to_string()];
         assert_eq!(for_job(&exp, Effort::Configured), vec![Form::Exp]);
         assert_eq!(names(&without(&all, Form::Tube)), vec!["exp", "sos"]);

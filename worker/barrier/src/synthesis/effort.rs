@@ -62,7 +62,10 @@ mod tests {
     #[test]
     fn the_class_size_and_the_dimension_decide() {
         assert_eq!(Effort::for_class(1), Effort::Configured);
-        assert_eq!(Effort::for_class(FULL_EFFORT_MIN_MEMBERS - 1), Effort::Configured);
+        assert_eq!(
+            Effort::for_class(FULL_EFFORT_MIN_MEMBERS - 1),
+            Effort::Configured
+        );
         assert_eq!(Effort::for_class(FULL_EFFORT_MIN_MEMBERS), Effort::Full);
         assert!(Effort::Full.climbs_ladder(LADDER_MAX_VARIABLES));
         assert!(!Effort::Full.climbs_ladder(LADDER_MAX_VARIABLES + 1));

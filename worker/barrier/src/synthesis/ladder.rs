@@ -43,6 +43,11 @@ pub(super) fn climb(
     let start = found.barrier.degree();
     let mut rungs = vec![found];
     let mut degree = start;
+    // The cost policy (`super::effort`): whether the job may climb above the configured degree.
+    let climbs = search
+        .st
+        .effort
+        .climbs_ladder(verification_variables(search));
     loop {
         let top = rungs.last().expect("the first rung");
         let (next, mandatory) = if degree < configured {
@@ -52,7 +57,7 @@ pub(super) fn climb(
                 Some(t)
                     if top.score > LADDER_SLACK * t
                         && degree + 2 <= LADDER_MAX_DEGREE
-                        && search.st.effort.climbs_ladder(verification_variables(search)) =>
+                        && climbs =>
                 {
                     (degree + 2, false)
                 }
