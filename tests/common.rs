@@ -7,6 +7,7 @@ use std::process::{Command, Output};
 
 #[path = "../worker/barrier/tests/common/digits.rs"]
 mod digits;
+#[allow(unused_imports)] // used by some of the test targets that include this module
 pub use digits::bump_last_digit;
 
 /// The repository root.
