@@ -26,9 +26,9 @@ pub fn add_up(a: f64, b: f64) -> f64 {
     }
 }
 
-/// `a − b` rounded downward.
+/// `a − b` rounded downward (an exact zero is `+0`, as `a − b` gives it).
 pub fn sub_down(a: f64, b: f64) -> f64 {
-    -add_up(-a, b)
+    -add_up(-a, b) + 0.0
 }
 
 /// `a · b` rounded upward.
@@ -84,6 +84,7 @@ mod tests {
         // 1 − 2⁻⁶⁰ rounds up to 1: moved down.
         assert_eq!(sub_down(1.0, tiny), 1.0f64.next_down());
         assert_eq!(sub_down(1.0, 0.25), 0.75);
+        assert!(sub_down(1.0, 1.0).is_sign_positive());
     }
 
     #[test]
