@@ -29,6 +29,7 @@ fn one_sdp(p: &CsbcProblem, k: &Poly, degree: u32, opts: &SolverOptions) -> f64 
         barrier_degree: degree,
         multiplier_degree: None,
         margin: 1e-6,
+        seed: None,
     };
     let lp = lemma61::build(p, &ControllerForm::Fixed(vec![k.clone()]), &prm);
     let sol = lp.prog.solve(opts).expect("solves");

@@ -45,6 +45,34 @@ pub struct Lemma61Params {
     pub multiplier_degree: Option<u32>,
     /// Margin on every condition.
     pub margin: f64,
+    /// The power family instead of a free SOS barrier (`None`: `B = σ + ε Σ z^d`).
+    pub seed: Option<PowerSeed>,
+}
+
+/// The centred power family of one state: `B = t·((z − centre)/scale)^degree + ε z^d`
+/// (`t ≥ 0` the program's one barrier variable, `degree` even, `z` the centred coordinate of
+/// [`crate::centring`]). `B` is SOS by construction, and Lemma 6.1's conditions are imposed as
+/// for a free barrier. Its use: a free SOS barrier's small values on `X0` (10⁻⁹ of `β = 1` and
+/// below) are what the interior-point solver cannot resolve (the multipliers' Gram entries are
+/// of order one and cancel there), while a power centred near the closed loop's rest point has
+/// them exactly; the centre is chosen by the caller (the degree ladder, on sampled constants).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PowerSeed {
+    /// The centre, in centred coordinates.
+    pub centre: f64,
+    /// The scale, in centred coordinates (`> 0`).
+    pub scale: f64,
+    /// The exponent (even).
+    pub degree: u32,
+}
+
+impl PowerSeed {
+    /// `((z − centre)/scale)^degree` in the (only) state `x`.
+    pub fn poly(&self, x: Var) -> Poly {
+        (&Poly::var(x) - &Poly::constant(self.centre))
+            .scale(1.0 / self.scale)
+            .pow(self.degree)
+    }
 }
 
 /// The built program and the handles to read a certificate from its solution.
@@ -142,9 +170,18 @@ fn aff(e: &AffExpr) -> PolyAff {
 pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) -> Lemma61Program {
     let s = centred_scaling(p);
     let mut prog = SosProgram::new();
-    // B: SOS over all monomials of degree ≤ d/2 in the states (unit coordinates).
-    let basis = Monomial::all_up_to(&p.states, 0, prm.barrier_degree / 2);
-    let (sigma, _) = prog.new_sos(&basis);
+    // B: SOS over all monomials of degree ≤ d/2 in the states (unit coordinates), or the
+    // power family of one state.
+    let sigma = match (&prm.seed, &p.states[..]) {
+        (Some(seed), [x]) => {
+            let t = prog.new_nonneg();
+            PolyAff::constant(t).mul_poly(&seed.poly(*x))
+        }
+        _ => {
+            let basis = Monomial::all_up_to(&p.states, 0, prm.barrier_degree / 2);
+            prog.new_sos(&basis).0
+        }
+    };
     // B = σ + ε Σ_k z_k^d: a top-degree part bounded away from zero, so that B's growth outside
     // X is provable with a moderate radius (crate::exit) and the solver's round-off in σ's
     // Gram matrix cannot make B negative far out. On the decrease domain (|z| ≤ 1) it adds at

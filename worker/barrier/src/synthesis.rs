@@ -160,6 +160,8 @@ struct Search<'a> {
     margin: f64,
     solves: usize,
     last_failure: String,
+    /// The barrier family of the programs (`None`: a free SOS barrier).
+    seed: Option<lemma61::PowerSeed>,
 }
 
 /// Network-composition proxy for choosing the max form: Theorem 3.3 with `κ̂ = max(κ, ρ/α)`
@@ -235,6 +237,7 @@ impl Search<'_> {
             barrier_degree: self.st.barrier_degree,
             multiplier_degree: self.st.multiplier_degree,
             margin: self.margin,
+            seed: self.seed.clone(),
         }
     }
 
@@ -546,6 +549,7 @@ pub fn synthesize(
         margin: st.margin,
         solves: 0,
         last_failure: String::new(),
+        seed: None,
     };
     let mut rungs = candidates(&mut search, start);
     let Some(best) = rungs.pop() else {
@@ -600,6 +604,7 @@ fn candidates(search: &mut Search, start: Option<Vec<Poly>>) -> Vec<Candidate> {
         margin: search.margin,
         solves: 0,
         last_failure: String::new(),
+        seed: None,
     };
     let found = low.by_method(start);
     search.solves += low.solves;
@@ -659,6 +664,7 @@ fn certify_with_retries(search: &mut Search, mut best: Candidate, t0: Instant) -
                 margin: search.margin,
                 solves: 0,
                 last_failure: String::new(),
+                seed: None,
             };
             let c = again.evaluate(&form, best.kappa_bar);
             search.solves += again.solves;

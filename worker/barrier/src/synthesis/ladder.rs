@@ -11,7 +11,8 @@
 //! can certify the highest and fall back to a lower one if its verification fails.
 
 use super::{Candidate, Search, SynthesisSettings};
-use crate::lemma61::{self, ControllerForm};
+use crate::lemma61::{self, centred_scaling, ControllerForm, PowerSeed};
+use crate::problem::Piece;
 
 /// Highest barrier degree the ladder climbs to.
 pub const LADDER_MAX_DEGREE: u32 = 12;
@@ -69,14 +70,104 @@ pub(super) fn climb(
         let mut settings = search.st.clone();
         settings.barrier_degree = degree;
         settings.solver.tolerance = settings.solver.tolerance.min(FINE_TOLERANCE);
-        let best = solve_rung(search, &settings, &form, &kappas, mandatory);
+        let best = solve_rung(search, &settings, &form, &kappas, mandatory, None);
         let previous = rungs.last().map_or(f64::INFINITY, |c| c.score);
         match best {
             Some(c) if mandatory || c.score < LADDER_GAIN * previous => rungs.push(c),
             _ => break,
         }
     }
+    if let Some(t) = target {
+        let top = rungs.last().expect("the first rung");
+        if top.score > LADDER_SLACK * t && verification_variables(search) <= LADDER_MAX_VARIABLES {
+            if let Some(c) = power_rung(search, top, &form) {
+                if c.score < top.score {
+                    rungs.push(c);
+                }
+            }
+        }
+    }
     rungs
+}
+
+/// Sampled scores the power rung's search over the centre spends (no SDP).
+const POWER_CENTRE_EVALS: usize = 12;
+
+/// The power family's rung ([`PowerSeed`]) at the top rung's degree: the centre searched over
+/// `X0`'s hull by golden section on the sampled score of `((z − c)/s)^d` (`s` the distance
+/// from `c` to the nearer end of the decrease domain, so that the power is 1 there), then one
+/// program at that centre. One state only (`None` otherwise, or when nothing solved).
+fn power_rung(search: &mut Search, top: &Candidate, form: &ControllerForm) -> Option<Candidate> {
+    let p = search.p;
+    let [x] = p.states[..] else { return None };
+    let s = centred_scaling(p);
+    let hull = |pieces: &[Piece]| -> Option<(f64, f64)> {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for b in pieces.iter().flat_map(|q| q.bounds.iter()) {
+            if b.0 == x.name() {
+                lo = lo.min(s.to_unit_value(x, b.1));
+                hi = hi.max(s.to_unit_value(x, b.2));
+            }
+        }
+        (lo.is_finite() && hi.is_finite() && lo <= hi).then_some((lo, hi))
+    };
+    let (dlo, dhi) = hull(&p.decrease_domain)?;
+    let (ilo, ihi) = hull(&p.initial)?;
+    let (ilo, ihi) = (ilo.max(dlo), ihi.min(dhi));
+    let degree = top.barrier.degree().max(2) & !1;
+    let seed_at = |c: f64| PowerSeed {
+        centre: c,
+        scale: (c - dlo).min(dhi - c),
+        degree,
+    };
+    let sampled = |c: f64| -> f64 {
+        let seed = seed_at(c);
+        if !(seed.scale > 0.0) {
+            return f64::INFINITY;
+        }
+        let mut cand = top.clone();
+        cand.barrier = seed.poly(x);
+        cand.sum.rho_bar = 0.0;
+        super::kappa::sampled_score(p, &cand)
+            .filter(|v| v.is_finite())
+            .unwrap_or(f64::INFINITY)
+    };
+    let centre = golden_min(&sampled, ilo, ihi, POWER_CENTRE_EVALS);
+    let mut settings = search.st.clone();
+    settings.barrier_degree = degree;
+    settings.solver.tolerance = settings.solver.tolerance.min(FINE_TOLERANCE);
+    let seed = seed_at(centre);
+    solve_rung(search, &settings, form, &[1.0 - 1e-4], true, Some(&seed))
+}
+
+/// The point of `[lo, hi]` where `f` is least, by golden section (`evals` evaluations; `f`
+/// unimodal there or not, the best point seen is returned).
+fn golden_min(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, evals: usize) -> f64 {
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = (lo, hi);
+    let (mut x1, mut x2) = (b - r * (b - a), a + r * (b - a));
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    let mut best = if f1 <= f2 { (f1, x1) } else { (f2, x2) };
+    for _ in 2..evals {
+        if f1 <= f2 {
+            b = x2;
+            (x2, f2) = (x1, f1);
+            x1 = b - r * (b - a);
+            f1 = f(x1);
+            if f1 < best.0 {
+                best = (f1, x1);
+            }
+        } else {
+            a = x1;
+            (x1, f1) = (x2, f2);
+            x2 = a + r * (b - a);
+            f2 = f(x2);
+            if f2 < best.0 {
+                best = (f2, x2);
+            }
+        }
+    }
+    best.1
 }
 
 /// Variables of the decrease condition's proof.
@@ -93,6 +184,7 @@ fn solve_rung(
     form: &ControllerForm,
     kappas: &[f64],
     mandatory: bool,
+    seed: Option<&PowerSeed>,
 ) -> Option<Candidate> {
     let mut rung = Search {
         p: search.p,
@@ -100,6 +192,7 @@ fn solve_rung(
         margin: search.margin,
         solves: 0,
         last_failure: String::new(),
+        seed: seed.cloned(),
     };
     if !mandatory {
         let lp = lemma61::build(rung.p, form, &rung.params(kappas[0]));
