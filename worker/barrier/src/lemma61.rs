@@ -98,6 +98,11 @@ pub struct Lemma61Program {
 /// `ε` of `B = σ + ε Σ_k z_k^d` (centred coordinates, `β = 1`).
 pub const TOP_DEGREE_FLOOR: f64 = 1e-6;
 
+/// The constant of the power family ([`PowerSeed`]): `B ≥ POWER_FLOOR > 0` everywhere, so
+/// that sos1 and `B ≥ 0` outside `X` are proved with room at the family's centre (it costs
+/// `η` this much, 10⁻³ of a per-subsystem bound of 10⁻⁸).
+pub const POWER_FLOOR: f64 = 1e-11;
+
 /// Unit ↔ user scaling of every bounded indeterminate of the problem.
 pub fn problem_scaling(p: &CsbcProblem) -> BoxScaling {
     let mut s = BoxScaling::new();
@@ -175,7 +180,8 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
     let sigma = match (&prm.seed, &p.states[..]) {
         (Some(seed), [x]) => {
             let t = prog.new_nonneg();
-            PolyAff::constant(t).mul_poly(&seed.poly(*x))
+            let floor = Poly::constant(POWER_FLOOR);
+            PolyAff::constant(t).mul_poly(&seed.poly(*x)) + floor.to_aff()
         }
         _ => {
             let basis = Monomial::all_up_to(&p.states, 0, prm.barrier_degree / 2);
@@ -271,6 +277,10 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
     }
     if p.outputs.is_empty() {
         prog.add_eq("no outputs: alpha = 0", alpha.clone());
+    } else if prm.seed.is_some() && p.states.len() == 1 {
+        // The power family is ≈ POWER_FLOOR at its centre: `α‖h‖² ≤ B` would leave α at the
+        // solver's round-off, and sos1 unprovable. Its certificates do without the gain.
+        prog.add_eq("power family: alpha = 0", alpha.clone());
     }
     // Gain budget: ρ̄ ≤ γ·α.
     let mut gap = alpha.scaled(prm.gamma_sum);

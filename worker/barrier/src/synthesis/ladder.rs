@@ -90,6 +90,11 @@ pub(super) fn climb(
     rungs
 }
 
+/// Highest exponent of the power rung: the decrease condition's proof (tightening's `c̄`)
+/// of a degree-12 power on the room (`(z, w₁, w₂)`) ran out of its budget; degree 10 is proved
+/// in seconds and already reaches 10⁻⁹.
+const POWER_MAX_DEGREE: u32 = 10;
+
 /// Sampled scores the power rung's search over the centre spends (no SDP).
 const POWER_CENTRE_EVALS: usize = 12;
 
@@ -114,7 +119,7 @@ fn power_rung(search: &mut Search, top: &Candidate, form: &ControllerForm) -> Op
     let (dlo, dhi) = hull(&p.decrease_domain)?;
     let (ilo, ihi) = hull(&p.initial)?;
     let (ilo, ihi) = (ilo.max(dlo), ihi.min(dhi));
-    let degree = top.barrier.degree().max(2) & !1;
+    let degree = top.barrier.degree().clamp(2, POWER_MAX_DEGREE) & !1;
     let seed_at = |c: f64| PowerSeed {
         centre: c,
         scale: (c - dlo).min(dhi - c),
@@ -137,7 +142,20 @@ fn power_rung(search: &mut Search, top: &Candidate, form: &ControllerForm) -> Op
     settings.barrier_degree = degree;
     settings.solver.tolerance = settings.solver.tolerance.min(FINE_TOLERANCE);
     let seed = seed_at(centre);
-    solve_rung(search, &settings, form, &[1.0 - 1e-4], true, Some(&seed))
+    let mut c = solve_rung(search, &settings, form, &[1.0 - 1e-4], true, Some(&seed))?;
+    // Kept only if tightening proves it better (else the certificate would fall back to the
+    // program's constants, whose margin floors them far above the free barrier's bound).
+    let t = crate::tighten::tighten(
+        p,
+        &crate::centring::centring_of(p),
+        &c.barrier,
+        &c.controller,
+        c.alpha,
+        c.sum,
+    )
+    .ok()?;
+    c.score = super::subsystem_bound(p, t.eta, &t.sum).value;
+    (c.score < top.score).then_some(c)
 }
 
 /// The point of `[lo, hi]` where `f` is least, by golden section (`evals` evaluations; `f`
