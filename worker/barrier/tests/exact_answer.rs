@@ -188,3 +188,68 @@ fn a_perturbed_printed_coefficient_is_reproved_with_its_constants_or_rejected() 
         .iter()
         .any(|c| c.name.starts_with("sos3") && !c.proved));
 }
+
+/// The room of `examples/room.toml` (T_d = 10) under the controller its searched degree-12
+/// certificate uses: the centred power family of Lemma 6.1's program
+/// (`lemma61::PowerSeed`, the degree ladder's last rung) at degree 10 proves a per-room bound
+/// below 10⁻⁸ (measured 9.3e-10; the free SOS barrier stalls at 1.6e-8–2.8e-8 at degree 12),
+/// the gain that lets 10⁶ rooms prove P ≥ 0.999.
+#[test]
+fn the_power_family_proves_the_room_below_1e_minus_8() {
+    use smallgain_barrier::centring::centring_of;
+    use smallgain_barrier::lemma61::{self, ControllerForm, Lemma61Params, PowerSeed};
+    use smallgain_barrier::sum_to_max::SumForm;
+    use smallgain_barrier::synthesis::subsystem_bound;
+    use smallgain_barrier::tighten::tighten;
+    use smallgain_poly::{parse_poly, Var};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let case = case_file::load(&root.join("examples/room.toml")).expect("example parses");
+    let p = CsbcProblem::from_case(&case, 0).expect("problem");
+    let k = parse_poly(
+        "-0.16369241259510042*T + 3.7827707334682126",
+        &|n| (n == "T").then(|| Var::new("T")),
+        &|_| None,
+    )
+    .expect("controller");
+    // Centre T = 19.7 (z = −0.075 in the centring T = 20 + 4z), scale: to T = 17.
+    let seed = PowerSeed {
+        centre: -0.075,
+        scale: 0.675,
+        degree: 10,
+    };
+    let prm = Lemma61Params {
+        kappa_bar: 1.0 - 1e-4,
+        gamma_sum: 0.99 * 1e-4 / 4.0,
+        c_weight: p.horizon as f64,
+        rho_weight: 0.0,
+        barrier_degree: 10,
+        multiplier_degree: None,
+        margin: 1e-6,
+        seed: Some(seed),
+    };
+    let lp = lemma61::build(&p, &ControllerForm::Fixed(vec![k.clone()]), &prm);
+    let sol = lp
+        .prog
+        .solve(&smallgain_sos::SolverOptions {
+            tolerance: 1e-10,
+            ..Default::default()
+        })
+        .expect("solves");
+    assert!(sol.is_verified(), "{:?}", sol.status);
+    let sdp = SumForm {
+        kappa_bar: prm.kappa_bar,
+        rho_bar: 0.0,
+        c_bar: sol.value(&lp.c_bar),
+    };
+    let b = sol.poly(&lp.b);
+    let t = tighten(&p, &centring_of(&p), &b, &[k], sol.value(&lp.alpha), sdp)
+        .expect("the power barrier's constants are proved");
+    let bound = subsystem_bound(&p, t.eta, &t.sum).value;
+    eprintln!(
+        "power family, degree 10: proved {bound:e} (η {:e}, c̄ {:e})",
+        t.eta, t.sum.c_bar
+    );
+    assert!(bound < 1e-8, "proved {bound:e}");
+    // Not below what the barrier's own sampled minimum on X0 allows: η is B's maximum there.
+    assert!(t.eta > 0.0 && bound > t.eta);
+}
