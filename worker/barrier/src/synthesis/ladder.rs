@@ -8,7 +8,10 @@
 //! [`super::kappa`]) improves by [`LADDER_GAIN`] and its program's largest Gram block stays at
 //! most [`LADDER_MAX_GRAM`] (the lifted sos4 of `crate::lemma61` keeps the room's at 28 at
 //! degree 12). Every rung's best candidate is returned, lowest degree first, so that the caller
-//! can certify the highest and fall back to a lower one if its verification fails.
+//! can certify the highest and fall back to a lower one if its verification fails. Where the
+//! target is still missed (one state), a last rung solves Lemma 6.1 over the centred power
+//! family of [`PowerSeed`] (the centre chosen on sampled scores, kept only if tightening proves
+//! it better): free SOS barriers stall near 10⁻⁸ of `β` on `X0`, which the family goes below.
 
 use super::{Candidate, Search, SynthesisSettings};
 use crate::lemma61::{self, centred_scaling, ControllerForm, PowerSeed};
@@ -127,7 +130,7 @@ fn power_rung(search: &mut Search, top: &Candidate, form: &ControllerForm) -> Op
     };
     let sampled = |c: f64| -> f64 {
         let seed = seed_at(c);
-        if !(seed.scale > 0.0) {
+        if seed.scale.is_nan() || seed.scale <= 0.0 {
             return f64::INFINITY;
         }
         let mut cand = top.clone();
