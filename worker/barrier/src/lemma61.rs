@@ -45,6 +45,34 @@ pub struct Lemma61Params {
     pub multiplier_degree: Option<u32>,
     /// Margin on every condition.
     pub margin: f64,
+    /// The power family instead of a free SOS barrier (`None`: `B = σ + ε Σ z^d`).
+    pub seed: Option<PowerSeed>,
+}
+
+/// The centred power family of one state: `B = t·((z − centre)/scale)^degree + ε z^d`
+/// (`t ≥ 0` the program's one barrier variable, `degree` even, `z` the centred coordinate of
+/// [`crate::centring`]). `B` is SOS by construction, and Lemma 6.1's conditions are imposed as
+/// for a free barrier. Its use: a free SOS barrier's small values on `X0` (10⁻⁹ of `β = 1` and
+/// below) are what the interior-point solver cannot resolve (the multipliers' Gram entries are
+/// of order one and cancel there), while a power centred near the closed loop's rest point has
+/// them exactly; the centre is chosen by the caller (the degree ladder, on sampled constants).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PowerSeed {
+    /// The centre, in centred coordinates.
+    pub centre: f64,
+    /// The scale, in centred coordinates (`> 0`).
+    pub scale: f64,
+    /// The exponent (even).
+    pub degree: u32,
+}
+
+impl PowerSeed {
+    /// `((z − centre)/scale)^degree` in the (only) state `x`.
+    pub fn poly(&self, x: Var) -> Poly {
+        (&Poly::var(x) - &Poly::constant(self.centre))
+            .scale(1.0 / self.scale)
+            .pow(self.degree)
+    }
 }
 
 /// The built program and the handles to read a certificate from its solution.
@@ -69,6 +97,11 @@ pub struct Lemma61Program {
 
 /// `ε` of `B = σ + ε Σ_k z_k^d` (centred coordinates, `β = 1`).
 pub const TOP_DEGREE_FLOOR: f64 = 1e-6;
+
+/// The constant of the power family ([`PowerSeed`]): `B ≥ POWER_FLOOR > 0` everywhere, so
+/// that sos1 and `B ≥ 0` outside `X` are proved with room at the family's centre (it costs
+/// `η` this much, 10⁻³ of a per-subsystem bound of 10⁻⁸).
+pub const POWER_FLOOR: f64 = 1e-11;
 
 /// Unit ↔ user scaling of every bounded indeterminate of the problem.
 pub fn problem_scaling(p: &CsbcProblem) -> BoxScaling {
@@ -142,9 +175,19 @@ fn aff(e: &AffExpr) -> PolyAff {
 pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) -> Lemma61Program {
     let s = centred_scaling(p);
     let mut prog = SosProgram::new();
-    // B: SOS over all monomials of degree ≤ d/2 in the states (unit coordinates).
-    let basis = Monomial::all_up_to(&p.states, 0, prm.barrier_degree / 2);
-    let (sigma, _) = prog.new_sos(&basis);
+    // B: SOS over all monomials of degree ≤ d/2 in the states (unit coordinates), or the
+    // power family of one state.
+    let sigma = match (&prm.seed, &p.states[..]) {
+        (Some(seed), [x]) => {
+            let t = prog.new_nonneg();
+            let floor = Poly::constant(POWER_FLOOR);
+            PolyAff::constant(t).mul_poly(&seed.poly(*x)) + floor.to_aff()
+        }
+        _ => {
+            let basis = Monomial::all_up_to(&p.states, 0, prm.barrier_degree / 2);
+            prog.new_sos(&basis).0
+        }
+    };
     // B = σ + ε Σ_k z_k^d: a top-degree part bounded away from zero, so that B's growth outside
     // X is provable with a moderate radius (crate::exit) and the solver's round-off in σ's
     // Gram matrix cannot make B negative far out. On the decrease domain (|z| ≤ 1) it adds at
@@ -234,6 +277,10 @@ pub fn build(p: &CsbcProblem, controller: &ControllerForm, prm: &Lemma61Params) 
     }
     if p.outputs.is_empty() {
         prog.add_eq("no outputs: alpha = 0", alpha.clone());
+    } else if prm.seed.is_some() && p.states.len() == 1 {
+        // The power family is ≈ POWER_FLOOR at its centre: `α‖h‖² ≤ B` would leave α at the
+        // solver's round-off, and sos1 unprovable. Its certificates do without the gain.
+        prog.add_eq("power family: alpha = 0", alpha.clone());
     }
     // Gain budget: ρ̄ ≤ γ·α.
     let mut gap = alpha.scaled(prm.gamma_sum);
