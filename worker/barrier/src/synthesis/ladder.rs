@@ -82,7 +82,7 @@ pub(super) fn climb(
     }
     if let Some(t) = target {
         let top = rungs.last().expect("the first rung");
-        if top.score > LADDER_SLACK * t && verification_variables(search) <= LADDER_MAX_VARIABLES {
+        if top.score > LADDER_SLACK * t && climbs {
             if let Some(c) = power_rung(search, top, &form) {
                 if c.score < top.score {
                     rungs.push(c);
