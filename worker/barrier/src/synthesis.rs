@@ -146,10 +146,15 @@ struct Candidate {
     eta: f64,
     alpha: f64,
     sum: SumForm,
+    /// A max form within the gain budget if one exists (not the best one: the certificate's is
+    /// chosen after tightening, [`certify`]).
     max: MaxForm,
     bound: KushnerBound,
     barrier: Poly,
     evidence: SolverEvidence,
+    /// The `κ̄` its barrier prefers on the sampled `c̄(κ̄)` curve ([`kappa::sampled_score`];
+    /// `None`: the curve could not be sampled).
+    preferred_kappa: Option<f64>,
 }
 
 struct Search<'a> {
@@ -191,6 +196,25 @@ pub(crate) fn max_form_for(
     best_conversion(sum, &|m| composition_score(p, eta, alpha, m, budget))
         .or_else(|| best_conversion(sum, &|m| composition_score(p, eta, alpha, m, f64::INFINITY)))
         .or_else(|| sum_to_max(sum, Conversion::Direct, 0.5, 0.0, 1.0))
+}
+
+/// The max form a search candidate carries: the nominal direct conversion (`π = ½`, `δ̄ = 1`,
+/// a point of [`best_conversion`]'s grid) when it is within the gain budget, else
+/// [`max_form_for`]. Whether the result is within the budget is the same as for
+/// [`max_form_for`] (which finds a point within the budget whenever its grid has one); the
+/// best max form is chosen only for the certificate ([`certify`]), not for each of the
+/// search's SDPs (that choice is some ten thousand Theorem 3.3 evaluations).
+fn search_max_form(
+    p: &CsbcProblem,
+    budget: f64,
+    eta: f64,
+    alpha: f64,
+    sum: SumForm,
+) -> Option<MaxForm> {
+    match sum_to_max(sum, Conversion::Direct, 0.5, 0.0, 1.0) {
+        Some(m) if gain_of(m.rho, alpha) <= budget => Some(m),
+        _ => max_form_for(p, budget, eta, alpha, sum),
+    }
 }
 
 /// `sup_W wᵀw/p`: the largest value the internal-input term of sos4 takes.
@@ -289,7 +313,7 @@ impl Search<'_> {
             }
         };
         let p = self.p;
-        let Some(max) = max_form_for(p, self.st.gain_budget, eta, alpha, sum) else {
+        let Some(max) = search_max_form(p, self.st.gain_budget, eta, alpha, sum) else {
             self.last_failure = format!("no max form for κ̄ = {kappa_bar}");
             return None;
         };
@@ -335,11 +359,15 @@ impl Search<'_> {
             bound,
             barrier,
             evidence,
+            preferred_kappa: None,
         };
         // The SDP's constants are not what decides (see `kappa`): the barrier's sampled ones.
         // One that does not separate on the samples is no candidate.
         match kappa::sampled_score(p, &cand) {
-            Some(s) if s.is_finite() => cand.score = s,
+            Some((s, k)) if s.is_finite() => {
+                cand.score = s;
+                cand.preferred_kappa = Some(k);
+            }
             Some(_) => {
                 self.last_failure = format!(
                     "SOS program (κ̄ = {kappa_bar}): its barrier does not separate the initial \
@@ -387,7 +415,7 @@ impl Search<'_> {
 
     /// Best κ̄ for a controller, starting from `first` (already evaluated) or an SDP at
     /// [`KAPPA_START`]: the κ̄ its barrier prefers on the sampled `c̄(κ̄)` curve
-    /// ([`kappa::preferred_kappa`], no SDP) is solved, at most [`KAPPA_REFINES`] times while
+    /// ([`kappa::sampled_score`], no SDP) is solved, at most [`KAPPA_REFINES`] times while
     /// it moves by more than [`kappa::MOVE`] and improves the score. Only when the first SDP
     /// fails does the golden section of [`KAPPA_EVALS`] solves run.
     fn best_kappa(&mut self, form: &ControllerForm, first: Option<Candidate>) -> Option<Candidate> {
@@ -406,7 +434,7 @@ impl Search<'_> {
         refines: usize,
     ) -> Candidate {
         for _ in 0..refines {
-            let Some(k) = kappa::preferred_kappa(self.p, &best) else {
+            let Some(k) = best.preferred_kappa else {
                 break;
             };
             if (kappa::level(k) - kappa::level(best.kappa_bar)).abs() < kappa::MOVE {
@@ -765,8 +793,15 @@ fn certify(
     (cert, failure)
 }
 
+/// Halvings of the cold pattern search's steps after which it stops (a sweep without
+/// improvement at an eighth of the first step's size, below the quarter step the
+/// warm-started searches probe with around the result: a finer cold search spent the
+/// settings' whole budget of SDPs, some forty, for a bound a few per cent lower).
+const COLD_HALVINGS: u32 = 3;
+
 /// Hooke–Jeeves pattern search over the controller's coefficients (user units) from the best
-/// of the starting controllers, κ̄ held at [`KAPPA_START`], then κ̄ optimised for the winner.
+/// of the starting controllers, κ̄ held at [`KAPPA_START`], until [`COLD_HALVINGS`] sweeps
+/// without improvement (or the settings' SDP budget), then κ̄ optimised for the winner.
 fn controller_search(s: &mut Search, starts: Vec<Vec<Poly>>) -> Option<Candidate> {
     let p = s.p;
     let basis = Monomial::all_up_to(&p.states, 0, s.st.controller_degree);
@@ -807,7 +842,8 @@ fn controller_search(s: &mut Search, starts: Vec<Vec<Poly>>) -> Option<Candidate
         })
         .collect();
     let budget = s.st.max_solves;
-    while s.solves < budget {
+    let mut halvings = 0;
+    while s.solves < budget && halvings < COLD_HALVINGS {
         let probe = warm::Probe {
             basis: &basis,
             steps: &steps,
@@ -816,6 +852,7 @@ fn controller_search(s: &mut Search, starts: Vec<Vec<Poly>>) -> Option<Candidate
         };
         let improved = probe.sweep(s, &mut theta, &mut best);
         if !improved {
+            halvings += 1;
             let mut tiny = true;
             for row in steps.iter_mut() {
                 for st in row.iter_mut() {

@@ -77,20 +77,23 @@ impl Sampled {
         Some(Sampled {
             eta: eta.max(0.0) / beta,
             rho_bar: cand.sum.rho_bar / beta,
-            points: points
-                .into_iter()
-                .map(|(b, s)| (b / beta, s / beta))
-                .collect(),
+            points: upper_envelope(
+                points
+                    .into_iter()
+                    .map(|(b, s)| (b / beta, s / beta))
+                    .collect(),
+            ),
         })
     }
 }
 
-/// `cand`'s sampled score at the `κ̄` its barrier prefers (about what tightening will prove;
-/// `None` when it cannot be sampled, `+∞` when it does not separate).
-pub(super) fn sampled_score(p: &CsbcProblem, cand: &Candidate) -> Option<f64> {
+/// `cand`'s sampled score at the `κ̄` its barrier prefers by Theorem 3.3 on its sampled
+/// `c̄(κ̄)` curve (about what tightening will prove), and that `κ̄`; `None` when it cannot be
+/// sampled, a score of `+∞` when it does not separate.
+pub(super) fn sampled_score(p: &CsbcProblem, cand: &Candidate) -> Option<(f64, f64)> {
     let s = Sampled::of(p, cand)?;
     let k = best_kappa(&|kb| score(p, &s, kb), cand.kappa_bar);
-    Some(score(p, &s, k))
+    Some((score(p, &s, k), k))
 }
 
 /// Theorem 3.3 on sampled constants at `κ̄`.
@@ -103,14 +106,133 @@ fn score(p: &CsbcProblem, s: &Sampled, kappa_bar: f64) -> f64 {
     subsystem_bound(p, s.eta, &sum).value
 }
 
-/// The `κ̄` that `cand`'s barrier prefers by Theorem 3.3 on its sampled `c̄(κ̄)` curve
-/// (`None`: the curve could not be sampled).
-pub(super) fn preferred_kappa(p: &CsbcProblem, cand: &Candidate) -> Option<f64> {
-    let s = Sampled::of(p, cand)?;
-    Some(best_kappa(&|kb| score(p, &s, kb), cand.kappa_bar))
+/// `−log₁₀(1 − κ̄)` of the reference `κ̄` of [`upper_envelope`] (with `κ̄ = 0` and `1`):
+/// spread over the range [`best_kappa`] searches.
+const REFERENCE_LEVELS: [f64; 12] = [0.3, 0.6, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 12.0];
+
+/// Samples `(B_i, S_i)` with the same curve `c̄(κ̄) = max(0, max_i S_i − κ̄ B_i)` on
+/// `κ̄ ∈ [0, 1]` as all of them, and few: the lines `κ̄ ↦ S_i − κ̄ B_i` that are highest at
+/// some reference `κ̄` ([`REFERENCE_LEVELS`]), whose maximum `R` is below the curve, and the
+/// samples whose line rises above `R` somewhere (`R − line` is piecewise linear, so at one of
+/// `R`'s corners or ends). Each of the some seventy `κ̄` that [`best_kappa`] tries then
+/// costs a few lines instead of thousands of samples; two passes over the samples, no sort.
+fn upper_envelope(points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    let value = |(b, s): (f64, f64), k: f64| s - k * b;
+    let ks = std::iter::once(0.0)
+        .chain(REFERENCE_LEVELS.iter().map(|l| 1.0 - 10f64.powf(-l)))
+        .chain(std::iter::once(1.0));
+    let mut refs: Vec<(f64, f64)> = ks
+        .filter_map(|k| {
+            points
+                .iter()
+                .copied()
+                .max_by(|a, b| value(*a, k).total_cmp(&value(*b, k)))
+        })
+        .collect();
+    let hull = lines_hull(&mut refs);
+    // R's corners in [0, 1] and the ends, with R there.
+    let mut corners = vec![0.0, 1.0];
+    corners.extend(
+        hull.windows(2)
+            .map(|w| crossing(w[0], w[1]))
+            .filter(|x| (0.0..=1.0).contains(x)),
+    );
+    let top = |k: f64| {
+        hull.iter()
+            .map(|&q| value(q, k))
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let corners: Vec<(f64, f64)> = corners.into_iter().map(|k| (k, top(k))).collect();
+    let above = |q: (f64, f64)| corners.iter().any(|&(k, r)| value(q, k) > r);
+    let mut out = hull.clone();
+    out.extend(points.into_iter().filter(|&q| above(q)));
+    out
+}
+
+/// The upper envelope on `κ̄ ∈ [0, 1]` of the lines `S − κ̄B` of `lines` (sorted in place), by
+/// increasing slope `−B` (the monotone chain).
+fn lines_hull(lines: &mut [(f64, f64)]) -> Vec<(f64, f64)> {
+    let value = |(b, s): (f64, f64), k: f64| s - k * b;
+    // Slope −B ascending (B descending); of equal B only the highest S is kept.
+    lines.sort_by(|a, b| b.0.total_cmp(&a.0).then(b.1.total_cmp(&a.1)));
+    let mut hull: Vec<(f64, f64)> = Vec::new();
+    for &q in lines.iter() {
+        if hull.last().is_some_and(|l: &(f64, f64)| l.0 == q.0) {
+            continue;
+        }
+        // The last line is dropped while the new one beats it from where it starts to win
+        // over its predecessor (the new line's slope is larger: it wins from there on).
+        while let Some(&last) = hull.last() {
+            let start = match hull.len().checked_sub(2).map(|i| hull[i]) {
+                Some(prev) => crossing(prev, last).max(0.0),
+                None => 0.0,
+            };
+            if start <= 1.0 && value(q, start) >= value(last, start) {
+                hull.pop();
+            } else {
+                break;
+            }
+        }
+        // The newest line has the largest slope: it is on the envelope somewhere in [0, 1]
+        // exactly when it is at κ̄ = 1, where the last kept line is.
+        if hull
+            .last()
+            .is_none_or(|&last| value(q, 1.0) >= value(last, 1.0))
+        {
+            hull.push(q);
+        }
+    }
+    hull
+}
+
+/// The `κ̄` where two lines `S − κ̄B` of different `B` meet.
+fn crossing(a: (f64, f64), b: (f64, f64)) -> f64 {
+    (a.1 - b.1) / (a.0 - b.0)
 }
 
 /// `−log₁₀(1 − κ̄)`, the scale on which `κ̄` moves are measured.
 pub(super) fn level(kappa_bar: f64) -> f64 {
     -(1.0 - kappa_bar).max(1e-300).log10()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{lines_hull, upper_envelope};
+    use crate::tighten::c_bar_at;
+
+    /// The envelope gives the same `c̄(κ̄)` as all samples, on random clouds (with repeated
+    /// `B`) at κ̄ across `[0, 1]`, and keeps few of them.
+    #[test]
+    fn the_envelope_keeps_the_curve() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for round in 0..50 {
+            let n = 1 + round * 40;
+            let points: Vec<(f64, f64)> = (0..n)
+                .map(|i| {
+                    let b = if i % 7 == 0 { 0.5 } else { 2.0 * next() };
+                    (b, b * (0.5 + 0.5 * next()) + 0.1 * next() - 0.05)
+                })
+                .collect();
+            let few = upper_envelope(points.clone());
+            let hull = lines_hull(&mut points.clone());
+            assert!(!few.is_empty() && !hull.is_empty());
+            for j in 0..=200 {
+                let k = j as f64 / 200.0;
+                let all = c_bar_at(&points, k);
+                for (what, kept) in [("envelope", &few), ("hull", &hull)] {
+                    let v = c_bar_at(kept, k);
+                    assert!(
+                        (all - v).abs() <= 1e-12,
+                        "{what}, round {round}, κ̄ = {k}: {all} vs {v}"
+                    );
+                }
+            }
+        }
+    }
 }
