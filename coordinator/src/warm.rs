@@ -78,19 +78,33 @@ pub fn plan(case: &Case, classes: &[Class], settings: &SynthesisSettings) -> Opt
     Some(Plan { leaders, nearest })
 }
 
-/// The warm start a leader's result offers (`None`: no verified SOS certificate).
-fn start_of(case: &Case, settings: &SynthesisSettings, r: &SynthesisReport) -> Option<WarmStart> {
+/// `κ̄` of a warm start from a certificate without an SOS program's (a tube's or an
+/// exponential barrier's): the `κ̄` at which the controller search compares controllers.
+pub const KAPPA_WITHOUT_SDP: f64 = 0.999;
+
+/// The warm start a leader's result offers (`None`: no verified certificate, its controller
+/// is not in the search's basis, or it is not a searched one). The portfolio keeps only its
+/// best form's certificate: when a tube or an exponential barrier beats the SOS form with the
+/// controller the SOS search found, that controller is the start, at [`KAPPA_WITHOUT_SDP`]
+/// (without it every other class ran the full cold search). One with the case's own
+/// controller (the tube before the SOS search, or in place of it) offers none: a short
+/// search from the case's controller is not the cold search it would replace.
+fn start_of(case: &Case, job: &SubsystemJob, r: &SynthesisReport) -> Option<WarmStart> {
     let SynthesisOutcome::Verified { certificate } = &r.outcome else {
         return None;
     };
-    if certificate.method != CertificateMethod::Sos {
+    let settings = &job.settings;
+    if certificate.method != CertificateMethod::Sos
+        && job.start_controller().ok().flatten().as_ref() == Some(&certificate.controller)
+    {
         return None;
     }
     let states: Vec<Var> = case.subsystem.states.iter().map(|s| Var::new(s)).collect();
-    let kappa = certificate
-        .sdp
-        .as_ref()
-        .map_or(certificate.sum_form.kappa_bar, |s| s.sum_form.kappa_bar);
+    let kappa = match (&certificate.sdp, certificate.method) {
+        (Some(s), _) => s.sum_form.kappa_bar,
+        (None, CertificateMethod::Sos | CertificateMethod::Cegis) => certificate.sum_form.kappa_bar,
+        (None, _) => KAPPA_WITHOUT_SDP,
+    };
     WarmStart::of(
         &certificate.controller,
         &states,
@@ -111,7 +125,7 @@ pub fn apply(
     let starts: Vec<Option<WarmStart>> = leader_reports
         .iter()
         .zip(&plan.leaders)
-        .map(|(r, &l)| r.and_then(|r| start_of(case, &jobs[l].settings, r)))
+        .map(|(r, &l)| r.and_then(|r| start_of(case, &jobs[l], r)))
         .collect();
     for (k, job) in jobs.iter_mut().enumerate() {
         if plan.leaders.binary_search(&k).is_ok() {
