@@ -140,7 +140,47 @@ pub fn apply(
 
 #[cfg(test)]
 mod tests {
-    use super::distance;
+    use super::{distance, start_of, KAPPA_WITHOUT_SDP};
+    use smallgain_barrier::{synthesize, CertificateMethod, SubsystemJob, SynthesisOutcome};
+    use smallgain_barrier::{SynthesisSettings, WarmStart};
+    use smallgain_model::{case_file, ControllerMethod};
+
+    /// A leader's SOS certificate gives its controller at its SDP's κ̄; the same as a tube
+    /// gives it at the search's κ̄ when it is not the case's controller, and nothing when it is.
+    #[test]
+    fn a_leader_won_by_another_form_gives_a_searched_controller_only() {
+        let text = include_str!("../../examples/room-heterogeneous.toml");
+        let case = case_file::parse(text, "room-heterogeneous.toml").expect("parses");
+        let job = SubsystemJob::from_case(&case, 0, &SynthesisSettings::default());
+        let fixed = SynthesisSettings {
+            method: ControllerMethod::Fixed,
+            ..Default::default()
+        };
+        let p = job.problem().expect("problem");
+        let r = synthesize(&p, &fixed, job.start_controller().expect("controller"));
+        let SynthesisOutcome::Verified { certificate } = &r.outcome else {
+            panic!("room 0 not verified: {:?}", r.outcome);
+        };
+        let kappa = certificate.sdp.as_ref().expect("SDP").sum_form.kappa_bar;
+        let sos = start_of(&case, &job, &r).expect("an SOS leader gives a start");
+        assert_eq!(sos.kappa_bar, kappa);
+        let as_tube = |controller: Vec<smallgain_poly::Poly>| {
+            let mut t = r.clone();
+            if let SynthesisOutcome::Verified { certificate } = &mut t.outcome {
+                certificate.method = CertificateMethod::Tube;
+                certificate.sdp = None;
+                certificate.controller = controller;
+            }
+            t
+        };
+        let case_controller = certificate.controller.clone();
+        assert!(start_of(&case, &job, &as_tube(case_controller.clone())).is_none());
+        let searched: Vec<_> = case_controller.iter().map(|k| k.scale(0.9)).collect();
+        let start = start_of(&case, &job, &as_tube(searched.clone())).expect("a start");
+        let states = [smallgain_poly::Var::new("T")];
+        let want = WarmStart::of(&searched, &states, 1, KAPPA_WITHOUT_SDP).expect("in the basis");
+        assert_eq!(start, want);
+    }
 
     #[test]
     fn relative_max_distance() {

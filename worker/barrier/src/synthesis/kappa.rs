@@ -115,20 +115,30 @@ const REFERENCE_LEVELS: [f64; 12] = [0.3, 0.6, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0
 /// some reference `κ̄` ([`REFERENCE_LEVELS`]), whose maximum `R` is below the curve, and the
 /// samples whose line rises above `R` somewhere (`R − line` is piecewise linear, so at one of
 /// `R`'s corners or ends). Each of the some seventy `κ̄` that [`best_kappa`] tries then
-/// costs a few lines instead of thousands of samples; two passes over the samples, no sort.
+/// costs a few lines instead of thousands of samples; two passes over the samples, no sort
+/// of them.
 fn upper_envelope(points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
     let value = |(b, s): (f64, f64), k: f64| s - k * b;
-    let ks = std::iter::once(0.0)
-        .chain(REFERENCE_LEVELS.iter().map(|l| 1.0 - 10f64.powf(-l)))
-        .chain(std::iter::once(1.0));
-    let mut refs: Vec<(f64, f64)> = ks
-        .filter_map(|k| {
-            points
-                .iter()
-                .copied()
-                .max_by(|a, b| value(*a, k).total_cmp(&value(*b, k)))
-        })
-        .collect();
+    let Some(&first) = points.first() else {
+        return points;
+    };
+    let mut ks = [0.0; REFERENCE_LEVELS.len() + 2];
+    for (k, l) in ks[1..].iter_mut().zip(REFERENCE_LEVELS) {
+        *k = 1.0 - 10f64.powf(-l);
+    }
+    ks[REFERENCE_LEVELS.len() + 1] = 1.0;
+    // One pass: the highest line at each reference κ̄.
+    let mut refs = [first; REFERENCE_LEVELS.len() + 2];
+    let mut tops = ks.map(|k| value(first, k));
+    for &q in &points {
+        for ((top, line), &k) in tops.iter_mut().zip(refs.iter_mut()).zip(&ks) {
+            let v = value(q, k);
+            if v > *top {
+                *top = v;
+                *line = q;
+            }
+        }
+    }
     let hull = lines_hull(&mut refs);
     // R's corners in [0, 1] and the ends, with R there.
     let mut corners = vec![0.0, 1.0];
