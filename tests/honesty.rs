@@ -264,7 +264,11 @@ fn report_names_are_lowercase_and_the_max_form_reason_is_given() {
     let md = read(&out, "report.md");
     let json = read(&out, "report.json");
     assert!(json.contains("\"ok\": {"), "{json}");
-    assert!(json.contains("\"case\": \"martingale\""), "{json}");
+    // Theorem 3.3's case in lowercase (which case depends on the κ̄ the search settles on).
+    assert!(
+        json.contains("\"case\": \"martingale\"") || json.contains("\"case\": \"contractive\""),
+        "{json}"
+    );
     assert!(json.contains("\"conversion\": \"direct\""), "{json}");
     assert_no_debug_names("stdout", &so);
     assert_no_debug_names("stderr", &se);
