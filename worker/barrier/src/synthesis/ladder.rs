@@ -137,6 +137,7 @@ fn power_rung(search: &mut Search, top: &Candidate, form: &ControllerForm) -> Op
         cand.barrier = seed.poly(x);
         cand.sum.rho_bar = 0.0;
         super::kappa::sampled_score(p, &cand)
+            .map(|(v, _)| v)
             .filter(|v| v.is_finite())
             .unwrap_or(f64::INFINITY)
     };
