@@ -197,7 +197,12 @@ impl SubsystemJob {
         };
         let start = self.start_controller()?;
         let forms = super::forms::for_job(&self.case.synthesis.forms, self.settings.effort);
-        super::forms::solve_portfolio(&problem, &forms, start, |start| {
+        // CEGIS has no degree ladder: one run, whatever the effort.
+        let effort = match self.settings.method {
+            ControllerMethod::Cegis => super::synthesis::Effort::Configured,
+            _ => self.settings.effort,
+        };
+        super::forms::solve_portfolio(&problem, &forms, start, effort, |start, effort| {
             if self.settings.method == ControllerMethod::Cegis {
                 return super::cegis::synthesize(&problem, &self.settings, start).map_err(
                     |source| JobError::Cegis {
@@ -206,7 +211,11 @@ impl SubsystemJob {
                     },
                 );
             }
-            Ok(synthesize(&problem, &self.settings, start))
+            let settings = SynthesisSettings {
+                effort,
+                ..self.settings.clone()
+            };
+            Ok(synthesize(&problem, &settings, start))
         })
     }
 }

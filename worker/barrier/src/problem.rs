@@ -230,6 +230,12 @@ fn unsafe_pieces(
 }
 
 impl CsbcProblem {
+    /// How many variables the decrease condition's proof runs over: states, internal inputs
+    /// and uncertain parameters (the size the cost policy judges, [`crate::synthesis::Effort`]).
+    pub fn verification_variables(&self) -> usize {
+        self.states.len() + self.internal.len() + self.uncertain.len()
+    }
+
     /// Builds the problem of subsystem `index` for the case's safety task (polynomial
     /// dynamics required).
     pub fn from_case(case: &Case, index: usize) -> Result<CsbcProblem, ProblemError> {

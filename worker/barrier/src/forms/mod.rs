@@ -198,15 +198,22 @@ pub fn tube_certificate(p: &CsbcProblem, controller: Vec<Poly>, t: TubeCertifica
 pub const NEGLIGIBLE: f64 = 1e-30;
 
 /// The portfolio: the tube (cheapest) with the case's controller, then `sos` (the paper's
-/// method, run by `sos`), then the tube with the controller `sos` found, then the exponential
-/// barrier once (with `sos`'s controller, or the case's when `sos` does not run or finds
-/// none); the smallest verified bound wins. `forms` restricts which run; a bound ≤
-/// [`NEGLIGIBLE`] skips the forms after it.
+/// method, run by `sos` with a start controller and an effort), then the tube with the
+/// controller `sos` found, then the exponential barrier once (with `sos`'s controller, or the
+/// case's when `sos` does not run or finds none); the smallest verified bound wins. `forms`
+/// restricts which run; a bound ≤ [`NEGLIGIBLE`] skips the forms after it.
+///
+/// With the tube in the portfolio, `sos` first runs at [`Effort::Configured`] (no degree
+/// ladder): the tube with its controller is often negligible, and the ladder's high-degree
+/// rungs (seconds) would be spent on a certificate that loses. Only when it is not, and the
+/// job's `effort` is [`Effort::Full`], does `sos` run again at full effort, started from the
+/// controller it found (and only where the ladder can climb, [`Effort::climbs_ladder`]).
 pub fn solve_portfolio<E>(
     p: &CsbcProblem,
     forms: &[Form],
     start: Option<Vec<Poly>>,
-    sos: impl FnOnce(Option<Vec<Poly>>) -> Result<SynthesisReport, E>,
+    effort: Effort,
+    mut sos: impl FnMut(Option<Vec<Poly>>, Effort) -> Result<SynthesisReport, E>,
 ) -> Result<SynthesisReport, E> {
     let tube_on = forms.contains(&Form::Tube);
     let exp_on = forms.contains(&Form::Exp);
@@ -286,12 +293,29 @@ pub fn solve_portfolio<E>(
             None => {}
         };
     if sos_on && !negligible(&best) {
-        let r = sos(start)?;
-        let found = r.outcome.certificate().map(|c| c.controller.clone());
+        let climbs = effort.climbs_ladder(p.verification_variables());
+        let first = if tube_on && climbs {
+            Effort::Configured
+        } else {
+            effort
+        };
+        let r = sos(start.clone(), first)?;
+        let mut found = r.outcome.certificate().map(|c| c.controller.clone());
         keep(r, &mut best);
         if let (Some(c), true) = (&found, tube_on) {
             if let Ok(t) = try_tube(c.clone()) {
                 keep(t, &mut best);
+            }
+        }
+        if first != effort && !negligible(&best) {
+            let r = sos(found.clone().or(start), effort)?;
+            let again = r.outcome.certificate().map(|c| c.controller.clone());
+            keep(r, &mut best);
+            if let Some(c) = again.filter(|c| Some(c) != found.as_ref()) {
+                if let Ok(t) = try_tube(c.clone()) {
+                    keep(t, &mut best);
+                }
+                found = Some(c);
             }
         }
         if exp_on && !negligible(&best) {

@@ -51,7 +51,7 @@ pub(super) fn climb(
     let climbs = search
         .st
         .effort
-        .climbs_ladder(verification_variables(search));
+        .climbs_ladder(search.p.verification_variables());
     loop {
         let top = rungs.last().expect("the first rung");
         let (next, mandatory) = if degree < configured {
@@ -193,11 +193,6 @@ fn golden_min(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, evals: usize) -> f64 {
 }
 
 /// Variables of the decrease condition's proof.
-fn verification_variables(search: &Search) -> usize {
-    let p = search.p;
-    p.states.len() + p.internal.len() + p.uncertain.len()
-}
-
 /// The best candidate of one rung over `kappas` (`None`: none solved, or the program's Gram
 /// blocks are above [`LADDER_MAX_GRAM`] on a rung that is not `mandatory`).
 fn solve_rung(
