@@ -196,7 +196,11 @@ impl SubsystemJob {
             }
         };
         let start = self.start_controller()?;
-        let forms = super::forms::for_job(&self.case.synthesis.forms, self.settings.effort);
+        let forms = super::forms::for_job(
+            &self.case.synthesis.forms,
+            self.settings.effort,
+            problem.verification_variables(),
+        );
         // CEGIS has no degree ladder: one run, whatever the effort.
         let effort = match self.settings.method {
             ControllerMethod::Cegis => super::synthesis::Effort::Configured,

@@ -112,12 +112,12 @@ pub fn names(forms: &[Form]) -> Vec<String> {
 
 /// The forms a job runs: the ones its case lists, or — when it lists none — the default
 /// portfolio for the job's effort (every form; without the exponential barrier unless
-/// [`Effort::runs_exp`]). A list that does not parse (the case file rejects unknown names)
-/// counts as none listed.
-pub fn for_job(names: &[String], effort: Effort) -> Vec<Form> {
+/// [`Effort::runs_exp`] for a decrease proof over `variables` variables). A list that does
+/// not parse (the case file rejects unknown names) counts as none listed.
+pub fn for_job(names: &[String], effort: Effort, variables: usize) -> Vec<Form> {
     match selected(names) {
         Ok(forms) if !names.is_empty() => forms,
-        _ if effort.runs_exp() => Form::ALL.to_vec(),
+        _ if effort.runs_exp(variables) => Form::ALL.to_vec(),
         _ => without(&Form::ALL, Form::Exp),
     }
 }
@@ -200,14 +200,15 @@ pub const NEGLIGIBLE: f64 = 1e-30;
 /// The portfolio: the tube (cheapest) with the case's controller, then `sos` (the paper's
 /// method, run by `sos` with a start controller and an effort), then the tube with the
 /// controller `sos` found, then the exponential barrier once (with `sos`'s controller, or the
-/// case's when `sos` does not run or finds none); the smallest verified bound wins. `forms`
+/// case's when `sos` does not run or finds none), then (see below) `sos` at full effort; the
+/// smallest verified bound wins. `forms`
 /// restricts which run; a bound ≤ [`NEGLIGIBLE`] skips the forms after it.
 ///
 /// With the tube in the portfolio, `sos` first runs at [`Effort::Configured`] (no degree
-/// ladder): the tube with its controller is often negligible, and the ladder's high-degree
-/// rungs (seconds) would be spent on a certificate that loses. Only when it is not, and the
-/// job's `effort` is [`Effort::Full`], does `sos` run again at full effort, started from the
-/// controller it found (and only where the ladder can climb, [`Effort::climbs_ladder`]).
+/// ladder): the tube or the exponential barrier with its controller is often negligible, and
+/// the ladder's high-degree rungs (seconds) would be spent on a certificate that loses. Only
+/// when neither is, and the job's `effort` is [`Effort::Full`], does `sos` run again at full
+/// effort after them, started from the controller it found (and only where the ladder can climb, [`Effort::climbs_ladder`]).
 pub fn solve_portfolio<E>(
     p: &CsbcProblem,
     forms: &[Form],
@@ -300,26 +301,25 @@ pub fn solve_portfolio<E>(
             effort
         };
         let r = sos(start.clone(), first)?;
-        let mut found = r.outcome.certificate().map(|c| c.controller.clone());
+        let found = r.outcome.certificate().map(|c| c.controller.clone());
         keep(r, &mut best);
         if let (Some(c), true) = (&found, tube_on) {
             if let Ok(t) = try_tube(c.clone()) {
                 keep(t, &mut best);
             }
         }
+        if exp_on && !negligible(&best) {
+            exp_with(found.clone().or(case_controller), &mut best);
+        }
         if first != effort && !negligible(&best) {
             let r = sos(found.clone().or(start), effort)?;
             let again = r.outcome.certificate().map(|c| c.controller.clone());
             keep(r, &mut best);
             if let Some(c) = again.filter(|c| Some(c) != found.as_ref()) {
-                if let Ok(t) = try_tube(c.clone()) {
+                if let Ok(t) = try_tube(c) {
                     keep(t, &mut best);
                 }
-                found = Some(c);
             }
-        }
-        if exp_on && !negligible(&best) {
-            exp_with(found.or(case_controller), &mut best);
         }
     } else if exp_on && !negligible(&best) {
         exp_with(case_controller, &mut best);
@@ -356,13 +356,13 @@ mod tests {
     #[test]
     fn the_default_portfolio_follows_the_effort_and_a_list_overrides_it() {
         let all = Form::ALL.to_vec();
-        assert_eq!(for_job(&[], Effort::Full), all);
+        assert_eq!(for_job(&[], Effort::Full, 1), all);
         assert_eq!(
-            for_job(&[], Effort::Configured),
+            for_job(&[], Effort::Configured, 1),
             vec![Form::Tube, Form::Sos]
         );
         let exp = vec!["exp".to_string()];
-        assert_eq!(for_job(&exp, Effort::Configured), vec![Form::Exp]);
+        assert_eq!(for_job(&exp, Effort::Configured, 1), vec![Form::Exp]);
         assert_eq!(names(&without(&all, Form::Tube)), vec!["exp", "sos"]);
     }
 }

@@ -20,6 +20,12 @@ pub const FULL_EFFORT_MIN_MEMBERS: usize = 10;
 /// degree × dimension — a grid room (1 state, 4 neighbours) at degree 8 took minutes.
 pub const LADDER_MAX_VARIABLES: usize = 3;
 
+/// The default portfolio runs the exponential barrier's search only where its decrease
+/// condition has at most this many variables: the search proves candidates by branch and
+/// bound over them, and on a grid room with 4 neighbours (5 variables) it spent 8–27 s per
+/// class and proved none, while rooms with 3 neighbours (4 variables) take ≈ 1.4 s.
+pub const EXP_MAX_VARIABLES: usize = 4;
+
 /// How much a job may spend beyond the configured certificate.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -49,9 +55,10 @@ impl Effort {
         self == Effort::Full && variables <= LADDER_MAX_VARIABLES
     }
 
-    /// Whether the default portfolio (no forms listed) runs the exponential barrier.
-    pub fn runs_exp(self) -> bool {
-        self == Effort::Full
+    /// Whether the default portfolio (no forms listed) runs the exponential barrier, for a
+    /// decrease condition whose proof has `variables` variables.
+    pub fn runs_exp(self, variables: usize) -> bool {
+        self == Effort::Full && variables <= EXP_MAX_VARIABLES
     }
 }
 
@@ -70,6 +77,7 @@ mod tests {
         assert!(Effort::Full.climbs_ladder(LADDER_MAX_VARIABLES));
         assert!(!Effort::Full.climbs_ladder(LADDER_MAX_VARIABLES + 1));
         assert!(!Effort::Configured.climbs_ladder(1));
-        assert!(Effort::Full.runs_exp() && !Effort::Configured.runs_exp());
+        assert!(Effort::Full.runs_exp(EXP_MAX_VARIABLES) && !Effort::Configured.runs_exp(1));
+        assert!(!Effort::Full.runs_exp(EXP_MAX_VARIABLES + 1));
     }
 }
