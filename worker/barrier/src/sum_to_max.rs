@@ -63,6 +63,27 @@ pub struct MaxForm {
     pub conversion: Conversion,
 }
 
+impl MaxForm {
+    /// The max form of a certificate that has no Lemma 6.1 conversion to report (a tube, or
+    /// an exponential barrier whose sum form is out of range): every constant 0, at the
+    /// nominal parameters of [`nominal`].
+    pub const PLACEHOLDER: MaxForm = MaxForm {
+        kappa: 0.0,
+        rho: 0.0,
+        c: 0.0,
+        pi: 0.5,
+        pi_bar: None,
+        delta_bar: 1.0,
+        conversion: Conversion::Direct,
+    };
+}
+
+/// The direct conversion at the nominal parameters `π = ½`, `δ̄ = 1`; `None` if `κ̄` is out of
+/// range.
+pub fn nominal(s: SumForm) -> Option<MaxForm> {
+    sum_to_max(s, Conversion::Direct, 0.5, 0.0, 1.0)
+}
+
 /// Converts with given parameters; `None` if a parameter is out of range.
 pub fn sum_to_max(
     s: SumForm,

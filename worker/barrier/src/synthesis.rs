@@ -8,7 +8,7 @@ use super::kappa_search::golden_section;
 use super::kushner::{kushner_bound, KushnerBound};
 use super::lemma61::{self, piece_set, ControllerForm, Lemma61Params};
 use super::problem::{poly_range, CsbcProblem};
-use super::sum_to_max::{best_conversion, sum_to_max, Conversion, MaxForm, SumForm};
+use super::sum_to_max::{best_conversion, nominal, MaxForm, SumForm};
 use super::tighten::tighten;
 use super::verify;
 use serde::{Deserialize, Serialize};
@@ -205,7 +205,7 @@ pub(crate) fn max_form_for(
 ) -> Option<MaxForm> {
     best_conversion(sum, &|m| composition_score(p, eta, alpha, m, budget))
         .or_else(|| best_conversion(sum, &|m| composition_score(p, eta, alpha, m, f64::INFINITY)))
-        .or_else(|| sum_to_max(sum, Conversion::Direct, 0.5, 0.0, 1.0))
+        .or_else(|| nominal(sum))
 }
 
 /// The max form a search candidate carries: the nominal direct conversion (`π = ½`, `δ̄ = 1`,
@@ -221,7 +221,7 @@ fn search_max_form(
     alpha: f64,
     sum: SumForm,
 ) -> Option<MaxForm> {
-    match sum_to_max(sum, Conversion::Direct, 0.5, 0.0, 1.0) {
+    match nominal(sum) {
         Some(m) if gain_of(m.rho, alpha) <= budget => Some(m),
         _ => max_form_for(p, budget, eta, alpha, sum),
     }

@@ -43,7 +43,7 @@ use crate::certificate::{
 };
 use crate::kushner::{kushner_bound, KushnerBound};
 use crate::problem::{CsbcProblem, Piece};
-use crate::sum_to_max::{sum_to_max, Conversion, MaxForm, SumForm};
+use crate::sum_to_max::{nominal, MaxForm, SumForm};
 use crate::synthesis::gain_of;
 use crate::verify::{check, Condition};
 use smallgain_poly::{point, Distribution, Func, IntervalPoly, Monomial, Poly, Var};
@@ -577,15 +577,7 @@ pub fn prove_exp_within(
 /// The max form the certificate carries (Lemma 6.1's direct conversion at `π = ½`, `δ̄ = 1`;
 /// `ρ̄ = 0`, so no gain), as `verify` recomputes it.
 fn max_form_of(s: SumForm) -> MaxForm {
-    sum_to_max(s, Conversion::Direct, 0.5, 0.0, 1.0).unwrap_or(MaxForm {
-        kappa: 0.0,
-        rho: 0.0,
-        c: 0.0,
-        pi: 0.5,
-        pi_bar: None,
-        delta_bar: 1.0,
-        conversion: Conversion::Direct,
-    })
+    nominal(s).unwrap_or(MaxForm::PLACEHOLDER)
 }
 
 /// Theorem 3.3 for the form's constants (`β = 1`).

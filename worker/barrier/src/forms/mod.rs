@@ -20,7 +20,7 @@ pub mod tube;
 use crate::certificate::{Certificate, CertificateMethod, SolverEvidence};
 use crate::kushner::{KushnerBound, KushnerCase};
 use crate::problem::CsbcProblem;
-use crate::sum_to_max::{Conversion, MaxForm, SumForm};
+use crate::sum_to_max::{MaxForm, SumForm};
 use crate::synthesis::{subsystem_bound, Effort, SynthesisOutcome, SynthesisReport};
 use serde::{Deserialize, Serialize};
 use smallgain_poly::Poly;
@@ -168,15 +168,7 @@ pub fn tube_certificate(p: &CsbcProblem, controller: Vec<Poly>, t: TubeCertifica
             rho_bar: 0.0,
             c_bar: 0.0,
         },
-        max_form: MaxForm {
-            kappa: 0.0,
-            rho: 0.0,
-            c: 0.0,
-            pi: 0.5,
-            pi_bar: None,
-            delta_bar: 1.0,
-            conversion: Conversion::Direct,
-        },
+        max_form: MaxForm::PLACEHOLDER,
         gain: 0.0,
         bound,
         solver: SolverEvidence {
@@ -279,6 +271,15 @@ pub fn solve_portfolio<E>(
             .is_some_and(|b| b.outcome.certificate().is_some() && b.outcome.bound() <= NEGLIGIBLE)
     };
     let case_controller = start.clone().or_else(|| p.inputs.is_empty().then(Vec::new));
+    // The tube with a controller `sos` found (when the tube is in the portfolio).
+    let tube_with = |c: &[Poly], best: &mut Option<SynthesisReport>| {
+        if !tube_on {
+            return;
+        }
+        if let Ok(t) = try_tube(c.to_vec()) {
+            keep(t, best);
+        }
+    };
     let sos_on = forms.contains(&Form::Sos);
     // The exponential barrier's search (up to a few seconds) runs once per class: with the
     // controller `sos` found when `sos` runs and gives one, else with the case's controller;
@@ -303,10 +304,8 @@ pub fn solve_portfolio<E>(
         let r = sos(start.clone(), first)?;
         let found = r.outcome.certificate().map(|c| c.controller.clone());
         keep(r, &mut best);
-        if let (Some(c), true) = (&found, tube_on) {
-            if let Ok(t) = try_tube(c.clone()) {
-                keep(t, &mut best);
-            }
+        if let Some(c) = &found {
+            tube_with(c, &mut best);
         }
         if exp_on && !negligible(&best) {
             exp_with(found.clone().or(case_controller), &mut best);
@@ -316,9 +315,7 @@ pub fn solve_portfolio<E>(
             let again = r.outcome.certificate().map(|c| c.controller.clone());
             keep(r, &mut best);
             if let Some(c) = again.filter(|c| Some(c) != found.as_ref()) {
-                if let Ok(t) = try_tube(c) {
-                    keep(t, &mut best);
-                }
+                tube_with(&c, &mut best);
             }
         }
     } else if exp_on && !negligible(&best) {
