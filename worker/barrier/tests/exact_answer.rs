@@ -29,16 +29,9 @@ fn certified_bound_is_above_the_true_exit_probability_and_close_to_it() {
     // The worst initial state is an end of X0 (the exit probability grows with |x0|).
     let truth = exit_probability(&CASE_CHAIN, 5, 4001);
     assert!(truth > 1e-3 && truth < 3e-3, "truth {truth:e}");
-    assert!(
-        bound >= truth,
-        "certified {bound:e} below the true {truth:e}"
-    );
     // Stated factor: a degree-6 polynomial barrier is within 20× of the truth here (measured
     // 2.66e-2 against 1.96e-3).
-    assert!(
-        bound <= 20.0 * truth,
-        "certified {bound:e} vs true {truth:e}"
-    );
+    common::assert_sound_within(bound, truth, 20.0);
 }
 
 /// The certified bound of the SOS form at `degree` (method `fixed`, controller 0).

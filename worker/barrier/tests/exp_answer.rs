@@ -33,17 +33,10 @@ fn certified_exp_bound_is_above_the_true_exit_probability_and_close_to_it() {
         bound / truth
     );
     assert!(truth > 1e-3 && truth < 3e-3, "truth {truth:e}");
-    assert!(
-        bound >= truth,
-        "certified {bound:e} below the true {truth:e}"
-    );
     // Stated factor: the exponential barrier is within 20× of the truth here (measured 14.6×:
     // 2.86e-2 against 1.96e-3; the SOS form's degree 6 gives 2.66e-2). A convex quadratic
     // exponent needs 2aσ² < 1 − 0.5² for the decrease far out, which caps β/η near e^5.9.
-    assert!(
-        bound <= 20.0 * truth,
-        "certified {bound:e} vs true {truth:e}"
-    );
+    common::assert_sound_within(bound, truth, 20.0);
 }
 
 #[test]

@@ -85,3 +85,16 @@ pub fn exit_probability(c: &Chain, t: u32, n: usize) -> f64 {
     }
     step(&v, c.x0)
 }
+
+/// Asserts that a certified `bound` is sound (≥ the true probability) and within `factor`
+/// of it.
+pub fn assert_sound_within(bound: f64, truth: f64, factor: f64) {
+    assert!(
+        bound >= truth,
+        "certified {bound:e} below the true {truth:e}"
+    );
+    assert!(
+        bound <= factor * truth,
+        "certified {bound:e} vs true {truth:e} (more than {factor}×)"
+    );
+}
