@@ -31,7 +31,7 @@ impl KvCache {
             // The bucket's stream, made here: the client's `create_key_value` first reads the
             // account's information, whose reply from a 2.9 server this client version does
             // not decode. The settings are the client's own for a KV bucket of history 1.
-            js.get_or_create_stream(jetstream::stream::Config {
+            let config = jetstream::stream::Config {
                 name: format!("KV_{BUCKET}"),
                 description: Some("smallgain job results by content key".into()),
                 subjects: vec![format!("$KV.{BUCKET}.>")],
@@ -43,9 +43,8 @@ impl KvCache {
                 discard: jetstream::stream::DiscardPolicy::New,
                 num_replicas: 1,
                 ..Default::default()
-            })
-            .await
-            .map_err(|e| js_err("create the cache bucket")(&e))?;
+            };
+            super::streams::open_or_create(&js, config, "create the cache bucket").await?;
             js.get_key_value(BUCKET)
                 .await
                 .map_err(|e| js_err("open the cache bucket")(&e))

@@ -56,8 +56,9 @@ pub async fn ensure_streams(
     js: &jetstream::Context,
     t: &NatsTarget,
 ) -> Result<(stream::Stream, stream::Stream), NatsError> {
-    let jobs = js
-        .get_or_create_stream(stream::Config {
+    let jobs = open_or_create(
+        js,
+        stream::Config {
             name: jobs_stream(t),
             subjects: vec![format!("sg.{}.jobs.*", t.namespace)],
             retention: stream::RetentionPolicy::WorkQueue,
@@ -65,11 +66,13 @@ pub async fn ensure_streams(
             duplicate_window: JOB_DEDUP_WINDOW,
             description: Some("smallgain class jobs (work queue)".into()),
             ..Default::default()
-        })
-        .await
-        .map_err(|e| js_err("create the jobs stream")(&e))?;
-    let results = js
-        .get_or_create_stream(stream::Config {
+        },
+        "create the jobs stream",
+    )
+    .await?;
+    let results = open_or_create(
+        js,
+        stream::Config {
             name: results_stream(t),
             subjects: vec![format!("sg.{}.results.*", t.namespace)],
             retention: stream::RetentionPolicy::Limits,
@@ -79,10 +82,37 @@ pub async fn ensure_streams(
             duplicate_window: Duration::from_secs(120),
             description: Some("smallgain job results (last per job key)".into()),
             ..Default::default()
-        })
-        .await
-        .map_err(|e| js_err("create the results stream")(&e))?;
+        },
+        "create the results stream",
+    )
+    .await?;
     Ok((jobs, results))
+}
+
+/// Attempts of [`open_or_create`] before its error is returned.
+const CREATE_ATTEMPTS: u32 = 6;
+
+/// Opens the stream `config` names, or creates it. When the coordinator and an agent create
+/// the same stream at the same moment, a standalone server can refuse the later creation with
+/// "subjects overlap with an existing stream" (the earlier one, of the same name, is being
+/// added); the stream then exists, so the open is retried after a short pause.
+pub async fn open_or_create(
+    js: &jetstream::Context,
+    config: stream::Config,
+    action: &'static str,
+) -> Result<stream::Stream, NatsError> {
+    let mut attempt = 1;
+    loop {
+        if let Ok(s) = js.get_stream(&config.name).await {
+            return Ok(s);
+        }
+        match js.create_stream(config.clone()).await {
+            Ok(s) => return Ok(s),
+            Err(e) if attempt >= CREATE_ATTEMPTS => return Err(js_err(action)(&e)),
+            Err(_) => tokio::time::sleep(Duration::from_millis(50 << attempt)).await,
+        }
+        attempt += 1;
+    }
 }
 
 /// The agents' shared durable consumer on the jobs stream.
