@@ -424,20 +424,22 @@ impl Search<'_> {
         }
     }
 
-    /// Best κ̄ for a controller, starting from `first` (already evaluated) or an SDP at
-    /// [`KAPPA_START`]: the κ̄ its barrier prefers on the sampled `c̄(κ̄)` curve
-    /// ([`kappa::sampled_score`], no SDP) is solved, at most [`KAPPA_REFINES`] times while
-    /// it moves by more than [`kappa::MOVE`] and improves the score. Only when the first SDP
-    /// fails does the golden section of [`KAPPA_EVALS`] solves run.
+    /// Best κ̄ for a controller: `first` (already evaluated) or an SDP at [`KAPPA_START`];
+    /// only when that SDP fails does the golden section of [`KAPPA_EVALS`] solves run. The
+    /// barrier's own best κ̄ is chosen after the solve on its sampled `c̄(κ̄)` curve
+    /// ([`kappa::sampled_score`]) and proved by tightening, so the SDP is not solved again at
+    /// that κ̄: doing so (up to two more SDPs, while κ̄ moved by more than [`kappa::MOVE`])
+    /// cost one SDP more per fixed room, and without it the per-room bounds of the
+    /// heterogeneous rooms are 0.87–1.005× (median 1.000) those with it, fixed and search;
+    /// no network bound of the examples moved (BENCHMARKS.md, session 8).
     fn best_kappa(&mut self, form: &ControllerForm, first: Option<Candidate>) -> Option<Candidate> {
-        let Some(best) = first.or_else(|| self.evaluate(form, KAPPA_START)) else {
-            return self.golden_kappa(form);
-        };
-        Some(self.refine_kappa(form, best, KAPPA_REFINES))
+        first
+            .or_else(|| self.evaluate(form, KAPPA_START))
+            .or_else(|| self.golden_kappa(form))
     }
 
-    /// At most `refines` SDPs at the κ̄ the best barrier so far prefers (see
-    /// [`Search::best_kappa`]).
+    /// At most `refines` SDPs at the κ̄ the best barrier so far prefers (the warm-started
+    /// search's one refinement).
     fn refine_kappa(
         &mut self,
         form: &ControllerForm,
@@ -556,8 +558,6 @@ enum InputProofError {
 const KAPPA_START: f64 = 0.999;
 /// SDP solves of the golden section on κ̄ (when the first SDP of [`Search::best_kappa`] fails).
 const KAPPA_EVALS: usize = 7;
-/// SDPs [`Search::best_kappa`] spends after the first at most.
-const KAPPA_REFINES: usize = 2;
 
 /// Synthesises (and verifies) a CSBC and controller for one subsystem.
 pub fn synthesize(
