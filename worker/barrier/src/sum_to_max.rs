@@ -126,54 +126,70 @@ pub fn sum_to_max(
     })
 }
 
-/// Chooses `π`, `δ̄` (and `π̄`) to minimise `score(max form)` over a log-spaced grid refined
-/// around its best point, for both conversions; returns the best.
+/// `π` of [`best_conversion`]'s grid: `k/20` (`k = 1…19`) and, where the best point often
+/// lies, towards 1.
+const PIS: [f64; 24] = [
+    0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85,
+    0.9, 0.95, 0.975, 0.99, 0.995, 0.999, 0.9999,
+];
+/// `log₁₀ δ̄` of [`best_conversion`]'s grid: `−8…10` in steps of ½.
+const LOG_DELTAS: std::ops::RangeInclusive<i32> = -16..=20;
+/// The moves of [`best_conversion`]'s pattern search in (`log₁₀(1 − π)`, `log₁₀ δ̄`), in units
+/// of its steps.
+const DIRECTIONS: [(f64, f64); 8] = [
+    (1.0, 0.0),
+    (-1.0, 0.0),
+    (0.0, 1.0),
+    (0.0, -1.0),
+    (1.0, 1.0),
+    (-1.0, -1.0),
+    (1.0, -1.0),
+    (-1.0, 1.0),
+];
+/// Pattern-search rounds of [`best_conversion`] after the grid.
+const REFINE_ROUNDS: usize = 40;
+
+/// Chooses `π` and `δ̄` to minimise `score(max form)`: the best point of a grid (24 values
+/// of `π`, 37 of `δ̄` log-spaced over 10⁻⁸…10¹⁰), refined by a pattern search along the axes and
+/// diagonals whose steps grow where a move improves and halve where none does. `score` must not decrease when `ρ`
+/// or `c` grows at the same `κ` (Theorem 3.3 and the gain `ρ/α` do not), so the direct
+/// conversion, whose `ρ` and `c` are below the printed Lemma's for every `π̄` at the same `π`,
+/// `δ̄` (see the module doc), is the only one searched. Against the former search (99 × 81
+/// points of both conversions, then a pattern search; some 11 900 scores) this takes about
+/// 1 200, and on 300 random sum forms its score was never worse by more than 2·10⁻⁵ relative
+/// (`tests::the_coarse_search_matches_the_exhaustive_one`).
 pub fn best_conversion(s: SumForm, score: &dyn Fn(&MaxForm) -> f64) -> Option<MaxForm> {
     let mut best: Option<(f64, MaxForm)> = None;
-    let mut consider = |m: Option<MaxForm>| {
-        if let Some(m) = m {
-            let v = score(&m);
-            if v.is_finite() && best.as_ref().is_none_or(|b| v < b.0) {
-                best = Some((v, m));
-            }
-        }
+    let consider = |pi: f64, d: f64, best: &mut Option<(f64, MaxForm)>| {
+        let m = sum_to_max(s, Conversion::Direct, pi, 0.0, d)?;
+        let v = score(&m);
+        let better = v.is_finite() && best.as_ref().is_none_or(|b| v < b.0);
+        better.then(|| *best = Some((v, m)))
     };
-    let pis: Vec<f64> = (1..100).map(|k| k as f64 / 100.0).collect();
-    let deltas: Vec<f64> = (-40..=40).map(|k| 10f64.powf(k as f64 / 10.0)).collect();
-    for &pi in &pis {
-        for &d in &deltas {
-            consider(sum_to_max(s, Conversion::Direct, pi, 0.0, d));
+    for pi in PIS {
+        for j in LOG_DELTAS {
+            consider(pi, 10f64.powf(j as f64 / 2.0), &mut best);
         }
     }
-    for &pi in pis.iter().step_by(4) {
-        for &d in deltas.iter().step_by(4) {
-            for pb in [1.01, 1.1, 1.5, 2.0, 4.0, 10.0, 100.0] {
-                consider(sum_to_max(s, Conversion::Paper, pi, pb, d));
+    // The pattern search moves `1 − π` and `δ̄` by factors (both range over decades).
+    let (mut pi, mut d) = best.as_ref().map(|b| (b.1.pi, b.1.delta_bar))?;
+    let mut step = [0.25f64, 0.25];
+    for _ in 0..REFINE_ROUNDS {
+        let mut improved = false;
+        // The axes, then the diagonals (the best points lie along a valley in π and δ̄).
+        for (a, b) in DIRECTIONS {
+            let (p2, d2) = (
+                1.0 - (1.0 - pi) * 10f64.powf(a * step[0]),
+                d * 10f64.powf(b * step[1]),
+            );
+            if consider(p2, d2, &mut best).is_some() {
+                (pi, d) = (p2, d2);
+                step = [(step[0] * 1.5).min(2.0), (step[1] * 1.5).min(2.0)];
+                improved = true;
             }
         }
-    }
-    // Local refinement of the best point.
-    if let Some((_, m)) = best {
-        let (mut pi, mut d) = (m.pi, m.delta_bar);
-        let mut step = (0.01, 0.1);
-        for _ in 0..40 {
-            let mut improved = false;
-            for (dp, dd) in [(step.0, 0.0), (-step.0, 0.0), (0.0, step.1), (0.0, -step.1)] {
-                let (p2, d2) = (pi + dp, d * 10f64.powf(dd));
-                let cand = sum_to_max(s, m.conversion, p2, m.pi_bar.unwrap_or(0.0), d2);
-                if let Some(c) = cand {
-                    let v = score(&c);
-                    if v < best.as_ref().map_or(f64::INFINITY, |b| b.0) {
-                        best = Some((v, c));
-                        pi = p2;
-                        d = d2;
-                        improved = true;
-                    }
-                }
-            }
-            if !improved {
-                step = (step.0 / 2.0, step.1 / 2.0);
-            }
+        if !improved {
+            step = [step[0] / 2.0, step[1] / 2.0];
         }
     }
     best.map(|b| b.1)
@@ -200,6 +216,98 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The former search: every point of a 99 × 81 grid of both conversions (π̄ on seven
+    /// values), then the pattern search from the best.
+    fn exhaustive(s: SumForm, score: &dyn Fn(&MaxForm) -> f64) -> Option<MaxForm> {
+        let mut best: Option<(f64, MaxForm)> = None;
+        let mut consider = |m: Option<MaxForm>, best: &mut Option<(f64, MaxForm)>| {
+            let m = m?;
+            let v = score(&m);
+            let better = v.is_finite() && best.as_ref().is_none_or(|b| v < b.0);
+            better.then(|| *best = Some((v, m)))
+        };
+        let pis: Vec<f64> = (1..100).map(|k| k as f64 / 100.0).collect();
+        let deltas: Vec<f64> = (-40..=40).map(|k| 10f64.powf(k as f64 / 10.0)).collect();
+        for &pi in &pis {
+            for &d in &deltas {
+                consider(sum_to_max(s, Conversion::Direct, pi, 0.0, d), &mut best);
+                for pb in [1.01, 1.1, 1.5, 2.0, 4.0, 10.0, 100.0] {
+                    consider(sum_to_max(s, Conversion::Paper, pi, pb, d), &mut best);
+                }
+            }
+        }
+        let m = best.as_ref()?.1;
+        let (mut pi, mut d) = (m.pi, m.delta_bar);
+        let mut step = (0.01, 0.1);
+        for _ in 0..40 {
+            let mut improved = false;
+            for (dp, dd) in [(step.0, 0.0), (-step.0, 0.0), (0.0, step.1), (0.0, -step.1)] {
+                let (p2, d2) = (pi + dp, d * 10f64.powf(dd));
+                let c = sum_to_max(s, m.conversion, p2, m.pi_bar.unwrap_or(0.0), d2);
+                if consider(c, &mut best).is_some() {
+                    (pi, d) = (p2, d2);
+                    improved = true;
+                }
+            }
+            if !improved {
+                step = (step.0 / 2.0, step.1 / 2.0);
+            }
+        }
+        best.map(|b| b.1)
+    }
+
+    /// The score of the max-form choice (`synthesis::composition_score`): Theorem 3.3 with
+    /// `κ̂ = max(κ, ρ/α)`, infinite outside the gain budget.
+    fn composition(eta: f64, alpha: f64, budget: f64, horizon: u32) -> impl Fn(&MaxForm) -> f64 {
+        move |m: &MaxForm| {
+            let gain = m.rho / alpha;
+            if gain > budget {
+                return f64::INFINITY;
+            }
+            crate::kushner::kushner_bound(eta, 1.0, m.c, m.kappa.max(gain), Some(horizon)).value
+        }
+    }
+
+    #[test]
+    fn the_coarse_search_matches_the_exhaustive_one() {
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut unit = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut compared, mut worst) = (0, 1.0f64);
+        for _ in 0..300 {
+            let s = SumForm {
+                kappa_bar: 1.0 - 10f64.powf(-4.0 * unit()),
+                rho_bar: 10f64.powf(-16.0 + 14.0 * unit()),
+                c_bar: 10f64.powf(-12.0 + 11.0 * unit()),
+            };
+            let eta = 10f64.powf(-8.0 * unit());
+            let alpha = 10f64.powf(-12.0 + 12.0 * unit());
+            let budget = [0.99, 0.5, f64::INFINITY][(3.0 * unit()) as usize % 3];
+            let horizon = [1, 10, 100][(3.0 * unit()) as usize % 3];
+            let score = composition(eta, alpha, budget, horizon);
+            let (new, old) = (best_conversion(s, &score), exhaustive(s, &score));
+            assert_eq!(
+                new.is_some(),
+                old.is_some(),
+                "{s:?} eta {eta} alpha {alpha}"
+            );
+            if let (Some(n), Some(o)) = (new, old) {
+                let (n, o) = (score(&n), score(&o));
+                worst = worst.max(n / o);
+                compared += 1;
+            }
+        }
+        assert!(compared > 100, "only {compared} comparable cases");
+        assert!(
+            worst <= 1.0 + 1e-4,
+            "the coarse search's score is {worst} × the exhaustive one's"
+        );
     }
 
     #[test]
