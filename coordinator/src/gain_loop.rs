@@ -4,7 +4,8 @@
 
 use crate::executor::{Executor, JobResult};
 use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
-use smallgain_compose::{network_bound, Class, NetworkBound};
+use smallgain_barrier::kushner_bound;
+use smallgain_compose::{network_bound, unsafe_when_any, Class, NetworkBound};
 use smallgain_model::Case;
 use std::collections::BTreeSet;
 
@@ -31,6 +32,39 @@ fn hopeless(on: &BTreeSet<usize>, reports: &[SynthesisReport]) -> Option<String>
             "no class on the critical cycle ({} class(es)) has a verified certificate, so re-solving at a tighter budget cannot help",
             on.len()
         )
+    })
+}
+
+/// Why the paper's composition stays trivial whatever the classes `on` the critical cycle
+/// prove, if it does. For an `any` unsafe region, Theorem 4.2 composes `η = max_i η_i/r_i`,
+/// `c = max_i c_i/r_i`, `β = min_i β_i/r_i` and `κ ≥ κ_i` (the scaled self gains), so
+/// `η/β ≥ η_j/β_j`, `c/β ≥ c_j/β_j` for every class `j` and any scalings `r`; Theorem 3.3 grows
+/// with each, so a class off the cycle (its certificate is kept) whose own max-form constants
+/// give the trivial bound 1 makes the composition's bound 1 too: the loop would spend its
+/// solves on a number that cannot be formed (it is reported, never proved, either way).
+fn stays_trivial(
+    case: &Case,
+    on: &BTreeSet<usize>,
+    reports: &[SynthesisReport],
+) -> Option<String> {
+    if !unsafe_when_any(case) {
+        return None;
+    }
+    reports.iter().enumerate().find_map(|(k, r)| {
+        let SynthesisOutcome::Verified { certificate: c } = &r.outcome else {
+            return None;
+        };
+        let m = &c.max_form;
+        let alone = kushner_bound(c.eta, c.beta, m.c, m.kappa, Some(case.safety.horizon));
+        (!on.contains(&k) && alone.value >= 1.0).then(|| {
+            format!(
+                "class {k} (off the cycle) alone gives Theorem 3.3 the trivial bound with its \
+                 max-form constants (eta {:.3e}, beta {:.3e}, c {:.3e}, kappa {:.6}), so the \
+                 paper's composition stays trivial whatever the cycle's classes prove (the \
+                 certified union bound does not use the gains)",
+                c.eta, c.beta, m.c, m.kappa
+            )
+        })
     })
 }
 
@@ -65,7 +99,7 @@ pub fn tighten_gains(
             break;
         };
         let on: BTreeSet<usize> = fail.full_cycle.iter().map(|&i| class_of[i]).collect();
-        if let Some(note) = hopeless(&on, reports) {
+        if let Some(note) = hopeless(&on, reports).or_else(|| stays_trivial(case, &on, reports)) {
             eprintln!("note: small-gain loop skipped (cycle gain {mean:.4} >= 1): {note}");
             break;
         }

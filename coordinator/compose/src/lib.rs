@@ -20,5 +20,6 @@ pub mod spec_bound;
 pub use classes::{classes, Class};
 pub use horizon_curve::{bound_by_horizon, lower_bound_by_horizon};
 pub use network_bound::{
-    gain_graph, network_bound, CompositionFailure, NetworkBound, PaperComposition, VARRHO_LISTED,
+    gain_graph, network_bound, unsafe_when_any, CompositionFailure, NetworkBound, PaperComposition,
+    VARRHO_LISTED,
 };

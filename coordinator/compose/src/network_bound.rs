@@ -130,15 +130,20 @@ mod ok_err {
     }
 }
 
-/// Combines the classes' synthesis reports into the network bound.
-pub fn network_bound(case: &Case, classes: &[Class], reports: &[SynthesisReport]) -> NetworkBound {
-    let n = case.network.count;
-    let quantifier = case
-        .safety
+/// Whether the network is unsafe when *some* subsystem is (an `any` unsafe region), not only
+/// when every one is at once.
+pub fn unsafe_when_any(case: &Case) -> bool {
+    case.safety
         .unsafe_regions
         .iter()
         .filter_map(|r| case.regions.iter().find(|x| &x.name == r))
-        .any(|r| r.quantifier == Quantifier::Any);
+        .any(|r| r.quantifier == Quantifier::Any)
+}
+
+/// Combines the classes' synthesis reports into the network bound.
+pub fn network_bound(case: &Case, classes: &[Class], reports: &[SynthesisReport]) -> NetworkBound {
+    let n = case.network.count;
+    let quantifier = unsafe_when_any(case);
     let (upper, method) = if quantifier {
         // Rounded upward term by term, so the printed bound is at or above the exact sum.
         let s = sum_up(
