@@ -122,18 +122,56 @@ struct Reproving<'a> {
 }
 
 impl Executor for Reproving<'_> {
+    /// The executor's results are re-proved on a thread of their own as they arrive (each
+    /// finished job's result is cloned from the progress callback), so the re-proofs overlap
+    /// with the workers' solving instead of following it. Whatever the thread admitted is a
+    /// certificate re-proved against this process's copy of job `k`; a result the thread did
+    /// not see (or a thread that failed) is re-proved here afterwards, as before.
     fn solve_all(&mut self, jobs: &[SubsystemJob], progress: &mut Progress) -> Vec<JobResult> {
-        let out = self.inner.solve_all(jobs, progress);
         if self.inner.trusted() {
-            return out;
+            return self.inner.solve_all(jobs, progress);
         }
+        let positions = self.positions;
+        let at = |k: usize| positions.map_or(k, |p| p[k]);
+        let (tx, rx) = std::sync::mpsc::channel::<(usize, SynthesisReport)>();
+        let inner = &mut *self.inner;
+        let (out, early) = std::thread::scope(|scope| {
+            let checker = scope.spawn(move || {
+                let mut log = Reproofs::default();
+                let mut admitted: Vec<Option<Option<SynthesisReport>>> = vec![None; jobs.len()];
+                for (k, report) in rx {
+                    let verdict = admit(at(k), &jobs[k], report, ResultSource::Worker, &mut log);
+                    admitted[k] = Some(verdict);
+                }
+                (admitted, log)
+            });
+            let mut forward = |done: usize, total: usize, k: usize, r: &JobResult| {
+                if let (Ok(report), true) = (r, k < jobs.len()) {
+                    // A closed channel (the thread is gone) leaves the result to the check below.
+                    let _ = tx.send((k, report.clone()));
+                }
+                progress(done, total, k, r);
+            };
+            let out = inner.solve_all(jobs, &mut forward);
+            drop(tx);
+            (out, checker.join().ok())
+        });
+        let (mut admitted, log) = early.unwrap_or_default();
+        self.log.checked += log.checked;
+        self.log.seconds += log.seconds;
+        self.log.rejected.extend(log.rejected);
+        admitted.resize(jobs.len(), None);
         jobs.iter()
             .zip(out)
+            .zip(admitted)
             .enumerate()
-            .map(|(k, (job, r))| {
+            .map(|(k, ((job, r), early))| {
                 let report = r?;
-                let at = self.positions.map_or(k, |p| p[k]);
-                match admit(at, job, report, ResultSource::Worker, self.log) {
+                let verdict = match early {
+                    Some(v) => v,
+                    None => admit(at(k), job, report, ResultSource::Worker, self.log),
+                };
+                match verdict {
                     Some(r) => Ok(r),
                     None => job.solve().map_err(|e| JobFailure::Input(e.to_string())),
                 }
