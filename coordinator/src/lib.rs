@@ -3,6 +3,10 @@
 //! extension (`python/`), which calls the same functions instead of running the binary.
 #![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
+// The binary's global allocator (`main.rs`); the library itself allocates through whatever
+// allocator its host (the binary, or Python) has.
+use mimalloc as _;
+
 /// `--cache DIR`: job results keyed by content hash.
 pub mod cache;
 /// The case a command works on, its text and settings; [`case_input::BadInput`].

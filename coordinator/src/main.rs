@@ -10,6 +10,12 @@ use smallgain::exit::Outcome;
 use smallgain::{commands, runtime};
 use std::process::ExitCode;
 
+/// mimalloc for the coordinator and the worker processes (the same binary): a synthesis makes
+/// many small, short-lived allocations (polynomials, solver workspaces), and glibc's malloc and
+/// free were some 8 % of a fixed room's instructions.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// How a command finished: an [`Outcome`], or the exit code the worker process chose itself
 /// (its codes are the worker protocol's, not a command's outcome).
 enum Finished {
