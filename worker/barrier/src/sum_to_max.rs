@@ -222,7 +222,7 @@ mod tests {
     /// values), then the pattern search from the best.
     fn exhaustive(s: SumForm, score: &dyn Fn(&MaxForm) -> f64) -> Option<MaxForm> {
         let mut best: Option<(f64, MaxForm)> = None;
-        let mut consider = |m: Option<MaxForm>, best: &mut Option<(f64, MaxForm)>| {
+        let consider = |m: Option<MaxForm>, best: &mut Option<(f64, MaxForm)>| {
             let m = m?;
             let v = score(&m);
             let better = v.is_finite() && best.as_ref().is_none_or(|b| v < b.0);

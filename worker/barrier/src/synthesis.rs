@@ -9,7 +9,7 @@ use super::kushner::{kushner_bound, KushnerBound};
 use super::lemma61::{self, piece_set, ControllerForm, Lemma61Params};
 use super::problem::{poly_range, CsbcProblem};
 use super::sum_to_max::{best_conversion, nominal, MaxForm, SumForm};
-use super::tighten::tighten;
+use super::tighten::{tighten, Found};
 use super::verify;
 use serde::{Deserialize, Serialize};
 use smallgain_model::ControllerMethod;
@@ -163,6 +163,8 @@ struct Candidate {
     /// The `κ̄` its barrier prefers on the sampled `c̄(κ̄)` curve ([`kappa::sampled_score`];
     /// `None`: the curve could not be sampled).
     preferred_kappa: Option<f64>,
+    /// That curve's samples of the decrease domain ([`kappa::Scored::curve`]; empty: none).
+    curve: Vec<(f64, f64)>,
 }
 
 struct Search<'a> {
@@ -371,13 +373,15 @@ impl Search<'_> {
             barrier,
             evidence,
             preferred_kappa: None,
+            curve: Vec::new(),
         };
         // The SDP's constants are not what decides (see `kappa`): the barrier's sampled ones.
         // One that does not separate on the samples is no candidate.
         match kappa::sampled_score(p, &cand) {
-            Some((s, k)) if s.is_finite() => {
-                cand.score = s;
-                cand.preferred_kappa = Some(k);
+            Some(s) if s.score.is_finite() => {
+                cand.score = s.score;
+                cand.preferred_kappa = Some(s.kappa_bar);
+                cand.curve = s.curve;
             }
             Some(_) => {
                 self.last_failure = format!(
@@ -757,10 +761,13 @@ fn certify(
         tighten(
             p,
             &centring,
-            &best.barrier,
-            &best.controller,
-            best.alpha,
-            best.sum,
+            &Found {
+                barrier: &best.barrier,
+                controller: &best.controller,
+                alpha: best.alpha,
+                sdp: best.sum,
+                curve: (!best.curve.is_empty()).then_some(&best.curve[..]),
+            },
         )
         .ok()
     } else {

@@ -185,16 +185,35 @@ pub(crate) fn norms(q: &CsbcProblem) -> (Poly, Poly) {
     (hh, ww)
 }
 
-/// The proved constants for `barrier` (centred coordinates) and `controller` (user units):
-/// see the module documentation. `alpha` and `sdp` are the program's.
+/// A barrier an SOS program found, for [`tighten`].
+pub struct Found<'a> {
+    /// `B` in centred coordinates.
+    pub barrier: &'a Poly,
+    /// The controller in user units.
+    pub controller: &'a [Poly],
+    /// The program's `α`.
+    pub alpha: f64,
+    /// The program's sum form.
+    pub sdp: SumForm,
+    /// Samples `(B, E[B⁺] − ρ̄‖w‖²/p)` of `B` on the sos4 domain already taken (with the
+    /// program's `ρ̄`; any subset with the same upper envelope over `κ̄ ∈ [0, 1]`), or `None`
+    /// to sample here. They only choose `κ̄`; every constant is proved.
+    pub curve: Option<&'a [(f64, f64)]>,
+}
+
+/// The proved constants for `found`'s barrier and controller: see the module documentation.
 pub fn tighten(
     p: &CsbcProblem,
     centring: &[CentredAxis],
-    barrier: &Poly,
-    controller: &[Poly],
-    alpha: f64,
-    sdp: SumForm,
+    found: &Found,
 ) -> Result<Tightened, TightenError> {
+    let Found {
+        barrier,
+        controller,
+        alpha,
+        sdp,
+        curve: sampled,
+    } = *found;
     let q = centred_problem(p, centring);
     let k: Vec<Poly> = controller
         .iter()
@@ -233,8 +252,17 @@ pub fn tighten(
     let r = &ww.scale(rho_bar) - &expected_next(&q, &b, &k);
     let sos4 = domains(&q, Kind::Sos4);
     // c̄(κ̄) = max (−R − κ̄B) over one grid sampling of (B, −R): a maximum of functions
-    // affine in κ̄, so the κ̄ search costs no further polynomial evaluation.
-    let curve = curve_points(&b, &r.scale(-1.0), &sos4, false);
+    // affine in κ̄, so the κ̄ search costs no further polynomial evaluation. Samples of the
+    // found barrier map to the shifted, scaled one as `(s·(B + shift), s·(S + shift))`
+    // (E[B⁺ + shift] = E[B⁺] + shift, and ρ̄ scales with B), which keeps their envelope.
+    let curve = match sampled {
+        Some(pts) => Some(
+            pts.iter()
+                .map(|&(bv, sv)| (scale * (bv + shift), scale * (sv + shift)))
+                .collect(),
+        ),
+        None => curve_points(&b, &r.scale(-1.0), &sos4, false),
+    };
     let sampled_c = |kb: f64| -> f64 {
         curve
             .as_ref()

@@ -130,7 +130,7 @@ fn the_power_family_proves_the_room_below_1e_minus_8() {
     use smallgain_barrier::lemma61::{self, ControllerForm, Lemma61Params, PowerSeed};
     use smallgain_barrier::sum_to_max::SumForm;
     use smallgain_barrier::synthesis::subsystem_bound;
-    use smallgain_barrier::tighten::tighten;
+    use smallgain_barrier::tighten::{tighten, Found};
     use smallgain_poly::{parse_poly, Var};
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let case = case_file::load(&root.join("examples/room.toml")).expect("example parses");
@@ -172,8 +172,18 @@ fn the_power_family_proves_the_room_below_1e_minus_8() {
         c_bar: sol.value(&lp.c_bar),
     };
     let b = sol.poly(&lp.b);
-    let t = tighten(&p, &centring_of(&p), &b, &[k], sol.value(&lp.alpha), sdp)
-        .expect("the power barrier's constants are proved");
+    let t = tighten(
+        &p,
+        &centring_of(&p),
+        &Found {
+            barrier: &b,
+            controller: &[k],
+            alpha: sol.value(&lp.alpha),
+            sdp,
+            curve: None,
+        },
+    )
+    .expect("the power barrier's constants are proved");
     let bound = subsystem_bound(&p, t.eta, &t.sum).value;
     eprintln!(
         "power family, degree 10: proved {bound:e} (η {:e}, c̄ {:e})",

@@ -5,9 +5,9 @@
 //! Lemma 6.1 holds at another `κ̄` is `c̄(κ̄) = max (E[B(x⁺)] − κ̄B − ρ̄‖w‖²/p)` over the
 //! decrease domain × `W` × `D`: a maximum of functions affine in `κ̄`, so one sampling of
 //! `B` and `E[B⁺] − ρ̄‖w‖²/p` on a grid gives the whole curve, and Theorem 3.3 on it gives
-//! the `κ̄` this `B` prefers (no SDP). The SDP is then solved once more at that `κ̄` (its `B`
-//! adapts to it), and a third time if the second moved the preferred `κ̄` again by more than
-//! [`MOVE`]; the best sampled score wins.
+//! the `κ̄` this `B` prefers (no SDP); tightening proves `B` there (`crate::tighten`, on the
+//! same samples: [`Scored::curve`]). Only the warm-started search solves the SDP once more at
+//! that `κ̄` (when it moved by more than [`MOVE`]).
 //!
 //! The SDP's own `η` and `c̄` are not trusted to compare answers: at high barrier degree an
 //! inaccurate solve can claim a small `η` for a barrier that is about constant (`B ≈ β`). The
@@ -34,6 +34,19 @@ pub(super) struct Sampled {
     rho_bar: f64,
     /// `(B, E[B⁺] − ρ̄‖w‖²/p)` over the decrease domain, both divided by the sampled `β`.
     points: Vec<(f64, f64)>,
+    /// The sampled `β` (what `points` are divided by).
+    beta: f64,
+}
+
+/// A candidate's sampled score, the `κ̄` it is at, and the samples it came from.
+pub(crate) struct Scored {
+    /// Theorem 3.3 on the sampled constants at `kappa_bar`.
+    pub(crate) score: f64,
+    /// The `κ̄` the barrier prefers on its sampled curve.
+    pub(crate) kappa_bar: f64,
+    /// The samples `(B, E[B⁺] − ρ̄‖w‖²/p)` of the decrease domain that make the curve (its
+    /// upper envelope; not divided by `β`), for tightening to reuse.
+    pub(crate) curve: Vec<(f64, f64)>,
 }
 
 impl Sampled {
@@ -64,6 +77,7 @@ impl Sampled {
                 eta: f64::INFINITY,
                 rho_bar: 0.0,
                 points: Vec::new(),
+                beta,
             });
         }
         let (_, ww) = norms(&q);
@@ -83,17 +97,26 @@ impl Sampled {
                     .map(|(b, s)| (b / beta, s / beta))
                     .collect(),
             ),
+            beta,
         })
     }
 }
 
 /// `cand`'s sampled score at the `κ̄` its barrier prefers by Theorem 3.3 on its sampled
-/// `c̄(κ̄)` curve (about what tightening will prove), and that `κ̄`; `None` when it cannot be
-/// sampled, a score of `+∞` when it does not separate.
-pub(super) fn sampled_score(p: &CsbcProblem, cand: &Candidate) -> Option<(f64, f64)> {
+/// `c̄(κ̄)` curve (about what tightening will prove), that `κ̄` and the curve's samples;
+/// `None` when it cannot be sampled, a score of `+∞` when it does not separate.
+pub(super) fn sampled_score(p: &CsbcProblem, cand: &Candidate) -> Option<Scored> {
     let s = Sampled::of(p, cand)?;
     let k = best_kappa(&|kb| score(p, &s, kb), cand.kappa_bar);
-    Some((score(p, &s, k), k))
+    Some(Scored {
+        score: score(p, &s, k),
+        kappa_bar: k,
+        curve: s
+            .points
+            .iter()
+            .map(|&(b, v)| (b * s.beta, v * s.beta))
+            .collect(),
+    })
 }
 
 /// Theorem 3.3 on sampled constants at `κ̄`.

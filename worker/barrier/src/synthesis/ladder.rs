@@ -137,7 +137,7 @@ fn power_rung(search: &mut Search, top: &Candidate, form: &ControllerForm) -> Op
         cand.barrier = seed.poly(x);
         cand.sum.rho_bar = 0.0;
         super::kappa::sampled_score(p, &cand)
-            .map(|(v, _)| v)
+            .map(|s| s.score)
             .filter(|v| v.is_finite())
             .unwrap_or(f64::INFINITY)
     };
@@ -149,15 +149,14 @@ fn power_rung(search: &mut Search, top: &Candidate, form: &ControllerForm) -> Op
     let mut c = solve_rung(search, &settings, form, &[1.0 - 1e-4], true, Some(&seed))?;
     // Kept only if tightening proves it better (else the certificate would fall back to the
     // program's constants, whose margin floors them far above the free barrier's bound).
-    let t = crate::tighten::tighten(
-        p,
-        &crate::centring::centring_of(p),
-        &c.barrier,
-        &c.controller,
-        c.alpha,
-        c.sum,
-    )
-    .ok()?;
+    let found = crate::tighten::Found {
+        barrier: &c.barrier,
+        controller: &c.controller,
+        alpha: c.alpha,
+        sdp: c.sum,
+        curve: (!c.curve.is_empty()).then_some(&c.curve[..]),
+    };
+    let t = crate::tighten::tighten(p, &crate::centring::centring_of(p), &found).ok()?;
     c.score = super::subsystem_bound(p, t.eta, &t.sum).value;
     (c.score < top.score).then_some(c)
 }
