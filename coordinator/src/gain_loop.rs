@@ -3,8 +3,8 @@
 //! critical cycle and re-solve them, a bounded number of rounds.
 
 use crate::executor::{Executor, JobResult};
-use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
 use smallgain_barrier::kushner_bound;
+use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
 use smallgain_compose::{network_bound, unsafe_when_any, Class, NetworkBound};
 use smallgain_model::Case;
 use std::collections::BTreeSet;
@@ -42,11 +42,7 @@ fn hopeless(on: &BTreeSet<usize>, reports: &[SynthesisReport]) -> Option<String>
 /// with each, so a class off the cycle (its certificate is kept) whose own max-form constants
 /// give the trivial bound 1 makes the composition's bound 1 too: the loop would spend its
 /// solves on a number that cannot be formed (it is reported, never proved, either way).
-fn stays_trivial(
-    case: &Case,
-    on: &BTreeSet<usize>,
-    reports: &[SynthesisReport],
-) -> Option<String> {
+fn stays_trivial(case: &Case, on: &BTreeSet<usize>, reports: &[SynthesisReport]) -> Option<String> {
     if !unsafe_when_any(case) {
         return None;
     }
