@@ -264,3 +264,43 @@ fn a_monolithic_network_partitions_into_the_same_rooms() {
         .into_owned();
     assert_eq!(smallgain(&["verify", &f]).status.code(), Some(0));
 }
+
+#[test]
+fn a_small_gain_loop_that_cannot_form_the_paper_bound_is_skipped() {
+    // 1000 heterogeneous rooms with the case's fixed controller: rooms 363 and 364 form a
+    // cycle of gain 2.8, but other rooms' own max-form constants already give Theorem 3.3
+    // the bound 1, so re-solving the cycle cannot make the paper's composition non-trivial.
+    let tmp = tempfile::tempdir().expect("tmp");
+    let case = rooms(&tmp, 1000);
+    let (dir, o) = run(&[
+        &case,
+        "--method",
+        "fixed",
+        "--forms",
+        "sos",
+        "--no-diagnose",
+        "--workers",
+        "2",
+    ]);
+    let err = stderr(&o);
+    assert!(err.contains("note: small-gain loop skipped"), "{err}");
+    assert!(
+        err.contains("the paper's composition stays trivial"),
+        "{err}"
+    );
+    assert!(!err.contains("small-gain round"), "{err}");
+    let r = report(&dir);
+    assert_eq!(
+        r["gain_rounds"].as_array().map(Vec::len),
+        Some(0),
+        "{}",
+        r["gain_rounds"]
+    );
+    assert!(
+        r["bound"]["paper_theorem_4_2"]["err"]["max_cycle_mean"]
+            .as_f64()
+            .is_some_and(|m| m >= 1.0),
+        "{}",
+        r["bound"]["paper_theorem_4_2"]
+    );
+}
