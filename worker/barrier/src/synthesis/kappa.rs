@@ -1,4 +1,4 @@
-//! `κ̄` for one controller with one to three SDPs instead of a golden section of seven, and the
+//! `κ̄` for one controller with one SDP instead of a golden section of seven, and the
 //! sampled score that decides between SDP answers.
 //!
 //! For the barrier `B` an SDP found at some `κ̄₀`, the smallest `c̄` for which sos4 of
