@@ -252,6 +252,8 @@ pub fn main(args: WorkerArgs) -> Result<ExitCode, WorkerError> {
         return Err(WorkerError::InvalidRunId(args.run_id.clone()));
     }
     let core = pin(args.core);
+    // The coordinator re-proves every answer, sampled minima included.
+    smallgain_barrier::verify::leave_sampling_to_the_receiver();
     let faults = Faults::from_env();
     let index = args.index;
     let ports = Ports::open(&args)?;

@@ -18,6 +18,7 @@ use smallgain_poly::{expectation, point, IntervalPoly, Poly, Var};
 use smallgain_verify::{prove_enclosed_at_least, sample_min, BnbOptions, BoxDomain, Verdict};
 use std::collections::HashMap;
 use std::convert::Infallible;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// One condition `poly ≥ 0` on a box, for every polynomial in the coefficient box of `poly`
@@ -239,6 +240,20 @@ fn sampled_lowest(poly: &Poly, domain: &BoxDomain) -> Result<(f64, Vec<(String, 
     Ok((s.min_value, s.argmin))
 }
 
+/// Whether [`check`] samples (see [`leave_sampling_to_the_receiver`]).
+static SAMPLING: AtomicBool = AtomicBool::new(true);
+
+/// For a worker process, whose every result the receiver re-proves from its printed text
+/// (`crate::reprove`: each condition checked again, its sampled minimum included, and the
+/// sender's verification replaced by the receiver's): [`check`] no longer samples there,
+/// `sampled_min` is NaN and the branch-and-bound proof alone decides, as it does everywhere
+/// (the sampled minimum is reported, not proved). Never called where a verification is final:
+/// in-process runs, the coordinator's re-proofs and `smallgain verify` keep sampling. The
+/// sampling was some 40 % of a fixed room's verification.
+pub fn leave_sampling_to_the_receiver() {
+    SAMPLING.store(false, Ordering::Relaxed);
+}
+
 /// Checks one condition: sampling (candidates and the reported sampled minimum), then branch
 /// and bound (the proof).
 pub fn check(cond: &Condition, time_limit: Duration) -> ConditionCheck {
@@ -255,9 +270,13 @@ pub fn check(cond: &Condition, time_limit: Duration) -> ConditionCheck {
         Err(e) => return fail(e.to_string()),
     };
     let (mid, _) = cond.poly.split();
-    let (sampled_min, argmin) = match sampled_lowest(&mid, &domain) {
-        Ok(s) => s,
-        Err(e) => return fail(e),
+    let (sampled_min, argmin) = if SAMPLING.load(Ordering::Relaxed) {
+        match sampled_lowest(&mid, &domain) {
+            Ok(s) => s,
+            Err(e) => return fail(e),
+        }
+    } else {
+        (f64::NAN, Vec::new())
     };
     let opts = BnbOptions {
         time_limit: Some(time_limit),
@@ -280,7 +299,8 @@ pub fn check(cond: &Condition, time_limit: Duration) -> ConditionCheck {
         name: cond.name.clone(),
         sampled_min,
         proved_lower_bound: lb,
-        proved: proved && sampled_min >= 0.0,
+        // A NaN (not sampled) does not count against the proof.
+        proved: proved && (sampled_min.is_nan() || sampled_min >= 0.0),
         witness,
         boxes,
     }
