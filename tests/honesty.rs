@@ -276,3 +276,37 @@ fn report_names_are_lowercase_and_the_max_form_reason_is_given() {
     let v = smallgain(&["verify", &out.join("report.json").to_string_lossy()]);
     assert_eq!(v.status.code(), Some(0), "{}{}", stdout(&v), stderr(&v));
 }
+
+#[test]
+fn a_trivial_bound_spread_over_many_classes_is_not_swept_unless_asked() {
+    // 100 different rooms under the case's fixed controller: the bounds sum to about 13, and
+    // even the dominant room at 0 leaves the rest above 1, so re-solving that room cannot help.
+    let dir = tempfile::tempdir().expect("tmp");
+    let run = |extra: &[&str]| {
+        let out = dir.path().join(format!("out{}", extra.len()));
+        let mut args = vec![
+            "run",
+            "examples/room-heterogeneous.toml",
+            "--method",
+            "fixed",
+            "--forms",
+            "sos",
+            "--in-process",
+        ];
+        args.extend_from_slice(extra);
+        let o = out.to_string_lossy().into_owned();
+        args.extend_from_slice(&["--out", &o]);
+        stdout(&smallgain(&args))
+    };
+    let so = run(&[]);
+    assert!(so.contains("diagnosis (the bound is trivial"), "{so}");
+    assert!(
+        so.contains("sweep:        not run: with class 2's bound at 0 the other classes' bounds still sum to"),
+        "{so}"
+    );
+    assert!(!so.contains("suggestion:"), "{so}");
+    // Asked for, the sweep runs anyway.
+    let so = run(&["--diagnose"]);
+    assert!(so.contains("sweep (class 2 alone re-solved"), "{so}");
+    assert!(so.contains("suggestion:"), "{so}");
+}

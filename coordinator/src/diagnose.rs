@@ -52,6 +52,19 @@ pub fn diagnose(
     if let Some(w) = internal_inputs(case, &entry.report) {
         println!("  W:            {w}");
     }
+    // A trivial bound spread over many classes: no change to one class can help, so the
+    // automatic diagnosis says so instead of re-solving it (`--diagnose` still sweeps).
+    if !full && network_lower_with(report, k, 0.0) <= 0.0 {
+        let rest: f64 = (0..report.classes.len())
+            .filter(|&j| j != k)
+            .map(|j| report.classes[j].members as f64 * report.classes[j].report.outcome.bound())
+            .sum();
+        println!(
+            "  sweep:        not run: with class {k}'s bound at 0 the other classes' bounds still \
+             sum to {rest:.3e} >= 1, so no change to one class helps (`--diagnose` sweeps anyway)"
+        );
+        return;
+    }
     let variants = variants(case, classes[k].representative, &jobs[k]);
     if variants.is_empty() {
         return;
