@@ -54,7 +54,9 @@ pub fn reap_by(child: &mut Child, deadline: Instant) {
     loop {
         match child.try_wait() {
             Ok(Some(_)) | Err(_) => break,
-            Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(10)),
+            // A worker asked to stop exits within a millisecond or two: a 10 ms poll had every
+            // run end some 20 ms after its report was written.
+            Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(1)),
             Ok(None) => {
                 kill_and_reap(child);
                 break;
