@@ -55,10 +55,7 @@ pub fn diagnose(
     // A trivial bound spread over many classes: no change to one class can help, so the
     // automatic diagnosis says so instead of re-solving it (`--diagnose` still sweeps).
     if !full && network_lower_with(report, k, 0.0) <= 0.0 {
-        let rest: f64 = (0..report.classes.len())
-            .filter(|&j| j != k)
-            .map(|j| report.classes[j].members as f64 * report.classes[j].report.outcome.bound())
-            .sum();
+        let rest = union_sum_with(report, k, 0.0);
         println!(
             "  sweep:        not run: with class {k}'s bound at 0 the other classes' bounds still \
              sum to {rest:.3e} >= 1, so no change to one class helps (`--diagnose` sweeps anyway)"
@@ -295,22 +292,28 @@ fn narrowed(case: &Case) -> Option<(Case, String)> {
     ))
 }
 
+/// Each class's `(members, subsystem bound)`, class `k`'s bound replaced by `b`.
+fn bounds_with(r: &SafetyReport, k: usize, b: f64) -> impl Iterator<Item = (f64, f64)> + '_ {
+    r.classes.iter().enumerate().map(move |(j, c)| {
+        let bound = if j == k { b } else { c.report.outcome.bound() };
+        (c.members as f64, bound)
+    })
+}
+
+/// The union bound's sum `Σ members · bound`, class `k`'s bound replaced by `b` (not clamped
+/// to 1).
+fn union_sum_with(r: &SafetyReport, k: usize, b: f64) -> f64 {
+    bounds_with(r, k, b).map(|(m, bound)| m * bound).sum()
+}
+
 /// The run's network lower bound with class `k`'s subsystem bound replaced by `b`.
 fn network_lower_with(r: &SafetyReport, k: usize, b: f64) -> f64 {
-    let bound = |j: usize| {
-        if j == k {
-            b
-        } else {
-            r.classes[j].report.outcome.bound()
-        }
-    };
     let upper = if r.bound.method.starts_with("union bound") {
-        (0..r.classes.len())
-            .map(|j| r.classes[j].members as f64 * bound(j))
-            .sum::<f64>()
-            .min(1.0)
+        union_sum_with(r, k, b).min(1.0)
     } else {
-        (0..r.classes.len()).map(bound).fold(1.0, f64::min)
+        bounds_with(r, k, b)
+            .map(|(_, bound)| bound)
+            .fold(1.0, f64::min)
     };
     1.0 - upper
 }

@@ -50,9 +50,12 @@ fn stays_trivial(case: &Case, on: &BTreeSet<usize>, reports: &[SynthesisReport])
         let SynthesisOutcome::Verified { certificate: c } = &r.outcome else {
             return None;
         };
+        if on.contains(&k) {
+            return None;
+        }
         let m = &c.max_form;
         let alone = kushner_bound(c.eta, c.beta, m.c, m.kappa, Some(case.safety.horizon));
-        (!on.contains(&k) && alone.value >= 1.0).then(|| {
+        (alone.value >= 1.0).then(|| {
             format!(
                 "class {k} (off the cycle) alone gives Theorem 3.3 the trivial bound with its \
                  max-form constants (eta {:.3e}, beta {:.3e}, c {:.3e}, kappa {:.6}), so the \
