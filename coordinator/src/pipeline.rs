@@ -159,9 +159,11 @@ impl Executor for Reproving<'_> {
         let (mut admitted, log) = early.unwrap_or_default();
         self.log.checked += log.checked;
         self.log.seconds += log.seconds;
+        let first = self.log.rejected.len();
         self.log.rejected.extend(log.rejected);
         admitted.resize(jobs.len(), None);
-        jobs.iter()
+        let results = jobs
+            .iter()
             .zip(out)
             .zip(admitted)
             .enumerate()
@@ -176,7 +178,11 @@ impl Executor for Reproving<'_> {
                     None => job.solve().map_err(|e| JobFailure::Input(e.to_string())),
                 }
             })
-            .collect()
+            .collect();
+        // This batch's rejections in job order, as when the re-proofs followed the batch (the
+        // thread sees results in completion order, which the workers do not keep).
+        self.log.rejected[first..].sort_by_key(|r| r.job);
+        results
     }
 
     fn worker_stats(&self) -> Option<Vec<WorkerStats>> {
