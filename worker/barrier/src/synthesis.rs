@@ -2,14 +2,14 @@
 //! over `κ̄` and the polynomial controller's coefficients, then the sum-to-max conversion,
 //! the Theorem 3.3 bound, and independent verification.
 
-use super::centring::{centring_of, user_poly};
+use super::centring::{centring_of, user_poly, CentredAxis};
 use super::certificate::{Certificate, SdpConstants, SolverEvidence, Verification};
 use super::kappa_search::golden_section;
 use super::kushner::{kushner_bound, KushnerBound};
 use super::lemma61::{self, piece_set, ControllerForm, Lemma61Params};
 use super::problem::{poly_range, CsbcProblem};
 use super::sum_to_max::{best_conversion, nominal, MaxForm, SumForm};
-use super::tighten::{tighten, Found};
+use super::tighten::{tighten, Constants, Found, Tightened};
 use super::verify;
 use serde::{Deserialize, Serialize};
 use smallgain_model::ControllerMethod;
@@ -743,13 +743,54 @@ fn certify_with_retries(search: &mut Search, mut best: Candidate, t0: Instant) -
 
 /// The certificate of a candidate (constants tightened after the solve where that succeeds,
 /// [`crate::tighten`]; else the program's), its independent verification, and the first
-/// failure.
+/// failure. The constants are first the sampled ones ([`Constants::Sampled`]), whose one proof
+/// is this verification; where it fails they are proved one by one and verified again.
 fn certify(
     p: &CsbcProblem,
     st: &SynthesisSettings,
     best: &Candidate,
 ) -> (Certificate, Option<String>) {
     let centring = centring_of(p);
+    if !st.verify {
+        let cert = certificate_of(p, st, best, &centring, None);
+        return (cert, Some("verification was switched off".into()));
+    }
+    let input_proof = prove_inputs_by_sos(p, &best.controller, &st.solver);
+    let tightened = |constants| {
+        let found = Found {
+            barrier: &best.barrier,
+            controller: &best.controller,
+            alpha: best.alpha,
+            sdp: best.sum,
+            curve: (!best.curve.is_empty()).then_some(&best.curve[..]),
+            constants,
+        };
+        tighten(p, &centring, &found).ok()
+    };
+    let verified = |tight| {
+        let mut cert = certificate_of(p, st, best, &centring, tight);
+        cert.verification = verify::verify(p, &cert);
+        cert.certified_event = crate::exit::event_of(p, &cert);
+        cert
+    };
+    let cert = match tightened(Constants::Sampled).map(|t| verified(Some(t))) {
+        Some(cert) if cert.verification.verified => cert,
+        _ => verified(tightened(Constants::Proved)),
+    };
+    let failed = cert.verification.first_failure("violated at");
+    let failure = failed.or(input_proof.err().map(|e| e.to_string()));
+    (cert, failure)
+}
+
+/// The certificate of a candidate with the tightened constants `tight` (the program's where
+/// `None`), not yet verified.
+fn certificate_of(
+    p: &CsbcProblem,
+    st: &SynthesisSettings,
+    best: &Candidate,
+    centring: &[CentredAxis],
+    tight: Option<Tightened>,
+) -> Certificate {
     let sdp = SdpConstants {
         eta: best.eta,
         beta: 1.0,
@@ -757,33 +798,17 @@ fn certify(
         sum_form: best.sum,
         bound: best.bound,
     };
-    let tight = if st.verify {
-        tighten(
-            p,
-            &centring,
-            &Found {
-                barrier: &best.barrier,
-                controller: &best.controller,
-                alpha: best.alpha,
-                sdp: best.sum,
-                curve: (!best.curve.is_empty()).then_some(&best.curve[..]),
-            },
-        )
-        .ok()
-    } else {
-        None
-    };
     let (barrier, eta, alpha, sum) = match tight {
         Some(t) => (t.barrier, t.eta, t.alpha, t.sum),
         None => (best.barrier.clone(), best.eta, best.alpha, best.sum),
     };
     let max = max_form_for(p, st.gain_budget, eta, alpha, sum).unwrap_or(best.max);
-    let user = user_poly(&barrier, &centring);
-    let mut cert = Certificate {
+    let user = user_poly(&barrier, centring);
+    Certificate {
         subsystem: p.index,
         barrier_text: user.to_string(),
         barrier: user,
-        centring,
+        centring: centring.to_vec(),
         barrier_centred_text: barrier.to_string(),
         barrier_centred: barrier,
         controller_text: best.controller.iter().map(|k| k.to_string()).collect(),
@@ -802,16 +827,7 @@ fn certify(
         cegis: None,
         tube: None,
         certified_event: Default::default(),
-    };
-    if !st.verify {
-        return (cert, Some("verification was switched off".into()));
     }
-    let input_proof = prove_inputs_by_sos(p, &best.controller, &st.solver);
-    cert.verification = verify::verify(p, &cert);
-    cert.certified_event = crate::exit::event_of(p, &cert);
-    let failed = cert.verification.first_failure("violated at");
-    let failure = failed.or(input_proof.err().map(|e| e.to_string()));
-    (cert, failure)
 }
 
 /// Halvings of the cold pattern search's steps after which it stops (a sweep without

@@ -13,11 +13,14 @@
 //!    domain × `W` × `D`; `κ̄` is chosen on sampled values of `c̄(κ̄)` to minimise Theorem 3.3,
 //!    then `c̄` at that `κ̄` is proved.
 //!
-//! Every constant is a rigorous bound from interval branch and bound plus a slack `δ` (the
-//! room that re-proving the condition with margin 0 needs): `smallgain verify` re-proves each
-//! condition with exactly these constants. `δ` is `10⁻⁴` of the value, or `10⁻¹³` of the
-//! polynomial's magnitude on its domain if larger, and grows tenfold when a proof does not
-//! close.
+//! With [`Constants::Proved`] every constant is a rigorous bound from interval branch and bound
+//! plus a slack `δ` (the room that re-proving the condition with margin 0 needs): `smallgain
+//! verify` re-proves each condition with exactly these constants. `δ` is `10⁻⁴` of the value,
+//! or `10⁻¹³` of the polynomial's magnitude on its domain if larger, and grows fourfold when a
+//! proof does not close. With [`Constants::Sampled`] each minimum is the sampled one with the
+//! first attempt's slack `δ`, unproved: the caller's verification is then the one proof of
+//! each condition (the same branch and bound that the first attempt would have run), and the
+//! caller tightens again with proved constants where that verification fails.
 
 use super::centring::{centred_poly, centred_problem, CentredAxis};
 use super::definition32::{self, Kind};
@@ -53,6 +56,17 @@ pub enum TightenError {
     /// `B` is not positive on the unsafe set.
     #[error("tightening: B is not positive on the unsafe set (proved minimum {0:.3e})")]
     NotSeparating(f64),
+}
+
+/// How [`tighten`] makes its constants.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Constants {
+    /// Each minimum proved by branch and bound as it is taken.
+    Proved,
+    /// Each minimum sampled (grid, Newton polish) with the slack of a first proof attempt, not
+    /// proved: only for a caller that verifies the certificate and falls back to
+    /// [`Constants::Proved`] when the verification fails.
+    Sampled,
 }
 
 /// A proved lower bound of a polynomial on a box, with the slack its proof had.
@@ -101,6 +115,11 @@ fn proved_min(poly: &Poly, domain: &[(Var, f64, f64)], seconds: f64) -> Option<M
     // Only a magnitude for the slack's floor: the grid's maximum, unpolished.
     let top = -sampled_min_with(&poly.scale(-1.0), domain, false)?;
     prove_from(poly, &dom, m, m.abs().max(top.abs()), seconds)
+}
+
+/// The slack `δ` of a first proof of `poly ≥ m − δ` (`scale`: a magnitude of `poly` on the box).
+fn first_slack(m: f64, scale: f64) -> f64 {
+    (1e-4 * m.abs()).max((1e-13 * scale).max(1e-300))
 }
 
 /// [`proved_min`] from the candidate minimum `m` (`scale`: a magnitude of `poly` on the box).
@@ -157,15 +176,31 @@ pub(crate) fn domains(q: &CsbcProblem, kind: Kind) -> Vec<Vec<(Var, f64, f64)>> 
         .collect()
 }
 
-/// The smallest proved minimum over several domains (`None` if one is not proved).
-fn proved_min_over(
+/// The smallest minimum over several domains, proved or sampled as `how` says (`Err` if one
+/// is not proved; a domain the sampler cannot grid is proved).
+fn min_over(
     poly: &Poly,
     doms: &[Vec<(Var, f64, f64)>],
     what: &str,
+    how: Constants,
 ) -> Result<Min, TightenError> {
     let mut out: Option<Min> = None;
     for d in doms {
-        let m = proved_min(poly, d, 5.0).ok_or_else(|| TightenError::NotProved(what.into()))?;
+        let sampled = match how {
+            Constants::Sampled => sample::lowest(poly, d, grid_for),
+            Constants::Proved => None,
+        };
+        let m = match sampled {
+            // The bound the verification will have to prove, `m − δ`, with `δ` more room.
+            Some((m, scale)) => {
+                let delta = first_slack(m, scale);
+                Min {
+                    lower: m - delta,
+                    delta,
+                }
+            }
+            None => proved_min(poly, d, 5.0).ok_or_else(|| TightenError::NotProved(what.into()))?,
+        };
         if out.is_none_or(|o| m.lower < o.lower) {
             out = Some(m);
         }
@@ -197,8 +232,10 @@ pub struct Found<'a> {
     pub sdp: SumForm,
     /// Samples `(B, E[B⁺] − ρ̄‖w‖²/p)` of `B` on the sos4 domain already taken (with the
     /// program's `ρ̄`; any subset with the same upper envelope over `κ̄ ∈ [0, 1]`), or `None`
-    /// to sample here. They only choose `κ̄`; every constant is proved.
+    /// to sample here. They only choose `κ̄`.
     pub curve: Option<&'a [(f64, f64)]>,
+    /// Proved or sampled constants.
+    pub constants: Constants,
 }
 
 /// The proved constants for `found`'s barrier and controller: see the module documentation.
@@ -213,6 +250,7 @@ pub fn tighten(
         alpha,
         sdp,
         curve: sampled,
+        constants: how,
     } = *found;
     let q = centred_problem(p, centring);
     let k: Vec<Poly> = controller
@@ -222,7 +260,7 @@ pub fn tighten(
     let (hh, ww) = norms(&q);
     let decrease = domains(&q, Kind::Sos1);
     // sos1: shift B up where B − α‖h‖² is not comfortably positive.
-    let m1 = proved_min_over(&(barrier - &hh.scale(alpha)), &decrease, "sos1")?;
+    let m1 = min_over(&(barrier - &hh.scale(alpha)), &decrease, "sos1", how)?;
     let mut shift = (m1.delta - m1.lower).max(0.0);
     // Outside X (the exit obligation, crate::exit): B ≥ 0 with the same room. B is SOS by
     // construction, so this shift is of the order of the solver's rounding.
@@ -230,14 +268,14 @@ pub fn tighten(
         // Proved non-negative as it is: no shift (the slack δ below is relative to B's size on
         // the far slabs, which at degree 12 is astronomically larger than B near X).
         if !doms.iter().all(|d| proved_nonneg(barrier, d)) {
-            if let Ok(m0) = proved_min_over(barrier, &doms, "B outside X") {
+            if let Ok(m0) = min_over(barrier, &doms, "B outside X", Constants::Proved) {
                 shift = shift.max(m0.delta - m0.lower);
             }
         }
     }
     let shifted = barrier + &Poly::constant(shift);
     // sos3: normalise to β = 1.
-    let m3 = proved_min_over(&shifted, &domains(&q, Kind::Sos3), "sos3")?;
+    let m3 = min_over(&shifted, &domains(&q, Kind::Sos3), "sos3", how)?;
     if m3.lower <= 0.0 {
         return Err(TightenError::NotSeparating(m3.lower));
     }
@@ -246,7 +284,7 @@ pub fn tighten(
     let alpha = alpha * scale * (1.0 - 1e-12);
     let rho_bar = sdp.rho_bar * scale;
     // sos2: η = max B on X0.
-    let m2 = proved_min_over(&b.scale(-1.0), &domains(&q, Kind::Sos2), "sos2")?;
+    let m2 = min_over(&b.scale(-1.0), &domains(&q, Kind::Sos2), "sos2", how)?;
     let eta = (-m2.lower + m2.delta).max(0.0);
     // sos4: R = ρ̄‖w‖²/p − E[B⁺]; c̄(κ̄) = −min(κ̄B + R).
     let r = &ww.scale(rho_bar) - &expected_next(&q, &b, &k);
@@ -290,7 +328,7 @@ pub fn tighten(
             continue;
         }
         let poly = &b.scale(kappa_bar) + &r;
-        let Ok(m4) = proved_min_over(&poly, &sos4, "sos4") else {
+        let Ok(m4) = min_over(&poly, &sos4, "sos4", how) else {
             continue;
         };
         let s = SumForm {

@@ -130,7 +130,7 @@ fn the_power_family_proves_the_room_below_1e_minus_8() {
     use smallgain_barrier::lemma61::{self, ControllerForm, Lemma61Params, PowerSeed};
     use smallgain_barrier::sum_to_max::SumForm;
     use smallgain_barrier::synthesis::subsystem_bound;
-    use smallgain_barrier::tighten::{tighten, Found};
+    use smallgain_barrier::tighten::{tighten, Constants, Found};
     use smallgain_poly::{parse_poly, Var};
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let case = case_file::load(&root.join("examples/room.toml")).expect("example parses");
@@ -172,18 +172,29 @@ fn the_power_family_proves_the_room_below_1e_minus_8() {
         c_bar: sol.value(&lp.c_bar),
     };
     let b = sol.poly(&lp.b);
-    let t = tighten(
-        &p,
-        &centring_of(&p),
-        &Found {
-            barrier: &b,
-            controller: &[k],
-            alpha: sol.value(&lp.alpha),
-            sdp,
-            curve: None,
-        },
-    )
-    .expect("the power barrier's constants are proved");
+    let found = |constants| Found {
+        barrier: &b,
+        controller: std::slice::from_ref(&k),
+        alpha: sol.value(&lp.alpha),
+        sdp,
+        curve: None,
+        constants,
+    };
+    let t = tighten(&p, &centring_of(&p), &found(Constants::Proved))
+        .expect("the power barrier's constants are proved");
+    // The sampled constants (which `certify` verifies, falling back to these where that fails)
+    // are the proved ones up to the slack of a first proof: 10⁻⁴ relative, twice, for η; c̄
+    // (6·10⁻¹¹ here) sits at the slack's floor, where the proved one needed a wider slack.
+    let s = tighten(&p, &centring_of(&p), &found(Constants::Sampled)).expect("sampled");
+    let close = |a: f64, b: f64, rel: f64| (a - b).abs() <= rel * b.abs().max(1e-300);
+    assert!(close(s.eta, t.eta, 3e-4), "η {:e} vs {:e}", s.eta, t.eta);
+    assert!(
+        close(s.sum.c_bar, t.sum.c_bar, 0.05),
+        "c̄ {:e} vs {:e}",
+        s.sum.c_bar,
+        t.sum.c_bar
+    );
+    assert!(close(s.alpha, t.alpha, 3e-4) && s.sum.kappa_bar == t.sum.kappa_bar);
     let bound = subsystem_bound(&p, t.eta, &t.sum).value;
     eprintln!(
         "power family, degree 10: proved {bound:e} (η {:e}, c̄ {:e})",

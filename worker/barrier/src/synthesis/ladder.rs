@@ -155,6 +155,8 @@ fn power_rung(search: &mut Search, top: &Candidate, form: &ControllerForm) -> Op
         alpha: c.alpha,
         sdp: c.sum,
         curve: (!c.curve.is_empty()).then_some(&c.curve[..]),
+        // Only to compare the rungs: the certificate's constants are verified by `certify`.
+        constants: crate::tighten::Constants::Sampled,
     };
     let t = crate::tighten::tighten(p, &crate::centring::centring_of(p), &found).ok()?;
     c.score = super::subsystem_bound(p, t.eta, &t.sum).value;

@@ -68,6 +68,8 @@ pub fn solve(cp: &ConicProblem, opts: &SolverOptions) -> Result<RawSolution, Sos
         // Chordal decomposition panics inside Clarabel 0.11 on some programs whose
         // coefficient equalities were eliminated (Motzkin); our Gram blocks are small anyway.
         .chordal_decomposition_enable(false)
+        .iterative_refinement_reltol(1e-10)
+        .iterative_refinement_abstol(1e-10)
         .build()
         .map_err(|e| SosError::Solver(format!("invalid solver settings: {e}")))?;
     // Clarabel is a library we do not control: a panic inside it becomes an error, not a crash.
