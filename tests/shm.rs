@@ -60,7 +60,7 @@ fn shared_dir() -> (tempfile::TempDir, PathBuf) {
 }
 
 /// `smallgain ARGS` as `user` (None: this user), with the iceoryx2 prefix `prefix` and the
-/// per-user directory under /tmp (no XDG_RUNTIME_DIR, no TMPDIR).
+/// per-user directory under /dev/shm (no XDG_RUNTIME_DIR, no TMPDIR).
 fn command(bin: &Path, user: Option<&str>, prefix: &str, args: &[&str]) -> Command {
     let mut c = match user {
         Some(u) => {
@@ -160,8 +160,8 @@ fn two_users_run_at_once_with_private_shared_memory_and_leave_nothing() {
     chown(&out_nobody, nobody);
     let prefix = ipc_prefix("shm");
     let bases = vec![
-        PathBuf::from("/tmp/smallgain-0"),
-        PathBuf::from(format!("/tmp/smallgain-{nobody}")),
+        PathBuf::from("/dev/shm/smallgain-0"),
+        PathBuf::from(format!("/dev/shm/smallgain-{nobody}")),
     ];
     let case = case.display().to_string();
     let args = |out: &Path| fixed_run_args(&case, &out.display().to_string(), &["--workers", "2"]);
@@ -244,7 +244,7 @@ fn a_worker_killed_right_after_spawn_leaves_nothing_behind() {
     .stderr(Stdio::piped())
     .spawn()
     .expect("starts");
-    let base = PathBuf::from(format!("/tmp/smallgain-{}", unsafe { libc::geteuid() }));
+    let base = PathBuf::from(format!("/dev/shm/smallgain-{}", unsafe { libc::geteuid() }));
     let mut seen = Seen::default();
     let mut killed = 0;
     let mut lines = Vec::new();

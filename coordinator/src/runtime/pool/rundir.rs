@@ -1,8 +1,12 @@
 //! Where one run's iceoryx2 files live, who may touch them, and their removal.
 //!
 //! Every user gets a private base directory (`$XDG_RUNTIME_DIR/smallgain` when that is a 0700
-//! directory of this user, else `$TMPDIR/smallgain-<uid>`), created 0700 and refused if it
-//! exists with another owner, as a symlink, or with group/other permissions. Each run gets:
+//! directory of this user, else `$TMPDIR/smallgain-<uid>` when `TMPDIR` is set, else
+//! `/dev/shm/smallgain-<uid>` when `/dev/shm` is a directory, else `/tmp/smallgain-<uid>`),
+//! created 0700 and refused if it exists with another owner, as a symlink, or with group/other
+//! permissions. `/dev/shm` (memory) before `/tmp`: iceoryx2 creates and `fsync`s some thirty
+//! small files per run, which on a disk-backed `/tmp` cost a run of two workers some 40 ms
+//! (measured on ext4). Each run gets:
 //!
 //! - `BASE/<tag>/`, 0700: iceoryx2's root directory (node, service and socket files);
 //! - `BASE/<tag>.lock`: held with `flock` for the run's lifetime, holding the run's file prefix;
@@ -99,7 +103,15 @@ pub fn user_base() -> PathBuf {
             }
         }
     }
-    std::env::temp_dir().join(format!("smallgain-{uid}"))
+    let name = format!("smallgain-{uid}");
+    if std::env::var_os("TMPDIR").is_some_and(|t| !t.is_empty()) {
+        return std::env::temp_dir().join(name);
+    }
+    let shm = Path::new(SHM_DIR);
+    if shm.is_dir() {
+        return shm.join(name);
+    }
+    std::env::temp_dir().join(name)
 }
 
 /// Creates `path` 0700 if missing; refuses it unless it is a real directory of this user with
