@@ -6,6 +6,7 @@
 // The binary's global allocator (`main.rs`); the library itself allocates through whatever
 // allocator its host (the binary, or Python) has.
 use mimalloc as _;
+use smallgain_sos as _;
 
 /// `--cache DIR`: job results keyed by content hash.
 pub mod cache;

@@ -88,6 +88,9 @@ fn dispatch(cli: Cli) -> anyhow::Result<Finished> {
 }
 
 fn main() -> ExitCode {
+    // Before any thread: this process never needs OpenBLAS's threads (workers solve one SDP
+    // each, the coordinator none), whose start-up spin would take CPU from the workers.
+    smallgain_sos::solver::clarabel::single_threaded_blas();
     let code = match dispatch(Cli::parse()) {
         Ok(Finished::Outcome(o)) => o.code(),
         Ok(Finished::Code(c)) => return c,

@@ -11,6 +11,22 @@ extern "C" {
     // OpenBLAS (linked through openblas-src) would otherwise start a thread pool that spins
     // against Clarabel on our two cores.
     fn openblas_set_num_threads(n: std::os::raw::c_int);
+    // OpenBLAS's own stop of its thread pool (what its fork handler calls); a later threaded
+    // call would start the pool again, which `openblas_set_num_threads(1)` rules out.
+    fn blas_thread_shutdown_() -> std::os::raw::c_int;
+}
+
+/// Makes OpenBLAS single-threaded and stops the thread pool it started when the program was
+/// loaded (unless `OPENBLAS_NUM_THREADS=1` kept it from starting). The pool's threads spin
+/// (`sched_yield`) for some 10⁸ cycles after start-up: in a coordinator, which never needs
+/// them, that is CPU taken from its workers while they start. Call once, early, before any
+/// other thread uses BLAS.
+pub fn single_threaded_blas() {
+    set_blas_threads(1);
+    // SAFETY: called before any BLAS work of this process; the pool is idle.
+    unsafe {
+        blas_thread_shutdown_();
+    }
 }
 
 fn set_blas_threads(n: u32) {
