@@ -331,22 +331,30 @@ fn grid_minima(values: &[f64], coords: &[Vec<f64>], k: usize) -> Vec<usize> {
     if k <= 1 {
         return vec![best];
     }
+    let lens: Vec<usize> = coords.iter().map(Vec::len).collect();
     let mut minima: Vec<usize> = Vec::new();
-    let mut idx = vec![0usize; coords.len()];
-    let mut x = vec![0.0; coords.len()];
+    let mut idx = vec![0usize; lens.len()];
     for (i, &v) in values.iter().enumerate() {
         let mut stride = 1;
-        let local = coords.iter().enumerate().all(|(a, c)| {
-            let (at, len) = (idx[a], c.len());
-            let ok =
-                (at == 0 || values[i - stride] >= v) && (at + 1 == len || values[i + stride] >= v);
+        let mut local = true;
+        for (&at, &len) in idx.iter().zip(&lens) {
+            if (at > 0 && values[i - stride] < v) || (at + 1 < len && values[i + stride] < v) {
+                local = false;
+                break;
+            }
             stride *= len;
-            ok
-        });
+        }
         if local && i != best {
             minima.push(i);
         }
-        odometer_step(&mut idx, &mut x, coords);
+        // The next grid index, the first axis fastest.
+        for (at, &len) in idx.iter_mut().zip(&lens) {
+            *at += 1;
+            if *at < len {
+                break;
+            }
+            *at = 0;
+        }
     }
     minima.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
     minima.truncate(k - 1);
