@@ -87,6 +87,21 @@ fn dispatch(cli: Cli) -> anyhow::Result<Finished> {
     Ok(Finished::Outcome(outcome))
 }
 
+/// Turns transparent huge pages off for this process and the workers it starts (the flag
+/// survives fork and exec). Where the kernel's THP mode is `always`, mimalloc's segments are
+/// backed by 2 MB pages that the kernel zeroes on first touch (slowly in a VM): a fixed
+/// 1000-room run measured 2.95 → 2.83 s and 78 → 61 MB peak RSS without them; a failure (an
+/// old kernel) is harmless. Run from `.init_array`, before the Rust runtime's first allocation
+/// reaches mimalloc (from `main`, the coordinator had already faulted in 4 MB of huge pages).
+extern "C" fn no_transparent_huge_pages() {
+    // SAFETY: prctl(2) with PR_SET_THP_DISABLE takes integer arguments only.
+    let _ = unsafe { libc::prctl(libc::PR_SET_THP_DISABLE, 1, 0, 0, 0) };
+}
+
+#[used]
+#[link_section = ".init_array"]
+static NO_THP: extern "C" fn() = no_transparent_huge_pages;
+
 fn main() -> ExitCode {
     // Before any thread: this process never needs OpenBLAS's threads (workers solve one SDP
     // each, the coordinator none), whose start-up spin would take CPU from the workers.
