@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Installs what building smallgain needs on a fresh Debian machine (idempotent, quiet when done).
-# Clarabel's SDP cones need LAPACK: we link Debian's OpenBLAS (see ../shared/notes/rust-stack.md).
+# Clarabel's SDP cones need LAPACK: we link Debian's OpenBLAS (see ../shared/notes/rust-stack.md),
+# and the binary prefers its serial build at run time (libopenblas0-serial; coordinator/build.rs).
 # mona is used only by the LTLf cross-check test (worker/spec/tests/mona_crosscheck.rs);
 # nats-server (JetStream) only by the many-hosts test (tests/nats.rs).
 set -euo pipefail
 need=()
-for pkg in libopenblas-dev libgfortran-12-dev pkg-config mona nats-server; do
+for pkg in libopenblas-dev libopenblas0-serial libgfortran-12-dev pkg-config mona nats-server; do
   dpkg -s "$pkg" >/dev/null 2>&1 || need+=("$pkg")
 done
 if [ "${#need[@]}" -gt 0 ]; then

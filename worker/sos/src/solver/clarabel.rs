@@ -11,9 +11,6 @@ extern "C" {
     // OpenBLAS (linked through openblas-src) would otherwise start a thread pool that spins
     // against Clarabel on our two cores.
     fn openblas_set_num_threads(n: std::os::raw::c_int);
-    // OpenBLAS's own stop of its thread pool (what its fork handler calls); a later threaded
-    // call would start the pool again, which `openblas_set_num_threads(1)` rules out.
-    fn blas_thread_shutdown_() -> std::os::raw::c_int;
 }
 
 /// Makes OpenBLAS single-threaded and stops the thread pool it started when the program was
@@ -23,9 +20,17 @@ extern "C" {
 /// other thread uses BLAS.
 pub fn single_threaded_blas() {
     set_blas_threads(1);
-    // SAFETY: called before any BLAS work of this process; the pool is idle.
+    // OpenBLAS's own stop of its thread pool (what its fork handler calls), looked up at run
+    // time: the serial build the binary prefers has no pool and no such symbol. A later
+    // threaded call would start the pool again, which `openblas_set_num_threads(1)` rules out.
+    // SAFETY: dlsym with a NUL-terminated name; the symbol, where it exists, is OpenBLAS's
+    // `int blas_thread_shutdown_(void)`, called before any BLAS work of this process.
     unsafe {
-        blas_thread_shutdown_();
+        let f = libc::dlsym(libc::RTLD_DEFAULT, c"blas_thread_shutdown_".as_ptr());
+        if !f.is_null() {
+            let shutdown: extern "C" fn() -> std::os::raw::c_int = std::mem::transmute(f);
+            shutdown();
+        }
     }
 }
 
