@@ -194,6 +194,12 @@ fn min_over(
             // The bound the verification will have to prove, `m − δ`, with `δ` more room.
             Some((m, scale)) => {
                 let delta = first_slack(m, scale);
+                #[cfg(test)]
+                let m = if tests::SPOIL_SAMPLED.get() {
+                    m + 0.5 * m.abs() + 1e-3
+                } else {
+                    m
+                };
                 Min {
                     lower: m - delta,
                     delta,
@@ -433,4 +439,15 @@ pub(crate) fn best_kappa(score: &dyn Fn(f64) -> f64, sdp_kappa: f64) -> f64 {
         }
     }
     best.1
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use std::cell::Cell;
+
+    thread_local! {
+        /// Makes [`super::Constants::Sampled`] constants too tight (each sampled minimum raised
+        /// by half its size and 10⁻³), so that the verification refutes them: the fallback's test.
+        pub(crate) static SPOIL_SAMPLED: Cell<bool> = const { Cell::new(false) };
+    }
 }

@@ -182,7 +182,11 @@ fn certify(
     };
     let cert = match tightened(Constants::Sampled).map(|t| verified(Some(t))) {
         Some(cert) if cert.verification.verified => cert,
-        _ => verified(tightened(Constants::Proved)),
+        _ => {
+            #[cfg(test)]
+            tests::FALLBACKS.set(tests::FALLBACKS.get() + 1);
+            verified(tightened(Constants::Proved))
+        }
     };
     let failed = cert.verification.first_failure("violated at");
     let failure = failed.or(input_proof.err().map(|e| e.to_string()));
@@ -234,5 +238,65 @@ fn certificate_of(
         cegis: None,
         tube: None,
         certified_event: Default::default(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::cell::Cell;
+
+    thread_local! {
+        /// How often [`certify`] fell back to proved constants on this thread.
+        pub(super) static FALLBACKS: Cell<u32> = const { Cell::new(0) };
+    }
+
+    /// The room of `examples/room.toml` under its fixed controller, synthesised with
+    /// `spoil`ed sampled constants or not: the certificate and how often `certify` fell back.
+    fn room(spoil: bool) -> (Certificate, u32) {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let case = smallgain_model::case_file::load(&root.join("examples/room.toml"))
+            .expect("example parses");
+        let p = CsbcProblem::from_case(&case, 0).expect("problem");
+        let st = SynthesisSettings {
+            method: ControllerMethod::Fixed,
+            barrier_degree: 2,
+            ..SynthesisSettings::default()
+        };
+        // The example's controller.
+        let k = smallgain_poly::parse_poly(
+            "-0.012*T + 0.8",
+            &|n| (n == "T").then(|| smallgain_poly::Var::new("T")),
+            &|_| None,
+        )
+        .expect("controller");
+        FALLBACKS.set(0);
+        crate::tighten::tests::SPOIL_SAMPLED.set(spoil);
+        let report = synthesize(&p, &st, Some(vec![k]));
+        crate::tighten::tests::SPOIL_SAMPLED.set(false);
+        let cert = report
+            .outcome
+            .certificate()
+            .expect("a verified certificate")
+            .clone();
+        (cert, FALLBACKS.get())
+    }
+
+    /// Sampled constants the verification refutes are replaced by proved ones, verified again:
+    /// the certificate is still verified, with the proved path's constants.
+    #[test]
+    fn refuted_sampled_constants_fall_back_to_proved_ones() {
+        let (plain, plain_fallbacks) = room(false);
+        assert_eq!(
+            plain_fallbacks, 0,
+            "the room's sampled constants verify as they are"
+        );
+        let (spoiled, fallbacks) = room(true);
+        assert!(fallbacks >= 1, "the spoiled constants were not refuted");
+        assert!(spoiled.verification.verified);
+        assert!(spoiled.bound.value < 1.0 && spoiled.eta > 0.0);
+        // The proved constants differ from the sampled ones only by the proofs' slack.
+        let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-300);
+        assert!(rel(spoiled.bound.value, plain.bound.value) < 1e-2);
     }
 }
