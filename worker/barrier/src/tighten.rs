@@ -117,15 +117,23 @@ fn proved_min(poly: &Poly, domain: &[(Var, f64, f64)], seconds: f64) -> Option<M
     prove_from(poly, &dom, m, m.abs().max(top.abs()), seconds)
 }
 
+/// The relative slack of a first proof; it grows fourfold per proof that does not close.
+const FIRST_REL_SLACK: f64 = 1e-4;
+
+/// The slack `δ` of a proof of `poly ≥ m − δ` at relative slack `rel` (`scale`: a magnitude of
+/// `poly` on the box, whose `10⁻¹³` is the floor).
+fn slack(m: f64, scale: f64, rel: f64) -> f64 {
+    (rel * m.abs()).max((1e-13 * scale).max(1e-300))
+}
+
 /// The slack `δ` of a first proof of `poly ≥ m − δ` (`scale`: a magnitude of `poly` on the box).
 fn first_slack(m: f64, scale: f64) -> f64 {
-    (1e-4 * m.abs()).max((1e-13 * scale).max(1e-300))
+    slack(m, scale, FIRST_REL_SLACK)
 }
 
 /// [`proved_min`] from the candidate minimum `m` (`scale`: a magnitude of `poly` on the box).
 fn prove_from(poly: &Poly, dom: &BoxDomain, mut m: f64, scale: f64, seconds: f64) -> Option<Min> {
-    let floor = (1e-13 * scale).max(1e-300);
-    let mut rel = 1e-4;
+    let mut rel = FIRST_REL_SLACK;
     // A slack too tight to prove costs its whole time limit: the first attempts get a short
     // one (doubling up to `seconds`), so a proof that needs a wider slack is reached fast.
     let mut limit = seconds.min(0.125);
@@ -135,7 +143,7 @@ fn prove_from(poly: &Poly, dom: &BoxDomain, mut m: f64, scale: f64, seconds: f64
             ..Default::default()
         };
         limit = (2.0 * limit).min(seconds);
-        let delta = (rel * m.abs()).max(floor);
+        let delta = slack(m, scale, rel);
         match prove_at_least(poly, dom, m - delta, &opts) {
             Ok(Verdict::Proved {
                 min_lower_bound, ..

@@ -147,8 +147,9 @@ fn power_rung(search: &mut Search, top: &Candidate, form: &ControllerForm) -> Op
     settings.solver.tolerance = settings.solver.tolerance.min(FINE_TOLERANCE);
     let seed = seed_at(centre);
     let mut c = solve_rung(search, &settings, form, &[1.0 - 1e-4], true, Some(&seed))?;
-    // Kept only if tightening proves it better (else the certificate would fall back to the
-    // program's constants, whose margin floors them far above the free barrier's bound).
+    // Kept only if its tightened constants give a better bound (else the certificate would
+    // fall back to the program's constants, whose margin floors them far above the free
+    // barrier's bound). Sampled constants suffice to compare; `certify` proves the kept one's.
     let found = crate::tighten::Found {
         barrier: &c.barrier,
         controller: &c.controller,
