@@ -1,7 +1,6 @@
 //! The architecture's promises, checked: docs/ARCHITECTURE.md names files that exist, no
 //! `worker/*` or `protocol/` crate depends on a `coordinator/*` crate (from `cargo metadata`),
 //! and no source file or function outgrows the limits of the developers' guide.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};

@@ -1,11 +1,9 @@
 //! `method = "cegis"` end to end: a certificate for dynamics with `sin`, found by the learner LP
 //! and the interval verifier, reported like an SOS one and re-checked by `smallgain verify`.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
-mod common;
-mod report_schema;
+use crate::report_schema;
 
-use common::*;
+use crate::common::*;
 
 /// The Kuramoto oscillator with the exact sin coupling (examples/kuramoto-sin.toml).
 fn kuramoto_sin() -> String {

@@ -1,9 +1,7 @@
 //! `smallgain check`: every example validates; bad input gets a located error and exit 2.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
-mod common;
 
-use common::*;
+use crate::common::*;
 
 #[test]
 fn every_example_validates() {

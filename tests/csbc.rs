@@ -1,9 +1,7 @@
 //! `smallgain csbc` end to end.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
-mod common;
 
-use common::*;
+use crate::common::*;
 use serde_json::Value;
 
 fn bound(v: &Value) -> f64 {

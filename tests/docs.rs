@@ -3,11 +3,9 @@
 //! `<!-- error: TEXT -->`, which marks a deliberate error example: `check` must then reject it
 //! (exit 2) with a message containing TEXT. Also: the examples table of docs/case-format.md
 //! lists every example in examples/.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
-mod common;
 
-use common::*;
+use crate::common::*;
 
 /// A TOML block: where it is, its text, and the error it claims (if marked).
 struct Block {

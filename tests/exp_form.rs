@@ -2,11 +2,9 @@
 //! certificate `B = exp(q)`, the report says the form won, `verify` re-proves it from the
 //! printed exponent, and a tampered exponent or bound is re-proved with its own recomputed
 //! bound or rejected, never accepted with the old bound.
-#![allow(unused_crate_dependencies)] // a test target uses only some of the package's dependencies
 
-mod common;
 
-use common::*;
+use crate::common::*;
 
 #[test]
 fn an_exp_certificate_is_re_proved_and_tampering_is_caught() {

@@ -1,11 +1,9 @@
 //! Expressions (`**`, `pi`, `tanh`, `sqrt`, `abs`, `sat`), every error of a file reported,
 //! class keys that include the dynamics, `csbc --all` solving one subsystem per class, and
 //! named noise distributions (exponential) certified and simulated.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
-mod common;
 
-use common::*;
+use crate::common::*;
 
 /// A small network whose dynamics use the new functions; CEGIS certifies it in well under a
 /// second.

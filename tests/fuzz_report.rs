@@ -6,14 +6,11 @@
 //! embedded case, the classes). No mutant may panic; `verify` exits 0, 2 or 4, never with a
 //! crash. The run is bounded by `SMALLGAIN_FUZZ_SECONDS` (default 8), seeded by
 //! `SMALLGAIN_FUZZ_SEED`; see docs/case-format.md ("Limits") for a longer run.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 #![allow(dead_code)]
 
-mod common;
-#[path = "../coordinator/src/report/schema/mod.rs"]
-mod schema;
+use crate::report_schema::schema;
 
-use common::*;
+use crate::common::*;
 use proptest::collection::vec;
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;

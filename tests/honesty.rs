@@ -3,11 +3,9 @@
 //! reason; `--diagnose` names the binding term and a change that helps; `check` never says
 //! "ok" for a case it rejects; quantities that mean nothing are not printed; no Rust debug
 //! names reach the user.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
-mod common;
 
-use common::*;
+use crate::common::*;
 
 /// Four decoupled random walks with a zero controller over 40 steps: a weak bound whose
 /// Theorem 3.3 growth term dominates, which a degree-4 barrier improves. Requires 0.99.

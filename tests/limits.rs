@@ -1,11 +1,9 @@
 //! Input limits and hostile input, end to end: every case that once crashed, aborted, ran for
 //! minutes or echoed another file's content is refused by `check` (and `csbc`) with exit 2
 //! and a located message (FILE:LINE:COL, the key, the limit, how to raise it), quickly.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
-mod common;
 
-use common::*;
+use crate::common::*;
 use std::time::{Duration, Instant};
 
 /// `examples/NAME` with `replace` replaced by `with` (which must occur), written to a temp dir

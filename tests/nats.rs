@@ -6,11 +6,9 @@
 //! storage), an agent whose worker forges a certificate (re-proved, rejected, re-solved,
 //! reported), and the coordinator killed and run again (it resumes; no job is solved twice).
 //! Skipped with a note if `nats-server` cannot be started (deploy/setup.sh installs it).
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
-mod common;
 
-use common::*;
+use crate::common::*;
 use serde_json::Value;
 use std::net::TcpStream;
 use std::path::{Path, PathBuf};

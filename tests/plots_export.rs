@@ -3,11 +3,9 @@
 //! size on log scales), each decoded here; `export` writes certificates other tools load, and
 //! the sympy (python3 + sympy) and C (cc) exports evaluate to the Rust value of the report's
 //! certificate at 100 points.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
-mod common;
 
-use common::*;
+use crate::common::*;
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -7,11 +7,9 @@
 //! number's last decimal digit can be below one unit in the last place of its `f64` (then it
 //! parses to the same number, or the next); the checks that must reject therefore move the
 //! `f64` itself: a bound 4 units lower, a tube radius 1 unit lower with the old bound kept.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
-mod common;
 
-use common::*;
+use crate::common::*;
 use serde_json::Value;
 use std::path::Path;
 

@@ -6,7 +6,7 @@
 #![allow(dead_code)]
 
 #[path = "../coordinator/src/report/schema/mod.rs"]
-mod schema;
+pub(crate) mod schema;
 
 use std::path::Path;
 

@@ -2,11 +2,9 @@
 //! tube certificates `verify` re-proves over the whole box; a member moved outside its box (in
 //! the report, and in the case) makes `verify` fail; `--classes exact` and an unsound case keep
 //! exact classes (the latter with a note).
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
-mod common;
 
-use common::*;
+use crate::common::*;
 use serde_json::Value;
 
 /// The heterogeneous room example with `count` rooms, in `dir`.

@@ -1,9 +1,7 @@
 //! `smallgain run` end to end: classes, per-class certificates, the network bound, report.json.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
-mod common;
 
-use common::*;
+use crate::common::*;
 
 /// Runs `smallgain run ARGS --out TMP`; returns the output directory and the process output.
 fn run(args: &[&str]) -> (tempfile::TempDir, std::process::Output) {

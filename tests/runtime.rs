@@ -1,11 +1,9 @@
 //! The worker runtime end to end: real `smallgain run` processes, real worker processes, real
 //! iceoryx2 shared memory. Each test uses its own iceoryx2 file prefix
 //! (`SMALLGAIN_IPC_PREFIX`), so it can check that none of its files is left in /dev/shm.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
-mod common;
 
-use common::*;
+use crate::common::*;
 use serde_json::Value;
 use std::io::{BufRead, BufReader};
 use std::path::Path;

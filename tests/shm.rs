@@ -5,11 +5,9 @@
 //!   they run, and nothing of theirs is left afterwards (skipped with a note unless root);
 //! - a worker killed right after it was spawned leaves nothing behind once the run ends;
 //! - an unwritable output directory fails with exit 2 before any solving.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
-mod common;
 
-use common::*;
+use crate::common::*;
 use std::io::{BufRead, BufReader};
 use std::os::unix::fs::{MetadataExt, PermissionsExt};
 use std::path::{Path, PathBuf};

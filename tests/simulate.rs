@@ -1,12 +1,9 @@
 //! `smallgain simulate` and `run --plots --latex` end to end: the empirical probability of the
 //! closed loop against the certified bound, the plots, report.md, tables.tex.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
-mod common;
-mod report_schema;
 
-use common::*;
-use report_schema::{assert_round_trip, assert_round_trip_all};
+use crate::common::*;
+use crate::report_schema::{assert_round_trip, assert_round_trip_all};
 use std::path::Path;
 
 const ROOM: &str = include_str!("../examples/room.toml");

@@ -3,11 +3,9 @@
 //! obligation is re-proved by `verify`, a coupling-matrix network whose end nodes have fewer
 //! neighbours simulates, `check` and `run` warn when the nominal loop leaves X, and the real
 //! model of a `[simulation]` section and `--adversarial` are what the simulation runs.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
-mod common;
 
-use common::*;
+use crate::common::*;
 use std::path::Path;
 
 fn json(p: &Path) -> serde_json::Value {

@@ -7,11 +7,9 @@
 //! then claims `P(violation) ≤ 1 − (1 − η/β)(1 − c/β) = 0.4375` for every N. The truth is
 //! `1 − (1 − P(|s| ≥ 2))^N`: 0.372 at N = 10, 0.9906 at N = 100. The union bound we certify,
 //! `Σ_i ϰ_i`, stays above it.
-#![allow(unused_crate_dependencies)] // a test target uses only some of the package's dependencies
 
-mod common;
 
-use common::*;
+use crate::common::*;
 use smallgain_barrier::{kushner_bound, KushnerCase};
 
 /// `P(|s| ≥ r)` for a standard normal `s`, by composite Simpson on `[0, r]` (error ≪ 1e-12).

@@ -1,11 +1,9 @@
 //! Specifications end to end through the real binary: the room spec (inline DFA) and the
 //! Kuramoto spec (LTLf) through `smallgain run` and `smallgain verify`, tampering, and located
 //! errors for bad DFA / HOA / MONA / LTLf input.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
-mod common;
 
-use common::*;
+use crate::common::*;
 
 fn run(case: &str, extra: &[&str]) -> (tempfile::TempDir, std::process::Output, serde_json::Value) {
     let dir = tempfile::tempdir().expect("tmp");

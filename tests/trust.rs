@@ -2,11 +2,9 @@
 //! other dynamics or a lowered bound, and a tampered `--cache` entry, are re-proved against the
 //! coordinator's own job, rejected, reported (stderr and `execution.rejected`) and solved again;
 //! the final bound is the undisturbed run's. Real binary, real worker processes.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
-mod common;
 
-use common::*;
+use crate::common::*;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -4,11 +4,9 @@
 //! rejected (exit 4, or 2 for a report that no longer reads), and only the fields
 //! docs/report-schema.md lists as "not claims" are accepted (exit 0; a text that is not one of
 //! the schema's words may be exit 2). Zero false accepts; the number of mutants tried is printed.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
-mod common;
 
-use common::*;
+use crate::common::*;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 

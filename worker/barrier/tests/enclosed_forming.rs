@@ -3,7 +3,6 @@
 //! dynamics, centring, Gaussian noise with a non-zero mean) in exact rational arithmetic, and
 //! every coefficient must lie in the interval the verifier formed (`verify::conditions`), with
 //! no exact term missing.
-#![allow(unused_crate_dependencies)]
 
 use num_bigint::BigInt;
 use num_rational::BigRational;

@@ -2,12 +2,11 @@
 //! the scalar linear-Gaussian system `x⁺ = a·x + σ·s` of the SOS form's exact-answer test,
 //! whose band-exit probability is computed by a fine dynamic program over the stopped chain.
 //! The certified bound must be at least the true probability, and within a stated factor of it.
-#![allow(unused_crate_dependencies)]
 
-mod common;
+use crate::common;
 
-use common::digits::bump_last_digit;
-use common::{case_text, exit_probability, CASE_CHAIN};
+use crate::common::digits::bump_last_digit;
+use crate::common::{case_text, exit_probability, CASE_CHAIN};
 
 use smallgain_barrier::forms::exp::{exp_bound, prove_exp};
 use smallgain_barrier::forms::exp_search::{synthesize_exp, ExpSettings};

@@ -2,7 +2,6 @@
 //! the certified bound is at least the true probability of leaving the safe band within the
 //! horizon (computed here by a fine dynamic programme over the band), and within a stated
 //! factor of it.
-#![allow(unused_crate_dependencies)] // a test target uses only some of the package's dependencies
 
 use smallgain_barrier::forms::tube::{
     gaussian_two_sided_tail, prove_tube, synthesize_tube, TubeSettings,

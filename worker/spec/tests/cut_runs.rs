@@ -2,7 +2,6 @@
 //! enumeration written here from the definitions (walks of the self-loop-free graph of `A^c`):
 //! the cut sum equals the brute-force cut sum, is at most the paper's uncut sum (runs that go
 //! on past a final state), and equals it when every final state is absorbing.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 use proptest::prelude::*;
 use smallgain_spec::{

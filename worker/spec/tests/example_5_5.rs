@@ -1,7 +1,6 @@
 //! The paper's Example 5.5 (and its continuation in Section 6.1): the DFA `A^c` reconstructed
 //! from the runs and labels the text gives, and `R_4`, every `R^p_4`, every `P^p(q)` exactly
 //! as printed.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 use smallgain_spec::{
     accepting_runs, elements_of_run, partition_sets, reachability_elements, runs_from_label, Dfa,

@@ -5,7 +5,6 @@
 //!
 //! Needs Debian's `mona` (deploy/setup.sh installs it). Without it the test fails when `CI` is
 //! set and is skipped (with a message) otherwise.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 use smallgain_spec::ltlf::{parse, to_dfa, Formula};
 use std::process::Command;

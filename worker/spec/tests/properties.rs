@@ -1,6 +1,5 @@
 //! Property tests: the dynamic programme of Theorem 5.6 equals the enumeration on random
 //! DFAs; complementing twice is the identity; minimisation keeps the language.
-#![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 use proptest::prelude::*;
 use smallgain_spec::{

@@ -1,0 +1,8 @@
+//! The crate's integration tests in one test binary, one module per area (linking is most of a test build).
+#![allow(unused_crate_dependencies)] // a test target uses only some of the package's dependencies
+
+mod common;
+mod enclosed_forming;
+mod exact_answer;
+mod exp_answer;
+mod tube;
