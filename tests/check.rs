@@ -1,6 +1,5 @@
 //! `smallgain check`: every example validates; bad input gets a located error and exit 2.
 
-
 use crate::common::*;
 
 #[test]

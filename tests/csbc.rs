@@ -1,6 +1,5 @@
 //! `smallgain csbc` end to end.
 
-
 use crate::common::*;
 use serde_json::Value;
 

@@ -4,7 +4,6 @@
 //! (exit 2) with a message containing TEXT. Also: the examples table of docs/case-format.md
 //! lists every example in examples/.
 
-
 use crate::common::*;
 
 /// A TOML block: where it is, its text, and the error it claims (if marked).

@@ -3,7 +3,6 @@
 //! printed exponent, and a tampered exponent or bound is re-proved with its own recomputed
 //! bound or rejected, never accepted with the old bound.
 
-
 use crate::common::*;
 
 #[test]

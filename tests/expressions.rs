@@ -2,7 +2,6 @@
 //! class keys that include the dynamics, `csbc --all` solving one subsystem per class, and
 //! named noise distributions (exponential) certified and simulated.
 
-
 use crate::common::*;
 
 /// A small network whose dynamics use the new functions; CEGIS certifies it in well under a

@@ -4,7 +4,6 @@
 //! "ok" for a case it rejects; quantities that mean nothing are not printed; no Rust debug
 //! names reach the user.
 
-
 use crate::common::*;
 
 /// Four decoupled random walks with a zero controller over 40 steps: a weak bound whose

@@ -2,7 +2,6 @@
 //! minutes or echoed another file's content is refused by `check` (and `csbc`) with exit 2
 //! and a located message (FILE:LINE:COL, the key, the limit, how to raise it), quickly.
 
-
 use crate::common::*;
 use std::time::{Duration, Instant};
 

@@ -7,7 +7,6 @@
 //! reported), and the coordinator killed and run again (it resumes; no job is solved twice).
 //! Skipped with a note if `nats-server` cannot be started (deploy/setup.sh installs it).
 
-
 use crate::common::*;
 use serde_json::Value;
 use std::net::TcpStream;

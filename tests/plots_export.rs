@@ -4,7 +4,6 @@
 //! the sympy (python3 + sympy) and C (cc) exports evaluate to the Rust value of the report's
 //! certificate at 100 points.
 
-
 use crate::common::*;
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};

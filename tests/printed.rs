@@ -8,7 +8,6 @@
 //! parses to the same number, or the next); the checks that must reject therefore move the
 //! `f64` itself: a bound 4 units lower, a tube radius 1 unit lower with the old bound kept.
 
-
 use crate::common::*;
 use serde_json::Value;
 use std::path::Path;

@@ -3,7 +3,6 @@
 //! the report, and in the case) makes `verify` fail; `--classes exact` and an unsound case keep
 //! exact classes (the latter with a note).
 
-
 use crate::common::*;
 use serde_json::Value;
 

@@ -1,6 +1,5 @@
 //! `smallgain run` end to end: classes, per-class certificates, the network bound, report.json.
 
-
 use crate::common::*;
 
 /// Runs `smallgain run ARGS --out TMP`; returns the output directory and the process output.

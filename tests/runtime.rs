@@ -2,7 +2,6 @@
 //! iceoryx2 shared memory. Each test uses its own iceoryx2 file prefix
 //! (`SMALLGAIN_IPC_PREFIX`), so it can check that none of its files is left in /dev/shm.
 
-
 use crate::common::*;
 use serde_json::Value;
 use std::io::{BufRead, BufReader};

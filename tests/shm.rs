@@ -6,7 +6,6 @@
 //! - a worker killed right after it was spawned leaves nothing behind once the run ends;
 //! - an unwritable output directory fails with exit 2 before any solving.
 
-
 use crate::common::*;
 use std::io::{BufRead, BufReader};
 use std::os::unix::fs::{MetadataExt, PermissionsExt};

@@ -1,7 +1,6 @@
 //! `smallgain simulate` and `run --plots --latex` end to end: the empirical probability of the
 //! closed loop against the certified bound, the plots, report.md, tables.tex.
 
-
 use crate::common::*;
 use crate::report_schema::{assert_round_trip, assert_round_trip_all};
 use std::path::Path;

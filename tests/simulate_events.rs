@@ -4,7 +4,6 @@
 //! neighbours simulates, `check` and `run` warn when the nominal loop leaves X, and the real
 //! model of a `[simulation]` section and `--adversarial` are what the simulation runs.
 
-
 use crate::common::*;
 use std::path::Path;
 

@@ -8,7 +8,6 @@
 //! `1 − (1 − P(|s| ≥ 2))^N`: 0.372 at N = 10, 0.9906 at N = 100. The union bound we certify,
 //! `Σ_i ϰ_i`, stays above it.
 
-
 use crate::common::*;
 use smallgain_barrier::{kushner_bound, KushnerCase};
 

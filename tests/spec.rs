@@ -2,7 +2,6 @@
 //! Kuramoto spec (LTLf) through `smallgain run` and `smallgain verify`, tampering, and located
 //! errors for bad DFA / HOA / MONA / LTLf input.
 
-
 use crate::common::*;
 
 fn run(case: &str, extra: &[&str]) -> (tempfile::TempDir, std::process::Output, serde_json::Value) {

@@ -3,7 +3,6 @@
 //! coordinator's own job, rejected, reported (stderr and `execution.rejected`) and solved again;
 //! the final bound is the undisturbed run's. Real binary, real worker processes.
 
-
 use crate::common::*;
 use serde_json::Value;
 use std::path::{Path, PathBuf};

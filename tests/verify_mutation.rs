@@ -5,7 +5,6 @@
 //! docs/report-schema.md lists as "not claims" are accepted (exit 0; a text that is not one of
 //! the schema's words may be exit 2). Zero false accepts; the number of mutants tried is printed.
 
-
 use crate::common::*;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
