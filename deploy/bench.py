@@ -129,12 +129,18 @@ def run_once(b: Bench, cases: dict, tmp: Path) -> None:
     cmd = b.command.format(bin=BIN, out=out, peer_py=PEER_VENV / "bin" / "python", **cases)
     cwd = PEER if b.name.startswith("peer") else ROOT
     timefile = out / ".time"
-    full = ["/usr/bin/time", "-o", str(timefile), "-f", "%e %M", "bash", "-c", cmd + " >/dev/null"]
+    stdout = out / ".stdout"
+    full = ["/usr/bin/time", "-o", str(timefile), "-f", "%e %M", "bash", "-c", f"{cmd} >{stdout}"]
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
     p = subprocess.run(full, cwd=cwd, env=env, stderr=subprocess.PIPE, text=True)
     if p.returncode not in (0, 1):  # 1: a run whose bound is trivial still is a measurement
         b.note = f"exit {p.returncode}: {p.stderr.strip().splitlines()[-1][:120] if p.stderr.strip() else ''}"
     wall, rss_kb = timefile.read_text().split()[-2:]
+    if b.name.startswith("peer"):
+        # The peer's own timed region (its README: imports excluded, pool start-up included).
+        m = re.search(r'"wall_s":\s*([0-9.eE+-]+)', stdout.read_text())
+        if m:
+            wall = m.group(1)
     b.times.append(float(wall))
     b.rss.append(int(rss_kb) / 1024)
     if b.verify and (out / "report.json").exists():
@@ -195,6 +201,7 @@ def table(benches: list[Bench], commit: str, loads: dict) -> str:
             ratio = f"peer / smallgain = {statistics.median(by_name[b.peer].times) / med:.2f}×"
         ver = "—" if b.verified is None else ("yes" if b.verified else "**no**")
         cmd = b.command.replace("{bin}", "smallgain").replace("{out}", "OUT").replace("{peer_py}", "python")
+        cmd = re.sub(r"\{(\w+)\}", r"\1", cmd)
         note = f" ({b.note})" if b.note else ""
         lines.append(
             f"| {b.name} | {b.what}{note} | `{cmd}` | {len(b.times)} | {fmt_s(med)} | "
@@ -206,8 +213,9 @@ def table(benches: list[Bench], commit: str, loads: dict) -> str:
         "Derived cases: `H` = examples/room-heterogeneous.toml (100 rooms); `het1000`, `het1e5` = it",
         "with `count = 1000`, `100000`; `room1e6`, `room1e7` = examples/room.toml with `count =",
         "1000000`, `10000000`. The peer is ../shared/peers/python-clarabel (`loop100.py`, one SDP per",
-        "room with a fixed κ; its README says what differs); its wall time here includes its",
-        "interpreter start-up and imports, like ours.",
+        "room with a fixed κ; its README says what differs); its time is its",
+        "own timed region (`wall_s`: the loop with its process pool, imports excluded), ours the",
+        "whole command.",
         "",
     ]
     return "\n".join(lines)
