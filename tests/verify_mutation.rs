@@ -139,6 +139,19 @@ fn verify_value(v: &Value, file: &Path, extra: &[&str]) -> std::process::Output 
     verify(file, extra)
 }
 
+/// Whether the leaf at `pointer` is a certificate's solver evidence that its form fixes (a
+/// tube's or an exponential barrier's: no solver ran), so a change must be refused although
+/// the solver evidence of other forms is not a claim.
+fn fixed_by_form(report: &Value, pointer: &str) -> bool {
+    let Some(i) = pointer.find("/certificate/solver/") else {
+        return false;
+    };
+    let method = report
+        .pointer(&format!("{}/certificate/method", &pointer[..i]))
+        .and_then(Value::as_str);
+    matches!(method, Some("tube" | "exp"))
+}
+
 /// Mutates every numeric, boolean and text field of `report` one at a time.
 fn mutate_every_field(report: &Value, scratch: &Path, t: &mut Tally) {
     let mut ls = Vec::new();
@@ -152,7 +165,7 @@ fn mutate_every_field(report: &Value, scratch: &Path, t: &mut Tally) {
             let code = o.status.code();
             t.tried += 1;
             let what = format!("{pointer}: {original} -> {m} (exit {code:?})");
-            if is_non_claim(&path) {
+            if is_non_claim(&path) && !fixed_by_form(report, &pointer) {
                 if code == Some(0) || (m.is_string() && code == Some(2)) {
                     t.non_claims_accepted += 1;
                 } else {
@@ -443,4 +456,246 @@ fn verify_works_from_any_directory() {
     let v = smallgain_in(elsewhere.path(), &["verify", &f]);
     assert_eq!(v.status.code(), Some(0), "{}\n{}", stdout(&v), stderr(&v));
     assert!(stdout(&v).contains("EMBEDDED COPY"), "{}", stdout(&v));
+}
+
+/// The JSON pointers of every certificate object of a report (safety classes and spec
+/// partition sets).
+fn certificate_pointers(v: &Value) -> Vec<String> {
+    let mut out = Vec::new();
+    let classes = |at: &str, out: &mut Vec<String>| {
+        let n = v.pointer(at).and_then(Value::as_array).map_or(0, Vec::len);
+        for k in 0..n {
+            let p = format!("{at}/{k}/report/outcome/certificate");
+            if v.pointer(&p).is_some_and(Value::is_object) {
+                out.push(p);
+            }
+        }
+    };
+    classes("/classes", &mut out);
+    let sets = v
+        .pointer("/spec/partition_sets")
+        .and_then(Value::as_array)
+        .map_or(0, Vec::len);
+    for k in 0..sets {
+        classes(&format!("/spec/partition_sets/{k}/classes"), &mut out);
+    }
+    out
+}
+
+/// The JSON pointers of every array of two or more distinct entries outside the non-claims
+/// (names, state lists, words, transitions, ...): the lists a permutation changes.
+fn named_lists(v: &Value, pointer: &str, path: &str, out: &mut Vec<String>) {
+    match v {
+        Value::Object(m) => {
+            for (k, x) in m {
+                let p = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                named_lists(x, &format!("{pointer}/{k}"), &p, out);
+            }
+        }
+        Value::Array(a) => {
+            let distinct = a.iter().any(|x| x != &a[0]);
+            if a.len() >= 2 && distinct && !is_non_claim(&format!("{path}[]")) {
+                out.push(pointer.to_string());
+            }
+            for (i, x) in a.iter().enumerate() {
+                named_lists(x, &format!("{pointer}/{i}"), &format!("{path}[]"), out);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// Whether `b` differs from `a` in a claim (a leaf outside the non-claims changed, appeared
+/// or disappeared).
+fn changes_a_claim(a: &Value, b: &Value) -> bool {
+    let (mut la, mut lb) = (Vec::new(), Vec::new());
+    leaves(a, "", "", &mut la);
+    leaves(b, "", "", &mut lb);
+    let ma: std::collections::BTreeMap<_, _> = la.into_iter().collect();
+    let mb: std::collections::BTreeMap<_, _> = lb.into_iter().collect();
+    let differs = |p: &String| a.pointer(p) != b.pointer(p);
+    ma.iter()
+        .chain(mb.iter())
+        .any(|(p, path)| differs(p) && !is_non_claim(path))
+}
+
+/// One coherent multi-field mutation of `v`, chosen by `pick` (seeded), with a description;
+/// `donor` is a certificate of another form. `must_reject`: it adds a field of another form
+/// (rejected whatever the field, claims or not).
+fn coherent_mutant(
+    v: &Value,
+    donor: &Value,
+    pick: &mut dyn FnMut(usize) -> usize,
+) -> (String, Value, bool) {
+    let certs = certificate_pointers(v);
+    let mut m = v.clone();
+    let cert_fields = |c: &str| -> Vec<String> {
+        v.pointer(c)
+            .and_then(Value::as_object)
+            .map(|o| o.keys().cloned().collect())
+            .unwrap_or_default()
+    };
+    match pick(4) {
+        // Swap a set of certificate fields between two certificates (classes, partition sets).
+        0 if certs.len() >= 2 => {
+            let a = &certs[pick(certs.len())];
+            let b = &certs[pick(certs.len())];
+            let fields = cert_fields(a);
+            let chosen: Vec<&String> = fields.iter().filter(|_| pick(3) == 0).collect();
+            for f in &chosen {
+                let (x, y) = (
+                    v.pointer(a).and_then(|c| c.get(*f)),
+                    v.pointer(b).and_then(|c| c.get(*f)),
+                );
+                if let (Some(x), Some(y)) = (x.cloned(), y.cloned()) {
+                    m.pointer_mut(a).expect("a")[f.as_str()] = y;
+                    m.pointer_mut(b).expect("b")[f.as_str()] = x;
+                }
+            }
+            (format!("swap {chosen:?} between {a} and {b}"), m, false)
+        }
+        // Fields of another form's certificate written into one (several at once).
+        1 => {
+            let a = &certs[pick(certs.len())];
+            let fields: Vec<String> = donor
+                .as_object()
+                .map(|o| o.keys().filter(|k| *k != "method").cloned().collect())
+                .unwrap_or_default();
+            let mut chosen = Vec::new();
+            for f in &fields {
+                if pick(3) == 0 && m.pointer(a).and_then(|c| c.get(f)) != donor.get(f) {
+                    m.pointer_mut(a).expect("a")[f.as_str()] = donor[f.as_str()].clone();
+                    chosen.push(f.clone());
+                }
+            }
+            (
+                format!("{chosen:?} of a {} certificate into {a}", donor["method"]),
+                m,
+                false,
+            )
+        }
+        // A field only another form has, added.
+        2 => {
+            let a = &certs[pick(certs.len())];
+            let foreign: Vec<&str> = ["tube", "sdp", "cegis", "centring"]
+                .into_iter()
+                .filter(|f| {
+                    let here = v.pointer(a).and_then(|c| c.get(*f));
+                    let there = donor.get(*f);
+                    let empty = |x: Option<&Value>| {
+                        x.is_none_or(|x| x.is_null() || x == &Value::Array(vec![]))
+                    };
+                    empty(here) && !empty(there)
+                })
+                .collect();
+            if foreign.is_empty() {
+                return (String::new(), m, false);
+            }
+            let f = foreign[pick(foreign.len())];
+            m.pointer_mut(a).expect("a")[f] = donor[f].clone();
+            (
+                format!("{f} of a {} certificate added to {a}", donor["method"]),
+                m,
+                true,
+            )
+        }
+        // A named list permuted (reversed or rotated).
+        _ => {
+            let mut lists = Vec::new();
+            named_lists(v, "", "", &mut lists);
+            if lists.is_empty() {
+                return (String::new(), m, false);
+            }
+            let p = &lists[pick(lists.len())];
+            let how = pick(2);
+            if let Some(a) = m.pointer_mut(p).and_then(Value::as_array_mut) {
+                if how == 0 {
+                    a.reverse();
+                } else {
+                    a.rotate_left(1);
+                }
+            }
+            (
+                format!("{p} {}", if how == 0 { "reversed" } else { "rotated" }),
+                m,
+                false,
+            )
+        }
+    }
+}
+
+/// Coherent multi-field forgeries of real reports (certificate fields swapped between
+/// classes and between partition sets, fields of another form written in or added, named
+/// lists permuted), chosen by a seeded proptest runner within `SMALLGAIN_FUZZ_SECONDS`
+/// (default 60) per report: every mutant that changes a claim, and every one that adds a
+/// field of another form, is refused. Zero false accepts.
+#[test]
+fn coherent_multi_field_forgeries_are_rejected() {
+    use proptest::strategy::{Strategy, ValueTree};
+    use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+    let tmp = tempfile::tempdir().expect("tmp");
+    let rooms = tmp.path().join("rooms3.toml");
+    std::fs::write(&rooms, rooms_text(3)).expect("write");
+    let room = room10(tmp.path());
+    let spec = tmp.path().join("room-spec.toml");
+    std::fs::copy(root().join("examples/room-spec.toml"), &spec).expect("copy");
+    let hetero = run_case_with(&rooms, &tmp.path().join("hetero"), &["--classes", "exact"]);
+    let sos = run_case_with(&room, &tmp.path().join("sos"), &["--forms", "sos"]);
+    let spec_report = run_case(&spec, &tmp.path().join("spec"));
+    let first = |v: &Value| {
+        let p = certificate_pointers(v)[0].clone();
+        v.pointer(&p).expect("certificate").clone()
+    };
+    let (sos_cert, tube_cert) = (first(&sos), first(&hetero));
+    assert_eq!(sos_cert["method"], "sos");
+    let seconds: f64 = std::env::var("SMALLGAIN_FUZZ_SECONDS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(60.0);
+    let mut runner = TestRunner::new_with_rng(
+        Config::default(),
+        TestRng::from_seed(RngAlgorithm::ChaCha, &[26u8; 32]),
+    );
+    let mut t = Tally::default();
+    for (name, report, donor) in [
+        ("heterogeneous rooms", &hetero, &sos_cert),
+        ("SOS room", &sos, &tube_cert),
+        ("spec", &spec_report, &sos_cert),
+    ] {
+        let scratch = tmp.path().join(format!("{}.json", name.replace(' ', "-")));
+        let start = std::time::Instant::now();
+        let mut tried = 0;
+        while start.elapsed().as_secs_f64() < seconds || tried < 8 {
+            let choices = proptest::collection::vec(0usize..1_000_000, 64)
+                .new_tree(&mut runner)
+                .expect("choices")
+                .current();
+            let mut it = choices.into_iter();
+            let mut pick = |n: usize| it.next().unwrap_or(0) % n.max(1);
+            let (what, m, must_reject) = coherent_mutant(report, donor, &mut pick);
+            if !must_reject && !changes_a_claim(report, &m) {
+                continue;
+            }
+            tried += 1;
+            let o = verify_value(&m, &scratch, &[]);
+            expect_refused(&mut t, &format!("{name}: {what}"), &o);
+        }
+    }
+    report_tally("coherent forgeries", &t);
+    assert!(t.tried >= 24, "{} mutants", t.tried);
+}
+
+/// A mutant that must not verify: exit 4 or 2.
+fn expect_refused(t: &mut Tally, what: &str, o: &std::process::Output) {
+    t.tried += 1;
+    if matches!(o.status.code(), Some(4) | Some(2)) {
+        t.rejected += 1;
+    } else {
+        t.false_accepts
+            .push(format!("{what}: exit {:?}\n{}", o.status.code(), stdout(o)));
+    }
 }

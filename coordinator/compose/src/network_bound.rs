@@ -7,7 +7,7 @@ use smallgain_barrier::{
 };
 use smallgain_model::{Case, Quantifier};
 use smallgain_network::{small_gain, GainGraph, NetworkError, SubsystemGains};
-use smallgain_spec::upward::{mul_up, sub_down, sum_up};
+use smallgain_spec::upward::{decimal_above, decimal_below, mul_up, sub_down, sum_up};
 
 /// The paper's Theorem 4.2 composition (max-type small gain), reported but **not proved**.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -173,9 +173,11 @@ pub fn network_bound(case: &Case, classes: &[Class], reports: &[SynthesisReport]
         SynthesisOutcome::Verified { certificate } => certificate.certified_event,
         _ => CertifiedEvent::None,
     });
+    // Stored so that the decimals the report prints are themselves on the proved side.
+    let upper = decimal_above(upper);
     NetworkBound {
         upper_bound: upper,
-        lower_bound: sub_down(1.0, upper),
+        lower_bound: decimal_below(sub_down(1.0, upper)),
         method,
         paper_theorem_4_2: paper_composition(case, classes, reports, quantifier),
         certified_event: CertifiedEvent::network(events, quantifier),

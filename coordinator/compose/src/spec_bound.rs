@@ -331,8 +331,9 @@ pub fn label_bounds(
             Ok(LabelBound {
                 label: c.alphabet[p].clone(),
                 runs,
-                upper_bound_dp: dp,
-                upper_bound_enumerated: en,
+                // Stored so that their printed decimals are upper bounds too.
+                upper_bound_dp: smallgain_spec::upward::decimal_above(dp),
+                upper_bound_enumerated: en.map(smallgain_spec::upward::decimal_above),
                 lower_bound: satisfaction_lower_bound(en.map_or(dp, |en| en.min(dp))),
             })
         })

@@ -317,17 +317,17 @@ fn print_safety(case: &Case, classes: usize, bound: &NetworkBound) {
         case.safety.horizon
     );
     println!(
-        "  PROVED:       P(satisfy) >= {}, P(violation) <= {:.3e}   ({})",
+        "  PROVED:       P(satisfy) >= {}, P(violation) <= {}   ({})",
         shown_lower(bound.lower_bound, bound.upper_bound),
-        bound.upper_bound,
+        crate::report::upper_text(bound.upper_bound),
         bound.method
     );
     println!("  event:        {}", bound.certified_event.describe());
     match &bound.paper_theorem_4_2 {
         _ if !crate::report::flags::composition_meaningful(case) => {}
         Ok(p) => println!(
-            "  paper Thm 4.2 (NOT proved): P(satisfy) >= {:.6}{} with eta {:.3e}, beta {:.3}, c {:.3e}, kappa {:.6}; max cycle gain {}",
-            1.0 - p.bound.value,
+            "  paper Thm 4.2 (NOT proved): P(satisfy) >= {}{} with eta {:.3e}, beta {:.3}, c {:.3e}, kappa {:.6}; max cycle gain {}",
+            shown_lower(1.0 - p.bound.value, p.bound.value),
             crate::report::flags::paper_trivial_reason(p, case.safety.horizon),
             p.eta,
             p.beta,
@@ -546,12 +546,13 @@ fn print_spec(case: &Case, classes: usize, report: &SpecReport) {
     }
 }
 
-/// A proved lower bound `1 − upper` printed without claiming more than is proved: six decimals
-/// rounded down, or `1 - upper` where six decimals (or the f64 itself) would round to 1.
+/// A proved lower bound `lower` (formed as `1 − upper` rounded down) printed without claiming
+/// more than is proved: `1 - upper` (rounded up in decimal) where `upper` is below 10⁻³ (the
+/// exact statement, which the float `lower` cannot hold), else `lower` rounded down in decimal
+/// (`crate::report::lower_text`).
 fn shown_lower(lower: f64, upper: f64) -> String {
-    if upper > 0.0 && upper < 1e-6 {
-        return format!("1 - {upper:.3e}");
+    if upper > 0.0 && upper < 1e-3 {
+        return format!("1 - {}", crate::report::upper_text(upper));
     }
-    let floored = (lower * 1e6).floor() / 1e6;
-    format!("{floored:.6}")
+    crate::report::lower_text(lower)
 }

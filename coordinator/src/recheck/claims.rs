@@ -10,13 +10,53 @@ use serde_json::Value;
 /// inputs, so only the last bits of a float may differ (a JSON round trip).
 pub const RELATIVE_TOLERANCE: f64 = 1e-12;
 
-/// Whether two JSON numbers agree: equal, or floats within [`RELATIVE_TOLERANCE`].
-fn numbers_agree(a: &serde_json::Number, b: &serde_json::Number) -> bool {
+/// The network-level bounds (paths with `[]` for indices): recomputed by the run's own
+/// deterministic arithmetic (upward-rounded sums and products, `1 − p` rounded down, the
+/// stored decimal on the proved side), so compared exactly, with no tolerance
+/// (docs/security.md, "Comparison rule for bounds").
+pub const EXACT: &[&str] = &[
+    "lower_bound",
+    "bound.upper_bound",
+    "bound.lower_bound",
+    "elements[].upper_bound",
+    "spec.elements[].bound",
+    "spec.initial_labels[].upper_bound_dp",
+    "spec.initial_labels[].upper_bound_enumerated",
+    "spec.initial_labels[].lower_bound",
+    "spec.lower_bound",
+];
+
+/// `at` with every array index written `[]`.
+fn pattern(at: &str) -> String {
+    let mut out = String::with_capacity(at.len());
+    let mut in_index = false;
+    for ch in at.chars() {
+        match ch {
+            '[' => {
+                in_index = true;
+                out.push('[');
+            }
+            ']' => {
+                in_index = false;
+                out.push(']');
+            }
+            _ if in_index => {}
+            _ => out.push(ch),
+        }
+    }
+    out
+}
+
+/// Whether two JSON numbers at `at` agree: equal, or (outside [`EXACT`]) floats within
+/// [`RELATIVE_TOLERANCE`].
+fn numbers_agree(a: &serde_json::Number, b: &serde_json::Number, at: &str) -> bool {
     if a == b {
         return true;
     }
     match (a.as_f64(), b.as_f64()) {
-        (Some(x), Some(y)) => x == y || (x - y).abs() <= RELATIVE_TOLERANCE * x.abs().max(y.abs()),
+        (Some(x), Some(y)) if x == y => true,
+        (Some(_), Some(_)) if EXACT.contains(&pattern(at).as_str()) => false,
+        (Some(x), Some(y)) => (x - y).abs() <= RELATIVE_TOLERANCE * x.abs().max(y.abs()),
         _ => false,
     }
 }
@@ -61,7 +101,7 @@ pub fn differences(stored: &Value, recomputed: &Value, at: &str, out: &mut Vec<S
             x.len(),
             y.len()
         )),
-        (Value::Number(a), Value::Number(b)) if numbers_agree(a, b) => {}
+        (Value::Number(a), Value::Number(b)) if numbers_agree(a, b, at) => {}
         (a, b) if a == b => {}
         (a, b) => out.push(format!(
             "`{at}`: the report says {}, recomputed {}",
@@ -94,7 +134,7 @@ pub fn compare<T: Serialize>(
     if diffs.is_empty() {
         check(
             true,
-            format!("{what}: every claim equals its recomputation (relative tolerance {RELATIVE_TOLERANCE:e})"),
+            format!("{what}: every claim equals its recomputation (the network bounds exactly, other numbers to relative tolerance {RELATIVE_TOLERANCE:e})"),
         );
         return;
     }
@@ -146,6 +186,30 @@ mod tests {
                 "`z`: missing from the report".to_string()
             ]
         );
+    }
+
+    #[test]
+    fn network_bounds_are_compared_exactly() {
+        let one = 1.0f64.next_down();
+        let stored = format!(
+            r#"{{"lower_bound": 1.0, "bound": {{"upper_bound": 1e-17}}, "spec": {{"initial_labels": [{{"lower_bound": 1.0}}]}}, "x": 1.0}}"#
+        );
+        let recomputed = format!(
+            r#"{{"lower_bound": {one}, "bound": {{"upper_bound": 1.0000000000001e-17}}, "spec": {{"initial_labels": [{{"lower_bound": {one}}}]}}, "x": {one}}}"#
+        );
+        assert_eq!(
+            diffs(&stored, &recomputed),
+            vec![
+                format!(
+                    "`bound.upper_bound`: the report says 1e-17, recomputed 1.0000000000001e-17"
+                ),
+                format!("`lower_bound`: the report says 1.0, recomputed {one}"),
+                format!(
+                    "`spec.initial_labels[0].lower_bound`: the report says 1.0, recomputed {one}"
+                ),
+            ]
+        );
+        assert_eq!(pattern("spec.elements[12].bound"), "spec.elements[].bound");
     }
 
     #[test]

@@ -24,6 +24,9 @@ use smallgain_barrier::{
 use smallgain_poly::{parse_poly, Poly, PolyTextError, Var};
 use std::fmt;
 
+/// The longest line a check prints (characters).
+const MAX_LINE_CHARS: usize = 400;
+
 /// The checks of one `verify` run: each printed as it is made (`ok` or `FAILED`), the failures
 /// kept for the verdict.
 #[derive(Default)]
@@ -34,6 +37,11 @@ pub struct Checks {
 impl Checks {
     /// Prints one check and remembers it if it failed.
     pub fn record(&mut self, ok: bool, what: String) {
+        // A line quotes report text only in excerpts; this keeps any line short regardless.
+        let what = match what.char_indices().nth(MAX_LINE_CHARS) {
+            Some((i, _)) => format!("{}…", &what[..i]),
+            None => what,
+        };
         println!("  {} {what}", if ok { "ok    " } else { "FAILED" });
         if !ok {
             self.failures.push(what);
@@ -52,6 +60,31 @@ impl Checks {
     }
 }
 
+/// The status rule of every report (safety and spec alike): `complete` exactly when no job
+/// has a `failure`, and a failed job has no certificate (it counts with bound 1, so a
+/// certificate kept beside a failure is a claim nothing proved). `jobs`: each job's label
+/// for the messages (`class 3`, `partition set 1 class 0`) and its entry.
+pub fn check_status<'a>(
+    status: crate::report::schema::Status,
+    jobs: impl IntoIterator<Item = (String, &'a crate::report::schema::ClassEntry)>,
+    check: &mut dyn FnMut(bool, String),
+) {
+    let mut failed = 0;
+    for (what, c) in jobs {
+        if c.failure.is_some() {
+            failed += 1;
+            check(
+                matches!(c.report.outcome, SynthesisOutcome::NoCertificate { .. }),
+                format!("{what}: failed, so no certificate"),
+            );
+        }
+    }
+    check(
+        (status == crate::report::schema::Status::Complete) == (failed == 0),
+        format!("status {status}: {failed} job(s) with a failure"),
+    );
+}
+
 /// A stored certificate whose printed polynomial does not parse back (the report is
 /// unreadable, not unverified).
 #[derive(Debug)]
@@ -66,7 +99,13 @@ pub struct UnparsableCertificate {
 
 impl fmt::Display for UnparsableCertificate {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: `{}`: {}", self.what, self.text, self.source)
+        write!(
+            f,
+            "{}: `{}`: {}",
+            self.what,
+            crate::report::schema::limits::excerpt(&self.text),
+            self.source
+        )
     }
 }
 

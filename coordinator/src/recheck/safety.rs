@@ -9,7 +9,7 @@ use super::{claims, recheck_report, Checks};
 use crate::exit::Outcome;
 use crate::report::load::class_of_fields;
 use crate::report::schema::safety::Element;
-use crate::report::schema::{Breakdown, ClassEntry, SafetyReport, Status, SCHEMA};
+use crate::report::schema::{Breakdown, ClassEntry, SafetyReport, SCHEMA};
 use smallgain_barrier::robust::{box_job, ParameterBox};
 use smallgain_barrier::{CsbcProblem, SubsystemJob, SynthesisOutcome, SynthesisReport};
 use smallgain_compose::{
@@ -35,28 +35,19 @@ pub fn verify_safety(r: &SafetyReport, used: &UsedCase) -> anyhow::Result<Outcom
     };
     let reports = recheck_classes(case, &cls, &boxes, r, &mut check)?;
     if reports.len() == cls.len() {
-        // Recomputed by the same upward-rounded sum as the run's; the stored number may
-        // differ from it only by a JSON round trip.
+        // Recomputed by the run's own deterministic arithmetic (upward-rounded sum, `1 − p`
+        // rounded down): exact comparisons, each on the side that keeps the claim proved.
         let nb = network_bound(case, &cls, &reports);
-        let slack = super::claims::RELATIVE_TOLERANCE;
-        let stored_upper = r.bound.upper_bound;
-        check(
-            stored_upper >= nb.upper_bound * (1.0 - slack),
-            format!(
-                "network: P(violation) <= {stored_upper:.6} (recomputed {:.6}; {})",
-                nb.upper_bound, nb.method
-            ),
-        );
-        let stored_lower = r.lower_bound;
-        check(
-            stored_lower <= nb.lower_bound * (1.0 + slack),
-            format!(
-                "network: P(satisfy) >= {stored_lower:.6} (recomputed {:.6})",
-                nb.lower_bound
-            ),
-        );
+        check_network(r, &nb, &mut check);
         check_composition(case, &cls, &reports, &r.bound.paper_theorem_4_2, &mut check);
-        check_status(r, &mut check);
+        super::check_status(
+            r.status,
+            r.classes
+                .iter()
+                .enumerate()
+                .map(|(k, c)| (format!("class {k}"), c)),
+            &mut check,
+        );
         let (class_of, class_runs) = class_of_fields(&cls, case.network.count);
         let recomputed = SafetyReport {
             schema: SCHEMA.into(),
@@ -97,22 +88,42 @@ pub fn verify_safety(r: &SafetyReport, used: &UsedCase) -> anyhow::Result<Outcom
     Ok(checks.verdict())
 }
 
-/// The status against the classes: `complete` exactly when no class has a failure, and a
-/// failed class has no certificate (it counts with bound 1).
-fn check_status(r: &SafetyReport, check: &mut dyn FnMut(bool, String)) {
-    let failed = r.classes.iter().filter(|c| c.failure.is_some()).count();
-    let ok = (r.status == Status::Complete) == (failed == 0);
-    check(
-        ok,
-        format!("status {}: {failed} class(es) with a failure", r.status),
+/// The stored network bounds against their recomputation `nb`, exactly: every upper bound
+/// at or above it, every lower bound at or below it (docs/security.md, "Comparison rule for
+/// bounds"; the field comparison then requires equality).
+fn check_network(
+    r: &SafetyReport,
+    nb: &smallgain_compose::NetworkBound,
+    check: &mut dyn FnMut(bool, String),
+) {
+    let uppers = std::iter::once(("bound.upper_bound", r.bound.upper_bound)).chain(
+        r.elements
+            .iter()
+            .map(|e| ("elements[].upper_bound", e.upper_bound)),
     );
-    for (k, c) in r.classes.iter().enumerate() {
-        if c.failure.is_some() {
-            check(
-                matches!(c.report.outcome, SynthesisOutcome::NoCertificate { .. }),
-                format!("class {k}: failed, so no certificate"),
-            );
-        }
+    for (what, stored) in uppers {
+        check(
+            stored >= nb.upper_bound,
+            format!(
+                "network: P(violation) <= {} (recomputed {}; {what}; {})",
+                crate::report::upper_text(stored),
+                crate::report::upper_text(nb.upper_bound),
+                nb.method
+            ),
+        );
+    }
+    for (what, stored) in [
+        ("lower_bound", r.lower_bound),
+        ("bound.lower_bound", r.bound.lower_bound),
+    ] {
+        check(
+            stored <= nb.lower_bound,
+            format!(
+                "network: P(satisfy) >= {} (recomputed {}; {what})",
+                crate::report::lower_text(stored),
+                crate::report::lower_text(nb.lower_bound)
+            ),
+        );
     }
 }
 

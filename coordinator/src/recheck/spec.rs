@@ -6,7 +6,8 @@
 use super::case::UsedCase;
 use super::{claims, Checks};
 use crate::exit::Outcome;
-use crate::report::schema::{SpecReport, Status, SCHEMA};
+use crate::report::schema::limits::excerpt;
+use crate::report::schema::{SpecReport, SCHEMA};
 use crate::report::spec_report::{assemble, dfa_json, spec_jobs, SpecBound, SpecSection};
 use smallgain_barrier::{CsbcProblem, SynthesisReport};
 use smallgain_compose::spec_bound::{element_bounds, label_bounds, plan, task_case, SpecPlan};
@@ -83,59 +84,88 @@ pub fn verify_spec(r: &SpecReport, used: &UsedCase) -> anyhow::Result<Outcome> {
     }
     if per.len() == p.partitions.len() {
         let bounds = element_bounds(case, &p, &cls, &per);
-        for (i, (b, s)) in bounds.iter().zip(&sec.elements).enumerate() {
-            check(
-                s.bound >= b.bound - 1e-12,
-                format!(
-                    "element {i} ({}, {}, {}, T_h = {}): bound {:.6} (recomputed {:.6})",
-                    s.q, s.q1, s.q2, s.horizon, s.bound, b.bound
-                ),
-            );
-        }
-        match label_bounds(&p, &bounds) {
-            Ok(labels) => {
-                for (l, s) in labels.iter().zip(&sec.initial_labels) {
-                    check(
-                        s.label == l.label && s.lower_bound <= l.lower_bound + 1e-12,
-                        format!(
-                            "from {}: P(satisfy) >= {:.6} (recomputed {:.6}; Theorem 5.6 by DP {:.6}{})",
-                            l.label,
-                            s.lower_bound,
-                            l.lower_bound,
-                            l.upper_bound_dp,
-                            l.upper_bound_enumerated
-                                .map(|e| format!(", by enumeration {e:.6}"))
-                                .unwrap_or_default()
-                        ),
-                    );
-                }
-                let min = labels.iter().map(|l| l.lower_bound).fold(1.0f64, f64::min);
-                let stored = r.lower_bound;
-                check(
-                    stored <= min + 1e-12 && sec.lower_bound <= min + 1e-12,
-                    format!("spec: P(satisfy) >= {stored:.6} (recomputed {min:.6})"),
-                );
-            }
-            Err(e) => check(false, e.to_string()),
-        }
-        check_status(r, &mut check);
+        check_bounds(r, &p, &bounds, &mut check);
+        let jobs = r.spec.partition_sets.iter().enumerate().flat_map(|(k, g)| {
+            g.classes
+                .iter()
+                .enumerate()
+                .map(move |(j, c)| (format!("partition set {k} class {j}"), c))
+        });
+        super::check_status(r.status, jobs, &mut check);
         compare_all(r, used, &p, &cls, &per, &mut check);
     }
     Ok(checks.verdict())
 }
 
-/// `complete` exactly when no job of any partition set has a failure.
-fn check_status(r: &SpecReport, check: &mut dyn FnMut(bool, String)) {
-    let failed = r
-        .spec
-        .partition_sets
-        .iter()
-        .flat_map(|g| &g.classes)
-        .filter(|c| c.failure.is_some())
-        .count();
+/// The stored element, label and spec bounds against their recomputation from the re-proved
+/// elements `bounds`, exactly: every upper bound at or above it, every lower bound at or below
+/// it (docs/security.md, "Comparison rule for bounds"; the field comparison then requires
+/// equality).
+fn check_bounds(
+    r: &SpecReport,
+    p: &SpecPlan,
+    bounds: &[smallgain_compose::spec_bound::ElementBound],
+    check: &mut dyn FnMut(bool, String),
+) {
+    use crate::report::{lower_text, upper_text};
+    let sec = &r.spec;
+    for (i, (b, s)) in bounds.iter().zip(&sec.elements).enumerate() {
+        check(
+            s.bound >= b.bound,
+            format!(
+                "element {i} ({}, {}, {}, T_h = {}): bound {} (recomputed {})",
+                excerpt(&s.q),
+                excerpt(&s.q1),
+                excerpt(&s.q2),
+                s.horizon,
+                upper_text(s.bound),
+                upper_text(b.bound)
+            ),
+        );
+    }
+    let labels = match label_bounds(p, bounds) {
+        Ok(labels) => labels,
+        Err(e) => return check(false, e.to_string()),
+    };
+    for (l, s) in labels.iter().zip(&sec.initial_labels) {
+        let uppers = s.upper_bound_dp >= l.upper_bound_dp
+            && match (s.upper_bound_enumerated, l.upper_bound_enumerated) {
+                (Some(a), Some(b)) => a >= b,
+                (None, None) => true,
+                _ => false,
+            };
+        check(
+            s.label == l.label && s.lower_bound <= l.lower_bound && uppers,
+            format!(
+                "from {}: P(satisfy) >= {} (recomputed {}; Theorem 5.6 by DP {}{})",
+                excerpt(&l.label),
+                lower_text(s.lower_bound),
+                lower_text(l.lower_bound),
+                upper_text(l.upper_bound_dp),
+                l.upper_bound_enumerated
+                    .map(|e| format!(", by enumeration {}", upper_text(e)))
+                    .unwrap_or_default()
+            ),
+        );
+    }
+    let min = labels.iter().map(|l| l.lower_bound).fold(1.0f64, f64::min);
+    let stored = r.lower_bound;
     check(
-        (r.status == Status::Complete) == (failed == 0),
-        format!("status {}: {failed} job(s) with a failure", r.status),
+        stored <= min && sec.lower_bound <= min && r.bound.lower_bound <= min,
+        format!(
+            "spec: P(satisfy) >= {} (recomputed {})",
+            lower_text(stored),
+            lower_text(min)
+        ),
+    );
+    let upper = crate::report::spec_report::SpecBound::of(min).upper_bound;
+    check(
+        r.bound.upper_bound >= upper,
+        format!(
+            "spec: P(violation) <= {} (recomputed {})",
+            upper_text(r.bound.upper_bound),
+            upper_text(upper)
+        ),
     );
 }
 

@@ -32,3 +32,31 @@ pub fn json_number(x: f64) -> String {
 pub fn json_string(s: &str) -> String {
     serde_json::Value::from(s).to_string()
 }
+
+/// A proved upper bound on a probability for a line of text: scientific notation with four
+/// significant digits, rounded up in decimal (`4.001e-97`; `0` for zero), so the printed
+/// number is itself an upper bound however small it is.
+pub fn upper_text(x: f64) -> String {
+    if x == 0.0 {
+        return "0".into();
+    }
+    smallgain_spec::upward::scientific(x, 4, true)
+}
+
+/// A proved lower bound on a probability for a line of text, rounded down in decimal so the
+/// printed number is itself a lower bound: `1 - 1.111e-16` near 1 (`1 − x` is exact there, and
+/// printed rounded up), six decimals rounded down in between (and for 0), scientific notation
+/// rounded down below 10⁻³.
+pub fn lower_text(x: f64) -> String {
+    if x >= 1.0 {
+        format!("{x}")
+    } else if x >= 0.999 {
+        format!("1 - {}", upper_text(1.0 - x))
+    } else if x >= 1e-3 || x == 0.0 {
+        smallgain_spec::upward::fixed_down(x, 6)
+    } else if x > 0.0 {
+        smallgain_spec::upward::scientific(x, 4, false)
+    } else {
+        format!("{x}")
+    }
+}

@@ -47,7 +47,9 @@ impl SpecBound {
     /// The bound of the worst initial label.
     pub fn of(lower: f64) -> SpecBound {
         SpecBound {
-            upper_bound: smallgain_spec::upward::add_up(1.0, -lower),
+            upper_bound: smallgain_spec::upward::decimal_above(smallgain_spec::upward::add_up(
+                1.0, -lower,
+            )),
             lower_bound: lower,
             method: "Theorem 5.6 / Corollary 5.8 over the spec (worst initial label); see spec"
                 .into(),

@@ -204,7 +204,7 @@ pub struct RestoreError {
     pub subsystem: usize,
     /// `barrier` or `controller`.
     pub what: &'static str,
-    /// The text.
+    /// The text (an excerpt of at most 120 characters).
     pub text: String,
     /// Parser message.
     pub reason: String,
@@ -226,7 +226,11 @@ impl Certificate {
             .map_err(|e| RestoreError {
                 subsystem: self.subsystem,
                 what,
-                text: text.to_string(),
+                // An excerpt: the message never quotes more than a line of the input.
+                text: match text.char_indices().nth(120) {
+                    Some((i, _)) => format!("{}… ({} bytes)", &text[..i], text.len()),
+                    None => text.to_string(),
+                },
                 reason: e.to_string(),
             })
         };

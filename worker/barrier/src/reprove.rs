@@ -34,6 +34,9 @@ pub enum Rejection {
         /// The job's subsystem.
         expected: usize,
     },
+    /// The certificate carries a field its form does not have ([`crate::forms::fields`]).
+    #[error("certificate: {0}")]
+    ForeignField(#[from] crate::forms::fields::ForeignField),
     /// The certificate's printed polynomials do not parse over the job's states.
     #[error(transparent)]
     Unparsable(#[from] RestoreError),
@@ -122,6 +125,9 @@ pub fn reprove(job: &SubsystemJob, report: &mut SynthesisReport) -> Result<(), R
             found: c.subsystem,
             expected: job.subsystem,
         });
+    }
+    if let Some(f) = crate::forms::fields::foreign_field(c) {
+        return Err(f.into());
     }
     c.restore(&job.case.subsystem.states)?;
     let problem = job.problem()?;
@@ -406,6 +412,48 @@ mod tests {
         }
         reprove(&j, &mut r).expect("the tail is recomputed");
         assert_eq!(cert(&mut r).tube, cert(&mut honest.clone()).tube);
+    }
+
+    #[test]
+    fn a_certificate_with_fields_of_another_form_is_rejected() {
+        let sos_job = job(0);
+        let sos = sos_job.solve().expect("solves");
+        let mut tube_job = job(0);
+        tube_job.case.synthesis.forms = vec!["tube".into()];
+        let tube = tube_job.solve().expect("solves");
+        let (mut s, mut t) = (sos.clone(), tube.clone());
+        assert_eq!(cert(&mut s).method, CertificateMethod::Sos);
+        assert_eq!(cert(&mut t).method, CertificateMethod::Tube);
+        let tube_object = cert(&mut t).tube.clone();
+        let sdp = cert(&mut s).sdp;
+        let forged = |honest: &SynthesisReport, j: &SubsystemJob, f: &dyn Fn(&mut Certificate)| {
+            let mut r = honest.clone();
+            reprove(j, &mut r).expect("the honest result re-proves");
+            let mut r = honest.clone();
+            f(cert(&mut r));
+            match reprove(j, &mut r) {
+                Err(Rejection::ForeignField(e)) => e.path,
+                other => panic!("accepted or rejected otherwise: {other:?}"),
+            }
+        };
+        // A tube object on an SOS certificate; SOS fields and placeholders on a tube.
+        assert_eq!(
+            forged(&sos, &sos_job, &|c| c.tube = tube_object.clone()),
+            "tube"
+        );
+        assert_eq!(forged(&tube, &tube_job, &|c| c.sdp = sdp), "sdp");
+        assert_eq!(
+            forged(&tube, &tube_job, &|c| c.solver.status = "optimal".into()),
+            "solver"
+        );
+        assert_eq!(
+            forged(&tube, &tube_job, &|c| c.barrier_text = "T^2".into()),
+            "barrier_text"
+        );
+        assert_eq!(
+            forged(&tube, &tube_job, &|c| c.sum_form.c_bar = 1e-9),
+            "sum_form.c_bar"
+        );
     }
 
     #[test]

@@ -28,7 +28,8 @@ pub fn satisfaction_lower_bound(upper: f64) -> f64 {
     if upper.is_nan() {
         return 0.0;
     }
-    crate::upward::sub_down(1.0, upper.clamp(0.0, 1.0))
+    // Stored so that its printed decimal is itself a lower bound.
+    crate::upward::decimal_below(crate::upward::sub_down(1.0, upper.clamp(0.0, 1.0)))
 }
 
 /// Theorem 5.6 by enumeration over `R^p_M` (`runs_p`).

@@ -21,6 +21,7 @@
 //! (`#[path]`) to check the round trip on the reports the real binary writes.
 
 pub mod breakdown;
+pub mod limits;
 pub mod robust;
 pub mod safety;
 pub mod spec;
@@ -61,8 +62,11 @@ pub enum ParseError {
         /// serde's description, with line and column when parsed from text.
         source: serde_json::Error,
     },
+    /// A text longer than its cap ([`limits`]): its JSON path and length.
+    TooLong(String),
     /// The structure reads, but serialising it again does not give back the JSON value read:
-    /// a field the schema does not have, or one it would have defaulted.
+    /// a field the schema does not have, or one it would have defaulted; or a certificate
+    /// carries a field of another form.
     NotCanonical {
         /// `safety` or `spec`.
         kind: &'static str,
@@ -74,13 +78,15 @@ pub enum ParseError {
 impl fmt::Display for ParseError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            ParseError::NotJson(e) => write!(f, "not JSON: {e}"),
+            ParseError::NotJson(e) => write!(f, "not JSON: {}", limits::short_json_error(e)),
+            ParseError::TooLong(at) => write!(f, "{at} (docs/security.md, \"Report caps\")"),
             ParseError::Schema(found) => {
                 write!(f, "field `schema`: expected \"{SCHEMA}\", found {found}")
             }
             ParseError::Structure { kind, source } => write!(
                 f,
-                "not a valid {kind} report (schema {SCHEMA}, docs/report-schema.md): {source}"
+                "not a valid {kind} report (schema {SCHEMA}, docs/report-schema.md): {}",
+                limits::short_json_error(source)
             ),
             ParseError::NotCanonical { kind, at } => write!(
                 f,
@@ -94,7 +100,9 @@ impl std::error::Error for ParseError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             ParseError::NotJson(e) | ParseError::Structure { source: e, .. } => Some(e),
-            ParseError::Schema(_) | ParseError::NotCanonical { .. } => None,
+            ParseError::Schema(_) | ParseError::TooLong(_) | ParseError::NotCanonical { .. } => {
+                None
+            }
         }
     }
 }
@@ -140,9 +148,9 @@ fn check_schema(v: &Value) -> Result<(), ParseError> {
     if v.get("schema").and_then(Value::as_str) == Some(SCHEMA) {
         Ok(())
     } else {
-        Err(ParseError::Schema(
-            v.get("schema").unwrap_or(&Value::Null).to_string(),
-        ))
+        Err(ParseError::Schema(limits::excerpt(
+            &v.get("schema").unwrap_or(&Value::Null).to_string(),
+        )))
     }
 }
 
@@ -156,6 +164,7 @@ fn is_spec(v: &Value) -> bool {
 pub fn parse(text: &str) -> Result<Report, ParseError> {
     let v: Value = serde_json::from_str(text).map_err(ParseError::NotJson)?;
     check_schema(&v)?;
+    check_texts(&v)?;
     let (kind, r) = if is_spec(&v) {
         let r = serde_json::from_str(text).map(|r| Report::Spec(Box::new(r)));
         ("spec", r)
@@ -168,10 +177,19 @@ pub fn parse(text: &str) -> Result<Report, ParseError> {
     Ok(r)
 }
 
-/// The parsed report serialised again must be the JSON value read.
+/// Every text within its cap ([`limits::oversized_text`]).
+fn check_texts(v: &Value) -> Result<(), ParseError> {
+    match limits::oversized_text(v, "") {
+        None => Ok(()),
+        Some(at) => Err(ParseError::TooLong(at)),
+    }
+}
+
+/// The parsed report serialised again must be the JSON value read, and every certificate
+/// must carry only the fields of its form.
 fn check_canonical(v: &Value, r: &Report, kind: &'static str) -> Result<(), ParseError> {
     let again = serde_json::to_value(r).map_err(|source| ParseError::Structure { kind, source })?;
-    match first_difference(v, &again, "") {
+    match first_difference(v, &again, "").or_else(|| limits::foreign_fields(r.outcomes())) {
         None => Ok(()),
         Some(at) => Err(ParseError::NotCanonical { kind, at }),
     }
@@ -237,14 +255,43 @@ pub fn read(file: &Path) -> Result<Report, ReadError> {
         file: file.to_path_buf(),
         kind,
     };
-    let text = std::fs::read_to_string(file).map_err(|e| err(ReadErrorKind::Io(e)))?;
+    let text = read_capped(file).map_err(|e| err(ReadErrorKind::Io(e)))?;
     parse(&text).map_err(|e| err(ReadErrorKind::Parse(e)))
+}
+
+/// The UTF-8 text of the regular file `file`, at most [`limits::MAX_REPORT_BYTES`] long
+/// (checked before reading, and never read past).
+fn read_capped(file: &Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let meta = std::fs::metadata(file)?;
+    let invalid = |msg: String| std::io::Error::new(std::io::ErrorKind::InvalidData, msg);
+    if !meta.is_file() {
+        return Err(invalid("not a regular file".into()));
+    }
+    let cap = limits::MAX_REPORT_BYTES;
+    let too_large = || {
+        invalid(format!(
+            "larger than the limit of {cap} bytes for a report (docs/security.md, \"Report caps\")"
+        ))
+    };
+    if meta.len() > cap {
+        return Err(too_large());
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(file)?
+        .take(cap + 1)
+        .read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > cap {
+        return Err(too_large());
+    }
+    String::from_utf8(bytes).map_err(|_| invalid("not UTF-8 text".into()))
 }
 
 impl Report {
     /// Reads a report from a JSON value (as [`parse`], without line numbers in errors).
     pub fn from_value(v: &Value) -> Result<Report, ParseError> {
         check_schema(v)?;
+        check_texts(v)?;
         let (kind, r) = if is_spec(v) {
             (
                 "spec",
@@ -305,6 +352,31 @@ impl Report {
         match self {
             Report::Safety(r) => r.seconds,
             Report::Spec(r) => r.seconds,
+        }
+    }
+
+    /// Every class outcome of the report with its JSON path (a spec report's in its
+    /// partition sets).
+    pub fn outcomes(&self) -> Vec<(String, &smallgain_barrier::SynthesisOutcome)> {
+        fn entries<'a>(
+            at: &str,
+            cs: &'a [ClassEntry],
+        ) -> Vec<(String, &'a smallgain_barrier::SynthesisOutcome)> {
+            cs.iter()
+                .enumerate()
+                .map(|(k, c)| (format!("{at}[{k}].report.outcome"), &c.report.outcome))
+                .collect()
+        }
+        match self {
+            Report::Safety(r) => entries("classes", &r.classes),
+            Report::Spec(r) => {
+                let mut all = entries("classes", &r.classes);
+                for (k, p) in r.spec.partition_sets.iter().enumerate() {
+                    let at = format!("spec.partition_sets[{k}].classes");
+                    all.extend(entries(&at, &p.classes));
+                }
+                all
+            }
         }
     }
 

@@ -38,9 +38,7 @@
 //! states, non-polynomial dynamics and state sets with inequalities are refused
 //! ([`ExpError::NotApplicable`]); the portfolio then uses the other forms.
 
-use crate::certificate::{
-    Certificate, CertificateMethod, ConditionCheck, SolverEvidence, Verification,
-};
+use crate::certificate::{Certificate, CertificateMethod, ConditionCheck, Verification};
 use crate::kushner::{kushner_bound, KushnerBound};
 use crate::problem::{CsbcProblem, Piece};
 use crate::sum_to_max::{nominal, MaxForm, SumForm};
@@ -622,11 +620,7 @@ pub fn exp_certificate(
         gain: gain_of(max_form.rho, 0.0),
         max_form,
         bound,
-        solver: SolverEvidence {
-            status: "none (closed-form Gaussian MGF, interval proof)".into(),
-            min_gram_eigenvalue: 0.0,
-            max_projected_residual: 0.0,
-        },
+        solver: super::fields::no_solver(super::fields::EXP_SOLVER),
         certified_event: crate::exit::event_from(p, CertificateMethod::Exp, &verification),
         verification,
         method: CertificateMethod::Exp,

@@ -15,9 +15,10 @@
 
 pub mod exp;
 pub mod exp_search;
+pub mod fields;
 pub mod tube;
 
-use crate::certificate::{Certificate, CertificateMethod, SolverEvidence};
+use crate::certificate::{Certificate, CertificateMethod};
 use crate::kushner::{KushnerBound, KushnerCase};
 use crate::problem::CsbcProblem;
 use crate::sum_to_max::{MaxForm, SumForm};
@@ -171,11 +172,7 @@ pub fn tube_certificate(p: &CsbcProblem, controller: Vec<Poly>, t: TubeCertifica
         max_form: MaxForm::PLACEHOLDER,
         gain: 0.0,
         bound,
-        solver: SolverEvidence {
-            status: "none (interval proof of an invariant box)".into(),
-            min_gram_eigenvalue: 0.0,
-            max_projected_residual: 0.0,
-        },
+        solver: fields::no_solver(fields::TUBE_SOLVER),
         verification: t.verification.clone(),
         method: CertificateMethod::Tube,
         cegis: None,
