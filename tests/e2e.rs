@@ -30,4 +30,5 @@ mod simulate_events;
 mod soundness;
 mod spec;
 mod trust;
+mod verify_forgeries;
 mod verify_mutation;
