@@ -347,3 +347,300 @@ fn a_forged_tube_bound_from_a_worker_is_rejected_and_re_solved() {
     assert_eq!(r["lower_bound"], honest["lower_bound"]);
     assert_eq!(strip(&r), strip(&honest));
 }
+
+/// A two-state case: each state contracting to its own point (`x → 0.5`, `y → 5.5`; unsafe:
+/// `x ≥ 3`), or (`swapped`) each driven by the other's value, so that `x` jumps to about 5.5,
+/// into the unsafe region, at the first step.
+fn two_states(swapped: bool) -> String {
+    let (fx, fy) = if swapped {
+        ("0.5*y + 2.75 + 0.001*s1", "0.5*x + 0.25 + 0.001*s2")
+    } else {
+        ("0.5*x + 0.25 + 0.001*s1", "0.5*y + 2.75 + 0.001*s2")
+    };
+    format!(
+        "name = \"two states\"\n\
+         [subsystem]\nstates = [\"x\", \"y\"]\nnoise = {{ s1 = \"normal\", s2 = \"normal\" }}\n\
+         [subsystem.dynamics]\nx = \"{fx}\"\ny = \"{fy}\"\n\
+         [subsystem.sets]\nstate = {{ x = [0, 10], y = [0, 10] }}\n\
+         [regions]\n\
+         start = {{ box = {{ x = [0.4, 0.6], y = [5.4, 5.6] }}, quantifier = \"all\" }}\n\
+         far = {{ box = {{ x = [3, 10], y = [0, 10] }}, quantifier = \"any\" }}\n\
+         [safety]\ninitial = \"start\"\nunsafe = [\"far\"]\nhorizon = 5\n\
+         [synthesis]\nbarrier_degree = 2\n"
+    )
+}
+
+/// The honest tube run of [`two_states`]`(false)` written to `dir/two.toml`: its report.
+fn honest_two_states(dir: &tempfile::TempDir, test: &str, args: &[&str]) -> (String, Value) {
+    let case = write_case(dir, "two.toml", &two_states(false));
+    let out = dir.path().join(format!("{test}-honest"));
+    let o = run_forms(test, &case, &out, args, &[], "tube");
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let r = report(&out);
+    let t = &certificate(&r, 0)["tube"]["tube"];
+    assert_eq!(t[0][0], "x", "{t}");
+    assert_eq!(t[1][0], "y", "{t}");
+    (case, r)
+}
+
+#[test]
+fn a_report_whose_tube_lists_the_states_in_another_order_fails_verify() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let (case, honest) = honest_two_states(&dir, "order", &["--in-process"]);
+    assert!(
+        certificate(&honest, 0)["bound"]["value"]
+            .as_f64()
+            .is_some_and(|b| b < 1e-100),
+        "{honest}"
+    );
+    // The swapped system's own run: no tube (its class key is what a forger copies).
+    let swapped = write_case(&dir, "swapped.toml", &two_states(true));
+    let out = dir.path().join("swapped");
+    let o = run_forms("oswap", &swapped, &out, &["--in-process"], &[], "tube");
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let key = report(&out)["classes"][0]["key"].clone();
+    // The coherent forgery: the swapped system's case (text, hash, file, class key) with the
+    // honest tube's entries listed y first, and its conditions in that order. Paired by
+    // position, each interval would be proved against the other state's dynamics, which are
+    // the honest ones (the code before the fix printed `all checks hold` here).
+    let forged_text = two_states(true);
+    std::fs::write(&case, &forged_text).expect("case");
+    let mut v = honest.clone();
+    v["case_source"] = forged_text.clone().into();
+    v["case_sha256"] = smallgain::report::load::sha256_hex(&forged_text).into();
+    v["classes"][0]["key"] = key;
+    let cert = &mut v["classes"][0]["report"]["outcome"]["certificate"];
+    cert["tube"]["tube"]
+        .as_array_mut()
+        .expect("entries")
+        .reverse();
+    for at in ["/verification/conditions", "/tube/verification/conditions"] {
+        let c = cert
+            .pointer_mut(at)
+            .and_then(Value::as_array_mut)
+            .expect(at);
+        // [3, 4] are x's two conditions, [5, 6] y's: y's first.
+        c[3..7].rotate_left(2);
+    }
+    let file = dir.path().join("forged.json");
+    std::fs::write(&file, serde_json::to_string_pretty(&v).expect("json")).expect("write");
+    let o = smallgain(&["verify", &file.to_string_lossy()]);
+    let out = stdout(&o);
+    assert_eq!(o.status.code(), Some(4), "{out}\n{}", stderr(&o));
+    assert!(
+        out.contains("FAILED class 0: certificate.tube.tube[0][0]: `y` where"),
+        "{out}"
+    );
+}
+
+#[test]
+fn a_cache_entry_whose_tube_lists_the_states_in_another_order_is_rejected() {
+    use smallgain_barrier::{Certificate, SubsystemJob, SynthesisOutcome, SynthesisReport};
+    let dir = tempfile::tempdir().expect("tmp");
+    let (_, honest) = honest_two_states(&dir, "corder", &["--in-process"]);
+    // The swapped system's run fills the cache with its own entry (the key material a
+    // forger needs): the tube form finds nothing for it.
+    let swapped = write_case(&dir, "swapped.toml", &two_states(true));
+    let cache = dir.path().join("cache");
+    let c = cache.to_string_lossy().into_owned();
+    let args = ["--in-process", "--cache", c.as_str()];
+    let o = run_forms(
+        "cfill",
+        &swapped,
+        &dir.path().join("fill"),
+        &args,
+        &[],
+        "tube",
+    );
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let entries: Vec<PathBuf> = std::fs::read_dir(&cache)
+        .expect("cache")
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    assert_eq!(entries.len(), 1, "{entries:?}");
+    // The job, from the entry's key material (its canonical JSON bytes).
+    let bytes = std::fs::read(&entries[0]).expect("entry");
+    let at = bytes
+        .windows(2)
+        .position(|w| w == b"[{")
+        .expect("key material");
+    let mut json = serde_json::Deserializer::from_slice(&bytes[at..]).into_iter::<Value>();
+    json.next().expect("one value").expect("JSON");
+    let end = at + json.byte_offset();
+    let (case, settings) = serde_json::from_slice(&bytes[at..end]).expect("case and settings");
+    let mut job = SubsystemJob {
+        subsystem: 0,
+        case,
+        settings,
+    };
+    job.restore().expect("restores");
+    let key = entries[0].file_stem().expect("stem").to_string_lossy();
+    assert_eq!(job.content_key(), key, "the entry's own job");
+    // The honest certificate of the other system, its tube entries listed y first, stored as
+    // that job's result by the project's own codec.
+    let mut cert: Certificate =
+        serde_json::from_value(certificate(&honest, 0).clone()).expect("certificate");
+    if let Some(t) = cert.tube.as_mut() {
+        t.tube.reverse();
+    }
+    cert.restore(&job.case.subsystem.states).expect("restores");
+    let forged = SynthesisReport {
+        subsystem: 0,
+        outcome: SynthesisOutcome::Verified {
+            certificate: Box::new(cert),
+        },
+        solves: 0,
+        synthesis_seconds: 0.0,
+        verification_seconds: 0.0,
+    };
+    let store = smallgain::cache::Cache::open(&cache).expect("cache");
+    store.put(&job, &forged).expect("stored");
+    let out = dir.path().join("again");
+    let o = run_forms("cagain", &swapped, &out, &args, &[], "tube");
+    let log = stderr(&o);
+    assert_eq!(o.status.code(), Some(3), "{log}");
+    let r = report(&out);
+    let rej = rejected(&r);
+    assert_eq!(rej.len(), 1, "{rej:?}\n{log}");
+    assert_eq!(rej[0]["source"], "cache");
+    let why = rej[0]["reason"].as_str().expect("reason");
+    assert!(why.contains("certificate.tube.tube[0][0]"), "{why}");
+    assert_eq!(r["lower_bound"], 0.0, "{log}");
+}
+
+#[test]
+fn a_report_computed_next_to_another_coupling_file_fails_verify() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let text = std::fs::read_to_string(root().join("examples/room-monolithic.toml"))
+        .expect("example")
+        .replace("count = 1000", "count = 3")
+        .replace("room-A.txt", "A.txt");
+    let chain = |own: f64| {
+        format!("0 0 {own}\n0 1 0.005\n1 0 0.005\n1 1 {own}\n1 2 0.005\n2 1 0.005\n2 2 {own}\n")
+    };
+    let run_in = |sub: &str, own: f64| -> (PathBuf, Value) {
+        let work = dir.path().join(sub);
+        std::fs::create_dir_all(&work).expect("mkdir");
+        std::fs::write(work.join("A.txt"), chain(own)).expect("write");
+        std::fs::write(work.join("case.toml"), &text).expect("write");
+        let out = work.join("out").to_string_lossy().into_owned();
+        let args = [
+            "run",
+            "case.toml",
+            "--in-process",
+            "--method",
+            "fixed",
+            "--forms",
+            "tube",
+            "--out",
+            &out,
+        ];
+        let o = smallgain_in(&work, &args);
+        assert!(matches!(o.status.code(), Some(0 | 3)), "{}", stderr(&o));
+        (work.clone(), report(&work.join("out")))
+    };
+    let (orig, honest) = run_in("orig", 0.93);
+    let files = &honest["case_files"];
+    assert_eq!(files[0]["name"], "A.txt", "{files}");
+    assert_eq!(files.as_array().map(Vec::len), Some(1), "{files}");
+    // The copy: the same case text (so the same case_sha256) next to another matrix.
+    let (_copy, other) = run_in("copy", 0.5);
+    assert_eq!(other["case_sha256"], honest["case_sha256"]);
+    assert_ne!(other["case_files"], honest["case_files"]);
+    let verify = |v: &Value, extra: &[&str]| {
+        let file = dir.path().join("forged.json");
+        std::fs::write(&file, serde_json::to_string_pretty(v).expect("json")).expect("write");
+        let f = file.to_string_lossy().into_owned();
+        let mut a = vec!["verify", f.as_str()];
+        a.extend_from_slice(extra);
+        smallgain(&a)
+    };
+    // Coherent: every hash the honest case's, the claims the copy's (its case file named).
+    let mut v = other.clone();
+    v["case_files"] = honest["case_files"].clone();
+    let o = verify(&v, &[]);
+    let out = stdout(&o);
+    assert_eq!(o.status.code(), Some(4), "{out}\n{}", stderr(&o));
+    assert!(
+        out.contains("FAILED the file `A.txt` the case reads has sha256"),
+        "{out}"
+    );
+    // Without the files: the same.
+    let mut v = other.clone();
+    v.as_object_mut().expect("object").remove("case_files");
+    let o = verify(&v, &[]);
+    assert_eq!(o.status.code(), Some(4), "{}", stdout(&o));
+    assert!(stdout(&o).contains("which the report's case_files does not record"));
+    // The copy's honest report verifies against the copy only.
+    assert_eq!(verify(&other, &[]).status.code(), Some(0));
+    let orig_case = orig.join("case.toml").to_string_lossy().into_owned();
+    let o = verify(&other, &["--case", &orig_case]);
+    assert_eq!(o.status.code(), Some(4), "{}", stdout(&o));
+}
+
+#[test]
+fn a_worker_that_answers_no_certificate_is_counted_and_said() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let case = rooms(&dir, 3);
+    let out = dir.path().join("declined");
+    let o = run_forms(
+        "decline",
+        &case,
+        &out,
+        &["--workers", "2"],
+        &[("SMALLGAIN_FAULT_DECLINE_SUBSYSTEM", "1")],
+        "tube",
+    );
+    let log = stderr(&o);
+    assert_eq!(o.status.code(), Some(3), "{log}");
+    let r = report(&out);
+    assert_eq!(r["execution"]["executor"], "workers");
+    assert!(rejected(&r).is_empty(), "{r}");
+    let declined = r["execution"]["declined"].as_array().expect("declined");
+    assert_eq!(declined.len(), 1, "{declined:?}\n{log}");
+    assert_eq!(declined[0]["subsystem"], 1);
+    assert_eq!(declined[0]["source"], "worker");
+    assert!(
+        declined[0]["reason"]
+            .as_str()
+            .is_some_and(|s| s.contains("no certificate: declined")),
+        "{declined:?}"
+    );
+    assert!(
+        log.contains("(subsystem 1): the worker answered without a verified certificate"),
+        "{log}"
+    );
+    assert!(log.contains("1 without a certificate"), "{log}");
+    // The class counts with bound 1.
+    assert_eq!(
+        certificate(&r, 1),
+        &Value::Null,
+        "{}",
+        r["classes"][1]["report"]
+    );
+}
+
+#[test]
+fn verify_uses_the_embedded_case_only_when_asked_and_exits_6_without_the_file() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let text = std::fs::read_to_string(root().join("examples/tank-leaves-x.toml")).expect("case");
+    let case = write_case(&dir, "tank.toml", &text);
+    let out = dir.path().join("out");
+    let o = run_forms("embedded", &case, &out, &["--in-process"], &[], "tube");
+    assert!(matches!(o.status.code(), Some(0 | 3)), "{}", stderr(&o));
+    let file = out.join("report.json").to_string_lossy().into_owned();
+    assert_eq!(smallgain(&["verify", &file]).status.code(), Some(0));
+    std::fs::remove_file(&case).expect("rm");
+    let o = smallgain(&["verify", &file]);
+    assert_eq!(o.status.code(), Some(6), "{}\n{}", stdout(&o), stderr(&o));
+    assert!(
+        stderr(&o).contains("tank.toml") && stderr(&o).contains("--embedded-case"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!stdout(&o).contains("EMBEDDED COPY"), "{}", stdout(&o));
+    let o = smallgain(&["verify", &file, "--embedded-case"]);
+    assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+    assert!(stdout(&o).contains("EMBEDDED COPY"), "{}", stdout(&o));
+}

@@ -252,18 +252,27 @@ fn mutate_the_case(case: &Path, report: &Value, dir: &Path, t: &mut Tally) {
     std::fs::write(case, &noisy).expect("write");
     let o = verify(&good, &[]);
     expect(t, "case file edited", &o, 4, Some("the file changed"));
-    // The case file gone: the embedded copy is used, loudly, after its hash is checked.
+    // The case file gone: exit 6 naming it; the embedded copy only with --embedded-case,
+    // loudly, after its hash is checked.
     std::fs::remove_file(case).expect("rm");
     let o = verify(&good, &[]);
-    expect(t, "case file missing", &o, 0, Some("EMBEDDED COPY"));
+    expect(t, "case file missing", &o, 6, None);
+    let o = verify(&good, &["--embedded-case"]);
+    expect(
+        t,
+        "case file missing, --embedded-case",
+        &o,
+        0,
+        Some("EMBEDDED COPY"),
+    );
     let mut v = report.clone();
     v["case_source"] = noisy.clone().into();
-    let o = verify_value(&v, &scratch, &[]);
+    let o = verify_value(&v, &scratch, &["--embedded-case"]);
     expect(t, "case file missing, source edited", &o, 4, Some("sha256"));
     let mut v = report.clone();
     v["case_source"] = noisy.clone().into();
     v["case_sha256"] = sha256_of(&noisy).into();
-    let o = verify_value(&v, &scratch, &[]);
+    let o = verify_value(&v, &scratch, &["--embedded-case"]);
     expect(t, "case file missing, source and hash forged", &o, 4, None);
     std::fs::write(case, original).expect("restore");
     // A report claiming to be of the built-in room: this binary's room is another case.
@@ -438,9 +447,9 @@ fn verify_works_from_any_directory() {
         "{}",
         stdout(&v)
     );
-    // The case file gone: its embedded copy still finds A.txt beside where it was.
+    // The case file gone: its embedded copy (asked for) still finds A.txt beside where it was.
     std::fs::remove_file(work.join("case.toml")).expect("rm");
-    let v = smallgain_in(elsewhere.path(), &["verify", &f]);
+    let v = smallgain_in(elsewhere.path(), &["verify", &f, "--embedded-case"]);
     assert_eq!(v.status.code(), Some(0), "{}\n{}", stdout(&v), stderr(&v));
     assert!(stdout(&v).contains("EMBEDDED COPY"), "{}", stdout(&v));
 }

@@ -106,7 +106,8 @@ pub enum Command {
     },
     /// Re-check a report written by `run`: every number and flag is recomputed from the case
     /// and the printed certificates (re-parsed and re-proved) and compared. Trusts no stored
-    /// verdict; exit 0 only if all holds, 4 if a claim fails or the case is another one.
+    /// verdict; exit 0 only if all holds, 4 if a claim fails or the case is another one, 6 if
+    /// the case file it names cannot be read.
     Verify {
         /// The report (DIR/report.json).
         report: PathBuf,
@@ -114,6 +115,11 @@ pub enum Command {
         /// must match the report's `case_sha256`).
         #[arg(long)]
         case: Option<PathBuf>,
+        /// Check against the copy of the case embedded in the report (`case_source`, its hash
+        /// checked) instead of a file; without it, a report whose case file cannot be read
+        /// exits 6.
+        #[arg(long, conflicts_with = "case")]
+        embedded_case: bool,
     },
     /// Export a report's certificates and controllers for another tool: JSON, a MATLAB
     /// function, Julia DynamicPolynomials, sympy, or C (full precision).

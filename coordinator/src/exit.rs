@@ -4,7 +4,8 @@
 //! `Err` is an internal error, exit 1, unless it is `crate::case_input::BadInput`, exit 2).
 //! The codes are the README's: 0 verified, 1 internal error (or jobs that failed), 2 bad
 //! input, 3 no certificate, 4 a certificate failed verification (or a soundness alarm), 5 the
-//! proved bound is below the required one (`run --require P`, `require = P`), 130
+//! proved bound is below the required one (`run --require P`, `require = P`), 6 `verify`
+//! cannot read the case file the report names (pass `--case FILE` or `--embedded-case`), 130
 //! interrupted. (`verify` and `simulate` still build their exit codes with the same numbers;
 //! the hidden worker process has its own.)
 
@@ -24,6 +25,9 @@ pub enum Outcome {
     Unverified,
     /// The input was rejected (the message, with its location, was printed).
     BadInput,
+    /// `verify`: the case file the report names cannot be read, and neither `--case` nor
+    /// `--embedded-case` was given (the message names the files tried).
+    CaseMissing,
     /// Some jobs failed after every attempt (the rest completed), or the run broke down.
     Failed,
     /// Stopped by Ctrl-C; a partial report was kept.
@@ -40,6 +44,7 @@ impl Outcome {
             Outcome::NoCertificate => 3,
             Outcome::Unverified => 4,
             Outcome::BelowRequired => 5,
+            Outcome::CaseMissing => 6,
             Outcome::Interrupted => 130,
         }
     }
@@ -63,7 +68,7 @@ impl Outcome {
 
     /// The more severe of two outcomes (for commands that combine several answers): the
     /// declaration order, `Verified` < `BelowRequired` < `NoCertificate` < `Unverified` <
-    /// `BadInput` < `Failed` < `Interrupted` (a run without a certificate exits 3 even when a
+    /// `BadInput` < `CaseMissing` < `Failed` < `Interrupted` (a run without a certificate exits 3 even when a
     /// bound was required: the more specific answer).
     pub fn worst(self, other: Outcome) -> Outcome {
         self.max(other)
@@ -83,6 +88,7 @@ mod tests {
             (Outcome::NoCertificate, 3),
             (Outcome::Unverified, 4),
             (Outcome::BelowRequired, 5),
+            (Outcome::CaseMissing, 6),
             (Outcome::Interrupted, 130),
         ];
         for (o, c) in all {

@@ -54,9 +54,11 @@ fn dispatch(cli: Cli) -> anyhow::Result<Finished> {
                     in_process,
                 },
         } => commands::bench::workers(case.as_deref(), method, max_workers, in_process)?,
-        Command::Verify { report, case } => {
-            commands::verify::verify_report(&report, case.as_deref())?
-        }
+        Command::Verify {
+            report,
+            case,
+            embedded_case,
+        } => commands::verify::verify_report(&report, case.as_deref(), embedded_case)?,
         Command::Simulate {
             report,
             runs,

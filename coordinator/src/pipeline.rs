@@ -11,7 +11,9 @@
 //! (`smallgain_barrier::reprove`: the certificate re-parsed, every condition re-proved, the
 //! max form, gain and bound recomputed). A result that fails is discarded, reported on stderr
 //! and in the report's `execution.rejected`, and solved again: a cache entry by the executor, a
-//! worker's answer in-process.
+//! worker's answer in-process. An answer without a verified certificate has nothing to re-prove
+//! and supports only the trivial bound 1: it is used as it is, but listed on stderr and in
+//! `execution.declined`, so a worker that declines is seen.
 
 use crate::cache::Cache;
 use crate::case_input::BadInput;
@@ -73,6 +75,8 @@ struct Reproofs {
     seconds: f64,
     /// The results that failed.
     rejected: Vec<RejectedResult>,
+    /// The answers without a verified certificate (nothing to re-prove; bound 1).
+    declined: Vec<RejectedResult>,
 }
 
 /// Re-proves `report`, job `k`'s result from `source`, against `job` (this process's own copy):
@@ -89,7 +93,23 @@ fn admit(
     log.checked += 1;
     log.seconds += t0.elapsed().as_secs_f64();
     match verdict {
-        Ok(()) => Some(report),
+        Ok(()) => {
+            if let Some(reason) = without_certificate(&report) {
+                eprintln!(
+                    "warning: job {k} (subsystem {}): the {source} answered without a verified \
+                     certificate ({reason}); nothing to re-prove, counted with bound 1",
+                    job.subsystem
+                );
+                log.declined.push(RejectedResult {
+                    job: k,
+                    subsystem: job.subsystem,
+                    key: job.content_key(),
+                    source,
+                    reason,
+                });
+            }
+            Some(report)
+        }
         Err(why) => {
             let again = match source {
                 ResultSource::Cache => "solving it again",
@@ -107,6 +127,17 @@ fn admit(
                 reason: why.to_string(),
             });
             None
+        }
+    }
+}
+
+/// Why `report` has no verified certificate (`None`: it has one).
+fn without_certificate(report: &SynthesisReport) -> Option<String> {
+    match &report.outcome {
+        SynthesisOutcome::Verified { .. } => None,
+        SynthesisOutcome::NoCertificate { reason } => Some(format!("no certificate: {reason}")),
+        SynthesisOutcome::Unverified { reason, .. } => {
+            Some(format!("a certificate it did not verify: {reason}"))
         }
     }
 }
@@ -161,6 +192,8 @@ impl Executor for Reproving<'_> {
         self.log.seconds += log.seconds;
         let first = self.log.rejected.len();
         self.log.rejected.extend(log.rejected);
+        let first_declined = self.log.declined.len();
+        self.log.declined.extend(log.declined);
         admitted.resize(jobs.len(), None);
         let results = jobs
             .iter()
@@ -182,6 +215,7 @@ impl Executor for Reproving<'_> {
         // This batch's rejections in job order, as when the re-proofs followed the batch (the
         // thread sees results in completion order, which the workers do not keep).
         self.log.rejected[first..].sort_by_key(|r| r.job);
+        self.log.declined[first_declined..].sort_by_key(|r| r.job);
         results
     }
 
@@ -312,10 +346,12 @@ impl Pipeline {
         let r = &self.reproofs;
         if r.checked > 0 {
             eprintln!(
-                "re-proved {} result(s) from workers or the cache in {:.3} s: {} rejected",
+                "re-proved {} result(s) from workers or the cache in {:.3} s: {} rejected, {} \
+                 without a certificate (not re-proved, bound 1)",
                 r.checked,
                 r.seconds,
-                r.rejected.len()
+                r.rejected.len(),
+                r.declined.len()
             );
         }
     }
@@ -358,6 +394,7 @@ impl Pipeline {
             failed: collected.failed,
             interrupted: collected.interrupted,
             rejected: self.reproofs.rejected.clone(),
+            declined: self.reproofs.declined.clone(),
         }
     }
 }

@@ -169,16 +169,20 @@ class Report:
         c = self.case
         return Certificate(i, entry, c["states"], c["inputs"], c["parameters"])
 
-    def verify(self, case=None):
-        """``smallgain verify`` (``--case`` when ``case`` is a path): re-proves every certificate
-        and bound from scratch. Returns True; raises :class:`Unverified` if a check fails,
-        :class:`CaseError` if the report does not read."""
+    def verify(self, case=None, *, embedded_case=False):
+        """``smallgain verify`` (``--case`` when ``case`` is a path, ``--embedded-case`` when
+        ``embedded_case``): re-proves every certificate and bound from scratch. Returns True;
+        raises :class:`Unverified` if a check fails, :class:`CaseError` if the report does not
+        read or the case file it names cannot be read."""
         case = os.fspath(case) if case is not None else None
-        code = _native.verify_report(self.path, case)
+        code = _native.verify_report(self.path, case, bool(embedded_case))
         if code == 0:
             return True
         if code == 2:
             raise CaseError(f"{self.path}: the report does not read (see the messages above)")
+        if code == 6:
+            raise CaseError(f"{self.path}: the case file the report names cannot be read "
+                            "(pass case=PATH, or embedded_case=True)")
         raise Unverified(f"{self.path}: verification failed (exit {code}; the failed checks "
                          "are printed above)")
 

@@ -124,15 +124,20 @@ pub(crate) fn run_case(
     Ok((outcome.code(), file.display().to_string()))
 }
 
-/// `smallgain verify REPORT [--case CASE]`: re-proves the report from scratch. Returns the
-/// exit code (0 all holds, 4 a check failed or the case is another one, 2 the report does not
-/// read).
+/// `smallgain verify REPORT [--case CASE | --embedded-case]`: re-proves the report from
+/// scratch. Returns the exit code (0 all holds, 4 a check failed or the case is another one, 2
+/// the report does not read, 6 the case file it names cannot be read).
 #[pyfunction]
-#[pyo3(signature = (path, case=None))]
-pub(crate) fn verify_report(py: Python<'_>, path: PathBuf, case: Option<PathBuf>) -> PyResult<u8> {
+#[pyo3(signature = (path, case=None, embedded_case=false))]
+pub(crate) fn verify_report(
+    py: Python<'_>,
+    path: PathBuf,
+    case: Option<PathBuf>,
+    embedded_case: bool,
+) -> PyResult<u8> {
     py.detach(|| {
         guard(|| {
-            smallgain::commands::verify::verify_report(&path, case.as_deref())
+            smallgain::commands::verify::verify_report(&path, case.as_deref(), embedded_case)
                 .map(|o| o.code())
                 .map_err(command_error)
         })

@@ -8,6 +8,8 @@
 //!   noise variable fixed to 0) and returns that certificate under the real job's key;
 //! - `SMALLGAIN_FAULT_FORGE_BOUND_SUBSYSTEM=i`: the worker solves that job honestly, then lowers
 //!   the claimed bound, max-form constants and gain a thousandfold;
+//! - `SMALLGAIN_FAULT_DECLINE_SUBSYSTEM=i`: the worker answers "no certificate" for that job
+//!   without solving it;
 //! - `SMALLGAIN_FAULT_DELAY_MS=n`: the worker sleeps `n` ms before every job (so a test can
 //!   kill a worker while jobs are in flight).
 //!
@@ -28,6 +30,8 @@ pub struct Faults {
     pub forge: Option<usize>,
     /// Lower this subsystem's claimed bound and derived constants.
     pub forge_bound: Option<usize>,
+    /// Answer "no certificate" for this subsystem without solving.
+    pub decline: Option<usize>,
     /// Delay before every job, milliseconds.
     pub delay_ms: u64,
 }
@@ -45,6 +49,7 @@ impl Faults {
             garbage: var("SMALLGAIN_FAULT_GARBAGE_SUBSYSTEM").map(|v| v as usize),
             forge: var("SMALLGAIN_FAULT_FORGE_SUBSYSTEM").map(|v| v as usize),
             forge_bound: var("SMALLGAIN_FAULT_FORGE_BOUND_SUBSYSTEM").map(|v| v as usize),
+            decline: var("SMALLGAIN_FAULT_DECLINE_SUBSYSTEM").map(|v| v as usize),
             delay_ms: var("SMALLGAIN_FAULT_DELAY_MS").unwrap_or(0),
         }
     }
@@ -68,5 +73,18 @@ pub fn forge_bound(report: &mut SynthesisReport) {
         certificate.max_form.rho *= 1e-3;
         certificate.max_form.c *= 1e-3;
         certificate.gain *= 1e-3;
+    }
+}
+
+/// The answer of a worker that declines a job: no certificate, without solving it.
+pub fn decline(subsystem: usize) -> SynthesisReport {
+    SynthesisReport {
+        subsystem,
+        outcome: SynthesisOutcome::NoCertificate {
+            reason: "declined (SMALLGAIN_FAULT_DECLINE_SUBSYSTEM)".into(),
+        },
+        solves: 0,
+        synthesis_seconds: 0.0,
+        verification_seconds: 0.0,
     }
 }

@@ -456,6 +456,9 @@ fn run_job(job: &JobRequest, faults: &Faults, t0: Instant, timings: &mut Timings
             "worker: SMALLGAIN_FAULT_FORGE_SUBSYSTEM={subsystem}: solving noise-free dynamics"
         );
         fault::forge_job(&sj).solve()
+    } else if faults.decline == Some(subsystem) {
+        eprintln!("worker: SMALLGAIN_FAULT_DECLINE_SUBSYSTEM={subsystem}: no certificate");
+        Ok(fault::decline(subsystem))
     } else {
         sj.solve()
     };

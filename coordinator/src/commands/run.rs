@@ -102,6 +102,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         seconds: t0.elapsed().as_secs_f64(),
         case_sha256: sha256_hex(&source),
         case_file: absolute_case_file(input.path.as_deref()),
+        case_files: case.files.clone(),
         case_source: source,
         class_of,
         class_runs,
@@ -482,6 +483,7 @@ fn run_spec(input: &CaseInput, a: &RunArgs, t0: Instant) -> anyhow::Result<Outco
         seconds: t0.elapsed().as_secs_f64(),
         case_sha256: sha256_hex(&source),
         case_file: absolute_case_file(input.path.as_deref()),
+        case_files: case.files.clone(),
         case_source: source,
     };
     let file = write_report(&a.out, &report)?;

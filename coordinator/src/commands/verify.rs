@@ -17,19 +17,29 @@ fn input_error(msg: impl fmt::Display) -> anyhow::Result<Outcome> {
 }
 
 /// `smallgain verify`: exit 0 if every check holds, 4 if one fails (or the case is not the one
-/// the report was computed for), 2 for a report that cannot be read (not JSON, another schema,
-/// a malformed structure, an unknown or missing field, a case that does not load).
-pub fn verify_report(file: &Path, case: Option<&Path>) -> anyhow::Result<Outcome> {
+/// the report was computed for, its files included), 2 for a report that cannot be read (not
+/// JSON, another schema, a malformed structure, an unknown or missing field, a case that does
+/// not load), 6 if the case file the report names cannot be read (and neither `--case` nor
+/// `--embedded-case` was given).
+pub fn verify_report(
+    file: &Path,
+    case: Option<&Path>,
+    embedded_case: bool,
+) -> anyhow::Result<Outcome> {
     let report = match schema::read(file) {
         Ok(r) => r,
         Err(e) => return input_error(e),
     };
     println!("{}: re-checking every claim", file.display());
-    let used = match resolve(&report, case) {
+    let used = match resolve(&report, case, embedded_case) {
         Ok(u) => u,
         Err(CaseProblem::OtherCase(why)) => {
             println!("FAILED {why}");
             return Ok(Outcome::Unverified);
+        }
+        Err(CaseProblem::Missing(why)) => {
+            eprintln!("error: {why}");
+            return Ok(Outcome::CaseMissing);
         }
         Err(CaseProblem::Bad(why)) => return input_error(why),
     };

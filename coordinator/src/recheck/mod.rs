@@ -119,6 +119,11 @@ pub fn recheck_report(
         }
         certificate.barrier = b;
         certificate.controller = k;
+        // Fields naming variables (controller per input, centring, tube) name exactly the
+        // subsystem's, in order (checked before the centring is recomputed).
+        if let Err(e) = smallgain_barrier::forms::check_names(problem, certificate) {
+            check(false, format!("{what}: {e}"));
+        }
         // The centring and the user-unit barrier are recomputed (claims like the rest; a
         // changed centring shows as a changed claim).
         recompute_centring(problem, certificate);

@@ -88,6 +88,7 @@ pub fn verify_safety(r: &SafetyReport, used: &UsedCase) -> anyhow::Result<Outcom
             case_source: used.text.clone(),
             case_sha256: used.sha256.clone(),
             case_file: r.case_file.clone(),
+            case_files: used.case.files.clone(),
             class_of,
             class_runs,
             robust: r.robust.clone(),

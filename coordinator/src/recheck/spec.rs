@@ -194,6 +194,7 @@ fn compare_all(
         case_source: used.text.clone(),
         case_sha256: used.sha256.clone(),
         case_file: r.case_file.clone(),
+        case_files: used.case.files.clone(),
     };
     claims::compare(r, &recomputed, "report", check);
 }

@@ -59,6 +59,10 @@ pub enum Rejection {
         /// Its value.
         value: f64,
     },
+    /// A certificate field that names variables does not name exactly the subsystem's (order,
+    /// duplicates, missing, extra): the JSON path of the first wrong entry.
+    #[error("{0}")]
+    Names(String),
     /// An SOS certificate for dynamics that are not polynomial.
     #[error("an SOS certificate for dynamics that are not polynomial")]
     NotPolynomial,
@@ -125,6 +129,7 @@ pub fn reprove(job: &SubsystemJob, report: &mut SynthesisReport) -> Result<(), R
     }
     c.restore(&job.case.subsystem.states)?;
     let problem = job.problem()?;
+    super::forms::check_names(&problem, c).map_err(Rejection::Names)?;
     if !recompute_centring(&problem, c) {
         return Err(Rejection::NotProved(
             "the certificate's centring is not the problem's".into(),
@@ -406,6 +411,79 @@ mod tests {
         }
         reprove(&j, &mut r).expect("the tail is recomputed");
         assert_eq!(cert(&mut r).tube, cert(&mut honest.clone()).tube);
+    }
+
+    /// Two states contracting each to its own point (`x → 0.5`, `y → 5.5`, the unsafe region
+    /// `x ≥ 3`), or (`swapped`) each driven by the other's value: `x` jumps to about 5.5, into
+    /// the unsafe region, at the first step.
+    fn two_states(swapped: bool) -> SubsystemJob {
+        let (fx, fy) = if swapped {
+            ("0.5*y + 2.75 + 0.001*s1", "0.5*x + 0.25 + 0.001*s2")
+        } else {
+            ("0.5*x + 0.25 + 0.001*s1", "0.5*y + 2.75 + 0.001*s2")
+        };
+        let text = format!(
+            "name = \"two states\"\n[subsystem]\nstates = [\"x\", \"y\"]\n\
+             noise = {{ s1 = \"normal\", s2 = \"normal\" }}\n[subsystem.dynamics]\n\
+             x = \"{fx}\"\ny = \"{fy}\"\n[subsystem.sets]\n\
+             state = {{ x = [0, 10], y = [0, 10] }}\n[regions]\n\
+             start = {{ box = {{ x = [0.4, 0.6], y = [5.4, 5.6] }}, quantifier = \"all\" }}\n\
+             far = {{ box = {{ x = [3, 10], y = [0, 10] }}, quantifier = \"any\" }}\n\
+             [safety]\ninitial = \"start\"\nunsafe = [\"far\"]\nhorizon = 5\n\
+             [synthesis]\nbarrier_degree = 2\nforms = [\"tube\"]\n"
+        );
+        let case = case_file::parse(&text, "two-states.toml").expect("parses");
+        SubsystemJob::from_case(&case, 0, &SynthesisSettings::default())
+    }
+
+    #[test]
+    fn a_tube_whose_entries_are_not_the_states_in_order_is_rejected_with_its_path() {
+        // The honest tube of the uncoupled system, its entries listed y first: against the
+        // swapped system, paired by position, it would "prove" the unsafe system safe.
+        let honest = two_states(false).solve().expect("solves");
+        let mut r = honest.clone();
+        let t = cert(&mut r).tube.clone().expect("a tube");
+        assert_eq!(
+            t.tube.iter().map(|e| e.0.as_str()).collect::<Vec<_>>(),
+            ["x", "y"]
+        );
+        assert!(t.bound < 1e-100, "{}", t.bound);
+        let swapped = two_states(true);
+        let reordered = |f: &dyn Fn(&mut Vec<(String, f64, f64)>)| {
+            let mut r = honest.clone();
+            if let Some(t) = cert(&mut r).tube.as_mut() {
+                f(&mut t.tube);
+            }
+            r
+        };
+        let mut forged = reordered(&|t| t.reverse());
+        let verdict = reprove(&swapped, &mut forged);
+        assert!(
+            matches!(&verdict, Err(Rejection::Names(why)) if why.contains("certificate.tube.tube[0][0]")),
+            "{verdict:?}"
+        );
+        // Duplicated, missing and extra entries, against the job they were proved for.
+        let own = two_states(false);
+        type Edit = fn(&mut Vec<(String, f64, f64)>);
+        let edits: [(Edit, &str); 4] = [
+            (|t| t[1].0 = "x".into(), "[1][0]: `x` is listed twice"),
+            (|t| drop(t.pop()), "`y` missing"),
+            (
+                |t| t.push(("z".into(), 0.0, 1.0)),
+                "[2][0]: `z` is not one of",
+            ),
+            (|t| t.reverse(), "[0][0]: `y` where"),
+        ];
+        for (edit, says) in edits {
+            let mut r = reordered(&|t| edit(t));
+            let verdict = reprove(&own, &mut r);
+            assert!(
+                matches!(&verdict, Err(Rejection::Names(why)) if why.contains(says)),
+                "{says}: {verdict:?}"
+            );
+        }
+        let mut r = honest.clone();
+        reprove(&own, &mut r).expect("the honest tube re-proves");
     }
 
     #[test]

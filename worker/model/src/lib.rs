@@ -12,6 +12,6 @@ pub mod monolithic;
 pub mod topology;
 mod types;
 
-pub use hash::fnv1a;
+pub use hash::{fnv1a, sha256_hex};
 pub use topology::{edges, in_degree, in_neighbours, TopologyError};
 pub use types::*;

@@ -294,6 +294,23 @@ pub struct Case {
     /// P`): `run` exits with its own code when the proved bound is below it.
     #[serde(default)]
     pub require: Option<f64>,
+    /// Every file the case file read (coupling matrices, HOA and MONA automata), in the order
+    /// read: the name as written in the case and the SHA-256 of the bytes read. Filled by the
+    /// case-file reader; not part of a job (the job carries what was read from them).
+    #[serde(skip)]
+    pub files: Vec<CaseFile>,
+}
+
+/// A file a case read: its name as written in the case file (relative to the case file's
+/// folder) and the SHA-256 of its bytes (lowercase hex). A report records them
+/// (`case_files`), and `verify` recomputes them.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseFile {
+    /// The name as written in the case file.
+    pub name: String,
+    /// SHA-256 of the file's bytes, lowercase hex.
+    pub sha256: String,
 }
 
 /// The true closed loop for simulation (`[simulation]`): its own internal inputs, each the sum

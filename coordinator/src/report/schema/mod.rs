@@ -292,6 +292,14 @@ impl Report {
         }
     }
 
+    /// The files the case read, as the report records them (`case_files`).
+    pub fn case_files(&self) -> &[smallgain_model::CaseFile] {
+        match self {
+            Report::Safety(r) => &r.case_files,
+            Report::Spec(r) => &r.case_files,
+        }
+    }
+
     /// The proved lower bound on the probability of satisfying the task.
     pub fn lower_bound(&self) -> f64 {
         match self {

@@ -45,6 +45,11 @@ pub struct SafetyReport {
     pub case_sha256: String,
     /// The case file's absolute path when the run was made (`null`: the embedded room).
     pub case_file: Option<String>,
+    /// Every file the case read (coupling matrix, HOA or MONA automaton): its name as written
+    /// in the case and the SHA-256 of its bytes; `verify` recomputes them (absent in older
+    /// reports: none).
+    #[serde(default)]
+    pub case_files: Vec<smallgain_model::CaseFile>,
     /// `class_of[i]`: the class (index into `classes`) of subsystem `i`; empty above
     /// `crate::report::load::CLASS_OF_LISTED` subsystems (then `class_runs`).
     pub class_of: Vec<usize>,
@@ -213,6 +218,12 @@ pub struct Execution {
     pub interrupted: usize,
     /// Results from a worker or the cache that failed their re-proof and were discarded.
     pub rejected: Vec<RejectedResult>,
+    /// Answers from a worker or the cache without a verified certificate ("no certificate",
+    /// or a certificate the sender itself could not verify): nothing to re-prove, accepted
+    /// with the trivial bound 1 and listed here (`reason`: the sender's). Absent in older
+    /// reports.
+    #[serde(default)]
+    pub declined: Vec<RejectedResult>,
 }
 
 /// A result from outside this process that failed its re-proof: discarded, the job solved again

@@ -42,6 +42,11 @@ pub struct SpecReport {
     pub case_sha256: String,
     /// The case file's absolute path when the run was made (`null`: the embedded room).
     pub case_file: Option<String>,
+    /// Every file the case read (coupling matrix, HOA or MONA automaton): its name as written
+    /// in the case and the SHA-256 of its bytes; `verify` recomputes them (absent in older
+    /// reports: none).
+    #[serde(default)]
+    pub case_files: Vec<smallgain_model::CaseFile>,
 }
 
 /// The overall bound of a spec report.

@@ -144,6 +144,83 @@ pub fn certificate_bound(p: &CsbcProblem, c: &Certificate) -> KushnerBound {
     }
 }
 
+/// Checks that the names `found` (entry `k`'s name at the JSON path `{path}[k]{suffix}` of the
+/// certificate) are exactly `expected`, in that order, each once: a certificate field that
+/// names variables is matched by name, never paired by position with what it does not name.
+pub fn same_names(
+    path: &str,
+    suffix: &str,
+    found: &[&str],
+    expected: &[String],
+) -> Result<(), String> {
+    let list = |v: &[&str]| {
+        v.iter()
+            .map(|n| format!("`{n}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let want: Vec<&str> = expected.iter().map(String::as_str).collect();
+    for (k, n) in found.iter().enumerate() {
+        if found[..k].contains(n) {
+            return Err(format!("{path}[{k}]{suffix}: `{n}` is listed twice"));
+        }
+        match want.get(k) {
+            Some(w) if w == n => {}
+            Some(w) if want.contains(n) => {
+                return Err(format!(
+                    "{path}[{k}]{suffix}: `{n}` where the subsystem's entry {k} is `{w}` (expected {} in this order)",
+                    list(&want)
+                ))
+            }
+            _ => {
+                return Err(format!(
+                    "{path}[{k}]{suffix}: `{n}` is not one of the subsystem's {}",
+                    list(&want)
+                ))
+            }
+        }
+    }
+    if found.len() < want.len() {
+        return Err(format!(
+            "{path}: {} entries, the subsystem has {} ({}; `{}` missing)",
+            found.len(),
+            want.len(),
+            list(&want),
+            want[found.len()]
+        ));
+    }
+    Ok(())
+}
+
+/// Every field of a received or stored certificate that names (or is indexed by) the
+/// subsystem's variables, checked against the problem ([`same_names`]; paths relative to the
+/// certificate): one controller component per input, the centring's states, the tube's states.
+/// `Err`: the first mismatch, with its JSON path.
+pub fn check_names(p: &CsbcProblem, c: &Certificate) -> Result<(), String> {
+    if c.controller_text.len() != p.inputs.len() {
+        return Err(format!(
+            "certificate.controller_text: {} component(s), the subsystem has {} input(s) ({})",
+            c.controller_text.len(),
+            p.inputs.len(),
+            p.inputs
+                .iter()
+                .map(|u| format!("`{}`", u.name()))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    let states: Vec<String> = p.states.iter().map(|v| v.name()).collect();
+    if !c.centring.is_empty() {
+        let found: Vec<&str> = c.centring.iter().map(|a| a.state.as_str()).collect();
+        same_names("certificate.centring", ".state", &found, &states)?;
+    }
+    if let Some(t) = &c.tube {
+        let found: Vec<&str> = t.tube.iter().map(|e| e.0.as_str()).collect();
+        same_names("certificate.tube.tube", "[0]", &found, &states)?;
+    }
+    Ok(())
+}
+
 /// A proved tube in the certificate shape the report and `verify` read: method `tube`, the
 /// barrier fields placeholders (`B = 0`, no gain), the proof in `tube`.
 pub fn tube_certificate(p: &CsbcProblem, controller: Vec<Poly>, t: TubeCertificate) -> Certificate {

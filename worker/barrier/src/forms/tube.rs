@@ -50,6 +50,18 @@ pub enum TubeError {
     /// No box was proved invariant.
     #[error("tube form: no invariant box found ({0})")]
     NotFound(String),
+    /// The tube's entries do not name exactly the subsystem's states, in their order.
+    #[error("tube form: {0}")]
+    Names(String),
+}
+
+/// Checks that `tube` names exactly the problem's states, in their order, each once (the
+/// entries are proved against the dynamics of the state they name, and a certificate that
+/// lists them otherwise is rejected with the JSON path of the first wrong entry).
+pub fn check_tube_names(p: &CsbcProblem, tube: &[(String, f64, f64)]) -> Result<(), TubeError> {
+    let states: Vec<String> = p.states.iter().map(|v| v.name()).collect();
+    let found: Vec<&str> = tube.iter().map(|e| e.0.as_str()).collect();
+    super::same_names("certificate.tube.tube", "[0]", &found, &states).map_err(TubeError::Names)
 }
 
 /// Search settings of the tube form.
@@ -157,6 +169,7 @@ fn prove_tube_with(
     r: f64,
     max_boxes: usize,
 ) -> Result<Verification, TubeError> {
+    check_tube_names(p, tube)?;
     let t0 = Instant::now();
     let mut conditions = Vec::new();
     let set_check = |name: &str, ok: bool| ConditionCheck {
@@ -224,7 +237,14 @@ fn prove_tube_with(
         Ok(())
     };
     let constant = |c: f64| IntervalPoly::constant(point(c));
-    for ((name, lo, hi), f) in tube.iter().zip(closed) {
+    // Each state's dynamics against the interval the tube gives that state, by name.
+    for (x, f) in p.states.iter().zip(closed) {
+        let Some((name, lo, hi)) = side(&r_box, &x.name()) else {
+            return Err(TubeError::Names(format!(
+                "certificate.tube.tube: no entry for the state `{}`",
+                x.name()
+            )));
+        };
         prove(format!("{name}⁺ ≥ {lo}"), f.sub(&constant(*lo)), &domain)?;
         prove(format!("{name}⁺ ≤ {hi}"), constant(*hi).sub(f), &domain)?;
     }

@@ -206,7 +206,10 @@ pub fn parse_with(text: &str, file_name: &str, limits: &Limits) -> Result<Case, 
         key: String::new(),
         at: 0,
     };
-    let result = build_case(&src, &root, limits);
+    let result = build_case(&src, &root, limits).map(|mut case| {
+        case.files = src.take_files();
+        case
+    });
     src.finish(result)
 }
 
@@ -342,6 +345,7 @@ fn build_case(src: &Src, root: &Tbl, limits: &Limits) -> R<Case> {
         spec,
         synthesis,
         require: required(src, root)?,
+        files: Vec::new(),
     };
     if let Some(c) = coupling {
         apply_coupling(src, root, &sub_t, &mut case, &c)?;

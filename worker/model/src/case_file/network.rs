@@ -147,7 +147,8 @@ fn read_coupling_file(
         .parent()
         .unwrap_or(Path::new(""))
         .join(name);
-    let text = crate::files::read_text(&path)
+    let text = src
+        .read_named(name, &path)
         .map_err(|e| v.msg(src, format!("cannot read {}: {e}", path.display())))?;
     parse(&text, count).map_err(|e| CaseError::Invalid {
         file: path.display().to_string(),

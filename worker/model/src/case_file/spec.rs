@@ -119,7 +119,7 @@ fn external(src: &Src, sv: &Val, what: &str) -> R<(String, String)> {
         .unwrap_or_default();
     let rel = sv.str(src, &format!("the path of a {what} file as a string"))?;
     let path = base_dir.join(rel);
-    let text = crate::files::read_text(&path).map_err(|e| {
+    let text = src.read_named(rel, &path).map_err(|e| {
         sv.msg(
             src,
             format!("cannot read the {what} file `{}`: {e}", path.display()),

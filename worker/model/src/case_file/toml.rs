@@ -14,6 +14,8 @@ pub(super) struct Src<'a> {
     /// Errors recorded so that reading can go on and report the next one too (a bad
     /// expression is replaced by a placeholder and the rest of the file is still checked).
     deferred: std::cell::RefCell<Vec<CaseError>>,
+    /// The files the case read so far (name as written, SHA-256 of the bytes).
+    files: std::cell::RefCell<Vec<crate::CaseFile>>,
 }
 
 impl<'a> Src<'a> {
@@ -25,7 +27,28 @@ impl<'a> Src<'a> {
             text,
             line_starts,
             deferred: std::cell::RefCell::new(Vec::new()),
+            files: std::cell::RefCell::new(Vec::new()),
         }
+    }
+
+    /// Reads the file the case names as `name` (at `path`, resolved against the case file's
+    /// folder) as text ([`crate::files::read_text`]) and records its name and SHA-256 for the
+    /// case's [`crate::Case::files`] (once per name).
+    pub(super) fn read_named(&self, name: &str, path: &std::path::Path) -> std::io::Result<String> {
+        let text = crate::files::read_text(path)?;
+        let mut files = self.files.borrow_mut();
+        if !files.iter().any(|f| f.name == name) {
+            files.push(crate::CaseFile {
+                name: name.to_string(),
+                sha256: crate::sha256_hex(text.as_bytes()),
+            });
+        }
+        Ok(text)
+    }
+
+    /// The files read so far ([`Src::read_named`]), taken.
+    pub(super) fn take_files(&self) -> Vec<crate::CaseFile> {
+        std::mem::take(&mut *self.files.borrow_mut())
     }
 
     /// Records an error and lets reading go on.
