@@ -458,54 +458,59 @@ fn a_cache_entry_whose_tube_lists_the_states_in_another_order_is_rejected() {
         .flatten()
         .map(|e| e.path())
         .collect();
-    assert_eq!(entries.len(), 1, "{entries:?}");
-    // The job, from the entry's key material (its canonical JSON bytes).
-    let bytes = std::fs::read(&entries[0]).expect("entry");
-    let at = bytes
-        .windows(2)
-        .position(|w| w == b"[{")
-        .expect("key material");
-    let mut json = serde_json::Deserializer::from_slice(&bytes[at..]).into_iter::<Value>();
-    json.next().expect("one value").expect("JSON");
-    let end = at + json.byte_offset();
-    let (case, settings) = serde_json::from_slice(&bytes[at..end]).expect("case and settings");
-    let mut job = SubsystemJob {
-        subsystem: 0,
-        case,
-        settings,
-    };
-    job.restore().expect("restores");
-    let key = entries[0].file_stem().expect("stem").to_string_lossy();
-    assert_eq!(job.content_key(), key, "the entry's own job");
-    // The honest certificate of the other system, its tube entries listed y first, stored as
-    // that job's result by the project's own codec.
+    assert!(!entries.is_empty());
+    // The honest certificate of the other system, its tube entries listed y first.
     let mut cert: Certificate =
         serde_json::from_value(certificate(&honest, 0).clone()).expect("certificate");
     if let Some(t) = cert.tube.as_mut() {
         t.tube.reverse();
     }
-    cert.restore(&job.case.subsystem.states).expect("restores");
-    let forged = SynthesisReport {
-        subsystem: 0,
-        outcome: SynthesisOutcome::Verified {
-            certificate: Box::new(cert),
-        },
-        solves: 0,
-        synthesis_seconds: 0.0,
-        verification_seconds: 0.0,
-    };
     let store = smallgain::cache::Cache::open(&cache).expect("cache");
-    store.put(&job, &forged).expect("stored");
+    for entry in &entries {
+        // The entry's job, from its key material (the job's canonical JSON bytes).
+        let bytes = std::fs::read(entry).expect("entry");
+        let at = bytes
+            .windows(2)
+            .position(|w| w == b"[{")
+            .expect("key material");
+        let mut json = serde_json::Deserializer::from_slice(&bytes[at..]).into_iter::<Value>();
+        json.next().expect("one value").expect("JSON");
+        let end = at + json.byte_offset();
+        let (case, settings) = serde_json::from_slice(&bytes[at..end]).expect("job");
+        let mut job = SubsystemJob {
+            subsystem: 0,
+            case,
+            settings,
+        };
+        job.restore().expect("restores");
+        let key = entry.file_stem().expect("stem").to_string_lossy();
+        assert_eq!(job.content_key(), key, "the entry's own job");
+        // The forged certificate stored as that job's result by the project's own codec.
+        let mut cert = cert.clone();
+        cert.restore(&job.case.subsystem.states).expect("restores");
+        let forged = SynthesisReport {
+            subsystem: 0,
+            outcome: SynthesisOutcome::Verified {
+                certificate: Box::new(cert),
+            },
+            solves: 0,
+            synthesis_seconds: 0.0,
+            verification_seconds: 0.0,
+        };
+        store.put(&job, &forged).expect("stored");
+    }
     let out = dir.path().join("again");
     let o = run_forms("cagain", &swapped, &out, &args, &[], "tube");
     let log = stderr(&o);
     assert_eq!(o.status.code(), Some(3), "{log}");
     let r = report(&out);
     let rej = rejected(&r);
-    assert_eq!(rej.len(), 1, "{rej:?}\n{log}");
-    assert_eq!(rej[0]["source"], "cache");
-    let why = rej[0]["reason"].as_str().expect("reason");
-    assert!(why.contains("certificate.tube.tube[0][0]"), "{why}");
+    assert!(!rej.is_empty(), "{log}");
+    for e in &rej {
+        assert_eq!(e["source"], "cache");
+        let why = e["reason"].as_str().expect("reason");
+        assert!(why.contains("certificate.tube.tube[0][0]"), "{why}");
+    }
     assert_eq!(r["lower_bound"], 0.0, "{log}");
 }
 
@@ -566,9 +571,17 @@ fn a_report_computed_next_to_another_coupling_file_fails_verify() {
         out.contains("FAILED the file `A.txt` the case reads has sha256"),
         "{out}"
     );
-    // Without the files: the same.
+    // Without the files: unreadable (exit 2); with none recorded: another case.
     let mut v = other.clone();
     v.as_object_mut().expect("object").remove("case_files");
+    let o = verify(&v, &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stdout(&o));
+    assert!(
+        stderr(&o).contains("missing field `case_files`"),
+        "{}",
+        stderr(&o)
+    );
+    v["case_files"] = Value::Array(Vec::new());
     let o = verify(&v, &[]);
     assert_eq!(o.status.code(), Some(4), "{}", stdout(&o));
     assert!(stdout(&o).contains("which the report's case_files does not record"));

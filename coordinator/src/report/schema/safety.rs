@@ -46,9 +46,8 @@ pub struct SafetyReport {
     /// The case file's absolute path when the run was made (`null`: the embedded room).
     pub case_file: Option<String>,
     /// Every file the case read (coupling matrix, HOA or MONA automaton): its name as written
-    /// in the case and the SHA-256 of its bytes; `verify` recomputes them (absent in older
-    /// reports: none).
-    #[serde(default)]
+    /// in the case and the SHA-256 of its bytes (empty: it names none); `verify` recomputes
+    /// them.
     pub case_files: Vec<smallgain_model::CaseFile>,
     /// `class_of[i]`: the class (index into `classes`) of subsystem `i`; empty above
     /// `crate::report::load::CLASS_OF_LISTED` subsystems (then `class_runs`).
@@ -220,9 +219,7 @@ pub struct Execution {
     pub rejected: Vec<RejectedResult>,
     /// Answers from a worker or the cache without a verified certificate ("no certificate",
     /// or a certificate the sender itself could not verify): nothing to re-prove, accepted
-    /// with the trivial bound 1 and listed here (`reason`: the sender's). Absent in older
-    /// reports.
-    #[serde(default)]
+    /// with the trivial bound 1 and listed here (`reason`: the sender's).
     pub declined: Vec<RejectedResult>,
 }
 

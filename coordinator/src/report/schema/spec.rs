@@ -43,9 +43,8 @@ pub struct SpecReport {
     /// The case file's absolute path when the run was made (`null`: the embedded room).
     pub case_file: Option<String>,
     /// Every file the case read (coupling matrix, HOA or MONA automaton): its name as written
-    /// in the case and the SHA-256 of its bytes; `verify` recomputes them (absent in older
-    /// reports: none).
-    #[serde(default)]
+    /// in the case and the SHA-256 of its bytes (empty: it names none); `verify` recomputes
+    /// them.
     pub case_files: Vec<smallgain_model::CaseFile>,
 }
 
