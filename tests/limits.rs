@@ -307,3 +307,377 @@ fn oversized_formulas_and_automata_are_located_errors() {
     assert!(err.contains("big.hoa:2:9"), "{err}");
     assert!(err.contains("above the limit of 100000"), "{err}");
 }
+
+/// What one `smallgain` process used: exit code, stderr, wall time and its own peak resident
+/// memory (`wait4` on that child alone, so tests running beside it do not count).
+struct Measured {
+    code: i32,
+    stdout: String,
+    stderr: String,
+    took: Duration,
+    /// User plus system CPU time of that child.
+    cpu: Duration,
+    max_rss_bytes: u64,
+}
+
+/// Runs `smallgain ARGS` in `dir` and measures it.
+fn measured(args: &[&str], dir: &std::path::Path) -> Measured {
+    use std::io::Read;
+    let start = Instant::now();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_smallgain"))
+        .args(args)
+        .current_dir(dir)
+        .env("OPENBLAS_NUM_THREADS", "1")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("runs");
+    let mut out = child.stdout.take().expect("stdout");
+    let mut err = child.stderr.take().expect("stderr");
+    let t_out = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = out.read_to_string(&mut s);
+        s
+    });
+    let t_err = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = err.read_to_string(&mut s);
+        s
+    });
+    let mut status: libc::c_int = 0;
+    // SAFETY: an all-zero `rusage` is a valid value of the plain C struct.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: waits for our own child, whose pid we hold; `status` and `usage` are valid for
+    // writes. `child` is not waited for again.
+    let pid = unsafe { libc::wait4(child.id() as libc::pid_t, &mut status, 0, &mut usage) };
+    assert_eq!(pid, child.id() as libc::pid_t, "wait4");
+    let took = start.elapsed();
+    let code = if libc::WIFEXITED(status) {
+        libc::WEXITSTATUS(status)
+    } else {
+        -libc::WTERMSIG(status)
+    };
+    Measured {
+        code,
+        stdout: t_out.join().expect("stdout"),
+        stderr: t_err.join().expect("stderr"),
+        took,
+        cpu: Duration::from_micros(
+            (usage.ru_utime.tv_sec as u64 + usage.ru_stime.tv_sec as u64) * 1_000_000
+                + usage.ru_utime.tv_usec as u64
+                + usage.ru_stime.tv_usec as u64,
+        ),
+        // ru_maxrss is in KiB on Linux.
+        max_rss_bytes: usage.ru_maxrss as u64 * 1024,
+    }
+}
+
+/// `check` on the case at `path` (in `dir`) answers `want` within 5 s of CPU and 1 GiB of peak
+/// resident memory; the measurement.
+fn check_within_bounds(dir: &std::path::Path, path: &str, want: i32, what: &str) -> Measured {
+    let m = measured(&["check", path], dir);
+    assert_eq!(
+        m.code, want,
+        "{what}: exit {}\n{}\n{}",
+        m.code, m.stdout, m.stderr
+    );
+    // CPU time, not wall time: the bound is on the work, and a loaded CI machine stretches
+    // the wall clock (a generous wall-clock cap still catches a process that sleeps or hangs).
+    assert!(
+        m.cpu <= Duration::from_secs(5),
+        "{what}: check used {:?} of CPU",
+        m.cpu
+    );
+    assert!(
+        m.took <= Duration::from_secs(60),
+        "{what}: check took {:?}",
+        m.took
+    );
+    assert!(
+        m.max_rss_bytes <= 1 << 30,
+        "{what}: check used {} MiB",
+        m.max_rss_bytes >> 20
+    );
+    m
+}
+
+/// `examples/room-spec.toml` with its inline DFA replaced by `spec` (a `[spec]` source line)
+/// and its horizon by `horizon`, written as `bad.toml` in `dir`; `count` rooms.
+fn spec_case(dir: &tempfile::TempDir, spec: &str, horizon: u32, count: usize) -> String {
+    let text = std::fs::read_to_string(root().join("examples/room-spec.toml")).expect("spec");
+    let i = text.find("dfa = {").expect("inline dfa");
+    let j = text[i..].find("] }").expect("end") + i + 3;
+    let mut t = format!("{}{spec}{}", &text[..i], &text[j..]);
+    let h = t.find("horizon = ").expect("horizon");
+    let e = t[h..].find('\n').expect("eol") + h;
+    t.replace_range(h..e, &format!("horizon = {horizon}"));
+    let t = t.replacen("count = 1000\n", &format!("count = {count}\n"), 1);
+    write_case(dir, "bad.toml", &t)
+}
+
+/// An inline DFA over the room's labels (`p0`, `p1`, `p2`, `else`) of `n` states in a chain:
+/// `q_k` goes to `q_{k+1}` on `p0` and stays on the other letters; the last state accepts.
+fn chain_dfa(n: usize) -> String {
+    let states: Vec<String> = (0..n).map(|k| format!("\"q{k}\"")).collect();
+    let mut tr: Vec<String> = Vec::new();
+    for k in 0..n {
+        let next = (k + 1).min(n - 1);
+        tr.push(format!("[\"q{k}\", \"p0\", \"q{next}\"]"));
+        tr.push(format!("[\"q{k}\", [\"p1\", \"p2\", \"else\"], \"q{k}\"]"));
+    }
+    format!(
+        "dfa = {{ states = [{}], initial = \"q0\", accepting = [\"q{}\"], transitions = [{}] }}",
+        states.join(", "),
+        n - 1,
+        tr.join(", ")
+    )
+}
+
+/// The same chain in HOA (`p0` is AP 0, `p1` AP 1, `p2` AP 2).
+fn chain_hoa(n: usize) -> String {
+    let mut s = format!(
+        "HOA: v1\nStates: {n}\nStart: 0\nAP: 3 \"p0\" \"p1\" \"p2\"\nacc-name: Buchi\n\
+         Acceptance: 1 Inf(0)\n--BODY--\n"
+    );
+    for k in 0..n {
+        let next = (k + 1).min(n - 1);
+        let mark = if k == n - 1 { " {0}" } else { "" };
+        s.push_str(&format!("State: {k}{mark}\n[0] {next}\n[!0] {k}\n"));
+    }
+    s.push_str("--END--\n");
+    s
+}
+
+#[test]
+fn check_answers_within_5_s_and_1_gib_on_the_largest_input_of_every_limit() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    let max_states = smallgain_spec::dfa::MAX_STATES;
+    // An inline DFA and an HOA file of the most states (was > 20 s: quadratic lookups).
+    let p = spec_case(&dir, &chain_dfa(max_states - 1), 10, 1000);
+    check_within_bounds(d, &p, 0, "inline DFA of 100 000 states");
+    std::fs::write(d.join("chain.hoa"), chain_hoa(max_states)).expect("hoa");
+    let p = spec_case(&dir, "hoa = \"chain.hoa\"", 10, 1000);
+    check_within_bounds(d, &p, 0, "HOA of 100 000 states");
+    // The longest horizon with a cycle between two states (overflowed the stack at
+    // M ≥ 80 000).
+    let cycle = "dfa = { states = [\"q0\", \"q1\", \"q2\"], initial = \"q0\", accepting = [\"q0\", \"q1\"], \
+        transitions = [[\"q0\", \"p0\", \"q1\"], [\"q1\", \"p0\", \"q0\"], [\"q0\", [\"p1\", \"else\"], \"q0\"], \
+        [\"q1\", [\"p1\", \"else\"], \"q1\"], [\"q0\", \"p2\", \"q2\"], [\"q1\", \"p2\", \"q2\"]] }";
+    let p = spec_case(&dir, cycle, smallgain_model::limits::MAX_HORIZON, 1000);
+    check_within_bounds(d, &p, 0, "a cycle at M = 100 000");
+    // The longest LTLf formula: 1000 tokens.
+    let f = format!("{}p0", "X ".repeat(999));
+    let p = spec_case(&dir, &format!("ltlf = \"{f}\""), 10, 1000);
+    check_within_bounds(d, &p, 0, "an LTLf formula of 1000 tokens");
+    // Formulas whose automaton explodes: refused within the same bounds (was several GB and
+    // SIGABRT).
+    for f in [
+        format!("F(p1 & {}p2)", "X ".repeat(40)),
+        format!(
+            "G(p0 -> {}p2) & F(p1 & {}p2)",
+            "X ".repeat(20),
+            "X ".repeat(30)
+        ),
+    ] {
+        let p = spec_case(&dir, &format!("ltlf = \"{f}\""), 10, 1000);
+        let m = check_within_bounds(d, &p, 2, &f);
+        assert!(m.stderr.contains("bad.toml:"), "{}", m.stderr);
+        assert!(m.stderr.contains("key `spec.ltlf`"), "{}", m.stderr);
+    }
+    // 2 000 region boxes in 5 dimensions (was > 20 s).
+    let text = five_d_case(2000);
+    let p = write_case(&dir, "bad.toml", &text);
+    check_within_bounds(d, &p, 0, "2 000 region boxes in 5-D");
+    // The longest safety horizon.
+    let p = case(&dir, "room.toml", "horizon = 10", "horizon = 100000");
+    check_within_bounds(d, &p, 0, "safety horizon 100 000");
+}
+
+/// A 5-state decoupled subsystem whose `n` region boxes (in 4 regions) are scattered cubes.
+fn five_d_case(n: usize) -> String {
+    let v = ["a", "b", "c", "d", "e"];
+    let cube = |k: usize| {
+        let parts: Vec<String> = v
+            .iter()
+            .enumerate()
+            .map(|(j, x)| {
+                let lo = ((k * (7 + 3 * j) + j * 13) % 97) as f64 / 10.0;
+                format!("{x} = [{lo}, {}]", lo + 0.35)
+            })
+            .collect();
+        format!("{{ {} }}", parts.join(", "))
+    };
+    let mut regions = String::new();
+    for r in 0..4 {
+        let boxes: Vec<String> = (0..n).filter(|k| k % 4 == r).map(cube).collect();
+        regions.push_str(&format!("r{r} = {{ boxes = [{}] }}\n", boxes.join(", ")));
+    }
+    format!(
+        "name = \"five\"\n[network]\ncount = 1\n[subsystem]\nstates = {:?}\n\
+         [subsystem.dynamics]\n{}\n[subsystem.sets]\nstate = {{ {} }}\n[regions]\n{regions}\
+         [safety]\ninitial = \"r0\"\nunsafe = [\"r1\"]\nhorizon = 5\n",
+        v,
+        v.iter()
+            .map(|x| format!("{x} = \"0.5*{x}\""))
+            .collect::<Vec<_>>()
+            .join("\n"),
+        v.iter()
+            .map(|x| format!("{x} = [0, 10]"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    )
+}
+
+#[test]
+fn numbers_outside_the_supported_range_are_located_errors_in_every_field() {
+    // `run` panicked in nalgebra's SVD on a state set of ±1e308; `simulate` on an uncertain
+    // parameter of ±1e308. Every numeric field is held to |value| ≤ 1e12.
+    let dir = tempfile::tempdir().expect("tmp");
+    let room = [
+        (
+            "state = { T = [1, 50] }",
+            "state = { T = [-1e308, 1e308] }",
+            "subsystem.sets.state.T[0]",
+        ),
+        (
+            "input = { u = [0, 1] }",
+            "input = { u = [0, 2e12] }",
+            "subsystem.sets.input.u[1]",
+        ),
+        ("mu = 0.145", "mu = 1e300", "subsystem.parameters.mu"),
+        (
+            "s = \"normal\"",
+            "s = { normal = [0, 1e13] }",
+            "subsystem.noise.s.normal[1]",
+        ),
+        (
+            "s = \"normal\"",
+            "s = { uniform = [-1e308, 1e308] }",
+            "subsystem.noise.s.uniform[0]",
+        ),
+        (
+            "s = \"normal\"",
+            "s = { laplace = [-5e12, 1] }",
+            "subsystem.noise.s.laplace[0]",
+        ),
+        (
+            "s = \"normal\"",
+            "s = { moments = [0, 1e25, 0, 1e300] }",
+            "subsystem.noise.s.moments[1]",
+        ),
+        (
+            "p1 = { box = { T = [1, 17] }",
+            "p1 = { box = { T = [-1e200, 17] }",
+            "regions.p1.box.T[0]",
+        ),
+        ("margin = 1e-6", "margin = 1e100", "synthesis.margin"),
+        (
+            "internal_inputs = [\"w1\", \"w2\"]\n",
+            "internal_inputs = [\"w1\", \"w2\"]\nuncertain = { d = [-1e308, 1e308] }\n",
+            "subsystem.uncertain.d[0]",
+        ),
+    ];
+    for (replace, with, key) in room {
+        let p = case(&dir, "room.toml", replace, with);
+        refused(&["check"], &p, key, &["magnitude at most 1e12"]);
+    }
+    // A mean 1/rate outside the range.
+    let p = case(
+        &dir,
+        "room.toml",
+        "s = \"normal\"",
+        "s = { exponential = 1e-300 }",
+    );
+    refused(
+        &["check"],
+        &p,
+        "subsystem.noise.s.exponential",
+        &["rate >= 1e-12"],
+    );
+    // Heterogeneous draws: a list entry, and a scale that takes a parameter out of range.
+    let het = [
+        (
+            "eps = { scale_uniform = [0.9, 1.1] }",
+            "eps = { list = [0.005, 1e15] }",
+            "heterogeneity.eps.list[1]",
+        ),
+        (
+            "eps = { scale_uniform = [0.9, 1.1] }",
+            "eps = { scale_uniform = [0.9, 1e20] }",
+            "heterogeneity.eps.scale_uniform",
+        ),
+    ];
+    for (replace, with, key) in het {
+        let p = case(&dir, "room-heterogeneous.toml", replace, with);
+        refused(&["check"], &p, key, &["1e12"]);
+    }
+    // An inline coupling weight, and one in a coupling file (located in that file).
+    let p = case(
+        &dir,
+        "room-monolithic.toml",
+        "entries = \"room-A.txt\"",
+        "entries = [[0, 1, 1e300]]",
+    );
+    refused(
+        &["check"],
+        &p,
+        "network.coupling.entries[0][2]",
+        &["magnitude at most 1e12"],
+    );
+    std::fs::write(dir.path().join("big-A.txt"), "0 1 0.5\n1 0 -3e12\n").expect("A");
+    let p = case(
+        &dir,
+        "room-monolithic.toml",
+        "entries = \"room-A.txt\"",
+        "entries = \"big-A.txt\"",
+    );
+    let (code, err, _) = run(&["check"], &p, &[]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("big-A.txt:2:5"), "{err}");
+    assert!(err.contains("magnitude above 1e12"), "{err}");
+    // At the edge of the range: no panic, an answer (a certificate or none).
+    let p = case(
+        &dir,
+        "room.toml",
+        "state = { T = [1, 50] }",
+        "state = { T = [-1e12, 1e12] }",
+    );
+    let p = std::fs::read_to_string(&p)
+        .expect("case")
+        .replacen("count = 1000\n", "count = 3\n", 1);
+    let p = write_case(&dir, "edge.toml", &p);
+    let out = dir.path().join("out");
+    let (code, err, _) = run(
+        &["run", "--in-process", "--out", &out.to_string_lossy()],
+        &p,
+        &[],
+    );
+    assert!(code == 0 || code == 3, "exit {code}: {err}");
+}
+
+#[test]
+fn horizons_above_the_limit_are_refused_before_anything_spins() {
+    // 2^32 − 1 passed `check`, then `run` spun over every horizon.
+    let dir = tempfile::tempdir().expect("tmp");
+    let p = case(&dir, "room.toml", "horizon = 10", "horizon = 4294967295");
+    for cmd in ["check", "csbc"] {
+        refused(
+            &[cmd],
+            &p,
+            "safety.horizon",
+            &["at most 100000", "4294967295"],
+        );
+    }
+    let p = spec_case(&dir, &chain_dfa(100), 100_001, 10);
+    refused(&["check"], &p, "spec.horizon", &["at most 100000"]);
+    // Within the horizon limit, a decomposition too large for the machine is refused with
+    // its estimate: 100 000 states at M = 100 000.
+    let p = spec_case(&dir, &chain_dfa(100_000 - 1), 100_000, 10);
+    refused(
+        &["check"],
+        &p,
+        "spec.horizon",
+        &["needs an estimated", "above the limit of"],
+    );
+}

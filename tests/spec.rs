@@ -301,3 +301,86 @@ fn spec_runs_use_the_worker_pool_the_cache_and_write_the_evidence() {
     assert_eq!(v.status.code(), Some(0), "{}\n{}", stdout(&v), stderr(&v));
     assert!(stdout(&v).contains("all checks hold"), "{}", stdout(&v));
 }
+
+/// `examples/room-spec.toml` with `count` rooms, its DFA replaced by `src` and its horizon by
+/// `horizon`.
+fn room_spec_with(src: &str, count: usize, horizon: u32) -> String {
+    let text = std::fs::read_to_string(root().join("examples/room-spec.toml")).expect("example");
+    let i = text.find("dfa = {").expect("inline dfa");
+    let j = text[i..].find("] }").expect("end") + i + 3;
+    format!("{}{src}{}", &text[..i], &text[j..])
+        .replacen("count = 1000\n", &format!("count = {count}\n"), 1)
+        .replacen("horizon = 10 ", &format!("horizon = {horizon} "), 1)
+}
+
+#[test]
+fn a_spec_file_named_relative_to_a_relative_case_path_verifies() {
+    // `spec.source` was the joined path (relative when the case path was), the recomputation's
+    // absolute: `verify` failed on every HOA/MONA spec run with a relative case path.
+    let dir = tempfile::tempdir().expect("tmp");
+    std::fs::create_dir(dir.path().join("spec")).expect("mkdir");
+    std::fs::copy(
+        root().join("examples/spec/room.hoa"),
+        dir.path().join("spec/room.hoa"),
+    )
+    .expect("copy");
+    std::fs::write(
+        dir.path().join("case.toml"),
+        room_spec_with("hoa = \"spec/room.hoa\"", 3, 10),
+    )
+    .expect("case");
+    let o = smallgain_in(
+        dir.path(),
+        &["run", "case.toml", "--out", "out", "--forms", "sos"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+    let r = report(&dir.path().join("out"));
+    assert_eq!(r["spec"]["source"], "hoa: spec/room.hoa");
+    for case_dir in [dir.path().to_path_buf(), root()] {
+        let v = smallgain_in(
+            &case_dir,
+            &[
+                "verify",
+                &dir.path().join("out/report.json").to_string_lossy(),
+            ],
+        );
+        assert_eq!(v.status.code(), Some(0), "{}\n{}", stdout(&v), stderr(&v));
+    }
+}
+
+#[test]
+fn a_cycle_at_a_long_horizon_keeps_the_report_and_the_work_linear_in_m() {
+    // A 2-cycle q0 ⇄ q1 at M = 3000: ~3000 runs of up to 3000 states. The runs were listed
+    // one by one (74 s, 1.1 GB, a 337 MB report); now the enumeration stops at a budget of
+    // states and the report summarises them.
+    let cycle = "dfa = { states = [\"q0\", \"q1\", \"q2\"], initial = \"q0\", accepting = [\"q0\", \"q1\"], \
+        transitions = [[\"q0\", \"p0\", \"q1\"], [\"q1\", \"p0\", \"q0\"], [\"q0\", [\"p1\", \"else\"], \"q0\"], \
+        [\"q1\", [\"p1\", \"else\"], \"q1\"], [\"q0\", \"p2\", \"q2\"], [\"q1\", \"p2\", \"q2\"]] }";
+    let dir = tempfile::tempdir().expect("tmp");
+    std::fs::write(dir.path().join("case.toml"), room_spec_with(cycle, 3, 3000)).expect("case");
+    let o = smallgain_in(
+        dir.path(),
+        &[
+            "run",
+            "case.toml",
+            "--out",
+            "out",
+            "--forms",
+            "tube",
+            "--in-process",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+    let size = std::fs::metadata(dir.path().join("out/report.json"))
+        .expect("report")
+        .len();
+    assert!(size < 20 << 20, "report of {size} bytes");
+    let r = report(&dir.path().join("out"));
+    assert!(
+        r["spec"]["runs"].is_null(),
+        "runs listed: {}",
+        r["spec"]["runs"]
+    );
+    let v = smallgain_in(dir.path(), &["verify", "out/report.json"]);
+    assert_eq!(v.status.code(), Some(0), "{}\n{}", stdout(&v), stderr(&v));
+}

@@ -8,8 +8,8 @@
 //! class, so a network of a million identical rooms costs one hash.
 
 use serde::{Deserialize, Serialize};
-use smallgain_model::{fnv1a, in_degree, Case, Topology};
-use smallgain_network::{in_neighbours, NetworkError};
+use smallgain_model::{fnv1a, in_degrees, Case};
+use smallgain_network::NetworkError;
 use std::collections::HashMap;
 use std::fmt::Write as _;
 
@@ -74,11 +74,7 @@ pub fn class_key(template: &str, in_degree: usize, params: &[(&str, f64)]) -> St
 /// neighbour lists, the parameters of a case without draws are the nominal ones for every
 /// subsystem, and a subsystem like the previous one joins its class without a hash look-up.
 pub fn classes(case: &Case) -> Result<Vec<Class>, NetworkError> {
-    let n = case.network.count;
-    let degrees: Vec<usize> = match case.network.topology {
-        Topology::Ring => (0..n).map(|i| in_degree(&case.network, i)).collect(),
-        _ => in_neighbours(&case.network)?.iter().map(Vec::len).collect(),
-    };
+    let degrees: Vec<usize> = in_degrees(&case.network)?;
     let template = template_description(case);
     let nominal: Vec<u64> = case
         .subsystem

@@ -213,6 +213,20 @@ pub fn element_bounds(
             part_of.insert(e, k);
         }
     }
+    // Per partition set, its task case and every class's problem, built once (an element
+    // differs from its set's task only in the horizon): `O(elements + sets · classes)`
+    // problem constructions, not one per element.
+    let tasks: Vec<Option<(Case, Vec<Result<CsbcProblem, String>>)>> = (0..plan.partitions.len())
+        .map(|k| {
+            reports.get(k)?.as_ref()?;
+            let tc = task_case(case, plan, k).ok()?;
+            let problems = classes
+                .iter()
+                .map(|cl| CsbcProblem::from_case(&tc, cl.representative).map_err(|e| e.to_string()))
+                .collect();
+            Some((tc, problems))
+        })
+        .collect();
     plan.elements
         .iter()
         .enumerate()
@@ -227,22 +241,25 @@ pub fn element_bounds(
             let Some(Some(reps)) = reports.get(k) else {
                 return trivial("no certificate: the task could not be posed (Remark 5.7)".into());
             };
-            let Ok(mut tc) = task_case(case, plan, k) else {
+            let Some(Some((tc, problems))) = tasks.get(k) else {
                 return trivial("no certificate (Remark 5.7)".into());
             };
+            let mut tc = tc.clone();
             tc.safety.horizon = e.horizon.max(1);
-            let at_horizon: Vec<SynthesisReport> = classes
+            let at_horizon: Vec<SynthesisReport> = problems
                 .iter()
                 .zip(reps)
-                .map(|(cl, r)| {
+                .map(|(p, r)| {
                     let mut r = r.clone();
                     if let SynthesisOutcome::Verified { certificate } = &mut r.outcome {
-                        match CsbcProblem::from_case(&tc, cl.representative) {
-                            Ok(p) => certificate.bound = certificate_bound(&p, certificate),
+                        match p {
+                            Ok(p) => {
+                                let mut p = p.clone();
+                                p.horizon = tc.safety.horizon;
+                                certificate.bound = certificate_bound(&p, certificate);
+                            }
                             Err(e) => {
-                                r.outcome = SynthesisOutcome::NoCertificate {
-                                    reason: e.to_string(),
-                                }
+                                r.outcome = SynthesisOutcome::NoCertificate { reason: e.clone() }
                             }
                         }
                     }

@@ -80,7 +80,7 @@ impl Adversary {
             .chain(d_box.iter().enumerate().map(|(j, r)| (at.d + j, r.0, r.1)))
             .collect();
         for &(slot, lo, hi) in &axes {
-            s[slot] = 0.5 * (lo + hi);
+            s[slot] = crate::midpoint(lo, hi);
         }
         let n = axes.len().min(MAX_AXES);
         let mut best = (f64::NEG_INFINITY, 0u32);

@@ -343,7 +343,7 @@ impl ClosedLoop {
                 Unfed::Free(w) => {
                     for k in at..d + nu + nw {
                         let (lo, hi) = w[k - d - nu];
-                        s[k] = if hi > lo { rng.gen_range(lo..=hi) } else { lo };
+                        s[k] = crate::uniform_in(rng, lo, hi);
                     }
                 }
             }
@@ -354,11 +354,7 @@ impl ClosedLoop {
             at += nn;
             for k in 0..nd {
                 let iv = self.uncertain[k];
-                s[at + k] = if iv.hi > iv.lo {
-                    rng.gen_range(iv.lo..=iv.hi)
-                } else {
-                    iv.lo
-                };
+                s[at + k] = crate::uniform_in(rng, iv.lo, iv.hi);
             }
             if let Some(adv) = &self.adversary {
                 let noise_at = d + nu + nw;

@@ -125,7 +125,7 @@ impl InitialSampler {
                     t -= w;
                 }
                 for (v, &(lo, hi)) in xi.iter_mut().zip(chosen) {
-                    *v = lo + (hi - lo) * rng.gen::<f64>();
+                    *v = crate::uniform_in(rng, lo, hi);
                 }
                 if self.region.contains(xi, p) && self.state_set.contains(xi, p) {
                     ok = true;

@@ -24,6 +24,7 @@ pub mod monte_carlo;
 pub mod noise;
 pub mod nominal;
 pub mod switching;
+pub mod uniform;
 
 pub use adversary::{Adversary, Score};
 pub use clopper_pearson::clopper_pearson;
@@ -36,6 +37,7 @@ pub use monitor::{Monitor, SafetyMonitor, Verdict, Violation};
 pub use monte_carlo::{monte_carlo, Outcome, Settings};
 pub use nominal::{nominal_exit, NominalExit};
 pub use switching::SwitchingFeedback;
+pub use uniform::{midpoint, uniform_in};
 
 /// Why a simulation cannot be set up or run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -74,7 +74,7 @@ impl NoiseSampler {
                 let z: f64 = StandardNormal.sample(rng);
                 mean + std * z
             }
-            NoiseSampler::Uniform { a, b } => a + (b - a) * rng.gen::<f64>(),
+            NoiseSampler::Uniform { a, b } => crate::uniform_in(rng, a, b),
             // 1 − U ∈ (0, 1]: the logarithm is finite.
             NoiseSampler::Exponential { rate } => -(1.0 - rng.gen::<f64>()).ln() / rate,
             NoiseSampler::Laplace { mean, scale } => {

@@ -61,6 +61,12 @@ pub fn check(path: Option<&Path>) -> anyhow::Result<Outcome> {
             smallgain_model::labels::describe(&cov.uncovered[0])
         );
     }
+    if cov.uncovered_abandoned {
+        println!(
+            "  labels:      `else` (no region): not computed, the regions cut the state set into more than {} boxes",
+            smallgain_model::labels::MAX_PIECES
+        );
+    }
     if cov.inequalities_ignored {
         println!("  labels:      (inequalities of regions or the state set are not taken into account above)");
     }

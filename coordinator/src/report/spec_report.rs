@@ -202,7 +202,8 @@ fn section(
 ) -> SpecSection {
     let c = &p.complement;
     let st = |q: usize| c.states[q].clone();
-    let index_of = |e: &smallgain_spec::Element| p.elements.iter().position(|x| x == e);
+    // `p.elements` is sorted and deduplicated (`reachable_elements`).
+    let index_of = |e: &smallgain_spec::Element| p.elements.binary_search(e).ok();
     let runs = p.runs.as_ref().map(|rs| {
         rs.iter()
             .map(|r| RunJson {

@@ -16,7 +16,14 @@ pub struct LabelCoverage {
     pub any_pairs: Vec<(String, String)>,
     /// Whether some region or the state set carries inequalities (ignored here).
     pub inequalities_ignored: bool,
+    /// Whether the uncovered part was abandoned at [`MAX_PIECES`] pieces (`uncovered` is then
+    /// empty: many boxes in several dimensions can cut the state set into `O(boxes^dim)`
+    /// pieces).
+    pub uncovered_abandoned: bool,
 }
+
+/// The most pieces the uncovered part of the state set is cut into before it is abandoned.
+pub const MAX_PIECES: usize = 10_000;
 
 fn intersect(a: &BoxSet, b: &BoxSet) -> Option<BoxSet> {
     let mut out = a.clone();
@@ -117,9 +124,13 @@ pub fn label_coverage(case: &Case) -> LabelCoverage {
                 let pieces = subtract(&left[k], b);
                 left.splice(k..=k, pieces);
             }
+            left.retain(|b| b.bounds.iter().all(|(_, i)| i.lo < i.hi));
+            if left.len() > MAX_PIECES {
+                cov.uncovered_abandoned = true;
+                return cov;
+            }
         }
     }
-    left.retain(|b| b.bounds.iter().all(|(_, i)| i.lo < i.hi));
     cov.uncovered = left;
     cov
 }

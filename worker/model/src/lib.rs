@@ -13,5 +13,5 @@ pub mod topology;
 mod types;
 
 pub use hash::fnv1a;
-pub use topology::{edges, in_degree, in_neighbours, TopologyError};
+pub use topology::{edges, in_degree, in_degrees, in_neighbours, TopologyError};
 pub use types::*;

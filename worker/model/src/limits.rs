@@ -20,6 +20,27 @@ pub const DEFAULT_MAX_GRAM: u64 = 200;
 /// Most boxes in one set (a state set, a region's `boxes`), and over all regions together
 /// (the problem splits the state set by every region box, which is quadratic).
 pub const MAX_BOXES: usize = 2_000;
+/// The largest magnitude of a number of a case (bounds of sets, regions, intervals,
+/// parameters, noise parameters, coupling weights, gains, margins, draws): `1e12`. Within it a
+/// polynomial of degree up to 24 stays below `1e288` in f64 (no overflow in the interval
+/// arithmetic of the verifier or in the simulation), and 16 significant digits still resolve
+/// `1e-4` at the ends of the range; physical models in sensible units are far inside it.
+/// A raw moment `E[sᵏ]` may be up to `MAX_MAGNITUDE^k` (that of a variable within the range,
+/// capped at `1e300`).
+pub const MAX_MAGNITUDE: f64 = 1e12;
+/// The longest horizon of a safety task or a specification, in steps.
+pub const MAX_HORIZON: u32 = 100_000;
+
+/// The most steps of a specification's decomposition
+/// (`smallgain_spec::decompose::Workload::steps`: the forward passes over `[0, M]` and the sum
+/// sets of the horizons, which also bound Theorem 5.6's dynamic programme).
+pub const MAX_SPEC_STEPS: u64 = 2_000_000_000;
+/// The most bits of the decomposition's horizon sets (`(transitions + states) · M`: 125 MB).
+pub const MAX_SPEC_BITS: u64 = 1_000_000_000;
+/// The most reachability elements a specification may have (estimated: one per pair of
+/// transitions, and one per run length through a self-loop state).
+pub const MAX_SPEC_ELEMENTS: u64 = 1_000_000;
+
 /// Estimated bytes per subsystem of a network (in-degrees, class assignment, report entries).
 /// Measured: `run` on a ring of 10⁷ identical rooms peaks at 249 MB RSS (≈ 25 B per subsystem
 /// with its 2 edges and the process itself); with [`BYTES_PER_EDGE`] the estimate of that ring

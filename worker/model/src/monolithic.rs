@@ -65,7 +65,15 @@ fn fields(line: &str) -> impl Iterator<Item = (usize, &str)> {
 
 fn number(text: &str, line: usize, col: usize) -> Result<f64, CouplingFileError> {
     match text.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) if v.is_finite() && v.abs() <= crate::limits::MAX_MAGNITUDE => Ok(v),
+        Ok(v) if v.is_finite() => Err(CouplingFileError {
+            line,
+            column: col + 1,
+            message: format!(
+                "a number of magnitude above {:e}, the range of a case's numbers",
+                crate::limits::MAX_MAGNITUDE
+            ),
+        }),
         _ => Err(CouplingFileError {
             line,
             column: col + 1,

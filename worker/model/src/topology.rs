@@ -135,6 +135,39 @@ pub fn in_degree(net: &Network, i: usize) -> usize {
     }
 }
 
+/// Every subsystem's in-degree (the lengths of [`in_neighbours`]) in `O(N + E)` time and
+/// `O(N)` memory, without building the neighbour lists (a star's hub list alone is `8·N` bytes,
+/// and a list per subsystem costs ~50 B each).
+///
+/// # Errors
+/// As [`in_neighbours`].
+pub fn in_degrees(net: &Network) -> Result<Vec<usize>, TopologyError> {
+    let n = net.count;
+    match &net.topology {
+        Topology::Grid2d { rows, cols } if rows.checked_mul(*cols) != Some(n) => {
+            Err(TopologyError::GridMismatch {
+                rows: *rows,
+                cols: *cols,
+                count: n,
+            })
+        }
+        Topology::Edges(list) => {
+            let mut out = vec![0usize; n];
+            for &(from, to) in list {
+                if from >= n || to >= n {
+                    return Err(TopologyError::NodeOutOfRange { from, to, count: n });
+                }
+                if from == to {
+                    return Err(TopologyError::SelfLoop { node: from });
+                }
+                out[to] += 1;
+            }
+            Ok(out)
+        }
+        _ => Ok((0..n).map(|i| in_degree(net, i)).collect()),
+    }
+}
+
 /// The distinct directed edges `(from, to)` of the network (`to` receives `from`'s output),
 /// ordered by receiver `to` ascending, then by the position of `from` in `to`'s
 /// [`in_neighbours`] list. Unlike [`in_neighbours`], a pair bound to several internal inputs

@@ -72,22 +72,27 @@ pub fn reachable_elements(dfa_c: &Dfa, m: usize, labels: &[crate::dfa::Letter]) 
     // The edges of the self-loop-free graph, and for each the transitions l ∈ [0, M − 2] it
     // can be (as transition l of a cut prefix).
     let mut edges: Vec<(usize, usize)> = Vec::new();
-    let mut id = vec![vec![usize::MAX; n_states]; n_states];
+    let mut base = vec![0usize; n_states];
     for a in 0..n_states {
+        base[a] = edges.len();
         for &b in &succ[a] {
-            id[a][b] = edges.len();
             edges.push((a, b));
         }
     }
+    // The index of edge (a, b): `succ[a]` is sorted.
+    let id = |a: usize, b: usize| base[a] + succ[a].binary_search(&b).unwrap_or(0);
     let mut at = vec![BitSet::new(m - 1); edges.len()];
     let mut now = vec![false; edges.len()];
     for &p in labels {
         if crate::runs::initial_self_loop(dfa_c, p) {
             for &b in &succ[q0] {
-                now[id[q0][b]] = true;
+                now[id(q0, b)] = true;
             }
         } else {
-            now[id[q0][dfa_c.step(q0, p)]] = true;
+            let b = dfa_c.step(q0, p);
+            if b != q0 {
+                now[id(q0, b)] = true;
+            }
         }
     }
     for l in 0..m - 1 {
@@ -97,7 +102,7 @@ pub fn reachable_elements(dfa_c: &Dfa, m: usize, labels: &[crate::dfa::Letter]) 
                 at[e].set(l);
                 if !fin[b] {
                     for &c in &succ[b] {
-                        next[id[b][c]] = true;
+                        next[id(b, c)] = true;
                     }
                 }
             }
@@ -155,6 +160,64 @@ pub fn reachable_elements(dfa_c: &Dfa, m: usize, labels: &[crate::dfa::Letter]) 
     out.sort_unstable();
     out.dedup();
     out
+}
+
+/// The size of the work [`reachable_elements`], the run enumeration and Theorem 5.6's dynamic
+/// programme do for `A^c` and `M`, estimated in `O(|edges|)` before any of it starts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Workload {
+    /// States of `A^c`.
+    pub states: usize,
+    /// Transitions of the self-loop-free graph (`(q, q')`, `q ≠ q'`).
+    pub edges: usize,
+    /// Pairs of consecutive transitions `(q, q'), (q', q'')` with `q' ∉ F̄`.
+    pub pairs: usize,
+    /// Those with a self-loop at `q'` (their elements carry one horizon per run length).
+    pub looping_pairs: usize,
+    /// Steps: `M · (states + edges + pairs)` (the forward passes over `[0, M]`) plus
+    /// `looping_pairs · M · ⌈M/64⌉` (the sum sets of their horizons, at worst).
+    pub steps: u64,
+    /// Bits of the sets over `[0, M]` (`(edges + states) · M`).
+    pub bits: u64,
+    /// At most this many reachability elements: `looping_pairs · (M − 1) + pairs`.
+    pub elements: u64,
+}
+
+/// [`Workload`] of `A^c` (`dfa_c`) at horizon `m`.
+pub fn workload(dfa_c: &Dfa, m: usize) -> Workload {
+    let n = dfa_c.len();
+    let succ: Vec<Vec<usize>> = (0..n).map(|q| dfa_c.successors(q)).collect();
+    let edges: usize = succ.iter().map(Vec::len).sum();
+    let (mut pairs, mut looping_pairs) = (0usize, 0usize);
+    for rs in &succ {
+        for &b in rs {
+            if !dfa_c.accepting[b] {
+                pairs += succ[b].len();
+                if dfa_c.has_self_loop(b) {
+                    looping_pairs += succ[b].len();
+                }
+            }
+        }
+    }
+    let m64 = m as u64;
+    let steps = m64
+        .saturating_mul((n + edges + pairs) as u64)
+        .saturating_add(
+            (looping_pairs as u64)
+                .saturating_mul(m64)
+                .saturating_mul(m64.div_ceil(64)),
+        );
+    Workload {
+        states: n,
+        edges,
+        pairs,
+        looping_pairs,
+        steps,
+        bits: ((edges + n) as u64).saturating_mul(m64),
+        elements: (looping_pairs as u64)
+            .saturating_mul(m64.saturating_sub(1))
+            .saturating_add(pairs as u64),
+    }
 }
 
 /// A fixed-size set of small integers.

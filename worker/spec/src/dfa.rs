@@ -16,6 +16,10 @@ pub type Letter = usize;
 pub const ELSE: &str = "else";
 /// The most states an automaton read from a file (HOA, MONA) or an inline DFA may have.
 pub const MAX_STATES: usize = 100_000;
+/// The most entries of an automaton's transition table (states × letters, the sink included),
+/// and the most transitions a file or an inline DFA may list (duplicates included): the table
+/// is `O(MAX_TRANSITIONS)` words whatever the input.
+pub const MAX_TRANSITIONS: usize = 10_000_000;
 /// The name of the rejecting sink that completes a partial transition function (reserved:
 /// user state names may not use it).
 pub const SINK: &str = "⊥";
@@ -41,6 +45,14 @@ pub enum DfaError {
     AcceptingUnreachable {
         /// The initial state.
         initial: String,
+    },
+    /// The transition table would exceed [`MAX_TRANSITIONS`] entries.
+    #[error("{states} states × {letters} letters exceed the limit of {MAX_TRANSITIONS} transitions of an automaton")]
+    TooLarge {
+        /// The states.
+        states: usize,
+        /// The letters.
+        letters: usize,
     },
     /// An index is out of range (a bug of the caller, reported rather than panicking).
     #[error("{0}")]
@@ -74,6 +86,12 @@ impl Dfa {
         transitions: &[(usize, Letter, usize)],
     ) -> Result<Dfa, DfaError> {
         let n = states.len();
+        if (n + 1).saturating_mul(alphabet.len()) > MAX_TRANSITIONS {
+            return Err(DfaError::TooLarge {
+                states: n,
+                letters: alphabet.len(),
+            });
+        }
         if initial >= n || accepting.len() != n {
             return Err(DfaError::Malformed(format!(
                 "initial state {initial} or {} acceptance flags for {n} states",
@@ -99,24 +117,27 @@ impl Dfa {
                 _ => delta[q][a] = Some(r),
             }
         }
-        for (k, name) in states.iter().enumerate() {
-            if states[..k].contains(name) {
+        let mut seen = std::collections::HashSet::with_capacity(n);
+        for name in &states {
+            if !seen.insert(name.as_str()) {
                 return Err(DfaError::Malformed(format!(
                     "two states are named `{name}`; state names must be distinct"
                 )));
             }
         }
-        let mut states = states;
-        let mut accepting = accepting;
         let need_sink = delta.iter().any(|row| row.iter().any(Option::is_none));
         let sink = n;
+        // The sink's name is reserved; should a state already carry it (input paths reject
+        // it), the sink is renamed apart so that a report names every state once.
+        let mut sink_name = SINK.to_string();
+        while need_sink && seen.contains(sink_name.as_str()) {
+            sink_name.push('\'');
+        }
+        drop(seen);
+        let mut states = states;
+        let mut accepting = accepting;
         if need_sink {
-            // The sink's name is reserved; should a state already carry it (input paths reject
-            // it), the sink is renamed apart so that a report names every state once.
-            let mut name = SINK.to_string();
-            while states.contains(&name) {
-                name.push('\'');
-            }
+            let name = sink_name;
             states.push(name);
             accepting.push(false);
             delta.push(vec![Some(sink); alphabet.len()]);
@@ -219,7 +240,8 @@ impl Dfa {
         }
     }
 
-    /// The minimal equivalent DFA (unreachable states removed, Moore partition refinement).
+    /// The minimal equivalent DFA (unreachable states removed, Hopcroft's partition refinement,
+    /// `O(|Σ| n log n)`).
     /// States keep the name of their first member in breadth-first order from `q0`.
     pub fn minimize(&self) -> Dfa {
         // Breadth-first order of the reachable states.
@@ -237,28 +259,7 @@ impl Dfa {
                 }
             }
         }
-        let k = self.alphabet.len();
-        let mut class: Vec<usize> = order.iter().map(|&q| self.accepting[q] as usize).collect();
-        loop {
-            let mut sig: BTreeMap<Vec<usize>, usize> = BTreeMap::new();
-            let mut next = Vec::with_capacity(order.len());
-            for (i, &q) in order.iter().enumerate() {
-                let mut s = Vec::with_capacity(k + 1);
-                s.push(class[i]);
-                s.extend(self.delta[q].iter().map(|&r| class[index[r]]));
-                let n = sig.len();
-                next.push(*sig.entry(s).or_insert(n));
-            }
-            let stable = sig.len()
-                == class
-                    .iter()
-                    .collect::<std::collections::BTreeSet<_>>()
-                    .len();
-            class = next;
-            if stable {
-                break;
-            }
-        }
+        let class = self.hopcroft(&order, &index);
         // Renumber classes in BFS order of their first member.
         let mut renum = vec![usize::MAX; order.len()];
         let mut reps = Vec::new();
@@ -299,6 +300,112 @@ impl Dfa {
             accepting,
             delta,
         }
+    }
+
+    /// Hopcroft's refinement of the reachable states `order` (`index[q]`: the position of `q`
+    /// in `order`) into Myhill–Nerode classes: `class[i]` of `order[i]`.
+    fn hopcroft(&self, order: &[usize], index: &[usize]) -> Vec<usize> {
+        let (n, k) = (order.len(), self.alphabet.len());
+        // Predecessors per letter, in CSR form: inv[a][off[a][t]..off[a][t + 1]].
+        let mut off = vec![vec![0usize; n + 1]; k];
+        for &q in order {
+            for a in 0..k {
+                off[a][index[self.delta[q][a]] + 1] += 1;
+            }
+        }
+        for o in off.iter_mut() {
+            for t in 0..n {
+                o[t + 1] += o[t];
+            }
+        }
+        let mut fill: Vec<Vec<usize>> = off.iter().map(|o| o[..n].to_vec()).collect();
+        let mut inv = vec![vec![0usize; n]; k];
+        for (i, &q) in order.iter().enumerate() {
+            for a in 0..k {
+                let t = index[self.delta[q][a]];
+                inv[a][fill[a][t]] = i;
+                fill[a][t] += 1;
+            }
+        }
+        drop(fill);
+        // Blocks are ranges of `elems`; `pos` inverts it.
+        let mut elems: Vec<usize> = (0..n).filter(|&i| self.accepting[order[i]]).collect();
+        let n_acc = elems.len();
+        elems.extend((0..n).filter(|&i| !self.accepting[order[i]]));
+        let mut pos = vec![0usize; n];
+        for (p, &i) in elems.iter().enumerate() {
+            pos[i] = p;
+        }
+        let mut start: Vec<usize> = Vec::new();
+        let mut end: Vec<usize> = Vec::new();
+        let mut block = vec![0usize; n];
+        for (lo, hi) in [(0, n_acc), (n_acc, n)] {
+            if lo < hi {
+                for &i in &elems[lo..hi] {
+                    block[i] = start.len();
+                }
+                start.push(lo);
+                end.push(hi);
+            }
+        }
+        let mut work: Vec<(usize, usize)> = (0..start.len())
+            .flat_map(|b| (0..k).map(move |a| (b, a)))
+            .collect();
+        let mut marked = vec![0usize; n];
+        let mut is_marked = vec![false; n];
+        let mut touched: Vec<usize> = Vec::new();
+        let mut preds: Vec<usize> = Vec::new();
+        while let Some((b, a)) = work.pop() {
+            preds.clear();
+            for &t in &elems[start[b]..end[b]] {
+                for &p in &inv[a][off[a][t]..off[a][t + 1]] {
+                    if !is_marked[p] {
+                        is_marked[p] = true;
+                        preds.push(p);
+                    }
+                }
+            }
+            for &p in &preds {
+                let c = block[p];
+                if marked[c] == 0 {
+                    touched.push(c);
+                }
+                // Move p to the marked front of its block.
+                let (to, from) = (start[c] + marked[c], pos[p]);
+                let other = elems[to];
+                elems.swap(to, from);
+                pos[other] = from;
+                pos[p] = to;
+                marked[c] += 1;
+            }
+            for &c in &touched {
+                let (lo, hi, m) = (start[c], end[c], marked[c]);
+                marked[c] = 0;
+                if m == hi - lo {
+                    continue;
+                }
+                // The smaller part becomes the new block, and is refined by every letter.
+                let nb = start.len();
+                let (nlo, nhi) = if m <= hi - lo - m {
+                    start[c] = lo + m;
+                    (lo, lo + m)
+                } else {
+                    end[c] = lo + m;
+                    (lo + m, hi)
+                };
+                start.push(nlo);
+                end.push(nhi);
+                for &i in &elems[nlo..nhi] {
+                    block[i] = nb;
+                }
+                work.extend((0..k).map(|a2| (nb, a2)));
+            }
+            touched.clear();
+            for &p in &preds {
+                is_marked[p] = false;
+            }
+        }
+        block
     }
 
     /// Renames the states `q0, q1, …` in their current order.

@@ -7,7 +7,7 @@
 //! [`crate::ELSE`] is "all false". A label is evaluated at each letter, so conjunctions,
 //! disjunctions and negations resolve to sets of letters exactly as the paper's Remark says.
 
-use crate::dfa::{Dfa, DfaError, MAX_STATES};
+use crate::dfa::{Dfa, DfaError, MAX_STATES, MAX_TRANSITIONS};
 use crate::error::{token, ParseError};
 use std::collections::BTreeMap;
 
@@ -123,14 +123,36 @@ enum Label {
 }
 
 impl Label {
-    fn eval(&self, val: &[bool]) -> bool {
+    /// The letters on which the label holds, as a bit set of `words` words: letter `l` makes
+    /// exactly the APs `i` with `ap_letter[i] == l` true. `O(label size × words)`.
+    fn letters(&self, ap_letter: &[usize], words: usize) -> Vec<u64> {
         match self {
-            Label::True => true,
-            Label::False => false,
-            Label::Ap(i) => val[*i],
-            Label::Not(a) => !a.eval(val),
-            Label::And(a, b) => a.eval(val) && b.eval(val),
-            Label::Or(a, b) => a.eval(val) || b.eval(val),
+            Label::True => vec![u64::MAX; words],
+            Label::False => vec![0; words],
+            Label::Ap(i) => {
+                let mut v = vec![0; words];
+                if let Some(&l) = ap_letter.get(*i) {
+                    v[l / 64] |= 1 << (l % 64);
+                }
+                v
+            }
+            Label::Not(a) => a
+                .letters(ap_letter, words)
+                .into_iter()
+                .map(|w| !w)
+                .collect(),
+            Label::And(a, b) => a
+                .letters(ap_letter, words)
+                .iter()
+                .zip(b.letters(ap_letter, words))
+                .map(|(x, y)| x & y)
+                .collect(),
+            Label::Or(a, b) => a
+                .letters(ap_letter, words)
+                .iter()
+                .zip(b.letters(ap_letter, words))
+                .map(|(x, y)| x | y)
+                .collect(),
         }
     }
 }
@@ -469,6 +491,7 @@ fn ap_letters(
 fn body(p: &mut P, all_accepting: bool) -> Result<Body, HoaError> {
     let text = p.text;
     let mut names: BTreeMap<usize, String> = BTreeMap::new();
+    let mut taken: std::collections::HashSet<String> = std::collections::HashSet::new();
     let mut accepting: BTreeMap<usize, bool> = BTreeMap::new();
     let mut edges: Vec<(usize, Label, usize, usize)> = Vec::new(); // (from, label, to, offset)
     let mut current: Option<usize> = None;
@@ -486,7 +509,7 @@ fn body(p: &mut P, all_accepting: bool) -> Result<Body, HoaError> {
                 }
                 let s = p.int("a state number")?;
                 if let Some((Tok::Str(n), name_at)) = p.peek().cloned() {
-                    if n == crate::dfa::SINK || names.values().any(|m| *m == n) {
+                    if n == crate::dfa::SINK || taken.contains(&n) {
                         let why = if n == crate::dfa::SINK {
                             "is reserved for the rejecting sink the tool adds"
                         } else {
@@ -500,7 +523,10 @@ fn body(p: &mut P, all_accepting: bool) -> Result<Body, HoaError> {
                         .into());
                     }
                     p.pos += 1;
-                    names.insert(s, n);
+                    taken.insert(n.clone());
+                    if let Some(old) = names.insert(s, n) {
+                        taken.remove(&old);
+                    }
                 }
                 let mut acc = all_accepting;
                 if p.is_sym('{') {
@@ -568,8 +594,7 @@ fn build(
 ) -> Result<Dfa, HoaError> {
     let (start, n_states) = (header.start, header.n_states);
     let (names, accepting, edges) = (&body.names, &body.accepting, &body.edges);
-    let valuation =
-        |letter: usize| -> Vec<bool> { ap_letter.iter().map(|&l| l == letter).collect() };
+    let words = alphabet.len().div_ceil(64);
     let max_state = edges
         .iter()
         .flat_map(|e| [e.0, e.2])
@@ -591,8 +616,9 @@ fn build(
     let mut transitions = Vec::new();
     let mut seen: BTreeMap<(usize, usize), (usize, usize)> = BTreeMap::new();
     for (from, label, to, at) in edges {
+        let set = label.letters(ap_letter, words);
         for letter in 0..alphabet.len() {
-            if label.eval(&valuation(letter)) {
+            if set[letter / 64] >> (letter % 64) & 1 == 1 {
                 if let Some(&(old, _)) = seen.get(&(*from, letter)) {
                     if old != *to {
                         return Err(ParseError::at(
@@ -606,17 +632,29 @@ fn build(
                         .into());
                     }
                 }
+                if transitions.len() >= MAX_TRANSITIONS {
+                    return Err(ParseError::at(
+                        text,
+                        *at,
+                        format!(
+                            "more than {MAX_TRANSITIONS} transitions (state × letter), the limit \
+                             of an automaton"
+                        ),
+                    )
+                    .into());
+                }
                 seen.insert((*from, letter), (*to, *at));
                 transitions.push((*from, letter, *to));
             }
         }
     }
     // Unnamed states are `q<number>`, renamed apart from the names the file gives.
+    let given: std::collections::HashSet<&str> = names.values().map(String::as_str).collect();
     let state_names = (0..n)
         .map(|s| {
             names.get(&s).cloned().unwrap_or_else(|| {
                 let mut q = format!("q{s}");
-                while names.values().any(|m| *m == q) {
+                while given.contains(q.as_str()) {
                     q.push('\'');
                 }
                 q

@@ -21,7 +21,7 @@
 //! pre-initial state; the state names `m<i>` keep MONA's numbers). Text before the `DFA for formula` line (MONA's
 //! progress report) and after the transitions (its analysis) is ignored.
 
-use crate::dfa::{Dfa, DfaError, ELSE, MAX_STATES};
+use crate::dfa::{Dfa, DfaError, ELSE, MAX_STATES, MAX_TRANSITIONS};
 use crate::error::{token, ParseError};
 
 /// Why a MONA automaton could not be read.
@@ -172,6 +172,32 @@ fn transition_line(text: &str, at: usize, l: &str, n_vars: usize) -> Result<Tran
     Ok((s, bits, d, at))
 }
 
+/// The letters a MONA bit pattern (one `0`/`1`/`X` per free variable, `var_letter[v]` the
+/// letter of variable `v`) matches: letter `l` makes exactly the variables of `l` true.
+/// `O(vars + letters)`.
+fn matching_letters(bits: &str, var_letter: &[usize], letters: usize) -> Vec<usize> {
+    let mut one: Option<usize> = None;
+    let mut excluded = vec![false; letters];
+    for (b, &vl) in bits.bytes().zip(var_letter) {
+        match b {
+            b'1' => match one {
+                Some(l) if l != vl => return Vec::new(),
+                _ => one = Some(vl),
+            },
+            b'0' => {
+                if let Some(x) = excluded.get_mut(vl) {
+                    *x = true;
+                }
+            }
+            _ => {}
+        }
+    }
+    match one {
+        Some(l) => [l].into_iter().filter(|&l| !excluded[l]).collect(),
+        None => (0..letters).filter(|&l| !excluded[l]).collect(),
+    }
+}
+
 /// Parses `mona -w` output into a DFA over `alphabet` (region names, then `else`).
 pub fn parse(text: &str, alphabet: &[String]) -> Result<Dfa, MonaError> {
     let mut lines = Vec::new();
@@ -229,12 +255,19 @@ pub fn parse(text: &str, alphabet: &[String]) -> Result<Dfa, MonaError> {
         if *s == pre {
             continue;
         }
-        for letter in 0..alphabet.len() {
-            let matches = bits.bytes().zip(&var_letter).all(|(b, &vl)| {
-                let v = vl == letter;
-                b == b'X' || (b == b'1') == v
-            });
-            if matches {
+        for letter in matching_letters(bits, &var_letter, alphabet.len()) {
+            {
+                if out.len() >= MAX_TRANSITIONS {
+                    return Err(ParseError::at(
+                        text,
+                        *at,
+                        format!(
+                            "more than {MAX_TRANSITIONS} transitions (state × letter), the \
+                             limit of an automaton"
+                        ),
+                    )
+                    .into());
+                }
                 if let Some(&old) = seen.get(&(*s, letter)) {
                     if old != *d {
                         return Err(ParseError::at(
@@ -254,6 +287,7 @@ pub fn parse(text: &str, alphabet: &[String]) -> Result<Dfa, MonaError> {
         }
     }
     let names = (0..n).map(|s| format!("m{s}")).collect();
+    let accepting: std::collections::HashSet<usize> = accepting.into_iter().collect();
     let acc = (0..n).map(|s| accepting.contains(&s)).collect();
     let dfa = Dfa::from_transitions(names, alphabet.to_vec(), start, acc, &out)?;
     dfa.check_nonempty()?;

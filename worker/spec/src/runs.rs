@@ -40,9 +40,17 @@ impl Run {
     }
 }
 
+/// The most states all enumerated runs may hold together (`Σ |q|`): the enumeration, its
+/// memory and the report's list of runs stay `O(MAX_RUN_STATES)` whatever `M` is (a 2-cycle at
+/// `M = 3000` has ~1500 runs of up to 3000 states: summarised, not listed).
+pub const MAX_RUN_STATES: usize = 200_000;
+
 /// Too many runs to enumerate (the dynamic programme of [`crate::bound`] still works).
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("more than {limit} accepting runs of length ≤ {max_len}: too many to enumerate")]
+#[error(
+    "more than {limit} accepting runs of length ≤ {max_len}, or more than {MAX_RUN_STATES} \
+     states in all: too many to enumerate"
+)]
 pub struct TooManyRuns {
     /// The enumeration limit.
     pub limit: usize,
@@ -50,78 +58,100 @@ pub struct TooManyRuns {
     pub max_len: usize,
 }
 
+/// Fewest transitions from each state of `dfa_c` to `F̄` (`usize::MAX`: never), `O(|edges|)`.
+fn distance_to_final(dfa_c: &Dfa, succ: &[Vec<usize>]) -> Vec<usize> {
+    let n = dfa_c.len();
+    let mut pred: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (q, rs) in succ.iter().enumerate() {
+        for &r in rs {
+            pred[r].push(q);
+        }
+    }
+    let mut dist = vec![usize::MAX; n];
+    let mut queue = std::collections::VecDeque::new();
+    for q in 0..n {
+        if dfa_c.accepting[q] {
+            dist[q] = 0;
+            queue.push_back(q);
+        }
+    }
+    while let Some(r) = queue.pop_front() {
+        for &q in &pred[r] {
+            if dist[q] == usize::MAX {
+                dist[q] = dist[r] + 1;
+                queue.push_back(q);
+            }
+        }
+    }
+    dist
+}
+
 /// `R_M` of the complement DFA `dfa_c` (its accepting states are `F̄`), cut at the first final
-/// state after `q0`, in depth-first order; at most `limit` runs. Branches that cannot reach `F̄` within the remaining length are cut,
-/// so the work is `O(M · |R_M|)`.
+/// state after `q0`, in depth-first order; at most `limit` runs and [`MAX_RUN_STATES`] states
+/// in all. Branches that cannot reach `F̄` within the remaining length are cut, so every
+/// prefix visited extends to a run and the work is `O(|edges| + MAX_RUN_STATES + M)`. The
+/// search keeps its own stack (no recursion on `M`).
 pub fn accepting_runs(dfa_c: &Dfa, m: usize, limit: usize) -> Result<Vec<Run>, TooManyRuns> {
     let succ: Vec<Vec<usize>> = (0..dfa_c.len()).map(|q| dfa_c.successors(q)).collect();
-    // Fewest transitions from each state to F̄ (usize::MAX: never).
-    let mut dist = vec![usize::MAX; dfa_c.len()];
-    let mut frontier: Vec<usize> = (0..dfa_c.len()).filter(|&q| dfa_c.accepting[q]).collect();
-    for &q in &frontier {
-        dist[q] = 0;
-    }
-    let mut d = 0;
-    while !frontier.is_empty() {
-        d += 1;
-        let mut next = Vec::new();
-        for q in 0..dfa_c.len() {
-            if dist[q] == usize::MAX && succ[q].iter().any(|r| frontier.contains(r)) {
-                dist[q] = d;
-                next.push(q);
+    let dist = distance_to_final(dfa_c, &succ);
+    let too_many = TooManyRuns {
+        limit,
+        max_len: m.saturating_add(1),
+    };
+    let mut out: Vec<Run> = Vec::new();
+    let mut stored = 0usize;
+    // The current prefix, and per position the index of the next successor to try.
+    let mut path = vec![dfa_c.initial];
+    let mut next = vec![0usize];
+    let mut visited = 0usize;
+    loop {
+        let depth = path.len();
+        let q = path[depth - 1];
+        if next[depth - 1] == 0 {
+            // First visit of this prefix.
+            visited += 1;
+            if visited > MAX_RUN_STATES.saturating_add(m).saturating_add(limit) {
+                return Err(too_many);
             }
-        }
-        frontier = next;
-    }
-    struct Search<'a> {
-        dfa_c: &'a Dfa,
-        succ: Vec<Vec<usize>>,
-        dist: Vec<usize>,
-        m: usize,
-        limit: usize,
-        out: Vec<Run>,
-    }
-    fn dfs(s: &mut Search, path: &mut Vec<usize>) -> Result<(), TooManyRuns> {
-        let q = *path.last().unwrap_or(&s.dfa_c.initial);
-        if s.dfa_c.accepting[q] {
-            if s.out.len() >= s.limit {
-                return Err(TooManyRuns {
-                    limit: s.limit,
-                    max_len: s.m + 1,
+            let mut ends = false;
+            if dfa_c.accepting[q] {
+                stored += depth;
+                if out.len() >= limit || stored > MAX_RUN_STATES {
+                    return Err(too_many);
+                }
+                out.push(Run {
+                    states: path.clone(),
                 });
+                ends = depth > 1; // the first final state after q0 ends the run
             }
-            s.out.push(Run {
-                states: path.clone(),
-            });
-            if path.len() > 1 {
-                return Ok(()); // the first final state after q0 ends the run
-            }
-        }
-        if path.len() > s.m {
-            return Ok(());
-        }
-        for k in 0..s.succ[q].len() {
-            let r = s.succ[q][k];
-            // path.len() transitions after this step; r needs dist[r] more.
-            if s.dist[r] == usize::MAX || path.len() + s.dist[r] > s.m {
+            if ends || depth > m {
+                path.pop();
+                next.pop();
+                if path.is_empty() {
+                    break;
+                }
                 continue;
             }
-            path.push(r);
-            dfs(s, path)?;
-            path.pop();
         }
-        Ok(())
+        // The next successor that can still reach F̄ in time: `depth` transitions after this
+        // step, and r needs dist[r] more.
+        let k = next[depth - 1];
+        let Some(off) = succ[q][k..]
+            .iter()
+            .position(|&r| dist[r] != usize::MAX && depth + dist[r] <= m)
+        else {
+            path.pop();
+            next.pop();
+            if path.is_empty() {
+                break;
+            }
+            continue;
+        };
+        next[depth - 1] = k + off + 1;
+        path.push(succ[q][k + off]);
+        next.push(0);
     }
-    let mut s = Search {
-        dfa_c,
-        succ,
-        dist,
-        m,
-        limit,
-        out: Vec::new(),
-    };
-    dfs(&mut s, &mut vec![dfa_c.initial])?;
-    Ok(s.out)
+    Ok(out)
 }
 
 /// Whether the first letter `p` keeps `A^c` in its initial state (`δ(q0, p) = q0`). The paper

@@ -94,6 +94,18 @@ pub(super) fn heterogeneity(
                 let iv = inner.interval(src)?;
                 random.get_or_insert(e.key_at);
                 if kind == "scale_uniform" {
+                    let nominal = sub.parameters.get(&e.name).copied().unwrap_or(0.0);
+                    let most = nominal.abs() * iv.lo.abs().max(iv.hi.abs());
+                    if most > crate::limits::MAX_MAGNITUDE {
+                        return Err(inner.msg(
+                            src,
+                            format!(
+                                "scaled values reach {most:e}; expected the nominal value {nominal} \
+                                 times the factors to stay of magnitude at most {:e}",
+                                crate::limits::MAX_MAGNITUDE
+                            ),
+                        ));
+                    }
                     Draw::ScaleUniform(iv.lo, iv.hi)
                 } else {
                     Draw::Uniform(iv.lo, iv.hi)

@@ -155,8 +155,11 @@ pub(super) fn safety(src: &Src, t: &Tbl, regions: &[Region]) -> R<Safety> {
         .int_in(
             src,
             1,
-            i64::from(u32::MAX),
-            "a positive integer horizon (steps)",
+            i64::from(crate::limits::MAX_HORIZON),
+            &format!(
+                "a positive integer horizon (steps, at most {})",
+                crate::limits::MAX_HORIZON
+            ),
         )? as u32;
     Ok(Safety {
         initial,

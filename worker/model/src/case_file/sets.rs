@@ -63,10 +63,14 @@ pub(super) fn distribution(src: &Src, v: &Val) -> R<Distribution> {
         }
         "exponential" => {
             let rate = inner.num(src)?;
-            if !rate.is_finite() || rate <= 0.0 {
+            if !rate.is_finite() || rate < 1.0 / crate::limits::MAX_MAGNITUDE {
                 return Err(inner.msg(
                     src,
-                    format!("exponential rate {rate}; expected a finite rate > 0 (mean 1/rate)"),
+                    format!(
+                        "exponential rate {rate}; expected a finite rate >= {:e} (mean 1/rate \
+                         within the range of a case's numbers)",
+                        1.0 / crate::limits::MAX_MAGNITUDE
+                    ),
                 ));
             }
             Ok(Distribution::Exponential { rate })
@@ -81,10 +85,21 @@ pub(super) fn distribution(src: &Src, v: &Val) -> R<Distribution> {
             }
             Ok(Distribution::Laplace { mean, scale })
         }
-        _ => Ok(Distribution::RawMoments(inner.numbers(
-            src,
-            "a non-empty array of raw moments `[E s, E s^2, ...]`",
-        )?)),
+        _ => {
+            let expected = "a non-empty array of raw moments `[E s, E s^2, ...]`";
+            let items = inner.array(src, expected)?;
+            if items.is_empty() {
+                return Err(inner.bad(src, expected));
+            }
+            // E[sᵏ] of a variable within the range: at most MAX_MAGNITUDE^k (capped at 1e300).
+            let m = crate::limits::MAX_MAGNITUDE;
+            let moments = items
+                .iter()
+                .enumerate()
+                .map(|(k, v)| v.num_within(src, m.powi(k as i32 + 1).min(1e300)))
+                .collect::<R<Vec<f64>>>()?;
+            Ok(Distribution::RawMoments(moments))
+        }
     }
 }
 

@@ -31,38 +31,41 @@ pub(super) fn spec_section(src: &Src, t: &Tbl, regions: &[Region]) -> R<SpecTask
     let (source, dfa) = match sv.name.as_str() {
         "ltlf" => ltlf_dfa(src, &sv, &alphabet)?,
         "hoa" => {
-            let (file, text) = external(src, &sv, "HOA")?;
+            let (file, rel, text) = external(src, &sv, "HOA")?;
             let d = smallgain_spec::hoa::parse(&text, &alphabet).map_err(|e| match e {
                 smallgain_spec::hoa::HoaError::Parse(p) => located(&file, &sv.key, &p),
                 smallgain_spec::hoa::HoaError::Dfa(d) => sv.msg(src, format!("{file}: {d}")),
             })?;
-            (format!("hoa: {file}"), d)
+            (format!("hoa: {rel}"), d)
         }
         "mona" => {
-            let (file, text) = external(src, &sv, "MONA")?;
+            let (file, rel, text) = external(src, &sv, "MONA")?;
             let d = smallgain_spec::mona::parse(&text, &alphabet).map_err(|e| match e {
                 smallgain_spec::mona::MonaError::Parse(p) => located(&file, &sv.key, &p),
                 smallgain_spec::mona::MonaError::Dfa(d) => sv.msg(src, format!("{file}: {d}")),
             })?;
-            (format!("mona: {file}"), d)
+            (format!("mona: {rel}"), d)
         }
         _ => (
             "inline".to_string(),
             inline_dfa(src, &sv, &alphabet, &names)?,
         ),
     };
-    let horizon = t
-        .req(
-            src,
-            "horizon",
-            "the horizon M in steps (a positive integer)",
-        )?
-        .int_in(
-            src,
-            1,
-            100_000,
-            "a positive integer horizon M (steps, at most 100000)",
-        )? as u32;
+    let hv = t.req(
+        src,
+        "horizon",
+        "the horizon M in steps (a positive integer)",
+    )?;
+    let horizon = hv.int_in(
+        src,
+        1,
+        i64::from(crate::limits::MAX_HORIZON),
+        &format!(
+            "a positive integer horizon M (steps, at most {})",
+            crate::limits::MAX_HORIZON
+        ),
+    )? as u32;
+    check_workload(src, &hv, &dfa, horizon)?;
     let initial = initial_regions(src, t, &names)?;
     Ok(SpecTask {
         source,
@@ -70,6 +73,33 @@ pub(super) fn spec_section(src: &Src, t: &Tbl, regions: &[Region]) -> R<SpecTask
         horizon,
         initial,
     })
+}
+
+/// The decomposition's work (`smallgain_spec::decompose::workload` of `A^c` at `M`) within
+/// [`crate::limits`]'s bounds, refused at the horizon before any of it is done.
+fn check_workload(src: &Src, hv: &Val, dfa: &Dfa, horizon: u32) -> R<()> {
+    use crate::limits::{MAX_SPEC_BITS, MAX_SPEC_ELEMENTS, MAX_SPEC_STEPS};
+    let c = smallgain_spec::complement(dfa);
+    let w = smallgain_spec::decompose::workload(&c, horizon as usize);
+    let over = [
+        (w.steps, MAX_SPEC_STEPS, "steps"),
+        (w.bits, MAX_SPEC_BITS, "bits of horizon sets"),
+        (w.elements, MAX_SPEC_ELEMENTS, "reachability elements"),
+    ]
+    .into_iter()
+    .find(|&(v, max, _)| v > max);
+    match over {
+        None => Ok(()),
+        Some((v, max, what)) => Err(hv.msg(
+            src,
+            format!(
+                "the specification's decomposition at M = {horizon} needs an estimated {v} \
+                 {what} (A^c: {} states, {} transitions, {} pairs of transitions, {} through a \
+                 self-loop), above the limit of {max}; expected a smaller horizon or automaton",
+                w.states, w.edges, w.pairs, w.looping_pairs
+            ),
+        )),
+    }
 }
 
 /// The one specification key of the table.
@@ -110,9 +140,10 @@ fn ltlf_dfa(src: &Src, sv: &Val, alphabet: &[String]) -> R<(String, Dfa)> {
     Ok((format!("ltlf: {text}"), d))
 }
 
-/// The (path as shown, contents) of the `what` file named at `sv`, relative to the case
-/// file's folder.
-fn external(src: &Src, sv: &Val, what: &str) -> R<(String, String)> {
+/// The (path as shown in messages, name as written in the case, contents) of the `what` file
+/// named at `sv`, relative to the case file's folder. The name as written is what the case
+/// records (`spec.source`): it does not depend on how the case's own path was given.
+fn external(src: &Src, sv: &Val, what: &str) -> R<(String, String, String)> {
     let base_dir = Path::new(src.file)
         .parent()
         .map(Path::to_path_buf)
@@ -125,7 +156,7 @@ fn external(src: &Src, sv: &Val, what: &str) -> R<(String, String)> {
             format!("cannot read the {what} file `{}`: {e}", path.display()),
         )
     })?;
-    Ok((path.display().to_string(), text))
+    Ok((path.display().to_string(), rel.to_string(), text))
 }
 
 /// An error in an automaton file, at its own line and column.
@@ -149,17 +180,19 @@ fn inline_dfa(src: &Src, sv: &Val, alphabet: &[String], names: &[&str]) -> R<Dfa
     )?;
     dt.deny_unknown(src, &["states", "initial", "accepting", "transitions"])?;
     let states = dfa_states(src, &dt)?;
+    let index = StateIndex::new(&states);
     let initial = state_of(
         src,
-        &states,
+        &index,
         &dt.req(src, "initial", "the initial state's name")?,
     )?;
     let mut accepting = vec![false; states.len()];
     let acc_v = dt.req(src, "accepting", "an array of accepting state names")?;
     for e in acc_v.array(src, "an array of accepting state names")? {
-        accepting[state_of(src, &states, &e)?] = true;
+        accepting[state_of(src, &index, &e)?] = true;
     }
-    let transitions = dfa_transitions(src, &dt, &states, alphabet, names)?;
+    let transitions = dfa_transitions(src, &dt, &index, alphabet, names)?;
+    drop(index);
     let d = Dfa::from_transitions(states, alphabet.to_vec(), initial, accepting, &transitions)
         .map_err(|e| sv.msg(src, e.to_string()))?;
     d.check_nonempty().map_err(|e| sv.msg(src, e.to_string()))?;
@@ -170,6 +203,7 @@ fn inline_dfa(src: &Src, sv: &Val, alphabet: &[String], names: &[&str]) -> R<Dfa
 fn dfa_states(src: &Src, dt: &Tbl) -> R<Vec<String>> {
     let sv_states = dt.req(src, "states", "an array of state names")?;
     let mut states: Vec<String> = Vec::new();
+    let mut seen: std::collections::HashSet<&str> = std::collections::HashSet::new();
     for e in sv_states.array(src, "an array of state names such as [\"q0\", \"q1\"]")? {
         let n = e.str(src, "a state name as a string")?;
         if n == smallgain_spec::SINK {
@@ -190,7 +224,7 @@ fn dfa_states(src: &Src, dt: &Tbl) -> R<Vec<String>> {
                 ),
             ));
         }
-        if states.iter().any(|s| s == n) {
+        if !seen.insert(n) {
             return Err(e.msg(src, format!("state `{n}` is listed twice")));
         }
         states.push(n.to_string());
@@ -201,17 +235,34 @@ fn dfa_states(src: &Src, dt: &Tbl) -> R<Vec<String>> {
     Ok(states)
 }
 
+/// The states of an inline DFA by name.
+struct StateIndex<'s> {
+    names: &'s [String],
+    index: std::collections::HashMap<&'s str, usize>,
+}
+
+impl<'s> StateIndex<'s> {
+    fn new(names: &'s [String]) -> StateIndex<'s> {
+        let index = names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.as_str(), i))
+            .collect();
+        StateIndex { names, index }
+    }
+}
+
 /// The index of the state named at `v`.
-fn state_of(src: &Src, states: &[String], v: &Val) -> R<usize> {
+fn state_of(src: &Src, states: &StateIndex, v: &Val) -> R<usize> {
     let n = v.str(src, "a state name as a string")?;
-    let refs: Vec<&str> = states.iter().map(String::as_str).collect();
-    states.iter().position(|s| s == n).ok_or_else(|| {
+    states.index.get(n).copied().ok_or_else(|| {
+        let refs: Vec<&str> = states.names.iter().map(String::as_str).collect();
         v.msg(
             src,
             format!(
                 "no state named {}{}; the states are {}",
                 truncated(n),
-                suggestion(n, &refs),
+                suggestion(n, &refs[..refs.len().min(1000)]),
                 list(&refs)
             ),
         )
@@ -239,12 +290,14 @@ fn label_of(src: &Src, alphabet: &[String], names: &[&str], v: &Val) -> R<usize>
 fn dfa_transitions(
     src: &Src,
     dt: &Tbl,
-    states: &[String],
+    states: &StateIndex,
     alphabet: &[String],
     names: &[&str],
 ) -> R<Vec<(usize, usize, usize)>> {
     let tv = dt.req(src, "transitions", "an array of [from, label, to] triples")?;
     let mut transitions = Vec::new();
+    let mut target: std::collections::HashMap<(usize, usize), usize> =
+        std::collections::HashMap::new();
     for e in tv.array(src, "an array of [from, label, to] triples")? {
         let parts = e.array(
             src,
@@ -260,28 +313,37 @@ fn dfa_transitions(
             ));
         };
         let (q, r) = (state_of(src, states, from)?, state_of(src, states, to)?);
-        let letters: Vec<usize> = match label.array(src, "") {
-            Ok(ls) => ls
+        let letters: Vec<usize> = if label.is_array() {
+            label
+                .array(src, "an array of labels")?
                 .iter()
                 .map(|l| label_of(src, alphabet, names, l))
-                .collect::<R<Vec<_>>>()?,
-            Err(_) => vec![label_of(src, alphabet, names, label)?],
+                .collect::<R<Vec<_>>>()?
+        } else {
+            vec![label_of(src, alphabet, names, label)?]
         };
         for a in letters {
-            if let Some(&(_, _, old)) = transitions
-                .iter()
-                .find(|&&(f, l, _): &&(usize, usize, usize)| f == q && l == a)
-            {
+            if let Some(&old) = target.get(&(q, a)) {
                 if old != r {
                     return Err(e.msg(
                         src,
                         format!(
                             "non-deterministic transition: state `{}` on `{}` goes to both `{}` and `{}`",
-                            states[q], alphabet[a], states[old], states[r]
+                            states.names[q], alphabet[a], states.names[old], states.names[r]
                         ),
                     ));
                 }
             }
+            if transitions.len() >= smallgain_spec::dfa::MAX_TRANSITIONS {
+                return Err(e.msg(
+                    src,
+                    format!(
+                        "more than {} transitions (state × letter), the limit of an automaton",
+                        smallgain_spec::dfa::MAX_TRANSITIONS
+                    ),
+                ));
+            }
+            target.insert((q, a), r);
             transitions.push((q, a, r));
         }
     }

@@ -122,12 +122,20 @@ pub(super) fn join(parent: &str, k: &str) -> String {
     }
 }
 
+/// The names, quoted; at most 20 (then how many more), so a message stays short whatever the
+/// input's size.
 pub(super) fn list(names: &[&str]) -> String {
-    names
+    const SHOWN: usize = 20;
+    let mut s = names
         .iter()
+        .take(SHOWN)
         .map(|n| format!("`{n}`"))
         .collect::<Vec<_>>()
-        .join(", ")
+        .join(", ");
+    if names.len() > SHOWN {
+        s.push_str(&format!(" and {} more", names.len() - SHOWN));
+    }
+    s
 }
 
 pub(super) fn list_owned(names: &[String]) -> String {
@@ -310,6 +318,12 @@ impl<'a> Val<'a> {
         })
     }
 
+    /// Whether the value is an array (checked without building an error, which locates
+    /// itself by scanning the file).
+    pub(super) fn is_array(&self) -> bool {
+        matches!(self.node, Node::Value(Value::Array(_)) | Node::Tables(_))
+    }
+
     pub(super) fn is_table(&self) -> bool {
         matches!(
             self.node,
@@ -324,14 +338,30 @@ impl<'a> Val<'a> {
         }
     }
 
-    /// A finite number (integer or float).
+    /// A finite number (integer or float) of magnitude at most
+    /// [`crate::limits::MAX_MAGNITUDE`].
     pub(super) fn num(&self, src: &Src) -> R<f64> {
-        match self.node {
-            Node::Value(Value::Integer(i)) => Ok(*i.value() as f64),
-            Node::Value(Value::Float(f)) if f.value().is_finite() => Ok(*f.value()),
-            Node::Value(Value::Float(_)) => Err(self.bad(src, "a finite number")),
-            _ => Err(self.bad(src, "a number")),
+        self.num_within(src, crate::limits::MAX_MAGNITUDE)
+    }
+
+    /// A finite number of magnitude at most `max`.
+    pub(super) fn num_within(&self, src: &Src, max: f64) -> R<f64> {
+        let v = match self.node {
+            Node::Value(Value::Integer(i)) => *i.value() as f64,
+            Node::Value(Value::Float(f)) if f.value().is_finite() => *f.value(),
+            Node::Value(Value::Float(_)) => return Err(self.bad(src, "a finite number")),
+            _ => return Err(self.bad(src, "a number")),
+        };
+        if v.abs() > max {
+            return Err(self.bad(
+                src,
+                &format!(
+                    "a number of magnitude at most {max:e} (the range every number of a case \
+                     must lie in, see \"Limits\" in docs/case-format.md)"
+                ),
+            ));
         }
+        Ok(v)
     }
 
     fn int(&self, src: &Src, expected: &str) -> R<i64> {

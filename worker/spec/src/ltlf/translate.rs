@@ -48,6 +48,18 @@ pub enum TranslateError {
     /// The progression exceeded the state limit.
     #[error("the formula's automaton has more than {0} states before minimisation")]
     TooLarge(usize),
+    /// The progression exceeded its work budget ([`TRANSLATION_WORK`]).
+    #[error(
+        "translating the formula needs more than {limit} steps (stopped at {work}): its \
+         automaton is too large; expected a smaller formula (fewer nested `X`, `U`, `F` under \
+         `F`/`G`)"
+    )]
+    TooMuchWork {
+        /// The work spent when it stopped.
+        work: u64,
+        /// [`TRANSLATION_WORK`].
+        limit: u64,
+    },
 }
 
 struct Arena {
@@ -191,51 +203,88 @@ fn dnf_true() -> Dnf {
     BTreeSet::from([BTreeSet::new()])
 }
 
-fn absorb(d: Dnf) -> Dnf {
-    let clauses: Vec<BTreeSet<Id>> = d.into_iter().collect();
-    let mut out = Dnf::new();
-    for (i, c) in clauses.iter().enumerate() {
-        let dominated = clauses
-            .iter()
-            .enumerate()
-            .any(|(j, o)| j != i && o.is_subset(c) && (o.len() < c.len() || j < i));
-        if !dominated {
-            out.insert(c.clone());
-        }
-    }
-    out
-}
+/// Work units the translation may spend (clause pairs combined, clauses compared for
+/// absorption, clause atoms stored per state), checked as it goes: a formula whose automaton
+/// blows up (`F(p1 & X^40 p2)`: `2^40` obligations) is refused after `O(TRANSLATION_WORK)`
+/// time and memory instead of exhausting the machine.
+pub const TRANSLATION_WORK: u64 = 30_000_000;
 
-fn dnf_and(a: &Dnf, b: &Dnf) -> Dnf {
-    let mut out = Dnf::new();
-    for x in a {
-        for y in b {
-            out.insert(x.union(y).copied().collect());
-        }
-    }
-    absorb(out)
-}
-
-fn dnf_or(a: &Dnf, b: &Dnf) -> Dnf {
-    absorb(a.union(b).cloned().collect())
+/// The size of a DNF: its clauses' atoms plus one per clause (what copying or comparing it
+/// costs).
+fn atoms(d: &Dnf) -> usize {
+    d.iter().map(|c| c.len() + 1).sum()
 }
 
 struct Translator<'a> {
     arena: &'a Arena,
     prog_memo: HashMap<(Id, Letter), Dnf>,
+    /// Work spent so far (see [`TRANSLATION_WORK`]); once above it every operation returns
+    /// the empty DNF and the caller stops.
+    work: u64,
 }
 
 impl Translator<'_> {
-    fn dnf_of(&self, id: Id) -> Dnf {
-        match &self.arena.nodes[id] {
+    fn spend(&mut self, units: usize) -> bool {
+        self.work = self.work.saturating_add(units as u64);
+        self.work <= TRANSLATION_WORK
+    }
+
+    fn absorb(&mut self, d: Dnf) -> Dnf {
+        if !self.spend(d.len().saturating_mul(atoms(&d))) {
+            return Dnf::new();
+        }
+        let clauses: Vec<BTreeSet<Id>> = d.into_iter().collect();
+        let mut out = Dnf::new();
+        for (i, c) in clauses.iter().enumerate() {
+            let dominated = clauses
+                .iter()
+                .enumerate()
+                .any(|(j, o)| j != i && o.is_subset(c) && (o.len() < c.len() || j < i));
+            if !dominated {
+                out.insert(c.clone());
+            }
+        }
+        out
+    }
+
+    fn and(&mut self, a: &Dnf, b: &Dnf) -> Dnf {
+        let cost = a
+            .len()
+            .saturating_mul(atoms(b))
+            .saturating_add(b.len().saturating_mul(atoms(a)));
+        if !self.spend(cost) {
+            return Dnf::new();
+        }
+        let mut out = Dnf::new();
+        for x in a {
+            for y in b {
+                out.insert(x.union(y).copied().collect());
+            }
+        }
+        self.absorb(out)
+    }
+
+    fn or(&mut self, a: &Dnf, b: &Dnf) -> Dnf {
+        if !self.spend(atoms(a).saturating_add(atoms(b))) {
+            return Dnf::new();
+        }
+        let u = a.union(b).cloned().collect();
+        self.absorb(u)
+    }
+
+    fn dnf_of(&mut self, id: Id) -> Dnf {
+        let arena = self.arena;
+        match &arena.nodes[id] {
             Node::True => dnf_true(),
             Node::False => Dnf::new(),
-            Node::And(v) => v
-                .iter()
-                .fold(dnf_true(), |acc, &x| dnf_and(&acc, &self.dnf_of(x))),
-            Node::Or(v) => v
-                .iter()
-                .fold(Dnf::new(), |acc, &x| dnf_or(&acc, &self.dnf_of(x))),
+            Node::And(v) => v.iter().fold(dnf_true(), |acc, &x| {
+                let d = self.dnf_of(x);
+                self.and(&acc, &d)
+            }),
+            Node::Or(v) => v.iter().fold(Dnf::new(), |acc, &x| {
+                let d = self.dnf_of(x);
+                self.or(&acc, &d)
+            }),
             _ => BTreeSet::from([BTreeSet::from([id])]),
         }
     }
@@ -243,7 +292,9 @@ impl Translator<'_> {
     /// Progression of any formula node through letter `a`.
     fn prog(&mut self, id: Id, a: Letter) -> Dnf {
         if let Some(d) = self.prog_memo.get(&(id, a)) {
-            return d.clone();
+            let d = d.clone();
+            self.spend(atoms(&d));
+            return d;
         }
         let d = match self.arena.nodes[id].clone() {
             Node::True => dnf_true(),
@@ -259,19 +310,23 @@ impl Translator<'_> {
             Node::Until(x, y) => {
                 let py = self.prog(y, a);
                 let px = self.prog(x, a);
-                dnf_or(&py, &dnf_and(&px, &BTreeSet::from([BTreeSet::from([id])])))
+                let keep = self.and(&px, &BTreeSet::from([BTreeSet::from([id])]));
+                self.or(&py, &keep)
             }
             Node::Release(x, y) => {
                 let py = self.prog(y, a);
                 let px = self.prog(x, a);
-                dnf_and(&py, &dnf_or(&px, &BTreeSet::from([BTreeSet::from([id])])))
+                let keep = self.or(&px, &BTreeSet::from([BTreeSet::from([id])]));
+                self.and(&py, &keep)
             }
-            Node::And(v) => v
-                .iter()
-                .fold(dnf_true(), |acc, &x| dnf_and(&acc, &self.prog(x, a))),
-            Node::Or(v) => v
-                .iter()
-                .fold(Dnf::new(), |acc, &x| dnf_or(&acc, &self.prog(x, a))),
+            Node::And(v) => v.iter().fold(dnf_true(), |acc, &x| {
+                let d = self.prog(x, a);
+                self.and(&acc, &d)
+            }),
+            Node::Or(v) => v.iter().fold(Dnf::new(), |acc, &x| {
+                let d = self.prog(x, a);
+                self.or(&acc, &d)
+            }),
         };
         self.prog_memo.insert((id, a), d.clone());
         d
@@ -304,6 +359,7 @@ pub fn to_dfa(f: &Formula, alphabet: &[String]) -> Result<Dfa, TranslateError> {
     let mut tr = Translator {
         arena: &arena,
         prog_memo: HashMap::new(),
+        work: 0,
     };
     let start = (tr.dnf_of(root), false);
     let mut index: BTreeMap<(Dnf, bool), usize> = BTreeMap::new();
@@ -311,6 +367,10 @@ pub fn to_dfa(f: &Formula, alphabet: &[String]) -> Result<Dfa, TranslateError> {
     index.insert(start, 0);
     let mut transitions = Vec::new();
     let mut queue = VecDeque::from([0usize]);
+    let too_large = |work: u64| TranslateError::TooMuchWork {
+        work,
+        limit: TRANSLATION_WORK,
+    };
     while let Some(i) = queue.pop_front() {
         let obligation = states[i].0.clone();
         for a in 0..alphabet.len() {
@@ -319,17 +379,28 @@ pub fn to_dfa(f: &Formula, alphabet: &[String]) -> Result<Dfa, TranslateError> {
             for clause in &obligation {
                 let mut c = dnf_true();
                 for &x in clause {
-                    c = dnf_and(&c, &tr.prog(x, a));
+                    let d = tr.prog(x, a);
+                    c = tr.and(&c, &d);
                 }
-                next = dnf_or(&next, &c);
+                next = tr.or(&next, &c);
                 ends |= clause.iter().all(|&x| tr.last(x, a));
+            }
+            if tr.work > TRANSLATION_WORK {
+                return Err(too_large(tr.work));
             }
             let key = (next, ends);
             let j = match index.get(&key) {
                 Some(&j) => j,
                 None => {
-                    if states.len() >= LIMIT {
-                        return Err(TranslateError::TooLarge(LIMIT));
+                    let atoms: usize = key.0.iter().map(|c| c.len() + 1).sum();
+                    if states.len() >= LIMIT
+                        || (states.len() + 1).saturating_mul(alphabet.len())
+                            > crate::dfa::MAX_TRANSITIONS
+                    {
+                        return Err(TranslateError::TooLarge(states.len()));
+                    }
+                    if !tr.spend(atoms.saturating_mul(2)) {
+                        return Err(too_large(tr.work));
                     }
                     states.push(key.clone());
                     index.insert(key, states.len() - 1);
