@@ -15,6 +15,14 @@ if [ "${#need[@]}" -gt 0 ]; then
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need[@]}" >/dev/null
 fi
+# Octave runs the MATLAB export in tests/plots_export.rs (octave-cli; without its recommends:
+# 131 packages, ~300 MB installed, about a minute).
+if ! command -v octave-cli >/dev/null; then
+  echo "setup: installing octave (for the MATLAB export's test)" >&2
+  SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends octave >/dev/null
+fi
 command -v cargo >/dev/null || { echo "setup: cargo not found (install Rust with rustup)" >&2; exit 1; }
 # The Python front (python/, `import smallgain`): a venv with maturin, pytest and numpy, plus
 # tqdm, sympy and the notebook test's nbclient/nbformat/ipykernel. Kept between runs outside

@@ -197,3 +197,42 @@ fn bad_subsystem_index_is_an_input_error() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("1000 subsystems"), "{}", stderr(&o));
 }
+
+/// `--method` and `--forms` are one choice: `--method sos` (alone) gets the SOS form, a
+/// `--forms` list without sos is refused with the reason, and the output names the form and
+/// what it means in its first lines (csbc and run alike).
+#[test]
+fn method_sos_gets_an_sos_certificate_and_the_form_is_named_first() {
+    let (code, v) = csbc_json(&["examples/room.toml", "--method", "sos"]);
+    assert_eq!(code, 0, "{v}");
+    assert_eq!(v[0]["outcome"]["certificate"]["method"], "sos", "{v}");
+    let o = smallgain(&["csbc", "--method", "search", "--forms", "tube,exp"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stdout(&o));
+    assert!(
+        stderr(&o).contains("--method search (alias sos)")
+            && stderr(&o).contains("does not include sos"),
+        "{}",
+        stderr(&o)
+    );
+    // `fixed` holds for every form: the tube with the case's controller.
+    let o = smallgain(&["csbc", "--method", "fixed", "--forms", "tube"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = stdout(&o);
+    let first: Vec<&str> = out.lines().take(3).collect();
+    assert!(first[0].starts_with("forms tried: tube"), "{out}");
+    assert_eq!(first[1], "subsystem 0:", "{out}");
+    assert!(
+        first[2].starts_with("  form:        tube = an invariant box"),
+        "{out}"
+    );
+    let tmp = tempfile::tempdir().expect("tmp");
+    let dir = tmp.path().join("out").to_string_lossy().into_owned();
+    let o = smallgain(&["run", "--forms", "tube", "--in-process", "--out", &dir]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = stdout(&o);
+    let third = out.lines().nth(2).unwrap_or_default();
+    assert!(
+        third.starts_with("  form:         tube (1 class): an invariant box"),
+        "{out}"
+    );
+}

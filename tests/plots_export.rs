@@ -1,8 +1,9 @@
 //! `run --plots` draws the plots a reader of the paper expects (the certificate, the network's
 //! trajectories for every state coordinate, P(violation) against the horizon and the network
 //! size on log scales), each decoded here; `export` writes certificates other tools load, and
-//! the sympy (python3 + sympy) and C (cc) exports evaluate to the Rust value of the report's
-//! certificate at 100 points.
+//! the C (cc), MATLAB (Octave, vectorised) and sympy (python3 + sympy) exports evaluate to the
+//! Rust value of the report's certificate at 100 points (Julia, not installed here, is checked
+//! for the shapes it is written in).
 #![allow(unused_crate_dependencies)] // a test or bench target uses only some of the package's dependencies
 
 mod common;
@@ -236,11 +237,17 @@ impl RustCert {
             smallgain_poly::parse_poly(s, &|n| (n == "T").then_some(t), &|_| None)
                 .expect("the certificate parses")
         };
+        let centred = c["centring"].as_array().is_some_and(|a| !a.is_empty());
+        let text = if centred {
+            "barrier_centred_text"
+        } else {
+            "barrier_text"
+        };
         RustCert {
-            barrier: parse(c["barrier_centred_text"].as_str().expect("centred text")),
+            barrier: parse(c[text].as_str().expect("barrier text")),
             controller: parse(c["controller_text"][0].as_str().expect("controller")),
-            centre: c["centring"][0]["centre"].as_f64().expect("centre"),
-            half_width: c["centring"][0]["half_width"].as_f64().expect("h"),
+            centre: c["centring"][0]["centre"].as_f64().unwrap_or(0.0),
+            half_width: c["centring"][0]["half_width"].as_f64().unwrap_or(1.0),
         }
     }
 
@@ -267,6 +274,219 @@ fn numbers(text: &str) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// `smallgain export REPORT --to TO -o DIR/FILE`.
+fn export(report: &Path, to: &str, file: &Path) {
+    let (r, f) = (report.to_string_lossy(), file.to_string_lossy());
+    let o = smallgain(&["export", &r, "--to", to, "-o", &f]);
+    assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+}
+
+/// The C export compiled with `cc` (and `-lm`) and run on one state per line: `B u` of
+/// class 0 per point, then the subsystem → class map at `probe` (and at -1 and `probe + 1`).
+fn c_eval(dir: &Path, c: &Path, points: &str, probe: usize) -> (Vec<(f64, f64)>, String) {
+    let main = dir.join("main.c");
+    std::fs::write(
+        &main,
+        format!(
+            "#include <stdio.h>\n#include <stdlib.h>\n#include \"{}\"\nint main(void) {{\n    char line[64];\n    printf(\"class_of %d %d %d\\n\", smallgain_class_of({probe}), smallgain_class_of(-1), smallgain_class_of({}));\n    while (fgets(line, sizeof line, stdin)) {{\n        double x[1] = {{strtod(line, NULL)}}, u[1];\n        if (smallgain_controller(0, x, u) != 0) return 1;\n        printf(\"%.17g %.17g\\n\", smallgain_barrier(0, x), u[0]);\n    }}\n    return 0;\n}}\n",
+            c.display(),
+            probe + 1
+        ),
+    )
+    .expect("main.c");
+    let exe = dir.join("cert");
+    let cc = Command::new("cc")
+        .args(["-std=c99", "-O0", "-Wall", "-Werror", "-o"])
+        .arg(&exe)
+        .arg(&main)
+        .arg("-lm")
+        .output()
+        .expect("cc runs");
+    assert!(
+        cc.status.success(),
+        "cc: {}",
+        String::from_utf8_lossy(&cc.stderr)
+    );
+    let got = run_with_stdin(Command::new(&exe), points);
+    let (head, rest) = got.split_once('\n').expect("a class_of line");
+    (numbers(rest), head.to_string())
+}
+
+/// The MATLAB export run by Octave (`octave-cli`, Debian's `octave`; `None` without it) on
+/// the points as ONE call on an N-by-1 matrix, class 1: `B u` per point, and the class map's
+/// length and whether every entry is 1.
+fn octave_eval(dir: &Path, m: &Path, points: &str) -> Option<(Vec<(f64, f64)>, String)> {
+    let found = Command::new("octave-cli")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !found {
+        eprintln!("note: no octave-cli (deploy/setup.sh installs it): MATLAB export not run");
+        return None;
+    }
+    let pts = dir.join("points.txt");
+    std::fs::write(&pts, points).expect("points");
+    let stem = m.file_stem().expect("stem").to_string_lossy().into_owned();
+    let script = format!(
+        "addpath('{}'); x = load('{}'); [B, u, in_box, class_of] = {stem}(x, 1); \
+         assert(isequal(size(B), [rows(x), 1]) && isequal(size(u), [rows(x), 1])); \
+         assert(all(isnan(in_box))); \
+         printf('class_of %d %d\\n', numel(class_of), all(class_of == 1)); \
+         printf('%.17g %.17g\\n', [B, u]');",
+        m.parent().expect("dir").display(),
+        pts.display()
+    );
+    let o = Command::new("octave-cli")
+        .args(["--norc", "--quiet", "--eval", &script])
+        .output()
+        .expect("octave-cli runs");
+    assert!(
+        o.status.success(),
+        "octave: {}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let got = String::from_utf8_lossy(&o.stdout).into_owned();
+    let (head, rest) = got.split_once('\n').expect("a class_of line");
+    Some((numbers(rest), head.to_string()))
+}
+
+/// The sympy export loaded as it is and evaluated exactly at the points (class 0), with the
+/// class map's length; `None` without a python3 that has sympy.
+fn sympy_eval(py: &Path, points: &str) -> Option<(Vec<(f64, f64)>, String)> {
+    let Some(python) = python_with_sympy() else {
+        eprintln!("note: no python3 with sympy: the sympy export's round trip is skipped");
+        return None;
+    };
+    let script = format!(
+        "import sys, sympy\nexec(open({:?}).read())\nprint('class_of', len(class_of), set(class_of))\nfor line in sys.stdin:\n    if not line.strip(): continue\n    x = sympy.Rational(line.strip())\n    b = B.subs(states[0], x)\n    v = u[0].subs(states[0], x)\n    print(repr(float(b)), repr(float(v)))\n",
+        py.to_string_lossy()
+    );
+    let mut cmd = Command::new(python);
+    cmd.args(["-c", &script]);
+    let got = run_with_stdin(cmd, points);
+    let (head, rest) = got.split_once('\n').expect("a class_of line");
+    Some((numbers(rest), head.to_string()))
+}
+
+/// The shapes of a Julia script this export writes, checked without Julia (none here): the
+/// brackets balance on every line, every line is a comment, `using`, `@polyvar`, an
+/// assignment or a one-line function definition, and `exp` is applied only to a number (the
+/// exponent polynomial evaluated at a point: `exp` of a DynamicPolynomials polynomial is not
+/// defined).
+fn check_julia_shapes(jl: &str) {
+    let ident = |s: &str| {
+        s.chars()
+            .next()
+            .is_some_and(|c| c.is_alphabetic() || c == '_')
+            && s.chars().all(|c| c.is_alphanumeric() || c == '_')
+    };
+    let mut depth = 0i64;
+    let mut open_line = String::new();
+    for line in jl.lines() {
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        if depth == 0 {
+            open_line = t.to_string();
+            let ok = t.starts_with("using ")
+                || t.starts_with("@polyvar ")
+                || t.split_once(" = ").is_some_and(|(lhs, _)| {
+                    ident(lhs)
+                        || lhs
+                            .strip_suffix(')')
+                            .and_then(|l| l.split_once('('))
+                            .is_some_and(|(f, args)| ident(f) && args.split(", ").all(ident))
+                });
+            assert!(ok, "not a Julia statement this export writes: {t}\n{jl}");
+        }
+        for ch in t.chars() {
+            match ch {
+                '(' | '[' | '{' => depth += 1,
+                ')' | ']' | '}' => depth -= 1,
+                _ => {}
+            }
+            assert!(depth >= 0, "unbalanced: {t}");
+        }
+        for (at, _) in t.match_indices("exp(") {
+            assert!(
+                t[at..].starts_with("exp(_at(q_"),
+                "exp of something other than an evaluated exponent: {t}"
+            );
+        }
+    }
+    assert_eq!(depth, 0, "unclosed bracket from: {open_line}");
+}
+
+/// The C (cc), MATLAB (Octave, one vectorised call on all points) and sympy exports of a
+/// one-state report agree with `want` (Rust's `B` and `u` with their terms' magnitudes) and
+/// with each other at every point; the subsystem → class map is in each. Returns the C values.
+fn check_targets(
+    tmp: &Path,
+    report: &Path,
+    xs: &[f64],
+    want: &[((f64, f64), (f64, f64))],
+    subsystems: usize,
+) -> Vec<(f64, f64)> {
+    let points: String = xs.iter().map(|x| format!("{x:?}\n")).collect();
+    let check = |what: &str, got: &[(f64, f64)]| {
+        assert_eq!(got.len(), xs.len(), "{what}");
+        for ((x, (b, u)), ((wb, sb), (wu, su))) in xs.iter().zip(got).zip(want) {
+            assert!(agree(*b, *wb, *sb), "{what}: B({x}) = {b}, Rust {wb}");
+            assert!(agree(*u, *wu, *su), "{what}: u({x}) = {u}, Rust {wu}");
+        }
+    };
+    let c = tmp.join("cert.c");
+    export(report, "c", &c);
+    let (from_c, map) = c_eval(tmp, &c, &points, subsystems - 1);
+    check("C", &from_c);
+    assert_eq!(map, "class_of 0 -1 -1", "C class map");
+    let m = tmp.join("room_cert.m");
+    export(report, "matlab", &m);
+    let text = std::fs::read_to_string(&m).expect("m");
+    assert!(
+        text.starts_with("function [B, u, in_box, class_of] = room_cert(x, cls)"),
+        "{text}"
+    );
+    if let Some((from_octave, map)) = octave_eval(tmp, &m, &points) {
+        check("MATLAB (Octave)", &from_octave);
+        for (x, (o, c)) in xs.iter().zip(from_octave.iter().zip(&from_c)) {
+            let scale = want[0].0 .1.max(1.0);
+            assert!(
+                agree(o.0, c.0, scale),
+                "Octave B({x}) = {} vs C {}",
+                o.0,
+                c.0
+            );
+        }
+        assert_eq!(map, format!("class_of {subsystems} 1"), "MATLAB class map");
+    }
+    let py = tmp.join("cert.py");
+    export(report, "sympy", &py);
+    if let Some((from_sympy, map)) = sympy_eval(&py, &points) {
+        check("sympy", &from_sympy);
+        assert_eq!(
+            map,
+            format!("class_of {subsystems} {{0}}"),
+            "sympy class map"
+        );
+    }
+    let jl = tmp.join("cert.jl");
+    export(report, "julia", &jl);
+    let jl = std::fs::read_to_string(&jl).expect("jl");
+    assert!(
+        jl.contains("using DynamicPolynomials") && jl.contains("@polyvar T"),
+        "{jl}"
+    );
+    assert!(jl.contains(&format!(
+        "class_of = [1{}]",
+        ", 1".repeat(subsystems.min(20) - 1)
+    )));
+    check_julia_shapes(&jl);
+    from_c
+}
+
 #[test]
 fn exports_of_the_room_certificate_round_trip() {
     let tmp = tempfile::tempdir().expect("tmp");
@@ -289,89 +509,70 @@ fn exports_of_the_room_certificate_round_trip() {
         "{degree}"
     );
     let rust = RustCert::of(&report);
-    let rf = report_file.to_string_lossy().into_owned();
-    let export = |to: &str, file: &str| {
-        let f = tmp.path().join(file);
-        let o = smallgain(&["export", &rf, "--to", to, "-o", &f.to_string_lossy()]);
-        assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
-        f
-    };
-    // Every target is written; the JSON export reads back with the report's texts.
-    let j = export("json", "cert.json");
+    // The JSON export reads back with the report's texts and the class map.
+    let j = tmp.path().join("cert.json");
+    export(&report_file, "json", &j);
     let jv: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&j).expect("json")).expect("JSON");
-    assert_eq!(jv["schema"], "smallgain-export/0");
+    assert_eq!(jv["schema"], "smallgain-export/1");
     assert_eq!(
         jv["classes"][0]["barrier"]["text"],
         report["classes"][0]["report"]["outcome"]["certificate"]["barrier_centred_text"]
     );
-    let m = std::fs::read_to_string(export("matlab", "room_cert.m")).expect("m");
-    assert!(
-        m.starts_with("function [B, u, in_box] = room_cert(x, cls)"),
-        "{m}"
-    );
-    let jl = std::fs::read_to_string(export("julia", "cert.jl")).expect("jl");
-    assert!(
-        jl.contains("using DynamicPolynomials") && jl.contains("@polyvar T"),
-        "{jl}"
-    );
-    let py = export("sympy", "cert.py");
-    let c = export("c", "cert.c");
-
+    assert_eq!(jv["class_of"], report["class_of"]);
     // 100 points across the state set X = [1, 50], written as shortest round-trip decimals.
     let xs: Vec<f64> = (0..100).map(|i| 1.0 + 49.0 * i as f64 / 99.0).collect();
-    let points: String = xs.iter().map(|x| format!("{x:?}\n")).collect();
     let want: Vec<((f64, f64), (f64, f64))> = xs
         .iter()
         .map(|&x| (rust.barrier(x), eval_abs(&rust.controller, x)))
         .collect();
-    let check = |what: &str, got: &[(f64, f64)]| {
-        assert_eq!(got.len(), xs.len(), "{what}");
-        for ((x, (b, u)), ((wb, sb), (wu, su))) in xs.iter().zip(got).zip(&want) {
-            assert!(agree(*b, *wb, *sb), "{what}: B({x}) = {b}, Rust {wb}");
-            assert!(agree(*u, *wu, *su), "{what}: u({x}) = {u}, Rust {wu}");
-        }
-    };
+    check_targets(tmp.path(), &report_file, &xs, &want, 1000);
+}
 
-    // C: compiled with cc and run.
-    let main = tmp.path().join("main.c");
-    std::fs::write(
-        &main,
-        format!(
-            "#include <stdio.h>\n#include <stdlib.h>\n#include \"{}\"\nint main(void) {{\n    char line[64];\n    while (fgets(line, sizeof line, stdin)) {{\n        double x[1] = {{strtod(line, NULL)}}, u[1];\n        if (smallgain_controller(0, x, u) != 0) return 1;\n        printf(\"%.17g %.17g\\n\", smallgain_barrier(0, x), u[0]);\n    }}\n    return 0;\n}}\n",
-            c.display()
-        ),
-    )
-    .expect("main.c");
-    let exe = tmp.path().join("cert");
-    let cc = Command::new("cc")
-        .args(["-std=c99", "-O0", "-Wall", "-Werror", "-o"])
-        .arg(&exe)
-        .arg(&main)
-        .output()
-        .expect("cc runs");
-    assert!(
-        cc.status.success(),
-        "cc: {}",
-        String::from_utf8_lossy(&cc.stderr)
+/// An exponential certificate: every target's `B` is `exp(q)` (q from the report, evaluated in
+/// Rust), and the Julia export applies `exp` only to the evaluated exponent.
+#[test]
+fn exports_of_an_exp_certificate_evaluate_exp_of_q() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let room = std::fs::read_to_string(root().join("examples/room.toml")).expect("room");
+    let case = write_case(
+        &tmp,
+        "room10.toml",
+        &room.replace("count = 1000", "count = 10"),
     );
-    let got = run_with_stdin(Command::new(&exe), &points);
-    check("C", &numbers(&got));
-
-    // sympy: loaded as it is, evaluated exactly at the same decimals.
-    match python_with_sympy() {
-        None => eprintln!("note: no python3 with sympy: the sympy export's round trip is skipped"),
-        Some(python) => {
-            let script = format!(
-                "import sys, sympy\nexec(open({:?}).read())\nfor line in sys.stdin:\n    if not line.strip(): continue\n    x = sympy.Rational(line.strip())\n    b = B.subs(states[0], x)\n    v = u[0].subs(states[0], x)\n    print(repr(float(b)), repr(float(v)))\n",
-                py.to_string_lossy()
-            );
-            let mut cmd = Command::new(python);
-            cmd.args(["-c", &script]);
-            let got = run_with_stdin(cmd, &points);
-            check("sympy", &numbers(&got));
-        }
-    }
+    let dir = tmp.path().join("room");
+    let out = dir.to_string_lossy().into_owned();
+    let o = smallgain(&[
+        "run",
+        &case,
+        "--out",
+        &out,
+        "--in-process",
+        "--forms",
+        "exp",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+    let report_file = dir.join("report.json");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report_file).expect("report"))
+            .expect("JSON");
+    assert_eq!(report["classes"][0]["breakdown"]["form"], "exp", "{report}");
+    let rust = RustCert::of(&report);
+    // Inside X0 ∪ the safe band, where exp(q) is of moderate size.
+    let xs: Vec<f64> = (0..100).map(|i| 17.0 + 6.0 * i as f64 / 99.0).collect();
+    let want: Vec<((f64, f64), (f64, f64))> = xs
+        .iter()
+        .map(|&x| {
+            let (q, sq) = rust.barrier(x);
+            // exp amplifies q's rounding error by |exp(q)|: the scale is exp(q)·(|terms|).
+            (
+                (q.exp(), q.exp() * sq.max(1.0)),
+                eval_abs(&rust.controller, x),
+            )
+        })
+        .collect();
+    let from_c = check_targets(tmp.path(), &report_file, &xs, &want, 10);
+    assert!(from_c.iter().all(|(b, _)| *b > 0.0), "B = exp(q) > 0");
 }
 
 fn run_with_stdin(mut cmd: Command, input: &str) -> String {

@@ -130,6 +130,19 @@ fn room_empirical_probability_is_at_least_the_certified_bound() {
     for w in by.windows(2) {
         assert!(w[1]["certified"].as_f64() <= w[0]["certified"].as_f64());
     }
+    // Every observed state x(0..=T_d) counts; the curve at T = T_d is the total.
+    let first: Vec<u64> = sim["first_violation"]
+        .as_array()
+        .expect("first_violation")
+        .iter()
+        .filter_map(serde_json::Value::as_u64)
+        .collect();
+    assert_eq!(first.len(), 11);
+    assert_eq!(
+        sim["satisfied"].as_u64(),
+        Some(2000 - first.iter().sum::<u64>())
+    );
+    assert_eq!(by[9]["empirical"], sim["empirical"], "{sim}");
     // Same seed, same result.
     let first = sim["first_violation"].clone();
     let o = simulate(&dir, "2000", "5");
@@ -202,6 +215,18 @@ fn kuramoto_spec_empirical_probability_is_at_least_the_certified_bound() {
             l["ci95"][1].as_f64().unwrap(),
         );
         assert!(lo <= empirical && empirical <= hi, "{l}");
+        // M = 7 letters L(x(0..=6)): one entry per observed state, every one counted.
+        let first: Vec<u64> = l["first_violation"]
+            .as_array()
+            .expect("first_violation")
+            .iter()
+            .filter_map(serde_json::Value::as_u64)
+            .collect();
+        assert_eq!(first.len(), 7, "{l}");
+        assert_eq!(
+            l["satisfied"].as_u64(),
+            Some(500 - first.iter().sum::<u64>())
+        );
     }
 }
 

@@ -200,14 +200,48 @@ fn located(path: Option<&Path>, e: &ProblemError, i: usize) -> String {
 }
 
 impl CaseInput {
-    /// `--forms LIST`: restricts the certificate forms the jobs try (overrides the case's
-    /// `[synthesis] forms`); `None` leaves the case's choice.
-    pub fn restrict_forms(&mut self, list: Option<&str>) -> Result<(), BadInput> {
-        if let Some(list) = list {
-            let forms = smallgain_barrier::forms::parse_forms(list)
-                .map_err(|e| BadInput::new(format!("--forms: {e}")))?;
-            self.case.synthesis.forms = forms.iter().map(|f| f.name().to_string()).collect();
+    /// `--forms LIST` and `--method` as one choice (overrides the case's `[synthesis]
+    /// forms`). `search` (alias `sos`), `relaxation` and `cegis` say how the polynomial
+    /// barrier (the `sos` form) and its controller are synthesised: given alone they select
+    /// that form (`--method sos` gets an SOS certificate, not a tube), and with `--forms` the
+    /// list must contain `sos` (else the method would be ignored: an error). `fixed` (the
+    /// case's controller unchanged) holds for every form (`tube` and `exp` always use the
+    /// given controller) and selects none. Neither flag: the case's choice.
+    pub fn restrict_forms(
+        &mut self,
+        method: Option<Method>,
+        list: Option<&str>,
+    ) -> Result<(), BadInput> {
+        use smallgain_barrier::forms::{parse_forms, Form};
+        let sos_only = method.filter(|m| *m != Method::Fixed);
+        let forms = match (list, sos_only) {
+            (Some(list), _) => {
+                parse_forms(list).map_err(|e| BadInput::new(format!("--forms: {e}")))?
+            }
+            (None, Some(_)) => vec![Form::Sos],
+            (None, None) => return Ok(()),
+        };
+        if let (Some(m), Some(list)) = (sos_only, list) {
+            if !forms.contains(&Form::Sos) {
+                return Err(BadInput::new(format!(
+                    "--method {}: chooses how the sos form's barrier and controller are \
+                     synthesised, but --forms {list} does not include sos (the method would be \
+                     ignored); add sos to --forms, or drop --method",
+                    method_name(m)
+                )));
+            }
         }
+        self.case.synthesis.forms = forms.iter().map(|f| f.name().to_string()).collect();
         Ok(())
+    }
+}
+
+/// `--method`'s value as the user may have typed it.
+fn method_name(m: Method) -> &'static str {
+    match m {
+        Method::Search => "search (alias sos)",
+        Method::Fixed => "fixed",
+        Method::Relaxation => "relaxation",
+        Method::Cegis => "cegis",
     }
 }

@@ -211,9 +211,9 @@ pub fn method_notes(l: &Loaded) -> Vec<String> {
         ),
         "noise: the model's distributions, independent across subsystems and time".to_string(),
         format!(
-            "a run satisfies the task iff no observation x(k), k = 0..{} (the paper's [0, T_d)), \
-             is in an unsafe region ({}) {}",
-            l.case.safety.horizon.saturating_sub(1),
+            "a run satisfies the task iff no observation x(k), k = 0..{} (T_d transitions, the \
+             last state included: the event Theorem 3.3 bounds), is in an unsafe region ({}) {}",
+            l.case.safety.horizon,
             l.case
                 .safety
                 .unsafe_regions

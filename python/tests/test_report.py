@@ -47,7 +47,8 @@ def test_simulate_arrays_have_the_documented_shapes(room_run):
     assert sim.trajectories.dtype == np.float64
     assert sim.steps.shape == sim.first_violation.shape == (horizon + 1,)
     assert sim.runs == 300
-    assert sim.satisfied == sim.runs - int(sim.first_violation[:horizon].sum())
+    # Every observed state x(0..T_d) counts, the last one too.
+    assert sim.satisfied == sim.runs - int(sim.first_violation.sum())
     lo, hi = sim.ci95
     assert 0.0 <= lo <= sim.empirical <= hi <= 1.0
     assert sim.certified_lower_bound == report.lower_bound

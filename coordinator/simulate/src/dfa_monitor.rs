@@ -71,8 +71,9 @@ impl DfaMonitor {
 }
 
 impl Monitor for DfaMonitor {
-    fn horizon(&self) -> u32 {
-        self.horizon
+    /// `M` letters `L(x(0)), …, L(x(M − 1))`: the last observed state is `x(M − 1)`.
+    fn last_step(&self) -> u32 {
+        self.horizon.saturating_sub(1)
     }
 
     fn start(&self) -> u32 {

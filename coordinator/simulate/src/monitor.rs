@@ -1,6 +1,7 @@
 //! What the simulator asks of a specification monitor, and the safety monitor: the single
-//! reachability element task — start in `initial`, avoid the union of the `unsafe` regions for
-//! `k ∈ [0, T_d)`, regions combined over subsystems by their quantifier (`any`: one subsystem
+//! reachability element task — start in `initial`, avoid the union of the `unsafe` regions at
+//! every step `k = 0, …, T_d` (`T_d` transitions, the certified event of docs/soundness.md §5),
+//! regions combined over subsystems by their quantifier (`any`: one subsystem
 //! in the set suffices; `all`: every subsystem at once). The DFA monitor of a `[spec]`
 //! ([`crate::DfaMonitor`]) implements the same [`Monitor`] trait with its automaton state as
 //! the monitor state.
@@ -35,8 +36,11 @@ pub enum Verdict {
 
 /// Monitors one run of the network.
 pub trait Monitor: Sync {
-    /// The horizon `T_d`: observations at `k = 0, …, T_d − 1` decide the specification.
-    fn horizon(&self) -> u32;
+    /// The last step `K` whose observation decides the specification: the states
+    /// `x(0), …, x(K)` are observed, every one of them counts, nothing after `K` is simulated.
+    /// A safety task of horizon `T_d` (transitions): `K = T_d`; a DFA specification over `M`
+    /// letters: `K = M − 1`.
+    fn last_step(&self) -> u32;
     /// The monitor state before the first observation.
     fn start(&self) -> u32 {
         0
@@ -204,7 +208,7 @@ impl SafetyMonitor {
 }
 
 impl Monitor for SafetyMonitor {
-    fn horizon(&self) -> u32 {
+    fn last_step(&self) -> u32 {
         self.horizon
     }
 

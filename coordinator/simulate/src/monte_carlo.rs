@@ -33,17 +33,18 @@ pub struct Settings {
 pub struct Outcome {
     /// Runs simulated.
     pub runs: u64,
-    /// Runs that satisfy the specification over `k ∈ [0, T_d)`.
+    /// Runs that satisfy the specification: no violation in any observed state
+    /// `x(0), …, x(K)` (`K` = [`Monitor::last_step`]: `T_d` for a safety task).
     pub satisfied: u64,
     /// `first_violation[k]`: runs whose first violation was seen in the observation of
-    /// `x(k)`, `k = 0, …, T_d` (the entry `T_d` is one step beyond the specification).
+    /// `x(k)`, `k = 0, …, K`; every entry counts against `satisfied`.
     pub first_violation: Vec<u64>,
     /// Runs (among the violating ones) whose first violation was leaving the state set.
     pub outside_state_set: u64,
     /// Runs stopped, without a violation, when a subsystem left the state set (the certified
     /// event "reach the unsafe set before leaving `X`").
     pub stopped_at_exit: u64,
-    /// Recorded trajectories of the chosen subsystem: `[run][k][state]`, `k = 0, …, T_d`
+    /// Recorded trajectories of the chosen subsystem: `[run][k][state]`, `k = 0, …, K`
     /// (recorded runs are simulated to the end even after a violation).
     pub trajectories: Vec<Vec<Vec<f64>>>,
     /// Wall-clock seconds.
@@ -53,10 +54,16 @@ pub struct Outcome {
 }
 
 impl Outcome {
-    /// Runs satisfying the safety task over `k ∈ [0, t)` (first violation at `t` or later).
-    /// Meaningful for safety monitors (a violated prefix stays violated).
+    /// Runs satisfying the safety task of horizon `t` (`t` transitions: no violation in
+    /// `x(0), …, x(t)`; first violation after step `t`, or none). The event Theorem 3.3 bounds
+    /// at horizon `t` (docs/soundness.md §5). Meaningful for safety monitors (a violated prefix
+    /// stays violated).
     pub fn satisfied_within(&self, t: u32) -> u64 {
-        let violated: u64 = self.first_violation.iter().take(t as usize).sum();
+        let violated: u64 = self
+            .first_violation
+            .iter()
+            .take((t as usize).saturating_add(1))
+            .sum();
         self.runs - violated
     }
 }
@@ -104,8 +111,8 @@ fn one_run<C: Controller + ?Sized, M: Monitor + ?Sized>(
     let mut first = None;
     let mut stopped = false;
     let mut decided = false;
-    let t_d = monitor.horizon();
-    for k in 0..=t_d {
+    let last = monitor.last_step();
+    for k in 0..=last {
         if let Some(t) = trajectory.as_mut() {
             t.push(b.x[at..at + d].to_vec());
         }
@@ -128,7 +135,7 @@ fn one_run<C: Controller + ?Sized, M: Monitor + ?Sized>(
                 break;
             }
         }
-        if k == t_d {
+        if k == last {
             break;
         }
         net.step(
@@ -143,7 +150,7 @@ fn one_run<C: Controller + ?Sized, M: Monitor + ?Sized>(
         std::mem::swap(&mut b.x, &mut b.next);
     }
     if !decided && !monitor.pending_at_end_satisfies(mstate) {
-        first = Some((t_d, Violation::Unsafe));
+        first = Some((last, Violation::Unsafe));
     }
     Ok(RunResult {
         first_violation: first,
@@ -172,7 +179,7 @@ pub fn monte_carlo<C: Controller, M: Monitor>(
     let pool = builder
         .build()
         .map_err(|e| SimulateError::Model(format!("thread pool: {e}")))?;
-    let t_d = monitor.horizon();
+    let last = monitor.last_step();
     let n = net.count * net.dim();
     let results: Vec<Result<RunResult, SimulateError>> = pool.install(|| {
         (0..settings.runs as usize)
@@ -191,7 +198,7 @@ pub fn monte_carlo<C: Controller, M: Monitor>(
     let mut out = Outcome {
         runs: settings.runs,
         satisfied: 0,
-        first_violation: vec![0; t_d as usize + 1],
+        first_violation: vec![0; last as usize + 1],
         outside_state_set: 0,
         stopped_at_exit: 0,
         trajectories: Vec::new(),
@@ -211,7 +218,7 @@ pub fn monte_carlo<C: Controller, M: Monitor>(
             out.trajectories.push(t);
         }
     }
-    out.satisfied = out.satisfied_within(t_d);
+    out.satisfied = out.runs - out.first_violation.iter().sum::<u64>();
     out.seconds = t0.elapsed().as_secs_f64();
     Ok(out)
 }

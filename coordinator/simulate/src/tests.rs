@@ -173,3 +173,55 @@ fn unfed_internal_inputs_take_the_unconnected_value() {
         assert!((a - b).abs() < 1e-12, "{next:?} vs {want:?}");
     }
 }
+
+/// Deterministic drift `T⁺ = T + 0.31` from `T(0) ∈ [19.95, 20]`: `T(9) ≤ 22.79 < 23` and
+/// `T(10) ≥ 23.05`, so every run is safe at `k = 0, …, 9` and unsafe (`p2 = [23, 50]`) exactly
+/// at the last step `k = T_d = 10`. The certified event includes `x(T_d)` (docs/soundness.md
+/// §5): every run violates, and the curve over horizons counts `x(0), …, x(t)`.
+#[test]
+fn a_violation_at_the_last_step_counts() {
+    let text = ROOM
+        .replace("count = 1000", "count = 3")
+        .replace(
+            "T = \"(1 - 2*eps - iota)*T + mu*u*(TH - T) + eps*(w1 + w2) + iota*TE + 0.1*s\"",
+            "T = \"T + 0.31 + 0*u + 0*(w1 + w2) + 0.1*s\"",
+        )
+        .replace(
+            "p0 = { box = { T = [19.5, 20] }",
+            "p0 = { box = { T = [19.95, 20] }",
+        );
+    let case = case_file::parse(&text, "drift.toml").unwrap();
+    assert_eq!(case.safety.horizon, 10);
+    // Noise at its mean (0): the drift is exact.
+    let net = ClosedLoop::from_case(&case).unwrap().nominal();
+    let ctl = paper_controller(&case);
+    let mon =
+        SafetyMonitor::from_case(&case, &net.parameter_names, net.parameters.clone()).unwrap();
+    let init =
+        InitialSampler::from_case(&case, &net.parameter_names, net.parameters.clone()).unwrap();
+    let runs = 200;
+    let out = monte_carlo(
+        &net,
+        &ctl,
+        &mon,
+        &init,
+        &Settings {
+            runs,
+            seed: 3,
+            record_subsystem: 0,
+            record_runs: 2,
+            threads: Some(1),
+        },
+    )
+    .unwrap();
+    let mut want = vec![0; 11];
+    want[10] = runs;
+    assert_eq!(out.first_violation, want, "first violations by step");
+    assert_eq!(out.satisfied, 0, "every run is unsafe at k = T_d");
+    assert_eq!(out.satisfied_within(9), runs, "x(0..=9) are all safe");
+    assert_eq!(out.satisfied_within(10), 0);
+    // The recorded trajectory has the 11 observed states, the last one unsafe.
+    let t = &out.trajectories[0];
+    assert_eq!(t.len(), 11);
+    assert!(t[9][0] < 23.0 && t[10][0] >= 23.0, "{t:?}");
+}

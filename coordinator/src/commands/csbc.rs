@@ -10,10 +10,71 @@ use smallgain_barrier::{
 };
 use std::path::Path;
 
+/// A certificate's form and what it means, as the first lines of `csbc` and `run` name it.
+pub fn form_meaning(cert: &Certificate) -> (&'static str, &'static str) {
+    match cert.method {
+        CertificateMethod::Tube => (
+            "tube",
+            "an invariant box proved by interval arithmetic, plus the Gaussian tail of the noise \
+             draws; no barrier polynomial",
+        ),
+        CertificateMethod::Exp => (
+            "exp",
+            "the barrier B(x) = exp(q(x)), decrease proved with the closed-form Gaussian MGF; \
+             Theorem 3.3 bound",
+        ),
+        CertificateMethod::Sos => (
+            "sos",
+            "a polynomial barrier B(x) from the SOS program (Lemma 6.1); Theorem 3.3 bound",
+        ),
+        CertificateMethod::Cegis => (
+            "cegis",
+            "a polynomial barrier B(x) from counterexample-guided synthesis, proved by interval \
+             arithmetic; Theorem 3.3 bound",
+        ),
+    }
+}
+
+/// The `form:` line of one outcome.
+fn form_line(outcome: &SynthesisOutcome) -> String {
+    match outcome {
+        SynthesisOutcome::Verified { certificate: c }
+        | SynthesisOutcome::Unverified { certificate: c, .. } => {
+            let (name, meaning) = form_meaning(c);
+            format!("{name} = {meaning}")
+        }
+        SynthesisOutcome::NoCertificate { .. } => "none (no certificate)".into(),
+    }
+}
+
+/// `run`'s lines naming the classes' forms: per form, how many classes and what it means.
+pub fn forms_summary(reports: &[SynthesisReport]) -> Vec<String> {
+    let mut seen: Vec<(String, usize)> = Vec::new();
+    for r in reports {
+        let line = form_line(&r.outcome);
+        match seen.iter_mut().find(|(l, _)| *l == line) {
+            Some((_, n)) => *n += 1,
+            None => seen.push((line, 1)),
+        }
+    }
+    seen.into_iter()
+        .map(|(line, n)| {
+            let (name, meaning) = line.split_once(" = ").unwrap_or((&line, ""));
+            let classes = if n == 1 { "class" } else { "classes" };
+            if meaning.is_empty() {
+                format!("{name} ({n} {classes})")
+            } else {
+                format!("{name} ({n} {classes}): {meaning}")
+            }
+        })
+        .collect()
+}
+
 /// One subsystem's result as text. `coupled`: the subsystem has internal inputs (without, the
 /// `|w|` term, the max form and the gain `ρ/α` mean nothing and are not printed).
 fn print_report(r: &SynthesisReport, coupled: bool) {
     println!("subsystem {}:", r.subsystem);
+    println!("  form:        {}", form_line(&r.outcome));
     let cert = match &r.outcome {
         SynthesisOutcome::Verified { certificate } => {
             println!("  status:      VERIFIED certificate");
@@ -47,7 +108,7 @@ fn print_report(r: &SynthesisReport, coupled: bool) {
         return;
     }
     if cert.method == CertificateMethod::Exp {
-        println!("  form:        exp (B(x) = exp(q(x)), closed-form Gaussian MGF)");
+        println!("  B(x)        = exp(q(x))");
         println!("  q(x)        = {}", cert.barrier_text);
     } else {
         println!("  B(x)        = {}", cert.barrier_text);
@@ -130,7 +191,6 @@ fn print_evidence(r: &SynthesisReport, cert: &Certificate) {
 /// A tube certificate: the invariant box, the noise radius and the tail bound (it has no
 /// barrier polynomial).
 fn print_tube(r: &SynthesisReport, cert: &Certificate, t: &TubeCertificate) {
-    println!("  form:        tube (an invariant box and the Gaussian tail; no barrier polynomial)");
     for (x, lo, hi) in &t.tube {
         println!("  box:         {x} in [{lo}, {hi}]");
     }
@@ -158,6 +218,20 @@ fn print_tube(r: &SynthesisReport, cert: &Certificate, t: &TubeCertificate) {
         r.synthesis_seconds * 1e3,
         r.verification_seconds * 1e3
     );
+}
+
+/// The first line of `csbc`'s text: the forms the portfolio tries.
+fn forms_tried(names: &[String]) -> String {
+    if names.is_empty() {
+        "forms tried: the default portfolio (tube, exp where cheap, sos), cheapest first; the \
+         smallest verified bound is kept"
+            .into()
+    } else {
+        format!(
+            "forms tried: {}, cheapest first; the smallest verified bound is kept",
+            names.join(", ")
+        )
+    }
 }
 
 /// Which subsystems `csbc` solves: `subsystem`, or all of them.
@@ -210,8 +284,11 @@ pub fn csbc(
 ) -> anyhow::Result<Outcome> {
     let Which { subsystem, all } = which;
     let mut input = load_with_settings(path, method)?;
-    input.restrict_forms(forms)?;
+    input.restrict_forms(method, forms)?;
     let (case, settings) = (&input.case, &input.settings);
+    if !json {
+        println!("{}", forms_tried(&case.synthesis.forms));
+    }
     // Per index solved: the subsystems its certificate covers.
     let groups: Vec<(usize, Vec<usize>)> = if all {
         smallgain_compose::classes(case)

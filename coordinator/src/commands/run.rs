@@ -26,7 +26,7 @@ use std::time::Instant;
 pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     let t0 = Instant::now();
     let mut input = load_with_settings(a.case.as_deref(), a.method)?;
-    input.restrict_forms(a.forms.as_deref())?;
+    input.restrict_forms(a.method, a.forms.as_deref())?;
     // Before any solving: an unwritable output directory would lose every result.
     crate::output::check_dir(&a.out).map_err(|e| BadInput::new(e.to_string()))?;
     if input.case.spec.is_some() {
@@ -108,7 +108,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
         robust: robust_summary,
     };
     let file = write_report(&a.out, &report)?;
-    print_safety(case, classes.len(), &bound);
+    print_safety(case, classes.len(), &bound, &collected.reports);
     for line in crate::report::figures_md::stdout_lines(&report) {
         println!("{line}");
     }
@@ -304,12 +304,15 @@ fn class_line(done: usize, total: usize, class: &Class, r: &JobResult) {
 }
 
 /// The summary of a safety run on stdout (before the report's path).
-fn print_safety(case: &Case, classes: usize, bound: &NetworkBound) {
+fn print_safety(case: &Case, classes: usize, bound: &NetworkBound, reports: &[SynthesisReport]) {
     println!("{}", case.name);
     println!(
         "  network:      {} subsystems ({}), {} class(es)",
         case.network.count, case.network.topology, classes
     );
+    for line in crate::commands::csbc::forms_summary(reports) {
+        println!("  form:         {line}");
+    }
     println!(
         "  safety:       from {} avoid {} for {} steps",
         case.safety.initial,
@@ -513,6 +516,12 @@ fn print_spec(case: &Case, classes: usize, report: &SpecReport) {
         "  network:      {} subsystems ({}), {} class(es)",
         case.network.count, case.network.topology, classes
     );
+    let reports: Vec<SynthesisReport> = (report.spec.partition_sets.iter())
+        .flat_map(|p| p.classes.iter().map(|c| c.report.clone()))
+        .collect();
+    for line in crate::commands::csbc::forms_summary(&reports) {
+        println!("  form:         {line}");
+    }
     println!(
         "  spec:         {} over M = {} steps: {} element(s), {} partition set(s)",
         report.spec.source,

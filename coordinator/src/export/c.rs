@@ -2,7 +2,9 @@
 //! `double smallgain_barrier_k(const double x[])` (the barrier in user units, the centring
 //! applied; absent for a tube), `void smallgain_controller_k(const double x[], double u[])`
 //! and, for a tube certificate, `int smallgain_in_tube_k(const double x[])`; plus dispatchers
-//! `smallgain_barrier(int cls, …)` and `smallgain_controller(int cls, …)`. `x[i]` is the case's
+//! `smallgain_barrier(int cls, …)` and `smallgain_controller(int cls, …)`, and the subsystem →
+//! class map `smallgain_class_of(int i)` (`-1` outside `0..SMALLGAIN_SUBSYSTEMS`). An
+//! exponential certificate's `smallgain_barrier_k` is `exp(q)`. `x[i]` is the case's
 //! `i`-th state. Coefficients are the shortest decimals that read back as the same `double`;
 //! powers are repeated products (no `pow`; libm only for an exponential barrier's `exp`, then
 //! `<math.h>` is included: link with `-lm`).
@@ -12,6 +14,41 @@ use std::fmt::Write as _;
 
 fn product(v: &str, n: u32) -> String {
     vec![v; n as usize].join("*")
+}
+
+/// `smallgain_class_of(i)`: the class of subsystem `i`, from a table.
+fn class_map(s: &mut String, e: &Export) {
+    let rows: Vec<String> = e
+        .class_of
+        .chunks(20)
+        .map(|c| {
+            c.iter()
+                .map(usize::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        })
+        .collect();
+    let _ = writeln!(
+        s,
+        "/* The class of subsystem i (0-based); -1 when i is not a subsystem. */
+int smallgain_class_of(int i) {{
+    static const int class_of[{}] = {{
+        {}
+    }};
+    return i >= 0 && i < {} ? class_of[i] : -1;
+}}
+",
+        e.class_of.len().max(1),
+        if rows.is_empty() {
+            "0".to_string()
+        } else {
+            rows.join(
+                ",
+        ",
+            )
+        },
+        e.class_of.len()
+    );
 }
 
 /// The C text.
@@ -43,11 +80,13 @@ pub fn write(e: &Export) -> String {
     }
     let _ = writeln!(
         s,
-        "#define SMALLGAIN_STATES {}\n#define SMALLGAIN_INPUTS {}\n#define SMALLGAIN_CLASSES {}\n",
+        "#define SMALLGAIN_STATES {}\n#define SMALLGAIN_INPUTS {}\n#define SMALLGAIN_CLASSES {}\n#define SMALLGAIN_SUBSYSTEMS {}\n",
         e.states.len(),
         e.inputs.len(),
-        e.classes.len()
+        e.classes.len(),
+        e.class_of.len()
     );
+    class_map(&mut s, e);
     let num = |x: f64| super::number(x);
     let xvar = |i: usize| format!("x[{i}]");
     let zvar = |i: usize| format!("z{i}");

@@ -1,12 +1,12 @@
-//! The JSON export (`smallgain-export/0`): every class's certificate as text and as terms
-//! (coefficient and exponents per state), with the centring and the tube box, for tools that
-//! read JSON.
+//! The JSON export (`smallgain-export/1`): every class's certificate as text and as terms
+//! (coefficient and exponents per state), with the centring and the tube box, and the
+//! subsystem → class map, for tools that read JSON. `/1` added `class_of`.
 
 use super::{terms, Export, Form};
 use serde::{Deserialize, Serialize};
 
 /// Schema id of the JSON export.
-pub const SCHEMA: &str = "smallgain-export/0";
+pub const SCHEMA: &str = "smallgain-export/1";
 
 /// The JSON export's top level.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -24,6 +24,8 @@ pub struct ExportFile {
     pub inputs: Vec<String>,
     /// One entry per class.
     pub classes: Vec<ClassExport>,
+    /// `class_of[i]`: the class (index into `classes`) of subsystem `i`.
+    pub class_of: Vec<usize>,
 }
 
 /// A polynomial: its text and its terms.
@@ -143,6 +145,7 @@ pub fn file(e: &Export) -> ExportFile {
         states: e.states.clone(),
         inputs: e.inputs.clone(),
         classes,
+        class_of: e.class_of.clone(),
     }
 }
 

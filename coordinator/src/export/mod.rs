@@ -7,6 +7,8 @@
 //! exact affine map `z_k = (x_k − c_k)/h_k` (so every target evaluates `B(x) = B_c(z(x))`, not
 //! the rounded user-unit expansion); for a user-unit barrier (CEGIS) its text; for a tube
 //! certificate its invariant box (there is no barrier); and every class's controller `u(x)`.
+//! For an exponential certificate every target's `B` is `exp(q)` (the exponent `q` is given
+//! beside it); every target carries the subsystem → class map (`class_of`).
 //! Every coefficient is printed as the shortest decimal that reads back as the same `f64`.
 //! Only verified certificates are exported; a class without one is listed as such.
 
@@ -105,6 +107,9 @@ pub struct Export {
     pub inputs: Vec<String>,
     /// Per class: its verified certificate, or its member count and why it has none.
     pub classes: Vec<Result<ClassCertificate, (usize, String)>>,
+    /// Per subsystem `i` (0-based), its class (0-based index into `classes`): which
+    /// certificate and controller subsystem `i` runs.
+    pub class_of: Vec<usize>,
 }
 
 fn parse(
@@ -220,6 +225,7 @@ impl Export {
             states,
             inputs: l.case.subsystem.inputs.clone(),
             classes,
+            class_of: crate::report::load::class_of(&l.classes, l.case.network.count),
         })
     }
 }

@@ -1,8 +1,9 @@
 //! The sympy export: a Python file that defines, per class, the barrier `B` (a sympy
 //! expression in the state symbols, its coefficients exact rationals of the printed decimals,
 //! the centring applied exactly), the controller `u` and, for a tube certificate, the invariant
-//! `box`. Load it with `exec(open(FILE).read())` or import it; `certificates[k]` is class `k`,
-//! and `B`, `u` are class 0's.
+//! `box`. Load it with `exec(open(FILE).read())` or import it; `certificates[k]` is class `k`
+//! (0-based, as in `report.json`), `class_of[i]` the class of subsystem `i`, and `B`, `u` are
+//! class 0's. For an exponential certificate `B` is `sympy.exp(q)` and `q` is given beside it.
 
 use super::{render, Export, Form, Syntax};
 use std::fmt::Write as _;
@@ -33,10 +34,15 @@ pub fn write(e: &Export) -> String {
     let _ = writeln!(s, "states = [{}]", syms.join(", "));
     let _ = writeln!(
         s,
-        "inputs = [{}]\ncertificates = {{}}\n",
+        "inputs = [{}]\n# class_of[i]: the class of subsystem i\nclass_of = [{}]\ncertificates = {{}}\n",
         e.inputs
             .iter()
             .map(|i| py_str(i))
+            .collect::<Vec<_>>()
+            .join(", "),
+        e.class_of
+            .iter()
+            .map(usize::to_string)
             .collect::<Vec<_>>()
             .join(", ")
     );
@@ -83,10 +89,16 @@ pub fn write(e: &Export) -> String {
             num: &num,
         };
         let xsyntax = zsyntax.with_var(&xvar);
+        let q = match &c.barrier {
+            Some(p) if c.form == Form::Exp => render(p, &e.states, &zsyntax),
+            _ => "None".into(),
+        };
         let b = match &c.barrier {
-            Some(p) => c.barrier_expr(render(p, &e.states, &zsyntax), "sympy.exp"),
+            Some(_) if c.form == Form::Exp => "sympy.exp(_q)".into(),
+            Some(p) => render(p, &e.states, &zsyntax),
             None => "None".into(),
         };
+        let _ = writeln!(s, "_q = {q}");
         let u = c.controller_text_in(&e.states, &xsyntax);
         let bx = match &c.tube {
             Some(t) => format!(
@@ -110,7 +122,7 @@ pub fn write(e: &Export) -> String {
         };
         let _ = writeln!(
             s,
-            "certificates[{k}] = {{'form': {}, 'B': {b}, 'u': [{}], 'box': {bx}, 'eta': {eta}, 'beta': {beta}}}\n",
+            "certificates[{k}] = {{'form': {}, 'B': {b}, 'q': _q, 'u': [{}], 'box': {bx}, 'eta': {eta}, 'beta': {beta}}}\n",
             py_str(c.form.word()),
             u.join(", ")
         );

@@ -111,7 +111,7 @@ fn specification(s: &mut String, l: &Loaded) {
     }
     let _ = writeln!(
         s,
-        "\nSafety task: start in `{}`, avoid {} for k ∈ [0, {}).\n",
+        "\nSafety task: start in `{}`, avoid {} at every step k = 0, …, {} (T_d transitions).\n",
         c.safety.initial,
         c.safety
             .unsafe_regions
@@ -280,7 +280,7 @@ fn simulation(s: &mut String, m: &SimulationSummary) {
         let _ = writeln!(s, "- {n}");
     }
     s.push_str(
-        "\n| horizon T | certified P(safe on [0,T)) ≥ | empirical | 95 % CI |\n|---|---|---|---|\n",
+        "\n| horizon T | certified P(x(0..=T) safe) ≥ | empirical | 95 % CI |\n|---|---|---|---|\n",
     );
     for p in &m.by_horizon {
         let _ = writeln!(

@@ -80,7 +80,8 @@ pub struct LabelSimulation {
     pub soundness_alarm: bool,
     /// Violating runs whose first violation was leaving the state set.
     pub outside_state_set: u64,
-    /// Runs first violated at `x(k)`, `k = 0..=M`.
+    /// Runs first violated at the label of `x(k)`, `k = 0..M-1` (`M` letters; `x(M)` is not
+    /// simulated).
     pub first_violation: Vec<u64>,
     /// Wall-clock seconds.
     pub seconds: f64,

@@ -156,6 +156,9 @@ impl<'a, 'b> Reporter<'a, 'b> {
     /// Logs a lifecycle event.
     pub fn event(&mut self, e: Event<'_>) {
         self.display.log(&e.to_string());
+        if matches!(e, Event::Interrupted) {
+            self.display.interrupted();
+        }
     }
 
     /// A job was resolved: `done` of `total` are.

@@ -358,11 +358,13 @@ impl WorkerPool {
         }
         self.with_session(dispatcher, &mut reporter, |session, waitset| {
             let interrupted = session.drive(waitset)?;
+            // Drawn before the unfinished jobs are resolved as interrupted: the bar stays
+            // where the run stopped.
+            let (done, total) = (session.dispatcher.resolved(), session.dispatcher.total());
+            session.reporter.update(done, total, session.stats);
             if interrupted {
                 session.dispatcher.interrupt();
             }
-            let (done, total) = (session.dispatcher.resolved(), session.dispatcher.total());
-            session.reporter.update(done, total, session.stats);
             let dispatcher = std::mem::replace(
                 &mut session.dispatcher,
                 Dispatcher::new(&[], &PoolOptions::default(), 0),
