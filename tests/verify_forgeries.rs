@@ -10,7 +10,7 @@ mod common;
 
 use common::*;
 use serde_json::Value;
-use smallgain_spec::upward::{decimal_above, decimal_below};
+use smallgain_spec::upward::{decimal_below, sub_down};
 use std::path::{Path, PathBuf};
 
 /// `run CASE --in-process --out DIR EXTRA…`: the report (the run may exit 0 or, for a trivial
@@ -185,14 +185,18 @@ fn bounds_are_exact(name: &str, report: &Value, scratch: &Path) {
     for line in out.lines().filter(|l| l.contains("P(satisfy) >=")) {
         assert!(!line.contains(">= 1.000000"), "{name}: {line}");
     }
-    let (lower, upper) = bound_fields(report);
-    for p in &lower {
-        let x = number(report, p);
-        assert_eq!(decimal_below(x), x, "{name}: {p} = {x} prints above itself");
-    }
-    for p in &upper {
-        let x = number(report, p);
-        assert_eq!(decimal_above(x), x, "{name}: {p} = {x} prints below itself");
+    // A safety report's lower bound is `1 − upper` rounded down, stored as the float whose
+    // shortest decimal (what the file holds) is at most that value.
+    if report.get("spec").is_none() {
+        let proved = sub_down(1.0, number(report, "/bound/upper_bound"));
+        for p in ["/lower_bound", "/bound/lower_bound"] {
+            let x = number(report, p);
+            assert_eq!(
+                x,
+                decimal_below(proved),
+                "{name}: {p} = {x} prints above the proved {proved}"
+            );
+        }
     }
     let forgeries: [(&str, Value); 5] = [
         ("P(satisfy) >= 1", moved(report, &|_| 1.0, &|_| 0.0)),

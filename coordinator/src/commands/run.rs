@@ -522,23 +522,25 @@ fn print_spec(case: &Case, classes: usize, report: &SpecReport) {
     );
     for e in &report.spec.elements {
         println!(
-            "  element      ({}, {}, {}, T_h = {}): bound {:.6}",
-            e.q, e.q1, e.q2, e.horizon, e.bound
+            "  element      ({}, {}, {}, T_h = {}): bound {}",
+            e.q,
+            e.q1,
+            e.q2,
+            e.horizon,
+            crate::report::upper_text(e.bound)
         );
     }
     for l in &report.spec.initial_labels {
         println!(
-            "  PROVED:       from {}: P(satisfy) >= {}   (Theorem 5.6 sum {:.6} over {} run(s))",
+            "  PROVED:       from {}: P(satisfy) >= {}   (Theorem 5.6 sum {} over {} run(s))",
             l.label,
+            // The lower bound is formed from the smaller of the two sums.
             shown_lower(
                 l.lower_bound,
-                if l.lower_bound >= 1.0 {
-                    l.upper_bound_dp
-                } else {
-                    1.0 - l.lower_bound
-                }
+                l.upper_bound_enumerated
+                    .map_or(l.upper_bound_dp, |e| e.min(l.upper_bound_dp))
             ),
-            l.upper_bound_dp,
+            crate::report::upper_text(l.upper_bound_dp),
             l.runs
                 .map(|n| n.to_string())
                 .unwrap_or_else(|| "many".into())
