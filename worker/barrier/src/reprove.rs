@@ -449,7 +449,8 @@ mod tests {
         );
         assert!(t.bound < 1e-100, "{}", t.bound);
         let swapped = two_states(true);
-        let reordered = |f: &dyn Fn(&mut Vec<(String, f64, f64)>)| {
+        type Entries = Vec<(String, f64, f64)>;
+        let reordered = |f: &dyn Fn(&mut Entries)| {
             let mut r = honest.clone();
             if let Some(t) = cert(&mut r).tube.as_mut() {
                 f(&mut t.tube);
@@ -464,7 +465,7 @@ mod tests {
         );
         // Duplicated, missing and extra entries, against the job they were proved for.
         let own = two_states(false);
-        type Edit = fn(&mut Vec<(String, f64, f64)>);
+        type Edit = fn(&mut Entries);
         let edits: [(Edit, &str); 4] = [
             (|t| t[1].0 = "x".into(), "[1][0]: `x` is listed twice"),
             (|t| drop(t.pop()), "`y` missing"),
