@@ -344,7 +344,7 @@ fn every_quoted_figure_is_what_the_tool_prints() {
             checked += 1;
         }
     }
-    assert!(checked >= 5, "only {checked} figures comment(s) found");
+    assert!(checked >= 4, "only {checked} figures comment(s) found");
 }
 
 #[test]

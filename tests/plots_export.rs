@@ -451,13 +451,18 @@ fn check_targets(
     );
     if let Some((from_octave, map)) = octave_eval(tmp, &m, &points) {
         check("MATLAB (Octave)", &from_octave);
-        for (x, (o, c)) in xs.iter().zip(from_octave.iter().zip(&from_c)) {
-            let scale = want[0].0 .1.max(1.0);
+        for ((x, (o, c)), w) in xs.iter().zip(from_octave.iter().zip(&from_c)).zip(want) {
             assert!(
-                agree(o.0, c.0, scale),
+                agree(o.0, c.0, w.0 .1),
                 "Octave B({x}) = {} vs C {}",
                 o.0,
                 c.0
+            );
+            assert!(
+                agree(o.1, c.1, w.1 .1),
+                "Octave u({x}) = {} vs C {}",
+                o.1,
+                c.1
             );
         }
         assert_eq!(map, format!("class_of {subsystems} 1"), "MATLAB class map");
@@ -479,10 +484,12 @@ fn check_targets(
         jl.contains("using DynamicPolynomials") && jl.contains("@polyvar T"),
         "{jl}"
     );
-    assert!(jl.contains(&format!(
-        "class_of = [1{}]",
-        ", 1".repeat(subsystems.min(20) - 1)
-    )));
+    let map = jl
+        .split_once("class_of = [")
+        .and_then(|(_, r)| r.split_once(']'))
+        .map(|(m, _)| m.split(',').map(str::trim).collect::<Vec<_>>())
+        .expect("class_of in the Julia export");
+    assert_eq!(map, vec!["1"; subsystems], "Julia class map");
     check_julia_shapes(&jl);
     from_c
 }
