@@ -419,6 +419,9 @@ fn check_julia_shapes(jl: &str) {
     assert_eq!(depth, 0, "unclosed bracket from: {open_line}");
 }
 
+/// Per point, Rust's `(B, scale of B)` and `(u, scale of u)` (a scale: its terms' magnitude).
+type Want = ((f64, f64), (f64, f64));
+
 /// The C (cc), MATLAB (Octave, one vectorised call on all points) and sympy exports of a
 /// one-state report agree with `want` (Rust's `B` and `u` with their terms' magnitudes) and
 /// with each other at every point; the subsystem → class map is in each. Returns the C values.
@@ -426,7 +429,7 @@ fn check_targets(
     tmp: &Path,
     report: &Path,
     xs: &[f64],
-    want: &[((f64, f64), (f64, f64))],
+    want: &[Want],
     subsystems: usize,
 ) -> Vec<(f64, f64)> {
     let points: String = xs.iter().map(|x| format!("{x:?}\n")).collect();
@@ -529,7 +532,7 @@ fn exports_of_the_room_certificate_round_trip() {
     assert_eq!(jv["class_of"], report["class_of"]);
     // 100 points across the state set X = [1, 50], written as shortest round-trip decimals.
     let xs: Vec<f64> = (0..100).map(|i| 1.0 + 49.0 * i as f64 / 99.0).collect();
-    let want: Vec<((f64, f64), (f64, f64))> = xs
+    let want: Vec<Want> = xs
         .iter()
         .map(|&x| (rust.barrier(x), eval_abs(&rust.controller, x)))
         .collect();
@@ -567,7 +570,7 @@ fn exports_of_an_exp_certificate_evaluate_exp_of_q() {
     let rust = RustCert::of(&report);
     // Inside X0 ∪ the safe band, where exp(q) is of moderate size.
     let xs: Vec<f64> = (0..100).map(|i| 17.0 + 6.0 * i as f64 / 99.0).collect();
-    let want: Vec<((f64, f64), (f64, f64))> = xs
+    let want: Vec<Want> = xs
         .iter()
         .map(|&x| {
             let (q, sq) = rust.barrier(x);
