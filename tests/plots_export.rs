@@ -416,6 +416,9 @@ fn check_julia_shapes(jl: &str) {
     assert_eq!(depth, 0, "unclosed bracket from: {open_line}");
 }
 
+/// Per point, Rust's `(B, scale of B)` and `(u, scale of u)` (a scale: its terms' magnitude).
+type Want = ((f64, f64), (f64, f64));
+
 /// The C (cc), MATLAB (Octave, one vectorised call on all points) and sympy exports of a
 /// one-state report agree with `want` (Rust's `B` and `u` with their terms' magnitudes) and
 /// with each other at every point; the subsystem → class map is in each. Returns the C values.
@@ -423,7 +426,7 @@ fn check_targets(
     tmp: &Path,
     report: &Path,
     xs: &[f64],
-    want: &[((f64, f64), (f64, f64))],
+    want: &[Want],
     subsystems: usize,
 ) -> Vec<(f64, f64)> {
     let points: String = xs.iter().map(|x| format!("{x:?}\n")).collect();
@@ -448,13 +451,18 @@ fn check_targets(
     );
     if let Some((from_octave, map)) = octave_eval(tmp, &m, &points) {
         check("MATLAB (Octave)", &from_octave);
-        for (x, (o, c)) in xs.iter().zip(from_octave.iter().zip(&from_c)) {
-            let scale = want[0].0 .1.max(1.0);
+        for ((x, (o, c)), w) in xs.iter().zip(from_octave.iter().zip(&from_c)).zip(want) {
             assert!(
-                agree(o.0, c.0, scale),
+                agree(o.0, c.0, w.0 .1),
                 "Octave B({x}) = {} vs C {}",
                 o.0,
                 c.0
+            );
+            assert!(
+                agree(o.1, c.1, w.1 .1),
+                "Octave u({x}) = {} vs C {}",
+                o.1,
+                c.1
             );
         }
         assert_eq!(map, format!("class_of {subsystems} 1"), "MATLAB class map");
@@ -476,10 +484,12 @@ fn check_targets(
         jl.contains("using DynamicPolynomials") && jl.contains("@polyvar T"),
         "{jl}"
     );
-    assert!(jl.contains(&format!(
-        "class_of = [1{}]",
-        ", 1".repeat(subsystems.min(20) - 1)
-    )));
+    let map = jl
+        .split_once("class_of = [")
+        .and_then(|(_, r)| r.split_once(']'))
+        .map(|(m, _)| m.split(',').map(str::trim).collect::<Vec<_>>())
+        .expect("class_of in the Julia export");
+    assert_eq!(map, vec!["1"; subsystems], "Julia class map");
     check_julia_shapes(&jl);
     from_c
 }
@@ -519,7 +529,7 @@ fn exports_of_the_room_certificate_round_trip() {
     assert_eq!(jv["class_of"], report["class_of"]);
     // 100 points across the state set X = [1, 50], written as shortest round-trip decimals.
     let xs: Vec<f64> = (0..100).map(|i| 1.0 + 49.0 * i as f64 / 99.0).collect();
-    let want: Vec<((f64, f64), (f64, f64))> = xs
+    let want: Vec<Want> = xs
         .iter()
         .map(|&x| (rust.barrier(x), eval_abs(&rust.controller, x)))
         .collect();
@@ -557,7 +567,7 @@ fn exports_of_an_exp_certificate_evaluate_exp_of_q() {
     let rust = RustCert::of(&report);
     // Inside X0 ∪ the safe band, where exp(q) is of moderate size.
     let xs: Vec<f64> = (0..100).map(|i| 17.0 + 6.0 * i as f64 / 99.0).collect();
-    let want: Vec<((f64, f64), (f64, f64))> = xs
+    let want: Vec<Want> = xs
         .iter()
         .map(|&x| {
             let (q, sq) = rust.barrier(x);
