@@ -5,8 +5,9 @@
 //! The codes are the README's: 0 verified, 1 internal error (or jobs that failed), 2 bad
 //! input, 3 no certificate, 4 a certificate failed verification (or a soundness alarm), 5 the
 //! proved bound is below the required one (`run --require P`, `require = P`), 130
-//! interrupted. (`verify` and `simulate` still build their exit codes with the same numbers;
-//! the hidden worker process has its own.)
+//! interrupted, 141 standard output closed by its reader ([`Outcome::STDOUT_CLOSED`], decided
+//! in `main` for every command). (`verify` and `simulate` still build their exit codes with
+//! the same numbers; the hidden worker process has its own.)
 
 use smallgain_barrier::{SynthesisOutcome, SynthesisReport};
 
@@ -60,6 +61,14 @@ impl Outcome {
 
     /// The exit code of an internal error (`Err` from a command).
     pub const INTERNAL: u8 = 1;
+
+    /// The exit code when standard output was closed by its reader before the command had
+    /// written everything (`smallgain verify R | head -2`): the command stops at the first
+    /// write that fails, quietly, and exits 141 = 128 + SIGPIPE, what a shell reports for a
+    /// program killed by SIGPIPE (`yes | head` under `set -o pipefail`). Not 0: the command
+    /// stopped before its end (a `verify` cut short has not checked everything), and its own
+    /// outcome is unknown. Another write error on stdout (a full disk) is exit 1 with a message.
+    pub const STDOUT_CLOSED: u8 = 141;
 
     /// The more severe of two outcomes (for commands that combine several answers): the
     /// declaration order, `Verified` < `BelowRequired` < `NoCertificate` < `Unverified` <

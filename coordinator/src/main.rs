@@ -106,7 +106,19 @@ fn main() -> ExitCode {
     // Before any thread: this process never needs OpenBLAS's threads (workers solve one SDP
     // each, the coordinator none), whose start-up spin would take CPU from the workers.
     smallgain_sos::solver::clarabel::single_threaded_blas();
-    let code = match dispatch(Cli::parse()) {
+    closed_stdout::install();
+    let cli = Cli::parse();
+    // A closed stdout unwinds the command from the `println!` that found it (destructors run:
+    // workers stopped, shared memory removed) to here, where it ends the process quietly.
+    let finished = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| dispatch(cli)));
+    let finished = match finished {
+        Ok(f) => f,
+        Err(p) => match closed_stdout::code() {
+            Some(code) => return ExitCode::from(code),
+            None => std::panic::resume_unwind(p),
+        },
+    };
+    let code = match finished {
         Ok(Finished::Outcome(o)) => o.code(),
         Ok(Finished::Code(c)) => return c,
         // Rejected input was located by whoever rejected it; anything else is internal.
@@ -119,5 +131,64 @@ fn main() -> ExitCode {
             Outcome::INTERNAL
         }
     };
-    ExitCode::from(code)
+    // What a closed stdout cut short (also on another thread, or in the last buffered line)
+    // is not the command's outcome.
+    ExitCode::from(closed_stdout::flush().unwrap_or(code))
+}
+
+/// Standard output that fails: `println!` panics when a write fails (`smallgain verify R |
+/// head -2`: EPIPE once `head` has exited). Rust ignores SIGPIPE, and restoring its default
+/// would let a worker's closed socket kill the coordinator, so the failure is handled here,
+/// once, for every command: the panic hook recognises std's "failed printing to stdout"
+/// panic, prints no panic message (EPIPE: nothing; another error: one `error:` line), and
+/// `main` exits with [`Outcome::STDOUT_CLOSED`] (EPIPE) or [`Outcome::INTERNAL`].
+mod closed_stdout {
+    use smallgain::exit::Outcome;
+    use std::io::Write;
+    use std::sync::atomic::{AtomicU8, Ordering};
+
+    /// The exit code a failed stdout decided (0: none failed).
+    static CODE: AtomicU8 = AtomicU8::new(0);
+
+    /// Installs the panic hook (the default hook for every other panic).
+    pub fn install() {
+        let default = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            let p = info.payload();
+            let msg = p
+                .downcast_ref::<String>()
+                .map(String::as_str)
+                .or_else(|| p.downcast_ref::<&str>().copied());
+            match msg.and_then(|m| m.strip_prefix("failed printing to stdout: ")) {
+                Some(reason) => record(reason),
+                None => default(info),
+            }
+        }));
+    }
+
+    /// Records a failed write to stdout (`reason` is the `io::Error`'s text).
+    fn record(reason: &str) {
+        let epipe = std::io::Error::from_raw_os_error(libc::EPIPE).to_string();
+        let code = if reason == epipe {
+            Outcome::STDOUT_CLOSED
+        } else {
+            Outcome::INTERNAL
+        };
+        if CODE.swap(code, Ordering::SeqCst) == 0 && code != Outcome::STDOUT_CLOSED {
+            eprintln!("error: cannot write to standard output: {reason}");
+        }
+    }
+
+    /// The exit code if stdout failed.
+    pub fn code() -> Option<u8> {
+        Some(CODE.load(Ordering::SeqCst)).filter(|&c| c != 0)
+    }
+
+    /// Flushes what `print!` left buffered; the exit code if stdout failed, now or before.
+    pub fn flush() -> Option<u8> {
+        if let Err(e) = std::io::stdout().flush() {
+            record(&e.to_string());
+        }
+        code()
+    }
 }
