@@ -361,3 +361,81 @@ fn an_unwritable_output_directory_fails_before_solving() {
         "refused in {t_ro:?} (runuser alone {t_runuser:?}), solved in {t_good:?}"
     );
 }
+
+/// Runs 2 rooms on 2 real workers with the per-user directory under `tmpdir` (`TMPDIR`, so
+/// that the host's own `/dev/shm/smallgain-<uid>`, which other runs use, is not touched).
+fn run_with_tmpdir(tmpdir: &Path, test: &str) -> Output {
+    let d = tempfile::tempdir().expect("tmp");
+    let case = rooms_in(d.path(), 2);
+    let out = d.path().join("out");
+    let prefix = ipc_prefix(test);
+    let args = fixed_run_args(
+        &case.to_string_lossy(),
+        &out.to_string_lossy(),
+        &["--workers", "2", "--no-diagnose"],
+    );
+    let o = Command::new(env!("CARGO_BIN_EXE_smallgain"))
+        .args(&args)
+        .current_dir(root())
+        .env_remove("XDG_RUNTIME_DIR")
+        .env("TMPDIR", tmpdir)
+        .env("OPENBLAS_NUM_THREADS", "1")
+        .env("SMALLGAIN_IPC_PREFIX", &prefix)
+        .output()
+        .expect("smallgain runs");
+    assert!(out.join("report.json").is_file() || !o.status.success());
+    assert_no_ipc_leftovers(&prefix);
+    o
+}
+
+/// Asserts that a run with the per-user directory `base` not private succeeded on its workers,
+/// warned with `why`, left `base` alone and no fallback directory behind.
+fn assert_fell_back(o: &Output, base: &Path, why: &str) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("warning: ") && err.contains(why) && err.contains("private directory"),
+        "no warning naming {why}:\n{err}"
+    );
+    assert!(!err.contains("failed"), "{err}");
+    assert!(base.is_dir(), "the other user's directory is left alone");
+    let name = base
+        .file_name()
+        .expect("name")
+        .to_string_lossy()
+        .into_owned();
+    let left: Vec<_> = std::fs::read_dir(base.parent().expect("parent"))
+        .expect("ls")
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(&format!("{name}.")))
+        .collect();
+    assert!(left.is_empty(), "fallback directories left: {left:?}");
+}
+
+/// Someone else's `smallgain-<uid>` (created first by another user: chowned to 65534 here),
+/// or one of this user's open to others: the run warns and uses a fresh private directory
+/// instead of failing every job. (The other-owner case needs root to chown; CI runs as root.)
+#[test]
+fn a_per_user_directory_that_is_not_private_is_replaced_by_a_private_one() {
+    // SAFETY: geteuid(2) has no preconditions.
+    let uid = unsafe { libc::geteuid() };
+    // Short paths: the fallback's socket paths must fit 108 bytes with the test's prefix.
+    let t = tempfile::Builder::new()
+        .prefix("s")
+        .tempdir_in("/tmp")
+        .expect("tmp");
+    let base = t.path().join(format!("smallgain-{uid}"));
+    std::fs::create_dir(&base).expect("mkdir");
+    std::fs::set_permissions(&base, std::fs::Permissions::from_mode(0o777)).expect("chmod");
+    let o = run_with_tmpdir(t.path(), "o");
+    assert_fell_back(&o, &base, "has mode 0777");
+    if uid != 0 {
+        eprintln!("note: the other-owner case skipped: needs root to chown a directory to 65534");
+        return;
+    }
+    std::fs::set_permissions(&base, std::fs::Permissions::from_mode(0o700)).expect("chmod");
+    chown(&base, 65534);
+    let o = run_with_tmpdir(t.path(), "q");
+    assert_fell_back(&o, &base, "is owned by uid 65534");
+}

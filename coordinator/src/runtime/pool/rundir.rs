@@ -3,8 +3,10 @@
 //! Every user gets a private base directory (`$XDG_RUNTIME_DIR/smallgain` when that is a 0700
 //! directory of this user, else `$TMPDIR/smallgain-<uid>` when `TMPDIR` is set, else
 //! `/dev/shm/smallgain-<uid>` when `/dev/shm` is a directory, else `/tmp/smallgain-<uid>`),
-//! created 0700 and refused if it exists with another owner, as a symlink, or with group/other
-//! permissions. `/dev/shm` (memory) before `/tmp`: iceoryx2 creates and `fsync`s some thirty
+//! created 0700. If it exists but is not private (another owner — another user can create
+//! `/dev/shm/smallgain-<uid>` first —, a symlink, group/other permissions), the run warns and
+//! uses a fresh private directory beside it instead (`<base>.XXXXXX`, made by `mkdtemp`,
+//! 0700, removed at the end of the run; [`usable_base`]). `/dev/shm` (memory) before `/tmp`: iceoryx2 creates and `fsync`s some thirty
 //! small files per run, which on a disk-backed `/tmp` cost a run of two workers some 40 ms
 //! (measured on ext4). Each run gets:
 //!
@@ -154,14 +156,104 @@ pub struct RunDir {
     lock_path: PathBuf,
     // Held (flock) while the run lives; closing it releases the lock.
     _lock: File,
+    // The fallback base directory of this run, removed after the lock (fields drop in order).
+    _fallback: Option<Fallback>,
+}
+
+/// A run's own base directory (when the per-user one is not private), removed when dropped.
+#[derive(Debug)]
+struct Fallback(PathBuf);
+
+impl Drop for Fallback {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir(&self.0);
+    }
+}
+
+/// The per-user base directory, made private; if it exists but is not private, a fresh
+/// private directory beside it, with a warning on stderr: another user who creates
+/// `/dev/shm/smallgain-<uid>` first cannot stop this user's runs.
+fn usable_base() -> Result<(PathBuf, Option<Fallback>), RunDirError> {
+    let base = user_base();
+    match private_dir(&base) {
+        Ok(()) => Ok((base, None)),
+        Err(RunDirError::NotPrivate { path, reason }) => {
+            let dir = fallback_dir(&path)?;
+            eprintln!(
+                "warning: {}: {reason}; not using it for shared-memory files: this run uses the private directory {} instead (remove {} or set XDG_RUNTIME_DIR to a private directory)",
+                path.display(),
+                dir.display(),
+                path.display()
+            );
+            Ok((dir.clone(), Some(Fallback(dir))))
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// Creates `<base>.XXXXXX` with `mkdtemp(3)` (a fresh name, 0700, never an existing file),
+/// after removing what dead runs left in earlier ones.
+fn fallback_dir(base: &Path) -> Result<PathBuf, RunDirError> {
+    use std::os::unix::ffi::OsStringExt;
+    let parent = base.parent().unwrap_or(Path::new("/"));
+    let name = base
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "smallgain".into());
+    sweep_fallbacks(parent, &name);
+    let template = parent.join(format!("{name}.XXXXXX"));
+    let mut bytes = template.clone().into_os_string().into_vec();
+    bytes.push(0);
+    // SAFETY: mkdtemp(3) rewrites the X's of the NUL-terminated template in place.
+    if unsafe { libc::mkdtemp(bytes.as_mut_ptr().cast()) }.is_null() {
+        return Err(io(&template)(std::io::Error::last_os_error()));
+    }
+    bytes.pop();
+    let dir = PathBuf::from(std::ffi::OsString::from_vec(bytes));
+    if let Err(e) = private_dir(&dir) {
+        let _ = std::fs::remove_dir(&dir);
+        return Err(e);
+    }
+    Ok(dir)
+}
+
+/// Removes this user's fallback directories `<name>.XXXXXX` in `parent` that dead runs left
+/// (swept like the base directory; removed once empty and older than a minute, so a run that
+/// has just made its own is not disturbed).
+fn sweep_fallbacks(parent: &Path, name: &str) {
+    let Ok(rd) = std::fs::read_dir(parent) else {
+        return;
+    };
+    let uid = euid();
+    for e in rd.flatten() {
+        let file = e.file_name().to_string_lossy().into_owned();
+        let is_ours = file
+            .strip_prefix(name)
+            .and_then(|t| t.strip_prefix('.'))
+            .is_some_and(|t| t.len() == 6);
+        let Ok(m) = std::fs::symlink_metadata(e.path()) else {
+            continue;
+        };
+        if !is_ours || !m.file_type().is_dir() || m.uid() != uid || m.mode() & 0o077 != 0 {
+            continue;
+        }
+        sweep(&e.path());
+        let old = m
+            .modified()
+            .ok()
+            .and_then(|t| t.elapsed().ok())
+            .is_some_and(|age| age > STALE_TMP);
+        if old {
+            let _ = std::fs::remove_dir(e.path());
+        }
+    }
 }
 
 impl RunDir {
     /// Sets up a run's place under the user's base directory, with file prefix
     /// `<base_prefix><tag>_`; first removes what dead runs of this user left.
     pub fn create(base_prefix: &str) -> Result<RunDir, RunDirError> {
-        let base = user_base();
-        private_dir(&base)?;
+        let (base, fallback) = usable_base()?;
         // ROOT/PREFIX<id>.event must fit a socket address (the tag is 8 hex digits, twice).
         let socket_len = base.as_os_str().len() + 10 + base_prefix.len() + 9 + SOCKET_NAME_TAIL;
         if socket_len > MAX_SOCKET_PATH {
@@ -193,6 +285,7 @@ impl RunDir {
             root,
             lock_path,
             _lock: lock,
+            _fallback: fallback,
         };
         DirBuilder::new()
             .mode(0o700)
