@@ -565,3 +565,239 @@ fn ctrl_c_leaves_a_partial_report_and_the_next_run_resumes() {
         "every job solved once over both runs:\n{log}"
     );
 }
+
+/// nats-server with `deploy/nats/nats-server.conf` itself (only its listen address, monitoring
+/// port and store directory changed): users `coordinator` and `agent` with the shipped
+/// permissions for namespace `prod`.
+fn spawn_shipped_config(dir: &Path) -> Option<Server> {
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .expect("a free port");
+    let store = dir.join("js");
+    let shipped = std::fs::read_to_string(root().join("deploy/nats/nats-server.conf"))
+        .expect("the shipped config");
+    let mut conf = shipped.clone();
+    for (from, to) in [
+        ("listen: 0.0.0.0:4222", format!("listen: 127.0.0.1:{port}")),
+        ("http: 127.0.0.1:8222", String::new()),
+        (
+            "store_dir: /var/lib/nats/jetstream",
+            format!("store_dir: \"{}\"", store.display()),
+        ),
+    ] {
+        assert!(
+            conf.contains(from),
+            "deploy/nats/nats-server.conf changed: {from}"
+        );
+        conf = conf.replace(from, &to);
+    }
+    let path = dir.join("nats-server.conf");
+    std::fs::write(&path, conf).expect("config");
+    let log = std::fs::File::create(dir.join("nats-server.log")).expect("log");
+    let child = match Command::new("nats-server")
+        .arg("-c")
+        .arg(&path)
+        .stdout(Stdio::null())
+        .stderr(log)
+        .spawn()
+    {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("SKIPPED: nats-server cannot be started ({e}); deploy/setup.sh installs it");
+            return None;
+        }
+    };
+    let mut server = Server { child, port, store };
+    let t0 = Instant::now();
+    while TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            server.child.try_wait().expect("wait").is_none(),
+            "nats-server refused the shipped config:\n{}",
+            std::fs::read_to_string(dir.join("nats-server.log")).unwrap_or_default()
+        );
+        assert!(
+            t0.elapsed() < Duration::from_secs(10),
+            "nats-server did not listen"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    Some(server)
+}
+
+/// A client of the server as `user` (None: no credentials), or why the server refused it;
+/// the server's asynchronous errors (permission violations) are collected in `events`.
+async fn client_as(
+    url: &str,
+    user: Option<(&str, &str)>,
+    events: &std::sync::Arc<Mutex<Vec<String>>>,
+) -> Result<async_nats::Client, String> {
+    let ev = events.clone();
+    let mut o = async_nats::ConnectOptions::new()
+        .connection_timeout(Duration::from_secs(2))
+        .event_callback(move |e| {
+            let ev = ev.clone();
+            async move {
+                ev.lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .push(e.to_string())
+            }
+        });
+    if let Some((u, p)) = user {
+        o = o.user_and_password(u.into(), p.into());
+    }
+    o.connect(url).await.map_err(|e| e.to_string())
+}
+
+/// Publishes `subject` as `client` (a request for the JetStream API) and asserts that the
+/// server refused it with a permission violation naming the subject.
+async fn assert_refused(
+    client: &async_nats::Client,
+    events: &std::sync::Arc<Mutex<Vec<String>>>,
+    who: &str,
+    subject: &str,
+) {
+    let answer = tokio::time::timeout(
+        Duration::from_secs(2),
+        client.request(subject.to_string(), "{}".into()),
+    )
+    .await;
+    if let Ok(Ok(m)) = &answer {
+        panic!(
+            "{who} may publish {subject}: answered {}",
+            String::from_utf8_lossy(&m.payload)
+        );
+    }
+    let wanted = format!("permissions violation for publish to \"{subject}\"").to_lowercase();
+    let seen = || {
+        let e = events.lock().unwrap_or_else(|p| p.into_inner());
+        e.iter().any(|x| x.to_lowercase().contains(&wanted))
+    };
+    let t0 = Instant::now();
+    while !seen() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(5),
+            "{who}: no permission violation for {subject}: {:?}",
+            events.lock().unwrap_or_else(|p| p.into_inner())
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+/// The shipped server configuration: a run and an agent with their own users (credentials
+/// from the environment and a password file) work, `--cache nats` included; a client without
+/// credentials or with a wrong password is refused; the coordinator's user cannot publish a
+/// result, the agent's cannot publish a job or write the cache, and neither can purge, delete
+/// or reconfigure a stream, read another role's data or touch another namespace — and nothing
+/// of it reaches the streams the coordinator reads.
+#[test]
+fn the_shipped_server_config_lets_only_agents_publish_results_and_only_coordinators_jobs() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    let Some(server) = spawn_shipped_config(d) else {
+        return;
+    };
+    let url = server.url();
+    let coordinator = ("coordinator", "CHANGE-ME-coordinator");
+    let agent = ("agent", "CHANGE-ME-agent");
+    let secret = d.join("agent.password");
+    std::fs::write(&secret, format!("{}\n", agent.1)).expect("password file");
+    let a = Agent::start(
+        &server,
+        "prod",
+        d.join("a.log"),
+        &[
+            ("SMALLGAIN_NATS_USER", agent.0),
+            ("SMALLGAIN_NATS_PASSWORD_FILE", &secret.to_string_lossy()),
+        ],
+    );
+    let t0 = Instant::now();
+    while !a.log().contains("worker(s), namespace prod") {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "the agent did not connect with its user and password file:\n{}",
+            a.log()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let case = rooms(FAULT_ROOMS);
+    let out = d.join("out");
+    let mut run = nats_run(&server, "prod", &case, &out);
+    run.args(["--cache", "nats"])
+        .env("SMALLGAIN_NATS_USER", coordinator.0)
+        .env("SMALLGAIN_NATS_PASSWORD", coordinator.1);
+    let o = output(run);
+    check_same(&o, &out, FAULT_ROOMS);
+    assert_eq!(a.stop().matches("agent: solved job").count(), FAULT_ROOMS);
+
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .expect("runtime");
+    rt.block_on(async {
+        let events = std::sync::Arc::new(Mutex::new(Vec::new()));
+        for (who, user) in [
+            ("no credentials", None),
+            ("a wrong password", Some(("agent", "x"))),
+        ] {
+            let e = client_as(&url, user, &events).await.err();
+            let e = e.unwrap_or_else(|| panic!("a client with {who} was let in"));
+            assert!(e.to_lowercase().contains("authorization"), "{who}: {e}");
+        }
+        let c = client_as(&url, Some(coordinator), &events)
+            .await
+            .expect("coordinator");
+        let g = client_as(&url, Some(agent), &events).await.expect("agent");
+        let js = async_nats::jetstream::new(c.clone());
+        let state = |name: &'static str| {
+            let js = js.clone();
+            async move {
+                let mut s = js.get_stream(name).await.expect("stream");
+                let st = s.info().await.expect("info").state.clone();
+                (st.messages, st.last_sequence)
+            }
+        };
+        let before = (state("SG_prod_RESULTS").await, state("SG_prod_JOBS").await);
+        assert_eq!(before.0 .0, FAULT_ROOMS as u64, "one result per job");
+        let key = "0".repeat(64);
+        let results = format!("sg.prod.results.{key}");
+        assert_refused(&c, &events, "the coordinator", &results).await;
+        for subject in [
+            format!("sg.prod.jobs.{key}"),
+            format!("sg.other.results.{key}"),
+            format!("$KV.smallgain-cache.{key}"),
+            "$JS.API.STREAM.PURGE.SG_prod_RESULTS".into(),
+            "$JS.API.STREAM.DELETE.SG_prod_RESULTS".into(),
+            "$JS.API.STREAM.UPDATE.SG_prod_JOBS".into(),
+            "$JS.API.STREAM.MSG.DELETE.SG_prod_RESULTS".into(),
+            "$JS.API.CONSUMER.CREATE.SG_prod_RESULTS".into(),
+            "$JS.API.CONSUMER.DELETE.SG_prod_JOBS.agents".into(),
+            "$JS.API.STREAM.CREATE.SG_other_JOBS".into(),
+        ] {
+            assert_refused(&g, &events, "an agent", &subject).await;
+        }
+        for subject in [
+            "$JS.API.STREAM.PURGE.SG_prod_JOBS",
+            "$JS.API.STREAM.DELETE.SG_prod_RESULTS",
+            "$JS.API.STREAM.UPDATE.SG_prod_RESULTS",
+            "$JS.API.CONSUMER.DELETE.SG_prod_JOBS.agents",
+        ] {
+            assert_refused(&c, &events, "the coordinator", subject).await;
+        }
+        let after = (state("SG_prod_RESULTS").await, state("SG_prod_JOBS").await);
+        assert_eq!(before, after, "a refused publish reached a stream");
+    });
+    // The results the coordinator reads are still the agents' only: a rerun takes them all.
+    let again = d.join("again");
+    let mut run = nats_run(&server, "prod", &case, &again);
+    run.env("SMALLGAIN_NATS_USER", coordinator.0)
+        .env("SMALLGAIN_NATS_PASSWORD", coordinator.1);
+    let o = output(run);
+    check_same(&o, &again, FAULT_ROOMS);
+    assert!(
+        stderr(&o).contains(&format!("{FAULT_ROOMS} result(s) already in the stream")),
+        "{}",
+        stderr(&o)
+    );
+}

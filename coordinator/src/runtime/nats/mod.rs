@@ -100,10 +100,54 @@ pub(crate) fn runtime() -> Result<tokio::runtime::Runtime, NatsError> {
         .map_err(NatsError::Runtime)
 }
 
-/// Connects with the credentials of the URL (`nats://user:password@host:port`) or of
-/// `SMALLGAIN_NATS_USER` / `SMALLGAIN_NATS_PASSWORD` (kept out of the process list), with TLS
-/// as [`tls_options`] asks, retrying
-/// the first connection for up to `wait`, and reconnecting forever afterwards.
+/// The environment variables of the client's credentials (never the command line, which
+/// the process list shows): the user, and the password itself or a file holding it.
+pub const USER_ENV: &str = "SMALLGAIN_NATS_USER";
+/// The password (see [`USER_ENV`]).
+pub const PASSWORD_ENV: &str = "SMALLGAIN_NATS_PASSWORD";
+/// A file holding the password (one line; for systemd `LoadCredential=`, a secrets mount).
+pub const PASSWORD_FILE_ENV: &str = "SMALLGAIN_NATS_PASSWORD_FILE";
+/// The largest password file read.
+const MAX_PASSWORD_FILE: u64 = 4096;
+
+/// The user and password of [`USER_ENV`] and [`PASSWORD_ENV`] / [`PASSWORD_FILE_ENV`], if a
+/// user is set; a user without a password, or an unreadable password file, is an error.
+pub fn credentials() -> Result<Option<(String, String)>, String> {
+    let Some(user) = std::env::var(USER_ENV).ok().filter(|u| !u.is_empty()) else {
+        return Ok(None);
+    };
+    if let Ok(p) = std::env::var(PASSWORD_ENV) {
+        return Ok(Some((user, p)));
+    }
+    let Some(file) = std::env::var_os(PASSWORD_FILE_ENV) else {
+        return Err(format!(
+            "{USER_ENV} is set but neither {PASSWORD_ENV} nor {PASSWORD_FILE_ENV}"
+        ));
+    };
+    let shown = std::path::Path::new(&file).display().to_string();
+    let read = || -> std::io::Result<String> {
+        use std::io::Read;
+        let mut text = String::new();
+        std::fs::File::open(&file)?
+            .take(MAX_PASSWORD_FILE + 1)
+            .read_to_string(&mut text)?;
+        Ok(text)
+    };
+    let text = read().map_err(|e| format!("{PASSWORD_FILE_ENV}={shown}: {e}"))?;
+    if text.len() as u64 > MAX_PASSWORD_FILE {
+        return Err(format!(
+            "{PASSWORD_FILE_ENV}={shown}: longer than {MAX_PASSWORD_FILE} bytes"
+        ));
+    }
+    let password = text.strip_suffix('\n').unwrap_or(&text);
+    let password = password.strip_suffix('\r').unwrap_or(password);
+    Ok(Some((user, password.to_string())))
+}
+
+/// Connects with the credentials of [`credentials`] (the environment, kept out of the process
+/// list) or of the URL (`nats://user:password@host:port`: accepted with a warning, since `ps`
+/// shows it), with TLS as [`tls_options`] asks, retrying the first connection for up to
+/// `wait`, and reconnecting forever afterwards.
 pub(crate) async fn connect(
     target: &NatsTarget,
     name: &str,
@@ -113,16 +157,19 @@ pub(crate) async fn connect(
         url: target.shown_url(),
         reason,
     };
+    let creds = credentials().map_err(fail)?;
+    if target.shown_url() != target.url {
+        eprintln!(
+            "warning: nats: the URL carries credentials, which the process list shows; set {USER_ENV} and {PASSWORD_ENV} or {PASSWORD_FILE_ENV} instead"
+        );
+    }
     let deadline = tokio::time::Instant::now() + wait;
     loop {
         let mut opts = async_nats::ConnectOptions::new()
             .name(name)
             .max_reconnects(None)
             .connection_timeout(Duration::from_secs(2));
-        if let (Ok(u), Ok(p)) = (
-            std::env::var("SMALLGAIN_NATS_USER"),
-            std::env::var("SMALLGAIN_NATS_PASSWORD"),
-        ) {
+        if let Some((u, p)) = creds.clone() {
             opts = opts.user_and_password(u, p);
         }
         opts = tls_options(opts);
