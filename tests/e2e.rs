@@ -29,6 +29,7 @@ mod simulate;
 mod simulate_events;
 mod soundness;
 mod spec;
+mod stdout;
 mod trust;
 mod verify_forgeries;
 mod verify_mutation;
