@@ -252,7 +252,7 @@ mod tests {
         assert_eq!(scientific(1.0, 1, true), "1e0");
         assert_eq!(scientific(0.0, 4, true), "0.000e0");
         assert_eq!(fixed_down(1.0f64.next_down(), 6), "0.999999");
-        assert_eq!(fixed_down(0.1234569999999999999, 6), "0.123456");
+        assert_eq!(fixed_down(0.123_457f64.next_down(), 6), "0.123456");
         assert_eq!(fixed_down(0.5, 6), "0.500000");
     }
 }
