@@ -191,14 +191,12 @@ mod tests {
     #[test]
     fn network_bounds_are_compared_exactly() {
         let one = 1.0f64.next_down();
-        let stored = format!(
-            r#"{{"lower_bound": 1.0, "bound": {{"upper_bound": 1e-17}}, "spec": {{"initial_labels": [{{"lower_bound": 1.0}}]}}, "x": 1.0}}"#
-        );
+        let stored = r#"{"lower_bound": 1.0, "bound": {"upper_bound": 1e-17}, "spec": {"initial_labels": [{"lower_bound": 1.0}]}, "x": 1.0}"#;
         let recomputed = format!(
             r#"{{"lower_bound": {one}, "bound": {{"upper_bound": 1.0000000000001e-17}}, "spec": {{"initial_labels": [{{"lower_bound": {one}}}]}}, "x": {one}}}"#
         );
         assert_eq!(
-            diffs(&stored, &recomputed),
+            diffs(stored, &recomputed),
             vec![
                 format!(
                     "`bound.upper_bound`: the report says 1e-17, recomputed 1.0000000000001e-17"
