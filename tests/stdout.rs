@@ -4,7 +4,6 @@
 //! no panic message, no exit 101 — and leaves no shared-memory files behind. A stdout that
 //! fails otherwise (`/dev/full`) is exit 1 with one `error:` line.
 
-
 use crate::common::*;
 use std::process::{Command, Output, Stdio};
 use std::sync::OnceLock;

@@ -5,7 +5,6 @@
 //! safety and spec reports), and reports over the caps (file size, text length) with errors
 //! that quote only an excerpt.
 
-
 use crate::common::*;
 use serde_json::Value;
 use smallgain_spec::upward::{decimal_below, sub_down};
