@@ -78,8 +78,11 @@ fn cegis_certifies_sin_dynamics_and_verify_rechecks_and_catches_tampering() {
     t["classes"][0]["report"]["outcome"]["certificate"]["method"] = "sos".into();
     let relabelled = dir.path().join("relabelled.json");
     std::fs::write(&relabelled, t.to_string()).expect("write");
+    // It still carries the CEGIS evidence, a field of another form: the report is malformed
+    // (exit 2, with the field's JSON path) before any condition is re-proved.
     let bad = smallgain(&["verify", &relabelled.to_string_lossy()]);
-    assert_eq!(bad.status.code(), Some(4), "{}", stdout(&bad));
+    assert_eq!(bad.status.code(), Some(2), "{}", stdout(&bad));
+    assert!(stderr(&bad).contains("certificate."), "{}", stderr(&bad));
 }
 
 #[test]

@@ -200,6 +200,9 @@ pub struct ElementBound {
 /// `ϰ_{ϑ T_h}` for every element: the partition set's class certificates re-evaluated by
 /// Theorem 3.3 at horizon `T_h`, combined over the network like a safety task
 /// ([`network_bound`]). `reports[k]` are partition set `k`'s class reports (`None`: the task
+/// A partition set's task case and every class's problem for it (an error as text).
+type TaskProblems = (Case, Vec<Result<CsbcProblem, String>>);
+
 /// could not be posed).
 pub fn element_bounds(
     case: &Case,
@@ -216,7 +219,7 @@ pub fn element_bounds(
     // Per partition set, its task case and every class's problem, built once (an element
     // differs from its set's task only in the horizon): `O(elements + sets · classes)`
     // problem constructions, not one per element.
-    let tasks: Vec<Option<(Case, Vec<Result<CsbcProblem, String>>)>> = (0..plan.partitions.len())
+    let tasks: Vec<Option<TaskProblems>> = (0..plan.partitions.len())
         .map(|k| {
             reports.get(k)?.as_ref()?;
             let tc = task_case(case, plan, k).ok()?;
