@@ -318,6 +318,7 @@ struct Measured {
 }
 
 /// Runs `smallgain ARGS` in `dir` and measures it.
+#[allow(clippy::zombie_processes)] // the child is reaped by `wait4` below (for its rusage)
 fn measured(args: &[&str], dir: &std::path::Path) -> Measured {
     use std::io::Read;
     let start = Instant::now();
