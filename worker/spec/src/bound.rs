@@ -317,7 +317,13 @@ mod tests {
 
     #[test]
     fn corollary_and_remark() {
-        assert_eq!(satisfaction_lower_bound(0.06), 0.94);
+        // 1 − 0.06, rounded down, stored so that its printed decimal is at most it.
+        let b = satisfaction_lower_bound(0.06);
+        assert!(
+            b <= 1.0 - 0.06 && b >= (1.0f64 - 0.06).next_down().next_down(),
+            "{b}"
+        );
+        assert!(format!("{b}").parse::<f64>().unwrap() <= 1.0 - 0.06, "{b}");
         assert_eq!(satisfaction_lower_bound(3.0), 0.0);
         assert_eq!(satisfaction_lower_bound(f64::NAN), 0.0);
         assert_eq!(trivial_if_none(None), 1.0);
