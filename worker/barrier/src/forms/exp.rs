@@ -443,13 +443,12 @@ pub fn prove_decrease(
     q: &Quadratic,
     lp: &GaussianLoop,
     (kappa_bar, c_bar): (f64, f64),
-    time_limit: Option<Duration>,
+    max_boxes: usize,
 ) -> Result<Vec<ConditionCheck>, ExpError> {
     let vars = tape_vars(p);
     let tape = decrease_tape(p, q, lp, kappa_bar, c_bar)?;
     let opts = TapeBnbOptions {
-        max_boxes: EXP_MAX_BOXES,
-        time_limit,
+        max_boxes: max_boxes.min(EXP_MAX_BOXES),
         ..TapeBnbOptions::default()
     };
     let mut out = Vec::new();
@@ -475,17 +474,18 @@ pub fn prove_exp(
     kappa_bar: f64,
     c_bar: f64,
 ) -> Result<(Verification, f64), ExpError> {
-    prove_exp_within(p, q, controller, (kappa_bar, c_bar), None)
+    prove_exp_within(p, q, controller, (kappa_bar, c_bar), EXP_MAX_BOXES)
 }
 
-/// [`prove_exp`] with a wall-clock limit on each decrease proof (the search's; the box budget
-/// is the same, so what the search proves, `verify` proves with the same boxes).
+/// [`prove_exp`] with at most `max_boxes` (≤ [`EXP_MAX_BOXES`]) boxes per decrease proof: the
+/// search's budget. The branch and bound is deterministic and explores boxes in the same
+/// order whatever its budget, so what the search proves, `verify` proves with the same boxes.
 pub fn prove_exp_within(
     p: &CsbcProblem,
     q: &Poly,
     controller: &[Poly],
     (kappa_bar, c_bar): (f64, f64),
-    time_limit: Option<Duration>,
+    max_boxes: usize,
 ) -> Result<(Verification, f64), ExpError> {
     let t0 = Instant::now();
     let lp = gaussian_loop(p, controller)?;
@@ -517,7 +517,7 @@ pub fn prove_exp_within(
             &quad,
             &lp,
             (kappa_bar, c_bar),
-            time_limit,
+            max_boxes,
         )?);
     }
     for (i, piece) in p.unsafe_pieces.iter().enumerate() {

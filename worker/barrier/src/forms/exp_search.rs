@@ -30,10 +30,12 @@ pub struct ExpSettings {
     pub grid: usize,
     /// Candidates proved at most.
     pub proofs: usize,
-    /// Wall-clock limit of one decrease proof, seconds.
-    pub proof_seconds: f64,
-    /// Wall-clock limit of the whole search, seconds (checked between proofs).
-    pub total_seconds: f64,
+    /// Branch-and-bound boxes of one decrease proof in the search (at most
+    /// [`super::exp::EXP_MAX_BOXES`], the re-proof's budget, so what the search proves the
+    /// re-proof proves). A box count, not seconds: the result does not depend on the load.
+    pub proof_boxes: usize,
+    /// Boxes of the whole search (checked between proofs).
+    pub total_boxes: usize,
 }
 
 impl Default for ExpSettings {
@@ -46,8 +48,8 @@ impl Default for ExpSettings {
             max_exponent: 600.0,
             grid: 401,
             proofs: 4,
-            proof_seconds: 1.0,
-            total_seconds: 3.0,
+            proof_boxes: 50_000,
+            total_boxes: 400_000,
         }
     }
 }
@@ -324,8 +326,8 @@ pub fn synthesize_exp(
             "no candidate has a bound below 1 on the sampled grid".into(),
         ));
     }
-    let t0 = std::time::Instant::now();
-    let limit = Some(std::time::Duration::from_secs_f64(st.proof_seconds));
+    let proof_boxes = st.proof_boxes.min(super::exp::EXP_MAX_BOXES);
+    let mut spent = 0usize;
     let mut last = String::from("no candidate proved");
     let mut tried: Vec<String> = Vec::new();
     for cand in cands.iter() {
@@ -333,18 +335,19 @@ pub fn synthesize_exp(
         if tried.contains(&text) {
             continue;
         }
-        if tried.len() >= st.proofs || t0.elapsed().as_secs_f64() > st.total_seconds {
+        if tried.len() >= st.proofs || spent >= st.total_boxes {
             break;
         }
         tried.push(text);
         // c̄ inflated: the grid may miss the supremum between its points.
         for factor in [1.02, 1.2, 2.0, 8.0] {
-            if t0.elapsed().as_secs_f64() > st.total_seconds {
+            if spent >= st.total_boxes {
                 break;
             }
             let c_bar = cand.c_bar * factor + f64::MIN_POSITIVE;
             let (ver, eta) =
-                prove_exp_within(p, &cand.q, controller, (cand.kappa_bar, c_bar), limit)?;
+                prove_exp_within(p, &cand.q, controller, (cand.kappa_bar, c_bar), proof_boxes)?;
+            spent += ver.conditions.iter().map(|c| c.boxes).sum::<usize>();
             if ver.verified {
                 return Ok(exp_certificate(
                     p,
