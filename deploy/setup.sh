@@ -1,29 +1,36 @@
 #!/usr/bin/env bash
-# Installs what building smallgain needs on a fresh Debian machine (idempotent, quiet when done).
-# Clarabel's SDP cones need LAPACK: we link Debian's OpenBLAS (see ../shared/notes/rust-stack.md),
-# and the binary prefers its serial build at run time (libopenblas0-serial; coordinator/build.rs).
+# Installs what building and testing smallgain need on a fresh Debian machine (idempotent, quiet
+# when done). `setup.sh` installs everything; `setup.sh build` only what compiling and linking
+# need; `setup.sh tools` only what the tests need beside the build (deploy/test.sh runs it in
+# the background while cargo compiles).
+# Clarabel's SDP cones need LAPACK: we link Debian's OpenBLAS (worker/sos/build.rs; see
+# ../shared/notes/rust-stack.md), and the binary prefers its serial build at run time
+# (libopenblas0-serial; coordinator/build.rs).
 # mona is used only by the LTLf cross-check test (worker/spec/tests/mona_crosscheck.rs);
 # nats-server (JetStream) only by the many-hosts test (tests/nats.rs).
 set -euo pipefail
-need=()
-for pkg in libopenblas-dev libopenblas0-serial libgfortran-12-dev pkg-config mona nats-server; do
-  dpkg -s "$pkg" >/dev/null 2>&1 || need+=("$pkg")
-done
-if [ "${#need[@]}" -gt 0 ]; then
+part="${1:-all}"
+case "$part" in all|build|tools) ;; *) echo "setup: unknown part '$part' (all, build or tools)" >&2; exit 2;; esac
+SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+
+apt_install() { # packages not yet installed, then installs them
+  local need=() pkg
+  for pkg in "$@"; do dpkg -s "$pkg" >/dev/null 2>&1 || need+=("$pkg"); done
+  [ "${#need[@]}" -gt 0 ] || return 0
   echo "setup: installing ${need[*]}" >&2
-  SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
   $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need[@]}" >/dev/null
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
+}
+
+if [ "$part" != tools ]; then
+  command -v cargo >/dev/null || { echo "setup: cargo not found (install Rust with rustup)" >&2; exit 1; }
+  apt_install libopenblas-dev libopenblas0-serial libgfortran-12-dev pkg-config
 fi
+[ "$part" != build ] || exit 0
+
 # Octave runs the MATLAB export in tests/plots_export.rs (octave-cli; without its recommends:
 # 131 packages, ~300 MB installed, about a minute).
-if ! command -v octave-cli >/dev/null; then
-  echo "setup: installing octave (for the MATLAB export's test)" >&2
-  SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
-  $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends octave >/dev/null
-fi
-command -v cargo >/dev/null || { echo "setup: cargo not found (install Rust with rustup)" >&2; exit 1; }
+apt_install mona nats-server octave
 # The Python front (python/, `import smallgain`): a venv with maturin, pytest and numpy, plus
 # tqdm, sympy and the notebook test's nbclient/nbformat/ipykernel. Kept between runs outside
 # the tree ($SMALLGAIN_VENV); rebuilt only when this list changes.

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// Most lines of a source file outside tests.
-const MAX_FILE_LINES: usize = 1000;
+const MAX_FILE_LINES: usize = 800;
 /// Most lines of a function outside test modules.
 const MAX_FN_LINES: usize = 150;
 

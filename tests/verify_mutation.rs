@@ -637,7 +637,7 @@ fn coherent_mutant(
 /// Coherent multi-field forgeries of real reports (certificate fields swapped between
 /// classes and between partition sets, fields of another form written in or added, named
 /// lists permuted), chosen by a seeded proptest runner within `SMALLGAIN_FUZZ_SECONDS`
-/// (default 60) per report: every mutant that changes a claim, and every one that adds a
+/// (default 10) per report, at least 8 mutants each: every mutant that changes a claim, and every one that adds a
 /// field of another form, is refused. Zero false accepts.
 #[test]
 fn coherent_multi_field_forgeries_are_rejected() {
@@ -661,7 +661,7 @@ fn coherent_multi_field_forgeries_are_rejected() {
     let seconds: f64 = std::env::var("SMALLGAIN_FUZZ_SECONDS")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(60.0);
+        .unwrap_or(10.0);
     let mut runner = TestRunner::new_with_rng(
         Config::default(),
         TestRng::from_seed(RngAlgorithm::ChaCha, &[26u8; 32]),

@@ -23,9 +23,6 @@
 //! ```
 #![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
-// Linked for its LAPACK/BLAS symbols (Clarabel's SDP cones), never called by name.
-use openblas_src as _;
-
 mod bridge;
 pub mod certificate;
 pub mod postcheck;
