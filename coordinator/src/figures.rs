@@ -192,7 +192,7 @@ fn certificate_plot(dir: &Path, l: &Loaded) -> anyhow::Result<Option<Vec<PathBuf
         c.form.word(),
         c.members,
         if c.form == Form::Exp {
-            ": q = ln B, with ln η and ln β"
+            ": B = exp(q), with η and β of B"
         } else {
             ""
         }
@@ -215,8 +215,8 @@ fn certificate_plot(dir: &Path, l: &Loaded) -> anyhow::Result<Option<Vec<PathBuf
                 title,
                 state: states[0].clone(),
                 points,
-                eta: plotted_level(c, c.eta_beta.0),
-                beta: plotted_level(c, c.eta_beta.1),
+                eta: c.eta_beta.0,
+                beta: c.eta_beta.1,
                 bands: bands(case, &states[0]),
             },
         )?));
@@ -227,24 +227,19 @@ fn certificate_plot(dir: &Path, l: &Loaded) -> anyhow::Result<Option<Vec<PathBuf
     )?))
 }
 
-/// The value drawn for the barrier at `x`: `B(x)`, or its exponent `q = ln B` for the
-/// exponential form (whose `B` spans hundreds of orders of magnitude).
-fn plotted(c: &ClassCertificate, states: &[String], x: &[f64]) -> Option<f64> {
+/// The value drawn for the barrier at `x`: `B(x)`, for the exponential form `B = exp(q(x))`
+/// (on the plots' logarithmic axis), its exponent capped at [`EXP_CAP`] so the value stays
+/// finite: the axis ends at `100 β`, far below.
+pub fn plotted(c: &ClassCertificate, states: &[String], x: &[f64]) -> Option<f64> {
     if c.form == Form::Exp {
-        // The exponent itself: exp(q) would overflow where q > 709.
-        return crate::export::eval(c.barrier.as_ref()?, states, &c.coordinates(x));
+        let q = crate::export::eval(c.barrier.as_ref()?, states, &c.coordinates(x))?;
+        return Some(q.min(EXP_CAP).exp());
     }
     c.barrier_at(states, x)
 }
 
-/// A level (`η`, `β`) on the plotted scale of [`plotted`].
-fn plotted_level(c: &ClassCertificate, level: f64) -> f64 {
-    if c.form == Form::Exp {
-        level.ln()
-    } else {
-        level
-    }
-}
+/// The largest exponent [`plotted`] draws (`exp(700)` is finite).
+pub const EXP_CAP: f64 = 700.0;
 
 /// `B` on a grid over the first two states (the others at the centre of `X0`'s hull).
 fn heat_map(
@@ -309,8 +304,8 @@ fn heat_map(
         x: rx,
         y: ry,
         grid,
-        eta: plotted_level(c, c.eta_beta.0),
-        beta: plotted_level(c, c.eta_beta.1),
+        eta: c.eta_beta.0,
+        beta: c.eta_beta.1,
         rects,
     }
 }

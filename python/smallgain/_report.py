@@ -40,28 +40,71 @@ def _evaluate(text, states, constants, xs, kw):
 
 
 class Certificate:
-    """One class's control sub-barrier certificate: ``B`` and the controller ``u`` as callables
-    vectorised over numpy arrays (one argument per state, broadcast), evaluated from the exact
-    printed text (``barrier_text``, ``controller_text``) by the library's evaluator."""
+    """One class's certificate, as its form (``form``) means it, with the controller ``u``, all
+    vectorised over numpy arrays (one argument per state, broadcast) and evaluated from the exact
+    printed text by the library's evaluator.
+
+    - ``sos``, ``cegis``: ``B`` is the printed polynomial ``barrier_text``; ``eta``, ``beta``,
+      ``alpha``, ``gain`` its constants.
+    - ``exp``: ``B(x) = exp(q(x))`` with ``q`` the printed ``exponent_text``; ``eta`` and
+      ``beta`` (1) are levels of ``B``, not of ``q``.
+    - ``tube``: no barrier. ``tube`` is the invariant box ``[(state, lo, hi), ...]``,
+      ``indicator(x)`` is 1 inside it and 0 outside (what the tube proves: the state stays
+      inside with probability at least ``1 - bound``); ``B`` raises ``TypeError``.
+
+    ``evaluate(x)`` is ``B`` for a barrier and the indicator for a tube."""
 
     def __init__(self, klass, entry, states, inputs, constants):
         c = entry["certificate"]
         self.klass = klass
         self.status = entry["status"]
         self.reason = entry.get("reason")
+        self.form = c["form"]
         self.subsystem = c["subsystem"]
         self.states = list(states)
         self.inputs = list(inputs)
-        self.barrier_text = c["barrier"]
         self.controller_text = list(c["controller"])
-        self.eta, self.beta, self.alpha = c["eta"], c["beta"], c["alpha"]
-        self.gain = c["gain"]
         self.bound = c["bound"]
+        self.barrier_text = c.get("barrier")
+        self.exponent_text = c.get("exponent")
+        self.eta, self.beta = c.get("eta"), c.get("beta")
+        self.alpha, self.gain = c.get("alpha"), c.get("gain")
+        self.tube = [tuple(t) for t in c["tube"]] if "tube" in c else None
+        self.radius, self.tail = c.get("radius"), c.get("tail")
         self._constants = constants
 
     def B(self, *xs, **kw):
-        """B(x) at the points (arrays broadcast together); the result has their shape."""
+        """B(x) at the points (arrays broadcast together); the result has their shape. For an
+        exponential certificate ``exp(q(x))``; a tube has no barrier (``TypeError``)."""
+        if self.form == "tube":
+            raise TypeError("a tube certificate has no barrier B: use indicator() (1 inside "
+                            "the invariant box, 0 outside)")
+        if self.form == "exp":
+            return np.exp(self.q(*xs, **kw))
         return _evaluate(self.barrier_text, self.states, self._constants, xs, kw)
+
+    def q(self, *xs, **kw):
+        """The exponent ``q(x)`` of an exponential certificate (``B = exp(q)``)."""
+        if self.form != "exp":
+            raise TypeError(f"a {self.form} certificate has no exponent q")
+        return _evaluate(self.exponent_text, self.states, self._constants, xs, kw)
+
+    def indicator(self, *xs, **kw):
+        """For a tube: 1.0 where every state is inside the invariant box, else 0.0."""
+        if self.form != "tube":
+            raise TypeError(f"a {self.form} certificate has no tube")
+        at = {s: np.asarray(_evaluate(s, self.states, self._constants, xs, kw))
+              for s in self.states}
+        inside = np.ones(np.shape(at[self.states[0]]), dtype=bool)
+        for name, lo, hi in self.tube:
+            inside &= (at[name] >= lo) & (at[name] <= hi)
+        return inside.astype(float)[()]
+
+    def evaluate(self, *xs, **kw):
+        """What the form means at the points: ``B`` for a barrier, the indicator for a tube."""
+        if self.form == "tube":
+            return self.indicator(*xs, **kw)
+        return self.B(*xs, **kw)
 
     def u(self, *xs, **kw):
         """The controller at the points: the broadcast shape for one input, else an array with
@@ -70,16 +113,33 @@ class Certificate:
         return vals[0] if len(vals) == 1 else np.stack(vals)
 
     def to_sympy(self):
-        """``{"B": expr, "u": [expr, ...]}`` as sympy expressions (needs sympy)."""
+        """``{"B": expr, "u": [expr, ...]}`` as sympy expressions (needs sympy); for an
+        exponential certificate ``B`` is ``sympy.exp(q)`` (and ``"q"`` is given beside it), a
+        tube has ``"tube"`` (its box) instead of ``B``."""
         import sympy
 
         names = {s: sympy.Symbol(s) for s in self.states + list(self._constants)}
         conv = lambda t: sympy.sympify(t, locals=names, convert_xor=True)  # noqa: E731
-        return {"B": conv(self.barrier_text), "u": [conv(t) for t in self.controller_text]}
+        out = {"u": [conv(t) for t in self.controller_text]}
+        if self.form == "exp":
+            out["q"] = conv(self.exponent_text)
+            out["B"] = sympy.exp(out["q"])
+        elif self.form == "tube":
+            out["tube"] = list(self.tube)
+        else:
+            out["B"] = conv(self.barrier_text)
+        return out
 
     def __repr__(self):
-        return (f"<smallgain.Certificate class {self.klass} ({self.status}): "
-                f"B = {self.barrier_text}; u = {self.controller_text}>")
+        if self.form == "exp":
+            what = f"B = exp({self.exponent_text})"
+        elif self.form == "tube":
+            box = ", ".join(f"{s} in [{lo}, {hi}]" for s, lo, hi in self.tube)
+            what = f"tube {box}"
+        else:
+            what = f"B = {self.barrier_text}"
+        return (f"<smallgain.Certificate class {self.klass} ({self.form}, {self.status}): "
+                f"{what}; u = {self.controller_text}>")
 
 
 class Simulation:
@@ -222,8 +282,13 @@ class Report:
         st = cert.states
         x = np.linspace(box[st[0]][0], box[st[0]][1], points)
         args = [x] + [np.full_like(x, 0.5 * (box[s][0] + box[s][1])) for s in st[1:]]
+        if cert.form == "tube":
+            return _svg.plot([(x, cert.indicator(*args), f"1 inside the tube ({st[0]})")],
+                             self._bands(), title=f"class {i}: the tube with the sets",
+                             xlabel=st[0], ylabel="indicator")
         beta = np.full_like(x, cert.beta)
-        return _svg.plot([(x, cert.B(*args), f"B({st[0]})"), (x, beta, "β")], self._bands(),
+        label = f"B({st[0]}) = exp(q)" if cert.form == "exp" else f"B({st[0]})"
+        return _svg.plot([(x, cert.B(*args), label), (x, beta, "β")], self._bands(),
                          title=f"class {i}: B with the sets", xlabel=st[0], ylabel="B")
 
     def plot_trajectories(self, sim=None):

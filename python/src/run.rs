@@ -186,17 +186,32 @@ pub(crate) fn load_report(path: PathBuf) -> PyResult<String> {
 }
 
 fn outcome_json(o: &SynthesisOutcome) -> serde_json::Value {
+    // What the form is: a polynomial barrier (`barrier`, `η`, `β`, `α`, gain), the exponential
+    // barrier `B = exp(q)` (`exponent` q, `η` and `β = 1` of B), or a tube (its box, radius and
+    // tail; no barrier).
     let cert = |c: &smallgain_barrier::Certificate| {
-        json!({
+        use smallgain_barrier::CertificateMethod as M;
+        let mut v = json!({
+            "form": c.method.to_string(),
             "subsystem": c.subsystem,
-            "barrier": c.barrier_text,
             "controller": c.controller_text,
-            "eta": c.eta,
-            "beta": c.beta,
-            "alpha": c.alpha,
-            "gain": c.gain,
             "bound": c.bound.value,
-        })
+        });
+        let extra = match c.method {
+            M::Sos | M::Cegis => json!({
+                "barrier": c.barrier_text, "eta": c.eta, "beta": c.beta, "alpha": c.alpha,
+                "gain": c.gain,
+            }),
+            M::Exp => json!({"exponent": c.barrier_text, "eta": c.eta, "beta": 1.0, "gain": c.gain}),
+            M::Tube => match &c.tube {
+                Some(t) => json!({"tube": t.tube, "radius": t.radius, "tail": t.tail}),
+                None => json!({}),
+            },
+        };
+        if let (Some(o), Some(e)) = (v.as_object_mut(), extra.as_object()) {
+            o.extend(e.clone());
+        }
+        v
     };
     match o {
         SynthesisOutcome::Verified { certificate } => {

@@ -2,7 +2,9 @@
 //! `SynthesisReport` (worker → coordinator), both with the protocol's codec (bincode 2).
 //!
 //! bincode is not self-describing, so the report's outcome (an internally tagged enum in
-//! JSON) travels as an externally tagged mirror. After decoding, the job's expression trees and
+//! JSON) travels as an externally tagged mirror, and so does the certificate's form
+//! ([`WireCertified`]: the JSON form of a certificate is tagged by `form`, which bincode cannot
+//! decode; the mirror has the same per-form types under an externally tagged enum). After decoding, the job's expression trees and
 //! the certificate's polynomials are rebuilt from their text, so both sides see the same values
 //! as in-process.
 //!
@@ -11,6 +13,7 @@
 
 use serde::{Deserialize, Serialize};
 use smallgain_barrier::certificate::RestoreError;
+use smallgain_barrier::forms::certified::{Certified, Incomplete, WireCertified};
 use smallgain_barrier::{Certificate, JobError, SubsystemJob, SynthesisOutcome, SynthesisReport};
 use smallgain_protocol::codec::{decode_payload, encode_payload, CodecError};
 use smallgain_protocol::limits::{MAX_REQUEST_BYTES, MAX_RESPONSE_BYTES};
@@ -76,6 +79,9 @@ pub enum PayloadError {
         /// The job's subsystem.
         expected: usize,
     },
+    /// A certificate that lacks its form's own data (cannot be encoded).
+    #[error(transparent)]
+    Incomplete(#[from] Incomplete),
     /// A decoded certificate whose polynomials do not parse back.
     #[error(transparent)]
     RestoreCertificate(#[from] RestoreError),
@@ -84,8 +90,8 @@ pub enum PayloadError {
 /// The outcome as it travels.
 #[derive(Serialize, Deserialize)]
 enum WireOutcome {
-    Verified(Box<Certificate>),
-    Unverified(Box<Certificate>, String),
+    Verified(Box<WireCertified>),
+    Unverified(Box<WireCertified>, String),
     NoCertificate(String),
 }
 
@@ -100,7 +106,7 @@ struct WireReport {
 }
 
 /// Format of a cache entry ([`CachedReport`]); bumped whenever it changes shape.
-pub const CACHE_FORMAT: u32 = 2;
+pub const CACHE_FORMAT: u32 = 3;
 
 /// A cache entry: the format, the key material (the job's canonical bytes and their key) and
 /// the report.
@@ -141,27 +147,28 @@ pub fn decode_job(bytes: &[u8]) -> Result<SubsystemJob, PayloadError> {
 }
 
 /// The report as it travels.
-fn wire(r: &SynthesisReport) -> WireReport {
+fn wire(r: &SynthesisReport) -> Result<WireReport, Incomplete> {
+    let on_wire = |c: &Certificate| Certified::of(c).map(|c| Box::new(WireCertified::from(c)));
     let outcome = match &r.outcome {
-        SynthesisOutcome::Verified { certificate } => WireOutcome::Verified(certificate.clone()),
+        SynthesisOutcome::Verified { certificate } => WireOutcome::Verified(on_wire(certificate)?),
         SynthesisOutcome::Unverified {
             certificate,
             reason,
-        } => WireOutcome::Unverified(certificate.clone(), reason.clone()),
+        } => WireOutcome::Unverified(on_wire(certificate)?, reason.clone()),
         SynthesisOutcome::NoCertificate { reason } => WireOutcome::NoCertificate(reason.clone()),
     };
-    WireReport {
+    Ok(WireReport {
         subsystem: r.subsystem,
         outcome,
         solves: r.solves,
         synthesis_seconds: r.synthesis_seconds,
         verification_seconds: r.verification_seconds,
-    }
+    })
 }
 
 /// Encodes a report for the wire.
 pub fn encode_report(r: &SynthesisReport) -> Result<Vec<u8>, PayloadError> {
-    encode_payload(&wire(r)).map_err(|source| PayloadError::EncodeReport {
+    encode_payload(&wire(r)?).map_err(|source| PayloadError::EncodeReport {
         subsystem: r.subsystem,
         source,
     })
@@ -177,7 +184,7 @@ pub fn encode_cached_report(
         format: CACHE_FORMAT,
         key: smallgain_barrier::key_of(&job_bytes),
         job: job_bytes,
-        report: wire(r),
+        report: wire(r)?,
     })
     .map_err(|source| PayloadError::EncodeReport {
         subsystem: r.subsystem,
@@ -229,18 +236,19 @@ fn finish(w: WireReport, job: &SubsystemJob) -> Result<SynthesisReport, PayloadE
         });
     }
     let states = &job.case.subsystem.states;
+    let in_memory = |c: Box<WireCertified>| -> Result<Box<Certificate>, RestoreError> {
+        let mut c = Certified::from(*c).into_certificate();
+        c.restore(states)?;
+        Ok(Box::new(c))
+    };
     let outcome = match w.outcome {
-        WireOutcome::Verified(mut c) => {
-            c.restore(states)?;
-            SynthesisOutcome::Verified { certificate: c }
-        }
-        WireOutcome::Unverified(mut c, reason) => {
-            c.restore(states)?;
-            SynthesisOutcome::Unverified {
-                certificate: c,
-                reason,
-            }
-        }
+        WireOutcome::Verified(c) => SynthesisOutcome::Verified {
+            certificate: in_memory(c)?,
+        },
+        WireOutcome::Unverified(c, reason) => SynthesisOutcome::Unverified {
+            certificate: in_memory(c)?,
+            reason,
+        },
         WireOutcome::NoCertificate(reason) => SynthesisOutcome::NoCertificate { reason },
     };
     Ok(SynthesisReport {

@@ -4,7 +4,7 @@
 use crate::case_input::{load_with_settings, BadInput};
 use crate::cli::Method;
 use crate::exit::Outcome;
-use smallgain_barrier::forms::tube::TubeCertificate;
+use smallgain_barrier::forms::tube::TubeProof;
 use smallgain_barrier::{
     Certificate, CertificateMethod, SubsystemJob, SynthesisOutcome, SynthesisReport,
 };
@@ -190,7 +190,7 @@ fn print_evidence(r: &SynthesisReport, cert: &Certificate) {
 
 /// A tube certificate: the invariant box, the noise radius and the tail bound (it has no
 /// barrier polynomial).
-fn print_tube(r: &SynthesisReport, cert: &Certificate, t: &TubeCertificate) {
+fn print_tube(r: &SynthesisReport, cert: &Certificate, t: &TubeProof) {
     for (x, lo, hi) in &t.tube {
         println!("  box:         {x} in [{lo}, {hi}]");
     }

@@ -67,6 +67,17 @@ pub struct SolverEvidence {
     pub max_projected_residual: f64,
 }
 
+impl SolverEvidence {
+    /// The evidence of a form without a solver: `status`, no Gram matrix, no residual.
+    pub fn none(status: &str) -> SolverEvidence {
+        SolverEvidence {
+            status: status.into(),
+            min_gram_eigenvalue: 0.0,
+            max_projected_residual: 0.0,
+        }
+    }
+}
+
 /// How a certificate was found (and so how `smallgain verify` re-checks it).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -130,13 +141,14 @@ pub struct SdpConstants {
     pub bound: KushnerBound,
 }
 
-/// A control sub-barrier certificate (Definition 3.2) with its controller.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// A control sub-barrier certificate (Definition 3.2) with its controller, in memory. On a
+/// boundary (report, wire, cache) it is [`crate::forms::certified::Certified`]: the shared part
+/// and its form's own fields only; its serde goes through that type.
+#[derive(Clone, Debug)]
 pub struct Certificate {
     /// Subsystem index.
     pub subsystem: usize,
     /// `B(x)` in user units, full precision.
-    #[serde(skip)]
     pub barrier: Poly,
     /// `B(x)` as text (full precision; parses back exactly). With a [`Certificate::centring`]
     /// this is the user-unit expansion of [`Certificate::barrier_centred_text`], rounded, for
@@ -144,17 +156,13 @@ pub struct Certificate {
     pub barrier_text: String,
     /// `x_k = c_k + h_k z_k` per state; empty: the barrier is given in user units
     /// ([`Certificate::barrier_text`]) only.
-    #[serde(default)]
     pub centring: Vec<CentredAxis>,
     /// `B` in the centred coordinates `z` (each state's name stands for its `z_k`), exact
     /// decimals of the `f64` coefficients: what is proved and what `verify` re-proves.
-    #[serde(default)]
     pub barrier_centred_text: String,
     /// `B(z)` (parsed from [`Certificate::barrier_centred_text`]).
-    #[serde(skip)]
     pub barrier_centred: Poly,
     /// `u_j(x)` in user units.
-    #[serde(skip)]
     pub controller: Vec<Poly>,
     /// The controller as text, one entry per input.
     pub controller_text: Vec<String>,
@@ -177,22 +185,16 @@ pub struct Certificate {
     pub solver: SolverEvidence,
     /// Independent verification.
     pub verification: Verification,
-    /// How it was found (absent in older reports: `sos`).
-    #[serde(default)]
+    /// Its form.
     pub method: CertificateMethod,
-    /// The SOS program's own constants (SOS certificates; `None` for CEGIS and older
-    /// reports). `eta`, `sum_form` and `bound` above are the proved ones.
-    #[serde(default)]
+    /// The SOS program's own constants (SOS certificates only). `eta`, `sum_form` and `bound`
+    /// above are the proved ones.
     pub sdp: Option<SdpConstants>,
-    /// CEGIS details, for `method = cegis`. (Always serialised: the worker wire format is
-    /// bincode, which is not self-describing, so no field may be skipped.)
-    #[serde(default)]
+    /// CEGIS details, for `method = cegis` only.
     pub cegis: Option<CegisEvidence>,
-    /// The tube, for `method = tube` (always serialised, as `cegis`).
-    #[serde(default)]
-    pub tube: Option<crate::forms::tube::TubeCertificate>,
+    /// The tube, for `method = tube` only.
+    pub tube: Option<crate::forms::tube::TubeProof>,
     /// The event the bound covers at leaving `X` ([`crate::exit`]), from the verification.
-    #[serde(default)]
     pub certified_event: crate::exit::CertifiedEvent,
 }
 

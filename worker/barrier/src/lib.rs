@@ -6,7 +6,6 @@
 #![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
 pub mod aggregate;
-pub mod cegis;
 pub mod centring;
 pub mod certificate;
 pub mod definition32;
@@ -25,6 +24,8 @@ pub mod synthesis;
 pub mod tighten;
 pub mod verify;
 
+/// CEGIS (Section 6.2), a certificate form: its code lives in [`forms::cegis`].
+pub use forms::cegis;
 pub use certificate::{Certificate, CertificateMethod, ConditionCheck, Verification};
 pub use exit::CertifiedEvent;
 pub use job::{key_of, JobError, SubsystemJob};

@@ -34,9 +34,6 @@ pub enum Rejection {
         /// The job's subsystem.
         expected: usize,
     },
-    /// The certificate carries a field its form does not have ([`crate::forms::fields`]).
-    #[error("certificate: {0}")]
-    ForeignField(#[from] crate::forms::fields::ForeignField),
     /// The certificate's printed polynomials do not parse over the job's states.
     #[error(transparent)]
     Unparsable(#[from] RestoreError),
@@ -129,9 +126,6 @@ pub fn reprove(job: &SubsystemJob, report: &mut SynthesisReport) -> Result<(), R
             found: c.subsystem,
             expected: job.subsystem,
         });
-    }
-    if let Some(f) = crate::forms::fields::foreign_field(c) {
-        return Err(f.into());
     }
     c.restore(&job.case.subsystem.states)?;
     let problem = job.problem()?;
@@ -494,7 +488,8 @@ mod tests {
     }
 
     #[test]
-    fn a_certificate_with_fields_of_another_form_is_rejected() {
+    fn a_certificate_crosses_a_boundary_with_its_own_forms_fields_only() {
+        use crate::forms::certified::{Certified, WireCertified};
         let sos_job = job(0);
         let sos = sos_job.solve().expect("solves");
         let mut tube_job = job(0);
@@ -505,34 +500,39 @@ mod tests {
         assert_eq!(cert(&mut t).method, CertificateMethod::Tube);
         let tube_object = cert(&mut t).tube.clone();
         let sdp = cert(&mut s).sdp;
-        let forged = |honest: &SynthesisReport, j: &SubsystemJob, f: &dyn Fn(&mut Certificate)| {
-            let mut r = honest.clone();
-            reprove(j, &mut r).expect("the honest result re-proves");
+        // Another form's fields set in memory do not survive the boundary (JSON or bincode's
+        // mirror): the form's type has no place for them; the result still re-proves.
+        let across = |honest: &SynthesisReport, j: &SubsystemJob, f: &dyn Fn(&mut Certificate)| {
             let mut r = honest.clone();
             f(cert(&mut r));
-            match reprove(j, &mut r) {
-                Err(Rejection::ForeignField(e)) => e.path,
-                other => panic!("accepted or rejected otherwise: {other:?}"),
-            }
+            let c = Certified::of(cert(&mut r)).expect("complete");
+            let json = serde_json::to_string(&c).expect("writes");
+            let back: Certified = serde_json::from_str(&json).expect("reads");
+            let wire: Certified = WireCertified::from(back).into();
+            *cert(&mut r) = wire.into_certificate();
+            reprove(j, &mut r).expect("re-proves");
+            cert(&mut r).clone()
         };
-        // A tube object on an SOS certificate; SOS fields and placeholders on a tube.
-        assert_eq!(
-            forged(&sos, &sos_job, &|c| c.tube = tube_object.clone()),
-            "tube"
-        );
-        assert_eq!(forged(&tube, &tube_job, &|c| c.sdp = sdp), "sdp");
-        assert_eq!(
-            forged(&tube, &tube_job, &|c| c.solver.status = "optimal".into()),
-            "solver"
-        );
-        assert_eq!(
-            forged(&tube, &tube_job, &|c| c.barrier_text = "T^2".into()),
-            "barrier_text"
-        );
-        assert_eq!(
-            forged(&tube, &tube_job, &|c| c.sum_form.c_bar = 1e-9),
-            "sum_form.c_bar"
-        );
+        let c = across(&sos, &sos_job, &|c| c.tube = tube_object.clone());
+        assert!(c.tube.is_none());
+        let c = across(&tube, &tube_job, &|c| {
+            c.sdp = sdp;
+            c.barrier_text = "T^2".into();
+            c.solver.status = "optimal".into();
+        });
+        assert!(c.sdp.is_none());
+        assert_eq!(c.barrier_text, "0");
+        assert_eq!(c.solver.status, crate::forms::tube::certificate::TUBE_SOLVER);
+        // In JSON another form's field, or a missing one, is an error.
+        let json = serde_json::to_value(cert(&mut t).clone()).expect("writes");
+        let mut extra = json.clone();
+        extra["proof"]["eta"] = serde_json::json!(0.5);
+        let e = serde_json::from_value::<Certificate>(extra).expect_err("refused");
+        assert!(e.to_string().contains("unknown field `eta`"), "{e}");
+        let mut missing = json;
+        missing["proof"].as_object_mut().unwrap().remove("radius");
+        let e = serde_json::from_value::<Certificate>(missing).expect_err("refused");
+        assert!(e.to_string().contains("missing field `radius`"), "{e}");
     }
 
     #[test]

@@ -17,7 +17,7 @@
 //!   convex in `d` for every `(x, w, ς)`, so is its expectation, and the rest does not depend on
 //!   `d`. For the tube's conditions `lo ≤ f_k ≤ hi` affinity of `f` alone suffices.
 
-use crate::forms::tube::{prove_tube, synthesize_tube, tube_bound, TubeCertificate, TubeSettings};
+use crate::forms::tube::{prove_tube, synthesize_tube, tube_bound, TubeProof, TubeSettings};
 use crate::forms::tube_certificate;
 use crate::job::SubsystemJob;
 use crate::problem::CsbcProblem;
@@ -249,7 +249,7 @@ pub fn solve_box(job: &SubsystemJob, hints: &[&TubeHint]) -> SynthesisReport {
 }
 
 /// The hint's `R` and controller with the largest radius proved for `p`, if any.
-fn hinted_tube(p: &CsbcProblem, h: &TubeHint) -> Option<TubeCertificate> {
+fn hinted_tube(p: &CsbcProblem, h: &TubeHint) -> Option<TubeProof> {
     let (tube, radius) = h.tube.as_ref()?;
     let max_boxes = TubeSettings::default().max_boxes;
     let proved = |r: f64| {
@@ -283,7 +283,7 @@ fn hinted_tube(p: &CsbcProblem, h: &TubeHint) -> Option<TubeCertificate> {
         }
     }
     let (draws, tail, bound) = tube_bound(p, lo).ok()?;
-    Some(TubeCertificate {
+    Some(TubeProof {
         tube: tube.clone(),
         radius: lo,
         draws,

@@ -7,7 +7,7 @@
 use num_bigint::BigInt;
 use num_rational::BigRational;
 use smallgain_barrier::centring::centring_of;
-use smallgain_barrier::forms::tube::TubeCertificate;
+use smallgain_barrier::forms::tube::TubeProof;
 use smallgain_barrier::{forms, verify, CertificateMethod, CsbcProblem, Verification};
 use smallgain_model::case_file;
 use smallgain_poly::{Distribution, IntervalPoly, Monomial, Poly, Var};
@@ -209,7 +209,7 @@ fn the_enclosed_conditions_contain_the_exact_rational_ones() {
         let mut c = forms::tube_certificate(
             &p,
             vec![k.clone()],
-            TubeCertificate {
+            TubeProof {
                 tube: Vec::new(),
                 radius: 0.0,
                 draws: 0,

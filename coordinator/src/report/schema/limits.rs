@@ -14,8 +14,6 @@
 //! docs/security.md ("Report caps") lists these limits.
 
 use serde_json::Value;
-use smallgain_barrier::forms::fields::foreign_field;
-use smallgain_barrier::{Certificate, SynthesisOutcome};
 
 /// The largest report file: 64 MiB (the 1000-room reports are about 100 KiB; a network's
 /// per-subsystem lists stop at 100 000 entries).
@@ -71,29 +69,6 @@ pub fn oversized_text(v: &Value, at: &str) -> Option<String> {
         }),
         _ => None,
     }
-}
-
-/// The certificate of an outcome (verified or not).
-fn certificate_of(o: &SynthesisOutcome) -> Option<&Certificate> {
-    match o {
-        SynthesisOutcome::Verified { certificate }
-        | SynthesisOutcome::Unverified { certificate, .. } => Some(certificate),
-        SynthesisOutcome::NoCertificate { .. } => None,
-    }
-}
-
-/// The first certificate among `outcomes` (each with its JSON path to the outcome) that
-/// carries a field of another form: `` `PATH.certificate.FIELD`: why ``.
-pub fn foreign_fields<'a>(
-    outcomes: impl IntoIterator<Item = (String, &'a SynthesisOutcome)>,
-) -> Option<String> {
-    outcomes.into_iter().find_map(|(at, o)| {
-        let f = foreign_field(certificate_of(o)?)?;
-        Some(format!(
-            "`{at}.certificate.{}`: {} (a `{}` certificate carries only the fields of its form)",
-            f.path, f.why, f.method
-        ))
-    })
 }
 
 /// serde_json's message for `e` with the quoted input cut to an excerpt (its line and column

@@ -36,7 +36,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 /// The schema id every report carries in its `schema` field.
-pub const SCHEMA: &str = "smallgain-report/0";
+pub const SCHEMA: &str = "smallgain-report/1";
 
 /// A `report.json`: a safety report or a spec report.
 #[derive(Clone, Debug, Serialize)]
@@ -189,7 +189,7 @@ fn check_texts(v: &Value) -> Result<(), ParseError> {
 /// must carry only the fields of its form.
 fn check_canonical(v: &Value, r: &Report, kind: &'static str) -> Result<(), ParseError> {
     let again = serde_json::to_value(r).map_err(|source| ParseError::Structure { kind, source })?;
-    match first_difference(v, &again, "").or_else(|| limits::foreign_fields(r.outcomes())) {
+    match first_difference(v, &again, "") {
         None => Ok(()),
         Some(at) => Err(ParseError::NotCanonical { kind, at }),
     }
@@ -427,23 +427,23 @@ mod tests {
         let e = parse("{\"schema\": 7}").err().map(|e| e.to_string());
         assert_eq!(
             e.as_deref(),
-            Some("field `schema`: expected \"smallgain-report/0\", found 7")
+            Some("field `schema`: expected \"smallgain-report/1\", found 7")
         );
         let e = parse("[1, 2]").err().map(|e| e.to_string());
         assert_eq!(
             e.as_deref(),
-            Some("field `schema`: expected \"smallgain-report/0\", found null")
+            Some("field `schema`: expected \"smallgain-report/1\", found null")
         );
         assert!(matches!(parse("{"), Err(ParseError::NotJson(_))));
     }
 
     #[test]
     fn a_tampered_structure_is_an_error_with_its_place() {
-        let text = "{\n  \"schema\": \"smallgain-report/0\",\n  \"case\": 3\n}";
+        let text = "{\n  \"schema\": \"smallgain-report/1\",\n  \"case\": 3\n}";
         let e = parse(text).err().map(|e| e.to_string()).unwrap_or_default();
         assert!(e.contains("not a valid safety report"), "{e}");
         assert!(e.contains("line 3"), "{e}");
-        let spec = "{\"schema\": \"smallgain-report/0\", \"spec\": {}}";
+        let spec = "{\"schema\": \"smallgain-report/1\", \"spec\": {}}";
         let e = parse(spec).err().map(|e| e.to_string()).unwrap_or_default();
         assert!(e.contains("not a valid spec report"), "{e}");
     }

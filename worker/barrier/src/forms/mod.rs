@@ -8,14 +8,15 @@
 //! - `tube`: an interval-proved invariant box plus the Gaussian tail over the noise draws
 //!   ([`tube`]).
 //! - `exp`: the exponential barrier `B = exp(q)` with the closed-form Gaussian moment
-//!   generating function ([`exp`], searched by [`exp_search`]).
+//!   generating function ([`exp`], searched by [`exp::search`]).
 //!
 //! The portfolio tries the forms cheapest first (`tube`, `exp`, then `sos`) and keeps the
 //! smallest verified bound.
 
+pub mod cegis;
+pub mod certified;
 pub mod exp;
-pub mod exp_search;
-pub mod fields;
+pub mod sos;
 pub mod tube;
 
 use crate::certificate::{Certificate, CertificateMethod};
@@ -28,7 +29,7 @@ use smallgain_poly::Poly;
 use std::fmt;
 use std::str::FromStr;
 use std::time::Instant;
-use tube::{synthesize_tube, tube_bound, TubeCertificate, TubeSettings};
+use tube::{synthesize_tube, tube_bound, TubeProof, TubeSettings};
 
 /// One certificate form.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -224,7 +225,7 @@ pub fn check_names(p: &CsbcProblem, c: &Certificate) -> Result<(), String> {
 
 /// A proved tube in the certificate shape the report and `verify` read: method `tube`, the
 /// barrier fields placeholders (`B = 0`, no gain), the proof in `tube`.
-pub fn tube_certificate(p: &CsbcProblem, controller: Vec<Poly>, t: TubeCertificate) -> Certificate {
+pub fn tube_certificate(p: &CsbcProblem, controller: Vec<Poly>, t: TubeProof) -> Certificate {
     let bound = KushnerBound {
         value: t.bound,
         case: KushnerCase::Tube,
@@ -249,7 +250,7 @@ pub fn tube_certificate(p: &CsbcProblem, controller: Vec<Poly>, t: TubeCertifica
         max_form: MaxForm::PLACEHOLDER,
         gain: 0.0,
         bound,
-        solver: fields::no_solver(fields::TUBE_SOLVER),
+        solver: crate::certificate::SolverEvidence::none(tube::certificate::TUBE_SOLVER),
         verification: t.verification.clone(),
         method: CertificateMethod::Tube,
         cegis: None,
@@ -286,7 +287,7 @@ pub fn solve_portfolio<E>(
     let exp_on = forms.contains(&Form::Exp);
     let try_exp = |controller: Vec<Poly>| -> Result<SynthesisReport, String> {
         let t0 = Instant::now();
-        let c = exp_search::synthesize_exp(p, &controller, &exp_search::ExpSettings::default())
+        let c = exp::search::synthesize_exp(p, &controller, &exp::search::ExpSettings::default())
             .map_err(|e| e.to_string())?;
         Ok(SynthesisReport {
             subsystem: p.index,

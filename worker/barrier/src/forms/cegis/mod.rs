@@ -9,18 +9,19 @@
 //! coefficients of `B` and `K`. κ̄ is chosen by golden section on the learner's LP over the
 //! initial samples, then held for the CEGIS rounds.
 
+pub mod certificate;
 pub mod conditions;
 pub mod error;
 pub mod learner;
 pub mod noise;
 pub mod verifier;
 
-use super::certificate::{
+use crate::certificate::{
     CegisEvidence, Certificate, CertificateMethod, SolverEvidence, Verification,
 };
-use super::kappa_search::golden_section;
-use super::problem::CsbcProblem;
-use super::synthesis::{
+use crate::kappa_search::golden_section;
+use crate::problem::CsbcProblem;
+use crate::synthesis::{
     gain_of, max_form_for, subsystem_bound, w_term_max, SynthesisOutcome, SynthesisReport,
     SynthesisSettings,
 };
@@ -96,7 +97,7 @@ fn lp_evidence(iterations: usize) -> SolverEvidence {
 pub fn verify_certificate(p: &CsbcProblem, cert: &Certificate, st: &CegisSettings) -> Verification {
     let t0 = Instant::now();
     let fail = |why: CegisError| Verification {
-        conditions: vec![super::certificate::ConditionCheck {
+        conditions: vec![crate::certificate::ConditionCheck {
             name: why.to_string(),
             sampled_min: f64::NEG_INFINITY,
             proved_lower_bound: None,
@@ -244,7 +245,7 @@ impl Run<'_> {
             eta: 0.0,
             beta: 1.0,
             alpha: 0.0,
-            sum: super::sum_to_max::SumForm {
+            sum: crate::sum_to_max::SumForm {
                 kappa_bar: 0.5,
                 rho_bar: 0.0,
                 c_bar: 0.0,
@@ -452,14 +453,14 @@ fn certificate(
     boxes: usize,
 ) -> Certificate {
     let max = max_form_for(p, st.gain_budget, c.eta, c.alpha, c.sum).unwrap_or(
-        super::sum_to_max::MaxForm {
+        crate::sum_to_max::MaxForm {
             kappa: 1.0,
             rho: f64::MAX,
             c: f64::MAX,
             pi: 0.5,
             pi_bar: None,
             delta_bar: 1.0,
-            conversion: super::sum_to_max::Conversion::Direct,
+            conversion: crate::sum_to_max::Conversion::Direct,
         },
     );
     Certificate {
@@ -504,7 +505,7 @@ mod tests {
     use smallgain_poly::{parse_poly, Var};
 
     fn problem() -> CsbcProblem {
-        let text = include_str!("../../../../examples/kuramoto-sin.toml");
+        let text = include_str!("../../../../../examples/kuramoto-sin.toml");
         let case = case_file::parse(text, "kuramoto-sin.toml").expect("parses");
         CsbcProblem::from_case_expr(&case, 0).expect("problem")
     }
@@ -645,7 +646,7 @@ mod tests {
 
     #[test]
     fn multiplicative_noise_and_missing_controller_are_input_errors() {
-        let text = include_str!("../../../../examples/kuramoto-sin.toml")
+        let text = include_str!("../../../../../examples/kuramoto-sin.toml")
             .replace("+ 0.01*s\"", "+ 0.01*theta*s\"");
         let case = case_file::parse(&text, "kuramoto-sin.toml").expect("parses");
         let p = CsbcProblem::from_case_expr(&case, 0).expect("problem");

@@ -38,6 +38,9 @@
 //! states, non-polynomial dynamics and state sets with inequalities are refused
 //! ([`ExpError::NotApplicable`]); the portfolio then uses the other forms.
 
+pub mod certificate;
+pub mod search;
+
 use crate::certificate::{Certificate, CertificateMethod, ConditionCheck, Verification};
 use crate::kushner::{kushner_bound, KushnerBound};
 use crate::problem::{CsbcProblem, Piece};
@@ -620,7 +623,7 @@ pub fn exp_certificate(
         gain: gain_of(max_form.rho, 0.0),
         max_form,
         bound,
-        solver: super::fields::no_solver(super::fields::EXP_SOLVER),
+        solver: crate::certificate::SolverEvidence::none(certificate::EXP_SOLVER),
         certified_event: crate::exit::event_from(p, CertificateMethod::Exp, &verification),
         verification,
         method: CertificateMethod::Exp,

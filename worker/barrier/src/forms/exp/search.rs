@@ -1,4 +1,4 @@
-//! The search of the exponential barrier form ([`super::exp`]): no SDP, a small grid.
+//! The search of the exponential barrier form ([`super`]): no SDP, a small grid.
 //!
 //! Candidates are `q(x) = Σ_k a_k (x_k − c_k)² − L` with the centre `c` one of the noise-free
 //! closed loop's fixed point (internal inputs and parameters at the centres of their boxes),
@@ -7,10 +7,10 @@
 //! and `L` the minimum of `Σ a_k (x_k − c_k)²` on `Xu` (rounded down), so `β = 1`. For each
 //! candidate and each `κ̄` of a grid, `c̄(κ̄) = sup (E[B⁺] − κ̄ B)` is sampled on a grid of the
 //! decrease domain × `W` × `D` in floats (closed-form MGF) and Theorem 3.3 evaluated; the best
-//! candidates are then proved ([`super::exp::prove_exp`]) with `c̄` inflated until the proof
+//! candidates are then proved ([`super::prove_exp`]) with `c̄` inflated until the proof
 //! goes through. Only proved constants enter the bound.
 
-use super::exp::{exp_certificate, gaussian_loop, prove_exp_within, ExpError, GaussianLoop};
+use super::{exp_certificate, gaussian_loop, prove_exp_within, ExpError, GaussianLoop};
 use crate::certificate::Certificate;
 use crate::kushner::kushner_bound;
 use crate::problem::{CsbcProblem, Piece};
@@ -31,7 +31,7 @@ pub struct ExpSettings {
     /// Candidates proved at most.
     pub proofs: usize,
     /// Branch-and-bound boxes of one decrease proof in the search (at most
-    /// [`super::exp::EXP_MAX_BOXES`], the re-proof's budget, so what the search proves the
+    /// [`super::EXP_MAX_BOXES`], the re-proof's budget, so what the search proves the
     /// re-proof proves). A box count, not seconds: the result does not depend on the load.
     pub proof_boxes: usize,
     /// Boxes of the whole search (checked between proofs).
@@ -326,7 +326,7 @@ pub fn synthesize_exp(
             "no candidate has a bound below 1 on the sampled grid".into(),
         ));
     }
-    let proof_boxes = st.proof_boxes.min(super::exp::EXP_MAX_BOXES);
+    let proof_boxes = st.proof_boxes.min(super::EXP_MAX_BOXES);
     let mut spent = 0usize;
     let mut last = String::from("no candidate proved");
     let mut tried: Vec<String> = Vec::new();

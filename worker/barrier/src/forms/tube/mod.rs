@@ -13,6 +13,8 @@
 //! `X`"); with neighbours stopped at their first violation, the union bound over subsystems
 //! (docs/soundness.md, §2 and §4) applies as for the SOS form.
 
+pub mod certificate;
+
 use crate::certificate::{Certificate, ConditionCheck, Verification};
 use crate::problem::{CsbcProblem, Piece};
 use serde::{Deserialize, Serialize};
@@ -24,7 +26,7 @@ use std::time::Instant;
 
 /// A proved tube for one subsystem.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TubeCertificate {
+pub struct TubeProof {
     /// The invariant box `R`: `(state, lo, hi)`.
     pub tube: Vec<(String, f64, f64)>,
     /// `r`: Gaussian noise components within `r` standard deviations of their means.
@@ -323,7 +325,7 @@ pub fn synthesize_tube(
     p: &CsbcProblem,
     controller: &[Poly],
     st: &TubeSettings,
-) -> Result<TubeCertificate, TubeError> {
+) -> Result<TubeProof, TubeError> {
     if p.unsafe_quantifier != Quantifier::Any {
         return Err(TubeError::NotApplicable(
             "only `any` unsafe regions (the safe set is X \\ Xu)".into(),
@@ -343,7 +345,7 @@ pub fn synthesize_tube(
         .find(|d| inside(&hull, d))
         .ok_or_else(|| TubeError::NotApplicable("X0 is not inside one piece of X \\ Xu".into()))?;
     let closed = closed_loop(p, controller)?;
-    let mut best: Option<TubeCertificate> = None;
+    let mut best: Option<TubeProof> = None;
     let mut last_reason = String::from("no box tried");
     for &theta in &st.shrink {
         let tube: Vec<(String, f64, f64)> = hull
@@ -374,7 +376,7 @@ pub fn synthesize_tube(
         let (lo, ver) = largest_radius(p, &attempt, first, st)?;
         let (draws, tail, bound) = tube_bound(p, lo)?;
         if best.as_ref().is_none_or(|b| bound < b.bound) {
-            best = Some(TubeCertificate {
+            best = Some(TubeProof {
                 tube,
                 radius: lo,
                 draws,
@@ -499,10 +501,10 @@ fn hull_of(pieces: &[Piece], names: &[String]) -> Option<Piece> {
 /// verification the re-run one (its seconds, not a claim, kept).
 pub fn recomputed_tube(
     problem: &CsbcProblem,
-    mut t: TubeCertificate,
+    mut t: TubeProof,
     controller_text: &[String],
     ver: &Verification,
-) -> TubeCertificate {
+) -> TubeProof {
     if let Ok((draws, tail, bound)) = tube_bound(problem, t.radius) {
         t.draws = draws;
         t.tail = tail;
@@ -522,7 +524,7 @@ pub fn recomputed_tube(
 pub fn canonical_tube(
     problem: &CsbcProblem,
     c: &Certificate,
-    t: TubeCertificate,
+    t: TubeProof,
     ver: &Verification,
 ) -> Certificate {
     super::tube_certificate(
@@ -556,7 +558,7 @@ mod tests {
     use std::cell::Cell;
 
     fn room() -> CsbcProblem {
-        let text = include_str!("../../../../examples/room.toml");
+        let text = include_str!("../../../../../examples/room.toml");
         let c = smallgain_model::case_file::parse(text, "room.toml").expect("parses");
         CsbcProblem::from_case(&c, 0).expect("problem")
     }
