@@ -244,3 +244,57 @@ fn nothing_that_crosses_the_wire_skips_fields_conditionally() {
         "conditional skips on wire types: {offenders:?}"
     );
 }
+
+/// Whether `text` uses the identifier `name` (not as part of a longer identifier).
+fn names_identifier(text: &str, name: &str) -> bool {
+    let ident = |c: char| c.is_alphanumeric() || c == '_';
+    text.match_indices(name).any(|(i, _)| {
+        let before = text[..i].chars().next_back();
+        let after = text[i + name.len()..].chars().next();
+        !before.is_some_and(ident) && !after.is_some_and(ident)
+    })
+}
+
+#[test]
+fn no_file_outside_a_forms_folder_names_its_certificate_type() {
+    // One folder per certificate form (`worker/barrier/src/forms/X/`), its boundary type
+    // `XCertificate` named only there and in the one enum over the forms
+    // (`forms/certified.rs`): every other file takes a certificate as `Certificate` /
+    // `Certified`, never as another form's type.
+    let forms_dir = root().join("worker/barrier/src/forms");
+    let forms: Vec<String> = std::fs::read_dir(&forms_dir)
+        .expect("forms/")
+        .flatten()
+        .filter(|e| e.path().is_dir())
+        .filter_map(|e| e.file_name().to_str().map(str::to_string))
+        .collect();
+    for f in ["sos", "cegis", "tube", "exp"] {
+        assert!(forms.iter().any(|x| x == f), "forms/{f}/ exists: {forms:?}");
+    }
+    let mut files = Vec::new();
+    for top in ["worker", "coordinator", "protocol", "python"] {
+        sources(&root().join(top), &mut files);
+    }
+    let enum_file = forms_dir.join("certified.rs");
+    let mut offenders = Vec::new();
+    for form in &forms {
+        let mut cs = form.chars();
+        let ty = match cs.next() {
+            Some(c) => format!("{}{}Certificate", c.to_uppercase(), cs.as_str()),
+            None => continue,
+        };
+        let own = forms_dir.join(form);
+        for file in files
+            .iter()
+            .filter(|p| !p.starts_with(&own) && **p != enum_file)
+        {
+            let text = std::fs::read_to_string(file).expect("readable");
+            if names_identifier(&text, &ty) {
+                offenders.push(format!("{} names `{ty}`", file.display()));
+            }
+        }
+    }
+    assert!(offenders.is_empty(), "{}", offenders.join("\n"));
+    assert!(names_identifier("a TubeCertificate;", "TubeCertificate"));
+    assert!(!names_identifier("TubeCertificates", "TubeCertificate"));
+}

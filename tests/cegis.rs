@@ -40,8 +40,8 @@ fn cegis_certifies_sin_dynamics_and_verify_rechecks_and_catches_tampering() {
     let text = std::fs::read_to_string(&file).expect("report");
     let r: serde_json::Value = serde_json::from_str(&text).expect("json");
     let cert = &r["classes"][0]["report"]["outcome"]["certificate"];
-    assert_eq!(cert["method"], "cegis", "{cert}");
-    assert!(cert["cegis"]["delta"].as_f64().expect("delta") > 0.0);
+    assert_eq!(cert["proof"]["form"], "cegis", "{cert}");
+    assert!(cert["proof"]["cegis"]["delta"].as_f64().expect("delta") > 0.0);
     let bound = cert["bound"]["value"].as_f64().expect("bound");
     assert!(bound > 0.0 && bound < 0.05, "{bound}");
     // Every condition proved with a rigorous lower bound, by the CEGIS verifier.
@@ -62,7 +62,7 @@ fn cegis_certifies_sin_dynamics_and_verify_rechecks_and_catches_tampering() {
 
     // c̄ edited to 0: the decrease condition fails against the sin dynamics.
     let mut t: serde_json::Value = serde_json::from_str(&text).expect("json");
-    t["classes"][0]["report"]["outcome"]["certificate"]["sum_form"]["c_bar"] = 0.0.into();
+    t["classes"][0]["report"]["outcome"]["certificate"]["proof"]["sum_form"]["c_bar"] = 0.0.into();
     let tampered = dir.path().join("tampered.json");
     std::fs::write(&tampered, t.to_string()).expect("write");
     let bad = smallgain(&["verify", &tampered.to_string_lossy()]);
@@ -75,14 +75,18 @@ fn cegis_certifies_sin_dynamics_and_verify_rechecks_and_catches_tampering() {
 
     // The same report claiming to be an SOS certificate is refused: sin is not polynomial.
     let mut t: serde_json::Value = serde_json::from_str(&text).expect("json");
-    t["classes"][0]["report"]["outcome"]["certificate"]["method"] = "sos".into();
+    t["classes"][0]["report"]["outcome"]["certificate"]["proof"]["form"] = "sos".into();
     let relabelled = dir.path().join("relabelled.json");
     std::fs::write(&relabelled, t.to_string()).expect("write");
-    // It still carries the CEGIS evidence, a field of another form: the report is malformed
-    // (exit 2, with the field's JSON path) before any condition is re-proved.
+    // It still carries the CEGIS evidence, a field the SOS form's type does not have: the
+    // report is malformed (exit 2) before any condition is re-proved.
     let bad = smallgain(&["verify", &relabelled.to_string_lossy()]);
     assert_eq!(bad.status.code(), Some(2), "{}", stdout(&bad));
-    assert!(stderr(&bad).contains("certificate."), "{}", stderr(&bad));
+    assert!(
+        stderr(&bad).contains("unknown field `cegis`"),
+        "{}",
+        stderr(&bad)
+    );
 }
 
 #[test]
@@ -134,7 +138,7 @@ fn kuramoto_ring_with_exact_sin_coupling_is_certified_and_rechecked() {
     let r: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&file).expect("report")).expect("json");
     let cert = &r["classes"][0]["report"]["outcome"]["certificate"];
-    assert_eq!(cert["method"], "cegis");
+    assert_eq!(cert["proof"]["form"], "cegis");
     let names: Vec<&str> = cert["verification"]["conditions"]
         .as_array()
         .expect("checks")

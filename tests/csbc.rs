@@ -74,7 +74,7 @@ fn room_search_beats_the_papers_fixed_controller() {
         );
     }
     // The certificate is printed in user units (raw T in [1, 50]), at full precision.
-    let b = s["outcome"]["certificate"]["barrier_text"]
+    let b = s["outcome"]["certificate"]["proof"]["barrier_text"]
         .as_str()
         .expect("B");
     assert!(b.contains("T^2"), "{b}");
@@ -119,10 +119,10 @@ fn hundred_heterogeneous_rooms_are_all_verified() {
     assert_eq!(verified, 100, "exit {code}");
     assert_eq!(code, 0);
     // The rooms really differ: not every barrier is the same.
-    let b0 = &reports[0]["outcome"]["certificate"]["barrier_text"];
+    let b0 = &reports[0]["outcome"]["certificate"]["proof"]["barrier_text"];
     assert!(reports
         .iter()
-        .any(|r| &r["outcome"]["certificate"]["barrier_text"] != b0));
+        .any(|r| &r["outcome"]["certificate"]["proof"]["barrier_text"] != b0));
 }
 
 #[test]
@@ -202,7 +202,10 @@ fn bad_subsystem_index_is_an_input_error() {
 fn method_sos_gets_an_sos_certificate_and_the_form_is_named_first() {
     let (code, v) = csbc_json(&["examples/room.toml", "--method", "sos"]);
     assert_eq!(code, 0, "{v}");
-    assert_eq!(v[0]["outcome"]["certificate"]["method"], "sos", "{v}");
+    assert_eq!(
+        v[0]["outcome"]["certificate"]["proof"]["form"], "sos",
+        "{v}"
+    );
     let o = smallgain(&["csbc", "--method", "search", "--forms", "tube,exp"]);
     assert_eq!(o.status.code(), Some(2), "{}", stdout(&o));
     assert!(

@@ -17,7 +17,7 @@ fn an_exp_certificate_is_re_proved_and_tampering_is_caught() {
     let r: serde_json::Value = serde_json::from_str(&text).expect("json");
     assert_eq!(r["classes"][0]["breakdown"]["form"], "exp");
     let cert = &r["classes"][0]["report"]["outcome"]["certificate"];
-    assert_eq!(cert["method"], "exp", "{cert}");
+    assert_eq!(cert["proof"]["form"], "exp", "{cert}");
     let bound = cert["bound"]["value"].as_f64().expect("bound");
     assert!(bound > 0.0 && bound < 1e-9, "{bound}");
     assert!(std::fs::read_to_string(dir.path().join("report.md"))
@@ -34,16 +34,22 @@ fn an_exp_certificate_is_re_proved_and_tampering_is_caught() {
         let v = smallgain(&["verify", &path.to_string_lossy()]);
         v.status.code().unwrap_or(-1)
     };
-    let q = cert["barrier_text"].as_str().expect("exponent").to_string();
+    let q = cert["proof"]["exponent"]
+        .as_str()
+        .expect("exponent")
+        .to_string();
     // The last printed digit of a coefficient: η is recomputed from the printed exponent, so
     // either the recomputation equals every stored claim (re-proved with its own bound) or a
     // claim differs (rejected).
-    let code = verify_with("digit", &|c| c["barrier_text"] = bump_last_digit(&q).into());
+    let code = verify_with("digit", &|c| {
+        c["proof"]["exponent"] = bump_last_digit(&q).into()
+    });
     assert!(code == 0 || code == 4, "exit {code}");
     // B scaled by e (q + 1): η changes, the stored η and bound are not reproduced.
     let shifted = format!("{q} + 1");
     assert_eq!(
-        verify_with("shift", &|c| c["barrier_text"] = shifted.clone().into()),
+        verify_with("shift", &|c| c["proof"]["exponent"] =
+            shifted.clone().into()),
         4
     );
     // A smaller stored bound, and a smaller c̄, than the certificate supports.
@@ -51,9 +57,9 @@ fn an_exp_certificate_is_re_proved_and_tampering_is_caught() {
         verify_with("bound", &|c| c["bound"]["value"] = (bound / 10.0).into()),
         4
     );
-    let c_bar = cert["sum_form"]["c_bar"].as_f64().expect("c_bar");
+    let c_bar = cert["proof"]["c_bar"].as_f64().expect("c_bar");
     assert_eq!(
-        verify_with("c_bar", &|c| c["sum_form"]["c_bar"] = (c_bar / 1e6).into()),
+        verify_with("c_bar", &|c| c["proof"]["c_bar"] = (c_bar / 1e6).into()),
         4
     );
 }
@@ -82,7 +88,7 @@ fn exports_write_exp_of_the_exponent(dir: &std::path::Path, cert: &serde_json::V
     assert!(header.contains("return exp("), "{header}");
     let t = smallgain_poly::Var::new("T");
     let q = smallgain_poly::parse_poly(
-        cert["barrier_text"].as_str().expect("exponent"),
+        cert["proof"]["exponent"].as_str().expect("exponent"),
         &|n| (n == "T").then_some(t),
         &|_| None,
     )

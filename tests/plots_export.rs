@@ -228,7 +228,7 @@ fn eval_abs(p: &smallgain_poly::Poly, x: f64) -> (f64, f64) {
 
 impl RustCert {
     fn of(report: &serde_json::Value) -> RustCert {
-        let c = &report["classes"][0]["report"]["outcome"]["certificate"];
+        let c = &report["classes"][0]["report"]["outcome"]["certificate"]["proof"];
         let t = smallgain_poly::Var::new("T");
         let parse = |s: &str| {
             smallgain_poly::parse_poly(s, &|n| (n == "T").then_some(t), &|_| None)
@@ -242,7 +242,11 @@ impl RustCert {
         };
         RustCert {
             barrier: parse(c[text].as_str().expect("barrier text")),
-            controller: parse(c["controller_text"][0].as_str().expect("controller")),
+            controller: parse(
+                report["classes"][0]["report"]["outcome"]["certificate"]["controller_text"][0]
+                    .as_str()
+                    .expect("controller"),
+            ),
             centre: c["centring"][0]["centre"].as_f64().unwrap_or(0.0),
             half_width: c["centring"][0]["half_width"].as_f64().unwrap_or(1.0),
         }
@@ -524,7 +528,7 @@ fn exports_of_the_room_certificate_round_trip() {
     assert_eq!(jv["schema"], "smallgain-export/1");
     assert_eq!(
         jv["classes"][0]["barrier"]["text"],
-        report["classes"][0]["report"]["outcome"]["certificate"]["barrier_centred_text"]
+        report["classes"][0]["report"]["outcome"]["certificate"]["proof"]["barrier_centred_text"]
     );
     assert_eq!(jv["class_of"], report["class_of"]);
     // 100 points across the state set X = [1, 50], written as shortest round-trip decimals.

@@ -167,11 +167,11 @@ fn a_perturbed_sos_certificate_is_re_proved_with_its_own_bound_or_rejected() {
     let dir = tempfile::tempdir().expect("tempdir");
     let report = run("sos", &dir.path().join("out"));
     assert_eq!(
-        report.pointer(&format!("{CERT}/method")),
+        report.pointer(&format!("{CERT}/proof/form")),
         Some(&Value::from("sos"))
     );
     assert!(judge(&report, dir.path(), "the honest report"));
-    let (a1, r1) = perturb_text(&report, "barrier_centred_text", dir.path());
+    let (a1, r1) = perturb_text(&report, "proof/barrier_centred_text", dir.path());
     assert!(a1 + r1 >= 8, "the barrier has numbers to perturb");
     for k in 0..report
         .pointer(&format!("{CERT}/controller_text"))
@@ -180,7 +180,12 @@ fn a_perturbed_sos_certificate_is_re_proved_with_its_own_bound_or_rejected() {
     {
         perturb_text(&report, &format!("controller_text/{k}"), dir.path());
     }
-    for c in ["/eta", "/alpha", "/sum_form/kappa_bar", "/sum_form/c_bar"] {
+    for c in [
+        "/proof/eta",
+        "/proof/alpha",
+        "/proof/sum_form/kappa_bar",
+        "/proof/sum_form/c_bar",
+    ] {
         for up in [true, false] {
             perturb_number(&report, c, up, dir.path());
         }
@@ -198,25 +203,25 @@ fn a_perturbed_tube_certificate_is_re_proved_with_its_own_bound_or_rejected() {
     let dir = tempfile::tempdir().expect("tempdir");
     let report = run("tube", &dir.path().join("out"));
     assert_eq!(
-        report.pointer(&format!("{CERT}/method")),
+        report.pointer(&format!("{CERT}/proof/form")),
         Some(&Value::from("tube"))
     );
     assert!(judge(&report, dir.path(), "the honest report"));
     // A smaller radius is still an invariant tube, but its tail (the bound) is larger: a report
     // keeping the old bound is rejected, never accepted.
-    assert!(!perturb_ulps(&report, "/tube/radius", -1, dir.path()));
+    assert!(!perturb_ulps(&report, "/proof/radius", -1, dir.path()));
     for up in [true, false] {
-        perturb_number(&report, "/tube/radius", up, dir.path());
+        perturb_number(&report, "/proof/radius", up, dir.path());
     }
     let sides = report
-        .pointer(&format!("{CERT}/tube/tube"))
+        .pointer(&format!("{CERT}/proof/tube"))
         .and_then(Value::as_array)
         .map_or(0, Vec::len);
     assert!(sides > 0);
     for k in 0..sides {
         for end in [1, 2] {
             for up in [true, false] {
-                perturb_number(&report, &format!("/tube/tube/{k}/{end}"), up, dir.path());
+                perturb_number(&report, &format!("/proof/tube/{k}/{end}"), up, dir.path());
             }
         }
     }

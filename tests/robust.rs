@@ -56,7 +56,7 @@ fn box_certificates_are_reproved_and_members_must_lie_in_their_boxes() {
         "a box, not a point: {b}"
     );
     assert_eq!(
-        classes[wide]["report"]["outcome"]["certificate"]["method"], "tube",
+        classes[wide]["report"]["outcome"]["certificate"]["proof"]["form"], "tube",
         "{}",
         classes[wide]["report"]["outcome"]
     );

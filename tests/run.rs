@@ -104,10 +104,10 @@ fn verify_rechecks_a_report_and_catches_tampering() {
 
     // A certificate whose η was edited no longer satisfies sos2.
     let mut r = report(&dir);
-    let eta = r["classes"][0]["report"]["outcome"]["certificate"]["eta"]
+    let eta = r["classes"][0]["report"]["outcome"]["certificate"]["proof"]["eta"]
         .as_f64()
         .expect("eta");
-    r["classes"][0]["report"]["outcome"]["certificate"]["eta"] = (eta / 10.0).into();
+    r["classes"][0]["report"]["outcome"]["certificate"]["proof"]["eta"] = (eta / 10.0).into();
     let t1 = dir.path().join("tampered-eta.json");
     std::fs::write(&t1, r.to_string()).expect("write");
     let bad = smallgain(&["verify", &t1.to_string_lossy()]);

@@ -4,6 +4,9 @@
 # (timings: seconds, synthesis_seconds, verification_seconds; the execution summary; workers).
 # A top-level case_source or status that only the new report has is accepted (older [spec]
 # reports lacked them). Exit 0 iff every report is the same and every exit code too.
+# An old report of schema smallgain-report/0 is mapped to smallgain-report/1 first (one type
+# per certificate form: see the mapping below); a dropped old field that was not its form's
+# placeholder is a difference.
 #
 #   bash tests/same-reports.sh OLD_BINARY NEW_BINARY [OUT_DIR] [EXAMPLE.toml …]
 #
@@ -46,6 +49,61 @@ def strip(v):
     if isinstance(v, list):
         return [strip(x) for x in v]
     return v
+# The schema mapping smallgain-report/0 → /1 (one type per certificate form): an old
+# certificate (every form's fields, placeholders included, `method` naming the form) becomes
+# the shared part beside `proof`, the form's own fields tagged by `form`. The old fields the
+# new form drops must be the form's placeholders (a tube's `barrier_text = "0"`, `eta = 0`, …);
+# any other value is reported as a difference of substance.
+COMMON = ["subsystem", "controller_text", "bound", "verification", "certified_event"]
+OWN = {
+    "sos": ["barrier_text", "centring", "barrier_centred_text", "eta", "beta", "alpha",
+            "sum_form", "max_form", "gain", "solver", "sdp"],
+    "cegis": ["barrier_text", "eta", "beta", "alpha", "sum_form", "max_form", "gain", "solver",
+              "cegis"],
+}
+ZERO_SUM = {"kappa_bar": 0.0, "rho_bar": 0.0, "c_bar": 0.0}
+PLACEHOLDERS = {
+    "tube": {"barrier_text": "0", "centring": [], "barrier_centred_text": "", "eta": 0.0,
+             "beta": 1.0, "alpha": 0.0, "sum_form": ZERO_SUM, "gain": 0.0, "sdp": None,
+             "cegis": None},
+    "exp": {"beta": 1.0, "alpha": 0.0, "centring": [], "barrier_centred_text": "",
+            "sdp": None, "cegis": None, "tube": None},
+    "sos": {"cegis": None, "tube": None},
+    "cegis": {"sdp": None, "tube": None, "centring": [], "barrier_centred_text": ""},
+}
+dropped = []
+def new_certificate(c, path):
+    m = c["method"]
+    out = {k: c[k] for k in COMMON}
+    if m in OWN:
+        proof = {"form": m, **{k: c[k] for k in OWN[m]}}
+    elif m == "tube":
+        t = c["tube"]
+        proof = {"form": "tube", "tube": t["tube"], "radius": t["radius"], "draws": t["draws"],
+                 "tail": t["tail"]}
+        for k, v in [("bound", c["bound"]["value"]), ("controller_text", c["controller_text"]),
+                     ("verification", strip(c["verification"]))]:
+            if strip(t[k]) != v:
+                dropped.append(f"{path}.tube.{k}: {t[k]!r:.60} is not the certificate's")
+    else:
+        proof = {"form": "exp", "exponent": c["barrier_text"], "eta": c["eta"],
+                 "kappa_bar": c["sum_form"]["kappa_bar"], "c_bar": c["sum_form"]["c_bar"],
+                 "max_form": c["max_form"], "gain": c["gain"]}
+        if c["sum_form"]["rho_bar"] != 0.0:
+            dropped.append(f"{path}.sum_form.rho_bar: {c['sum_form']['rho_bar']} is not 0")
+    for k, v in PLACEHOLDERS.get(m, {}).items():
+        if k in c and c[k] != v:
+            dropped.append(f"{path}.{k}: {c[k]!r:.60} is not the {m} form's {v!r}")
+    out["proof"] = proof
+    return out
+def to_schema_1(v, path="$"):
+    if isinstance(v, dict):
+        return {k: (new_certificate(x, f"{path}.{k}") if k == "certificate" and
+                    isinstance(x, dict) and "method" in x else to_schema_1(x, f"{path}.{k}"))
+                for k, x in v.items()}
+    if isinstance(v, list):
+        return [to_schema_1(x, f"{path}[{i}]") for i, x in enumerate(v)]
+    return v
 a, b = sys.argv[1], sys.argv[2]
 ea, eb = open(a + "/exit").read().strip(), open(b + "/exit").read().strip()
 try:
@@ -54,6 +112,14 @@ try:
     for k in ADDED:
         if k in rb and k not in ra:
             del rb[k]
+    if ra.get("schema") == "smallgain-report/0" and rb.get("schema") == "smallgain-report/1":
+        ra = to_schema_1(ra)
+        ra["schema"] = rb["schema"]
+        if dropped:
+            print("  old fields dropped that were not the form's placeholders:")
+            for d in dropped:
+                print(f"    {d}")
+            sys.exit(1)
 except FileNotFoundError as e:
     print(f"  missing report: {e.filename}")
     sys.exit(1)

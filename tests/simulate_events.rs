@@ -115,11 +115,11 @@ fn the_exit_obligation_is_enforced_by_verify() {
     // while B − 0.2 ≥ 0 still holds on X): no event can be certified, verify rejects it.
     let mut r: serde_json::Value = serde_json::from_str(&honest).expect("json");
     let cert = &mut r["classes"][0]["report"]["outcome"]["certificate"];
-    let text = cert["barrier_centred_text"]
+    let text = cert["proof"]["barrier_centred_text"]
         .as_str()
         .expect("text")
         .to_string();
-    cert["barrier_centred_text"] = format!("{text} - 0.2").into();
+    cert["proof"]["barrier_centred_text"] = format!("{text} - 0.2").into();
     std::fs::write(&path, serde_json::to_string(&r).expect("json")).expect("write");
     let v = verify(tmp.path());
     assert_eq!(v.status.code(), Some(4), "{}", stdout(&v));

@@ -107,9 +107,9 @@ fn a_tube_certificate_is_re_proved_and_tampering_is_caught() {
     let text = std::fs::read_to_string(&file).expect("report");
     let r: serde_json::Value = serde_json::from_str(&text).expect("json");
     let cert = &r["classes"][0]["report"]["outcome"]["certificate"];
-    assert_eq!(cert["method"], "tube", "{cert}");
+    assert_eq!(cert["proof"]["form"], "tube", "{cert}");
     assert_eq!(cert["bound"]["case"], "tube");
-    let tube = &cert["tube"];
+    let tube = &cert["proof"];
     let bound = cert["bound"]["value"].as_f64().expect("bound");
     assert!(bound > 0.0 && bound < 1e-4, "{bound}");
     assert!(std::fs::read_to_string(dir.path().join("report.md"))
@@ -127,9 +127,9 @@ fn a_tube_certificate_is_re_proved_and_tampering_is_caught() {
     };
     let radius = tube["radius"].as_f64().expect("radius");
     // A larger radius (a smaller tail): the box is no longer invariant.
-    tamper("radius", &|c| c["tube"]["radius"] = (radius * 1.05).into());
+    tamper("radius", &|c| c["proof"]["radius"] = (radius * 1.05).into());
     // A box reaching into the unsafe set.
-    tamper("box", &|c| c["tube"]["tube"][0][1] = 16.5.into());
+    tamper("box", &|c| c["proof"]["tube"][0][1] = 16.5.into());
     // A smaller stored bound than the tube supports.
     tamper("bound", &|c| c["bound"]["value"] = (bound / 10.0).into());
 }

@@ -124,7 +124,7 @@ fn a_forging_worker_is_caught_its_jobs_solved_in_process_and_the_bound_is_the_ho
     );
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     for class in [2, 4] {
-        let text = certificate(&honest, class)["barrier_text"]
+        let text = certificate(&honest, class)["proof"]["barrier_text"]
             .as_str()
             .expect("text");
         std::fs::remove_file(entry_with(&cache, text.as_bytes())).expect("removed");
@@ -203,7 +203,7 @@ fn tampered_cache_entries_are_rejected_or_re_proved_never_used() {
 
     // Class 0: the barrier's constant term raised (its leading digit counted up), in the
     // centred text that is the certificate (`barrier_text` is its rounded expansion).
-    let text = certificate(&honest, 0)["barrier_centred_text"]
+    let text = certificate(&honest, 0)["proof"]["barrier_centred_text"]
         .as_str()
         .expect("barrier text")
         .to_string();
@@ -243,10 +243,10 @@ fn tampered_cache_entries_are_rejected_or_re_proved_never_used() {
     patch(&entry_with(&cache, &bytes), &bytes, &1e-30f64.to_le_bytes());
 
     // Class 3's entry replaced by class 2's (right format, wrong key material).
-    let two = certificate(&honest, 2)["barrier_text"]
+    let two = certificate(&honest, 2)["proof"]["barrier_text"]
         .as_str()
         .expect("text");
-    let three = certificate(&honest, 3)["barrier_text"]
+    let three = certificate(&honest, 3)["proof"]["barrier_text"]
         .as_str()
         .expect("text");
     std::fs::copy(
@@ -315,7 +315,7 @@ fn a_forged_tube_bound_from_a_worker_is_rejected_and_re_solved() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let honest = report(&honest_out);
     assert_eq!(
-        certificate(&honest, 1)["method"],
+        certificate(&honest, 1)["proof"]["form"],
         "tube",
         "the tube form is tried"
     );
@@ -374,7 +374,7 @@ fn honest_two_states(dir: &tempfile::TempDir, test: &str, args: &[&str]) -> (Str
     let o = run_forms(test, &case, &out, args, &[], "tube");
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let r = report(&out);
-    let t = &certificate(&r, 0)["tube"]["tube"];
+    let t = &certificate(&r, 0)["proof"]["tube"];
     assert_eq!(t[0][0], "x", "{t}");
     assert_eq!(t[1][0], "y", "{t}");
     (case, r)
@@ -407,11 +407,11 @@ fn a_report_whose_tube_lists_the_states_in_another_order_fails_verify() {
     v["case_sha256"] = smallgain::report::load::sha256_hex(&forged_text).into();
     v["classes"][0]["key"] = key;
     let cert = &mut v["classes"][0]["report"]["outcome"]["certificate"];
-    cert["tube"]["tube"]
+    cert["proof"]["tube"]
         .as_array_mut()
         .expect("entries")
         .reverse();
-    for at in ["/verification/conditions", "/tube/verification/conditions"] {
+    for at in ["/verification/conditions"] {
         let c = cert
             .pointer_mut(at)
             .and_then(Value::as_array_mut)
@@ -425,7 +425,7 @@ fn a_report_whose_tube_lists_the_states_in_another_order_fails_verify() {
     let out = stdout(&o);
     assert_eq!(o.status.code(), Some(4), "{out}\n{}", stderr(&o));
     assert!(
-        out.contains("FAILED class 0: certificate.tube.tube[0][0]: `y` where"),
+        out.contains("FAILED class 0: certificate.proof.tube[0][0]: `y` where"),
         "{out}"
     );
 }
@@ -506,7 +506,7 @@ fn a_cache_entry_whose_tube_lists_the_states_in_another_order_is_rejected() {
     for e in &rej {
         assert_eq!(e["source"], "cache");
         let why = e["reason"].as_str().expect("reason");
-        assert!(why.contains("certificate.tube.tube[0][0]"), "{why}");
+        assert!(why.contains("certificate.proof.tube[0][0]"), "{why}");
     }
     assert_eq!(r["lower_bound"], 0.0, "{log}");
 }

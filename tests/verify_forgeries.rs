@@ -73,18 +73,18 @@ fn certificate_mut<'a>(v: &'a mut Value, at: &str) -> &'a mut serde_json::Map<St
 }
 
 #[test]
-fn fields_of_another_form_are_refused_by_verify_simulate_and_export() {
+fn fields_of_another_form_are_refused_by_the_form_types_in_verify_simulate_and_export() {
     let tmp = tempfile::tempdir().expect("tmp");
     let case = room10(tmp.path());
     let tube = run_report(&case, &tmp.path().join("tube"), &["--forms", "tube"]);
     let sos = run_report(&case, &tmp.path().join("sos"), &["--forms", "sos"]);
     let at = "/classes/0/report/outcome/certificate";
-    assert_eq!(tube.pointer(at).expect("cert")["method"], "tube");
-    assert_eq!(sos.pointer(at).expect("cert")["method"], "sos");
+    assert_eq!(tube.pointer(at).expect("cert")["proof"]["form"], "tube");
+    assert_eq!(sos.pointer(at).expect("cert")["proof"]["form"], "sos");
     let scratch = tmp.path().join("tube").join("forged.json");
     let sos_scratch = tmp.path().join("sos").join("forged.json");
-    let sos_cert = sos.pointer(at).expect("cert").clone();
-    let tube_cert = tube.pointer(at).expect("cert").clone();
+    let sos_cert = sos.pointer(at).expect("cert")["proof"].clone();
+    let tube_cert = tube.pointer(at).expect("cert")["proof"].clone();
     // (report, field, value taken from the other form's certificate, the path named)
     let forgeries: Vec<(&Value, &Path, &str, Value)> = vec![
         (&sos, &sos_scratch, "tube", tube_cert["tube"].clone()),
@@ -100,11 +100,20 @@ fn fields_of_another_form_are_refused_by_verify_simulate_and_export() {
         (&tube, &scratch, "sum_form", sos_cert["sum_form"].clone()),
         (&tube, &scratch, "alpha", Value::from(0.25)),
     ];
-    for (report, file, field, value) in forgeries {
+    // Into the form's own fields (`proof`) and beside them (the shared part): both types deny
+    // unknown fields, so another form's field is an error by construction.
+    let proof_at = format!("{at}/proof");
+    let forgeries = forgeries.into_iter().flat_map(|(r, f, field, value)| {
+        [
+            (r, f, field, value.clone(), proof_at.as_str()),
+            (r, f, field, value, at),
+        ]
+    });
+    for (report, file, field, value, into) in forgeries {
         let mut v = report.clone();
-        certificate_mut(&mut v, at).insert(field.into(), value);
+        certificate_mut(&mut v, into).insert(field.into(), value);
         let o = verify_value(&v, file);
-        let path = format!("classes[0].report.outcome.certificate.{field}");
+        let path = format!("unknown field `{field}`");
         assert!(
             o.status.code() == Some(2) && both(&o).contains(&path),
             "{field}: exit {:?}\n{}",
@@ -362,7 +371,7 @@ fn reports_over_the_caps_are_refused_before_they_are_built_with_short_errors() {
     // A barrier text over the text cap, a long text where a word is expected, a long
     // unparsable barrier within the cap: exit 2, and no output line quotes more than an
     // excerpt of the report.
-    let at = "/classes/0/report/outcome/certificate";
+    let at = "/classes/0/report/outcome/certificate/proof";
     let long = "T*".repeat(600_000) + "T";
     let mut over = report.clone();
     certificate_mut(&mut over, at).insert("barrier_centred_text".into(), long.clone().into());

@@ -22,11 +22,10 @@ const NON_CLAIMS: &[&str] = &[
     "report.solves",
     "report.synthesis_seconds",
     "report.verification_seconds",
-    "certificate.solver.",
+    "certificate.proof.solver.",
     "certificate.verification.seconds",
-    "certificate.tube.verification.seconds",
-    "certificate.cegis.",
-    "certificate.sdp.",
+    "certificate.proof.cegis.",
+    "certificate.proof.sdp.",
     "robust.",
 ];
 
@@ -48,7 +47,7 @@ fn the_non_claim_list_is_precise() {
         "case",
         "execution.jobs",
         "classes[].report.solves",
-        "classes[].report.outcome.certificate.solver.status",
+        "classes[].report.outcome.certificate.proof.solver.status",
         "spec.partition_sets[].classes[].report.outcome.certificate.verification.seconds",
     ] {
         assert!(is_non_claim(p), "{p}");
@@ -140,11 +139,11 @@ fn verify_value(v: &Value, file: &Path, extra: &[&str]) -> std::process::Output 
 /// tube's or an exponential barrier's: no solver ran), so a change must be refused although
 /// the solver evidence of other forms is not a claim.
 fn fixed_by_form(report: &Value, pointer: &str) -> bool {
-    let Some(i) = pointer.find("/certificate/solver/") else {
+    let Some(i) = pointer.find("/certificate/proof/solver/") else {
         return false;
     };
     let method = report
-        .pointer(&format!("{}/certificate/method", &pointer[..i]))
+        .pointer(&format!("{}/certificate/proof/form", &pointer[..i]))
         .and_then(Value::as_str);
     matches!(method, Some("tube" | "exp"))
 }
@@ -311,12 +310,12 @@ fn mutate_the_structure(report: &Value, dir: &Path, t: &mut Tally, cert: &str) {
         expect(t, &format!("missing `{field}`"), &o, 2, Some(field));
     }
     let mut v = report.clone();
-    v.pointer_mut(cert)
+    v.pointer_mut(&format!("{cert}/proof"))
         .and_then(Value::as_object_mut)
         .expect("certificate")
-        .remove("method");
+        .remove("form");
     let o = verify_value(&v, &scratch, &[]);
-    expect(t, "missing nested `method`", &o, 2, Some("method"));
+    expect(t, "missing nested `form`", &o, 2, Some("form"));
 }
 
 /// SHA-256 of a text, lowercase hex (what the report's `case_sha256` holds).
@@ -389,7 +388,7 @@ fn every_changed_claim_of_an_sos_safety_report_is_rejected() {
     let out = tmp.path().join("out");
     let report = run_case_with(&case, &out, &["--forms", "sos"]);
     assert_eq!(
-        report["classes"][0]["report"]["outcome"]["certificate"]["method"], "sos",
+        report["classes"][0]["report"]["outcome"]["certificate"]["proof"]["form"], "sos",
         "an SOS certificate"
     );
     let mut t = Tally::default();
@@ -566,10 +565,11 @@ fn coherent_mutant(
         }
         // Fields of another form's certificate written into one (several at once).
         1 => {
-            let a = &certs[pick(certs.len())];
+            let a = &format!("{}/proof", certs[pick(certs.len())]);
+            let donor = &donor["proof"];
             let fields: Vec<String> = donor
                 .as_object()
-                .map(|o| o.keys().filter(|k| *k != "method").cloned().collect())
+                .map(|o| o.keys().filter(|k| *k != "form").cloned().collect())
                 .unwrap_or_default();
             let mut chosen = Vec::new();
             for f in &fields {
@@ -579,14 +579,15 @@ fn coherent_mutant(
                 }
             }
             (
-                format!("{chosen:?} of a {} certificate into {a}", donor["method"]),
+                format!("{chosen:?} of a {} certificate into {a}", donor["form"]),
                 m,
                 false,
             )
         }
         // A field only another form has, added.
         2 => {
-            let a = &certs[pick(certs.len())];
+            let a = &format!("{}/proof", certs[pick(certs.len())]);
+            let donor = &donor["proof"];
             let foreign: Vec<&str> = ["tube", "sdp", "cegis", "centring"]
                 .into_iter()
                 .filter(|f| {
@@ -604,7 +605,7 @@ fn coherent_mutant(
             let f = foreign[pick(foreign.len())];
             m.pointer_mut(a).expect("a")[f] = donor[f].clone();
             (
-                format!("{f} of a {} certificate added to {a}", donor["method"]),
+                format!("{f} of a {} certificate added to {a}", donor["form"]),
                 m,
                 true,
             )
@@ -657,7 +658,7 @@ fn coherent_multi_field_forgeries_are_rejected() {
         v.pointer(&p).expect("certificate").clone()
     };
     let (sos_cert, tube_cert) = (first(&sos), first(&hetero));
-    assert_eq!(sos_cert["method"], "sos");
+    assert_eq!(sos_cert["proof"]["form"], "sos");
     let seconds: f64 = std::env::var("SMALLGAIN_FUZZ_SECONDS")
         .ok()
         .and_then(|s| s.parse().ok())

@@ -202,7 +202,9 @@ fn outcome_json(o: &SynthesisOutcome) -> serde_json::Value {
                 "barrier": c.barrier_text, "eta": c.eta, "beta": c.beta, "alpha": c.alpha,
                 "gain": c.gain,
             }),
-            M::Exp => json!({"exponent": c.barrier_text, "eta": c.eta, "beta": 1.0, "gain": c.gain}),
+            M::Exp => {
+                json!({"exponent": c.barrier_text, "eta": c.eta, "beta": 1.0, "gain": c.gain})
+            }
             M::Tube => match &c.tube {
                 Some(t) => json!({"tube": t.tube, "radius": t.radius, "tail": t.tail}),
                 None => json!({}),

@@ -15,7 +15,7 @@ from smallgain import _native
 def test_barrier_over_a_numpy_grid_equals_the_rust_evaluation_of_the_text(room_run):
     _, report = room_run
     cert = report.certificate(0)
-    assert cert.states == ["T"] and cert.status == "verified"
+    assert cert.states == ["T"] and cert.status == "verified" and cert.form == "sos"
     grid = np.linspace(1.0, 50.0, 98).reshape(7, 14)
     values = cert.B(grid)
     assert values.shape == (7, 14)
@@ -75,7 +75,8 @@ def test_verify_passes_and_a_tampered_report_raises(room_run, tmp_path):
     # A certificate changed in its printed text fails its re-proof.
     data = json.loads(open(report.path).read())
     cert = data["classes"][0]["report"]["outcome"]["certificate"]
-    cert["barrier_text"] = cert["barrier_text"] + " - 100"
+    assert cert["proof"]["form"] == "sos"
+    cert["proof"]["barrier_text"] = cert["proof"]["barrier_text"] + " - 100"
     (bad_dir / "report.json").write_text(json.dumps(data))
     with pytest.raises(smallgain.Unverified):
         smallgain.Report.open(bad_dir / "report.json").verify()
@@ -99,3 +100,36 @@ def test_jupyter_display(room_run):
     sympy = pytest.importorskip("sympy")
     exprs = report.to_sympy()
     assert isinstance(exprs[0]["B"], sympy.Expr)
+
+
+def test_an_exp_certificate_is_b_equals_exp_q_and_a_tube_has_no_barrier(tmp_path):
+    """The exponential form's B is exp(q) (evaluation, sympy, repr), its η a level of B; a tube
+    has no B, its indicator is 1 inside the invariant box and 0 outside."""
+    from conftest import room_tables
+
+    tables = room_tables(4)
+    name = tables.pop("name")
+    case = smallgain.Case(name, **tables)
+    exp = case.run(workers=1, out=tmp_path / "exp", forms="exp").certificate(0)
+    assert exp.form == "exp" and exp.beta == 1.0 and exp.barrier_text is None
+    grid = np.linspace(1.0, 50.0, 40)
+    q = np.array([_native.eval_expr(exp.exponent_text, ["T"], [np.array([x])], {})[0]
+                  for x in grid])
+    np.testing.assert_array_equal(exp.q(grid), q)
+    np.testing.assert_array_equal(exp.B(grid), np.exp(q))
+    # η bounds B = exp(q) on the initial set (not q).
+    assert exp.B(np.linspace(19.5, 20.0, 11)).max() <= exp.eta * (1 + 1e-12)
+    assert repr(exp).count(f"B = exp({exp.exponent_text})") == 1
+    sympy = pytest.importorskip("sympy")
+    B = sympy.lambdify(sympy.Symbol("T"), exp.to_sympy()["B"], "numpy")
+    np.testing.assert_allclose(B(grid), np.exp(q), rtol=1e-12)
+    tube = case.run(workers=1, out=tmp_path / "tube", forms="tube").certificate(0)
+    assert tube.form == "tube" and tube.eta is None and tube.barrier_text is None
+    (state, lo, hi), = tube.tube
+    assert state == "T"
+    with pytest.raises(TypeError):
+        tube.B(20.0)
+    xs = np.array([lo - 1.0, lo, 0.5 * (lo + hi), hi, hi + 1.0])
+    np.testing.assert_array_equal(tube.indicator(xs), [0.0, 1.0, 1.0, 1.0, 0.0])
+    np.testing.assert_array_equal(tube.evaluate(xs), tube.indicator(xs))
+    assert "tube T in" in repr(tube)

@@ -24,10 +24,10 @@ pub mod synthesis;
 pub mod tighten;
 pub mod verify;
 
-/// CEGIS (Section 6.2), a certificate form: its code lives in [`forms::cegis`].
-pub use forms::cegis;
 pub use certificate::{Certificate, CertificateMethod, ConditionCheck, Verification};
 pub use exit::CertifiedEvent;
+/// CEGIS (Section 6.2), a certificate form: its code lives in [`forms::cegis`].
+pub use forms::cegis;
 pub use job::{key_of, JobError, SubsystemJob};
 pub use kushner::{kushner_bound, KushnerBound, KushnerCase};
 pub use problem::{CsbcProblem, Piece, ProblemError};

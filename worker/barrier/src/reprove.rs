@@ -460,7 +460,7 @@ mod tests {
         let mut forged = reordered(&|t| t.reverse());
         let verdict = reprove(&swapped, &mut forged);
         assert!(
-            matches!(&verdict, Err(Rejection::Names(why)) if why.contains("certificate.tube.tube[0][0]")),
+            matches!(&verdict, Err(Rejection::Names(why)) if why.contains("certificate.proof.tube[0][0]")),
             "{verdict:?}"
         );
         // Duplicated, missing and extra entries, against the job they were proved for.
@@ -522,7 +522,10 @@ mod tests {
         });
         assert!(c.sdp.is_none());
         assert_eq!(c.barrier_text, "0");
-        assert_eq!(c.solver.status, crate::forms::tube::certificate::TUBE_SOLVER);
+        assert_eq!(
+            c.solver.status,
+            crate::forms::tube::certificate::TUBE_SOLVER
+        );
         // In JSON another form's field, or a missing one, is an error.
         let json = serde_json::to_value(cert(&mut t).clone()).expect("writes");
         let mut extra = json.clone();

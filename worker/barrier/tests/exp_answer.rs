@@ -8,8 +8,8 @@ use crate::common;
 use crate::common::digits::bump_last_digit;
 use crate::common::{case_text, exit_probability, CASE_CHAIN};
 
-use smallgain_barrier::forms::exp::{exp_bound, prove_exp};
 use smallgain_barrier::forms::exp::search::{synthesize_exp, ExpSettings};
+use smallgain_barrier::forms::exp::{exp_bound, prove_exp};
 use smallgain_barrier::{CertificateMethod, CsbcProblem};
 use smallgain_model::case_file;
 use smallgain_poly::{parse_poly, Poly, Var};

@@ -127,9 +127,9 @@ impl Certified {
             CertificateMethod::Cegis => FormCertificate::Cegis(
                 CegisCertificate::of(c).ok_or_else(|| incomplete("CEGIS evidence"))?,
             ),
-            CertificateMethod::Tube => FormCertificate::Tube(
-                TubeCertificate::of(c).ok_or_else(|| incomplete("tube"))?,
-            ),
+            CertificateMethod::Tube => {
+                FormCertificate::Tube(TubeCertificate::of(c).ok_or_else(|| incomplete("tube"))?)
+            }
             CertificateMethod::Exp => FormCertificate::Exp(ExpCertificate::of(c)),
         };
         Ok(Certified {

@@ -214,11 +214,11 @@ pub fn check_names(p: &CsbcProblem, c: &Certificate) -> Result<(), String> {
     let states: Vec<String> = p.states.iter().map(|v| v.name()).collect();
     if !c.centring.is_empty() {
         let found: Vec<&str> = c.centring.iter().map(|a| a.state.as_str()).collect();
-        same_names("certificate.centring", ".state", &found, &states)?;
+        same_names("certificate.proof.centring", ".state", &found, &states)?;
     }
     if let Some(t) = &c.tube {
         let found: Vec<&str> = t.tube.iter().map(|e| e.0.as_str()).collect();
-        same_names("certificate.tube.tube", "[0]", &found, &states)?;
+        same_names("certificate.proof.tube", "[0]", &found, &states)?;
     }
     Ok(())
 }

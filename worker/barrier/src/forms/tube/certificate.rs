@@ -10,7 +10,6 @@ use serde::{Deserialize, Serialize};
 /// The solver status a tube carries in memory (no solver: an interval proof).
 pub const TUBE_SOLVER: &str = "none (interval proof of an invariant box)";
 
-
 /// A tube certificate's own fields.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

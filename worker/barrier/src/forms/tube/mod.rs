@@ -63,7 +63,7 @@ pub enum TubeError {
 pub fn check_tube_names(p: &CsbcProblem, tube: &[(String, f64, f64)]) -> Result<(), TubeError> {
     let states: Vec<String> = p.states.iter().map(|v| v.name()).collect();
     let found: Vec<&str> = tube.iter().map(|e| e.0.as_str()).collect();
-    super::same_names("certificate.tube.tube", "[0]", &found, &states).map_err(TubeError::Names)
+    super::same_names("certificate.proof.tube", "[0]", &found, &states).map_err(TubeError::Names)
 }
 
 /// Search settings of the tube form.
@@ -243,7 +243,7 @@ fn prove_tube_with(
     for (x, f) in p.states.iter().zip(closed) {
         let Some((name, lo, hi)) = side(&r_box, &x.name()) else {
             return Err(TubeError::Names(format!(
-                "certificate.tube.tube: no entry for the state `{}`",
+                "certificate.proof.tube: no entry for the state `{}`",
                 x.name()
             )));
         };
