@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Behaviour check for refactors: runs every case in examples/ with two smallgain binaries and
 # compares their report.json files after dropping what legitimately differs between runs
-# (timings: seconds, synthesis_seconds, verification_seconds; the execution summary; workers).
+# (timings: seconds, synthesis_seconds, verification_seconds, box_seconds; the execution
+# summary; workers).
 # A top-level case_source or status that only the new report has is accepted (older [spec]
 # reports lacked them). Exit 0 iff every report is the same and every exit code too.
 # An old report of schema smallgain-report/0 is mapped to smallgain-report/1 first (one type
@@ -40,7 +41,8 @@ for case in "${cases[@]}"; do
   done
   if python3 - "$out/old/$name" "$out/new/$name" <<'PY'
 import json, sys
-DROP = {"seconds", "synthesis_seconds", "verification_seconds", "execution", "workers"}
+DROP = {"seconds", "synthesis_seconds", "verification_seconds", "box_seconds", "execution",
+        "workers"}
 # Top-level fields that older [spec] reports lacked and every report now has.
 ADDED = {"case_source", "status"}
 def strip(v):

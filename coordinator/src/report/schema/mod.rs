@@ -65,8 +65,8 @@ pub enum ParseError {
     /// A text longer than its cap ([`limits`]): its JSON path and length.
     TooLong(String),
     /// The structure reads, but serialising it again does not give back the JSON value read:
-    /// a field the schema does not have, or one it would have defaulted; or a certificate
-    /// carries a field of another form.
+    /// a field the schema does not have, or one it would have defaulted. (A certificate with a
+    /// field of another form does not even read: each form's type denies unknown fields.)
     NotCanonical {
         /// `safety` or `spec`.
         kind: &'static str,
@@ -81,7 +81,14 @@ impl fmt::Display for ParseError {
             ParseError::NotJson(e) => write!(f, "not JSON: {}", limits::short_json_error(e)),
             ParseError::TooLong(at) => write!(f, "{at} (docs/security.md, \"Report caps\")"),
             ParseError::Schema(found) => {
-                write!(f, "field `schema`: expected \"{SCHEMA}\", found {found}")
+                write!(f, "field `schema`: expected \"{SCHEMA}\", found {found}")?;
+                if found.starts_with("\"smallgain-report/") {
+                    write!(
+                        f,
+                        " (a report of another smallgain version: run the case again)"
+                    )?;
+                }
+                Ok(())
             }
             ParseError::Structure { kind, source } => write!(
                 f,
@@ -185,8 +192,7 @@ fn check_texts(v: &Value) -> Result<(), ParseError> {
     }
 }
 
-/// The parsed report serialised again must be the JSON value read, and every certificate
-/// must carry only the fields of its form.
+/// The parsed report serialised again must be the JSON value read.
 fn check_canonical(v: &Value, r: &Report, kind: &'static str) -> Result<(), ParseError> {
     let again = serde_json::to_value(r).map_err(|source| ParseError::Structure { kind, source })?;
     match first_difference(v, &again, "") {
