@@ -6,7 +6,6 @@
 #![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
 pub mod aggregate;
-pub mod cegis;
 pub mod centring;
 pub mod certificate;
 pub mod definition32;
@@ -27,6 +26,8 @@ pub mod verify;
 
 pub use certificate::{Certificate, CertificateMethod, ConditionCheck, Verification};
 pub use exit::CertifiedEvent;
+/// CEGIS (Section 6.2), a certificate form: its code lives in [`forms::cegis`].
+pub use forms::cegis;
 pub use job::{key_of, JobError, SubsystemJob};
 pub use kushner::{kushner_bound, KushnerBound, KushnerCase};
 pub use problem::{CsbcProblem, Piece, ProblemError};
