@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs what building smallgain needs on a fresh Debian machine (idempotent, quiet when done).
 # Clarabel's SDP cones need LAPACK: we link Debian's OpenBLAS (see ../shared/notes/rust-stack.md),
-# and the binary prefers its serial build at run time (libopenblas0-serial; coordinator/build.rs).
+# and the binary prefers its serial build at run time (libopenblas0-serial; coordinator/cli/build.rs).
 # mona is used only by the LTLf cross-check test (worker/spec/tests/mona_crosscheck.rs);
 # nats-server (JetStream) only by the many-hosts test (tests/nats.rs).
 set -euo pipefail

@@ -12,10 +12,11 @@ const MAX_FILE_LINES: usize = 1000;
 const MAX_FN_LINES: usize = 150;
 
 fn root() -> PathBuf {
+    // The test target belongs to the binary's package, coordinator/cli.
     Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
+        .join("../..")
+        .canonicalize()
         .expect("workspace root")
-        .to_path_buf()
 }
 
 /// Every backticked path in the document that starts with a top-level folder of the repo.
@@ -57,8 +58,8 @@ fn architecture_doc_names_files_that_exist() {
     );
 }
 
-/// `(package name, its directory relative to the root, local dependencies' directories)`.
-fn local_graph() -> Vec<(String, String, Vec<String>)> {
+/// `cargo metadata` of the workspace (no dependencies' own packages).
+fn metadata() -> Value {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = Command::new(cargo)
         .args([
@@ -76,7 +77,12 @@ fn local_graph() -> Vec<(String, String, Vec<String>)> {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let meta: Value = serde_json::from_slice(&out.stdout).expect("metadata is JSON");
+    serde_json::from_slice(&out.stdout).expect("metadata is JSON")
+}
+
+/// `(package name, its directory relative to the root, local dependencies' directories)`.
+fn local_graph() -> Vec<(String, String, Vec<String>)> {
+    let meta = metadata();
     let root = root();
     let rel = |p: &str| {
         Path::new(p)
@@ -140,6 +146,63 @@ fn dependencies_point_one_way() {
     assert!(!deps_of("smallgain-barrier")
         .iter()
         .any(|d| d == "worker" || d.contains("protocol")));
+}
+
+/// The command line's syntax stays in the binary: only `coordinator/cli` depends on clap, and
+/// no source file of another crate (libraries, the Python extension) names it. The library
+/// takes typed options (`coordinator/src/options.rs`).
+#[test]
+fn only_the_binary_knows_clap() {
+    let meta = metadata();
+    let mut users: Vec<String> = meta["packages"]
+        .as_array()
+        .expect("packages")
+        .iter()
+        .filter(|p| {
+            (p["dependencies"].as_array().expect("dependencies"))
+                .iter()
+                .any(|d| d["name"] == "clap" && d["kind"].is_null())
+        })
+        .map(|p| p["name"].as_str().expect("name").to_string())
+        .collect();
+    users.sort();
+    assert_eq!(users, ["smallgain"], "packages that depend on clap");
+    let binary = root().join("coordinator/cli/src");
+    let mut files = Vec::new();
+    for top in ["worker", "coordinator", "protocol", "python/src"] {
+        sources(&root().join(top), &mut files);
+    }
+    assert!(
+        files.iter().any(|f| f.starts_with(&binary)),
+        "the binary's files are scanned"
+    );
+    let offenders: Vec<String> = files
+        .iter()
+        .filter(|f| !f.starts_with(&binary))
+        .filter(|f| names_clap(&std::fs::read_to_string(f).expect("readable")))
+        .map(|f| f.strip_prefix(root()).unwrap_or(f).display().to_string())
+        .collect();
+    assert!(
+        offenders.is_empty(),
+        "files outside coordinator/cli/src that use clap: {offenders:?}"
+    );
+}
+
+/// Whether Rust source `text` uses clap (a path, an import, or a derive of it).
+fn names_clap(text: &str) -> bool {
+    ["clap::", "use clap", "extern crate clap"]
+        .iter()
+        .any(|p| text.contains(p))
+}
+
+#[test]
+fn the_clap_scanner_sees_imports_and_derives() {
+    assert!(names_clap("use clap::Parser;"));
+    assert!(names_clap("#[derive(clap::ValueEnum, Clone)]"));
+    assert!(names_clap("use clap as c;"));
+    assert!(!names_clap(
+        "// the binary parses flags\nuse std::path::Path;"
+    ));
 }
 
 /// Source files of the libraries and the binary (not tests, not benches).

@@ -12,10 +12,11 @@ pub use digits::bump_last_digit;
 
 /// The repository root.
 pub fn root() -> PathBuf {
+    // The test target belongs to the binary's package, coordinator/cli.
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("coordinator/ has a parent")
-        .to_path_buf()
+        .join("../..")
+        .canonicalize()
+        .expect("the repository root")
 }
 
 /// Runs `smallgain ARGS` from the repository root.

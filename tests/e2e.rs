@@ -15,6 +15,7 @@ mod csbc;
 mod docs;
 mod exp_form;
 mod expressions;
+mod flags;
 mod fuzz_report;
 mod honesty;
 mod limits;

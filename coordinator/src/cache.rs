@@ -6,9 +6,9 @@
 //! job is reported and solved again. A readable entry is no more trusted than a worker's answer:
 //! the pipeline re-proves it before use (`crate::pipeline`).
 
-use crate::cli::RuntimeArgs;
+use crate::options::CacheChoice;
 use crate::runtime::nats::kv::KvCache;
-use crate::runtime::nats::{NatsError, NatsTarget};
+use crate::runtime::nats::NatsError;
 use crate::runtime::payload::{decode_cached_report, encode_cached_report};
 use smallgain_barrier::{SubsystemJob, SynthesisReport};
 use std::path::{Path, PathBuf};
@@ -27,9 +27,6 @@ pub enum CacheError {
     /// The result could not be encoded.
     #[error(transparent)]
     Encode(#[from] smallgain_worker::payload::PayloadError),
-    /// `--cache nats` without `--nats URL`.
-    #[error("`--cache nats` needs `--nats URL` (for a directory named nats, write ./nats)")]
-    NatsWithoutServer,
     /// The KV bucket could not be opened, read or written.
     #[error("nats: {0}")]
     Nats(#[from] NatsError),
@@ -58,21 +55,16 @@ impl Cache {
         })
     }
 
-    /// The cache the flags ask for: `--cache DIR`, `--cache nats` (the KV bucket of the
-    /// `--nats` server), or none.
-    pub fn from_args(rt: &RuntimeArgs) -> Result<Option<Cache>, CacheError> {
-        let Some(dir) = rt.cache.as_deref() else {
-            return Ok(None);
-        };
-        if dir != Path::new("nats") {
-            return Cache::open(dir).map(Some);
+    /// The cache a run asks for: a directory, the KV bucket of a NATS server, or none.
+    pub fn from_choice(choice: Option<&CacheChoice>) -> Result<Option<Cache>, CacheError> {
+        match choice {
+            None => Ok(None),
+            Some(CacheChoice::Dir(dir)) => Cache::open(dir).map(Some),
+            Some(CacheChoice::Nats(target)) => Ok(Some(Cache {
+                dir: PathBuf::from("nats"),
+                kv: Some(KvCache::open(target)?),
+            })),
         }
-        let url = rt.nats.as_deref().ok_or(CacheError::NatsWithoutServer)?;
-        let target = NatsTarget::new(url, &rt.nats_namespace)?;
-        Ok(Some(Cache {
-            dir: PathBuf::from("nats"),
-            kv: Some(KvCache::open(&target)?),
-        }))
     }
 
     fn file(&self, job: &SubsystemJob) -> PathBuf {

@@ -2,10 +2,10 @@
 //! in report.json as `case_source`), the name it is shown under, and the synthesis settings
 //! with the `--method` override.
 
-use crate::cli::Method;
+use smallgain_barrier::forms::Form;
 use smallgain_barrier::synthesis::Effort;
 use smallgain_barrier::{ProblemError, SubsystemJob, SynthesisSettings};
-use smallgain_model::{case_file, Case};
+use smallgain_model::{case_file, Case, ControllerMethod};
 use std::path::Path;
 
 /// The embedded default case: the paper's room network.
@@ -70,7 +70,7 @@ impl CaseInput {
 /// The case and its synthesis settings (with an optional `--method` override).
 pub fn load_with_settings(
     path: Option<&Path>,
-    method: Option<Method>,
+    method: Option<ControllerMethod>,
 ) -> Result<CaseInput, BadInput> {
     let case = load(path)?;
     let settings = settings_for(&case, method);
@@ -86,10 +86,10 @@ pub fn load_with_settings(
 }
 
 /// Settings from the case file's synthesis section, with an optional method override.
-pub fn settings_for(case: &Case, method: Option<Method>) -> SynthesisSettings {
+pub fn settings_for(case: &Case, method: Option<ControllerMethod>) -> SynthesisSettings {
     let s = &case.synthesis;
     SynthesisSettings {
-        method: method.map_or(s.method, Into::into),
+        method: method.unwrap_or(s.method),
         barrier_degree: s.barrier_degree,
         controller_degree: s.controller_degree,
         gain_budget: s.gain_budget,
@@ -200,8 +200,8 @@ fn located(path: Option<&Path>, e: &ProblemError, i: usize) -> String {
 }
 
 impl CaseInput {
-    /// `--forms LIST` and `--method` as one choice (overrides the case's `[synthesis]
-    /// forms`). `search` (alias `sos`), `relaxation` and `cegis` say how the polynomial
+    /// `--forms LIST` (parsed, never empty) and `--method` as one choice (overrides the
+    /// case's `[synthesis] forms`). `search` (alias `sos`), `relaxation` and `cegis` say how the polynomial
     /// barrier (the `sos` form) and its controller are synthesised: given alone they select
     /// that form (`--method sos` gets an SOS certificate, not a tube), and with `--forms` the
     /// list must contain `sos` (else the method would be ignored: an error). `fixed` (the
@@ -209,25 +209,24 @@ impl CaseInput {
     /// given controller) and selects none. Neither flag: the case's choice.
     pub fn restrict_forms(
         &mut self,
-        method: Option<Method>,
-        list: Option<&str>,
+        method: Option<ControllerMethod>,
+        list: Option<&[Form]>,
     ) -> Result<(), BadInput> {
-        use smallgain_barrier::forms::{parse_forms, Form};
-        let sos_only = method.filter(|m| *m != Method::Fixed);
+        let sos_only = method.filter(|m| *m != ControllerMethod::Fixed);
         let forms = match (list, sos_only) {
-            (Some(list), _) => {
-                parse_forms(list).map_err(|e| BadInput::new(format!("--forms: {e}")))?
-            }
+            (Some(list), _) => list.to_vec(),
             (None, Some(_)) => vec![Form::Sos],
             (None, None) => return Ok(()),
         };
-        if let (Some(m), Some(list)) = (sos_only, list) {
+        if let (Some(m), Some(_)) = (sos_only, list) {
             if !forms.contains(&Form::Sos) {
+                let names: Vec<&str> = forms.iter().map(|f| f.name()).collect();
                 return Err(BadInput::new(format!(
                     "--method {}: chooses how the sos form's barrier and controller are \
-                     synthesised, but --forms {list} does not include sos (the method would be \
+                     synthesised, but --forms {} does not include sos (the method would be \
                      ignored); add sos to --forms, or drop --method",
-                    method_name(m)
+                    method_name(m),
+                    names.join(",")
                 )));
             }
         }
@@ -237,11 +236,11 @@ impl CaseInput {
 }
 
 /// `--method`'s value as the user may have typed it.
-fn method_name(m: Method) -> &'static str {
+fn method_name(m: ControllerMethod) -> &'static str {
     match m {
-        Method::Search => "search (alias sos)",
-        Method::Fixed => "fixed",
-        Method::Relaxation => "relaxation",
-        Method::Cegis => "cegis",
+        ControllerMethod::Search => "search (alias sos)",
+        ControllerMethod::Fixed => "fixed",
+        ControllerMethod::Relaxation => "relaxation",
+        ControllerMethod::Cegis => "cegis",
     }
 }

@@ -1,22 +1,15 @@
 //! `smallgain` as a library: the coordinator's pipeline, commands and report code, used by the
-//! `smallgain` binary (`main.rs`: parse, dispatch, decide the exit code) and by the Python
-//! extension (`python/`), which calls the same functions instead of running the binary.
+//! `smallgain` binary (`coordinator/cli`: parse the flags, turn them into [`options`], dispatch,
+//! decide the exit code) and by the Python extension (`python/`), which builds the same
+//! options and calls the same functions instead of running the binary. Nothing here knows the
+//! command line's syntax.
 #![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
-
-// The binary's global allocator (`main.rs`); the library itself allocates through whatever
-// allocator its host (the binary, or Python) has.
-use mimalloc as _;
-use smallgain_sos as _;
 
 /// `--cache DIR`: job results keyed by content hash.
 pub mod cache;
 /// The case a command works on, its text and settings; [`case_input::BadInput`].
 pub mod case_input;
-/// The clap types of the command line. Its doc comments are `--help` text, so some fields and
-/// variants are documented by their `#[arg]` attributes only.
-#[allow(missing_docs)]
-pub mod cli;
-/// One function per subcommand.
+/// One function per subcommand, each taking its typed options.
 pub mod commands;
 /// `run --diagnose`: which condition binds, and a small sweep of changes with their bounds.
 pub mod diagnose;
@@ -36,6 +29,8 @@ pub mod figures;
 pub mod gain_loop;
 /// Name lists as a user reads them (`p1, p2`).
 pub mod names;
+/// The commands' typed, validated options.
+pub mod options;
 /// Output directories checked up front; result files written atomically.
 pub mod output;
 /// Case → classes → jobs → cache → executor → results.

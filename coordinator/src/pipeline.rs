@@ -17,13 +17,14 @@
 
 use crate::cache::Cache;
 use crate::case_input::BadInput;
-use crate::cli::RuntimeArgs;
 use crate::executor::{Executor, InProcess, JobFailure, JobResult, Progress};
 use crate::exit::Outcome;
 use crate::gain_loop::{tighten_gains, GainRound};
+use crate::options::{ExecutorChoice, RuntimeOptions};
 use crate::report::schema::safety::Executor as ExecutorKind;
 use crate::report::schema::safety::{RejectedResult, ResultSource};
 use crate::report::schema::{Execution, Status, Worker};
+use crate::runtime::nats::dispatcher::NatsExecutor;
 use crate::runtime::stats::WorkerStats;
 use crate::runtime::{PoolOptions, WorkerPool, WorkerProgram};
 use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
@@ -259,23 +260,24 @@ pub struct Collected {
 pub type ProgressLine<'a> = dyn FnMut(usize, usize, usize, &JobResult) + 'a;
 
 impl Pipeline {
-    /// Opens the cache and starts the executor the flags ask for (worker processes unless
-    /// `--in-process`). Unusable flags are bad input.
-    pub fn open(rt: &RuntimeArgs) -> anyhow::Result<Pipeline> {
-        let cache =
-            Cache::from_args(rt).map_err(|e| BadInput::new(format!("cache directory {e}")))?;
-        let executor: Box<dyn Executor> = if rt.in_process {
-            Box::new(InProcess)
-        } else if let Some(nats) = crate::runtime::nats::dispatcher::from_args(rt)? {
-            Box::new(nats)
-        } else {
-            Box::new(WorkerPool::new(pool_options(rt)?)?)
+    /// Opens the cache and starts the executor the options ask for. A cache directory that
+    /// cannot be created is bad input.
+    pub fn open(rt: &RuntimeOptions) -> anyhow::Result<Pipeline> {
+        let cache = Cache::from_choice(rt.cache.as_ref())
+            .map_err(|e| BadInput::new(format!("cache directory {e}")))?;
+        let executor: Box<dyn Executor> = match &rt.executor {
+            ExecutorChoice::InProcess => Box::new(InProcess),
+            ExecutorChoice::Nats(target) => Box::new(NatsExecutor::connect(target.clone())?),
+            ExecutorChoice::Workers(workers) => {
+                Box::new(WorkerPool::new(pool_options(rt, *workers))?)
+            }
         };
+        let in_process = rt.in_process();
         Ok(Pipeline {
             executor,
             cache,
-            in_process: rt.in_process,
-            lines: rt.in_process || !std::io::stderr().is_terminal(),
+            in_process,
+            lines: in_process || !std::io::stderr().is_terminal(),
             reproofs: Reproofs::default(),
             observer: rt.host.progress.clone(),
         })
@@ -399,24 +401,16 @@ impl Pipeline {
     }
 }
 
-/// The worker pool's options from the flags.
-fn pool_options(rt: &RuntimeArgs) -> Result<PoolOptions, BadInput> {
+/// The worker pool's options: `workers` processes (`None`: the pool's default, one per core).
+fn pool_options(rt: &RuntimeOptions, workers: Option<std::num::NonZeroUsize>) -> PoolOptions {
     let mut opts = PoolOptions::default();
-    if let Some(w) = rt.workers {
-        if w == 0 {
-            return Err(BadInput::new("--workers: expected at least 1"));
-        }
-        opts.workers = w;
+    if let Some(w) = workers {
+        opts.workers = w.get();
     }
-    if !(rt.job_timeout.is_finite() && rt.job_timeout > 0.0) {
-        return Err(BadInput::new(
-            "--job-timeout: expected a positive number of seconds",
-        ));
-    }
-    opts.job_time_limit = std::time::Duration::from_secs_f64(rt.job_timeout);
-    opts.max_attempts = rt.max_attempts.max(1);
+    opts.job_time_limit = rt.job_timeout;
+    opts.max_attempts = rt.max_attempts.get();
     opts.worker_program = rt.host.worker_program.clone();
-    Ok(opts)
+    opts
 }
 
 impl Solved {

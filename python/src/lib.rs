@@ -77,29 +77,12 @@ pub(crate) fn command_error(e: anyhow::Error) -> PyErr {
 /// worker's exit code.
 #[pyfunction]
 fn _worker_main(py: Python<'_>, argv: Vec<String>) -> PyResult<u8> {
-    use clap::Parser as _;
-    use smallgain::cli::{Cli, Command};
-    let cli = Cli::try_parse_from(std::iter::once("smallgain".to_string()).chain(argv))
-        .map_err(|e| CaseError::new_err(e.to_string()))?;
-    let Command::Worker {
-        run_id,
-        index,
-        generation,
-        core,
-        parent,
-        ipc_prefix,
-    } = cli.command
-    else {
+    let mut words = argv.into_iter();
+    if words.next().as_deref() != Some("worker") {
         return Err(CaseError::new_err("expected the `worker` subcommand"));
-    };
-    let args = smallgain::runtime::worker_main::WorkerArgs {
-        run_id,
-        index,
-        generation,
-        core,
-        parent,
-        ipc_prefix,
-    };
+    }
+    let args = smallgain::runtime::worker_main::WorkerArgs::parse(words)
+        .map_err(|e| CaseError::new_err(e.to_string()))?;
     py.detach(|| {
         guard(|| {
             let code = smallgain::commands::worker::worker(args)

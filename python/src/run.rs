@@ -1,17 +1,24 @@
 //! `Case.run`, `Report.verify` and reading a report back: `smallgain run` and `smallgain
 //! verify` through their library functions (`smallgain::commands`), with the worker processes
 //! started from the interpreter (the pool's worker program) and the host's progress observer.
+//! The options are the library's typed ones (`smallgain::options`), built here from what
+//! Python passes: no command line is parsed.
 
 use crate::case::summary;
 use crate::{command_error, guard, CaseError};
 use pyo3::prelude::*;
 use serde::Deserialize;
 use serde_json::json;
-use smallgain::cli::{Method, RunArgs, RuntimeArgs};
+use smallgain::options::{
+    positive_seconds, ExecutorChoice, RunOptions as Options, RuntimeOptions, VerifyAgainst,
+};
 use smallgain::pipeline::Host;
 use smallgain::report::load::{class_of, load_report as load, representative};
 use smallgain::runtime::WorkerProgram;
+use smallgain_barrier::forms::parse_forms;
 use smallgain_barrier::SynthesisOutcome;
+use smallgain_model::ControllerMethod;
+use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -41,18 +48,48 @@ struct RunOptions {
     forms: Option<String>,
 }
 
-fn run_args(case: &Path, o: RunOptions, progress: Option<Py<PyAny>>) -> PyResult<RunArgs> {
-    let method = o
-        .method
-        .as_deref()
-        .map(|m| {
-            <Method as clap::ValueEnum>::from_str(m, true).map_err(|_| {
-                CaseError::new_err(format!(
-                    "method: expected one of search, fixed, relaxation, cegis, found `{m}`"
-                ))
-            })
+/// `method`'s value (as `--method` spells it, any case).
+fn method(m: &str) -> PyResult<ControllerMethod> {
+    Ok(match m.to_ascii_lowercase().as_str() {
+        "search" | "sos" => ControllerMethod::Search,
+        "fixed" => ControllerMethod::Fixed,
+        "relaxation" => ControllerMethod::Relaxation,
+        "cegis" => ControllerMethod::Cegis,
+        _ => {
+            return Err(CaseError::new_err(format!(
+                "method: expected one of search, fixed, relaxation, cegis, found `{m}`"
+            )))
+        }
+    })
+}
+
+/// Where the jobs run: in-process, or `workers` worker processes (at least 1).
+fn executor(o: &RunOptions) -> PyResult<ExecutorChoice> {
+    if o.in_process {
+        return Ok(ExecutorChoice::InProcess);
+    }
+    o.workers
+        .map(|w| {
+            NonZeroUsize::new(w).ok_or_else(|| CaseError::new_err("workers: expected at least 1"))
         })
+        .transpose()
+        .map(ExecutorChoice::Workers)
+}
+
+fn run_args(case: &Path, o: RunOptions, progress: Option<Py<PyAny>>) -> PyResult<Options> {
+    let method = o.method.as_deref().map(method).transpose()?;
+    let forms = o
+        .forms
+        .as_deref()
+        .map(|l| parse_forms(l).map_err(|e| CaseError::new_err(format!("forms: {e}"))))
         .transpose()?;
+    let executor = executor(&o)?;
+    let job_timeout = match o.job_timeout {
+        Some(t) => positive_seconds(t).ok_or_else(|| {
+            CaseError::new_err("job_timeout: expected a positive number of seconds")
+        })?,
+        None => smallgain::options::DEFAULT_JOB_TIMEOUT,
+    };
     let worker_program = match o.worker_program {
         Some(mut v) if !v.is_empty() => {
             let program = PathBuf::from(v.remove(0));
@@ -72,36 +109,24 @@ fn run_args(case: &Path, o: RunOptions, progress: Option<Py<PyAny>>) -> PyResult
             })
         }) as Arc<dyn Fn(usize, usize) + Send + Sync>
     });
-    Ok(RunArgs {
-        case: Some(case.to_path_buf()),
-        out: o.out,
-        method,
-        gain_rounds: o
-            .gain_rounds
-            .unwrap_or(smallgain::gain_loop::DEFAULT_ROUNDS),
-        runtime: RuntimeArgs {
-            workers: o.workers,
-            in_process: o.in_process,
-            cache: o.cache,
-            job_timeout: o.job_timeout.unwrap_or(600.0),
-            max_attempts: 3,
-            nats: None,
-            nats_namespace: "smallgain".into(),
-            host: Host {
-                worker_program,
-                progress,
-            },
+    let mut options = Options::new(Some(case.to_path_buf()), o.out);
+    options.method = method;
+    options.forms = forms;
+    options.gain_rounds = o
+        .gain_rounds
+        .unwrap_or(smallgain::gain_loop::DEFAULT_ROUNDS);
+    options.plots = o.plots;
+    options.runtime = RuntimeOptions {
+        executor,
+        cache: o.cache.map(smallgain::options::CacheChoice::Dir),
+        job_timeout,
+        host: Host {
+            worker_program,
+            progress,
         },
-        plots: o.plots,
-        plot_subsystems: smallgain::figures::DEFAULT_SUBSYSTEMS,
-        latex: false,
-        forms: o.forms,
-        require: None,
-        diagnose: false,
-        no_diagnose: false,
-        classes: Default::default(),
-        max_boxes: 64,
-    })
+        ..RuntimeOptions::default()
+    };
+    Ok(options)
 }
 
 /// `smallgain run CASE` with the options (JSON, see `RunOptions`); `progress(done, total)` is
@@ -137,7 +162,17 @@ pub(crate) fn verify_report(
 ) -> PyResult<u8> {
     py.detach(|| {
         guard(|| {
-            smallgain::commands::verify::verify_report(&path, case.as_deref(), embedded_case)
+            let against = match (case, embedded_case) {
+                (Some(c), false) => VerifyAgainst::File(c),
+                (None, true) => VerifyAgainst::Embedded,
+                (None, false) => VerifyAgainst::NamedFile,
+                (Some(_), true) => {
+                    return Err(CaseError::new_err(
+                        "case and embedded_case: give one of them, not both",
+                    ))
+                }
+            };
+            smallgain::commands::verify::verify_report(&path, &against)
                 .map(|o| o.code())
                 .map_err(command_error)
         })

@@ -11,4 +11,5 @@
 pub mod fault;
 pub mod ipc;
 pub mod payload;
+pub mod worker_args;
 pub mod worker_main;

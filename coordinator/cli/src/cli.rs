@@ -1,5 +1,8 @@
-//! Command-line interface: the clap types only (`main` dispatches them to `crate::commands`).
-//! Exit codes are decided in `crate::exit`.
+//! Command-line interface: the clap types only. `crate::commands` turns each into the
+//! library's typed options (`smallgain::options`) and calls the library; `main` dispatches
+//! and decides the exit code (`smallgain::exit`). Its doc comments are `--help` text, so some
+//! fields and variants are documented by their `#[arg]` attributes only.
+#![allow(missing_docs)]
 
 use clap::{Parser, Subcommand, ValueEnum};
 use smallgain_model::ControllerMethod;
@@ -29,6 +32,16 @@ impl From<Method> for ControllerMethod {
             Method::Cegis => ControllerMethod::Cegis,
         }
     }
+}
+
+/// `run --classes`: how subsystems share certificates.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Classes {
+    /// Subsystems with identical parameters share a certificate.
+    Exact,
+    /// Subsystems whose parameters lie in one box share a certificate valid on the box
+    /// (exact classes where that is not sound for the case).
+    Robust,
 }
 
 /// `export --to`: the file format.
@@ -66,99 +79,120 @@ pub enum Command {
     Agent(AgentArgs),
     /// A worker process (spawned by `run`; not for direct use).
     #[command(hide = true)]
-    Worker {
-        #[arg(long)]
-        run_id: String,
-        #[arg(long)]
-        index: usize,
-        #[arg(long, default_value_t = 0)]
-        generation: u32,
-        #[arg(long)]
-        core: Option<usize>,
-        #[arg(long)]
-        parent: u32,
-        #[arg(long)]
-        ipc_prefix: String,
-    },
+    Worker(WorkerArgs),
     /// Simulate the whole network under the report's controllers with the model's noise;
     /// compare the empirical probability (95% Clopper-Pearson) with the certified bound.
     /// Writes DIR/simulation.json, plots and DIR/report.md next to the report.
-    Simulate {
-        /// The report (DIR/report.json).
-        report: PathBuf,
-        /// Number of runs.
-        #[arg(long, default_value_t = 10_000)]
-        runs: u64,
-        /// Seed (results depend on it only, not on the thread count).
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// Threads (default: one per core).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Also write DIR/tables.tex (the paper's Tables 1-2 layout, full precision).
-        #[arg(long)]
-        latex: bool,
-        /// Stress test: simulate the certified model with every subsystem's internal inputs
-        /// and uncertain parameters at the corner of W × D worst for its certificate, instead
-        /// of its neighbours' outputs (default: the case's [simulation] model, if any).
-        #[arg(long)]
-        adversarial: bool,
-    },
+    Simulate(SimulateArgs),
     /// Re-check a report written by `run`: every number and flag is recomputed from the case
     /// and the printed certificates (re-parsed and re-proved) and compared. Trusts no stored
     /// verdict; exit 0 only if all holds, 4 if a claim fails or the case is another one, 6 if
     /// the case file it names cannot be read.
-    Verify {
-        /// The report (DIR/report.json).
-        report: PathBuf,
-        /// The case file to check against (default: the file the report names; its SHA-256
-        /// must match the report's `case_sha256`).
-        #[arg(long)]
-        case: Option<PathBuf>,
-        /// Check against the copy of the case embedded in the report (`case_source`, its hash
-        /// checked) instead of a file; without it, a report whose case file cannot be read
-        /// exits 6.
-        #[arg(long, conflicts_with = "case")]
-        embedded_case: bool,
-    },
+    Verify(VerifyArgs),
     /// Export a report's certificates and controllers for another tool: JSON, a MATLAB
     /// function, Julia DynamicPolynomials, sympy, or C (full precision).
-    Export {
-        /// The report (DIR/report.json).
-        report: PathBuf,
-        /// The target: json | matlab | julia | sympy | c.
-        #[arg(long, value_enum)]
-        to: ExportTarget,
-        /// The file to write (default: DIR/certificate.{json,m,jl,py,c}).
-        #[arg(short = 'o', long = "output")]
-        output: Option<PathBuf>,
-    },
+    Export(ExportArgs),
     /// Validate a case file and print what it describes (nothing is solved).
     Check {
         /// The case file (TOML, see docs/case-format.md); default: the embedded room example.
         case: Option<PathBuf>,
     },
     /// Synthesise and verify a control sub-barrier certificate for one subsystem (or all).
-    Csbc {
-        /// The case file; default: the embedded room example (examples/room.toml).
-        case: Option<PathBuf>,
-        /// Subsystem index (0-based).
-        #[arg(long, default_value_t = 0)]
-        subsystem: usize,
-        /// Every subsystem of the network, one after another.
-        #[arg(long, conflicts_with = "subsystem")]
-        all: bool,
-        /// Override the controller method: search (alias sos) | fixed | relaxation | cegis.
-        #[arg(long, value_enum)]
-        method: Option<Method>,
-        /// Print JSON (schema: docs/csbc-schema.md) instead of text.
-        #[arg(long)]
-        json: bool,
-        /// Certificate forms to try, comma-separated, cheapest first: tube, exp, sos (`--forms
-        /// sos`: the paper's method alone). Overrides `[synthesis] forms`; default: all.
-        #[arg(long, value_name = "LIST")]
-        forms: Option<String>,
-    },
+    Csbc(CsbcArgs),
+}
+
+/// The hidden `smallgain worker`'s arguments (the words the pool writes:
+/// `smallgain_worker::worker_args`).
+#[derive(clap::Args, Debug, Clone)]
+pub struct WorkerArgs {
+    #[arg(long)]
+    pub run_id: String,
+    #[arg(long)]
+    pub index: usize,
+    #[arg(long, default_value_t = 0)]
+    pub generation: u32,
+    #[arg(long)]
+    pub core: Option<usize>,
+    #[arg(long)]
+    pub parent: u32,
+    #[arg(long)]
+    pub ipc_prefix: String,
+}
+
+/// `smallgain simulate`'s arguments.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SimulateArgs {
+    /// The report (DIR/report.json).
+    pub report: PathBuf,
+    /// Number of runs.
+    #[arg(long, default_value_t = 10_000)]
+    pub runs: u64,
+    /// Seed (results depend on it only, not on the thread count).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Threads (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Also write DIR/tables.tex (the paper's Tables 1-2 layout, full precision).
+    #[arg(long)]
+    pub latex: bool,
+    /// Stress test: simulate the certified model with every subsystem's internal inputs
+    /// and uncertain parameters at the corner of W × D worst for its certificate, instead
+    /// of its neighbours' outputs (default: the case's [simulation] model, if any).
+    #[arg(long)]
+    pub adversarial: bool,
+}
+
+/// `smallgain verify`'s arguments.
+#[derive(clap::Args, Debug, Clone)]
+pub struct VerifyArgs {
+    /// The report (DIR/report.json).
+    pub report: PathBuf,
+    /// The case file to check against (default: the file the report names; its SHA-256
+    /// must match the report's `case_sha256`).
+    #[arg(long)]
+    pub case: Option<PathBuf>,
+    /// Check against the copy of the case embedded in the report (`case_source`, its hash
+    /// checked) instead of a file; without it, a report whose case file cannot be read
+    /// exits 6.
+    #[arg(long, conflicts_with = "case")]
+    pub embedded_case: bool,
+}
+
+/// `smallgain export`'s arguments.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ExportArgs {
+    /// The report (DIR/report.json).
+    pub report: PathBuf,
+    /// The target: json | matlab | julia | sympy | c.
+    #[arg(long, value_enum)]
+    pub to: ExportTarget,
+    /// The file to write (default: DIR/certificate.{json,m,jl,py,c}).
+    #[arg(short = 'o', long = "output")]
+    pub output: Option<PathBuf>,
+}
+
+/// `smallgain csbc`'s arguments.
+#[derive(clap::Args, Debug, Clone)]
+pub struct CsbcArgs {
+    /// The case file; default: the embedded room example (examples/room.toml).
+    pub case: Option<PathBuf>,
+    /// Subsystem index (0-based).
+    #[arg(long, default_value_t = 0)]
+    pub subsystem: usize,
+    /// Every subsystem of the network, one after another.
+    #[arg(long, conflicts_with = "subsystem")]
+    pub all: bool,
+    /// Override the controller method: search (alias sos) | fixed | relaxation | cegis.
+    #[arg(long, value_enum)]
+    pub method: Option<Method>,
+    /// Print JSON (schema: docs/csbc-schema.md) instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Certificate forms to try, comma-separated, cheapest first: tube, exp, sos (`--forms
+    /// sos`: the paper's method alone). Overrides `[synthesis] forms`; default: all.
+    #[arg(long, value_name = "LIST")]
+    pub forms: Option<String>,
 }
 
 /// `smallgain run`'s arguments.
@@ -174,7 +208,7 @@ pub struct RunArgs {
     pub method: Option<Method>,
     /// Rounds of the small-gain loop: when the cycle condition fails, re-solve the classes
     /// on the critical cycle with a tighter gain budget (0: never).
-    #[arg(long, default_value_t = crate::gain_loop::DEFAULT_ROUNDS)]
+    #[arg(long, default_value_t = smallgain::gain_loop::DEFAULT_ROUNDS)]
     pub gain_rounds: usize,
     /// Certificate forms to try, comma-separated, cheapest first: tube, exp, sos (`--forms sos`:
     /// the paper's method alone). Overrides `[synthesis] forms`; default: all.
@@ -183,8 +217,8 @@ pub struct RunArgs {
     /// How subsystems share certificates: robust (default: subsystems whose parameters lie in
     /// one box share a certificate proved for the whole box, where that is sound for the
     /// case; exact otherwise, with a note) | exact (identical parameters only).
-    #[arg(long, value_enum, default_value_t = crate::robust::ClassMode::Robust)]
-    pub classes: crate::robust::ClassMode,
+    #[arg(long, value_enum, default_value_t = Classes::Robust)]
+    pub classes: Classes,
     /// Robust classes: at most this many parameter boxes.
     #[arg(long, default_value_t = 64)]
     pub max_boxes: usize,
@@ -249,9 +283,6 @@ pub struct RuntimeArgs {
     /// Tries per job before it is reported failed.
     #[arg(long, default_value_t = 3)]
     pub max_attempts: u32,
-    // What a host embedding the library adds (no flag: empty on the command line).
-    #[arg(skip)]
-    pub host: crate::pipeline::Host,
 }
 
 /// `smallgain agent`'s arguments.

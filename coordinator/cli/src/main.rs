@@ -1,13 +1,15 @@
 //! `smallgain`: compositional control barrier certificates for networks of stochastic systems.
-//! The command line over the library (`lib.rs`): parse, dispatch, decide the exit code once.
-// The library (lib.rs) uses the package's dependencies; this file only dispatches.
-#![allow(unused_crate_dependencies)]
+//! The command line over the library (crate `smallgain`): parse the flags (`cli`), turn them
+//! into the library's typed options (`commands`), dispatch, decide the exit code once.
+
+mod cli;
+mod commands;
 
 use clap::Parser;
+use cli::{BenchCommand, Cli, Command};
 use smallgain::case_input::BadInput;
-use smallgain::cli::{BenchCommand, Cli, Command};
 use smallgain::exit::Outcome;
-use smallgain::{commands, runtime};
+use smallgain::options::{RunOptions, SimulateOptions};
 use std::process::ExitCode;
 
 /// mimalloc for the coordinator and the worker processes (the same binary): a synthesis makes
@@ -24,27 +26,15 @@ enum Finished {
 }
 
 fn dispatch(cli: Cli) -> anyhow::Result<Finished> {
+    use smallgain::commands as run_command;
     let outcome = match cli.command {
-        Command::Run(a) => commands::run::run(&a)?,
-        Command::Agent(a) => commands::agent::agent(&a)?,
-        Command::Export { report, to, output } => {
-            commands::export::export(&report, to, output.as_deref())?
+        Command::Run(a) => run_command::run::run(&RunOptions::try_from(&a)?)?,
+        Command::Agent(a) => run_command::agent::agent((&a).try_into()?)?,
+        Command::Export(a) => {
+            run_command::export::export(&a.report, a.to.into(), a.output.as_deref())?
         }
-        Command::Check { case } => commands::check::check(case.as_deref())?,
-        Command::Csbc {
-            case,
-            subsystem,
-            all,
-            method,
-            json,
-            forms,
-        } => commands::csbc::csbc(
-            case.as_deref(),
-            commands::csbc::Which { subsystem, all },
-            method,
-            forms.as_deref(),
-            json,
-        )?,
+        Command::Check { case } => run_command::check::check(case.as_deref())?,
+        Command::Csbc(a) => run_command::csbc::csbc(&(&a).try_into()?)?,
         Command::Bench {
             what:
                 BenchCommand::Workers {
@@ -53,37 +43,16 @@ fn dispatch(cli: Cli) -> anyhow::Result<Finished> {
                     max_workers,
                     in_process,
                 },
-        } => commands::bench::workers(case.as_deref(), method, max_workers, in_process)?,
-        Command::Verify {
-            report,
-            case,
-            embedded_case,
-        } => commands::verify::verify_report(&report, case.as_deref(), embedded_case)?,
-        Command::Simulate {
-            report,
-            runs,
-            seed,
-            threads,
-            latex,
-            adversarial,
-        } => commands::simulate::simulate(&report, runs, seed, threads, latex, adversarial)?,
-        Command::Worker {
-            run_id,
-            index,
-            generation,
-            core,
-            parent,
-            ipc_prefix,
-        } => {
-            let args = runtime::worker_main::WorkerArgs {
-                run_id,
-                index,
-                generation,
-                core,
-                parent,
-                ipc_prefix,
-            };
-            return commands::worker::worker(args).map(Finished::Code);
+        } => run_command::bench::workers(
+            case.as_deref(),
+            commands::method(method),
+            max_workers,
+            in_process,
+        )?,
+        Command::Verify(a) => run_command::verify::verify_report(&a.report, &(&a).into())?,
+        Command::Simulate(a) => run_command::simulate::simulate(&SimulateOptions::try_from(&a)?)?,
+        Command::Worker(a) => {
+            return run_command::worker::worker(a.into()).map(Finished::Code);
         }
     };
     Ok(Finished::Outcome(outcome))

@@ -5,13 +5,13 @@
 //! solve (median of 200 pings).
 
 use crate::case_input::load_with_settings;
-use crate::cli::Method;
 use crate::executor::{Executor, InProcess, JobResult};
 use crate::exit::Outcome;
 use crate::runtime::payload::{encode_job, encode_report};
 use crate::runtime::{default_workers, PoolOptions, WorkerPool};
 use smallgain_barrier::SubsystemJob;
 use smallgain_compose::classes;
+use smallgain_model::ControllerMethod;
 use std::path::Path;
 use std::time::Instant;
 
@@ -30,7 +30,7 @@ fn solved(results: &[JobResult]) -> usize {
 /// `smallgain bench workers`.
 pub fn workers(
     path: Option<&Path>,
-    method: Option<Method>,
+    method: Option<ControllerMethod>,
     max_workers: Option<usize>,
     in_process: bool,
 ) -> anyhow::Result<Outcome> {

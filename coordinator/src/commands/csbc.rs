@@ -2,13 +2,12 @@
 //! Lemma 6.1) for one subsystem or all of them, and print it (text or JSON).
 
 use crate::case_input::{load_with_settings, BadInput};
-use crate::cli::Method;
 use crate::exit::Outcome;
+use crate::options::{CsbcOptions, Which};
 use smallgain_barrier::forms::tube::TubeCertificate;
 use smallgain_barrier::{
     Certificate, CertificateMethod, SubsystemJob, SynthesisOutcome, SynthesisReport,
 };
-use std::path::Path;
 
 /// A certificate's form and what it means, as the first lines of `csbc` and `run` name it.
 pub fn form_meaning(cert: &Certificate) -> (&'static str, &'static str) {
@@ -234,15 +233,6 @@ fn forms_tried(names: &[String]) -> String {
     }
 }
 
-/// Which subsystems `csbc` solves: `subsystem`, or all of them.
-pub struct Which {
-    /// The subsystem index (without `all`).
-    pub subsystem: usize,
-    /// Every subsystem: one representative per class of identical subsystems is solved, and
-    /// its certificate covers the class.
-    pub all: bool,
-}
-
 /// `0-3, 7, 9-12`: ascending indices as ranges.
 fn ranges(members: &[usize]) -> String {
     let mut parts: Vec<String> = Vec::new();
@@ -275,29 +265,23 @@ fn covers(members: &[usize]) -> String {
 }
 
 /// `smallgain csbc`.
-pub fn csbc(
-    path: Option<&Path>,
-    which: Which,
-    method: Option<Method>,
-    forms: Option<&str>,
-    json: bool,
-) -> anyhow::Result<Outcome> {
-    let Which { subsystem, all } = which;
-    let mut input = load_with_settings(path, method)?;
-    input.restrict_forms(method, forms)?;
+pub fn csbc(o: &CsbcOptions) -> anyhow::Result<Outcome> {
+    let json = o.json;
+    let all = o.which == Which::All;
+    let mut input = load_with_settings(o.case.as_deref(), o.method)?;
+    input.restrict_forms(o.method, o.forms.as_deref())?;
     let (case, settings) = (&input.case, &input.settings);
     if !json {
         println!("{}", forms_tried(&case.synthesis.forms));
     }
     // Per index solved: the subsystems its certificate covers.
-    let groups: Vec<(usize, Vec<usize>)> = if all {
-        smallgain_compose::classes(case)
+    let groups: Vec<(usize, Vec<usize>)> = match o.which {
+        Which::All => smallgain_compose::classes(case)
             .map_err(|e| BadInput::new(format!("network: {e}")))?
             .into_iter()
             .map(|c| (c.representative, c.members))
-            .collect()
-    } else {
-        if subsystem >= case.network.count {
+            .collect(),
+        Which::One(subsystem) if subsystem >= case.network.count => {
             return Err(BadInput::new(format!(
                 "--subsystem {subsystem}: the network has {} subsystems (0..{})",
                 case.network.count,
@@ -305,7 +289,7 @@ pub fn csbc(
             ))
             .into());
         }
-        vec![(subsystem, vec![subsystem])]
+        Which::One(subsystem) => vec![(subsystem, vec![subsystem])],
     };
     let mut reports = Vec::new();
     for (i, members) in &groups {

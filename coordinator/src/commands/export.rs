@@ -4,9 +4,9 @@
 //! does not re-prove: `smallgain verify REPORT` checks the report first.
 
 use crate::case_input::BadInput;
-use crate::cli::ExportTarget;
 use crate::exit::Outcome;
 use crate::export::{c, json, julia, matlab, sympy, Export};
+use crate::options::ExportTarget;
 use std::path::{Path, PathBuf};
 
 /// The default file extension of a target.

@@ -4,9 +4,9 @@
 //! class; a `[spec]` case one per (partition set, class) (`crate::spec_report`).
 
 use crate::case_input::{load_with_settings, BadInput, CaseInput};
-use crate::cli::RunArgs;
 use crate::executor::{JobFailure, JobResult};
 use crate::exit::Outcome;
+use crate::options::{Diagnose, Probability, RunOptions};
 use crate::pipeline::{worker_entries, Collected, Pipeline, Solved};
 use crate::report::load::{absolute_case_file, class_of_fields, sha256_hex, Loaded};
 use crate::report::schema::safety::Element;
@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// `smallgain run`.
-pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
+pub fn run(a: &RunOptions) -> anyhow::Result<Outcome> {
     let t0 = Instant::now();
     let mut input = load_with_settings(a.case.as_deref(), a.method)?;
     input.restrict_forms(a.method, a.forms.as_deref())?;
@@ -113,7 +113,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     for line in crate::report::figures_md::stdout_lines(&report) {
         println!("{line}");
     }
-    let required = a.require.or(case.require);
+    let required = a.require.map(Probability::get).or(case.require);
     let judged = crate::report::flags::print_flags(&report, required);
     if let Some(s) = &report.robust {
         print_robust(s);
@@ -136,7 +136,12 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
     let outcome = finish(&collected).worst(judged.outcome);
     // Automatically only for a complete run: a failed or interrupted class is its own reason.
     let complete = collected.failed == 0 && collected.interrupted == 0;
-    if a.diagnose || (judged.trivial && complete && !a.no_diagnose) {
+    let diagnose = match a.diagnose {
+        Diagnose::Always => true,
+        Diagnose::WhenTrivial => judged.trivial && complete,
+        Diagnose::Never => false,
+    };
+    if diagnose {
         if let Report::Safety(report) = &loaded.report {
             crate::diagnose::diagnose(
                 &mut pipeline,
@@ -144,7 +149,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
                 &loaded.classes,
                 &jobs,
                 report,
-                a.diagnose,
+                a.diagnose == Diagnose::Always,
             );
         }
     }
@@ -155,7 +160,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<Outcome> {
 /// and sound for the case; `None` for the exact classes (with the reason when robust classes
 /// were asked for but are not sound here).
 fn robust_grouping(
-    a: &RunArgs,
+    a: &RunOptions,
     input: &CaseInput,
     pipeline: &mut Pipeline,
 ) -> anyhow::Result<(
@@ -166,14 +171,10 @@ fn robust_grouping(
     Ok(match (a.classes, crate::robust::applicable(case)) {
         (ClassMode::Robust, Ok(names)) => {
             let rs = crate::robust::RobustSettings {
-                max_boxes: a.max_boxes.max(1),
+                max_boxes: a.max_boxes.get(),
                 ..Default::default()
             };
-            let threads = match (a.runtime.in_process, a.runtime.workers) {
-                (true, _) => 1,
-                (false, Some(w)) => w,
-                (false, None) => std::thread::available_parallelism().map_or(1, |n| n.get()),
-            };
+            let threads = a.runtime.threads();
             match crate::robust::group(case, &names, &input.settings, &rs, pipeline, threads)? {
                 crate::robust::Grouping::Boxes(g) => {
                     let s = g.summary.clone();
@@ -385,7 +386,7 @@ const PLOT_RUNS: u64 = 1000;
 /// Writes report.md (always), the plots (with `plots`: a closed-loop Monte Carlo of
 /// [`PLOT_RUNS`] runs for the trajectory figures and the bound plot's interval) and tables.tex
 /// (with `latex`) next to `file`.
-fn evidence(file: &Path, l: &Loaded, a: &RunArgs) -> anyhow::Result<Vec<String>> {
+fn evidence(file: &Path, l: &Loaded, a: &RunOptions) -> anyhow::Result<Vec<String>> {
     let dir = file.parent().unwrap_or(Path::new("."));
     let simulated = if a.plots {
         match crate::evidence::simulate(l, PLOT_RUNS, 0, None) {
@@ -424,7 +425,7 @@ fn write_report(out: &Path, report: &impl Serialize) -> anyhow::Result<PathBuf> 
 
 /// `smallgain run` on a `[spec]` case: the jobs of every partition set through the same
 /// pipeline, the element and label bounds, the `spec` section.
-fn run_spec(input: &CaseInput, a: &RunArgs, t0: Instant) -> anyhow::Result<Outcome> {
+fn run_spec(input: &CaseInput, a: &RunOptions, t0: Instant) -> anyhow::Result<Outcome> {
     let case = &input.case;
     let spec = case
         .spec
@@ -494,8 +495,10 @@ fn run_spec(input: &CaseInput, a: &RunArgs, t0: Instant) -> anyhow::Result<Outco
     if let Some(flag) = crate::report::flags::spec_flag(&report) {
         println!("  {flag}");
     }
-    let below =
-        crate::report::flags::below_required(report.lower_bound, a.require.or(case.require));
+    let below = crate::report::flags::below_required(
+        report.lower_bound,
+        a.require.map(Probability::get).or(case.require),
+    );
     if let Some(line) = &below {
         println!("  {line}");
     }

@@ -3,26 +3,15 @@
 
 use crate::evidence;
 use crate::exit::Outcome;
+use crate::options::SimulateOptions;
 use crate::report::load::{load_report, Loaded};
 use std::path::Path;
 
 /// `smallgain simulate`.
-pub fn simulate(
-    report: &Path,
-    runs: u64,
-    seed: u64,
-    threads: Option<usize>,
-    latex: bool,
-    adversarial: bool,
-) -> anyhow::Result<Outcome> {
-    if runs == 0 {
-        eprintln!("error: --runs: expected a positive number of runs, found 0");
-        return Ok(Outcome::BadInput);
-    }
-    if threads == Some(0) {
-        eprintln!("error: --threads: expected at least 1");
-        return Ok(Outcome::BadInput);
-    }
+pub fn simulate(o: &SimulateOptions) -> anyhow::Result<Outcome> {
+    let report = o.report.as_path();
+    let (runs, seed, latex, adversarial) = (o.runs.get(), o.seed, o.latex, o.adversarial);
+    let threads = o.threads.map(std::num::NonZeroUsize::get);
     let l = match load_report(report) {
         Ok(l) => l,
         Err(e) => {

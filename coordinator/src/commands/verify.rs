@@ -6,6 +6,7 @@
 //! (`crate::recheck::safety`, `crate::recheck::spec`).
 
 use crate::exit::Outcome;
+use crate::options::VerifyAgainst;
 use crate::recheck::case::{resolve, CaseProblem};
 use crate::report::schema::{self, Report};
 use std::fmt;
@@ -21,16 +22,17 @@ fn input_error(msg: impl fmt::Display) -> anyhow::Result<Outcome> {
 /// JSON, another schema, a malformed structure, an unknown or missing field, a case that does
 /// not load), 6 if the case file the report names cannot be read (and neither `--case` nor
 /// `--embedded-case` was given).
-pub fn verify_report(
-    file: &Path,
-    case: Option<&Path>,
-    embedded_case: bool,
-) -> anyhow::Result<Outcome> {
+pub fn verify_report(file: &Path, against: &VerifyAgainst) -> anyhow::Result<Outcome> {
     let report = match schema::read(file) {
         Ok(r) => r,
         Err(e) => return input_error(e),
     };
     println!("{}: re-checking every claim", file.display());
+    let (case, embedded_case) = match against {
+        VerifyAgainst::NamedFile => (None, false),
+        VerifyAgainst::File(f) => (Some(f.as_path()), false),
+        VerifyAgainst::Embedded => (None, true),
+    };
     let used = match resolve(&report, case, embedded_case) {
         Ok(u) => u,
         Err(CaseProblem::OtherCase(why)) => {

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 /// How `run` groups subsystems into classes.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ClassMode {
     /// Subsystems with identical parameters share a certificate.

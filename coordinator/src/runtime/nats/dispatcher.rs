@@ -488,14 +488,3 @@ impl Executor for NatsExecutor {
         Some(self.stats.clone())
     }
 }
-
-/// The NATS executor `run --nats URL` asks for (connected), or `None` without `--nats`. A bad
-/// namespace is bad input.
-pub fn from_args(rt: &crate::cli::RuntimeArgs) -> anyhow::Result<Option<NatsExecutor>> {
-    let Some(url) = rt.nats.as_deref() else {
-        return Ok(None);
-    };
-    let target = NatsTarget::new(url, &rt.nats_namespace)
-        .map_err(|e| crate::case_input::BadInput::new(e.to_string()))?;
-    Ok(Some(NatsExecutor::connect(target)?))
-}

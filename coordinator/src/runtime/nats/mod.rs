@@ -51,7 +51,7 @@ pub(crate) fn js_err(action: &'static str) -> impl Fn(&dyn std::fmt::Display) ->
 }
 
 /// Where the server is and which run's subjects to use.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct NatsTarget {
     /// Server URL(s), comma-separated (`nats://host:4222`; `nats://user:pass@host:4222`).
     pub url: String,

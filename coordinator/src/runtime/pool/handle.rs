@@ -14,6 +14,7 @@ use smallgain_protocol::limits::MAX_RESPONSE_BYTES;
 use smallgain_protocol::{names, JobResponse, Request, Response, WorkerHello};
 use smallgain_worker::ipc::{self, IpcError, JobsClient, JobsFactory, Pending, Svc};
 use smallgain_worker::payload::PayloadError;
+use smallgain_worker::worker_main::WorkerArgs;
 use std::path::PathBuf;
 use std::process::{Child, ExitStatus};
 use std::time::{Duration, Instant};
@@ -276,15 +277,18 @@ impl Spawner {
             .create()
             .map_err(|e| port("notifier")(&e))?;
         let core = self.cores[slot % self.cores.len()];
+        let args = WorkerArgs {
+            run_id: self.run_id.clone(),
+            index: slot,
+            generation,
+            core: Some(core),
+            parent: std::process::id(),
+            ipc_prefix: link.prefix().to_string(),
+        };
         let child = unix::worker_command(&self.exe)
             .args(&self.exe_args)
             .arg("worker")
-            .args(["--run-id", &self.run_id])
-            .args(["--index", &slot.to_string()])
-            .args(["--generation", &generation.to_string()])
-            .args(["--core", &core.to_string()])
-            .args(["--parent", &std::process::id().to_string()])
-            .args(["--ipc-prefix", link.prefix()])
+            .args(args.to_args())
             .env(ipc::ROOT_ENV, link.root())
             .spawn()
             .map_err(|source| SpawnError::Process {
