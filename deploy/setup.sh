@@ -5,7 +5,7 @@
 # the background while cargo compiles).
 # Clarabel's SDP cones need LAPACK: we link Debian's OpenBLAS (worker/sos/build.rs; see
 # ../shared/notes/rust-stack.md), and the binary prefers its serial build at run time
-# (libopenblas0-serial; coordinator/build.rs).
+# (libopenblas0-serial; coordinator/cli/build.rs).
 # mona is used only by the LTLf cross-check test (worker/spec/tests/mona_crosscheck.rs);
 # nats-server (JetStream) only by the many-hosts test (tests/nats.rs).
 set -euo pipefail
