@@ -34,7 +34,7 @@ fn unusable_flag_values_are_bad_input_before_anything_runs() {
             "a.b",
         ),
         (
-            &["agent", "--nats", "nats://127.0.0.1:1", "--ack-wait", "-1"],
+            &["agent", "--nats", "nats://127.0.0.1:1", "--ack-wait", "0"],
             "error: --ack-wait: expected a positive",
         ),
         (
