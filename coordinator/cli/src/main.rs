@@ -1,6 +1,7 @@
 //! `smallgain`: compositional control barrier certificates for networks of stochastic systems.
 //! The command line over the library (crate `smallgain`): parse the flags (`cli`), turn them
 //! into the library's typed options (`commands`), dispatch, decide the exit code once.
+#![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve the e2e tests
 
 mod cli;
 mod commands;
