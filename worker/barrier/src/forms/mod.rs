@@ -16,6 +16,7 @@
 pub mod exp;
 pub mod exp_search;
 pub mod fields;
+pub mod grid;
 pub mod tube;
 
 use crate::certificate::{Certificate, CertificateMethod};
