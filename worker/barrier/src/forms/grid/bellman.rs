@@ -6,9 +6,7 @@
 
 use super::cells::Grid;
 use super::model::{enclose, iv, AxisNoise, ClosedLoop};
-use super::round::{
-    add_up, exp_down, ln_normal_mass_up, ln_q_up, ln_sum_exp_up, ln_up, sub_up,
-};
+use super::round::{add_up, exp_down, ln_normal_mass_up, ln_q_up, ln_sum_exp_up, ln_up, sub_up};
 use inari::Interval;
 use smallgain_poly::{point, Var};
 use std::collections::HashMap;

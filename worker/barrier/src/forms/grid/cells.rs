@@ -222,11 +222,7 @@ impl Sets {
 
     /// The kind of a cell.
     pub fn kind(&self, cl: &ClosedLoop, cell: &[(f64, f64)]) -> CellKind {
-        if self
-            .unsafe_
-            .iter()
-            .any(|u| meets(cell, u, self.continuous))
-        {
+        if self.unsafe_.iter().any(|u| meets(cell, u, self.continuous)) {
             return CellKind::Unsafe;
         }
         if !self.domain.iter().any(|d| inside(cell, d)) {

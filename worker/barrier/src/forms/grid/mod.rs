@@ -266,7 +266,10 @@ pub fn synthesize(
         st.cells.clone()
     };
     let xb = ordered(&p.x_box, &p.states)
-        .filter(|b| b.iter().all(|(lo, hi)| lo.is_finite() && hi.is_finite() && lo < hi))
+        .filter(|b| {
+            b.iter()
+                .all(|(lo, hi)| lo.is_finite() && hi.is_finite() && lo < hi)
+        })
         .ok_or_else(|| GridError::NotApplicable("X's bounding box is not bounded".into()))?;
     if per_axis.len() != states || per_axis.contains(&0) {
         return Err(GridError::NotApplicable(format!(
@@ -287,7 +290,13 @@ pub fn synthesize(
     table[horizon] = lay
         .kinds
         .iter()
-        .map(|k| if *k == CellKind::Free { LOG10_ZERO } else { 0.0 })
+        .map(|k| {
+            if *k == CellKind::Free {
+                LOG10_ZERO
+            } else {
+                0.0
+            }
+        })
         .collect();
     for k in (0..horizon).rev() {
         table[k] = bellman_step(&lay, &table[k + 1])
@@ -312,7 +321,11 @@ pub fn synthesize(
 
 /// Checks what a certificate claims about itself before any maths: version, states,
 /// controller and table shape.
-fn check_shape(p: &CsbcProblem, controller: &[Poly], c: &GridCertificate) -> Result<Grid, GridError> {
+fn check_shape(
+    p: &CsbcProblem,
+    controller: &[Poly],
+    c: &GridCertificate,
+) -> Result<Grid, GridError> {
     let bad = |s: String| Err(GridError::Malformed(s));
     if c.version != GRID_VERSION {
         return bad(format!(
@@ -354,7 +367,9 @@ fn check_shape(p: &CsbcProblem, controller: &[Poly], c: &GridCertificate) -> Res
             });
         }
         if let Some(i) = row.iter().position(|s| !s.is_finite()) {
-            return bad(format!("certificate.log10_b[{k}][{i}]: not a finite number"));
+            return bad(format!(
+                "certificate.log10_b[{k}][{i}]: not a finite number"
+            ));
         }
     }
     Ok(grid)
@@ -399,7 +414,10 @@ pub fn check(
     }
     let mut inequalities = 0;
     for k in 0..p.horizon as usize {
-        for (i, e) in bellman_step(&lay, &c.log10_b[k + 1]).into_iter().enumerate() {
+        for (i, e) in bellman_step(&lay, &c.log10_b[k + 1])
+            .into_iter()
+            .enumerate()
+        {
             let Some(e) = e else { continue };
             inequalities += 1;
             if read_down(c.log10_b[k][i]) < e {

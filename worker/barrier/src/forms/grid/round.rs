@@ -255,7 +255,10 @@ mod tests {
     fn masses_and_sums_in_log_space() {
         // Mass of [−1, 1] = 0.6826894921370859.
         let m = ln_normal_mass_up(-1.0, 1.0).exp();
-        assert!((0.682_689_492_137_085_9..0.682_689_492_14).contains(&m), "{m}");
+        assert!(
+            (0.682_689_492_137_085_9..0.682_689_492_14).contains(&m),
+            "{m}"
+        );
         assert_eq!(ln_normal_mass_up(2.0, 1.0), f64::NEG_INFINITY);
         let s = ln_sum_exp_up(&[-1000.0, -1000.0]);
         assert!(s >= -1000.0 + 2f64.ln() && s < -1000.0 + 2f64.ln() + 1e-9);

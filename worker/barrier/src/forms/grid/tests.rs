@@ -141,19 +141,24 @@ fn five_steps_of_a_stable_loop_are_within_a_stated_factor_of_quadrature() {
 #[test]
 fn a_far_tail_bound_is_neither_zero_nor_below_the_truth() {
     let p = Spec {
+        dynamics: &["0.5*x + 0.034*s"],
         x0: vec![(-0.1, 0.1)],
         ..base()
     }
     .build();
     let c = synthesize(&p, &[], &cells(400)).expect("certificate");
-    // The exit at the first step from x0 = 0.1 alone: Q(0.95/0.035) ≥ its Mills lower bound.
-    let z: f64 = 0.95 / 0.035;
+    // The exit is at least {x_3 ∉ X} of the unstopped loop from x0 = 0.1, and x_3 is
+    // N(0.5³·0.1, 0.034²(1 + 0.5² + 0.5⁴)): at least Q(z) ≥ its Mills lower bound φ(z)z/(1+z²).
+    let z: f64 = (1.0 - 0.0125) / (0.034 * 1.3125f64.sqrt());
     let ln_truth = -0.5 * z * z - 0.918_938_533_204_672_8 + (z / (1.0 + z * z)).ln();
     let ln_bound = c.log10_bound * std::f64::consts::LN_10;
-    assert!(c.bound > 0.0 && c.bound < 1e-140, "{}", c.bound);
+    assert!(c.bound > 0.0 && c.bound < 1e-135, "{}", c.bound);
     assert!(ln_bound >= ln_truth, "{ln_bound} < {ln_truth}");
-    // The grid's cells (width 0.005) shift the tail by at most a few orders of magnitude.
-    assert!(ln_bound - ln_truth < 5.0 * std::f64::consts::LN_10, "{ln_bound} vs {ln_truth}");
+    // Measured: within a factor 10 (cells of width 0.005 shift the tail's mean).
+    assert!(
+        ln_bound - ln_truth < 100f64.ln(),
+        "{ln_bound} vs {ln_truth}"
+    );
     assert!(ln_q_up(z) >= ln_truth);
 }
 
@@ -169,7 +174,11 @@ fn far_below_f64_range_the_log_bound_carries_on() {
     let c = synthesize(&p, &[], &cells(200)).expect("certificate");
     // Q(47.5) ≈ 10^-492: the f64 bound is the smallest subnormal or so, never 0.
     assert!(c.bound > 0.0 && c.bound < 1e-300);
-    assert!(c.log10_bound < -400.0 && c.log10_bound > -600.0, "{}", c.log10_bound);
+    assert!(
+        c.log10_bound < -400.0 && c.log10_bound > -600.0,
+        "{}",
+        c.log10_bound
+    );
 }
 
 /// `x⁺ = 0.5·x + 0.035·s` on `X = [−1, 1]`, `X0 = [−0.05, 0.05]`, `T_d = 3` (to vary).
@@ -219,17 +228,24 @@ fn check_rejects_a_lowered_cell_a_wrong_shape_and_a_low_bound() {
     steps.log10_b.pop();
     assert!(matches!(
         check(&p, &[], &steps),
-        Err(GridError::Shape { expected: 5, found: 4, .. })
+        Err(GridError::Shape {
+            expected: 5,
+            found: 4,
+            ..
+        })
     ));
     let mut low = c.clone();
     low.bound /= 2.0;
     assert!(matches!(check(&p, &[], &low), Err(GridError::Bound { .. })));
     let mut cuts = c.clone();
     cuts.cuts[0].swap(3, 4);
-    assert!(matches!(check(&p, &[], &cuts), Err(GridError::Malformed(_))));
+    assert!(matches!(
+        check(&p, &[], &cuts),
+        Err(GridError::Malformed(_))
+    ));
     // A raised value is still a proof (values only need to be at or above the DP's).
     let mut high = c.clone();
-    high.log10_b[1][20] += 1.0;
+    high.log10_b[0][0] += 0.5;
     assert!(check(&p, &[], &high).is_ok());
 }
 
@@ -258,7 +274,12 @@ fn a_controller_is_composed_and_proved_inside_u() {
     let u = poly("-0.2*x");
     let a = synthesize(&with_u, &[u.clone()], &cells(100)).expect("with u");
     let b = synthesize(&closed, &[], &cells(100)).expect("closed");
-    assert!((a.bound / b.bound - 1.0).abs() < 1e-9, "{} vs {}", a.bound, b.bound);
+    assert!(
+        (a.bound / b.bound - 1.0).abs() < 1e-9,
+        "{} vs {}",
+        a.bound,
+        b.bound
+    );
     // A controller outside U on |x| > 0.5 makes those cells violations: a larger bound.
     let big = synthesize(&with_u, &[poly("-2*x")], &cells(100)).expect("inadmissible cells");
     assert!(big.bound > a.bound, "{} vs {}", big.bound, a.bound);
@@ -319,12 +340,32 @@ fn two_tanks_in_cascade() {
         ..GridSettings::default()
     };
     let c = synthesize(&p, &[], &st).expect("certificate");
-    // At least the first step's exit from the worst corner (0.1, 0.1):
-    // 1 − (1 − 2-sided tail of x1⁺) (1 − 2-sided tail of x2⁺), both means known exactly.
-    let tail = |m: f64, s: f64| q_down((1.0 - m) / s) + q_down((1.0 + m) / s);
-    let one_step = 1.0 - (1.0 - tail(0.05, 0.15)) * (1.0 - tail(0.08, 0.15));
-    assert!(c.bound >= one_step, "{} < {one_step}", c.bound);
-    assert!(c.bound < 20.0 * one_step, "{} vs {one_step}", c.bound);
+    // At least P(x_j(k) ∉ [−1, 1]) of the unstopped linear loop from the corner (0.1, 0.1),
+    // for each k ≤ 3 and state j: x(k) is Gaussian, mean A^k x0, covariance by recursion.
+    let (mut m, mut cov) = ([0.1f64, 0.1], [[0.0f64; 2]; 2]);
+    let a = [[0.5, 0.0], [0.3, 0.5]];
+    let mut lower = 0.0f64;
+    for _ in 0..3 {
+        m = [a[0][0] * m[0], a[1][0] * m[0] + a[1][1] * m[1]];
+        let mut next = [[0.0; 2]; 2];
+        for (i, row) in next.iter_mut().enumerate() {
+            for (j, e) in row.iter_mut().enumerate() {
+                *e = (0..2)
+                    .flat_map(|k| (0..2).map(move |l| (k, l)))
+                    .map(|(k, l)| a[i][k] * cov[k][l] * a[j][l])
+                    .sum::<f64>()
+                    + if i == j { 0.15 * 0.15 } else { 0.0 };
+            }
+        }
+        cov = next;
+        for j in 0..2 {
+            let sd = cov[j][j].sqrt();
+            lower = lower.max(q_down((1.0 - m[j]) / sd) + q_down((1.0 + m[j]) / sd));
+        }
+    }
+    assert!(c.bound >= lower, "{} < {lower}", c.bound);
+    // Measured: within a factor 10 on 30 × 30 cells.
+    assert!(c.bound < 20.0 * lower, "{} vs {lower}", c.bound);
     let proof = check(&p, &[], &c).expect("re-proved");
     assert_eq!(proof.free_cells, 900);
 }

@@ -29,13 +29,13 @@ fn max(a: Q, b: Q) -> Q {
     }
 }
 
-/// `x⁺ = 0.5·x + w + s`, `w ∈ [−0.05, 0.05]`, `s ~ U(−0.3, 0.3)`, on the cuts given; `Xu =
+/// `x⁺ = 0.5·x + w + s`, `w ∈ [−0.05, 0.05]`, `s ~ U(−0.5, 0.5)`, on the cuts given; `Xu =
 /// [0.8, 1]`, decrease domain `[−1, 0.8]`, `X0 = [−0.2, 0.2]`. Returns `B_0` per cell and `ϰ`.
 fn exact_dp(cuts: &[f64], horizon: u32) -> (Vec<Q>, Q) {
     let c: Vec<Q> = cuts.iter().map(|&x| q(x)).collect();
     let n = c.len() - 1;
     let (lo, hi) = (c[0].clone(), c[n].clone());
-    let (a, w, h) = (q(0.5), q(0.05), q(0.3));
+    let (a, w, h) = (q(0.5), q(0.05), q(0.5));
     let width = &h + &h;
     let fixed: Vec<bool> = (0..n)
         .map(|i| {
@@ -113,7 +113,7 @@ fn the_production_dp_agrees_with_an_exact_rational_twin() {
         inputs: &[],
         internal: &[("w", -0.05, 0.05)],
         dynamics: &["0.5*x + w + s"],
-        noise: vec![("s", Distribution::Uniform { a: -0.3, b: 0.3 })],
+        noise: vec![("s", Distribution::Uniform { a: -0.5, b: 0.5 })],
         x: vec![(-1.0, 1.0)],
         x0: vec![(-0.2, 0.2)],
         xu: vec![vec![(0.8, 1.0)]],
@@ -128,8 +128,15 @@ fn the_production_dp_agrees_with_an_exact_rational_twin() {
     let c = synthesize(&p, &[], &st).expect("certificate");
     let (b0, kappa) = exact_dp(&c.cuts[0], 4);
     let k = to_f64(&kappa);
-    assert!(k > 1e-3 && k < 1.0, "a case where the DP has work to do: {k}");
-    assert!(Q::from_float(c.bound).expect("finite") >= kappa, "{} < {k}", c.bound);
+    assert!(
+        k > 1e-3 && k < 1.0,
+        "a case where the DP has work to do: {k}"
+    );
+    assert!(
+        Q::from_float(c.bound).expect("finite") >= kappa,
+        "{} < {k}",
+        c.bound
+    );
     assert!(c.bound <= k * (1.0 + 1e-9), "{} vs {k}", c.bound);
     for (i, exact) in b0.iter().enumerate() {
         let stored = 10f64.powf(c.log10_b[0][i]);
