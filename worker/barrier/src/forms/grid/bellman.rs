@@ -100,7 +100,7 @@ fn axis_masses(mean: Interval, noise: &AxisNoise, cuts: &[f64]) -> (Vec<f64>, f6
 fn uniform_masses(m: Interval, nl: Interval, nh: Interval, cuts: &[f64]) -> (Vec<f64>, f64) {
     let n = cuts.len() - 1;
     let width = (nh - nl).inf();
-    if !(width > 0.0) {
+    if width.is_nan() || width <= 0.0 {
         return (vec![0.0; n], 0.0);
     }
     let share = |len: f64| {

@@ -229,7 +229,10 @@ impl Sets {
             return CellKind::OutsideX;
         }
         let at = self.ranges(&cl.states, cell);
-        if self.ineqs.iter().any(|g| !(enclose(g, &at).inf() >= 0.0)) {
+        if self.ineqs.iter().any(|g| {
+            let lo = enclose(g, &at).inf();
+            lo.is_nan() || lo < 0.0
+        }) {
             return CellKind::OutsideX;
         }
         let admissible = cl.controller.iter().zip(&self.u_box).all(|(u, &(lo, hi))| {

@@ -184,9 +184,7 @@ fn store(l: f64) -> f64 {
         return LOG10_ZERO;
     }
     let s = (point(l) / Interval::LN_10).sup();
-    add_up(s, s.abs() * 2.842_170_943_040_401e-14)
-        .min(0.0)
-        .max(LOG10_ZERO)
+    add_up(s, s.abs() * 2.842_170_943_040_401e-14).clamp(LOG10_ZERO, 0.0)
 }
 
 /// The problem's grid, kinds and transitions: what synthesis and [`check`] both read.

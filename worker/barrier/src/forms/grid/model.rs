@@ -167,7 +167,7 @@ fn ipow_tight(x: Interval, n: u32) -> Interval {
     match n {
         0 => point(1.0),
         1 => x,
-        _ if n % 2 == 0 && x.contains(0.0) => {
+        _ if n.is_multiple_of(2) && x.contains(0.0) => {
             let hi = smallgain_poly::ipow(point(x.mag()), n).sup();
             iv(0.0, hi)
         }

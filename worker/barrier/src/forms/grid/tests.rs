@@ -272,7 +272,7 @@ fn a_controller_is_composed_and_proved_inside_u() {
     .build();
     let closed = linear("0.8*x + 0.3*s", 4);
     let u = poly("-0.2*x");
-    let a = synthesize(&with_u, &[u.clone()], &cells(100)).expect("with u");
+    let a = synthesize(&with_u, std::slice::from_ref(&u), &cells(100)).expect("with u");
     let b = synthesize(&closed, &[], &cells(100)).expect("closed");
     assert!(
         (a.bound / b.bound - 1.0).abs() < 1e-9,
