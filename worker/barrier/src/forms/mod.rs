@@ -16,6 +16,7 @@
 pub mod cegis;
 pub mod certified;
 pub mod exp;
+pub mod grid;
 pub mod sos;
 pub mod tube;
 
