@@ -235,7 +235,10 @@ impl RustCert {
                 .expect("the certificate parses")
         };
         let centred = c["centring"].as_array().is_some_and(|a| !a.is_empty());
-        let text = if centred {
+        // An exp certificate carries its exponent q (B = exp(q)); an SOS one its barrier.
+        let text = if c["form"] == "exp" {
+            "exponent"
+        } else if centred {
             "barrier_centred_text"
         } else {
             "barrier_text"
