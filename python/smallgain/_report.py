@@ -123,7 +123,7 @@ class Certificate:
         out = {"u": [conv(t) for t in self.controller_text]}
         if self.form == "exp":
             out["q"] = conv(self.exponent_text)
-            out["B"] = sympy.exp(out["q"])
+            out["B"] = sympy.exp(out["q"], evaluate=False)  # not split into a float constant that overflows
         elif self.form == "tube":
             out["tube"] = list(self.tube)
         else:

@@ -19,6 +19,8 @@ def test_room_notebook_executes():
     assert not [o for o in outputs if o.get("output_type") == "error"]
     html = [o["data"]["text/html"] for o in outputs if "text/html" in o.get("data", {})]
     svg = [o["data"]["image/svg+xml"] for o in outputs if "image/svg+xml" in o.get("data", {})]
+    text = "".join(o.get("text", "") for o in outputs if o.get("output_type") == "stream")
+    assert "form: tube" in text, "the certificate names its form"
     assert any("P(satisfy)" in h and "<svg" in h for h in html), "the summary with B"
     assert any("with the sets" in s for s in svg), "B(x) with the sets"
     assert any("step k" in s for s in svg), "the trajectories"
