@@ -251,7 +251,10 @@ fn a_monolithic_network_partitions_into_the_same_rooms() {
         "equal weights: one class"
     );
     let cert = |r: &serde_json::Value| r["classes"][0]["report"]["outcome"]["certificate"].clone();
-    assert_eq!(cert(&a)["barrier_text"], cert(&b)["barrier_text"]);
+    assert!(cert(&a)["proof"]["form"].is_string());
+    for f in ["form", "barrier_text", "exponent", "tube"] {
+        assert_eq!(cert(&a)["proof"][f], cert(&b)["proof"][f], "{f}");
+    }
     assert_eq!(cert(&a)["bound"], cert(&b)["bound"]);
     assert_eq!(a["lower_bound"], b["lower_bound"]);
     let f = mono

@@ -544,4 +544,37 @@ mod tests {
         assert_eq!(super::spread(1000, 4), vec![0, 250, 500, 750]);
         assert_eq!(super::spread(3, 20), vec![0, 1, 2]);
     }
+
+    #[test]
+    fn an_exp_certificate_is_plotted_as_b_equals_exp_q() {
+        use crate::export::{ClassCertificate, Form};
+        let t = smallgain_poly::Var::new("T");
+        let q =
+            smallgain_poly::parse_poly("0.5*T^2 - 3*T + 1", &|n| (n == "T").then_some(t), &|_| {
+                None
+            })
+            .expect("parses");
+        let c = ClassCertificate {
+            class: 0,
+            members: 1,
+            form: Form::Exp,
+            centring: Vec::new(),
+            barrier_text: Some(q.to_string()),
+            barrier: Some(q),
+            eta_beta: (0.25, 1.0),
+            controller_text: Vec::new(),
+            controller: Vec::new(),
+            tube: None,
+        };
+        let states = vec!["T".to_string()];
+        for x in [-2.0, 0.0, 1.5, 3.0, 7.0] {
+            let q = 0.5 * x * x - 3.0 * x + 1.0;
+            let b = super::plotted(&c, &states, &[x]).expect("value");
+            assert!((b - f64::exp(q)).abs() <= 1e-12 * b, "{x}: {b}");
+            assert_eq!(c.barrier_at(&states, &[x]), Some(b));
+        }
+        // Far out, capped (finite) instead of overflowing.
+        let far = super::plotted(&c, &states, &[1e3]).expect("value");
+        assert_eq!(far, super::EXP_CAP.exp());
+    }
 }
