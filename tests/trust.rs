@@ -411,14 +411,13 @@ fn a_report_whose_tube_lists_the_states_in_another_order_fails_verify() {
         .as_array_mut()
         .expect("entries")
         .reverse();
-    for at in ["/verification/conditions"] {
-        let c = cert
-            .pointer_mut(at)
-            .and_then(Value::as_array_mut)
-            .expect(at);
-        // [3, 4] are x's two conditions, [5, 6] y's: y's first.
-        c[3..7].rotate_left(2);
-    }
+    let at = "/verification/conditions";
+    let c = cert
+        .pointer_mut(at)
+        .and_then(Value::as_array_mut)
+        .expect(at);
+    // [3, 4] are x's two conditions, [5, 6] y's: y's first.
+    c[3..7].rotate_left(2);
     let file = dir.path().join("forged.json");
     std::fs::write(&file, serde_json::to_string_pretty(&v).expect("json")).expect("write");
     let o = smallgain(&["verify", &file.to_string_lossy()]);
