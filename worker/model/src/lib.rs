@@ -4,6 +4,7 @@
 #![cfg_attr(test, allow(unused_crate_dependencies))] // dev-dependencies serve only some tests
 
 pub mod case_file;
+pub mod edge_list;
 pub mod files;
 mod hash;
 pub mod labels;

@@ -42,7 +42,7 @@ pub struct CouplingFileError {
     pub message: String,
 }
 
-fn fields(line: &str) -> impl Iterator<Item = (usize, &str)> {
+pub(crate) fn fields(line: &str) -> impl Iterator<Item = (usize, &str)> {
     let code = line.split('#').next().unwrap_or("");
     let mut out = Vec::new();
     let mut start = None;
@@ -63,7 +63,7 @@ fn fields(line: &str) -> impl Iterator<Item = (usize, &str)> {
     out.into_iter()
 }
 
-fn number(text: &str, line: usize, col: usize) -> Result<f64, CouplingFileError> {
+pub(crate) fn number(text: &str, line: usize, col: usize) -> Result<f64, CouplingFileError> {
     match text.parse::<f64>() {
         Ok(v) if v.is_finite() && v.abs() <= crate::limits::MAX_MAGNITUDE => Ok(v),
         Ok(v) if v.is_finite() => Err(CouplingFileError {

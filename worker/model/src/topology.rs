@@ -18,6 +18,15 @@ pub enum TopologyError {
         /// Number of subsystems.
         count: usize,
     },
+    /// A periodic grid with fewer than 3 rows or columns (a node would be its own neighbour
+    /// or receive twice from one node).
+    #[error("a periodic {rows}×{cols} grid needs at least 3 rows and 3 columns")]
+    TorusTooSmall {
+        /// Rows.
+        rows: usize,
+        /// Columns.
+        cols: usize,
+    },
     /// A subsystem is connected to itself (its own dynamics are not an interconnection).
     #[error("subsystem {node} is connected to itself")]
     SelfLoop {
@@ -46,6 +55,10 @@ pub enum TopologyError {
 /// * [`Topology::Grid2d`]: node `i = r·cols + c` (row-major), 4-neighbour in the order up
 ///   `(r−1, c)`, down `(r+1, c)`, left `(r, c−1)`, right `(r, c+1)`, without wrap-around
 ///   (boundary nodes have fewer). Requires `rows·cols = count`.
+/// * [`Topology::Torus`]: as the grid, with the neighbours taken modulo `rows` and `cols`
+///   (every node has four). Requires `rows·cols = count` and `rows, cols ≥ 3`.
+/// * [`Topology::Path`]: `[i−1, i+1]` without wrap-around (the ends have one entry).
+/// * [`Topology::Chain`]: `[i−1]`; node 0 has none.
 /// * [`Topology::Star`]: node 0 (the hub) receives from every leaf `1, …, N−1` ascending;
 ///   each leaf receives from the hub only. For `N = 1` the hub has no inputs.
 /// * [`Topology::Edges`]: each `(from, to)` adds `from` to `to`'s list, in list order.
@@ -96,6 +109,36 @@ pub fn in_neighbours(net: &Network) -> Result<Vec<Vec<usize>>, TopologyError> {
                 })
                 .collect()
         }
+        Topology::Torus { rows, cols } => {
+            let (rows, cols) = (*rows, *cols);
+            torus_fits(rows, cols, n)?;
+            (0..n)
+                .map(|i| {
+                    let (r, c) = (i / cols, i % cols);
+                    vec![
+                        ((r + rows - 1) % rows) * cols + c,
+                        ((r + 1) % rows) * cols + c,
+                        r * cols + (c + cols - 1) % cols,
+                        r * cols + (c + 1) % cols,
+                    ]
+                })
+                .collect()
+        }
+        Topology::Path => (0..n)
+            .map(|i| {
+                let mut v = Vec::with_capacity(2);
+                if i > 0 {
+                    v.push(i - 1);
+                }
+                if i + 1 < n {
+                    v.push(i + 1);
+                }
+                v
+            })
+            .collect(),
+        Topology::Chain => (0..n)
+            .map(|i| if i == 0 { vec![] } else { vec![i - 1] })
+            .collect(),
         Topology::Star => (0..n)
             .map(|i| if i == 0 { (1..n).collect() } else { vec![0] })
             .collect(),
@@ -115,6 +158,17 @@ pub fn in_neighbours(net: &Network) -> Result<Vec<Vec<usize>>, TopologyError> {
     })
 }
 
+/// A periodic grid's size: `rows·cols = count`, both at least 3.
+fn torus_fits(rows: usize, cols: usize, count: usize) -> Result<(), TopologyError> {
+    if rows.checked_mul(cols) != Some(count) {
+        return Err(TopologyError::GridMismatch { rows, cols, count });
+    }
+    if rows < 3 || cols < 3 {
+        return Err(TopologyError::TorusTooSmall { rows, cols });
+    }
+    Ok(())
+}
+
 /// The number of in-neighbours of subsystem `i` (the length of `in_neighbours(net)[i]`),
 /// without building the whole list: `O(1)` for the regular topologies, `O(E)` for edges.
 pub fn in_degree(net: &Network, i: usize) -> usize {
@@ -129,6 +183,9 @@ pub fn in_degree(net: &Network, i: usize) -> usize {
                 + usize::from(c > 0)
                 + usize::from(c + 1 < *cols)
         }
+        Topology::Torus { .. } => 4,
+        Topology::Path => usize::from(i > 0) + usize::from(i + 1 < n),
+        Topology::Chain => usize::from(i > 0),
         Topology::Star if i == 0 => n.saturating_sub(1),
         Topology::Star => 1,
         Topology::Edges(list) => list.iter().filter(|e| e.1 == i).count(),
@@ -150,6 +207,10 @@ pub fn in_degrees(net: &Network) -> Result<Vec<usize>, TopologyError> {
                 cols: *cols,
                 count: n,
             })
+        }
+        Topology::Torus { rows, cols } => {
+            torus_fits(*rows, *cols, n)?;
+            Ok(vec![4; n])
         }
         Topology::Edges(list) => {
             let mut out = vec![0usize; n];
@@ -209,6 +270,12 @@ mod tests {
             (12, Topology::Grid2d { rows: 3, cols: 4 }),
             (5, Topology::Grid2d { rows: 5, cols: 1 }),
             (5, Topology::Star),
+            (1, Topology::Path),
+            (2, Topology::Path),
+            (6, Topology::Path),
+            (1, Topology::Chain),
+            (6, Topology::Chain),
+            (12, Topology::Torus { rows: 3, cols: 4 }),
             (4, Topology::Edges(vec![(0, 1), (2, 1), (3, 0)])),
         ] {
             let nw = net(count, t);
@@ -313,6 +380,49 @@ mod tests {
         assert_eq!(
             in_neighbours(&net(3, Topology::Edges(vec![(2, 2)]))),
             Err(TopologyError::SelfLoop { node: 2 })
+        );
+    }
+
+    #[test]
+    fn path_chain_and_torus() {
+        assert_eq!(
+            in_neighbours(&net(4, Topology::Path)).unwrap(),
+            vec![vec![1], vec![0, 2], vec![1, 3], vec![2]]
+        );
+        assert_eq!(
+            in_neighbours(&net(3, Topology::Chain)).unwrap(),
+            vec![vec![], vec![0], vec![1]]
+        );
+        assert_eq!(
+            edges(&net(3, Topology::Chain)).unwrap(),
+            vec![(0, 1), (1, 2)]
+        );
+        // 0 1 2
+        // 3 4 5
+        // 6 7 8
+        let t = in_neighbours(&net(9, Topology::Torus { rows: 3, cols: 3 })).unwrap();
+        assert_eq!(t[0], vec![6, 3, 2, 1]);
+        assert_eq!(t[4], vec![1, 7, 3, 5]);
+        assert_eq!(t[8], vec![5, 2, 7, 6]);
+        // Every node sends to exactly four (the torus is regular both ways).
+        let mut out = [0; 9];
+        for l in &t {
+            for &j in l {
+                out[j] += 1;
+            }
+        }
+        assert_eq!(out, [4; 9]);
+        assert_eq!(
+            in_neighbours(&net(6, Topology::Torus { rows: 2, cols: 3 })),
+            Err(TopologyError::TorusTooSmall { rows: 2, cols: 3 })
+        );
+        assert_eq!(
+            in_degrees(&net(8, Topology::Torus { rows: 3, cols: 3 })),
+            Err(TopologyError::GridMismatch {
+                rows: 3,
+                cols: 3,
+                count: 8
+            })
         );
     }
 }

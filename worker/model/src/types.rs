@@ -254,6 +254,17 @@ pub enum Topology {
     },
     /// Node 0 is the hub; leaves receive from the hub, the hub from every leaf.
     Star,
+    /// A line: `i` receives from `i−1` and `i+1` (the two ends from their one neighbour).
+    Path,
+    /// A directed line (a platoon): `i` receives from `i−1`; node 0 from nobody.
+    Chain,
+    /// `rows × cols` grid, 4-neighbour, wrapping around at the edges (rows, cols ≥ 3).
+    Torus {
+        /// Rows.
+        rows: usize,
+        /// Columns.
+        cols: usize,
+    },
     /// Explicit directed edges `(from, to)`: `to` receives `from`'s output.
     Edges(Vec<(usize, usize)>),
 }
@@ -398,6 +409,9 @@ impl std::fmt::Display for Topology {
             Topology::Complete => write!(f, "complete"),
             Topology::Star => write!(f, "star"),
             Topology::Grid2d { rows, cols } => write!(f, "{rows} x {cols} grid"),
+            Topology::Path => write!(f, "path"),
+            Topology::Chain => write!(f, "chain"),
+            Topology::Torus { rows, cols } => write!(f, "{rows} x {cols} periodic grid"),
             Topology::Edges(e) => write!(f, "{} explicit edges", e.len()),
         }
     }

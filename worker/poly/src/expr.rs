@@ -463,38 +463,41 @@ impl Expr {
 
     /// The same tree with every symbol that `params` knows replaced by its value.
     pub fn substitute_params(&self, params: &dyn Fn(&str) -> Option<f64>) -> Expr {
+        self.substitute_syms(&|name| params(name).map(Expr::Num))
+    }
+
+    /// The same tree with every symbol that `by` maps replaced by the tree it returns (the
+    /// replacement is not substituted again).
+    pub fn substitute_syms(&self, by: &dyn Fn(&str) -> Option<Expr>) -> Expr {
         match self {
             Expr::Num(v) => Expr::Num(*v),
-            Expr::Sym { name, span } => match params(name) {
-                Some(v) => Expr::Num(v),
-                None => Expr::Sym {
-                    name: name.clone(),
-                    span: *span,
-                },
-            },
-            Expr::Neg(e) => Expr::Neg(Box::new(e.substitute_params(params))),
+            Expr::Sym { name, span } => by(name).unwrap_or_else(|| Expr::Sym {
+                name: name.clone(),
+                span: *span,
+            }),
+            Expr::Neg(e) => Expr::Neg(Box::new(e.substitute_syms(by))),
             Expr::Sum { first, rest } => Expr::Sum {
-                first: Box::new(first.substitute_params(params)),
+                first: Box::new(first.substitute_syms(by)),
                 rest: rest
                     .iter()
-                    .map(|(op, t)| (*op, t.substitute_params(params)))
+                    .map(|(op, t)| (*op, t.substitute_syms(by)))
                     .collect(),
             },
             Expr::Product { first, rest } => Expr::Product {
-                first: Box::new(first.substitute_params(params)),
+                first: Box::new(first.substitute_syms(by)),
                 rest: rest
                     .iter()
-                    .map(|(op, f, s)| (*op, f.substitute_params(params), *s))
+                    .map(|(op, f, s)| (*op, f.substitute_syms(by), *s))
                     .collect(),
             },
             Expr::Pow { base, exp, span } => Expr::Pow {
-                base: Box::new(base.substitute_params(params)),
+                base: Box::new(base.substitute_syms(by)),
                 exp: *exp,
                 span: *span,
             },
             Expr::Call { func, args, span } => Expr::Call {
                 func: *func,
-                args: args.iter().map(|a| a.substitute_params(params)).collect(),
+                args: args.iter().map(|a| a.substitute_syms(by)).collect(),
                 span: *span,
             },
         }

@@ -262,14 +262,19 @@ fn build_case(src: &Src, root: &Tbl, limits: &Limits) -> R<Case> {
         return Err(name_v.msg(src, "empty case name; expected a non-empty string"));
     }
 
-    let (network, coupling) = match root.get("network") {
-        None => (
-            Network {
+    let network::Parsed {
+        network,
+        coupling,
+        weights,
+    } = match root.get("network") {
+        None => network::Parsed {
+            network: Network {
                 count: 1,
                 topology: Topology::Ring,
             },
-            None,
-        ),
+            coupling: None,
+            weights: None,
+        },
         Some(v) => network::network(src, &v.table(src, "the `[network]` table")?, limits)?,
     };
 
@@ -349,6 +354,10 @@ fn build_case(src: &Src, root: &Tbl, limits: &Limits) -> R<Case> {
     };
     if let Some(c) = coupling {
         apply_coupling(src, root, &sub_t, &mut case, &c)?;
+    }
+    if let Some((w, at)) = weights {
+        crate::edge_list::apply_weights(&mut case, &w)
+            .map_err(|m| src.err(at, "network.topology", m.to_string()))?;
     }
     sdp_size::sdp_fits(src, root, &case, limits)?;
     Ok(case)

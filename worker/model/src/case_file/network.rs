@@ -1,16 +1,29 @@
-//! The `[network]` section: the number of subsystems, the topology (ring, complete, star,
-//! 2-D grid or an explicit edge list), or a monolithic coupling matrix read from a file or
+//! The `[network]` section: the number of subsystems, the topology (ring, path, chain,
+//! complete, star, 2-D grid with or without wrap-around, or an explicit edge list, inline or
+//! from a file, with optional weights), or a monolithic coupling matrix read from a file or
 //! given inline.
 
 use super::toml::{truncated, Node, Src, Tbl, Val};
 use super::{CaseError, R};
+use crate::edge_list::{self, WeightedEdges};
 use crate::limits::{self, Limits};
 use crate::monolithic::{self, Coupling};
 use crate::types::{Network, Topology};
 use std::path::Path;
 use toml_edit::Value;
 
-pub(super) fn network(src: &Src, t: &Tbl, limits: &Limits) -> R<(Network, Option<Coupling>)> {
+/// A parsed `[network]`.
+pub(super) struct Parsed {
+    /// Count and topology.
+    pub network: Network,
+    /// A monolithic coupling, if given.
+    pub coupling: Option<Coupling>,
+    /// Edge weights other than all 1: per subsystem, per in-neighbour (in the topology's
+    /// order), and where the topology was given (for errors applying them).
+    pub weights: Option<(Vec<Vec<f64>>, usize)>,
+}
+
+pub(super) fn network(src: &Src, t: &Tbl, limits: &Limits) -> R<Parsed> {
     t.deny_unknown(src, &["count", "topology", "coupling"])?;
     let count_v = t.get("count");
     let count = match &count_v {
@@ -33,14 +46,38 @@ pub(super) fn network(src: &Src, t: &Tbl, limits: &Limits) -> R<(Network, Option
             count,
             topology: Topology::Edges(c.edges.iter().map(|e| (e.0, e.1)).collect()),
         };
-        return Ok((network, Some(c)));
+        return Ok(Parsed {
+            network,
+            coupling: Some(c),
+            weights: None,
+        });
     }
-    let topology = match t.get("topology") {
-        None => Topology::Ring,
-        Some(v) => topology(src, &v, count)?,
+    let (topology, weights) = match t.get("topology") {
+        None => (Topology::Ring, None),
+        Some(v) => {
+            let (topology, weighted) = topology(src, &v, count)?;
+            let weights = weighted
+                .filter(|w| w.iter().any(|e| e.2 != 1.0))
+                .map(|w| (per_receiver(&w, count), v.at));
+            (topology, weights)
+        }
     };
     memory_fits(src, at, count, edge_count(&topology, count), limits)?;
-    Ok((Network { count, topology }, None))
+    Ok(Parsed {
+        network: Network { count, topology },
+        coupling: None,
+        weights,
+    })
+}
+
+/// Per receiver, the weights of its in-neighbours in edge-list order (the order of
+/// [`crate::topology::in_neighbours`] for explicit edges).
+fn per_receiver(edges: &WeightedEdges, count: usize) -> Vec<Vec<f64>> {
+    let mut out = vec![Vec::new(); count];
+    for &(_, to, a) in edges {
+        out[to].push(a);
+    }
+    out
 }
 
 /// The number of directed edges of a topology over `n` subsystems (saturating).
@@ -50,7 +87,9 @@ fn edge_count(t: &Topology, n: usize) -> u64 {
         Topology::Ring => n.saturating_mul(2),
         Topology::Complete => n.saturating_mul(n.saturating_sub(1)),
         Topology::Star => n.saturating_sub(1).saturating_mul(2),
-        Topology::Grid2d { .. } => n.saturating_mul(4),
+        Topology::Grid2d { .. } | Topology::Torus { .. } => n.saturating_mul(4),
+        Topology::Path => n.saturating_sub(1).saturating_mul(2),
+        Topology::Chain => n.saturating_sub(1),
         Topology::Edges(e) => e.len() as u64,
     }
 }
@@ -160,14 +199,17 @@ fn read_coupling_file(
     })
 }
 
-fn topology(src: &Src, v: &Val, count: usize) -> R<Topology> {
-    let expected = "`ring`, `complete`, `star`, `{ grid2d = [rows, cols] }` or \
-                    `{ edges = [[from, to], ...] }`";
+fn topology(src: &Src, v: &Val, count: usize) -> R<(Topology, Option<WeightedEdges>)> {
+    let expected = "`ring`, `path`, `chain`, `complete`, `star`, `{ grid2d = [rows, cols] }` \
+                    (with `periodic = true` to wrap around), `{ edges = [[from, to], ...] }` or \
+                    `{ edges = \"file\" }`";
     if let Node::Value(Value::String(s)) = v.node {
         return match s.value().as_str() {
-            "ring" => Ok(Topology::Ring),
-            "complete" => Ok(Topology::Complete),
-            "star" => Ok(Topology::Star),
+            "ring" => Ok((Topology::Ring, None)),
+            "path" => Ok((Topology::Path, None)),
+            "chain" => Ok((Topology::Chain, None)),
+            "complete" => Ok((Topology::Complete, None)),
+            "star" => Ok((Topology::Star, None)),
             other => Err(v.msg(
                 src,
                 format!("unknown topology {}; expected {expected}", truncated(other)),
@@ -175,47 +217,128 @@ fn topology(src: &Src, v: &Val, count: usize) -> R<Topology> {
         };
     }
     let t = v.table(src, &format!("a topology: {expected}"))?;
-    let inner = t.one_of(src, &["grid2d", "edges"], "a topology table")?;
-    if inner.name == "grid2d" {
-        let items = inner.array(src, "`[rows, cols]`")?;
-        if items.len() != 2 {
-            return Err(inner.bad(src, "`[rows, cols]` (two positive integers)"));
-        }
-        let rows = items[0].int_in(src, 1, i64::MAX, "a positive number of rows")? as usize;
-        let cols = items[1].int_in(src, 1, i64::MAX, "a positive number of columns")? as usize;
-        if rows.checked_mul(cols) != Some(count) {
-            return Err(inner.msg(
-                src,
-                format!(
-                    "a {rows} x {cols} grid has {} nodes but `network.count` is {count}; \
-                     expected rows * cols = count",
-                    rows as u128 * cols as u128
-                ),
-            ));
-        }
+    if t.get("grid2d").is_some() {
+        t.deny_unknown(src, &["grid2d", "periodic"])?;
+        return Ok((grid(src, &t, count)?, None));
+    }
+    if t.get("edges").is_some() {
+        t.deny_unknown(src, &["edges", "undirected"])?;
+        let undirected = flag(src, &t, "undirected")?;
+        let edges_v = t.req(src, "edges", "the edges")?;
+        let edges = if matches!(edges_v.node, Node::Value(Value::String(_))) {
+            edges_file(src, &edges_v, count, undirected)?
+        } else {
+            inline_edges(src, &edges_v, count, undirected)?
+        };
+        let pairs = edges.iter().map(|e| (e.0, e.1)).collect();
+        return Ok((Topology::Edges(pairs), Some(edges)));
+    }
+    Err(t
+        .one_of(src, &["grid2d", "edges"], "a topology table")
+        .err()
+        .unwrap_or_else(|| v.bad(src, expected)))
+}
+
+/// `key = true | false` (absent: false).
+fn flag(src: &Src, t: &Tbl, key: &str) -> R<bool> {
+    match t.get(key) {
+        None => Ok(false),
+        Some(b) => match b.node {
+            Node::Value(Value::Boolean(x)) => Ok(*x.value()),
+            _ => Err(b.bad(src, "`true` or `false`")),
+        },
+    }
+}
+
+/// `{ grid2d = [rows, cols], periodic = bool }`.
+fn grid(src: &Src, t: &Tbl, count: usize) -> R<Topology> {
+    let inner = t.req(src, "grid2d", "`[rows, cols]`")?;
+    let items = inner.array(src, "`[rows, cols]`")?;
+    if items.len() != 2 {
+        return Err(inner.bad(src, "`[rows, cols]` (two positive integers)"));
+    }
+    let rows = items[0].int_in(src, 1, i64::MAX, "a positive number of rows")? as usize;
+    let cols = items[1].int_in(src, 1, i64::MAX, "a positive number of columns")? as usize;
+    if rows.checked_mul(cols) != Some(count) {
+        return Err(inner.msg(
+            src,
+            format!(
+                "a {rows} x {cols} grid has {} nodes but `network.count` is {count}; \
+                 expected rows * cols = count",
+                rows as u128 * cols as u128
+            ),
+        ));
+    }
+    if !flag(src, t, "periodic")? {
         return Ok(Topology::Grid2d { rows, cols });
     }
-    let edges_v = inner.array(src, "an array of `[from, to]` pairs")?;
-    let mut edges = Vec::with_capacity(edges_v.len());
-    for e in &edges_v {
-        let pair = e.array(src, "an edge `[from, to]` of two subsystem indices")?;
-        if pair.len() != 2 {
-            return Err(e.bad(src, "an edge `[from, to]` of two subsystem indices"));
+    if rows < 3 || cols < 3 {
+        return Err(inner.msg(
+            src,
+            format!(
+                "a periodic {rows} x {cols} grid: expected at least 3 rows and 3 columns (with \
+                 fewer, a node would be its own neighbour or receive twice from one node; a \
+                 single periodic row is the topology `ring`)"
+            ),
+        ));
+    }
+    Ok(Topology::Torus { rows, cols })
+}
+
+/// `edges = [[from, to], [from, to, weight], ...]`.
+fn inline_edges(src: &Src, edges_v: &Val, count: usize, undirected: bool) -> R<WeightedEdges> {
+    let mut edges: WeightedEdges = Vec::new();
+    let what = "an edge `[from, to]` or `[from, to, weight]` of two subsystem indices";
+    for e in &edges_v.array(src, "an array of `[from, to]` pairs or a file name")? {
+        let pair = e.array(src, what)?;
+        if pair.len() != 2 && pair.len() != 3 {
+            return Err(e.bad(src, what));
         }
         let max = i64::try_from(count).unwrap_or(i64::MAX) - 1;
         let idx = format!("a subsystem index from 0 to {max} (`network.count` is {count})");
         let from = pair[0].int_in(src, 0, max, &idx)? as usize;
         let to = pair[1].int_in(src, 0, max, &idx)? as usize;
+        let weight = match pair.get(2) {
+            Some(a) => a.num(src)?,
+            None => 1.0,
+        };
         if from == to {
             return Err(e.msg(
                 src,
                 format!("edge [{from}, {to}] connects a subsystem to itself"),
             ));
         }
-        if edges.contains(&(from, to)) {
-            return Err(e.msg(src, format!("duplicate edge [{from}, {to}]")));
+        let dirs = if undirected {
+            vec![(from, to), (to, from)]
+        } else {
+            vec![(from, to)]
+        };
+        for (a, b) in dirs {
+            if edges.iter().any(|x| (x.0, x.1) == (a, b)) {
+                return Err(e.msg(src, format!("duplicate edge [{a}, {b}]")));
+            }
+            edges.push((a, b, weight));
         }
-        edges.push((from, to));
     }
-    Ok(Topology::Edges(edges))
+    Ok(edges)
+}
+
+/// `edges = "file"`: an edge list relative to the case file's folder ([`edge_list`]).
+fn edges_file(src: &Src, v: &Val, count: usize, undirected: bool) -> R<WeightedEdges> {
+    let name = v.str(src, "a file name")?;
+    let path = Path::new(src.file)
+        .parent()
+        .unwrap_or(Path::new(""))
+        .join(name);
+    let text = src
+        .read_named(name, &path)
+        .map_err(|e| v.msg(src, format!("cannot read {}: {e}", path.display())))?;
+    edge_list::parse_edge_list(&text, count, undirected).map_err(|e| CaseError::Invalid {
+        file: path.display().to_string(),
+        line: e.line,
+        column: e.column,
+        key: String::new(),
+        message: e.message,
+        also: Vec::new(),
+    })
 }
