@@ -31,6 +31,7 @@ mod simulate_events;
 mod soundness;
 mod spec;
 mod stdout;
+mod topologies;
 mod trust;
 mod verify_forgeries;
 mod verify_mutation;
