@@ -127,7 +127,7 @@ fn adversary(l: &Loaded) -> anyhow::Result<Adversary> {
         w.push(ranges);
         let barrier = match l.reports.get(k).map(|r| &r.outcome) {
             Some(SynthesisOutcome::Verified { certificate })
-                if certificate.method != smallgain_barrier::CertificateMethod::Tube =>
+                if certificate.method.has_barrier() =>
             {
                 Some(parse_expr(&certificate.barrier_text)?)
             }

@@ -565,6 +565,7 @@ mod tests {
             controller_text: Vec::new(),
             controller: Vec::new(),
             tube: None,
+            grid: None,
         };
         let states = vec!["T".to_string()];
         for x in [-2.0, 0.0, 1.5, 3.0, 7.0] {

@@ -244,6 +244,13 @@ fn outcome_json(o: &SynthesisOutcome) -> serde_json::Value {
                 Some(t) => json!({"tube": t.tube, "radius": t.radius, "tail": t.tail}),
                 None => json!({}),
             },
+            M::Grid => match &c.grid {
+                Some(g) => json!({
+                    "states": g.states, "cuts": g.cuts, "horizon": g.horizon,
+                    "log10_b": g.log10_b, "log10_bound": g.log10_bound,
+                }),
+                None => json!({}),
+            },
         };
         if let (Some(o), Some(e)) = (v.as_object_mut(), extra.as_object()) {
             o.extend(e.clone());

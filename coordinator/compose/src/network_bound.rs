@@ -231,11 +231,11 @@ fn paper_composition(
     if reports.iter().any(|r| {
         r.outcome
             .certificate()
-            .is_some_and(|c| c.method == smallgain_barrier::CertificateMethod::Tube)
+            .is_some_and(|c| !c.method.has_barrier())
     }) {
         return Err(CompositionFailure::other(
-            "a class is certified by the tube form, which has no barrier for Theorem 4.2 to \
-             compose"
+            "a class is certified by the tube or grid form, which has no barrier for Theorem \
+             4.2 to compose"
                 .into(),
         ));
     }

@@ -31,6 +31,12 @@ pub fn form_meaning(cert: &Certificate) -> (&'static str, &'static str) {
             "a polynomial barrier B(x) from counterexample-guided synthesis, proved by interval \
              arithmetic; Theorem 3.3 bound",
         ),
+        CertificateMethod::Grid => (
+            "grid",
+            "a time-varying table B_k(cell) over a grid of cells, the worst-case dynamic \
+             programme proved cell by cell by interval arithmetic; bound max of B_0 on X0; no \
+             barrier polynomial",
+        ),
     }
 }
 
@@ -69,6 +75,47 @@ pub fn forms_summary(reports: &[SynthesisReport]) -> Vec<String> {
         .collect()
 }
 
+/// A grid certificate as text: the grid, the controller and the bound (the table itself is in
+/// the JSON output and in report.json).
+fn print_grid(
+    r: &SynthesisReport,
+    cert: &Certificate,
+    g: &smallgain_barrier::forms::grid::GridCertificate,
+) {
+    let axes: Vec<String> = g
+        .states
+        .iter()
+        .zip(&g.cuts)
+        .map(|(x, c)| {
+            format!(
+                "{x} in [{}, {}] in {} cells",
+                c[0],
+                c[c.len() - 1],
+                c.len() - 1
+            )
+        })
+        .collect();
+    println!("  grid:        {}", axes.join(", "));
+    println!(
+        "  table:       B_k(cell) for k = 0..{} (log10 values; in the JSON output)",
+        g.horizon
+    );
+    for u in &cert.controller_text {
+        println!("  u(x)        = {u}");
+    }
+    println!(
+        "  bound:       {:.6e} (log10 {:.3}) = max of B_0 over the cells meeting X0",
+        cert.bound.value, g.log10_bound
+    );
+    for c in &cert.verification.conditions {
+        println!("  proved:      {}", c.name);
+    }
+    println!(
+        "  time:        {:.1} ms synthesis and proof",
+        r.synthesis_seconds * 1e3
+    );
+}
+
 /// One subsystem's result as text. `coupled`: the subsystem has internal inputs (without, the
 /// `|w|` term, the max form and the gain `ρ/α` mean nothing and are not printed).
 fn print_report(r: &SynthesisReport, coupled: bool) {
@@ -104,6 +151,14 @@ fn print_report(r: &SynthesisReport, coupled: bool) {
         .filter(|_| cert.method == CertificateMethod::Tube)
     {
         print_tube(r, cert, t);
+        return;
+    }
+    if let Some(g) = cert
+        .grid
+        .as_ref()
+        .filter(|_| cert.method == CertificateMethod::Grid)
+    {
+        print_grid(r, cert, g);
         return;
     }
     if cert.method == CertificateMethod::Exp {

@@ -198,6 +198,7 @@ pub fn recheck_report(
                 }
             },
             CertificateMethod::Exp => exp_verification(problem, certificate, what, check),
+            CertificateMethod::Grid => grid_verification(problem, certificate, what, check),
             CertificateMethod::Sos if problem.is_polynomial() => {
                 verify::verify(problem, certificate)
             }
@@ -256,6 +257,52 @@ pub fn recheck_report(
         println!("         {what}: no verified certificate: bound 1");
     }
     Ok(())
+}
+
+/// A grid certificate re-proved from its printed table: every fixed cell at 1, every free
+/// cell's Bellman inequality at every step, recomputed by `grid::check`; the placeholder
+/// barrier fields are claims too (canonical ones adopted).
+fn grid_verification(
+    problem: &CsbcProblem,
+    certificate: &mut smallgain_barrier::Certificate,
+    what: &str,
+    check: &mut dyn FnMut(bool, String),
+) -> Verification {
+    use smallgain_barrier::forms::grid;
+    let Some(g) = certificate.grid.clone() else {
+        check(false, format!("{what}: a grid certificate without its table"));
+        return Verification::default();
+    };
+    check(
+        g.controller_text == certificate.controller_text,
+        format!("{what}: grid: the table's controller is the certificate's"),
+    );
+    match grid::check(problem, &certificate.controller, &g) {
+        Ok(proof) => {
+            let ver = grid::certificate::verification(
+                &proof,
+                problem.horizon,
+                certificate.verification.seconds,
+            );
+            let canon = grid::certificate::grid_certificate(
+                problem,
+                certificate.controller.clone(),
+                g,
+                ver.clone(),
+            );
+            *certificate = smallgain_barrier::Certificate {
+                bound: certificate.bound,
+                certified_event: certificate.certified_event,
+                verification: certificate.verification.clone(),
+                ..canon
+            };
+            ver
+        }
+        Err(e) => {
+            check(false, format!("{what}: {e}"));
+            Verification::default()
+        }
+    }
 }
 
 /// An exponential certificate re-proved from its printed exponent, controller, `κ̄` and `c̄`;

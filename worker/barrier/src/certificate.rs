@@ -93,6 +93,18 @@ pub enum CertificateMethod {
     /// The exponential barrier ([`crate::forms::exp`]): `B = exp(q)` with `q` the
     /// barrier text, `β = 1`, the decrease proved with the closed-form Gaussian MGF.
     Exp,
+    /// The grid form ([`crate::forms::grid`]): a time-varying table `B_k(cell)`, the worst-case
+    /// dynamic programme proved cell by cell; the barrier fields are placeholders, the proof is
+    /// in [`Certificate::grid`].
+    Grid,
+}
+
+impl CertificateMethod {
+    /// Whether the certificate has a polynomial (or `exp` of a polynomial) barrier `B(x)` in
+    /// its barrier fields: not a tube, not a grid table.
+    pub fn has_barrier(self) -> bool {
+        !matches!(self, CertificateMethod::Tube | CertificateMethod::Grid)
+    }
 }
 
 impl std::fmt::Display for CertificateMethod {
@@ -103,6 +115,7 @@ impl std::fmt::Display for CertificateMethod {
             CertificateMethod::Cegis => "cegis",
             CertificateMethod::Tube => "tube",
             CertificateMethod::Exp => "exp",
+            CertificateMethod::Grid => "grid",
         })
     }
 }
@@ -194,6 +207,8 @@ pub struct Certificate {
     pub cegis: Option<CegisEvidence>,
     /// The tube, for `method = tube` only.
     pub tube: Option<crate::forms::tube::TubeProof>,
+    /// The table, for `method = grid` only.
+    pub grid: Option<crate::forms::grid::GridCertificate>,
     /// The event the bound covers at leaving `X` ([`crate::exit`]), from the verification.
     pub certified_event: crate::exit::CertifiedEvent,
 }

@@ -112,6 +112,8 @@ pub fn event_from(p: &CsbcProblem, method: CertificateMethod, v: &Verification) 
             CertifiedEvent::ReachUnsafeOrLeaveStateSet
         }
         CertificateMethod::Tube => CertifiedEvent::ReachUnsafeBeforeLeavingStateSet,
+        // Outside the grid and on cells not proved inside `X` the table's value is 1.
+        CertificateMethod::Grid => CertifiedEvent::ReachUnsafeOrLeaveStateSet,
         _ if has(PREFIX_I) => CertifiedEvent::ReachUnsafeOrLeaveStateSet,
         _ if has(PREFIX_II) => CertifiedEvent::ReachUnsafeBeforeLeavingStateSet,
         _ => CertifiedEvent::None,

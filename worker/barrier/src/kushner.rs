@@ -18,6 +18,8 @@ pub enum KushnerCase {
     /// Not Theorem 3.3: the tube form's bound, `T_d · m · P(|s| > r)`
     /// ([`crate::forms::tube`]).
     Tube,
+    /// Not Theorem 3.3: the grid form's value `max_{X0} B_0` ([`crate::forms::grid`]).
+    Grid,
 }
 
 impl std::fmt::Display for KushnerCase {
@@ -28,6 +30,7 @@ impl std::fmt::Display for KushnerCase {
             KushnerCase::Supermartingale => "supermartingale",
             KushnerCase::Trivial => "trivial",
             KushnerCase::Tube => "tube",
+            KushnerCase::Grid => "grid",
         })
     }
 }

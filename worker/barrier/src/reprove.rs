@@ -147,9 +147,13 @@ pub fn reprove(job: &SubsystemJob, report: &mut SynthesisReport) -> Result<(), R
     if c.method == CertificateMethod::Exp {
         return super::forms::exp::reprove_exp(&problem, c).map_err(Rejection::NotProved);
     }
+    if c.method == CertificateMethod::Grid {
+        return super::forms::grid::certificate::reprove_grid(&problem, c)
+            .map_err(Rejection::NotProved);
+    }
     check_constants(c)?;
     let verification = match c.method {
-        CertificateMethod::Tube | CertificateMethod::Exp => unreachable!("handled above"),
+        CertificateMethod::Tube | CertificateMethod::Exp | CertificateMethod::Grid => unreachable!("handled above"),
         CertificateMethod::Sos if !problem.is_polynomial() => return Err(Rejection::NotPolynomial),
         CertificateMethod::Sos => verify::verify(&problem, c),
         CertificateMethod::Cegis => {

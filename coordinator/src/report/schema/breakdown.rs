@@ -11,7 +11,7 @@ use smallgain_poly::{parse_poly, Var};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Breakdown {
-    /// `sos`, `cegis`, `tube`, `exp`, or `none` (no verified certificate: bound 1).
+    /// `sos`, `cegis`, `tube`, `exp`, `grid`, or `none` (no verified certificate: bound 1).
     pub form: String,
     /// Total degree of `B` (polynomial forms; `null` for a tube or no certificate).
     pub barrier_degree: Option<u32>,
@@ -69,6 +69,14 @@ impl Breakdown {
                 ..none
             };
         }
+        if c.method == CertificateMethod::Grid {
+            return Breakdown {
+                form: "grid".into(),
+                controller_degree,
+                bound: c.bound.value,
+                ..none
+            };
+        }
         let text = if c.centring.is_empty() {
             &c.barrier_text
         } else {
@@ -81,6 +89,7 @@ impl Breakdown {
                 CertificateMethod::Tube => "tube",
                 CertificateMethod::Exp => "exp",
                 CertificateMethod::Sos => "sos",
+                CertificateMethod::Grid => "grid",
             }
             .into(),
             barrier_degree: degree(text, states),
@@ -99,6 +108,11 @@ impl Breakdown {
             "none" => format!("no verified certificate: bound {:.3e} (trivial)", self.bound),
             "tube" => format!(
                 "tube form (controller degree {}): bound {:.3e} = Gaussian tail term",
+                deg(self.controller_degree),
+                self.bound
+            ),
+            "grid" => format!(
+                "grid form (controller degree {}): bound {:.3e} = max of the table B_0 over X0 (worst-case dynamic programme)",
                 deg(self.controller_degree),
                 self.bound
             ),

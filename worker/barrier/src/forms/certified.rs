@@ -19,6 +19,7 @@
 
 use super::cegis::certificate::CegisCertificate;
 use super::exp::certificate::ExpCertificate;
+use super::grid::GridCertificate;
 use super::sos::SosCertificate;
 use super::tube::certificate::TubeCertificate;
 use crate::certificate::{Certificate, CertificateMethod, Verification};
@@ -57,6 +58,8 @@ pub enum FormCertificate {
     Tube(TubeCertificate),
     /// The exponential barrier `B = exp(q)`.
     Exp(ExpCertificate),
+    /// The grid form: the table `log10 B_k(cell)` of a time-varying piecewise-constant barrier.
+    Grid(GridCertificate),
 }
 
 /// The form of a certificate on the bincode wire (externally tagged: bincode-safe).
@@ -70,6 +73,8 @@ pub enum WireForm {
     Tube(TubeCertificate),
     /// [`FormCertificate::Exp`].
     Exp(ExpCertificate),
+    /// [`FormCertificate::Grid`].
+    Grid(GridCertificate),
 }
 
 /// [`Certified`] on the bincode wire.
@@ -103,13 +108,14 @@ pub struct Incomplete {
 }
 
 impl FormCertificate {
-    /// The form's name (`sos`, `cegis`, `tube`, `exp`).
+    /// The form's name (`sos`, `cegis`, `tube`, `exp`, `grid`).
     pub fn method(&self) -> CertificateMethod {
         match self {
             FormCertificate::Sos(_) => CertificateMethod::Sos,
             FormCertificate::Cegis(_) => CertificateMethod::Cegis,
             FormCertificate::Tube(_) => CertificateMethod::Tube,
             FormCertificate::Exp(_) => CertificateMethod::Exp,
+            FormCertificate::Grid(_) => CertificateMethod::Grid,
         }
     }
 }
@@ -131,6 +137,9 @@ impl Certified {
                 FormCertificate::Tube(TubeCertificate::of(c).ok_or_else(|| incomplete("tube"))?)
             }
             CertificateMethod::Exp => FormCertificate::Exp(ExpCertificate::of(c)),
+            CertificateMethod::Grid => {
+                FormCertificate::Grid(c.grid.clone().ok_or_else(|| incomplete("table"))?)
+            }
         };
         Ok(Certified {
             subsystem: c.subsystem,
@@ -174,6 +183,7 @@ impl Certified {
             sdp: None,
             cegis: None,
             tube: None,
+            grid: None,
             certified_event: self.certified_event,
         };
         match self.proof {
@@ -181,6 +191,7 @@ impl Certified {
             FormCertificate::Cegis(f) => f.fill(&mut c),
             FormCertificate::Tube(f) => f.fill(&mut c),
             FormCertificate::Exp(f) => f.fill(&mut c),
+            FormCertificate::Grid(f) => f.fill(&mut c),
         }
         c
     }
@@ -199,6 +210,7 @@ impl From<Certified> for WireCertified {
                 FormCertificate::Cegis(f) => WireForm::Cegis(f),
                 FormCertificate::Tube(f) => WireForm::Tube(f),
                 FormCertificate::Exp(f) => WireForm::Exp(f),
+                FormCertificate::Grid(f) => WireForm::Grid(f),
             },
         }
     }
@@ -217,6 +229,7 @@ impl From<WireCertified> for Certified {
                 WireForm::Cegis(f) => FormCertificate::Cegis(f),
                 WireForm::Tube(f) => FormCertificate::Tube(f),
                 WireForm::Exp(f) => FormCertificate::Exp(f),
+                WireForm::Grid(f) => FormCertificate::Grid(f),
             },
         }
     }

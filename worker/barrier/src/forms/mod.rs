@@ -42,11 +42,13 @@ pub enum Form {
     Exp,
     /// The paper's polynomial SOS barrier (Lemma 6.1).
     Sos,
+    /// The time-varying grid barrier: the worst-case dynamic programme, proved (1–3 states).
+    Grid,
 }
 
 impl Form {
     /// Every form, cheapest first (the order the portfolio tries them).
-    pub const ALL: [Form; 3] = [Form::Tube, Form::Exp, Form::Sos];
+    pub const ALL: [Form; 4] = [Form::Tube, Form::Exp, Form::Sos, Form::Grid];
 
     /// The form's name as `--forms` and `[synthesis] forms` spell it.
     pub fn name(self) -> &'static str {
@@ -54,6 +56,7 @@ impl Form {
             Form::Tube => "tube",
             Form::Exp => "exp",
             Form::Sos => "sos",
+            Form::Grid => "grid",
         }
     }
 }
@@ -66,7 +69,7 @@ impl fmt::Display for Form {
 
 /// A form name that is not one of [`Form::ALL`].
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown certificate form `{0}`; expected one of: tube, exp, sos")]
+#[error("unknown certificate form `{0}`; expected one of: tube, exp, sos, grid")]
 pub struct UnknownForm(pub String);
 
 impl FromStr for Form {
@@ -126,7 +129,8 @@ pub fn for_job(names: &[String], effort: Effort, variables: usize) -> Vec<Form> 
 }
 
 /// A certificate's subsystem bound at the problem's horizon: the tube's tail bound for a tube,
-/// Theorem 3.3 on the proved sum form otherwise.
+/// the table's value at that horizon for a grid (its table proved on receipt:
+/// [`grid::certificate::bound_at`]), Theorem 3.3 on the proved sum form otherwise.
 pub fn certificate_bound(p: &CsbcProblem, c: &Certificate) -> KushnerBound {
     match (&c.method, &c.tube) {
         (CertificateMethod::Tube, Some(t)) => match tube_bound(p, t.radius) {
@@ -142,6 +146,13 @@ pub fn certificate_bound(p: &CsbcProblem, c: &Certificate) -> KushnerBound {
         (CertificateMethod::Tube, None) => KushnerBound {
             value: 1.0,
             case: KushnerCase::Trivial,
+        },
+        (CertificateMethod::Grid, _) => match &c.grid {
+            Some(g) => grid::certificate::bound_at(p, g, p.horizon),
+            None => KushnerBound {
+                value: 1.0,
+                case: KushnerCase::Trivial,
+            },
         },
         _ => subsystem_bound(p, c.eta, &c.sum_form),
     }
@@ -221,6 +232,10 @@ pub fn check_names(p: &CsbcProblem, c: &Certificate) -> Result<(), String> {
         let found: Vec<&str> = t.tube.iter().map(|e| e.0.as_str()).collect();
         same_names("certificate.proof.tube", "[0]", &found, &states)?;
     }
+    if let Some(g) = &c.grid {
+        let found: Vec<&str> = g.states.iter().map(String::as_str).collect();
+        same_names("certificate.proof.states", "", &found, &states)?;
+    }
     Ok(())
 }
 
@@ -258,6 +273,7 @@ pub fn tube_certificate(p: &CsbcProblem, controller: Vec<Poly>, t: TubeProof) ->
         sdp: None,
         certified_event: crate::exit::event_from(p, CertificateMethod::Tube, &t.verification),
         tube: Some(t),
+        grid: None,
     }
 }
 
@@ -277,7 +293,64 @@ pub const NEGLIGIBLE: f64 = 1e-30;
 /// the ladder's high-degree rungs (seconds) would be spent on a certificate that loses. Only
 /// when neither is, and the job's `effort` is [`Effort::Full`], does `sos` run again at full
 /// effort after them, started from the controller it found (and only where the ladder can climb, [`Effort::climbs_ladder`]).
+///
+/// Last, the grid form (where it applies: 1–3 states, polynomial dynamics, additive noise)
+/// with the winning certificate's controller (the case's when none won), whatever the bound
+/// so far: the grid's value is the worst-case dynamic programme's, often far below a
+/// negligible tube's.
 pub fn solve_portfolio<E>(
+    p: &CsbcProblem,
+    forms: &[Form],
+    start: Option<Vec<Poly>>,
+    effort: Effort,
+    sos: impl FnMut(Option<Vec<Poly>>, Effort) -> Result<SynthesisReport, E>,
+) -> Result<SynthesisReport, E> {
+    let case_controller = start.clone().or_else(|| p.inputs.is_empty().then(Vec::new));
+    let best = solve_others(p, forms, start, effort, sos)?;
+    if !forms.contains(&Form::Grid) || !(1..=3).contains(&p.states.len()) {
+        return Ok(best);
+    }
+    let controller = match best.outcome.certificate() {
+        Some(c) => Some(c.controller.clone()),
+        None => case_controller,
+    };
+    let Some(controller) = controller else {
+        return Ok(best);
+    };
+    match try_grid(p, controller) {
+        Ok(g) if best.outcome.certificate().is_none() || g.outcome.bound() < best.outcome.bound() => {
+            Ok(g)
+        }
+        Err(e) if best.outcome.certificate().is_none() && !forms.iter().any(|f| *f != Form::Grid) => {
+            Ok(SynthesisReport {
+                outcome: SynthesisOutcome::NoCertificate { reason: e },
+                ..best
+            })
+        }
+        _ => Ok(best),
+    }
+}
+
+/// The grid form with `controller` ([`grid::synthesize_proved`], default cells).
+fn try_grid(p: &CsbcProblem, controller: Vec<Poly>) -> Result<SynthesisReport, String> {
+    let t0 = Instant::now();
+    let (g, proof) = grid::synthesize_proved(p, &controller, &grid::GridSettings::default())
+        .map_err(|e| e.to_string())?;
+    let secs = t0.elapsed().as_secs_f64();
+    let ver = grid::certificate::verification(&proof, p.horizon, secs);
+    Ok(SynthesisReport {
+        subsystem: p.index,
+        outcome: SynthesisOutcome::Verified {
+            certificate: Box::new(grid::certificate::grid_certificate(p, controller, g, ver)),
+        },
+        solves: 0,
+        synthesis_seconds: secs,
+        verification_seconds: 0.0,
+    })
+}
+
+/// The portfolio without the grid form (see [`solve_portfolio`]).
+fn solve_others<E>(
     p: &CsbcProblem,
     forms: &[Form],
     start: Option<Vec<Poly>>,

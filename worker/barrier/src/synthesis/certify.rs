@@ -237,6 +237,7 @@ fn certificate_of(
         sdp: Some(sdp),
         cegis: None,
         tube: None,
+        grid: None,
         certified_event: Default::default(),
     }
 }

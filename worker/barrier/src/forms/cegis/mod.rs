@@ -492,6 +492,7 @@ fn certificate(
             boxes,
         }),
         tube: None,
+        grid: None,
         certified_event: Default::default(),
     }
 }

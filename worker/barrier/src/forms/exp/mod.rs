@@ -630,6 +630,7 @@ pub fn exp_certificate(
         cegis: None,
         sdp: None,
         tube: None,
+        grid: None,
     }
 }
 

@@ -20,6 +20,7 @@
 
 pub mod bellman;
 pub mod cells;
+pub mod certificate;
 pub mod model;
 pub mod round;
 
@@ -228,7 +229,7 @@ fn bellman_step(lay: &Layout, next: &[f64]) -> Vec<Option<f64>> {
 
 /// `ln ϰ` rounded up from step 0: the largest value of a cell meeting `X0` (0 when `X0` is not
 /// inside the grid's box).
-fn ln_kappa(p: &CsbcProblem, grid: &Grid, step0: &[f64]) -> f64 {
+pub(crate) fn ln_kappa(p: &CsbcProblem, grid: &Grid, step0: &[f64]) -> f64 {
     let mut k = f64::NEG_INFINITY;
     for x0 in &p.initial {
         let Some(b) = ordered(x0, &p.states) else {
@@ -251,6 +252,15 @@ pub fn synthesize(
     controller: &[Poly],
     st: &GridSettings,
 ) -> Result<GridCertificate, GridError> {
+    synthesize_proved(p, controller, st).map(|(c, _)| c)
+}
+
+/// [`synthesize`], with what [`check`] proved of its output.
+pub fn synthesize_proved(
+    p: &CsbcProblem,
+    controller: &[Poly],
+    st: &GridSettings,
+) -> Result<(GridCertificate, GridProof), GridError> {
     let cl = closed_loop(p, controller)?;
     let states = p.states.len();
     if !(1..=3).contains(&states) {
@@ -313,8 +323,8 @@ pub fn synthesize(
         log10_bound: store(lk),
         bound: exp_up(lk).min(1.0),
     };
-    check(p, controller, &cert)?;
-    Ok(cert)
+    let proof = check(p, controller, &cert)?;
+    Ok((cert, proof))
 }
 
 /// Checks what a certificate claims about itself before any maths: version, states,
