@@ -16,6 +16,7 @@ mod docs;
 mod exp_form;
 mod expressions;
 mod flags;
+mod grid_form;
 mod fuzz_report;
 mod honesty;
 mod limits;

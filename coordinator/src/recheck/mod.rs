@@ -300,6 +300,8 @@ fn grid_verification(
         }
         Err(e) => {
             check(false, format!("{what}: {e}"));
+            // A table that does not prove anything bounds nothing: the recomputed bound is 1.
+            certificate.grid = None;
             Verification::default()
         }
     }

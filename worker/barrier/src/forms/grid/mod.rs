@@ -245,8 +245,46 @@ pub(crate) fn ln_kappa(p: &CsbcProblem, grid: &Grid, step0: &[f64]) -> f64 {
     k
 }
 
-/// The backward dynamic programme on a uniform grid over `X`'s bounding box, rounded up, then
-/// [`check`] of its own output.
+/// The box the grid covers: the hull of the free cells of a uniform grid over `xb` (with
+/// `per_axis` cells), widened by one of those cells on every side (within `xb`) and joined
+/// with `X0`'s boxes; `xb` when no cell is free. Outside the grid the value is 1, so any box is
+/// sound: this one spends the cells where the value is not fixed at 1.
+fn focus(
+    p: &CsbcProblem,
+    cl: &ClosedLoop,
+    xb: &[(f64, f64)],
+    per_axis: &[usize],
+) -> Result<Vec<(f64, f64)>, GridError> {
+    let sets = Sets::new(p, cl)?;
+    let coarse = Grid::uniform(xb, per_axis);
+    let mut hull: Option<Vec<(f64, f64)>> = None;
+    for c in 0..coarse.len() {
+        let cell = coarse.cell(c);
+        if sets.kind(cl, &cell) != CellKind::Free {
+            continue;
+        }
+        let h = hull.get_or_insert_with(|| cell.clone());
+        for (a, b) in h.iter_mut().zip(&cell) {
+            *a = (a.0.min(b.0), a.1.max(b.1));
+        }
+    }
+    let Some(mut hull) = hull else {
+        return Ok(xb.to_vec());
+    };
+    for (j, ((a, b), &n)) in hull.iter_mut().zip(xb).zip(per_axis).enumerate() {
+        let w = (b.1 - b.0) / n as f64;
+        *a = ((a.0 - w).max(b.0), (a.1 + w).min(b.1));
+        for x0 in &p.initial {
+            if let Some(o) = ordered(x0, &p.states) {
+                *a = (a.0.min(o[j].0), a.1.max(o[j].1));
+            }
+        }
+    }
+    Ok(hull)
+}
+
+/// The backward dynamic programme on a uniform grid (over the free part of `X`'s bounding box,
+/// [`focus`]), rounded up, then [`check`] of its own output.
 pub fn synthesize(
     p: &CsbcProblem,
     controller: &[Poly],
@@ -291,7 +329,7 @@ pub fn synthesize_proved(
             st.max_cells
         )));
     }
-    let grid = Grid::uniform(&xb, &per_axis);
+    let grid = Grid::uniform(&focus(p, &cl, &xb, &per_axis)?, &per_axis);
     let lay = layout(p, &cl, grid)?;
     let horizon = p.horizon as usize;
     let mut table = vec![Vec::new(); horizon + 1];
