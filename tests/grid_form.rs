@@ -100,7 +100,11 @@ fn the_grid_form_bounds_the_noisy_rooms_within_1_5_of_monte_carlo_and_a_lowered_
     // The same lowered cell in a cache entry: re-proved on receipt, rejected, solved again.
     let cache = dir.path().join("cache");
     let c = cache.to_string_lossy().into_owned();
-    let o = run(&case, &dir.path().join("fill"), &["--in-process", "--cache", &c]);
+    let o = run(
+        &case,
+        &dir.path().join("fill"),
+        &["--in-process", "--cache", &c],
+    );
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let entries: Vec<PathBuf> = std::fs::read_dir(&cache)
         .expect("cache")

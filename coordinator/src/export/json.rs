@@ -56,7 +56,8 @@ pub struct AxisExport {
 pub struct ClassExport {
     /// The class index.
     pub class: usize,
-    /// `sos`, `cegis`, `tube`, `exp` (then `barrier` is the exponent `q` of `B = exp(q)`), or
+    /// `sos`, `cegis`, `tube`, `exp` (then `barrier` is the exponent `q` of `B = exp(q)`), `grid`
+    /// (then `grid` is the table, `barrier` null), or
     /// `none` (no verified certificate).
     pub form: String,
     /// Why there is no certificate (`form = none`).
@@ -73,6 +74,9 @@ pub struct ClassExport {
     pub controller: Vec<PolyExport>,
     /// The tube's invariant box `(state, lo, hi)`.
     pub tube: Option<Vec<(String, f64, f64)>>,
+    /// The grid form's table (`form = grid`): cuts per state and `log10 B_k(cell)` per step,
+    /// as in report.json (docs/report-schema.md).
+    pub grid: Option<smallgain_barrier::forms::grid::GridCertificate>,
 }
 
 fn poly(p: &smallgain_poly::Poly, text: &str, states: &[String]) -> PolyExport {
@@ -116,7 +120,7 @@ pub fn file(e: &Export) -> ExportFile {
                     (Some(p), Some(t)) => Some(poly(p, t, &e.states)),
                     _ => None,
                 },
-                eta_beta: (c.form != Form::Tube).then_some(c.eta_beta),
+                eta_beta: (c.form != Form::Tube && c.form != Form::Grid).then_some(c.eta_beta),
                 controller: c
                     .controller
                     .iter()
@@ -124,6 +128,7 @@ pub fn file(e: &Export) -> ExportFile {
                     .map(|(p, t)| poly(p, t, &e.states))
                     .collect(),
                 tube: c.tube.clone(),
+                grid: c.grid.clone(),
             },
             Err((members, why)) => ClassExport {
                 class: k,
@@ -135,6 +140,7 @@ pub fn file(e: &Export) -> ExportFile {
                 eta_beta: None,
                 controller: Vec::new(),
                 tube: None,
+                grid: None,
             },
         })
         .collect();

@@ -55,6 +55,9 @@ pub enum Form {
     Tube,
     /// An exponential barrier `B = exp(q)`: the exported polynomial is the exponent `q`.
     Exp,
+    /// A grid certificate: no polynomial; the table `log10 B_k(cell)` (JSON export; the other
+    /// targets export the controller only).
+    Grid,
 }
 
 impl Form {
@@ -65,6 +68,7 @@ impl Form {
             Form::Cegis => "cegis",
             Form::Tube => "tube",
             Form::Exp => "exp",
+            Form::Grid => "grid",
         }
     }
 }
@@ -92,6 +96,8 @@ pub struct ClassCertificate {
     pub controller: Vec<Poly>,
     /// The tube's invariant box `(state, lo, hi)`; `None` for a barrier.
     pub tube: Option<Vec<(String, f64, f64)>>,
+    /// The grid form's table; `None` for the other forms.
+    pub grid: Option<smallgain_barrier::forms::grid::GridCertificate>,
 }
 
 /// What is exported from a report: the case's names and every class.
@@ -165,6 +171,7 @@ impl Export {
                 .collect::<Result<Vec<_>, _>>()?;
             let (form, barrier_text, centring) = match (&cert.tube, cert.method) {
                 (Some(_), _) | (None, CertificateMethod::Tube) => (Form::Tube, None, Vec::new()),
+                (None, CertificateMethod::Grid) => (Form::Grid, None, Vec::new()),
                 (None, CertificateMethod::Exp) => (
                     Form::Exp,
                     Some(if cert.centring.is_empty() {
@@ -217,6 +224,7 @@ impl Export {
                 controller_text: cert.controller_text.clone(),
                 controller,
                 tube: cert.tube.as_ref().map(|t| t.tube.clone()),
+                grid: cert.grid.clone(),
             }));
         }
         Ok(Export {

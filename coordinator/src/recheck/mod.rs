@@ -270,7 +270,10 @@ fn grid_verification(
 ) -> Verification {
     use smallgain_barrier::forms::grid;
     let Some(g) = certificate.grid.clone() else {
-        check(false, format!("{what}: a grid certificate without its table"));
+        check(
+            false,
+            format!("{what}: a grid certificate without its table"),
+        );
         return Verification::default();
     };
     check(

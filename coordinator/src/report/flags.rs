@@ -117,6 +117,14 @@ fn inside_class(c: &super::schema::ClassEntry, horizon: u32) -> String {
             t.draws, t.radius, t.bound
         );
     }
+    if let Some(g) = &cert.grid {
+        return format!(
+            "grid form: max of the table B_0 over X0 = {:.3e} (log10 {:.3}; the worst-case dynamic programme on {} cells, proved)",
+            cert.bound.value,
+            g.log10_bound,
+            g.log10_b.first().map_or(0, Vec::len)
+        );
+    }
     let ratio = if cert.beta > 0.0 {
         cert.eta / cert.beta
     } else {
@@ -168,7 +176,7 @@ pub fn constants_shown(
     cert: &smallgain_barrier::Certificate,
     coupled: bool,
 ) -> impl Fn(&str) -> bool {
-    let tube = cert.tube.is_some();
+    let tube = cert.tube.is_some() || cert.grid.is_some();
     move |name: &str| {
         if tube {
             return false;

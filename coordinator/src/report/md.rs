@@ -164,7 +164,30 @@ fn certificates(s: &mut String, l: &Loaded) {
                 continue;
             }
         };
-        if let Some(tube) = &cert.tube {
+        if let Some(g) = &cert.grid {
+            // The grid form: a table, not a polynomial (docs/soundness.md §9).
+            let axes: Vec<String> = g
+                .states
+                .iter()
+                .zip(&g.cuts)
+                .map(|(x, c)| {
+                    format!(
+                        "{x} ∈ [{}, {}] in {} cells",
+                        c[0],
+                        c[c.len() - 1],
+                        c.len() - 1
+                    )
+                })
+                .collect();
+            let _ = writeln!(
+                s,
+                "- form: **grid** — a time-varying, piecewise-constant barrier: the table `B_k(cell)`, k = 0…{}, over {} (the worst-case dynamic programme, every cell's Bellman inequality proved by interval arithmetic; the table is in report.json); bound = max of B_0 over the cells meeting X0 = {:.3e} (log10 {:.3})",
+                g.horizon,
+                axes.join(", "),
+                cert.bound.value,
+                g.log10_bound
+            );
+        } else if let Some(tube) = &cert.tube {
             // The tube form: an invariant box and the Gaussian tail (docs/soundness.md §4).
             let _ = writeln!(
                 s,
@@ -188,7 +211,7 @@ fn certificates(s: &mut String, l: &Loaded) {
                 "- form: **exp** — B(x) = exp(q(x)), q(x) = {}",
                 code(&cert.barrier_text)
             );
-        } else if cert.tube.is_none() {
+        } else if cert.tube.is_none() && cert.grid.is_none() {
             let _ = writeln!(s, "- B(x) = {}", code(&cert.barrier_text));
         }
         for (u, txt) in t.inputs.iter().zip(&cert.controller_text) {

@@ -153,7 +153,9 @@ pub fn reprove(job: &SubsystemJob, report: &mut SynthesisReport) -> Result<(), R
     }
     check_constants(c)?;
     let verification = match c.method {
-        CertificateMethod::Tube | CertificateMethod::Exp | CertificateMethod::Grid => unreachable!("handled above"),
+        CertificateMethod::Tube | CertificateMethod::Exp | CertificateMethod::Grid => {
+            unreachable!("handled above")
+        }
         CertificateMethod::Sos if !problem.is_polynomial() => return Err(Rejection::NotPolynomial),
         CertificateMethod::Sos => verify::verify(&problem, c),
         CertificateMethod::Cegis => {

@@ -318,10 +318,14 @@ pub fn solve_portfolio<E>(
         return Ok(best);
     };
     match try_grid(p, controller) {
-        Ok(g) if best.outcome.certificate().is_none() || g.outcome.bound() < best.outcome.bound() => {
+        Ok(g)
+            if best.outcome.certificate().is_none() || g.outcome.bound() < best.outcome.bound() =>
+        {
             Ok(g)
         }
-        Err(e) if best.outcome.certificate().is_none() && !forms.iter().any(|f| *f != Form::Grid) => {
+        Err(e)
+            if best.outcome.certificate().is_none() && !forms.iter().any(|f| *f != Form::Grid) =>
+        {
             Ok(SynthesisReport {
                 outcome: SynthesisOutcome::NoCertificate { reason: e },
                 ..best

@@ -4,8 +4,8 @@
 //! received certificate.
 
 use super::{check, ln_kappa, GridCertificate, GridProof};
-use crate::certificate::{Certificate, CertificateMethod, ConditionCheck, SolverEvidence};
 use crate::certificate::Verification;
+use crate::certificate::{Certificate, CertificateMethod, ConditionCheck, SolverEvidence};
 use crate::kushner::{KushnerBound, KushnerCase};
 use crate::problem::CsbcProblem;
 use crate::sum_to_max::{MaxForm, SumForm};
