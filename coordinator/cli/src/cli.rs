@@ -189,8 +189,8 @@ pub struct CsbcArgs {
     /// Print JSON (schema: docs/csbc-schema.md) instead of text.
     #[arg(long)]
     pub json: bool,
-    /// Certificate forms to try, comma-separated, cheapest first: tube, exp, sos (`--forms
-    /// sos`: the paper's method alone). Overrides `[synthesis] forms`; default: all.
+    /// Certificate forms to try, comma-separated, cheapest first: tube, exp, sos, grid
+    /// (`--forms sos`: the paper's method alone). Overrides `[synthesis] forms`; default: all.
     #[arg(long, value_name = "LIST")]
     pub forms: Option<String>,
 }
@@ -210,8 +210,8 @@ pub struct RunArgs {
     /// on the critical cycle with a tighter gain budget (0: never).
     #[arg(long, default_value_t = smallgain::gain_loop::DEFAULT_ROUNDS)]
     pub gain_rounds: usize,
-    /// Certificate forms to try, comma-separated, cheapest first: tube, exp, sos (`--forms sos`:
-    /// the paper's method alone). Overrides `[synthesis] forms`; default: all.
+    /// Certificate forms to try, comma-separated, cheapest first: tube, exp, sos, grid (`--forms
+    /// sos`: the paper's method alone). Overrides `[synthesis] forms`; default: all.
     #[arg(long, value_name = "LIST")]
     pub forms: Option<String>,
     /// How subsystems share certificates: robust (default: subsystems whose parameters lie in
