@@ -17,6 +17,7 @@ mod exp_form;
 mod expressions;
 mod flags;
 mod fuzz_report;
+mod grid_form;
 mod honesty;
 mod limits;
 mod nats;
