@@ -101,14 +101,29 @@ pub fn settings_for(case: &Case, method: Option<ControllerMethod>) -> SynthesisS
     }
 }
 
-/// The settings of a class's job: the case's, with the effort of a class of `members`
-/// subsystems ([`Effort::for_class`]: the worker decides from it whether the degree ladder
+/// The settings of a class's job in a spec run or a robust grouping: the case's, with the
+/// effort of a class of `members` subsystems (a safety run's exact classes follow the bound
+/// instead, [`first_pass_job`] and `crate::effort`) ([`Effort::for_class`]: the worker decides from it whether the degree ladder
 /// climbs and whether the default portfolio runs the exponential barrier).
 pub fn class_settings(settings: &SynthesisSettings, members: usize) -> SynthesisSettings {
     SynthesisSettings {
         effort: Effort::for_class(members),
         ..settings.clone()
     }
+}
+
+/// The first pass's job of a safety run's class (`crate::effort`): the case's settings at the
+/// first pass's effort, whatever the class's size; the passes after it follow the bound.
+pub fn first_pass_job(
+    case: &Case,
+    representative: usize,
+    settings: &SynthesisSettings,
+) -> SubsystemJob {
+    let settings = SynthesisSettings {
+        effort: crate::effort::PASSES[0],
+        ..settings.clone()
+    };
+    SubsystemJob::from_case(case, representative, &settings)
 }
 
 /// The job of a class of `members` subsystems represented by `representative`, with its

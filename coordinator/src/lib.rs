@@ -13,6 +13,9 @@ pub mod case_input;
 pub mod commands;
 /// `run --diagnose`: which condition binds, and a small sweep of changes with their bounds.
 pub mod diagnose;
+/// Effort follows the bound: a first pass for every class, further passes for the classes
+/// that dominate the union bound, within the run's time budget.
+pub mod effort;
 /// Monte Carlo, controllers and plots from a safety report.
 pub mod evidence;
 /// The `Executor` interface and the in-process executor.

@@ -150,6 +150,22 @@ pub struct RunOptions {
     pub require: Option<Probability>,
     /// When to diagnose the result.
     pub diagnose: Diagnose,
+    /// The time budget of the synthesis passes (`--budget`; `None`: the case's `[synthesis]
+    /// budget`, else [`DEFAULT_BUDGET`]): no further pass starts after it, running jobs finish.
+    pub budget: Option<std::time::Duration>,
+}
+
+/// The default time budget of `run`'s synthesis passes (`--budget`, `[synthesis] budget`).
+pub const DEFAULT_BUDGET: std::time::Duration = std::time::Duration::from_secs(60);
+
+impl RunOptions {
+    /// The run's time budget: `--budget`, else the case's `[synthesis] budget`, else
+    /// [`DEFAULT_BUDGET`].
+    pub fn budget_for(&self, case: &smallgain_model::Case) -> std::time::Duration {
+        self.budget
+            .or_else(|| case.synthesis.budget.and_then(positive_seconds))
+            .unwrap_or(DEFAULT_BUDGET)
+    }
 }
 
 /// The default largest number of parameter boxes (`--max-boxes`).
@@ -172,6 +188,7 @@ impl RunOptions {
             latex: false,
             require: None,
             diagnose: Diagnose::default(),
+            budget: None,
         }
     }
 }

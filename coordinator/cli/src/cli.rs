@@ -246,6 +246,12 @@ pub struct RunArgs {
     /// Never diagnose, not even when the bound is trivial (no extra solves).
     #[arg(long)]
     pub no_diagnose: bool,
+    /// Time budget of the synthesis in seconds: every class gets a first, cheap pass; further
+    /// passes (the exponential barrier, the degree ladder) go to the classes that dominate the
+    /// bound, and none starts after the budget (running jobs finish). Overrides `[synthesis]
+    /// budget`; default 60.
+    #[arg(long, value_name = "SECONDS")]
+    pub budget: Option<f64>,
 }
 
 /// A probability in [0, 1] (`--require`).

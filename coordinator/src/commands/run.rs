@@ -51,11 +51,20 @@ pub fn run(a: &RunOptions) -> anyhow::Result<Outcome> {
     }
     let mut pipeline = Pipeline::open(&a.runtime)?;
     let (robust, robust_summary) = robust_grouping(a, &input, &mut pipeline)?;
-    let (classes, mut jobs, workers, mut collected, boxes) = match robust {
-        Some(g) => (g.classes, g.jobs, g.workers, g.collected, g.boxes),
+    let budget = a.budget_for(case);
+    let (classes, mut jobs, workers, mut collected, boxes, efforts) = match robust {
+        Some(g) => (g.classes, g.jobs, g.workers, g.collected, g.boxes, Vec::new()),
         None => {
-            let (classes, jobs, workers, collected) = solve_exact(&mut pipeline, &input)?;
-            (classes, jobs, workers, collected, Vec::new())
+            let (classes, mut jobs, workers, mut collected) = solve_exact(&mut pipeline, &input)?;
+            let passes = crate::effort::Passes {
+                classes: &classes,
+                states: &case.subsystem.states,
+                deadline: t0 + budget,
+                slots: a.runtime.threads(),
+            };
+            let efforts =
+                crate::effort::later_passes(&mut pipeline, &passes, &mut jobs, &mut collected);
+            (classes, jobs, workers, collected, Vec::new(), efforts)
         }
     };
     let (bound, gain_rounds) = pipeline.tighten_gains(
@@ -94,6 +103,7 @@ pub fn run(a: &RunOptions) -> anyhow::Result<Outcome> {
                 failure: failure.clone(),
                 parameter_box: boxes.get(k).cloned(),
                 breakdown: Some(Breakdown::of(r, &case.subsystem.states)),
+                effort: efforts.get(k).cloned(),
             })
             .collect(),
         status: collected.status(),
@@ -110,6 +120,9 @@ pub fn run(a: &RunOptions) -> anyhow::Result<Outcome> {
     };
     let file = write_report(&a.out, &report)?;
     print_safety(case, classes.len(), &bound, &collected.reports);
+    for line in crate::effort::stdout_lines(&report.classes, budget) {
+        println!("  effort:       {line}");
+    }
     for line in crate::report::figures_md::stdout_lines(&report) {
         println!("{line}");
     }
@@ -203,7 +216,8 @@ type Exact = (
     Collected,
 );
 
-/// Solves the exact classes (one job per class of identical subsystems).
+/// Solves the exact classes (one job per class of identical subsystems) at the first pass's
+/// effort (`crate::effort`: the passes after it follow the bound).
 fn solve_exact(pipeline: &mut Pipeline, input: &CaseInput) -> anyhow::Result<Exact> {
     let case = &input.case;
     let classes = input.classes.clone();
@@ -216,7 +230,7 @@ fn solve_exact(pipeline: &mut Pipeline, input: &CaseInput) -> anyhow::Result<Exa
     let mut jobs: Vec<SubsystemJob> = classes
         .iter()
         .map(|c| {
-            crate::case_input::class_job(case, c.representative, c.members.len(), &input.settings)
+            crate::case_input::first_pass_job(case, c.representative, &input.settings)
         })
         .collect();
     let solved = solve_classes(pipeline, case, &classes, &mut jobs, &input.settings);

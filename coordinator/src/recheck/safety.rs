@@ -70,6 +70,8 @@ pub fn verify_safety(r: &SafetyReport, used: &UsedCase) -> anyhow::Result<Outcom
                     report,
                     failure: stored.failure.clone(),
                     parameter_box: stored.parameter_box.clone(),
+                    // How the run spent its effort: not a claim (docs/report-schema.md).
+                    effort: stored.effort.clone(),
                 })
                 .collect(),
             status: r.status,

@@ -271,6 +271,7 @@ fn partition_json(p: &SpecPlan, k: usize, cls: &[Class], g_in: PartitionInput) -
                         failure: failures.get(j).cloned().flatten(),
                         parameter_box: None,
                         breakdown: None,
+                        effort: None,
                     })
                     .collect()
             })

@@ -90,6 +90,8 @@ impl SubsystemJob {
         }
         one.heterogeneity = Heterogeneity::default();
         one.require = None;
+        // How long a run may search is not part of the problem: never in a job or its key.
+        one.synthesis.budget = None;
         // The simulation model is not what is certified: it never enters a job or its key.
         one.simulation = None;
         one.network = Network {

@@ -168,6 +168,10 @@ pub struct SynthesisOptions {
     /// Certificate forms to try (`tube`, `exp`, `sos`; empty: all).
     #[serde(default)]
     pub forms: Vec<String>,
+    /// `run`'s time budget in seconds (`[synthesis] budget`; `None`: `run`'s default). How
+    /// long the run may search, not what it proves: left out of every job (and its key).
+    #[serde(default)]
+    pub budget: Option<f64>,
 }
 
 impl Default for SynthesisOptions {
@@ -182,6 +186,7 @@ impl Default for SynthesisOptions {
             margin: 1e-6,
             multiplier_degree: None,
             forms: Vec::new(),
+            budget: None,
         }
     }
 }

@@ -83,6 +83,10 @@ impl TryFrom<&RunArgs> for RunOptions {
                 (false, true) => Diagnose::Never,
                 (false, false) => Diagnose::WhenTrivial,
             },
+            budget: a
+                .budget
+                .map(|b| super::seconds("--budget", b))
+                .transpose()?,
         })
     }
 }
@@ -124,6 +128,8 @@ mod tests {
         let e = |args: &[&str]| options(args).expect_err("rejected").to_string();
         assert_eq!(e(&["--workers", "0"]), "--workers: expected at least 1");
         assert!(e(&["--job-timeout", "0"]).starts_with("--job-timeout:"));
+        assert!(e(&["--budget", "0"]).starts_with("--budget:"));
+        assert!(e(&["--budget=-3"]).starts_with("--budget:"));
         assert!(e(&["--cache", "nats"]).starts_with("--cache nats needs --nats"));
         assert!(e(&["--forms", "tube,bogus"]).starts_with("--forms:"));
         assert!(e(&["--nats", "nats://h", "--nats-namespace", "a.b"]).contains("a.b"));

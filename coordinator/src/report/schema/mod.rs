@@ -21,12 +21,14 @@
 //! (`#[path]`) to check the round trip on the reports the real binary writes.
 
 pub mod breakdown;
+pub mod effort;
 pub mod limits;
 pub mod robust;
 pub mod safety;
 pub mod spec;
 
 pub use breakdown::Breakdown;
+pub use effort::{ClassEffort, EffortPass, StopReason};
 pub use safety::{ClassEntry, Execution, SafetyReport, Status, Worker};
 pub use spec::SpecReport;
 

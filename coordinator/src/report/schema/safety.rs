@@ -163,6 +163,11 @@ pub struct ClassEntry {
     /// from `report` (`verify` recomputes it). Absent in spec reports' class entries.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub breakdown: Option<super::Breakdown>,
+    /// How the run spent the class's synthesis effort: its passes, the one that won, why it
+    /// stopped (not a claim). Absent for robust classes, in spec reports' class entries and in
+    /// reports written before the effort scheduler (the field is optional within schema 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub effort: Option<super::ClassEffort>,
 }
 
 /// Whether every job of the run was solved.

@@ -28,6 +28,7 @@ pub(super) fn synthesis(
             "margin",
             "multiplier_degree",
             "forms",
+            "budget",
         ],
     )?;
     let mut o = SynthesisOptions::default();
@@ -119,7 +120,11 @@ fn method(src: &Src, v: &Val) -> R<ControllerMethod> {
     )
 }
 
-/// `gain_budget` in (0, 1), `margin` ≥ 0 and `multiplier_degree` (even).
+/// The largest `budget` a case may give (one week): a time, not a count to allocate.
+pub const MAX_BUDGET_SECONDS: f64 = 604_800.0;
+
+/// `gain_budget` in (0, 1), `budget` (seconds, positive), `margin` ≥ 0 and
+/// `multiplier_degree` (even).
 fn budget_margin_multipliers(src: &Src, t: &Tbl, o: &mut SynthesisOptions) -> R<()> {
     let max = i64::from(MAX_DEGREE);
     if let Some(v) = t.get("gain_budget") {
@@ -131,6 +136,19 @@ fn budget_margin_multipliers(src: &Src, t: &Tbl, o: &mut SynthesisOptions) -> R<
             ));
         }
         o.gain_budget = g;
+    }
+    if let Some(v) = t.get("budget") {
+        let b = v.num(src)?;
+        if !(b.is_finite() && b > 0.0 && b <= MAX_BUDGET_SECONDS) {
+            return Err(v.msg(
+                src,
+                format!(
+                    "time budget {b} is not a positive number of seconds up to \
+                     {MAX_BUDGET_SECONDS}; expected e.g. budget = 60"
+                ),
+            ));
+        }
+        o.budget = Some(b);
     }
     if let Some(v) = t.get("margin") {
         let m = v.num(src)?;
