@@ -13,6 +13,7 @@ mod cegis;
 mod check;
 mod csbc;
 mod docs;
+mod effort;
 mod exp_form;
 mod expressions;
 mod flags;

@@ -27,6 +27,7 @@ const NON_CLAIMS: &[&str] = &[
     "certificate.proof.cegis.",
     "certificate.proof.sdp.",
     "robust.",
+    "effort.",
 ];
 
 fn is_non_claim(path: &str) -> bool {
@@ -47,6 +48,7 @@ fn the_non_claim_list_is_precise() {
         "case",
         "execution.jobs",
         "classes[].report.solves",
+        "classes[].effort.passes[].bound",
         "classes[].report.outcome.certificate.proof.solver.status",
         "spec.partition_sets[].classes[].report.outcome.certificate.verification.seconds",
     ] {

@@ -12,7 +12,7 @@
 
 use crate::pipeline::Pipeline;
 use crate::report::schema::SafetyReport;
-use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
+use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport, SynthesisSettings};
 use smallgain_compose::Class;
 use smallgain_model::{Case, Interval};
 
@@ -49,6 +49,11 @@ pub fn diagnose(
         entry.representative
     );
     println!("  binds:        {}", binding(&entry.report, report.horizon));
+    if separates_not(&entry.report) {
+        for line in separation_hint(case) {
+            println!("  cause:        {line}");
+        }
+    }
     if let Some(w) = internal_inputs(case, &entry.report) {
         println!("  W:            {w}");
     }
@@ -62,8 +67,15 @@ pub fn diagnose(
         );
         return;
     }
-    let variants = variants(case, classes[k].representative, &jobs[k]);
+    let (variants, refused) = variants(case, classes[k].representative, &jobs[k]);
+    for r in &refused {
+        println!("  not proposed: {r}");
+    }
     if variants.is_empty() {
+        println!(
+            "  suggestion:   no change of the sweep passes `check` here; {}",
+            LEFT_TO_THE_USER
+        );
         return;
     }
     let vjobs: Vec<SubsystemJob> = variants.iter().map(|v| v.job.clone()).collect();
@@ -81,7 +93,20 @@ pub fn diagnose(
         report.lower_bound
     );
     let mut best: Option<(f64, &str)> = None;
-    for (v, r) in variants.iter().zip(&collected.reports) {
+    let mut unfinished: Vec<&str> = Vec::new();
+    for ((v, r), failure) in variants
+        .iter()
+        .zip(&collected.reports)
+        .zip(&collected.failures)
+    {
+        if let Some(why) = failure {
+            println!(
+                "    {:<52} not finished ({why}): unknown whether it helps",
+                v.what
+            );
+            unfinished.push(&v.what);
+            continue;
+        }
         let b = r.outcome.bound();
         let lower = network_lower_with(report, k, b);
         let same = |why: &str| matches!(&entry.report.outcome, SynthesisOutcome::NoCertificate { reason } if reason == why);
@@ -101,14 +126,42 @@ pub fn diagnose(
             best = Some((lower, &v.what));
         }
     }
+    let finished = variants.len() - unfinished.len();
+    println!(
+        "  solved:       {finished} of {} change(s){}",
+        variants.len(),
+        if unfinished.is_empty() {
+            String::new()
+        } else {
+            format!("; not finished: {}", unfinished.join("; "))
+        }
+    );
     match best {
         Some((l, what)) => println!("  suggestion:   {what} (network P(satisfy) >= {l:.6})"),
-        None => println!(
-            "  suggestion:   none of these changes helps; a larger margin between the initial and \
-             unsafe sets, less noise or a stronger input are left"
-        ),
+        None if !unfinished.is_empty() => {
+            let head = if finished == 0 {
+                "no change of the sweep finished".to_string()
+            } else {
+                format!("none of the {finished} finished change(s) helps")
+            };
+            println!(
+                "  suggestion:   {head}; {} did not finish, so whether {} is unknown (run \
+                 `--diagnose` again with a longer `--job-timeout`); {LEFT_TO_THE_USER}",
+                unfinished.len(),
+                if unfinished.len() == 1 {
+                    "it helps"
+                } else {
+                    "they help"
+                }
+            )
+        }
+        None => println!("  suggestion:   none of these changes helps; {LEFT_TO_THE_USER}"),
     }
 }
+
+/// What the sweep cannot try for the user: changes of the model itself.
+const LEFT_TO_THE_USER: &str = "a larger margin between the initial and unsafe sets, less noise \
+     or a stronger input are left (changes of the model: yours to make)";
 
 /// The class contributing most to `P(violate)` (members × bound; ties: the first).
 fn dominant_class(r: &SafetyReport) -> Option<usize> {
@@ -154,6 +207,115 @@ fn binding(r: &SynthesisReport, horizon: u32) -> String {
     }
 }
 
+/// Whether the class's result fails because its barrier does not separate the initial set from
+/// the unsafe set (`η ≥ β`, of a certificate or of the best candidate the synthesis found).
+fn separates_not(r: &SynthesisReport) -> bool {
+    match &r.outcome {
+        SynthesisOutcome::Verified { certificate: c } => c.tube.is_none() && c.eta >= c.beta,
+        SynthesisOutcome::NoCertificate { reason } => {
+            reason.contains("≥ β") || reason.contains("does not separate")
+        }
+        SynthesisOutcome::Unverified { .. } => false,
+    }
+}
+
+/// `η ≥ β` in the user's terms: which sets (by region name, with their boxes in user units),
+/// how far apart they are on each state, what the certificate must hold against (noise, the
+/// neighbour range `W`), and what to change.
+fn separation_hint(case: &Case) -> Vec<String> {
+    let t = &case.subsystem;
+    let region = |name: &str| case.regions.iter().find(|r| r.name == name);
+    let boxes = |name: &str| region(name).map_or_else(Vec::new, |r| r.set.boxes.clone());
+    let init = boxes(&case.safety.initial);
+    let mut out = vec![format!(
+        "eta >= beta means the barrier is not lower on the initial set `{}` ({}) than on the \
+         unsafe set ({}): no certificate of this form separates them within {} steps",
+        case.safety.initial,
+        describe_boxes(&init),
+        case.safety
+            .unsafe_regions
+            .iter()
+            .map(|u| format!("`{u}`: {}", describe_boxes(&boxes(u))))
+            .collect::<Vec<_>>()
+            .join("; "),
+        case.safety.horizon
+    )];
+    let mut gaps = Vec::new();
+    for x in &t.states {
+        let gap = init
+            .iter()
+            .filter_map(|b| b.get(x))
+            .flat_map(|i| {
+                (case.safety.unsafe_regions.iter())
+                    .flat_map(|u| boxes(u))
+                    .filter_map(|b| b.get(x))
+                    .map(move |u| (u.lo - i.hi).max(i.lo - u.hi).max(0.0))
+            })
+            .fold(f64::INFINITY, f64::min);
+        if gap.is_finite() {
+            gaps.push(format!("{x}: {gap}"));
+        }
+    }
+    if !gaps.is_empty() {
+        out.push(format!(
+            "the smallest distance from the initial box to an unsafe box, per state: {}",
+            gaps.join(", ")
+        ));
+    }
+    let noise: Vec<&str> = t.noise.iter().map(|n| n.0.as_str()).collect();
+    let w = if t.internal_inputs.is_empty() {
+        String::new()
+    } else {
+        match &t.internal_input_set {
+            Some(b) => format!(
+                "; the neighbours' outputs {} range over W = {} (given), and the certificate must \
+                 hold for all of it",
+                t.internal_inputs.join(", "),
+                describe_boxes(std::slice::from_ref(b))
+            ),
+            None => format!(
+                "; the neighbours' outputs {} range over W derived from their state set X: a \
+                 narrower X narrows W",
+                t.internal_inputs.join(", ")
+            ),
+        }
+    };
+    out.push(format!(
+        "what to change: a smaller initial set `{}` or unsafe sets farther from it, less noise \
+         ({}), a shorter horizon (now {}), or a stronger input ({}){w}",
+        case.safety.initial,
+        if noise.is_empty() {
+            "none in the model".to_string()
+        } else {
+            noise.join(", ")
+        },
+        case.safety.horizon,
+        if t.inputs.is_empty() {
+            "the model has none".to_string()
+        } else {
+            format!("now {}", describe_boxes(std::slice::from_ref(&t.input_set)))
+        }
+    ));
+    out
+}
+
+/// Boxes in user units: `T in [19.5, 20]` (several joined by ` or `).
+fn describe_boxes(bs: &[smallgain_model::BoxSet]) -> String {
+    if bs.is_empty() {
+        return "no box".into();
+    }
+    bs.iter()
+        .map(|b| {
+            b.bounds
+                .iter()
+                .map(|(n, i)| format!("{n} in [{}, {}]", i.lo, i.hi))
+                .collect::<Vec<_>>()
+                .join(", ")
+        })
+        .collect::<Vec<_>>()
+        .join(" or ")
+}
+
 /// The internal-input set and what it costs in the sum form (`ρ̄·max|w|²` against `c̄`).
 fn internal_inputs(case: &Case, r: &SynthesisReport) -> Option<String> {
     let t = &case.subsystem;
@@ -196,34 +358,63 @@ fn internal_inputs(case: &Case, r: &SynthesisReport) -> Option<String> {
     Some(format!("{text} ({how}){cost}"))
 }
 
-/// The sweep's changes of the representative `rep`'s job.
-fn variants(case: &Case, rep: usize, job: &SubsystemJob) -> Vec<Variant> {
+/// The sweep's changes of the representative `rep`'s job that pass `check`'s validation (the
+/// SOS program's largest Gram block within the limit, the changed class's problem formed), and
+/// why each other one is not proposed.
+fn variants(case: &Case, rep: usize, job: &SubsystemJob) -> (Vec<Variant>, Vec<String>) {
     let mut out = Vec::new();
+    let mut refused = Vec::new();
     let d = job.settings.barrier_degree;
+    let mut consider =
+        |what: String, c: Case, settings: SynthesisSettings| match passes_check(&c, rep, &settings)
+        {
+            Ok(()) => out.push(Variant {
+                what,
+                job: SubsystemJob::from_case(&c, rep, &settings),
+            }),
+            Err(why) => refused.push(format!("{what}: `check` would refuse it ({why})")),
+        };
     if d + 2 <= 8 {
         let mut settings = job.settings.clone();
         settings.barrier_degree = d + 2;
-        out.push(Variant {
-            what: format!("barrier degree {d} -> {}", d + 2),
-            job: SubsystemJob::from_case(case, rep, &settings),
-        });
+        let mut c = case.clone();
+        c.synthesis.barrier_degree = d + 2;
+        consider(format!("barrier degree {d} -> {}", d + 2), c, settings);
     }
     let t = case.safety.horizon;
     if t >= 2 {
         let mut c = case.clone();
         c.safety.horizon = t / 2;
-        out.push(Variant {
-            what: format!("horizon {t} -> {} (another task)", t / 2),
-            job: SubsystemJob::from_case(&c, rep, &job.settings),
-        });
+        consider(
+            format!("horizon {t} -> {} (another task)", t / 2),
+            c,
+            job.settings.clone(),
+        );
     }
     if let Some((c, what)) = narrowed(case) {
-        out.push(Variant {
-            what,
-            job: SubsystemJob::from_case(&c, rep, &job.settings),
-        });
+        consider(what, c, job.settings.clone());
     }
-    out
+    (out, refused)
+}
+
+/// `check`'s validation of a changed case: its SOS program's estimated largest Gram block
+/// within the limit (`smallgain_model::case_file::largest_gram_block`, the limit from the
+/// environment as `check` reads it) and the changed class's problem formed.
+fn passes_check(c: &Case, rep: usize, settings: &SynthesisSettings) -> Result<(), String> {
+    let limit = smallgain_model::limits::Limits::from_env()
+        .unwrap_or_default()
+        .max_gram;
+    let side = smallgain_model::case_file::largest_gram_block(c);
+    if side > limit {
+        return Err(format!(
+            "its SOS program's largest Gram block would be {side} > {limit}, the limit \
+             (SMALLGAIN_MAX_GRAM raises it)"
+        ));
+    }
+    match SubsystemJob::from_case(c, rep, settings).problem() {
+        Ok(_) | Err(smallgain_barrier::ProblemError::Infeasible(_)) => Ok(()),
+        Err(e) => Err(e.to_string()),
+    }
 }
 
 /// The case with its state set `X` (one box) halved on every axis towards the least box that

@@ -19,7 +19,8 @@
 
 use crate::executor::{JobFailure, JobResult};
 use crate::pipeline::{Collected, Pipeline};
-use crate::report::schema::{Breakdown, ClassEffort, ClassEntry, EffortPass, StopReason};
+use crate::report::schema::effort::{EffortPass, StopReason};
+use crate::report::schema::{Breakdown, ClassEffort, ClassEntry};
 use smallgain_barrier::forms::{self, Form};
 use smallgain_barrier::synthesis::{Effort, LADDER_MAX_DEGREE};
 use smallgain_barrier::{SubsystemJob, SynthesisOutcome, SynthesisReport};
@@ -211,9 +212,8 @@ pub fn later_passes(
             }
         })
         .collect();
-    let contribution = |c: &Collected, k: usize| {
-        p.classes[k].members.len() as f64 * c.reports[k].outcome.bound()
-    };
+    let contribution =
+        |c: &Collected, k: usize| p.classes[k].members.len() as f64 * c.reports[k].outcome.bound();
     let sum0: f64 = (0..n).map(|k| contribution(collected, k)).sum();
     for (k, t) in tracks.iter_mut().enumerate() {
         t.effort.share = if sum0 > 0.0 {
@@ -301,7 +301,9 @@ fn pass_line(pass: usize, done: usize, total: usize, class: &Class, r: &JobResul
         Ok(report) => format!(
             "{}, subsystem bound {:.3e}, {:.0} ms",
             match &report.outcome {
-                SynthesisOutcome::Verified { .. } => "verified",
+                SynthesisOutcome::Verified { .. } => {
+                    crate::commands::csbc::verified_word(report.outcome.bound())
+                }
                 SynthesisOutcome::Unverified { .. } => "UNVERIFIED",
                 SynthesisOutcome::NoCertificate { .. } => "no certificate",
             },
@@ -396,7 +398,10 @@ mod tests {
             decide(1.0, 1.0, 1e-31, true),
             Next::Stop(StopReason::Negligible)
         );
-        assert_eq!(decide(0.0, 0.0, 0.0, true), Next::Stop(StopReason::Negligible));
+        assert_eq!(
+            decide(0.0, 0.0, 0.0, true),
+            Next::Stop(StopReason::Negligible)
+        );
         // Exactly at the share: still worth a pass.
         assert_eq!(decide(0.01, 1.0, 0.01, true), Next::Pass);
     }
@@ -410,12 +415,8 @@ mod tests {
             synthesis_seconds: 0.0,
             verification_seconds: 0.0,
         };
-        let none = r(SynthesisOutcome::NoCertificate {
-            reason: "x".into(),
-        });
-        let none2 = r(SynthesisOutcome::NoCertificate {
-            reason: "y".into(),
-        });
+        let none = r(SynthesisOutcome::NoCertificate { reason: "x".into() });
+        let none2 = r(SynthesisOutcome::NoCertificate { reason: "y".into() });
         assert!(!better(&none, &none2), "no certificate never replaces");
     }
 }

@@ -69,6 +69,28 @@ pub fn forms_summary(reports: &[SynthesisReport]) -> Vec<String> {
         .collect()
 }
 
+/// The status of a verified certificate: never a bare "VERIFIED" beside a trivial bound (a
+/// certificate whose bound is 1 proves nothing about `P(violation)`).
+pub fn verified_status(bound: f64) -> String {
+    if bound >= 1.0 {
+        "VERIFIED certificate, but its bound is TRIVIAL (1): it proves nothing about \
+         P(violation); `smallgain run --diagnose` names the cause"
+            .into()
+    } else {
+        "VERIFIED certificate".into()
+    }
+}
+
+/// A verified certificate's word in a progress line: `verified`, or `verified, trivial bound
+/// 1` (never `verified` alone beside a bound of 1).
+pub fn verified_word(bound: f64) -> &'static str {
+    if bound >= 1.0 {
+        "verified, but TRIVIAL (bound 1)"
+    } else {
+        "verified"
+    }
+}
+
 /// One subsystem's result as text. `coupled`: the subsystem has internal inputs (without, the
 /// `|w|` term, the max form and the gain `ρ/α` mean nothing and are not printed).
 fn print_report(r: &SynthesisReport, coupled: bool) {
@@ -76,7 +98,7 @@ fn print_report(r: &SynthesisReport, coupled: bool) {
     println!("  form:        {}", form_line(&r.outcome));
     let cert = match &r.outcome {
         SynthesisOutcome::Verified { certificate } => {
-            println!("  status:      VERIFIED certificate");
+            println!("  status:      {}", verified_status(r.outcome.bound()));
             certificate
         }
         SynthesisOutcome::Unverified {
@@ -305,7 +327,7 @@ pub fn csbc(o: &CsbcOptions) -> anyhow::Result<Outcome> {
         } else if all {
             // Progress for long --all runs goes to stderr, so stdout stays pure JSON.
             let what = match &r.outcome {
-                SynthesisOutcome::Verified { .. } => "verified",
+                SynthesisOutcome::Verified { .. } => verified_word(r.outcome.bound()),
                 SynthesisOutcome::Unverified { .. } => "UNVERIFIED",
                 SynthesisOutcome::NoCertificate { .. } => "no certificate",
             };

@@ -53,7 +53,14 @@ pub fn run(a: &RunOptions) -> anyhow::Result<Outcome> {
     let (robust, robust_summary) = robust_grouping(a, &input, &mut pipeline)?;
     let budget = a.budget_for(case);
     let (classes, mut jobs, workers, mut collected, boxes, efforts) = match robust {
-        Some(g) => (g.classes, g.jobs, g.workers, g.collected, g.boxes, Vec::new()),
+        Some(g) => (
+            g.classes,
+            g.jobs,
+            g.workers,
+            g.collected,
+            g.boxes,
+            Vec::new(),
+        ),
         None => {
             let (classes, mut jobs, workers, mut collected) = solve_exact(&mut pipeline, &input)?;
             let passes = crate::effort::Passes {
@@ -229,9 +236,7 @@ fn solve_exact(pipeline: &mut Pipeline, input: &CaseInput) -> anyhow::Result<Exa
     );
     let mut jobs: Vec<SubsystemJob> = classes
         .iter()
-        .map(|c| {
-            crate::case_input::first_pass_job(case, c.representative, &input.settings)
-        })
+        .map(|c| crate::case_input::first_pass_job(case, c.representative, &input.settings))
         .collect();
     let solved = solve_classes(pipeline, case, &classes, &mut jobs, &input.settings);
     let workers = solved.workers.clone();
@@ -299,7 +304,9 @@ fn class_line(done: usize, total: usize, class: &Class, r: &JobResult) {
     match r {
         Ok(report) => {
             let what = match &report.outcome {
-                SynthesisOutcome::Verified { .. } => "verified".to_string(),
+                SynthesisOutcome::Verified { .. } => {
+                    crate::commands::csbc::verified_word(report.outcome.bound()).to_string()
+                }
                 SynthesisOutcome::Unverified { reason, .. } => format!("UNVERIFIED ({reason})"),
                 SynthesisOutcome::NoCertificate { reason } => format!("no certificate ({reason})"),
             };
@@ -470,7 +477,7 @@ fn run_spec(input: &CaseInput, a: &RunOptions, t0: Instant) -> anyhow::Result<Ou
                 gamma(k),
                 sj.jobs[k].subsystem,
                 if rep.outcome.certificate().is_some() {
-                    "verified"
+                    crate::commands::csbc::verified_word(rep.outcome.bound())
                 } else {
                     "no verified certificate"
                 },

@@ -25,6 +25,7 @@ pub fn render(
     if let Some(r) = l.report.as_safety() {
         bound(&mut s, r, &l.case);
         super::figures_md::breakdown_section(&mut s, r);
+        effort(&mut s, r);
     }
     if let Some(m) = sim {
         simulation(&mut s, m);
@@ -32,6 +33,52 @@ pub fn render(
     timing(&mut s, l, sim);
     plots(&mut s, plots_dir, notes);
     s
+}
+
+/// Classes listed one by one in `## Effort` (the ones with the most passes and the largest
+/// shares); the rest are counted.
+const EFFORT_LISTED: usize = 50;
+
+/// `## Effort`: per class, what each synthesis pass tried (forms, degrees), what it proved,
+/// which pass won and why the class got no further pass (`crate::effort`).
+fn effort(s: &mut String, r: &SafetyReport) {
+    let mut with: Vec<(usize, &super::schema::ClassEffort)> = (r.classes.iter().enumerate())
+        .filter_map(|(k, c)| c.effort.as_ref().map(|e| (k, e)))
+        .collect();
+    if with.is_empty() {
+        return;
+    }
+    s.push_str(
+        "## Effort\n\nEvery class got a first, cheap pass; further passes went to the classes \
+         whose members × bound dominates the union bound's sum, within the time budget. Not a \
+         claim: how the run spent its time.\n\n",
+    );
+    with.sort_by(|a, b| {
+        (b.1.passes.len().cmp(&a.1.passes.len()))
+            .then(b.1.share.total_cmp(&a.1.share))
+            .then(a.0.cmp(&b.0))
+    });
+    for (k, e) in with.iter().take(EFFORT_LISTED) {
+        let _ = writeln!(
+            s,
+            "- class {k} ({} member(s), {:.1} % of the sum after the first pass): stopped: {}",
+            r.classes[*k].members,
+            e.share * 100.0,
+            e.stopped.text()
+        );
+        for (i, p) in e.passes.iter().enumerate() {
+            let won = if i == e.won { " — **won**" } else { "" };
+            let _ = writeln!(s, "  - pass {}: {}{won}", i + 1, p.line());
+        }
+    }
+    if with.len() > EFFORT_LISTED {
+        let _ = writeln!(
+            s,
+            "- … and {} more class(es) (every one in report.json, `classes[].effort`)",
+            with.len() - EFFORT_LISTED
+        );
+    }
+    s.push('\n');
 }
 
 /// The title and where the report came from.

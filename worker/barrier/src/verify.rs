@@ -323,7 +323,19 @@ pub fn centred(p: &CsbcProblem, c: &Certificate) -> (CsbcProblem, Certificate) {
     (q, cc)
 }
 
-/// Verifies every condition of a certificate (in its centred coordinates, if it has them).
+/// A point of the centred coordinates (`z`) in user units: `x = c + h·z` on every centred
+/// state, the other coordinates (internal inputs, parameters) as they are. The conditions are
+/// proved in centred coordinates; a witness is printed in the user's.
+pub fn user_point(point: &mut [(String, f64)], centring: &[crate::centring::CentredAxis]) {
+    for (name, v) in point.iter_mut() {
+        if let Some(a) = centring.iter().find(|a| &a.state == name) {
+            *v = a.centre + a.half_width * *v;
+        }
+    }
+}
+
+/// Verifies every condition of a certificate (in its centred coordinates, if it has them);
+/// the witnesses of conditions it does not prove are given in user units ([`user_point`]).
 pub fn verify(p: &CsbcProblem, c: &Certificate) -> Verification {
     let t0 = Instant::now();
     let (q, cc) = centred(p, c);
@@ -333,6 +345,11 @@ pub fn verify(p: &CsbcProblem, c: &Certificate) -> Verification {
         .map(|k| check(k, Duration::from_secs(20)))
         .collect();
     checks.extend(crate::exit::exit_checks(&q, &cc.barrier, cc.beta, 20.0));
+    for check in &mut checks {
+        if let Some(w) = &mut check.witness {
+            user_point(w, &c.centring);
+        }
+    }
     Verification {
         verified: checks.iter().all(|c| c.proved),
         conditions: checks,

@@ -28,7 +28,7 @@ pub mod safety;
 pub mod spec;
 
 pub use breakdown::Breakdown;
-pub use effort::{ClassEffort, EffortPass, StopReason};
+pub use effort::ClassEffort;
 pub use safety::{ClassEntry, Execution, SafetyReport, Status, Worker};
 pub use spec::SpecReport;
 

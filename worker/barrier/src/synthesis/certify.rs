@@ -73,7 +73,7 @@ pub(super) fn certify_with_retries(
                 subsystem: p.index,
                 outcome: SynthesisOutcome::NoCertificate {
                     reason: format!(
-                        "the best barrier has η = {:.6} ≥ β = 1 on the initial set: it does not separate the initial and unsafe sets",
+                        "the best barrier has η = {:.6} ≥ β = 1 on the initial set: it is no lower on the initial set than on the unsafe set, so it does not separate the initial and unsafe sets (the noise, the input set or the neighbours' range W let the unsafe set be reached from the initial set within the horizon; `run --diagnose` names the sets and what to change)",
                         best.eta
                     ),
                 },

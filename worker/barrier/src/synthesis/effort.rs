@@ -1,6 +1,7 @@
 //! The cost policy of a job: how much a class's certificate is worth spending on beyond the
-//! configured one. Set once per job from the class's size
-//! ([`Effort::for_class`], in [`super::SynthesisSettings::effort`]); the worker decides from
+//! configured one. Set per job ([`super::SynthesisSettings::effort`]): by the coordinator's
+//! passes in a safety run (effort follows the class's share of the network bound), from the
+//! class's size ([`Effort::for_class`]) in spec runs and robust boxes; the worker decides from
 //! it and the problem's size whether the SOS form climbs its degree ladder
 //! ([`Effort::climbs_ladder`], [`super::ladder`]) and whether the default portfolio runs the
 //! exponential barrier's search ([`Effort::runs_exp`], [`crate::forms::for_job`]).

@@ -17,6 +17,7 @@ mod heterogeneity;
 mod network;
 mod regions;
 mod sdp_size;
+pub use sdp_size::largest_gram_block;
 mod sets;
 mod simulation;
 mod spec;

@@ -69,8 +69,17 @@ enum Driver {
     Inequality,
 }
 
-/// Refuses a case whose estimated largest Gram block is above the limit.
-pub(super) fn sdp_fits(src: &Src, root: &Tbl, case: &Case, limits: &Limits) -> R<()> {
+/// The estimated largest Gram block side of `case`'s SOS program (what `check` and every
+/// case-file parse compare with the `max_gram` limit, [`Limits`]): for a caller that changes a
+/// parsed case (a diagnosis proposing a higher degree) and must not propose what `check`
+/// would refuse.
+pub fn largest_gram_block(case: &Case) -> u64 {
+    largest(case, u64::MAX).0
+}
+
+/// The largest block: `(side, degree, variables, what drives it)`; with the barrier's own block
+/// above `max_gram`, that block (it is named first).
+fn largest(case: &Case, max_gram: u64) -> (u64, u64, u64, Driver) {
     let sub = &case.subsystem;
     let syn = &case.synthesis;
     let relax = syn.method == ControllerMethod::Relaxation;
@@ -101,7 +110,7 @@ pub(super) fn sdp_fits(src: &Src, root: &Tbl, case: &Case, limits: &Limits) -> R
     let d = u64::from(syn.barrier_degree);
     let mut worst = (gram_side(nx, d), d, nx, Driver::Barrier);
     // The barrier's own block is named first when it alone is too large.
-    let barrier_too_large = worst.0 > limits.max_gram;
+    let barrier_too_large = worst.0 > max_gram;
     let mut consider = |side: u64, degree: u64, vars: u64, why: Driver| {
         if side > worst.0 && !barrier_too_large {
             worst = (side, degree, vars, why);
@@ -129,10 +138,18 @@ pub(super) fn sdp_fits(src: &Src, root: &Tbl, case: &Case, limits: &Limits) -> R
             consider(gram_side(nx, dg), dg, nx, Driver::Inequality);
         }
     }
-    let (side, degree, vars, why) = worst;
+    worst
+}
+
+/// Refuses a case whose estimated largest Gram block is above the limit.
+pub(super) fn sdp_fits(src: &Src, root: &Tbl, case: &Case, limits: &Limits) -> R<()> {
+    let (side, degree, vars, why) = largest(case, limits.max_gram);
     if side <= limits.max_gram {
         return Ok(());
     }
+    let sub = &case.subsystem;
+    let d = u64::from(case.synthesis.barrier_degree);
+    let nx = sub.states.len() as u64;
     let get = |path: &[&str]| -> Option<(usize, String)> {
         let mut t = root.get(path[0])?.table(src, "").ok()?;
         for (i, k) in path[1..].iter().enumerate() {
