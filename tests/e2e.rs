@@ -20,6 +20,7 @@ mod flags;
 mod fuzz_report;
 mod honesty;
 mod limits;
+mod messages;
 mod nats;
 mod plots_export;
 mod printed;
