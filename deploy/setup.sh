@@ -32,10 +32,12 @@ fi
 # 131 packages, ~300 MB installed, about a minute).
 apt_install mona nats-server octave
 # The Python front (python/, `import smallgain`): a venv with maturin, pytest and numpy, plus
-# tqdm, sympy and the notebook test's nbclient/nbformat/ipykernel. Kept between runs outside
-# the tree ($SMALLGAIN_VENV); rebuilt only when this list changes.
+# tqdm, sympy, pandas (Report.to_pandas), the notebook test's nbclient/nbformat/ipykernel, and
+# auditwheel with patchelf (deploy/python-wheel.sh makes the wheel manylinux). Kept between
+# runs outside the tree ($SMALLGAIN_VENV); rebuilt only when this list changes. deploy/run.sh
+# installs the smallgain wheel into it (`$SMALLGAIN_VENV/bin/python -c "import smallgain"`).
 venv="${SMALLGAIN_VENV:-$HOME/.cache/smallgain-venv}"
-py_reqs="maturin>=1.5,<2 pytest numpy tqdm sympy nbclient nbformat ipykernel"
+py_reqs="maturin>=1.5,<2 pytest numpy tqdm sympy pandas nbclient nbformat ipykernel auditwheel patchelf"
 if [ "$(cat "$venv/.smallgain-reqs" 2>/dev/null)" != "$py_reqs" ]; then
   command -v python3 >/dev/null || { echo "setup: python3 not found (needed for python/)" >&2; exit 1; }
   echo "setup: creating the Python venv $venv" >&2

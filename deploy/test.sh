@@ -22,13 +22,12 @@ cargo test --release --workspace --all-targets --no-run -q
 if ! wait "$tools_pid"; then cat "$tools_log" >&2; exit 1; fi
 cat "$tools_log" >&2
 cargo test --release --workspace
-# The Python front: build the abi3 wheel with maturin in the same target dir (the workspace's
-# crates are not rebuilt), install it into the venv of deploy/setup.sh and run its pytest tests
-# (they compare against the binary built above).
+# The Python front: the manylinux wheel (deploy/python-wheel.sh: maturin in the same target
+# dir with the same wrapper, flags and features, so the workspace's crates are reused — a
+# second compilation of one fails here — then auditwheel repair), installed into the venv of
+# deploy/setup.sh; its pytest tests compare against the binary built above, and one installs
+# the wheel into a fresh venv and runs the room case there.
 venv="${SMALLGAIN_VENV:-$HOME/.cache/smallgain-venv}"
 export SMALLGAIN_BIN="$CARGO_TARGET_DIR/release/smallgain"
-wheels="$CARGO_TARGET_DIR/wheels"
-rm -rf "$wheels"
-"$venv/bin/maturin" build --release -q -m python/Cargo.toml -i "$venv/bin/python" -o "$wheels"
-"$venv/bin/pip" install -q --disable-pip-version-check --force-reinstall --no-deps "$wheels"/smallgain-*.whl
-SMALLGAIN_WHEEL="$(ls "$wheels"/smallgain-*.whl)" "$venv/bin/python" -m pytest -q python/tests
+wheel="$(SMALLGAIN_VENV="$venv" SMALLGAIN_WHEEL_REUSE=check bash deploy/python-wheel.sh)"
+SMALLGAIN_WHEEL="$wheel" "$venv/bin/python" -m pytest -q python/tests

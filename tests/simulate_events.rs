@@ -24,7 +24,13 @@ fn simulate(dir: &Path, extra: &[&str]) -> (std::process::Output, serde_json::Va
     let mut a = vec!["simulate", &report, "--runs", "400", "--seed", "3"];
     a.extend_from_slice(extra);
     let o = smallgain(&a);
-    let sim = json(&dir.join("simulation.json"));
+    // `--adversarial` writes files of its own (never over the real model's).
+    let file = if extra.contains(&"--adversarial") {
+        "simulation-adversarial.json"
+    } else {
+        "simulation.json"
+    };
+    let sim = json(&dir.join(file));
     (o, sim)
 }
 
@@ -55,9 +61,21 @@ fn coupling_matrix_chain_with_fewer_neighbours_simulates_consistently() {
         stdout(&o)
     );
     // The adversary drives w to the worst corner of W: still covered by the certificate.
+    let real_bound = std::fs::read(tmp.path().join("bound.png")).expect("bound.png");
+    let real_sim = std::fs::read(tmp.path().join("simulation.json")).expect("simulation.json");
     let (o, sim) = simulate(tmp.path(), &["--adversarial"]);
     assert_consistent(&o, &sim);
     assert!(stdout(&o).contains("adversarial"), "{}", stdout(&o));
+    // Its own files, named on stdout; the real model's are untouched.
+    for f in ["simulation-adversarial.json", "bound-adversarial.png", "bound-adversarial.svg"] {
+        assert!(tmp.path().join(f).exists(), "{f}");
+        assert!(stdout(&o).contains(f), "{f} not named in\n{}", stdout(&o));
+    }
+    assert_eq!(std::fs::read(tmp.path().join("bound.png")).expect("png"), real_bound);
+    assert_eq!(
+        std::fs::read(tmp.path().join("simulation.json")).expect("json"),
+        real_sim
+    );
 }
 
 #[test]

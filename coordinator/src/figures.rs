@@ -57,7 +57,7 @@ pub fn write_plots(
         ),
         Err(e) => notes.push(format!("certificate: not plotted: {e:#}")),
     }
-    files.extend(bound_plot(dir, l, summary)?);
+    files.extend(bound_plot(&dir.join("bound"), l, summary)?);
     match scaling_plot(l) {
         Some(s) => files.extend(plots::scaling::scaling(&dir.join("scaling"), &s)?),
         None => notes.push(
@@ -391,8 +391,11 @@ fn tube_boxes(case: &Case, c: &ClassCertificate, title: String) -> barrier::Tube
 }
 
 /// The proved `P(violation)` against the horizon, with the Monte Carlo frequencies.
-fn bound_plot(
-    dir: &Path,
+/// The proved P(violation) against the horizon, with the Monte Carlo of `summary`, written
+/// as `stem.svg` and `stem.png` (`bound` for `run --plots` and `simulate`,
+/// `bound-adversarial` for `simulate --adversarial`).
+pub fn bound_plot(
+    stem: &Path,
     l: &Loaded,
     summary: Option<&SimulationSummary>,
 ) -> anyhow::Result<Vec<PathBuf>> {
@@ -413,7 +416,7 @@ fn bound_plot(
         })
         .unwrap_or_default();
     Ok(plots::bound_curve(
-        &dir.join("bound"),
+        stem,
         &plots::BoundCurve {
             title: format!("P(violation) vs horizon, {} subsystems", case.network.count),
             violation,
@@ -453,8 +456,45 @@ fn interval_of(case: &Case, state: &str, name: &str) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// The values of `state` at which region `name` holds whatever the subsystem's other states
+/// are (within the state set's bounds): the `state` interval of each box of the region that
+/// spans every other state's range, nothing for a region with inequalities. A per-state panel
+/// can shade only these as unsafe: a union of boxes projected onto one axis would shade values
+/// that are unsafe only for some values of the other states (issue #30 item 2). A value
+/// unsafe only through several boxes together is not shaded (never more than is unsafe).
+pub fn unsafe_whatever_the_others(case: &Case, state: &str, name: &str) -> Vec<(f64, f64)> {
+    let hull = |s: &str| {
+        let ivs: Vec<_> = case
+            .subsystem
+            .state_set
+            .boxes
+            .iter()
+            .filter_map(|b| b.get(s))
+            .collect();
+        let lo = ivs.iter().map(|i| i.lo).fold(f64::INFINITY, f64::min);
+        let hi = ivs.iter().map(|i| i.hi).fold(f64::NEG_INFINITY, f64::max);
+        (lo, hi)
+    };
+    let others: Vec<&String> = case.subsystem.states.iter().filter(|s| *s != state).collect();
+    case.regions
+        .iter()
+        .filter(|r| r.name == name && r.set.ineqs.is_empty())
+        .flat_map(|r| r.set.boxes.iter())
+        .filter(|b| {
+            others.iter().all(|o| match b.get(o) {
+                None => true,
+                Some(i) => {
+                    let (lo, hi) = hull(o);
+                    i.lo <= lo && i.hi >= hi
+                }
+            })
+        })
+        .filter_map(|b| b.get(state).map(|i| (i.lo, i.hi)))
+        .collect()
+}
+
 /// The shaded bands of a state axis: the initial region, then the unsafe ones (each its own
-/// colour).
+/// colour), each only where it is unsafe whatever the other states are.
 fn bands(case: &Case, state: &str) -> Vec<Band> {
     let mut bands = Vec::new();
     for (lo, hi) in interval_of(case, state, &case.safety.initial) {
@@ -466,7 +506,7 @@ fn bands(case: &Case, state: &str) -> Vec<Band> {
         });
     }
     for (k, u) in case.safety.unsafe_regions.iter().enumerate() {
-        for (lo, hi) in interval_of(case, state, u) {
+        for (lo, hi) in unsafe_whatever_the_others(case, state, u) {
             bands.push(Band {
                 lo,
                 hi,
@@ -513,7 +553,7 @@ fn y_range(case: &Case, state: &str, values: &[Vec<f64>]) -> (f64, f64) {
             .safety
             .unsafe_regions
             .iter()
-            .flat_map(|u| interval_of(case, state, u))
+            .flat_map(|u| unsafe_whatever_the_others(case, state, u))
             .collect();
         let below = unsafe_ivs
             .iter()
@@ -576,5 +616,24 @@ mod tests {
         // Far out, capped (finite) instead of overflowing.
         let far = super::plotted(&c, &states, &[1e3]).expect("value");
         assert_eq!(far, super::EXP_CAP.exp());
+    }
+
+    /// docs/case-format.md's union example: `far` is two boxes in x spanning all of v. The x
+    /// panel is unsafe on both boxes; the v panel has no value unsafe whatever x is, so it is
+    /// not shaded (the projection shaded all of v).
+    #[test]
+    fn a_union_of_boxes_is_shaded_only_where_unsafe_whatever_the_others_are() {
+        let doc = include_str!("../../docs/case-format.md");
+        let start = doc.find("name = \"two-state example\"").expect("the example");
+        let end = start + doc[start..].find("```").expect("its end");
+        let case = smallgain_model::case_file::parse(&doc[start..end], "example.toml")
+            .expect("parses");
+        assert_eq!(
+            super::unsafe_whatever_the_others(&case, "x", "far"),
+            vec![(-2.0, -1.5), (1.5, 2.0)]
+        );
+        assert!(super::unsafe_whatever_the_others(&case, "v", "far").is_empty());
+        let v = super::bands(&case, "v");
+        assert!(v.iter().all(|b| b.kind == super::BandKind::Initial), "{v:?}");
     }
 }

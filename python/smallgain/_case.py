@@ -9,7 +9,7 @@ import sys
 import tempfile
 import threading
 
-from . import _native, _toml
+from . import _native, _quiet, _toml
 from ._native import CaseError, Error
 
 # The worker processes of a run are this interpreter running the library's worker entry point
@@ -121,18 +121,25 @@ class Case:
         except CaseError as e:
             raise CaseError(_with_source_line(str(e), self.text)) from None
 
-    def run(self, workers=None, cache=None, progress=True, *, out=None, method=None,
-            in_process=False, plots=False, gain_rounds=None, job_timeout=None, forms=None):
+    def run(self, workers=None, cache=None, progress=None, *, out=None, method=None,
+            in_process=False, plots=False, gain_rounds=None, job_timeout=None, forms=None,
+            verbose=False):
         """Certifies the network: ``smallgain run`` (the same pipeline, cache and worker
         processes). Returns a :class:`Report` (also written to ``out``/report.json; default a
         fresh temporary directory).
 
         ``workers``: worker processes (default: available cores); ``in_process=True`` solves on
-        this thread instead. ``cache``: a result-cache directory. ``progress``: a tqdm bar when
-        tqdm is installed (else the CLI's progress lines on stderr). ``method``: search, fixed,
+        this thread instead. ``cache``: a result-cache directory. ``method``: search, fixed,
         relaxation or cegis. ``plots``: also write the CLI's plots next to the report.
         ``forms``: the certificate forms to try, e.g. ``"sos"`` for the paper's method alone or
         ``"tube,sos"`` (default: the case's ``[synthesis] forms``, else all).
+
+        Quiet by default: nothing is printed. What ``smallgain run`` would print (the summary,
+        warnings, notes) goes to the ``smallgain`` logger (warnings at WARNING, the rest at
+        INFO; ``logging.basicConfig(level=logging.INFO)`` shows it), and each finished job is a
+        DEBUG record. ``progress``: ``None`` (no progress), ``True`` (a tqdm bar; tqdm must be
+        installed) or a callable ``progress(done, total)`` called as jobs finish.
+        ``verbose=True`` prints the CLI's output on the terminal instead of logging it.
         """
         from ._report import Report
 
@@ -161,16 +168,18 @@ class Case:
             "worker_program": worker,
             "forms": forms,
         }
-        bar = _Bar() if progress else None
+        observer = _Progress(progress)
         # The worker pool's signal handling takes SIGINT while it runs; give it back after.
         main = threading.current_thread() is threading.main_thread()
         old = signal.getsignal(signal.SIGINT) if main else None
         try:
-            code, report = _native.run_case(path, json.dumps(options),
-                                            bar.update if bar and bar.ok else None)
+            with _quiet.captured(enabled=not verbose) as cap:
+                observer.file = cap.stderr
+                try:
+                    code, report = _native.run_case(path, json.dumps(options), observer.update)
+                finally:
+                    observer.close()
         finally:
-            if bar:
-                bar.close()
             if main and old is not None:
                 signal.signal(signal.SIGINT, old)
         return Report(report, exit_code=code)
@@ -179,30 +188,44 @@ class Case:
         return f"<smallgain.Case {self.name!r}: {self.count} subsystems, from {self.source}>"
 
 
-class _Bar:
-    """A tqdm bar fed by the pipeline's (done, total) observer (nothing without tqdm)."""
+class _Progress:
+    """The pipeline's (done, total) observer: a DEBUG record per finished job, and the caller's
+    ``progress``: a tqdm bar (``True``) or a callable."""
 
-    def __init__(self):
-        try:
-            # tqdm.auto's notebook bar needs ipywidgets; without it the plain bar, no warning.
-            import importlib.util
+    def __init__(self, progress):
+        self.bar, self.call, self.file = None, None, None
+        if progress is True:
+            try:
+                # tqdm.auto's notebook bar needs ipywidgets; without it the plain bar.
+                import importlib.util
 
-            if importlib.util.find_spec("ipywidgets") is not None:
-                from tqdm.auto import tqdm
-            else:
-                from tqdm import tqdm
-        except ImportError:
-            self.ok, self.bar = False, None
-            return
-        self.ok, self.bar, self._tqdm = True, None, tqdm
+                if importlib.util.find_spec("ipywidgets") is not None:
+                    from tqdm.auto import tqdm
+                else:
+                    from tqdm import tqdm
+            except ImportError:
+                raise ImportError("progress=True draws a tqdm bar: pip install tqdm (or pass "
+                                  "a callable progress(done, total))") from None
+            self._tqdm = tqdm
+        elif callable(progress):
+            self.call = progress
+        elif progress not in (None, False):
+            raise TypeError("progress: expected None, True (a tqdm bar) or a callable "
+                            f"progress(done, total), found {progress!r}")
+        self.tqdm = progress is True
 
     def update(self, done, total):
-        if self.bar is None:
-            self.bar = self._tqdm(total=total, desc="jobs", unit="job")
-        self.bar.total = total
-        self.bar.n = done
-        self.bar.refresh()
+        _quiet.log.debug("jobs %d/%d", done, total)
+        if self.call is not None:
+            self.call(done, total)
+        elif self.tqdm:
+            if self.bar is None:
+                self.bar = self._tqdm(total=total, desc="jobs", unit="job", file=self.file)
+            self.bar.total = total
+            self.bar.n = done
+            self.bar.refresh()
 
     def close(self):
         if self.bar is not None:
             self.bar.close()
+            self.bar = None

@@ -3,11 +3,12 @@ re-verification, Monte Carlo as arrays, sympy, and Jupyter display."""
 
 import html
 import json
+import logging
 import os
 
 import numpy as np
 
-from . import _native, _svg
+from . import _native, _quiet, _svg
 from ._native import CaseError, NoCertificate, Unverified
 
 OUTCOMES = {0: "verified", 1: "failed", 2: "bad input", 3: "no certificate",
@@ -235,23 +236,48 @@ class Report:
         raises :class:`Unverified` if a check fails, :class:`CaseError` if the report does not
         read or the case file it names cannot be read."""
         case = os.fspath(case) if case is not None else None
-        code = _native.verify_report(self.path, case, bool(embedded_case))
+        with _quiet.captured() as cap:
+            code = _native.verify_report(self.path, case, bool(embedded_case))
         if code == 0:
             return True
+        why = _failures(cap.lines)
         if code == 2:
-            raise CaseError(f"{self.path}: the report does not read (see the messages above)")
+            raise CaseError(f"{self.path}: the report does not read{why}")
         if code == 6:
             raise CaseError(f"{self.path}: the case file the report names cannot be read "
-                            "(pass case=PATH, or embedded_case=True)")
-        raise Unverified(f"{self.path}: verification failed (exit {code}; the failed checks "
-                         "are printed above)")
+                            f"(pass case=PATH, or embedded_case=True){why}")
+        raise Unverified(f"{self.path}: verification failed (exit {code}){why}")
 
     def simulate(self, runs=1000, seed=0, *, record=10, threads=None):
         """Monte Carlo of the whole network under the report's controllers (``smallgain
         simulate``'s experiment): a :class:`Simulation` with numpy arrays and the
         Clopper–Pearson interval."""
-        return Simulation(_native.simulate(self.path, int(runs), int(seed), int(record),
-                                           threads))
+        with _quiet.captured():
+            return Simulation(_native.simulate(self.path, int(runs), int(seed), int(record),
+                                               threads))
+
+    def to_pandas(self):
+        """The per-class table as a ``pandas.DataFrame``, one row per class of identical
+        subsystems (indexed by ``class``): members, representative, status, the certificate's
+        form and degrees, the subsystem bound ϰ and its breakdown (``eta_over_beta`` = η/β,
+        ``drift_term`` = ϰ − η/β, ``tail_term`` of a tube), and the reason when it has no
+        certificate. Needs pandas (``pip install pandas``)."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("Report.to_pandas needs pandas: pip install pandas") from None
+        stored = self.data.get("classes", [])
+        rows = []
+        for c in self.classes:
+            b = (stored[c["index"]].get("breakdown") or {}) if c["index"] < len(stored) else {}
+            rows.append({"class": c["index"], "members": c["members"],
+                         "representative": c["representative"], "status": c["status"],
+                         "form": b.get("form"), "barrier_degree": b.get("barrier_degree"),
+                         "controller_degree": b.get("controller_degree"), "bound": c["bound"],
+                         "eta_over_beta": b.get("eta_over_beta"),
+                         "drift_term": b.get("drift_term"), "tail_term": b.get("tail_term"),
+                         "reason": c["reason"], "key": c["key"]})
+        return pd.DataFrame(rows).set_index("class")
 
     def to_sympy(self):
         """Per class with a certificate: ``{"B": expr, "u": [...]}`` (sympy)."""
@@ -346,6 +372,12 @@ class Report:
     def __repr__(self):
         return (f"<smallgain.Report {self.case['name']!r}: P(satisfy) >= {self.lower_bound:.6f}"
                 f", {len(self._classes)} class(es), {self.path}>")
+
+
+def _failures(lines):
+    """The captured output's lines worth an exception message (warnings and failed checks)."""
+    keep = [ln for ln in lines if _quiet.level_of(ln) >= logging.WARNING or "FAILED" in ln]
+    return (":\n  " + "\n  ".join(keep[:20])) if keep else " (see the smallgain logger)"
 
 
 def _shown_lower(lower, upper):

@@ -9,6 +9,11 @@
 //! Rust panic is caught at the boundary and becomes `InternalError`, never a crash of the
 //! interpreter.
 
+// Feature pins (python/Cargo.toml): dependencies for their features only.
+use bitflags as _;
+use num_rational as _;
+use zerocopy as _;
+
 mod arrays;
 mod case;
 mod run;

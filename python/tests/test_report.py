@@ -70,7 +70,8 @@ def test_verify_passes_and_a_tampered_report_raises(room_run, tmp_path):
     data = json.loads(open(report.path).read())
     data["lower_bound"] = min(1.0, data["lower_bound"] + 0.05)
     (bad_dir / "report.json").write_text(json.dumps(data))
-    with pytest.raises(smallgain.Unverified):
+    # The failed checks are in the exception (the library prints nothing).
+    with pytest.raises(smallgain.Unverified, match="FAILED"):
         smallgain.Report.open(bad_dir / "report.json").verify()
     # A certificate changed in its printed text fails its re-proof.
     data = json.loads(open(report.path).read())

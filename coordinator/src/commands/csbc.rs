@@ -106,12 +106,7 @@ fn print_report(r: &SynthesisReport, coupled: bool) {
         print_tube(r, cert, t);
         return;
     }
-    if cert.method == CertificateMethod::Exp {
-        println!("  B(x)        = exp(q(x))");
-        println!("  q(x)        = {}", cert.barrier_text);
-    } else {
-        println!("  B(x)        = {}", cert.barrier_text);
-    }
+    crate::report::barrier_text::print_barrier(cert);
     for u in &cert.controller_text {
         println!("  u(x)        = {u}");
     }

@@ -49,13 +49,26 @@ pub fn simulate(o: &SimulateOptions) -> anyhow::Result<Outcome> {
         }
     };
     let summary = evidence::summarise(&l, &out, seed, notes);
-    let sim_file = dir.join("simulation.json");
+    // The adversarial stress test has files of its own: it never overwrites the simulation of
+    // the real model (simulation.json, the plots, report.md).
+    let sim_file = dir.join(if adversarial {
+        "simulation-adversarial.json"
+    } else {
+        "simulation.json"
+    });
     crate::output::write_atomic(
         &sim_file,
         serde_json::to_string_pretty(&summary)?.as_bytes(),
     )?;
-    let plots = crate::figures::PlotOptions::default();
-    let written = evidence::write_evidence(dir, &l, Some(&out), Some(&summary), latex, &plots)?;
+    let written: Vec<String> = if adversarial {
+        crate::figures::bound_plot(&dir.join("bound-adversarial"), &l, Some(&summary))?
+            .iter()
+            .map(|f| f.display().to_string())
+            .collect()
+    } else {
+        let plots = crate::figures::PlotOptions::default();
+        evidence::write_evidence(dir, &l, Some(&out), Some(&summary), latex, &plots)?
+    };
 
     println!("{}", l.case.name);
     println!(

@@ -181,15 +181,8 @@ fn certificates(s: &mut String, l: &Loaded) {
                 (cert.bound.value - ratio).max(0.0)
             );
         }
-        if cert.method == smallgain_barrier::CertificateMethod::Exp {
-            // The exponential form: the printed polynomial is the exponent.
-            let _ = writeln!(
-                s,
-                "- form: **exp** — B(x) = exp(q(x)), q(x) = {}",
-                code(&cert.barrier_text)
-            );
-        } else if cert.tube.is_none() {
-            let _ = writeln!(s, "- B(x) = {}", code(&cert.barrier_text));
+        if cert.tube.is_none() {
+            barrier_lines(s, cert);
         }
         for (u, txt) in t.inputs.iter().zip(&cert.controller_text) {
             let _ = writeln!(s, "- {u}(x) = {}", code(txt));
@@ -418,4 +411,35 @@ fn fmt_boxes(bs: &[smallgain_model::BoxSet]) -> String {
         return "everything".into();
     }
     bs.iter().map(fmt_box).collect::<Vec<_>>().join(" ∪ ")
+}
+
+/// The certificate's barrier as proved (`report/barrier_text.rs`): B (or, for `exp`, its
+/// exponent q) in the centred coordinates with their maps, and the user-unit expansion labelled
+/// as the approximation it is.
+fn barrier_lines(s: &mut String, cert: &smallgain_barrier::Certificate) {
+    use super::barrier_text::PrintedBarrier;
+    let p = PrintedBarrier::of(cert);
+    let exp = cert.method == smallgain_barrier::CertificateMethod::Exp;
+    let (f, head) = if exp {
+        ("q", "- form: **exp** — B(x) = exp(q(x)), ")
+    } else {
+        ("B", "- ")
+    };
+    if p.map.is_empty() {
+        let _ = writeln!(s, "{head}{f}(x) = {}", code(&p.proved));
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "{head}{f}(x) = {f}_c(z) with {} (the certificate as proved), {f}_c(z) = {}",
+        code(&p.map_text()),
+        code(&p.proved)
+    );
+    if let Some(a) = &p.approximation {
+        let _ = writeln!(
+            s,
+            "- {f}(x) ≈ {} (user-unit expansion, coefficients rounded: an approximation, not the certificate)",
+            code(a)
+        );
+    }
 }

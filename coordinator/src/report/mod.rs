@@ -6,6 +6,7 @@
 //! (`crate::evidence`, `crate::spec_simulate`, `crate::commands`). [`spec_report`] assembles a
 //! spec run's report, [`spec_md`] its `report.md`.
 
+pub mod barrier_text;
 pub mod figures_md;
 pub mod flags;
 pub mod latex;

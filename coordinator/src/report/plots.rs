@@ -343,6 +343,29 @@ pub(crate) fn log_label(y: &f64) -> String {
     }
 }
 
+/// The ticks of a log axis over `[lo, hi]`: the powers of ten in it, every `k` decades with
+/// `k` the smallest of 1, 2, 5, 10, 20, 50, … that gives at most `max` ticks (plotters' own
+/// choice labels one or two decades of an axis spanning 90). Multiples of `k` decades, so
+/// `1` is a tick whenever it is in range.
+pub(crate) fn decade_ticks(lo: f64, hi: f64, max: usize) -> Vec<f64> {
+    let (a, b) = (lo.max(1e-300).log10().ceil() as i32, hi.max(1e-300).log10().floor() as i32);
+    if b < a {
+        return vec![lo, hi];
+    }
+    let span = (b - a) as usize + 1;
+    let k = [1, 2, 5, 10, 20, 50, 100]
+        .into_iter()
+        .find(|&k| span.div_ceil(k) <= max.max(2))
+        .unwrap_or(100) as i32;
+    (a..=b)
+        .filter(|e| e.rem_euclid(k) == 0)
+        .map(|e| 10f64.powi(e))
+        .collect()
+}
+
+/// The most tick labels of a log axis (see [`decade_ticks`]).
+pub(crate) const LOG_TICKS: usize = 10;
+
 /// `10^floor(log10 v)` for a positive `v`, at least `1e-300`.
 pub(crate) fn decade_below(v: f64) -> f64 {
     10f64.powf(v.max(1e-300).log10().floor()).max(1e-300)
@@ -464,7 +487,12 @@ where
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(70)
-        .build_cartesian_2d(0.5f64..tmax as f64 + 0.5, (ylo..yhi).log_scale())?;
+        .build_cartesian_2d(
+            0.5f64..tmax as f64 + 0.5,
+            (ylo..yhi)
+                .log_scale()
+                .with_key_points(decade_ticks(ylo, yhi, LOG_TICKS)),
+        )?;
     chart
         .configure_mesh()
         .x_desc("horizon T (steps)")
@@ -594,5 +622,19 @@ mod tests {
         assert_eq!(log_label(&1.0), "1");
         assert_eq!(decade_below(3.2e-7), 1e-7);
         assert_eq!(wrap("a bb ccc dddd", 6), vec!["a bb", "ccc", "dddd"]);
+    }
+
+    /// A log axis over 90 decades gets a labelled power of ten every 10 decades, one over 3
+    /// decades every decade.
+    #[test]
+    fn log_axes_have_a_tick_every_k_decades() {
+        let t = decade_ticks(1e-91, 2.0, LOG_TICKS);
+        assert_eq!(t.len(), 10, "{t:?}");
+        assert_eq!(t.first(), Some(&1e-90));
+        assert_eq!(t.last(), Some(&1.0));
+        let labels: Vec<String> = t.iter().map(log_label).collect();
+        assert_eq!(labels[..2], ["1e-90".to_string(), "1e-80".to_string()]);
+        assert_eq!(decade_ticks(1e-3, 1.5, LOG_TICKS), vec![1e-3, 1e-2, 1e-1, 1.0]);
+        assert_eq!(decade_ticks(1e-30, 1.0, LOG_TICKS).len(), 7); // every 5 decades
     }
 }

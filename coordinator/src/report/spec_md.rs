@@ -112,8 +112,8 @@ pub fn render(case: &Case, r: &SpecReport, plots_dir: &Path, notes: &[String]) -
                 SynthesisOutcome::Verified { certificate } => {
                     let _ = writeln!(
                         s,
-                        "**verified**, B(x) = {}, subsystem bound {:?}",
-                        code(&certificate.barrier_text),
+                        "**verified**, {}, subsystem bound {:?}",
+                        super::barrier_text::inline_md(certificate),
                         certificate.bound.value
                     );
                     for (u, txt) in t.inputs.iter().zip(&certificate.controller_text) {

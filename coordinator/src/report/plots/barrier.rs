@@ -97,7 +97,12 @@ where
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, (y_lo..y_hi).log_scale())?;
+        .build_cartesian_2d(
+            x0..x1,
+            (y_lo..y_hi)
+                .log_scale()
+                .with_key_points(super::decade_ticks(y_lo, y_hi, super::LOG_TICKS)),
+        )?;
     chart
         .configure_mesh()
         .x_desc(&c.state)

@@ -53,17 +53,25 @@ where
     DB::ErrorType: 'static,
 {
     let (area, side) = split_legend(root)?;
-    let n_hi = (10.0 * s.crossing(1.0))
-        .max(10.0 * s.current as f64)
-        .min(1e300);
-    let n_hi = 10f64.powf(n_hi.log10().ceil());
+    // The axis ends just past the data: the last marked size (where the bound reaches 1) or
+    // this report's N, whichever is larger (not a decade or two beyond it).
+    let n_hi = (2.0 * s.crossing(1.0))
+        .max(2.0 * s.current as f64)
+        .clamp(10.0, 1e300);
     let y_lo = (decade_below(s.violation(1.0)) / 10.0).min(1e-3);
     let mut chart = ChartBuilder::on(&area)
         .caption(&s.title, ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(70)
-        .build_cartesian_2d((1f64..n_hi).log_scale(), (y_lo..2.0).log_scale())?;
+        .build_cartesian_2d(
+            (1f64..n_hi)
+                .log_scale()
+                .with_key_points(super::decade_ticks(1.0, n_hi, super::LOG_TICKS)),
+            (y_lo..2.0)
+                .log_scale()
+                .with_key_points(super::decade_ticks(y_lo, 2.0, super::LOG_TICKS)),
+        )?;
     chart
         .configure_mesh()
         .x_desc("network size N (subsystems)")
@@ -111,4 +119,47 @@ where
 /// Writes `stem.svg` and `stem.png` with the bound against the network size.
 pub fn scaling(stem: &Path, s: &Scaling) -> Result<Vec<PathBuf>, PlotError> {
     both(stem, (W, H), &|r| draw(r, s), &|r| draw(r, s))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The SVG's text elements (tick labels, legend, titles).
+    fn texts(svg: &str) -> Vec<String> {
+        svg.split("<text")
+            .skip(1)
+            .filter_map(|t| {
+                let body = &t[t.find('>')? + 1..];
+                Some(body[..body.find("</text>")?].to_string())
+            })
+            .collect()
+    }
+
+    /// The room's bound is ~4e-100 per subsystem: the y axis spans 100 decades and carries a
+    /// labelled decade every 10 or 20, the x axis ends just past where the bound reaches 1
+    /// (2.5e99), not decades beyond it.
+    #[test]
+    fn the_scaling_plot_has_decade_ticks_and_ends_near_the_data() {
+        let dir = tempfile::tempdir().expect("tmp");
+        let s = Scaling {
+            title: "certified bound against network size N".into(),
+            per_subsystem: 4e-100,
+            current: 1000,
+        };
+        let files = scaling(&dir.path().join("scaling"), &s).expect("drawn");
+        assert_eq!(files.len(), 2);
+        let svg = std::fs::read_to_string(dir.path().join("scaling.svg")).expect("svg");
+        let t = texts(&svg);
+        let decades: Vec<&String> = t.iter().filter(|x| x.starts_with("1e-")).collect();
+        assert!(decades.len() >= 5, "y tick labels: {t:?}");
+        for label in ["1e-100", "1e-80", "1e-60", "1e-40", "1e-20"] {
+            assert!(t.iter().any(|x| x == label), "no y tick {label} in {t:?}");
+        }
+        // The x axis: labelled decades up to 1e99, none past the data.
+        assert!(t.iter().any(|x| x == "1e90"), "{t:?}");
+        assert!(!t.iter().any(|x| x == "1e100" || x == "1e101"), "{t:?}");
+        assert!(t.iter().any(|x| x.contains("network size N")), "{t:?}");
+        assert!(t.iter().any(|x| x.contains("P(violation)")), "{t:?}");
+    }
 }
