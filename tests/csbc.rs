@@ -236,3 +236,69 @@ fn method_sos_gets_an_sos_certificate_and_the_form_is_named_first() {
         "{out}"
     );
 }
+
+/// A printed polynomial at a point (`vars` by name): the tool's text, parsed back.
+fn eval_printed(text: &str, vars: &[(&str, f64)]) -> f64 {
+    let poly = smallgain_poly::parse_poly(
+        text,
+        &|n| {
+            vars.iter()
+                .any(|v| v.0 == n)
+                .then(|| smallgain_poly::Var::new(n))
+        },
+        &|_| None,
+    )
+    .unwrap_or_else(|e| panic!("{text}: {e}"));
+    poly.eval_with(|v| vars.iter().find(|x| x.0 == v.name()).map(|x| x.1))
+        .expect("every variable given")
+}
+
+/// Issue #30 item 3: what `csbc` prints as B is the certificate as proved — the centred text
+/// with its map, parsed back, equals the verified certificate (`barrier_centred_text` at
+/// z = (T − c)/h) at every point — and the rounded user-unit expansion is labelled an
+/// approximation, never `B(x) =`.
+#[test]
+fn the_printed_b_is_the_proved_certificate() {
+    let args = ["examples/room.toml", "--method", "fixed", "--forms", "sos"];
+    let (code, v) = csbc_json(&args);
+    assert_eq!(code, 0, "{v}");
+    let proof = &v["outcome"]["certificate"]["proof"];
+    let centred = proof["barrier_centred_text"].as_str().expect("centred text");
+    let axis = &proof["centring"][0];
+    let (c, h) = (
+        axis["centre"].as_f64().expect("centre"),
+        axis["half_width"].as_f64().expect("half width"),
+    );
+    let mut a = vec!["csbc"];
+    a.extend_from_slice(&args);
+    let o = smallgain(&a);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = stdout(&o);
+    let line = |prefix: &str| {
+        out.lines()
+            .find_map(|l| l.trim_start().strip_prefix(prefix))
+            .unwrap_or_else(|| panic!("no `{prefix}` line in\n{out}"))
+            .trim()
+            .to_string()
+    };
+    let printed = line("B_c(z)      =");
+    assert_eq!(line("z           :"), format!("z_T = (T - {c:?})/{h:?}"));
+    for t in [1.0, 17.0, 19.5, 19.75, 20.0, 23.0, 35.0, 50.0] {
+        let z = (t - c) / h;
+        assert_eq!(
+            eval_printed(&printed, &[("z_T", z)]),
+            eval_printed(centred, &[("T", z)]),
+            "at T = {t}"
+        );
+    }
+    // The user-unit expansion is printed only as an approximation.
+    assert!(
+        out.contains("B(x) approx =") && out.contains("not the certificate"),
+        "{out}"
+    );
+    assert!(
+        !out.lines().any(|l| l.trim_start().starts_with("B(x)        = ")
+            && !l.contains("B_c(z)")),
+        "{out}"
+    );
+}
