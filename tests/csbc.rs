@@ -263,7 +263,9 @@ fn the_printed_b_is_the_proved_certificate() {
     let (code, v) = csbc_json(&args);
     assert_eq!(code, 0, "{v}");
     let proof = &v["outcome"]["certificate"]["proof"];
-    let centred = proof["barrier_centred_text"].as_str().expect("centred text");
+    let centred = proof["barrier_centred_text"]
+        .as_str()
+        .expect("centred text");
     let axis = &proof["centring"][0];
     let (c, h) = (
         axis["centre"].as_f64().expect("centre"),
@@ -297,8 +299,8 @@ fn the_printed_b_is_the_proved_certificate() {
         "{out}"
     );
     assert!(
-        !out.lines().any(|l| l.trim_start().starts_with("B(x)        = ")
-            && !l.contains("B_c(z)")),
+        !out.lines()
+            .any(|l| l.trim_start().starts_with("B(x)        = ") && !l.contains("B_c(z)")),
         "{out}"
     );
 }

@@ -67,11 +67,18 @@ fn coupling_matrix_chain_with_fewer_neighbours_simulates_consistently() {
     assert_consistent(&o, &sim);
     assert!(stdout(&o).contains("adversarial"), "{}", stdout(&o));
     // Its own files, named on stdout; the real model's are untouched.
-    for f in ["simulation-adversarial.json", "bound-adversarial.png", "bound-adversarial.svg"] {
+    for f in [
+        "simulation-adversarial.json",
+        "bound-adversarial.png",
+        "bound-adversarial.svg",
+    ] {
         assert!(tmp.path().join(f).exists(), "{f}");
         assert!(stdout(&o).contains(f), "{f} not named in\n{}", stdout(&o));
     }
-    assert_eq!(std::fs::read(tmp.path().join("bound.png")).expect("png"), real_bound);
+    assert_eq!(
+        std::fs::read(tmp.path().join("bound.png")).expect("png"),
+        real_bound
+    );
     assert_eq!(
         std::fs::read(tmp.path().join("simulation.json")).expect("json"),
         real_sim

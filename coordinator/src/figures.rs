@@ -475,7 +475,12 @@ pub fn unsafe_whatever_the_others(case: &Case, state: &str, name: &str) -> Vec<(
         let hi = ivs.iter().map(|i| i.hi).fold(f64::NEG_INFINITY, f64::max);
         (lo, hi)
     };
-    let others: Vec<&String> = case.subsystem.states.iter().filter(|s| *s != state).collect();
+    let others: Vec<&String> = case
+        .subsystem
+        .states
+        .iter()
+        .filter(|s| *s != state)
+        .collect();
     case.regions
         .iter()
         .filter(|r| r.name == name && r.set.ineqs.is_empty())
@@ -624,16 +629,21 @@ mod tests {
     #[test]
     fn a_union_of_boxes_is_shaded_only_where_unsafe_whatever_the_others_are() {
         let doc = include_str!("../../docs/case-format.md");
-        let start = doc.find("name = \"two-state example\"").expect("the example");
+        let start = doc
+            .find("name = \"two-state example\"")
+            .expect("the example");
         let end = start + doc[start..].find("```").expect("its end");
-        let case = smallgain_model::case_file::parse(&doc[start..end], "example.toml")
-            .expect("parses");
+        let case =
+            smallgain_model::case_file::parse(&doc[start..end], "example.toml").expect("parses");
         assert_eq!(
             super::unsafe_whatever_the_others(&case, "x", "far"),
             vec![(-2.0, -1.5), (1.5, 2.0)]
         );
         assert!(super::unsafe_whatever_the_others(&case, "v", "far").is_empty());
         let v = super::bands(&case, "v");
-        assert!(v.iter().all(|b| b.kind == super::BandKind::Initial), "{v:?}");
+        assert!(
+            v.iter().all(|b| b.kind == super::BandKind::Initial),
+            "{v:?}"
+        );
     }
 }

@@ -129,7 +129,11 @@ pub fn inline_md(c: &Certificate) -> String {
     if p.map.is_empty() {
         format!("{exp}{f}(x) = `{}`", p.proved)
     } else {
-        format!("{exp}{f}(x) = {f}_c(z) with `{}`, {f}_c(z) = `{}`", p.map_text(), p.proved)
+        format!(
+            "{exp}{f}(x) = {f}_c(z) with `{}`, {f}_c(z) = `{}`",
+            p.map_text(),
+            p.proved
+        )
     }
 }
 
@@ -190,6 +194,9 @@ mod tests {
         let p = PrintedBarrier::of_texts("2.0*T - 1.0", &[], CENTRED);
         assert_eq!(p.proved, "2.0*T - 1.0");
         assert!(p.map.is_empty() && p.approximation.is_none());
-        assert_eq!(p.eval_at(&HashMap::from([("T".to_string(), 3.0)])), Some(5.0));
+        assert_eq!(
+            p.eval_at(&HashMap::from([("T".to_string(), 3.0)])),
+            Some(5.0)
+        );
     }
 }

@@ -348,7 +348,10 @@ pub(crate) fn log_label(y: &f64) -> String {
 /// choice labels one or two decades of an axis spanning 90). Multiples of `k` decades, so
 /// `1` is a tick whenever it is in range.
 pub(crate) fn decade_ticks(lo: f64, hi: f64, max: usize) -> Vec<f64> {
-    let (a, b) = (lo.max(1e-300).log10().ceil() as i32, hi.max(1e-300).log10().floor() as i32);
+    let (a, b) = (
+        lo.max(1e-300).log10().ceil() as i32,
+        hi.max(1e-300).log10().floor() as i32,
+    );
     if b < a {
         return vec![lo, hi];
     }
@@ -359,7 +362,8 @@ pub(crate) fn decade_ticks(lo: f64, hi: f64, max: usize) -> Vec<f64> {
         .unwrap_or(100) as i32;
     (a..=b)
         .filter(|e| e.rem_euclid(k) == 0)
-        .map(|e| 10f64.powi(e))
+        // `1eN` read as a number is the f64 nearest 10^N (`powi` is not, far from 1).
+        .filter_map(|e| format!("1e{e}").parse().ok())
         .collect()
 }
 
@@ -634,7 +638,10 @@ mod tests {
         assert_eq!(t.last(), Some(&1.0));
         let labels: Vec<String> = t.iter().map(log_label).collect();
         assert_eq!(labels[..2], ["1e-90".to_string(), "1e-80".to_string()]);
-        assert_eq!(decade_ticks(1e-3, 1.5, LOG_TICKS), vec![1e-3, 1e-2, 1e-1, 1.0]);
+        assert_eq!(
+            decade_ticks(1e-3, 1.5, LOG_TICKS),
+            vec![1e-3, 1e-2, 1e-1, 1.0]
+        );
         assert_eq!(decade_ticks(1e-30, 1.0, LOG_TICKS).len(), 7); // every 5 decades
     }
 }

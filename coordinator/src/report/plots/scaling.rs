@@ -68,9 +68,11 @@ where
             (1f64..n_hi)
                 .log_scale()
                 .with_key_points(super::decade_ticks(1.0, n_hi, super::LOG_TICKS)),
-            (y_lo..2.0)
-                .log_scale()
-                .with_key_points(super::decade_ticks(y_lo, 2.0, super::LOG_TICKS)),
+            (y_lo..2.0).log_scale().with_key_points(super::decade_ticks(
+                y_lo,
+                2.0,
+                super::LOG_TICKS,
+            )),
         )?;
     chart
         .configure_mesh()
@@ -131,7 +133,7 @@ mod tests {
             .skip(1)
             .filter_map(|t| {
                 let body = &t[t.find('>')? + 1..];
-                Some(body[..body.find("</text>")?].to_string())
+                Some(body[..body.find("</text>")?].trim().to_string())
             })
             .collect()
     }
