@@ -509,10 +509,13 @@ mod tests {
         assert_eq!(for_job(&[], Effort::Full, 1), all);
         assert_eq!(
             for_job(&[], Effort::Configured, 1),
-            vec![Form::Tube, Form::Sos]
+            vec![Form::Tube, Form::Sos, Form::Grid]
         );
         let exp = vec!["exp".to_string()];
         assert_eq!(for_job(&exp, Effort::Configured, 1), vec![Form::Exp]);
-        assert_eq!(names(&without(&all, Form::Tube)), vec!["exp", "sos"]);
+        assert_eq!(
+            names(&without(&all, Form::Tube)),
+            vec!["exp", "sos", "grid"]
+        );
     }
 }
