@@ -62,16 +62,9 @@ pub fn run(a: &RunOptions) -> anyhow::Result<Outcome> {
             Vec::new(),
         ),
         None => {
-            let (classes, mut jobs, workers, mut collected) = solve_exact(&mut pipeline, &input)?;
-            let passes = crate::effort::Passes {
-                classes: &classes,
-                states: &case.subsystem.states,
-                deadline: t0 + budget,
-                slots: a.runtime.threads(),
-            };
-            let efforts =
-                crate::effort::later_passes(&mut pipeline, &passes, &mut jobs, &mut collected);
-            (classes, jobs, workers, collected, Vec::new(), efforts)
+            let deadline = t0 + budget;
+            let (e, efforts) = solve_with_passes(&mut pipeline, &input, deadline, a)?;
+            (e.0, e.1, e.2, e.3, Vec::new(), efforts)
         }
     };
     let (bound, gain_rounds) = pipeline.tighten_gains(
@@ -222,6 +215,25 @@ type Exact = (
     Option<Vec<crate::executor::WorkerStats>>,
     Collected,
 );
+
+/// [`solve_exact`], then the passes after the first (`crate::effort`) until `deadline`: the
+/// solved classes and each class's effort record.
+fn solve_with_passes(
+    pipeline: &mut Pipeline,
+    input: &CaseInput,
+    deadline: Instant,
+    a: &RunOptions,
+) -> anyhow::Result<(Exact, Vec<crate::report::schema::ClassEffort>)> {
+    let (classes, mut jobs, workers, mut collected) = solve_exact(pipeline, input)?;
+    let passes = crate::effort::Passes {
+        classes: &classes,
+        states: &input.case.subsystem.states,
+        deadline,
+        slots: a.runtime.threads(),
+    };
+    let efforts = crate::effort::later_passes(pipeline, &passes, &mut jobs, &mut collected);
+    Ok(((classes, jobs, workers, collected), efforts))
+}
 
 /// Solves the exact classes (one job per class of identical subsystems) at the first pass's
 /// effort (`crate::effort`: the passes after it follow the bound).
