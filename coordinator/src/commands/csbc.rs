@@ -80,7 +80,7 @@ pub fn forms_summary(reports: &[SynthesisReport]) -> Vec<String> {
 fn print_grid(
     r: &SynthesisReport,
     cert: &Certificate,
-    g: &smallgain_barrier::forms::grid::GridCertificate,
+    g: &smallgain_barrier::forms::grid::GridTable,
 ) {
     let axes: Vec<String> = g
         .states

@@ -76,7 +76,7 @@ pub struct ClassExport {
     pub tube: Option<Vec<(String, f64, f64)>>,
     /// The grid form's table (`form = grid`): cuts per state and `log10 B_k(cell)` per step,
     /// as in report.json (docs/report-schema.md).
-    pub grid: Option<smallgain_barrier::forms::grid::GridCertificate>,
+    pub grid: Option<smallgain_barrier::forms::grid::GridTable>,
 }
 
 fn poly(p: &smallgain_poly::Poly, text: &str, states: &[String]) -> PolyExport {

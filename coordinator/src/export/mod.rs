@@ -97,7 +97,7 @@ pub struct ClassCertificate {
     /// The tube's invariant box `(state, lo, hi)`; `None` for a barrier.
     pub tube: Option<Vec<(String, f64, f64)>>,
     /// The grid form's table; `None` for the other forms.
-    pub grid: Option<smallgain_barrier::forms::grid::GridCertificate>,
+    pub grid: Option<smallgain_barrier::forms::grid::GridTable>,
 }
 
 /// What is exported from a report: the case's names and every class.

@@ -208,7 +208,7 @@ pub struct Certificate {
     /// The tube, for `method = tube` only.
     pub tube: Option<crate::forms::tube::TubeProof>,
     /// The table, for `method = grid` only.
-    pub grid: Option<crate::forms::grid::GridCertificate>,
+    pub grid: Option<crate::forms::grid::GridTable>,
     /// The event the bound covers at leaving `X` ([`crate::exit`]), from the verification.
     pub certified_event: crate::exit::CertifiedEvent,
 }
