@@ -262,7 +262,8 @@ fn the_printed_b_is_the_proved_certificate() {
     let args = ["examples/room.toml", "--method", "fixed", "--forms", "sos"];
     let (code, v) = csbc_json(&args);
     assert_eq!(code, 0, "{v}");
-    let proof = &v["outcome"]["certificate"]["proof"];
+    // `csbc --json` prints one entry per subsystem solved.
+    let proof = &v[0]["outcome"]["certificate"]["proof"];
     let centred = proof["barrier_centred_text"]
         .as_str()
         .expect("centred text");

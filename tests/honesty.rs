@@ -96,6 +96,10 @@ fn a_bound_below_require_exits_5_is_flagged_and_diagnosed() {
         "--in-process",
         "--forms",
         "sos",
+        // One pass as configured: the full pass (degree ladder) proves this system well,
+        // and this test is about what a weak bound prints.
+        "--budget",
+        "0.000001",
     ];
     let mut with_diag = args.to_vec();
     with_diag.push("--diagnose");
@@ -289,6 +293,9 @@ fn a_trivial_bound_spread_over_many_classes_is_not_swept_unless_asked() {
             "--forms",
             "sos",
             "--in-process",
+            // One pass as configured (no full pass for the dominant rooms).
+            "--budget",
+            "0.000001",
         ];
         args.extend_from_slice(extra);
         let o = out.to_string_lossy().into_owned();

@@ -183,6 +183,11 @@ fn run_cmd(case: &str, out: &Path, args: &[&str]) -> Command {
         // The bound of 200 degree-2 rooms is trivial: no automatic diagnosis, whose extra
         // solves would go through the agents too and spoil the job counts.
         "--no-diagnose",
+        // One pass per class as configured: further passes for the dominant classes would
+        // depend on the wall clock (the budget) and spoil both the job counts and the
+        // comparison with the in-process report.
+        "--budget",
+        "0.000001",
         "--out",
     ])
     .arg(out)
