@@ -170,9 +170,10 @@ fn check_common_plots(dir: &Path, subsystems: usize) {
 #[test]
 fn run_plots_on_the_room_and_kuramoto() {
     let tmp = tempfile::tempdir().expect("tmp");
-    // The room (default forms: the tube wins): the certificate plot is its invariant box.
+    // The room with the tube form alone: the certificate plot is its invariant box (the grid
+    // form wins by default).
     let room = tmp.path().join("room");
-    let r = run_plots(&room, None, &["--plot-subsystems", "12"]);
+    let r = run_plots(&room, None, &["--plot-subsystems", "12", "--forms", "tube"]);
     assert_eq!(r["classes"][0]["breakdown"]["form"], "tube");
     check_common_plots(&room, 12);
     let cert = decode(&room.join("certificate.png"));

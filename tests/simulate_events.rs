@@ -13,8 +13,14 @@ fn json(p: &Path) -> serde_json::Value {
 }
 
 fn run(case: &str, dir: &Path) -> std::process::Output {
+    run_with(case, dir, &[])
+}
+
+fn run_with(case: &str, dir: &Path, extra: &[&str]) -> std::process::Output {
     let out = dir.to_string_lossy().into_owned();
-    let o = smallgain(&["run", case, "--out", &out, "--in-process"]);
+    let mut a = vec!["run", case, "--out", &out, "--in-process"];
+    a.extend_from_slice(extra);
+    let o = smallgain(&a);
     assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
     o
 }
@@ -124,7 +130,12 @@ fn leaving_x_is_warned_certified_and_judged_as_certified() {
 #[test]
 fn the_exit_obligation_is_enforced_by_verify() {
     let tmp = tempfile::tempdir().expect("tmp");
-    run("examples/tank-leaves-x.toml", tmp.path());
+    // The polynomial barrier's exit obligation (the grid form certifies event (i) outright).
+    run_with(
+        "examples/tank-leaves-x.toml",
+        tmp.path(),
+        &["--forms", "sos"],
+    );
     let path = tmp.path().join("report.json");
     let honest = std::fs::read_to_string(&path).expect("report");
     // Claiming the stronger event "reach Xu or leave X" for a barrier below β outside X.

@@ -51,12 +51,7 @@ fn a_weighted_networkx_edge_list_runs_and_verifies() {
     let r = report(&work.join("out"));
     // Rooms 0 and 3 (corridor + weight 1) are one class; rooms 1 and 2 each receive a weight
     // 0.5 from the middle wall, in a different position: three classes in all.
-    let class_of: Vec<u64> = r["class_of"]
-        .as_array()
-        .expect("class_of")
-        .iter()
-        .map(|c| c.as_u64().expect("index"))
-        .collect();
+    let class_of: Vec<usize> = serde_json::from_value(r["class_of"].clone()).expect("class_of");
     assert_eq!(class_of.len(), 4, "{class_of:?}");
     assert_eq!(class_of[0], class_of[3], "{class_of:?}");
     assert_ne!(class_of[1], class_of[0], "{class_of:?}");

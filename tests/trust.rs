@@ -24,6 +24,8 @@ fn run_forms(
     let o = out.to_string_lossy().into_owned();
     let mut c = Command::new(env!("CARGO_BIN_EXE_smallgain"));
     // The paper's SOS form alone: these tests tamper with a barrier's printed coefficients.
+    // One pass (`--budget`: no later pass starts), so each job, forged or tampered, is met
+    // once; the effort tests show the later passes.
     c.args([
         "run",
         case,
@@ -33,6 +35,8 @@ fn run_forms(
         "exact",
         "--forms",
         forms,
+        "--budget",
+        "0.000001",
         "--out",
         &o,
     ])

@@ -129,9 +129,12 @@ pub enum Next {
 }
 
 /// The decision for a class contributing `contribution = members·ϰ` to the union bound's
-/// `sum`, with bound `bound`, whose next pass would try something new (`differs`).
+/// `sum`, with bound `bound`, whose next pass would try something new (`differs`). Only the
+/// share decides: a class that dominates a tiny sum still gets its pass (the worker's
+/// portfolio skips the costly forms after a bound ≤ [`forms::NEGLIGIBLE`], but the grid's table
+/// runs, and it is what brings such a bound near the truth).
 pub fn decide(contribution: f64, sum: f64, bound: f64, differs: bool) -> Next {
-    let negligible = bound <= forms::NEGLIGIBLE
+    let negligible = bound.is_nan()
         || contribution.is_nan()
         || contribution <= 0.0
         || (sum > 0.0 && contribution < DONE_SHARE * sum);
@@ -393,11 +396,9 @@ mod tests {
             decide(0.3, sum, 0.1, false),
             Next::Stop(StopReason::NothingLeftToTry)
         );
-        // A bound negligible in itself, a zero contribution, a zero sum.
-        assert_eq!(
-            decide(1.0, 1.0, 1e-31, true),
-            Next::Stop(StopReason::Negligible)
-        );
+        // A bound negligible in itself that dominates the sum still gets its pass; a zero
+        // contribution, a zero sum do not.
+        assert_eq!(decide(1e-31, 1e-31, 1e-31, true), Next::Pass);
         assert_eq!(
             decide(0.0, 0.0, 0.0, true),
             Next::Stop(StopReason::Negligible)

@@ -359,8 +359,10 @@ fn finish(
         // trip of an honest value).
         certificate.bound.value >= b.value * (1.0 - f64::EPSILON),
         format!(
-            "{what}: bound {:.6e} (recomputed {:.6e}, Theorem 3.3 {:?})",
-            certificate.bound.value, b.value, b.case
+            "{what}: bound {:.6e} (recomputed {:.6e}, {})",
+            certificate.bound.value,
+            b.value,
+            b.case.source()
         ),
     );
     certificate.bound = b;

@@ -248,17 +248,17 @@ fn solve_boxes(
 }
 
 /// The case the sampled members are solved in: the case's forms without the exponential
-/// barrier. A sample serves two things — its controller starts the box's tube proof, and its
-/// bound is the estimate the k-d split stops on (within a factor of the box's). A box is
-/// proved by the tube form only, so an estimate from the exp form (often 10⁻³⁰ and below)
-/// cannot be approached by any split: the clustering would run to its box budget, solving
-/// more samples each round.
+/// barrier and the grid. A sample serves two things — its controller starts the box's tube
+/// proof, and its bound is the estimate the k-d split stops on (within a factor of the box's).
+/// A box is proved by the tube form only, so an estimate from the exp or grid form (often
+/// 10⁻³⁰ and below) cannot be approached by any split: the clustering would run to its box
+/// budget, solving more samples each round.
 fn sample_case(case: &Case) -> Case {
     let mut c = case.clone();
     use smallgain_barrier::forms::{names, selected, without, Form};
     let kept = names(&without(
-        &selected(&c.synthesis.forms).unwrap_or_default(),
-        Form::Exp,
+        &without(&selected(&c.synthesis.forms).unwrap_or_default(), Form::Exp),
+        Form::Grid,
     ));
     if !kept.is_empty() {
         c.synthesis.forms = kept;

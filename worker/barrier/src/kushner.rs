@@ -35,6 +35,20 @@ impl std::fmt::Display for KushnerCase {
     }
 }
 
+impl KushnerCase {
+    /// Where the bound comes from, for messages: `Theorem 3.3 (martingale case)`, or the form
+    /// whose own bound it is.
+    #[must_use]
+    pub fn source(self) -> String {
+        match self {
+            KushnerCase::Tube => "the tube form's bound".into(),
+            KushnerCase::Grid => "the grid form's table".into(),
+            KushnerCase::Trivial => "the trivial bound".into(),
+            case => format!("Theorem 3.3, {case} case"),
+        }
+    }
+}
+
 /// A reachability bound with the case it came from.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct KushnerBound {

@@ -11,8 +11,9 @@
 //! the compatibility of the network are stated over); subsystems with different weights are
 //! different classes, as for any heterogeneous parameter.
 
+use crate::generated;
 use crate::monolithic::{fields, number, CouplingFileError};
-use crate::types::{Case, Draw};
+use crate::types::Case;
 use smallgain_poly::{Expr, MulOp, Span};
 
 /// The edges of a file, `(from, to, weight)` in file order (weight 1 where none is given).
@@ -57,6 +58,46 @@ fn networkx_weight(data: &str, line: usize, col: usize) -> Result<f64, CouplingF
     number(value.trim(), line, col + data.find(':').unwrap_or(0) + 1)
 }
 
+/// Directed, weighted edges as a case gives them, inline or from a file: an undirected edge
+/// adds both directions; a self-loop and an edge given twice are refused.
+#[derive(Debug, Default)]
+pub struct EdgeSet {
+    edges: WeightedEdges,
+    seen: std::collections::HashSet<(usize, usize)>,
+}
+
+impl EdgeSet {
+    /// Adds `from → to` with `weight` (and `to → from` when `undirected`).
+    ///
+    /// # Errors
+    /// The message for a self-loop or for an edge already added.
+    pub fn add(
+        &mut self,
+        from: usize,
+        to: usize,
+        weight: f64,
+        undirected: bool,
+    ) -> Result<(), String> {
+        if from == to {
+            return Err(format!("edge {from} → {to} connects a subsystem to itself"));
+        }
+        let both = [(from, to), (to, from)];
+        for &(a, b) in &both[..if undirected { 2 } else { 1 }] {
+            if !self.seen.insert((a, b)) {
+                return Err(format!("edge {a} → {b} given twice"));
+            }
+            self.edges.push((a, b, weight));
+        }
+        Ok(())
+    }
+
+    /// The edges in the order they were added.
+    #[must_use]
+    pub fn into_edges(self) -> WeightedEdges {
+        self.edges
+    }
+}
+
 /// Parses an edge list over `n` subsystems. With `undirected`, each line adds both
 /// directions (what networkx writes for a `Graph`).
 ///
@@ -68,8 +109,7 @@ pub fn parse_edge_list(
     n: usize,
     undirected: bool,
 ) -> Result<WeightedEdges, CouplingFileError> {
-    let mut out = Vec::new();
-    let mut seen = std::collections::HashSet::new();
+    let mut edges = EdgeSet::default();
     for (ln, line) in text.lines().enumerate() {
         let line_no = ln + 1;
         // networkx's data column holds separators itself: split it off first.
@@ -111,26 +151,11 @@ pub fn parse_edge_list(
             (None, Some((at, d))) => networkx_weight(d, line_no, at)?,
             (None, None) => 1.0,
         };
-        if from == to {
-            return Err(err(
-                line_no,
-                1,
-                format!("edge {from} → {to} connects a subsystem to itself"),
-            ));
-        }
-        let pairs = if undirected {
-            vec![(from, to), (to, from)]
-        } else {
-            vec![(from, to)]
-        };
-        for (a, b) in pairs {
-            if !seen.insert((a, b)) {
-                return Err(err(line_no, 1, format!("edge {a} → {b} given twice")));
-            }
-            out.push((a, b, weight));
-        }
+        edges
+            .add(from, to, weight, undirected)
+            .map_err(|m| err(line_no, 1, m))?;
     }
-    Ok(out)
+    Ok(edges.into_edges())
 }
 
 /// The name of the weight parameter of in-neighbour group `g` (0-based).
@@ -174,15 +199,10 @@ pub fn apply_weights(case: &mut Case, weights: &[Vec<f64>]) -> Result<(), Weight
         return Err(WeightError::NothingToScale);
     }
     let groups = t.internal_inputs.len().div_ceil(m);
-    let taken = |name: &str| {
-        t.states.iter().any(|s| s == name)
-            || t.inputs.iter().any(|s| s == name)
-            || t.internal_inputs.iter().any(|s| s == name)
-            || t.parameters.contains_key(name)
-            || t.noise.iter().any(|s| s.0 == name)
-            || t.uncertain.iter().any(|s| s.0 == name)
-    };
-    if let Some(clash) = (0..groups).map(weight_name).find(|s| taken(s)) {
+    if let Some(clash) = (0..groups)
+        .map(weight_name)
+        .find(|s| generated::name_taken(t, s))
+    {
         return Err(WeightError::NameClash(clash));
     }
     if case
@@ -230,12 +250,7 @@ pub fn apply_weights(case: &mut Case, weights: &[Vec<f64>]) -> Result<(), Weight
             .iter()
             .map(|l| l.get(g).copied().unwrap_or(1.0))
             .collect();
-        let name = weight_name(g);
-        t.parameters
-            .insert(name.clone(), values.first().copied().unwrap_or(1.0));
-        if values.iter().any(|v| v.to_bits() != values[0].to_bits()) {
-            case.heterogeneity.draws.insert(name, Draw::List(values));
-        }
+        generated::per_subsystem_parameter(case, weight_name(g), values, 1.0);
     }
     Ok(())
 }

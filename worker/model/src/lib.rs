@@ -6,6 +6,7 @@
 pub mod case_file;
 pub mod edge_list;
 pub mod files;
+mod generated;
 mod hash;
 pub mod labels;
 pub mod limits;

@@ -12,7 +12,8 @@
 //! `A_self·x + A_1·w_1 + … + A_k·w_k + (g)`. Nodes with fewer in-neighbours than `k` get weight
 //! 0 on the missing inputs. Nodes with equal weights form one class.
 
-use super::types::{Case, Draw, Topology, Unconnected};
+use super::types::{Case, Topology, Unconnected};
+use crate::generated;
 use smallgain_poly::parse_expr;
 
 /// The coupling matrix as its non-zero entries.
@@ -240,14 +241,10 @@ pub fn partition(case: &mut Case, c: &Coupling) -> Result<(), PartitionError> {
         l.sort_by_key(|e| e.0);
     }
     let k = ins.iter().map(Vec::len).max().unwrap_or(0);
-    let taken = |name: &str| {
-        t.states.iter().any(|s| s == name)
-            || t.inputs.iter().any(|s| s == name)
-            || t.parameters.contains_key(name)
-            || t.noise.iter().any(|s| s.0 == name)
-            || t.uncertain.iter().any(|s| s.0 == name)
-    };
-    if let Some(clash) = generated_names(k).into_iter().find(|s| taken(s)) {
+    if let Some(clash) = generated_names(k)
+        .into_iter()
+        .find(|s| generated::name_taken(t, s))
+    {
         return Err(PartitionError::NameClash(clash));
     }
     let x = &c.state;
@@ -274,11 +271,7 @@ pub fn partition(case: &mut Case, c: &Coupling) -> Result<(), PartitionError> {
         ));
     }
     for (name, values) in lists {
-        t.parameters
-            .insert(name.clone(), values.first().copied().unwrap_or(0.0));
-        if values.iter().any(|v| v.to_bits() != values[0].to_bits()) {
-            case.heterogeneity.draws.insert(name, Draw::List(values));
-        }
+        generated::per_subsystem_parameter(case, name, values, 0.0);
     }
     let mut edges: Vec<(usize, usize)> = Vec::with_capacity(c.edges.len());
     for (i, l) in ins.iter().enumerate() {

@@ -8,7 +8,7 @@
 //!   name, a reason), the embedded case source at most [`MAX_CASE_SOURCE_BYTES`], checked on the
 //!   JSON value before any typed structure, polynomial or message is built from it;
 //! - every certificate carries only the fields of its form
-//!   (`smallgain_barrier::forms::fields`);
+//!   (`smallgain_barrier::forms::certified`: one type per form, unknown fields refused);
 //! - an error quotes at most [`EXCERPT_CHARS`] characters of the input ([`excerpt`]).
 //!
 //! docs/security.md ("Report caps") lists these limits.

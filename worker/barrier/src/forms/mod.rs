@@ -117,12 +117,16 @@ pub fn names(forms: &[Form]) -> Vec<String> {
 }
 
 /// The forms a job runs: the ones its case lists, or — when it lists none — the default
-/// portfolio for the job's effort (every form; without the exponential barrier unless
-/// [`Effort::runs_exp`] for a decrease proof over `variables` variables). A list that does
-/// not parse (the case file rejects unknown names) counts as none listed.
+/// portfolio for the job's effort: every form at [`Effort::Full`] (without the exponential
+/// barrier unless [`Effort::runs_exp`] for a decrease proof over `variables` variables); the
+/// tube and the polynomial barrier at [`Effort::Configured`] (the grid's table costs about as
+/// much as a degree ladder, so it goes where the bound is: a class whose contribution
+/// matters). A list that does not parse (the case file rejects unknown names) counts as none
+/// listed.
 pub fn for_job(names: &[String], effort: Effort, variables: usize) -> Vec<Form> {
     match selected(names) {
         Ok(forms) if !names.is_empty() => forms,
+        _ if effort == Effort::Configured => without(&without(&Form::ALL, Form::Exp), Form::Grid),
         _ if effort.runs_exp(variables) => Form::ALL.to_vec(),
         _ => without(&Form::ALL, Form::Exp),
     }
@@ -509,6 +513,10 @@ mod tests {
         assert_eq!(for_job(&[], Effort::Full, 1), all);
         assert_eq!(
             for_job(&[], Effort::Configured, 1),
+            vec![Form::Tube, Form::Sos]
+        );
+        assert_eq!(
+            for_job(&[], Effort::Full, 10_000),
             vec![Form::Tube, Form::Sos, Form::Grid]
         );
         let exp = vec!["exp".to_string()];

@@ -181,6 +181,16 @@ fn read_coupling_file(
     count: usize,
     parse: CouplingParser,
 ) -> R<monolithic::Entries> {
+    read_case_file(src, v, |text| parse(text, count))
+}
+
+/// Reads the file named at `v` (relative to the case file's folder, hashed into the case's
+/// files) and parses it; a parse error is located in that file.
+fn read_case_file<T>(
+    src: &Src,
+    v: &Val,
+    parse: impl FnOnce(&str) -> Result<T, monolithic::CouplingFileError>,
+) -> R<T> {
     let name = v.str(src, "a file name")?;
     let path = Path::new(src.file)
         .parent()
@@ -189,7 +199,7 @@ fn read_coupling_file(
     let text = src
         .read_named(name, &path)
         .map_err(|e| v.msg(src, format!("cannot read {}: {e}", path.display())))?;
-    parse(&text, count).map_err(|e| CaseError::Invalid {
+    parse(&text).map_err(|e| CaseError::Invalid {
         file: path.display().to_string(),
         line: e.line,
         column: e.column,
@@ -287,7 +297,7 @@ fn grid(src: &Src, t: &Tbl, count: usize) -> R<Topology> {
 
 /// `edges = [[from, to], [from, to, weight], ...]`.
 fn inline_edges(src: &Src, edges_v: &Val, count: usize, undirected: bool) -> R<WeightedEdges> {
-    let mut edges: WeightedEdges = Vec::new();
+    let mut edges = edge_list::EdgeSet::default();
     let what = "an edge `[from, to]` or `[from, to, weight]` of two subsystem indices";
     for e in &edges_v.array(src, "an array of `[from, to]` pairs or a file name")? {
         let pair = e.array(src, what)?;
@@ -302,43 +312,16 @@ fn inline_edges(src: &Src, edges_v: &Val, count: usize, undirected: bool) -> R<W
             Some(a) => a.num(src)?,
             None => 1.0,
         };
-        if from == to {
-            return Err(e.msg(
-                src,
-                format!("edge [{from}, {to}] connects a subsystem to itself"),
-            ));
-        }
-        let dirs = if undirected {
-            vec![(from, to), (to, from)]
-        } else {
-            vec![(from, to)]
-        };
-        for (a, b) in dirs {
-            if edges.iter().any(|x| (x.0, x.1) == (a, b)) {
-                return Err(e.msg(src, format!("duplicate edge [{a}, {b}]")));
-            }
-            edges.push((a, b, weight));
-        }
+        edges
+            .add(from, to, weight, undirected)
+            .map_err(|m| e.msg(src, m))?;
     }
-    Ok(edges)
+    Ok(edges.into_edges())
 }
 
 /// `edges = "file"`: an edge list relative to the case file's folder ([`edge_list`]).
 fn edges_file(src: &Src, v: &Val, count: usize, undirected: bool) -> R<WeightedEdges> {
-    let name = v.str(src, "a file name")?;
-    let path = Path::new(src.file)
-        .parent()
-        .unwrap_or(Path::new(""))
-        .join(name);
-    let text = src
-        .read_named(name, &path)
-        .map_err(|e| v.msg(src, format!("cannot read {}: {e}", path.display())))?;
-    edge_list::parse_edge_list(&text, count, undirected).map_err(|e| CaseError::Invalid {
-        file: path.display().to_string(),
-        line: e.line,
-        column: e.column,
-        key: String::new(),
-        message: e.message,
-        also: Vec::new(),
+    read_case_file(src, v, |text| {
+        edge_list::parse_edge_list(text, count, undirected)
     })
 }

@@ -41,7 +41,7 @@ fn network_and_topology() {
         ),
         5,
         "network.topology.edges[1]",
-        &["duplicate edge"],
+        &["given twice"],
     );
     check(
         &edit("topology = \"ring\"", "topology = { hypercube = 3 }"),
