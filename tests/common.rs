@@ -129,12 +129,24 @@ pub fn ipc_prefix(test: &str) -> String {
     format!("sgt{}{}_", std::process::id(), test)
 }
 
-/// The arguments of `smallgain run CASE --method fixed --classes exact EXTRA --out OUT`.
+/// The arguments of `smallgain run CASE --method fixed --classes exact --budget 1e-6 EXTRA
+/// --out OUT`: one pass (no later pass starts after the budget), so every job is sent once and
+/// runs of different executors do the same work whatever the machine's load (the effort tests
+/// show the later passes).
 pub fn fixed_run_args(case: &str, out: &str, extra: &[&str]) -> Vec<String> {
-    let mut a: Vec<String> = ["run", case, "--method", "fixed", "--classes", "exact"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let mut a: Vec<String> = [
+        "run",
+        case,
+        "--method",
+        "fixed",
+        "--classes",
+        "exact",
+        "--budget",
+        "0.000001",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     a.extend(extra.iter().map(|s| s.to_string()));
     a.extend(["--out".to_string(), out.to_string()]);
     a
