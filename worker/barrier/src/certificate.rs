@@ -12,7 +12,11 @@ use smallgain_poly::Poly;
 pub struct ConditionCheck {
     /// Condition name (`sos1`, `sos4[0]`, `input u ≥ lo`, …).
     pub name: String,
-    /// Smallest sampled value of `lhs − rhs` (dense grid + local refinement).
+    /// Smallest sampled value of `lhs − rhs` (dense grid + local refinement); NaN where the
+    /// condition was not sampled (a worker leaves it to the receiver), −∞ where the check failed
+    /// before sampling. JSON has no NaN or infinity: both are written as `null` and read back
+    /// as NaN ([`nullable_f64`]); the value is reported, never proved.
+    #[serde(deserialize_with = "nullable_f64")]
     pub sampled_min: f64,
     /// Rigorous lower bound of `lhs − rhs` from interval branch and bound, when proved.
     pub proved_lower_bound: Option<f64>,
@@ -22,6 +26,25 @@ pub struct ConditionCheck {
     pub witness: Option<Vec<(String, f64)>>,
     /// Boxes explored by branch and bound.
     pub boxes: usize,
+}
+
+/// An `f64` that a human-readable format (JSON) may hold as `null` (what serde_json writes for
+/// NaN and the infinities): `null` reads back as NaN. Binary formats carry the `f64` itself.
+fn nullable_f64<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    if d.is_human_readable() {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    } else {
+        f64::deserialize(d)
+    }
+}
+
+/// The sampled minimum as a message shows it.
+fn sampled_text(v: f64) -> String {
+    if v.is_nan() {
+        "not sampled".into()
+    } else {
+        format!("{v:.3e}")
+    }
 }
 
 /// The verification of a whole certificate.
@@ -41,9 +64,9 @@ impl Verification {
     pub fn first_failure(&self, witness_label: &str) -> Option<String> {
         self.conditions.iter().find(|c| !c.proved).map(|c| {
             format!(
-                "{} not proved (sampled minimum {:.3e}{})",
+                "{} not proved (sampled minimum {}{})",
                 c.name,
-                c.sampled_min,
+                sampled_text(c.sampled_min),
                 c.witness
                     .as_ref()
                     .map(|w| {
@@ -263,5 +286,45 @@ impl Certificate {
         self.barrier = barrier;
         self.controller = controller;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ConditionCheck;
+
+    fn check(sampled_min: f64) -> ConditionCheck {
+        ConditionCheck {
+            name: "sos4".into(),
+            sampled_min,
+            proved_lower_bound: None,
+            proved: false,
+            witness: None,
+            boxes: 0,
+        }
+    }
+
+    #[test]
+    fn an_unsampled_or_failed_condition_reads_back_from_json() {
+        for v in [f64::NAN, f64::NEG_INFINITY] {
+            let text = serde_json::to_string(&check(v)).expect("json");
+            assert!(text.contains("\"sampled_min\":null"), "{text}");
+            let back: ConditionCheck = serde_json::from_str(&text).expect("reads back");
+            assert!(back.sampled_min.is_nan());
+        }
+        let back: ConditionCheck =
+            serde_json::from_str(&serde_json::to_string(&check(-0.5)).expect("json"))
+                .expect("back");
+        assert_eq!(back.sampled_min, -0.5);
+        let msg = super::Verification {
+            conditions: vec![check(f64::NAN)],
+            verified: false,
+            seconds: 0.0,
+        }
+        .first_failure("at");
+        assert_eq!(
+            msg.as_deref(),
+            Some("sos4 not proved (sampled minimum not sampled)")
+        );
     }
 }
