@@ -34,6 +34,7 @@ mod simulate_events;
 mod soundness;
 mod spec;
 mod stdout;
+mod suite;
 mod topologies;
 mod trust;
 mod verify_forgeries;
