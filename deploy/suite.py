@@ -147,7 +147,11 @@ def judge(res: dict) -> None:
     non-trivial bound (a bound of 1 is never accepted, whatever the controller simulated), wall <= 60 s,
     verify passes."""
     sim = res.get("simulation") or {}
-    if "violation" not in sim or "p_violation" not in res:
+    if "p_violation" not in res:
+        return
+    if "violation" not in sim:
+        res["accepted"] = False
+        res["miss"] = ["no Monte Carlo estimate: `simulate` failed"] + (["verify"] if res.get("verify_exit") != 0 else [])
         return
     est = sim["violation"]
     res["ratio"] = (res["p_violation"] / est) if est > 0 else None
@@ -168,6 +172,14 @@ def fmt(x) -> str:
     if abs(x) >= 1e-3 and abs(x) < 1e4:
         return f"{x:.4g}"
     return f"{x:.3e}"
+
+
+def satisfy(r: dict) -> str:
+    """P(satisfy) as printed: `1 − p` where rounding would show 1."""
+    pv = r.get("p_violation")
+    if pv is not None and 0 < pv < 1e-3:
+        return f"1 − {fmt(pv)}"
+    return fmt(r.get("p_satisfy"))
 
 
 def table(results: list[dict], header: str) -> str:
@@ -191,7 +203,7 @@ def table(results: list[dict], header: str) -> str:
             if "interrupted" in r:
                 acc += f" ({r['interrupted']})"
         rows.append(
-            f"| `{r['case']}` | {r['published']} | {fmt(r.get('p_violation'))} | {fmt(r.get('p_satisfy'))} | {mc} "
+            f"| `{r['case']}` | {r['published']} | {fmt(r.get('p_violation'))} | {satisfy(r)} | {mc} "
             f"| {fmt(r.get('ratio'))} | {r.get('wall_seconds', '—')} | {r.get('jobs', '—')} | {verify} "
             f"| {', '.join(r.get('winners') or []) or '—'} | {acc} |"
         )
