@@ -201,6 +201,20 @@ fn certificate_plot(dir: &Path, l: &Loaded) -> anyhow::Result<Option<Vec<PathBuf
         return Ok(Some(barrier::tube(&stem, &tube_boxes(case, c, title))?));
     }
     let states = &e.states;
+    if let (Form::Grid, Some(g), 1) = (c.form, &c.grid, states.len()) {
+        let (lo, hi) = y_range(case, &states[0], &[]);
+        return Ok(Some(barrier::curve(
+            &stem,
+            &barrier::BarrierCurve {
+                title: format!("{title}: B_0 per cell, a step function"),
+                state: states[0].clone(),
+                points: grid_steps(&g.cuts[0], &g.log10_b[0], (lo, hi)),
+                eta: g.bound,
+                beta: 1.0,
+                bands: bands(case, &states[0]),
+            },
+        )?));
+    }
     if states.len() == 1 {
         let (lo, hi) = y_range(case, &states[0], &[]);
         let points = (0..=400)
@@ -236,6 +250,25 @@ pub fn plotted(c: &ClassCertificate, states: &[String], x: &[f64]) -> Option<f64
         return Some(q.min(EXP_CAP).exp());
     }
     c.barrier_at(states, x)
+}
+
+/// A one-state grid table's step `B_0` as a curve: each cell's value `min(10^log10 B, 1)`
+/// (at least 10⁻³⁰⁰, the plot's floor) at both its ends, and 1 outside the grid, over
+/// `[lo, hi]`.
+pub fn grid_steps(cuts: &[f64], log10_b: &[f64], (lo, hi): (f64, f64)) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(2 * log10_b.len() + 4);
+    let (first, last) = (cuts[0], cuts[cuts.len() - 1]);
+    if lo < first {
+        out.extend([(lo, 1.0), (first, 1.0)]);
+    }
+    for (w, &s) in cuts.windows(2).zip(log10_b) {
+        let v = 10f64.powf(s.clamp(-300.0, 0.0));
+        out.extend([(w[0], v), (w[1], v)]);
+    }
+    if hi > last {
+        out.extend([(last, 1.0), (hi, 1.0)]);
+    }
+    out
 }
 
 /// The largest exponent [`plotted`] draws (`exp(700)` is finite).
@@ -584,6 +617,26 @@ fn y_range(case: &Case, state: &str, values: &[Vec<f64>]) -> (f64, f64) {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_one_state_grid_is_plotted_as_a_step_function() {
+        let pts = super::grid_steps(&[1.0, 2.0, 4.0], &[-2.0, -1e300], (0.0, 5.0));
+        assert_eq!(
+            pts,
+            vec![
+                (0.0, 1.0),
+                (1.0, 1.0),
+                (1.0, 10f64.powf(-2.0)),
+                (2.0, 10f64.powf(-2.0)),
+                (2.0, 10f64.powf(-300.0)),
+                (4.0, 10f64.powf(-300.0)),
+                (4.0, 1.0),
+                (5.0, 1.0)
+            ]
+        );
+        // A grid covering the whole range adds no value 1 at the ends.
+        assert_eq!(super::grid_steps(&[0.0, 5.0], &[0.0], (0.0, 5.0)).len(), 2);
+    }
+
     #[test]
     fn spread_covers_the_network() {
         assert_eq!(super::spread(1000, 4), vec![0, 250, 500, 750]);

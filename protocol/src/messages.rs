@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 pub const PROTOCOL_MAGIC: u32 = 0x5347_5031; // "SGP1"
 
 /// Bumped whenever a message changes shape; a peer with another version is refused clearly.
-pub const PROTOCOL_VERSION: u32 = 5;
+pub const PROTOCOL_VERSION: u32 = 6;
 
 /// What goes on the wire: magic and version first (checked before the body is decoded).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

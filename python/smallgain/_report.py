@@ -53,7 +53,13 @@ class Certificate:
       ``indicator(x)`` is 1 inside it and 0 outside (what the tube proves: the state stays
       inside with probability at least ``1 - bound``); ``B`` raises ``TypeError``.
 
-    ``evaluate(x)`` is ``B`` for a barrier and the indicator for a tube."""
+    - ``grid``: a time-varying, piecewise-constant barrier: ``cuts`` (per state the cut points
+      of the axis) and ``log10_b`` (per step ``k`` the stored ``log10 B_k`` of every cell,
+      row-major, last state fastest). ``B(x, step=k)`` is ``min(B_k(cell(x)), 1)``, 1 outside
+      the grid (``step`` defaults to 0); a point on a face shared by two cells reads the cell
+      above it (both values are proved for it).
+
+    ``evaluate(x)`` is ``B`` for a barrier (``B_0`` for a grid) and the indicator for a tube."""
 
     def __init__(self, klass, entry, states, inputs, constants):
         c = entry["certificate"]
@@ -72,6 +78,9 @@ class Certificate:
         self.alpha, self.gain = c.get("alpha"), c.get("gain")
         self.tube = [tuple(t) for t in c["tube"]] if "tube" in c else None
         self.radius, self.tail = c.get("radius"), c.get("tail")
+        self.cuts = [list(a) for a in c["cuts"]] if "cuts" in c else None
+        self.log10_b = c.get("log10_b")
+        self.log10_bound = c.get("log10_bound")
         self._constants = constants
 
     def B(self, *xs, **kw):
@@ -82,7 +91,37 @@ class Certificate:
                             "the invariant box, 0 outside)")
         if self.form == "exp":
             return np.exp(self.q(*xs, **kw))
+        if self.form == "grid":
+            return self._grid_value(xs, kw)
         return _evaluate(self.barrier_text, self.states, self._constants, xs, kw)
+
+    def _grid_value(self, xs, kw):
+        """``min(B_k(cell(x)), 1)`` of a grid certificate, 1 outside the grid."""
+        kw = dict(kw)
+        step = int(kw.pop("step", 0))
+        row = np.minimum(np.power(10.0, np.asarray(self.log10_b[step], dtype=float)), 1.0)
+        at = [np.asarray(_evaluate(s, self.states, self._constants, xs, kw), dtype=float)
+              for s in self.states]
+        shape = np.broadcast(*at).shape
+        at = [np.broadcast_to(a, shape) for a in at]
+        flat = np.zeros(shape, dtype=np.int64)
+        outside = np.zeros(shape, dtype=bool)
+        for a, cuts in zip(at, self.cuts):
+            cuts = np.asarray(cuts, dtype=float)
+            n = len(cuts) - 1
+            i = np.clip(np.searchsorted(cuts, a, side="right") - 1, 0, n - 1)
+            outside |= (a < cuts[0]) | (a > cuts[-1]) | np.isnan(a)
+            flat = flat * n + i
+        return np.where(outside, 1.0, row[flat])[()]
+
+    def step_function(self, step=0, floor=-300.0):
+        """A one-state grid certificate's ``log10 min(B_k, 1)`` as a step function: the
+        arrays ``(x, y)`` with two points per cell (its ends), values below ``floor`` at it."""
+        if self.form != "grid" or len(self.cuts) != 1:
+            raise TypeError("a step function is drawn for a one-state grid certificate")
+        c = np.asarray(self.cuts[0], dtype=float)
+        v = np.clip(np.minimum(np.asarray(self.log10_b[step], dtype=float), 0.0), floor, 0.0)
+        return np.repeat(c, 2)[1:-1], np.repeat(v, 2)
 
     def q(self, *xs, **kw):
         """The exponent ``q(x)`` of an exponential certificate (``B = exp(q)``)."""
@@ -102,7 +141,8 @@ class Certificate:
         return inside.astype(float)[()]
 
     def evaluate(self, *xs, **kw):
-        """What the form means at the points: ``B`` for a barrier, the indicator for a tube."""
+        """What the form means at the points: ``B`` for a barrier (for a grid ``B_0`` of the
+        point's cell, 1 outside the grid), the indicator for a tube."""
         if self.form == "tube":
             return self.indicator(*xs, **kw)
         return self.B(*xs, **kw)
@@ -137,6 +177,9 @@ class Certificate:
         elif self.form == "tube":
             box = ", ".join(f"{s} in [{lo}, {hi}]" for s, lo, hi in self.tube)
             what = f"tube {box}"
+        elif self.form == "grid":
+            dims = " x ".join(str(len(c) - 1) for c in self.cuts)
+            what = f"grid table B_k(cell), {dims} cells, {len(self.log10_b)} steps"
         else:
             what = f"B = {self.barrier_text}"
         return (f"<smallgain.Certificate class {self.klass} ({self.form}, {self.status}): "
@@ -312,6 +355,11 @@ class Report:
             return _svg.plot([(x, cert.indicator(*args), f"1 inside the tube ({st[0]})")],
                              self._bands(), title=f"class {i}: the tube with the sets",
                              xlabel=st[0], ylabel="indicator")
+        if cert.form == "grid" and len(st) == 1:
+            sx, sy = cert.step_function()
+            return _svg.plot([(sx, sy, f"log10 B_0({st[0]}) per cell")], self._bands(),
+                             title=f"class {i}: the grid's B_0 (a step function) with the sets",
+                             xlabel=st[0], ylabel="log10 B_0")
         beta = np.full_like(x, cert.beta)
         label = f"B({st[0]}) = exp(q)" if cert.form == "exp" else f"B({st[0]})"
         return _svg.plot([(x, cert.B(*args), label), (x, beta, "β")], self._bands(),

@@ -134,3 +134,36 @@ def test_an_exp_certificate_is_b_equals_exp_q_and_a_tube_has_no_barrier(tmp_path
     np.testing.assert_array_equal(tube.indicator(xs), [0.0, 1.0, 1.0, 1.0, 0.0])
     np.testing.assert_array_equal(tube.evaluate(xs), tube.indicator(xs))
     assert "tube T in" in repr(tube)
+
+
+def test_a_grid_certificate_evaluates_its_table_and_plots_a_step_function(tmp_path):
+    """The grid form's evaluate(x) is B_0 of x's cell (1 outside the grid), read from the
+    stored log10 table; a one-state grid certificate is plotted as a step function."""
+    from conftest import room_tables
+
+    tables = room_tables(4)
+    name = tables.pop("name")
+    case = smallgain.Case(name, **tables)
+    report = case.run(workers=1, out=tmp_path / "grid", forms="grid")
+    g = report.certificate(0)
+    assert g.form == "grid" and g.barrier_text in (None, "0")
+    (cuts,) = g.cuts
+    row = g.log10_b[0]
+    assert len(row) == len(cuts) - 1
+    # Outside the grid (T = 10 is in Xu, beyond the grid's box) the value is 1.
+    assert g.evaluate(10.0) == 1.0 and g.evaluate(cuts[0] - 1e-9) == 1.0
+    # Inside: the cell's stored value, capped at 1.
+    for x in [19.5, 19.75, 20.0, 21.3, cuts[-1]]:
+        i = min(int(np.searchsorted(cuts, x, side="right")) - 1, len(row) - 1)
+        assert g.evaluate(x) == min(10.0 ** row[i], 1.0), x
+    xs = np.linspace(cuts[0], cuts[-1], 37).reshape(3, 12)
+    assert g.evaluate(xs).shape == (3, 12)
+    assert g.B(xs, step=len(g.log10_b) - 1).shape == (3, 12)
+    # X0 = [19.5, 20]: every value there is at most the bound (the max over X0's cells).
+    assert g.evaluate(np.linspace(19.5, 20.0, 51)).max() <= g.bound * (1 + 1e-12)
+    sx, sy = g.step_function()
+    assert len(sx) == len(sy) == 2 * len(row)
+    assert sx[0] == cuts[0] and sx[-1] == cuts[-1] and sy[0] == sy[1]
+    svg = report.plot_barrier(0)
+    assert "step function" in svg._repr_svg_()
+    assert "grid table" in repr(g)

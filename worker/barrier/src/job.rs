@@ -208,7 +208,11 @@ impl SubsystemJob {
             ControllerMethod::Cegis => super::synthesis::Effort::Configured,
             _ => self.settings.effort,
         };
-        super::forms::solve_portfolio(&problem, &forms, start, effort, |start, effort| {
+        let grid = super::forms::grid::GridSettings::with_cells(
+            self.case.synthesis.grid_cells,
+            problem.states.len(),
+        );
+        super::forms::solve_portfolio(&problem, &forms, start, effort, &grid, |start, effort| {
             if self.settings.method == ControllerMethod::Cegis {
                 return super::cegis::synthesize(&problem, &self.settings, start).map_err(
                     |source| JobError::Cegis {

@@ -172,6 +172,10 @@ pub struct SynthesisOptions {
     /// long the run may search, not what it proves: left out of every job (and its key).
     #[serde(default)]
     pub budget: Option<f64>,
+    /// The grid form's first grid: cells per axis (`[synthesis] grid_cells`; `None`: the
+    /// form's default, 200 for one state, 48 for two, 14 for three).
+    #[serde(default)]
+    pub grid_cells: Option<u32>,
 }
 
 impl Default for SynthesisOptions {
@@ -187,6 +191,7 @@ impl Default for SynthesisOptions {
             multiplier_degree: None,
             forms: Vec::new(),
             budget: None,
+            grid_cells: None,
         }
     }
 }

@@ -303,6 +303,7 @@ pub fn solve_portfolio<E>(
     forms: &[Form],
     start: Option<Vec<Poly>>,
     effort: Effort,
+    grid_settings: &grid::GridSettings,
     sos: impl FnMut(Option<Vec<Poly>>, Effort) -> Result<SynthesisReport, E>,
 ) -> Result<SynthesisReport, E> {
     let case_controller = start.clone().or_else(|| p.inputs.is_empty().then(Vec::new));
@@ -317,7 +318,7 @@ pub fn solve_portfolio<E>(
     let Some(controller) = controller else {
         return Ok(best);
     };
-    match try_grid(p, controller) {
+    match try_grid(p, controller, grid_settings) {
         Ok(g)
             if best.outcome.certificate().is_none() || g.outcome.bound() < best.outcome.bound() =>
         {
@@ -335,11 +336,14 @@ pub fn solve_portfolio<E>(
     }
 }
 
-/// The grid form with `controller` ([`grid::synthesize_proved`], default cells).
-fn try_grid(p: &CsbcProblem, controller: Vec<Poly>) -> Result<SynthesisReport, String> {
+/// The grid form with `controller` ([`grid::synthesize_proved`]).
+fn try_grid(
+    p: &CsbcProblem,
+    controller: Vec<Poly>,
+    st: &grid::GridSettings,
+) -> Result<SynthesisReport, String> {
     let t0 = Instant::now();
-    let (g, proof) = grid::synthesize_proved(p, &controller, &grid::GridSettings::default())
-        .map_err(|e| e.to_string())?;
+    let (g, proof) = grid::synthesize_proved(p, &controller, st).map_err(|e| e.to_string())?;
     let secs = t0.elapsed().as_secs_f64();
     let ver = grid::certificate::verification(&proof, p.horizon, secs);
     Ok(SynthesisReport {

@@ -29,6 +29,7 @@ pub(super) fn synthesis(
             "multiplier_degree",
             "forms",
             "budget",
+            "grid_cells",
         ],
     )?;
     let mut o = SynthesisOptions::default();
@@ -36,6 +37,7 @@ pub(super) fn synthesis(
     budget_margin_multipliers(src, t, &mut o)?;
     controller(src, t, sub, syms, &mut o)?;
     o.forms = forms(src, t)?;
+    o.grid_cells = grid_cells(src, t, sub.states.len())?;
     Ok(o)
 }
 
@@ -118,6 +120,38 @@ fn method(src: &Src, v: &Val) -> R<ControllerMethod> {
             }
         },
     )
+}
+
+/// The most cells the grid form's first grid may have (its cells per axis to the power of the
+/// states).
+pub const MAX_GRID_CELLS: u64 = 20_000;
+
+/// `grid_cells`: the grid form's cells per axis, from 2, with at most [`MAX_GRID_CELLS`] cells.
+fn grid_cells(src: &Src, t: &Tbl, states: usize) -> R<Option<u32>> {
+    let Some(v) = t.get("grid_cells") else {
+        return Ok(None);
+    };
+    let n = v.int_in(
+        src,
+        2,
+        i64::from(u32::MAX),
+        "a number of grid cells per axis from 2 (e.g. grid_cells = 400)",
+    )?;
+    let total = (n as u64).checked_pow(states as u32).unwrap_or(u64::MAX);
+    if total > MAX_GRID_CELLS {
+        return Err(v.msg(
+            src,
+            format!(
+                "grid_cells = {n} gives {n}^{states} cells, more than the {MAX_GRID_CELLS} the grid \
+                 form allows; expected at most {} per axis for {states} state(s)",
+                (1..=MAX_GRID_CELLS)
+                    .take_while(|k| k.checked_pow(states as u32).is_some_and(|c| c <= MAX_GRID_CELLS))
+                    .last()
+                    .unwrap_or(1)
+            ),
+        ));
+    }
+    Ok(Some(n as u32))
 }
 
 /// The largest `budget` a case may give (one week): a time, not a count to allocate.

@@ -117,13 +117,29 @@ impl Grid {
 
     /// The flat cells meeting the closed box `b` (per axis `(lo, hi)`, named by state order).
     pub fn cells_meeting(&self, b: &[(f64, f64)]) -> Vec<usize> {
+        self.cells_where(b, false)
+    }
+
+    /// The flat cells whose interior meets `b`'s along every axis where `b` has width (and
+    /// which meet `b` along the others): every point of `b` lies in one of these closed cells.
+    pub fn cells_meeting_interior(&self, b: &[(f64, f64)]) -> Vec<usize> {
+        self.cells_where(b, true)
+    }
+
+    fn cells_where(&self, b: &[(f64, f64)], open: bool) -> Vec<usize> {
         let ranges: Vec<Vec<usize>> = self
             .cuts
             .iter()
             .zip(b)
             .map(|(cuts, &(lo, hi))| {
                 (0..cuts.len() - 1)
-                    .filter(|&i| cuts[i] <= hi && cuts[i + 1] >= lo)
+                    .filter(|&i| {
+                        if open && lo < hi {
+                            cuts[i] < hi && cuts[i + 1] > lo
+                        } else {
+                            cuts[i] <= hi && cuts[i + 1] >= lo
+                        }
+                    })
                     .collect()
             })
             .collect();

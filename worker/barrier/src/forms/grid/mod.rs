@@ -22,6 +22,7 @@ pub mod bellman;
 pub mod cells;
 pub mod certificate;
 pub mod model;
+pub mod refine;
 pub mod round;
 
 #[cfg(test)]
@@ -148,8 +149,16 @@ pub enum GridError {
 pub struct GridSettings {
     /// Cells per axis (one entry per state); empty: [`GridSettings::default_cells`].
     pub cells: Vec<usize>,
-    /// The largest number of cells.
+    /// The largest number of cells (of the first grid and of every refined one).
     pub max_cells: usize,
+    /// Rounds of adaptive refinement ([`refine::refine`]); 0: the first grid only.
+    pub refine_rounds: u32,
+    /// The cells refinement may grow the grid to, as a multiple of the first grid's; `None`:
+    /// [`GridSettings::default_growth`].
+    pub refine_growth: Option<f64>,
+    /// The jump of `log10 B_k` between neighbouring free cells above which refinement halves
+    /// their intervals.
+    pub refine_threshold: f64,
 }
 
 impl Default for GridSettings {
@@ -157,19 +166,44 @@ impl Default for GridSettings {
         GridSettings {
             cells: Vec::new(),
             max_cells: 20_000,
+            refine_rounds: 1,
+            refine_growth: None,
+            refine_threshold: 0.05,
         }
     }
 }
 
 impl GridSettings {
-    /// Cells per axis when none are given: 400, 48 × 48 or 14 × 14 × 14.
+    /// Cells per axis of the first grid when none are given: 200 (refined to about 1000),
+    /// 48 × 48 or 14 × 14 × 14.
     pub fn default_cells(states: usize) -> Vec<usize> {
         let n = match states {
-            1 => 400,
+            1 => 200,
             2 => 48,
             _ => 14,
         };
         vec![n; states]
+    }
+}
+
+impl GridSettings {
+    /// How far refinement may grow the grid by default: 5× for one state (the Bellman step is
+    /// quadratic in the cells, so 200 refined to 1000 costs what 1000 uniform cells cost once,
+    /// spent where the table jumps); none for more states (48² cells are already slow).
+    pub fn default_growth(states: usize) -> f64 {
+        if states == 1 {
+            5.0
+        } else {
+            1.0
+        }
+    }
+
+    /// The settings with `cells` per axis for the first grid (`None`: the defaults).
+    pub fn with_cells(cells: Option<u32>, states: usize) -> GridSettings {
+        GridSettings {
+            cells: cells.map_or_else(Vec::new, |n| vec![n as usize; states]),
+            ..GridSettings::default()
+        }
     }
 }
 
@@ -233,7 +267,8 @@ fn bellman_step(lay: &Layout, next: &[f64]) -> Vec<Option<f64>> {
 }
 
 /// `ln ϰ` rounded up from step 0: the largest value of a cell meeting `X0` (0 when `X0` is not
-/// inside the grid's box).
+/// inside the grid's box). Along an axis where `X0` has width, a cell counts when its interior
+/// meets `X0`'s: every point of `X0` lies in such a (closed) cell, whose inequality covers it.
 pub(crate) fn ln_kappa(p: &CsbcProblem, grid: &Grid, step0: &[f64]) -> f64 {
     let mut k = f64::NEG_INFINITY;
     for x0 in &p.initial {
@@ -243,7 +278,7 @@ pub(crate) fn ln_kappa(p: &CsbcProblem, grid: &Grid, step0: &[f64]) -> f64 {
         if !grid.covers(&b) {
             return 0.0;
         }
-        for c in grid.cells_meeting(&b) {
+        for c in grid.cells_meeting_interior(&b) {
             k = k.max(read_up(step0[c]));
         }
     }
@@ -288,8 +323,32 @@ fn focus(
     Ok(hull)
 }
 
-/// The backward dynamic programme on a uniform grid (over the free part of `X`'s bounding box,
-/// [`focus`]), rounded up, then [`check`] of its own output.
+/// The backward dynamic programme on `lay`'s grid, rounded up: `log10 B_k` per step.
+fn solve_table(lay: &Layout, horizon: usize) -> Vec<Vec<f64>> {
+    let mut table = vec![Vec::new(); horizon + 1];
+    table[horizon] = lay
+        .kinds
+        .iter()
+        .map(|k| {
+            if *k == CellKind::Free {
+                LOG10_ZERO
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    for k in (0..horizon).rev() {
+        table[k] = bellman_step(lay, &table[k + 1])
+            .into_iter()
+            .map(|e| e.map_or(0.0, store))
+            .collect();
+    }
+    table
+}
+
+/// The backward dynamic programme on a grid over the free part of `X`'s bounding box
+/// ([`focus`]), its cuts snapped to the sets' boundaries and adaptively refined
+/// ([`refine`]), rounded up, then [`check`] of its own output.
 pub fn synthesize(
     p: &CsbcProblem,
     controller: &[Poly],
@@ -298,19 +357,12 @@ pub fn synthesize(
     synthesize_proved(p, controller, st).map(|(c, _)| c)
 }
 
-/// [`synthesize`], with what [`check`] proved of its output.
-pub fn synthesize_proved(
-    p: &CsbcProblem,
-    controller: &[Poly],
-    st: &GridSettings,
-) -> Result<(GridCertificate, GridProof), GridError> {
-    let cl = closed_loop(p, controller)?;
+/// Per state, `(lo, hi)`.
+type Bounds = Vec<(f64, f64)>;
+
+/// The first grid's cells per axis and `X`'s bounding box, both checked.
+fn first_cells(p: &CsbcProblem, st: &GridSettings) -> Result<(Vec<usize>, Bounds), GridError> {
     let states = p.states.len();
-    if !(1..=3).contains(&states) {
-        return Err(GridError::NotApplicable(format!(
-            "{states} states (the grid form takes 1 to 3)"
-        )));
-    }
     let per_axis = if st.cells.is_empty() {
         GridSettings::default_cells(states)
     } else {
@@ -334,26 +386,38 @@ pub fn synthesize_proved(
             st.max_cells
         )));
     }
-    let grid = Grid::uniform(&focus(p, &cl, &xb, &per_axis)?, &per_axis);
-    let lay = layout(p, &cl, grid)?;
-    let horizon = p.horizon as usize;
-    let mut table = vec![Vec::new(); horizon + 1];
-    table[horizon] = lay
-        .kinds
-        .iter()
-        .map(|k| {
-            if *k == CellKind::Free {
-                LOG10_ZERO
-            } else {
-                0.0
-            }
-        })
-        .collect();
-    for k in (0..horizon).rev() {
-        table[k] = bellman_step(&lay, &table[k + 1])
-            .into_iter()
-            .map(|e| e.map_or(0.0, store))
-            .collect();
+    Ok((per_axis, xb))
+}
+
+/// [`synthesize`], with what [`check`] proved of its output.
+pub fn synthesize_proved(
+    p: &CsbcProblem,
+    controller: &[Poly],
+    st: &GridSettings,
+) -> Result<(GridCertificate, GridProof), GridError> {
+    let cl = closed_loop(p, controller)?;
+    let states = p.states.len();
+    if !(1..=3).contains(&states) {
+        return Err(GridError::NotApplicable(format!(
+            "{states} states (the grid form takes 1 to 3)"
+        )));
+    }
+    let (per_axis, xb) = first_cells(p, st)?;
+    let bx = focus(p, &cl, &xb, &per_axis)?;
+    let first = refine::snapped(&bx, &per_axis, &refine::set_breaks(p, &bx));
+    let growth = st
+        .refine_growth
+        .unwrap_or_else(|| GridSettings::default_growth(states));
+    let budget = ((first.len() as f64 * growth.max(1.0)) as usize).min(st.max_cells);
+    let mut lay = layout(p, &cl, first)?;
+    let mut table = solve_table(&lay, p.horizon as usize);
+    for _ in 0..st.refine_rounds {
+        let Some(g) = refine::refine(&lay.grid, &lay.kinds, &table, st.refine_threshold, budget)
+        else {
+            break;
+        };
+        lay = layout(p, &cl, g)?;
+        table = solve_table(&lay, p.horizon as usize);
     }
     let lk = ln_kappa(p, &lay.grid, &table[0]);
     let cert = GridCertificate {

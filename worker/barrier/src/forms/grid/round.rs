@@ -15,6 +15,9 @@ pub const LIBM_REL: f64 = 9.094947017729282e-13; // 2^-40
 /// Above this argument the upper Gaussian tail is the Mills bound (in log space).
 pub const MILLS_FROM: f64 = 20.0;
 
+/// `e^-60` rounded up (8.75651076269652e-27 to 15 digits; above it by a relative 1e-14).
+const E_MINUS_60_UP: f64 = 8.756_510_762_696_6e-27;
+
 /// `ln √(2π)` rounded down.
 const LN_SQRT_2PI_DOWN: f64 = 0.918_938_533_204_672_7;
 
@@ -121,14 +124,21 @@ pub fn ln_sum_exp_up(terms: &[f64]) -> f64 {
         return m;
     }
     let mut s = 0.0;
+    // Terms more than 60 below the largest are counted, each bounded by e^-60 (no exp).
+    let mut small = 0u32;
     for &l in terms {
         if l == f64::NEG_INFINITY {
             continue;
         }
         let d = sub_up(l, m);
-        // e^d < 2^-1074 below this: one subnormal ulp bounds it.
-        let e = if d < -746.0 { 5e-324 } else { exp_up(d) };
-        s = add_up(s, e);
+        if d < -60.0 {
+            small += 1;
+            continue;
+        }
+        s = add_up(s, exp_up(d));
+    }
+    if small > 0 {
+        s = add_up(s, mul_up(f64::from(small), E_MINUS_60_UP));
     }
     add_up(m, ln_up(s))
 }
@@ -264,5 +274,12 @@ mod tests {
         assert!(s >= -1000.0 + 2f64.ln() && s < -1000.0 + 2f64.ln() + 1e-9);
         assert_eq!(ln_sum_exp_up(&[]), f64::NEG_INFINITY);
         assert!(exp_up(-800.0) > 0.0);
+        assert!(E_MINUS_60_UP >= libm::exp(-60.0) * (1.0 + 1e-15));
+        // Terms far below the largest are bounded, not dropped.
+        let t = ln_sum_exp_up(&[0.0, -61.0, -70.0]);
+        assert!(
+            t >= (1.0 + (-61f64).exp() + (-70f64).exp()).ln() && t < 1e-25,
+            "{t}"
+        );
     }
 }

@@ -89,9 +89,11 @@ fn linear(dynamics: &str, horizon: u32) -> CsbcProblem {
     .build()
 }
 
+/// `n` cells, not refined (the cell counts the tests name stay as given).
 fn cells(n: usize) -> GridSettings {
     GridSettings {
         cells: vec![n],
+        refine_rounds: 0,
         ..GridSettings::default()
     }
 }
@@ -367,7 +369,55 @@ fn two_tanks_in_cascade() {
     // Measured: within a factor 10 on 30 × 30 cells.
     assert!(c.bound < 20.0 * lower, "{} vs {lower}", c.bound);
     let proof = check(&p, &[], &c).expect("re-proved");
-    assert_eq!(proof.free_cells, 900);
+    // 30 per axis plus the cuts at X0's edges ±0.1 (snapped in; no uniform cut is that close).
+    assert_eq!(c.cuts[0].len() - 1, 32);
+    assert_eq!(proof.free_cells, 32 * 32);
+}
+
+#[test]
+fn refinement_cuts_where_the_table_jumps_and_the_refined_table_is_re_proved() {
+    // X0 = [0.03, 0.07] is not on the uniform cuts of 40 cells: snapped in.
+    let p = Spec {
+        dynamics: &["0.5*x + 0.06*s"],
+        x0: vec![(0.03, 0.07)],
+        horizon: 4,
+        ..base()
+    }
+    .build();
+    let plain = synthesize(&p, &[], &cells(40)).expect("plain");
+    assert!(plain.cuts[0].contains(&0.03) && plain.cuts[0].contains(&0.07));
+    assert_eq!(plain.cuts[0].len(), 43);
+    let st = GridSettings {
+        cells: vec![40],
+        refine_growth: Some(4.0),
+        ..GridSettings::default()
+    };
+    let refined = synthesize(&p, &[], &st).expect("refined");
+    let n = refined.cuts[0].len() - 1;
+    assert!(n > 42 && n <= 4 * 42, "{n} cells");
+    // Not uniform: the narrowest cell is well below the widest.
+    let widths: Vec<f64> = refined.cuts[0].windows(2).map(|w| w[1] - w[0]).collect();
+    let (lo, hi) = widths
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &w| (a.min(w), b.max(w)));
+    assert!(hi > 3.0 * lo, "{lo} .. {hi}");
+    assert!(
+        refined.log10_bound < plain.log10_bound - 1.0,
+        "{} vs {}",
+        refined.log10_bound,
+        plain.log10_bound
+    );
+    let proof = check(&p, &[], &refined).expect("re-proved");
+    assert_eq!(proof.cells, n);
+    // A lowered free cell of the refined table is refused.
+    let row = &refined.log10_b[1];
+    let i = (0..n).find(|&i| row[i] < -1.0).expect("a small value");
+    let mut bad = refined.clone();
+    bad.log10_b[1][i] -= 0.01;
+    assert!(matches!(
+        check(&p, &[], &bad),
+        Err(GridError::Inequality { step: 1, flat, .. }) if flat == i
+    ));
 }
 
 #[test]

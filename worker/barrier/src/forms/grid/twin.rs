@@ -95,7 +95,7 @@ fn exact_dp(cuts: &[f64], horizon: u32) -> (Vec<Q>, Q) {
             .collect();
     }
     let kappa = (0..n)
-        .filter(|&i| c[i] <= q(0.2) && q(-0.2) <= c[i + 1])
+        .filter(|&i| c[i] < q(0.2) && q(-0.2) < c[i + 1])
         .map(|i| b[i].clone())
         .fold(Q::zero(), max);
     (b, kappa)
@@ -121,11 +121,13 @@ fn the_production_dp_agrees_with_an_exact_rational_twin() {
         horizon: 4,
     }
     .build();
+    // Refined (the default): the twin reads whatever cuts the certificate has.
     let st = GridSettings {
         cells: vec![10],
         ..GridSettings::default()
     };
     let c = synthesize(&p, &[], &st).expect("certificate");
+    assert!(c.cuts[0].len() > 13, "refined: {:?}", c.cuts[0]);
     let (b0, kappa) = exact_dp(&c.cuts[0], 4);
     let k = to_f64(&kappa);
     assert!(

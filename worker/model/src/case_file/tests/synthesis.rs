@@ -67,6 +67,33 @@ fn synthesis_options() {
         (0.5, 0.0, Some(2))
     );
     assert_eq!(s.controller.as_ref().map(Vec::len), Some(1));
+    assert_eq!(s.grid_cells, None);
+}
+
+/// `grid_cells`: the grid form's cells per axis, from 2, at most 20 000 cells in all.
+#[test]
+fn grid_cells() {
+    let line = line_of(BASE, "barrier_degree");
+    check(
+        &edit("barrier_degree = 2", "grid_cells = 1"),
+        line,
+        "synthesis.grid_cells",
+        &["from 2"],
+    );
+    check(
+        &edit("barrier_degree = 2", "grid_cells = 20001"),
+        line,
+        "synthesis.grid_cells",
+        &["20001^1 cells", "at most 20000 per axis"],
+    );
+    check(
+        &edit("barrier_degree = 2", "grid_cells = 1.5"),
+        line,
+        "synthesis.grid_cells",
+        &["grid cells per axis"],
+    );
+    let c = ok(&edit("barrier_degree = 2", "grid_cells = 600"));
+    assert_eq!(c.synthesis.grid_cells, Some(600));
 }
 
 /// The controller: one polynomial in the states per input, none with `relaxation`.
