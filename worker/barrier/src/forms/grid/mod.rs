@@ -168,7 +168,7 @@ impl Default for GridSettings {
             max_cells: 20_000,
             refine_rounds: 1,
             refine_growth: None,
-            refine_threshold: 0.05,
+            refine_threshold: 1e-3,
         }
     }
 }

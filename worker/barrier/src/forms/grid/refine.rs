@@ -57,8 +57,8 @@ pub fn snapped(bx: &[(f64, f64)], per_axis: &[usize], breaks: &[Vec<f64>]) -> Gr
     Grid { cuts }
 }
 
-/// Per axis, per interval, the largest jump of `log10 B_k` (any step) between a free cell in
-/// that interval and its free neighbour along the axis.
+/// Per axis, per interval, the largest jump of `log10 B_k` (any step, values floored at
+/// `10^-400`) between a free cell in that interval and its free neighbour along the axis.
 fn jumps(grid: &Grid, kinds: &[CellKind], table: &[Vec<f64>]) -> Vec<Vec<f64>> {
     let dims = grid.dims();
     let mut out: Vec<Vec<f64>> = dims.iter().map(|&n| vec![0.0; n]).collect();
@@ -79,9 +79,11 @@ fn jumps(grid: &Grid, kinds: &[CellKind], table: &[Vec<f64>]) -> Vec<Vec<f64>> {
             if kinds[d] != CellKind::Free {
                 continue;
             }
+            // Values below 10^-400 (a 0 is stored as 10^-1e300) count as 10^-400: a jump
+            // from an exact 0 is large, not infinite.
             let jump = table
                 .iter()
-                .map(|row| (row[c] - row[d]).abs())
+                .map(|row| (row[c].max(-400.0) - row[d].max(-400.0)).abs())
                 .fold(0.0f64, f64::max);
             for i in [ix[j], ix[j] + 1] {
                 out[j][i] = out[j][i].max(jump);

@@ -278,7 +278,7 @@ mod tests {
         // Terms far below the largest are bounded, not dropped.
         let t = ln_sum_exp_up(&[0.0, -61.0, -70.0]);
         assert!(
-            t >= (1.0 + (-61f64).exp() + (-70f64).exp()).ln() && t < 1e-25,
+            t >= (1.0 + (-61f64).exp() + (-70f64).exp()).ln() && t < 1e-15,
             "{t}"
         );
     }

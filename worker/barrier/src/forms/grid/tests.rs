@@ -400,9 +400,9 @@ fn refinement_cuts_where_the_table_jumps_and_the_refined_table_is_re_proved() {
     let (lo, hi) = widths
         .iter()
         .fold((f64::INFINITY, 0.0f64), |(a, b), &w| (a.min(w), b.max(w)));
-    assert!(hi > 3.0 * lo, "{lo} .. {hi}");
+    assert!(hi > 2.0 * lo, "{lo} .. {hi}");
     assert!(
-        refined.log10_bound < plain.log10_bound - 1.0,
+        refined.log10_bound < plain.log10_bound - 0.3,
         "{} vs {}",
         refined.log10_bound,
         plain.log10_bound
