@@ -512,6 +512,12 @@ mod tests {
     }
 
     #[test]
+    fn a_case_file_accepts_every_form_by_name() {
+        let names: Vec<&str> = Form::ALL.iter().map(|f| f.name()).collect();
+        assert_eq!(names, smallgain_model::case_file::FORMS.to_vec());
+    }
+
+    #[test]
     fn the_default_portfolio_follows_the_effort_and_a_list_overrides_it() {
         let all = Form::ALL.to_vec();
         assert_eq!(for_job(&[], Effort::Full, 1), all);

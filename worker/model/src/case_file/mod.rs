@@ -24,6 +24,7 @@ mod spec;
 mod subsystem;
 mod symbols;
 mod synthesis;
+pub use synthesis::FORMS;
 mod toml;
 
 #[cfg(test)]

@@ -41,14 +41,16 @@ pub(super) fn synthesis(
     Ok(o)
 }
 
-/// The certificate forms the run may use (`forms = ["tube", "exp", "sos"]`; absent: all).
-pub const FORMS: [&str; 3] = ["tube", "exp", "sos"];
+/// The certificate forms the run may use (`forms = ["tube", "exp", "sos", "grid"]`; absent:
+/// all). The names of `smallgain_barrier::forms::Form::ALL` (a test there keeps them equal).
+pub const FORMS: [&str; 4] = ["tube", "exp", "sos", "grid"];
 
 fn forms(src: &Src, t: &Tbl) -> R<Vec<String>> {
     let Some(v) = t.get("forms") else {
         return Ok(Vec::new());
     };
-    let expected = "a non-empty list of certificate forms from \"tube\", \"exp\", \"sos\"";
+    let expected =
+        "a non-empty list of certificate forms from \"tube\", \"exp\", \"sos\", \"grid\"";
     let items = v.array(src, expected)?;
     if items.is_empty() {
         return Err(v.bad(src, expected));
@@ -60,7 +62,7 @@ fn forms(src: &Src, t: &Tbl) -> R<Vec<String>> {
             return Err(it.msg(
                 src,
                 format!(
-                    "unknown certificate form `{name}`; expected one of \"tube\", \"exp\", \"sos\""
+                    "unknown certificate form `{name}`; expected one of \"tube\", \"exp\", \"sos\", \"grid\""
                 ),
             ));
         }
