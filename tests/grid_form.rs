@@ -71,7 +71,8 @@ fn the_grid_form_bounds_the_noisy_rooms_within_1_5_of_monte_carlo_and_a_lowered_
     assert!((0.014102..=1.5 * 0.014334).contains(&bound), "{bound}");
     let report_file = out.join("report.json");
     let size = std::fs::metadata(&report_file).expect("report").len();
-    assert!(size < 400_000, "report.json of {size} bytes");
+    // One class's table: about 1 000 refined cells × 11 steps, full-precision numbers.
+    assert!(size < 1_000_000, "report.json of {size} bytes");
     let v = smallgain(&["verify", &report_file.to_string_lossy()]);
     assert_eq!(v.status.code(), Some(0), "{}{}", stdout(&v), stderr(&v));
 
