@@ -67,7 +67,19 @@ fn the_non_claim_list_is_precise() {
     }
 }
 
-/// Every numeric, boolean and text leaf: (JSON pointer, path with `[]` for indices).
+/// Arrays longer than this are mutated at a few entries only (see [`sampled_out`]).
+const LONG_ARRAY: usize = 16;
+
+/// Whether entry `i` of an array of `n` is skipped: a long array (a grid table's row of a
+/// thousand cells, a per-subsystem list) is one check applied entry by entry, so its first,
+/// middle and last entries stand for it (the grid's own test lowers a cell in the middle of
+/// the table); a verify run per entry would take the suite an hour.
+fn sampled_out(i: usize, n: usize) -> bool {
+    n > LONG_ARRAY && i != 0 && i != n / 2 && i != n - 1
+}
+
+/// Every numeric, boolean and text leaf: (JSON pointer, path with `[]` for indices), with
+/// long arrays sampled ([`sampled_out`]).
 fn leaves(v: &Value, pointer: &str, path: &str, out: &mut Vec<(String, String)>) {
     match v {
         Value::Object(m) => {
@@ -82,6 +94,9 @@ fn leaves(v: &Value, pointer: &str, path: &str, out: &mut Vec<(String, String)>)
         }
         Value::Array(a) => {
             for (i, x) in a.iter().enumerate() {
+                if sampled_out(i, a.len()) {
+                    continue;
+                }
                 leaves(x, &format!("{pointer}/{i}"), &format!("{path}[]"), out);
             }
         }
