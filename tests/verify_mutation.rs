@@ -81,6 +81,21 @@ fn sampled_out(i: usize, n: usize) -> bool {
 /// Every numeric, boolean and text leaf: (JSON pointer, path with `[]` for indices), with
 /// long arrays sampled ([`sampled_out`]).
 fn leaves(v: &Value, pointer: &str, path: &str, out: &mut Vec<(String, String)>) {
+    walk_leaves(v, pointer, path, true, out);
+}
+
+/// Every leaf, long arrays included (what a mutant changed).
+fn all_leaves(v: &Value, out: &mut Vec<(String, String)>) {
+    walk_leaves(v, "", "", false, out);
+}
+
+fn walk_leaves(
+    v: &Value,
+    pointer: &str,
+    path: &str,
+    sample: bool,
+    out: &mut Vec<(String, String)>,
+) {
     match v {
         Value::Object(m) => {
             for (k, x) in m {
@@ -89,15 +104,21 @@ fn leaves(v: &Value, pointer: &str, path: &str, out: &mut Vec<(String, String)>)
                 } else {
                     format!("{path}.{k}")
                 };
-                leaves(x, &format!("{pointer}/{k}"), &p, out);
+                walk_leaves(x, &format!("{pointer}/{k}"), &p, sample, out);
             }
         }
         Value::Array(a) => {
             for (i, x) in a.iter().enumerate() {
-                if sampled_out(i, a.len()) {
+                if sample && sampled_out(i, a.len()) {
                     continue;
                 }
-                leaves(x, &format!("{pointer}/{i}"), &format!("{path}[]"), out);
+                walk_leaves(
+                    x,
+                    &format!("{pointer}/{i}"),
+                    &format!("{path}[]"),
+                    sample,
+                    out,
+                );
             }
         }
         Value::Number(_) | Value::Bool(_) | Value::String(_) => {
@@ -535,8 +556,8 @@ fn named_lists(v: &Value, pointer: &str, path: &str, out: &mut Vec<String>) {
 /// or disappeared).
 fn changes_a_claim(a: &Value, b: &Value) -> bool {
     let (mut la, mut lb) = (Vec::new(), Vec::new());
-    leaves(a, "", "", &mut la);
-    leaves(b, "", "", &mut lb);
+    all_leaves(a, &mut la);
+    all_leaves(b, &mut lb);
     let ma: std::collections::BTreeMap<_, _> = la.into_iter().collect();
     let mb: std::collections::BTreeMap<_, _> = lb.into_iter().collect();
     let differs = |p: &String| a.pointer(p) != b.pointer(p);
