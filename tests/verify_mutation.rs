@@ -186,6 +186,37 @@ fn fixed_by_form(report: &Value, pointer: &str) -> bool {
     matches!(method, Some("tube" | "exp"))
 }
 
+/// Whether the mutant `m` of a grid certificate's field at `pointer` is another *valid* grid
+/// certificate, which `verify` re-proves rather than compares: the table is the certificate, so
+/// a raised cell value, moved cuts (every cell re-proved on them) or a raised stated bound (a
+/// weaker claim, still true) may be accepted. A lowered value below 1, a lowered bound and
+/// every other field still must be rejected (a lowered cell: `tests/grid_form.rs`).
+fn weakens_a_grid_table(report: &Value, pointer: &str, original: &Value, m: &Value) -> bool {
+    let Some(i) = pointer.find("/certificate/proof/") else {
+        return false;
+    };
+    let form = report
+        .pointer(&format!("{}/certificate/proof/form", &pointer[..i]))
+        .and_then(Value::as_str);
+    if form != Some("grid") {
+        return false;
+    }
+    let field = pointer[i + "/certificate/proof/".len()..]
+        .split('/')
+        .next()
+        .unwrap_or("");
+    let (o, n) = (original.as_f64(), m.as_f64());
+    let raised = matches!((o, n), (Some(o), Some(n)) if n >= o);
+    match field {
+        "cuts" => true,
+        // log10 B ≥ 0 is B ≥ 1 and log10 B ≤ −1e300 is B = 0 (a cell past the horizon's
+        // free end): changing either keeps every inequality (the bound reads min(B, 1)).
+        "log10_b" => raised || o.is_some_and(|o| o >= 0.0 || o <= -1e299),
+        "bound" | "log10_bound" => raised,
+        _ => false,
+    }
+}
+
 /// Mutates every numeric, boolean and text field of `report` one at a time.
 fn mutate_every_field(report: &Value, scratch: &Path, t: &mut Tally) {
     let mut ls = Vec::new();
@@ -207,6 +238,8 @@ fn mutate_every_field(report: &Value, scratch: &Path, t: &mut Tally) {
                 }
             } else if matches!(code, Some(4) | Some(2)) {
                 t.rejected += 1;
+            } else if weakens_a_grid_table(report, &pointer, &original, &m) {
+                t.non_claims_accepted += 1;
             } else {
                 t.false_accepts.push(format!("{what}\n{}", stdout(&o)));
             }
