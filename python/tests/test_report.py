@@ -156,7 +156,7 @@ def test_a_grid_certificate_evaluates_its_table_and_plots_a_step_function(tmp_pa
     for x in [19.5, 19.75, 20.0, 21.3, cuts[-1]]:
         i = min(int(np.searchsorted(cuts, x, side="right")) - 1, len(row) - 1)
         assert g.evaluate(x) == min(10.0 ** row[i], 1.0), x
-    xs = np.linspace(cuts[0], cuts[-1], 37).reshape(3, 12)
+    xs = np.linspace(cuts[0], cuts[-1], 36).reshape(3, 12)
     assert g.evaluate(xs).shape == (3, 12)
     assert g.B(xs, step=len(g.log10_b) - 1).shape == (3, 12)
     # X0 = [19.5, 20]: every value there is at most the bound (the max over X0's cells).
