@@ -24,29 +24,16 @@ fn run_forms(
     let o = out.to_string_lossy().into_owned();
     let mut c = Command::new(env!("CARGO_BIN_EXE_smallgain"));
     // The paper's SOS form alone: these tests tamper with a barrier's printed coefficients.
-    // One pass (`--budget`: no later pass starts), so each job, forged or tampered, is met
-    // once; the effort tests show the later passes.
-    c.args([
-        "run",
-        case,
-        "--method",
-        "fixed",
-        "--classes",
-        "exact",
-        "--forms",
-        forms,
-        "--budget",
-        "0.000001",
-        "--out",
-        &o,
-    ])
-    .args(args)
-    .current_dir(root())
-    .env("OPENBLAS_NUM_THREADS", "1")
-    .env(
-        "SMALLGAIN_IPC_PREFIX",
-        format!("sgt{}{test}_", std::process::id()),
-    );
+    // One pass (`fixed_run_args`' budget), so each job, forged or tampered, is met once.
+    let mut extra = vec!["--forms", forms];
+    extra.extend_from_slice(args);
+    c.args(fixed_run_args(case, &o, &extra))
+        .current_dir(root())
+        .env("OPENBLAS_NUM_THREADS", "1")
+        .env(
+            "SMALLGAIN_IPC_PREFIX",
+            format!("sgt{}{test}_", std::process::id()),
+        );
     for (k, v) in env {
         c.env(k, v);
     }
